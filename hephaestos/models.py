@@ -1,0 +1,149 @@
+"""The data contract between the parts of the survey: lines and line drawings.
+
+Every part speaks these pydantic models; JSON in and out of the service is
+these models, and D2D and DXF are serialisations of them.
+
+Conventions (``shared/DESIGN.md``): pixel coordinates have x to the right and
+y down, with the origin at the centre of the top-left pixel; angles are in
+degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = ["LineAttributes", "Line", "Provenance", "LineDrawing", "SceneContext"]
+
+
+class LineAttributes(BaseModel):
+    """The line attributes of seed 000, section 6.7.
+
+    Every field is optional: ``None`` means "not measured" (a drawing read
+    from a D2D file written elsewhere may carry only some of them). Attributes
+    this model does not name are kept as extra fields, so foreign files
+    survive a round trip.
+    """
+
+    model_config = ConfigDict(extra="allow")
+
+    # From the grey-value and gradient images.
+    grey_mean: float | None = Field(None, description="Mean grey value of the line-support region.")
+    grey_variance: float | None = Field(None, description="Variance of the grey values of the region (grey^2).")
+    orientation: float | None = Field(
+        None, description="Mean gradient orientation of the region, degrees in [0, 360), pointing to the darker side."
+    )
+    grey_left: float | None = Field(
+        None, description="Mean grey value beside the line on its left, walking from endpoint 1 to endpoint 2."
+    )
+    grey_right: float | None = Field(None, description="Mean grey value beside the line on its right.")
+    contrast: float | None = Field(None, description="|grey_left - grey_right|: contrast across the line (grey levels).")
+    steepness: float | None = Field(
+        None, description="Mean gradient magnitude across the line (grey levels per pixel)."
+    )
+    # From the list of regions.
+    n_pixels: int | None = Field(None, description="Number of pixels of the line-support region.")
+    region_length: float | None = Field(None, description="Extent of the region along the line (px).")
+    region_width: float | None = Field(None, description="Extent of the region across the line (px).")
+    neighbours: list[int] | None = Field(None, description="Ids of the lines whose regions adjoin this line's region.")
+    # From the fitted line.
+    sigma_slope: float | None = Field(None, description="Uncertainty of the fitted slope a (seed 000, eq. 6.11).")
+    sigma_intercept: float | None = Field(
+        None, description="Uncertainty of the fitted intercept b in px (seed 000, eq. 6.12)."
+    )
+    fit_rms: float | None = Field(None, description="RMS distance of the region's pixels from the fitted line (px).")
+    mos: float | None = Field(
+        None,
+        description="Measurement of straightness: largest deviation (degrees) of the gradient orientation "
+        "profile along the line from its mean; small for a straight edge.",
+    )
+    straight: bool | None = Field(
+        None, description="False when the region holds two lines or a curve (from the orientation profile)."
+    )
+    moments: list[float] | None = Field(
+        None,
+        description="Sufficient statistics of the support pixels [n, sx, sy, sxx, sxy, syy], so that two "
+        "lines can be re-fitted through both regions' pixels when they are joined.",
+    )
+
+
+class Line(BaseModel):
+    """A straight line segment with a stable integer id."""
+
+    id: int = Field(..., ge=1, description="Stable id; in a D2D file, the 1-based position in the Lines section.")
+    x1: float
+    y1: float
+    x2: float
+    y2: float
+    attributes: LineAttributes = Field(default_factory=LineAttributes)
+
+    @property
+    def length(self) -> float:
+        """Euclidean length in pixels."""
+        return math.hypot(self.x2 - self.x1, self.y2 - self.y1)
+
+    @property
+    def direction(self) -> float:
+        """Undirected direction of the segment in degrees, in [0, 180), measured from +x toward +y."""
+        return math.degrees(math.atan2(self.y2 - self.y1, self.x2 - self.x1)) % 180.0
+
+
+class Provenance(BaseModel):
+    """How a drawing was made."""
+
+    detector: str = Field(..., description="Name of the detector or program that made the drawing.")
+    parameters: dict[str, Any] = Field(default_factory=dict, description="Its parameters, as used.")
+    source: str | None = Field(None, description="Name of the source image or drawing file.")
+    source_digest: str | None = Field(None, description="'sha256:<hex>' of the source image's pixel data.")
+
+
+class LineDrawing(BaseModel):
+    """A 2-D line drawing of one image."""
+
+    width: int = Field(..., ge=0, description="Image width in pixels (0 when unknown).")
+    height: int = Field(..., ge=0, description="Image height in pixels (0 when unknown).")
+    lines: list[Line] = Field(default_factory=list)
+    provenance: Provenance | None = None
+
+    @model_validator(mode="after")
+    def _ids_are_unique(self) -> "LineDrawing":
+        seen: set[int] = set()
+        for line in self.lines:
+            if line.id in seen:
+                raise ValueError(f"line id {line.id} occurs more than once")
+            seen.add(line.id)
+        return self
+
+    def line(self, line_id: int) -> Line:
+        """The line with id ``line_id``; KeyError when there is none."""
+        for line in self.lines:
+            if line.id == line_id:
+                return line
+        raise KeyError(line_id)
+
+
+class SceneContext(BaseModel):
+    """What is known about the scene before its lines are judged (seed 000, 7.1).
+
+    Rule parameters and conditions read these fields as ``scene.<field>``.
+    The domain database builds a context from a workpiece, a camera and a
+    pose; without one, a context holds only the image size.
+    """
+
+    width: int = Field(0, ge=0, description="Image width (px).")
+    height: int = Field(0, ge=0, description="Image height (px).")
+    px_per_mm: float | None = Field(None, gt=0, description="Image scale on the groundplate (px per mm).")
+    longest_expected_line_px: float | None = Field(
+        None, gt=0, description="Length of the longest edge expected in the image (px)."
+    )
+    shortest_expected_line_px: float | None = Field(
+        None, gt=0, description="Length of the shortest edge expected in the image (px)."
+    )
+    expected_directions: list[float] = Field(
+        default_factory=list, description="Directions (degrees in [0, 180)) that edges of the scene may have."
+    )
+    workpiece: str | None = Field(None, description="Workpiece code in the domain database.")
+    camera: str | None = Field(None, description="Camera name in the domain database.")
+    lighting: str | None = Field(None, description="Lighting condition name in the domain database.")
