@@ -1,0 +1,236 @@
+"""Least squares lines through line-support regions (seed 000, 6.6.1).
+
+All regions are fitted at once from per-region sums (``np.bincount`` over the
+labelled pixels), so the cost is a few passes over the pixels whatever the
+number of regions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hephaestos.vision.gradient import Gradient
+
+__all__ = ["LineFit", "fit_lines"]
+
+
+@dataclass(frozen=True)
+class LineFit:
+    """Least squares lines of n regions; row k - 1 is region k.
+
+    Attributes
+    ----------
+    endpoints : (n, 4) ndarray of float64
+        ``x1, y1, x2, y2``: the fitted line between the extreme projections of
+        the region's pixels onto it. Walking from endpoint 1 to endpoint 2
+        (image shown with y down), the darker side is on the right.
+    steep : (n,) ndarray of bool
+        True where the line was fitted as ``x = a y + b`` (nearer vertical),
+        False where as ``y = a x + b``.
+    slope, intercept : (n,) ndarray of float64
+        ``a`` and ``b`` of that form, in pixel coordinates.
+    sigma_slope, sigma_intercept : (n,) ndarray of float64
+        Uncertainty of ``a`` and ``b`` (seed 000, eqs. 6.11-6.12), NaN for
+        regions of fewer than 3 pixels.
+    fit_rms : (n,) ndarray of float64
+        RMS perpendicular distance of the region's pixels from the line (px).
+    n_pixels : (n,) ndarray of int64
+        Pixels per region.
+    """
+
+    endpoints: np.ndarray
+    steep: np.ndarray
+    slope: np.ndarray
+    intercept: np.ndarray
+    sigma_slope: np.ndarray
+    sigma_intercept: np.ndarray
+    fit_rms: np.ndarray
+    n_pixels: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Sums:
+    """Per-region sums over the pixels, coordinates relative to ``centre``."""
+
+    n: np.ndarray
+    sx: np.ndarray
+    sy: np.ndarray
+    sxx: np.ndarray
+    sxy: np.ndarray
+    syy: np.ndarray
+    gx: np.ndarray
+    gy: np.ndarray
+    centre: tuple[float, float]
+
+
+def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit:
+    """Fit a straight line through every region by least squares.
+
+    Parameters
+    ----------
+    labels : (H, W) ndarray of int
+        0 for no region, 1..n_regions for the regions.
+    n_regions : int
+        Number of regions.
+    gradient : Gradient
+        Gradient images of the same shape; the region's summed gradient
+        chooses the form of the line and the order of its endpoints.
+
+    Returns
+    -------
+    LineFit
+
+    Notes
+    -----
+    The line is ``y = a x + b`` when the region's mean gradient is nearer the
+    y axis (the line nearer horizontal), else ``x = a y + b``: the thesis's
+    choice by sector (6.6.1) made for any number of sectors and for both
+    partition schemes, and the well-conditioned one. Every pixel has weight
+    1 (sigma_i = 1 in eq. 6.6). Eqs. 6.11-6.12 (Numerical Recipes, 15.2) give
+    the uncertainties for unit errors; since the pixels' scatter is not
+    known beforehand they are scaled by the residual variance
+    ``chi^2 / (N - 2)``, as Numerical Recipes advises, so that a ragged
+    region gets a larger uncertainty than a tight one of the same size.
+    Endpoints come from the extreme projections of the pixel centres onto
+    the fitted line (through the region's centroid).
+
+    References
+    ----------
+    seed 000, 6.6.1, eqs. 6.6-6.12; W. H. Press, B. P. Flannery et al.,
+    Numerical Recipes in C, 1988, section 15.2.
+    """
+    pixels = _labelled_pixels(labels)
+    sums = _region_sums(pixels, n_regions, gradient)
+    steep = np.abs(sums.gx) > np.abs(sums.gy)
+    n = sums.n.astype(np.float64)
+    safe_n = np.maximum(n, 1.0)
+    mx, my = sums.sx / safe_n, sums.sy / safe_n
+    cxx = np.maximum(sums.sxx - sums.sx * mx, 0.0)
+    cyy = np.maximum(sums.syy - sums.sy * my, 0.0)
+    cxy = sums.sxy - sums.sx * my
+    # A region one pixel thick along the independent axis cannot be fitted
+    # in that form: use the other one.
+    steep = np.where(steep, cyy > 1e-9, cxx <= 1e-9)
+    suu = np.where(steep, cyy, cxx)
+    svv = np.where(steep, cxx, cyy)
+    slope = cxy / np.maximum(suu, 1e-12)
+    chi2 = np.maximum(svv - slope * cxy, 0.0)
+    mu = np.where(steep, my, mx) + np.where(steep, sums.centre[1], sums.centre[0])
+    mv = np.where(steep, mx, my) + np.where(steep, sums.centre[0], sums.centre[1])
+    intercept = mv - slope * mu
+    sigma_slope, sigma_intercept = _uncertainty(n, suu, chi2, mu)
+    fit_rms = np.sqrt(chi2 / safe_n / (1.0 + slope**2))
+    direction = _direction(slope, steep, sums.gx, sums.gy)
+    endpoints = _endpoints(pixels, (mx, my), direction, sums.centre, n_regions)
+    return LineFit(
+        endpoints=endpoints,
+        steep=steep,
+        slope=slope,
+        intercept=intercept,
+        sigma_slope=sigma_slope,
+        sigma_intercept=sigma_intercept,
+        fit_rms=fit_rms,
+        n_pixels=sums.n,
+    )
+
+
+@dataclass(frozen=True)
+class _Pixels:
+    """The labelled pixels: flat index, label, and coordinates relative to ``centre``."""
+
+    index: np.ndarray
+    label: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    centre: tuple[float, float]
+
+
+def _labelled_pixels(labels: np.ndarray) -> _Pixels:
+    """Flat index, label and centred coordinates of the pixels with a label."""
+    height, width = labels.shape
+    flat = labels.ravel()
+    index = np.flatnonzero(flat)
+    row, col = np.divmod(index, width)
+    # Centred coordinates keep the squared sums small and their differences exact.
+    centre = ((width - 1) / 2.0, (height - 1) / 2.0)
+    return _Pixels(
+        index=index,
+        label=flat[index],
+        x=col.astype(np.float64) - centre[0],
+        y=row.astype(np.float64) - centre[1],
+        centre=centre,
+    )
+
+
+def _region_sums(pixels: _Pixels, n_regions: int, gradient: Gradient) -> _Sums:
+    """Pixel count, coordinate moments and summed gradient of every region (row 0 dropped)."""
+    lab, x, y, index = pixels.label, pixels.x, pixels.y, pixels.index
+    size = n_regions + 1
+
+    def total(weights: np.ndarray | None) -> np.ndarray:
+        return np.bincount(lab, weights, minlength=size)[1:]
+
+    return _Sums(
+        n=np.bincount(lab, minlength=size)[1:].astype(np.int64),
+        sx=total(x),
+        sy=total(y),
+        sxx=total(x * x),
+        sxy=total(x * y),
+        syy=total(y * y),
+        gx=total(gradient.gx.ravel()[index]),
+        gy=total(gradient.gy.ravel()[index]),
+        centre=pixels.centre,
+    )
+
+
+def _uncertainty(n: np.ndarray, suu: np.ndarray, chi2: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """sigma of slope and intercept, eqs. 6.11-6.12 scaled by chi^2 / (N - 2).
+
+    With sigma_i = 1, ``S = N`` and ``S_tt = suu`` (the centred sum of squares
+    of the independent variable), so ``sigma_a^2 = 1 / S_tt`` and
+    ``sigma_b^2 = (1 + S_x^2 / (S S_tt)) / S = 1 / N + mean_u^2 / S_tt``.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        variance = np.where(n > 2, chi2 / (n - 2.0), np.nan)
+        inv_stt = 1.0 / np.maximum(suu, 1e-12)
+        sigma_slope = np.sqrt(variance * inv_stt)
+        sigma_intercept = np.sqrt(variance * (1.0 / np.maximum(n, 1.0) + mu**2 * inv_stt))
+    return sigma_slope, sigma_intercept
+
+
+def _direction(slope: np.ndarray, steep: np.ndarray, gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit direction of each line, turned so the darker side is on its right.
+
+    The darker side is along ``-(gx, gy)``; the right-hand normal of a
+    direction ``(dx, dy)`` in y-down image axes is ``(-dy, dx)``.
+    """
+    norm = np.sqrt(1.0 + slope**2)
+    dx = np.where(steep, slope, 1.0) / norm
+    dy = np.where(steep, 1.0, slope) / norm
+    flip = dy * gx - dx * gy < 0.0
+    sign = np.where(flip, -1.0, 1.0)
+    return dx * sign, dy * sign
+
+
+def _endpoints(
+    pixels: _Pixels,
+    mean: tuple[np.ndarray, np.ndarray],
+    direction: tuple[np.ndarray, np.ndarray],
+    centre: tuple[float, float],
+    n_regions: int,
+) -> np.ndarray:
+    """Endpoints from the extreme projections of each region's pixels (seed 000, 6.6)."""
+    lab = pixels.label - 1
+    dx, dy = direction
+    # Projection onto the direction, measured from the centroid.
+    offset = mean[0] * dx + mean[1] * dy
+    t = pixels.x * dx[lab] + pixels.y * dy[lab] - offset[lab]
+    t_min = np.full(n_regions, np.inf)
+    t_max = np.full(n_regions, -np.inf)
+    np.minimum.at(t_min, lab, t)
+    np.maximum.at(t_max, lab, t)
+    x0 = mean[0] + centre[0]
+    y0 = mean[1] + centre[1]
+    return np.column_stack([x0 + t_min * dx, y0 + t_min * dy, x0 + t_max * dx, y0 + t_max * dy])
