@@ -77,7 +77,8 @@ def sector_image(
         (2..255).
     rotation : float
         Centre of sector 1 in degrees: sector ``i`` holds the orientations
-        within ``180 / n_sectors`` of ``rotation + (i - 1) * 360 / n_sectors``.
+        within ``180 / n_sectors`` of ``rotation + (i - 1) * 360 / n_sectors``
+        (its lower border included, its upper one not).
         Eq. 6.3's initial rotation theta (a sector's lower border) is
         ``rotation - 180 / n_sectors``.
     min_gradient : float

@@ -1,0 +1,128 @@
+"""Tests of the least squares line fit (seed 000, 6.6.1)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hephaestos.vision.fit import fit_lines
+from hephaestos.vision.gradient import Gradient
+
+
+def _uniform_gradient(shape: tuple[int, int], dark: float) -> Gradient:
+    """Every pixel's gradient of magnitude 1 toward the darker side at ``dark`` degrees."""
+    rad = np.radians(dark)
+    gx = np.full(shape, -np.cos(rad), np.float32)
+    gy = np.full(shape, -np.sin(rad), np.float32)
+    return Gradient(gx=gx, gy=gy, magnitude=np.ones(shape, np.float32), orientation=np.full(shape, dark, np.float32))
+
+
+def _band(shape, slope, intercept, half_width, steep=False, label=1, labels=None):
+    """Pixels within ``half_width`` (along the dependent axis) of v = slope u + intercept."""
+    labels = np.zeros(shape, np.int32) if labels is None else labels
+    rows, cols = np.indices(shape)
+    u, v = (rows, cols) if steep else (cols, rows)
+    labels[np.abs(v - (slope * u + intercept)) <= half_width] = label
+    return labels
+
+
+def test_fit_recovers_a_shallow_line_and_its_endpoints():
+    labels = _band((40, 60), 0.25, 10.0, 0.5)
+    fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 90.0 + np.degrees(np.arctan(0.25))))
+    assert not fit.steep[0]
+    assert fit.slope[0] == pytest.approx(0.25, abs=0.01)
+    assert fit.intercept[0] == pytest.approx(10.0, abs=0.3)
+    x1, y1, x2, y2 = fit.endpoints[0]
+    assert sorted([x1, x2]) == pytest.approx([0.0, 59.0], abs=0.3)
+    # Both endpoints on the fitted line.
+    for x, y in [(x1, y1), (x2, y2)]:
+        assert y == pytest.approx(fit.slope[0] * x + fit.intercept[0], abs=1e-9)
+    assert fit.fit_rms[0] < 0.35
+    assert fit.n_pixels[0] == (labels == 1).sum()
+
+
+def test_fit_uses_x_of_y_for_steep_lines():
+    labels = _band((60, 40), -0.1, 30.0, 1.0, steep=True)
+    fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 0.0))
+    assert fit.steep[0]
+    assert fit.slope[0] == pytest.approx(-0.1, abs=0.01)
+    assert fit.intercept[0] == pytest.approx(30.0, abs=0.3)
+    assert sorted([fit.endpoints[0, 1], fit.endpoints[0, 3]]) == pytest.approx([0.0, 59.0], abs=0.5)
+
+
+def test_fit_of_a_vertical_column_of_pixels_falls_back_to_the_other_form():
+    # A one-pixel-wide column whose gradient claims a near-horizontal line:
+    # y = a x + b is degenerate, so x = a y + b is used.
+    labels = np.zeros((20, 20), np.int32)
+    labels[3:15, 7] = 1
+    fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 80.0))
+    assert fit.steep[0] and fit.slope[0] == pytest.approx(0.0) and fit.intercept[0] == pytest.approx(7.0)
+    assert np.all(np.isfinite(fit.endpoints))
+
+
+def _noisy_line(shape, x_range, seed=3):
+    """Two-pixel-thick ragged line near y = 0.3 x + 8."""
+    rng = np.random.default_rng(seed)
+    labels = np.zeros(shape, np.int32)
+    x = np.arange(*x_range)
+    y = np.clip(np.rint(0.3 * x + 8 + rng.normal(0, 1.2, x.size)), 0, shape[0] - 2).astype(int)
+    labels[y, x] = 1
+    labels[y + 1, x] = 1
+    return labels
+
+
+def test_fit_uncertainty_matches_numpy_polyfit_covariance():
+    labels = _noisy_line((50, 80), (5, 75))
+    fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 90.0))
+    rows, cols = np.nonzero(labels)
+    (a, b), cov = np.polyfit(cols.astype(float), rows.astype(float), 1, cov=True)
+    assert fit.slope[0] == pytest.approx(a, rel=1e-9)
+    assert fit.intercept[0] == pytest.approx(b, rel=1e-9)
+    assert fit.sigma_slope[0] == pytest.approx(np.sqrt(cov[0, 0]), rel=1e-6)
+    assert fit.sigma_intercept[0] == pytest.approx(np.sqrt(cov[1, 1]), rel=1e-6)
+    residual = rows - (a * cols + b)
+    assert fit.fit_rms[0] == pytest.approx(np.sqrt(np.mean(residual**2) / (1 + a * a)), rel=1e-9)
+
+
+def test_fit_uncertainty_shrinks_with_more_pixels():
+    grad = _uniform_gradient((50, 80), 90.0)
+    short = fit_lines(_noisy_line((50, 80), (5, 25)), 1, grad)
+    long = fit_lines(_noisy_line((50, 80), (5, 75)), 1, grad)
+    assert long.sigma_slope[0] < 0.5 * short.sigma_slope[0]
+
+
+def test_endpoints_run_with_the_darker_side_on_the_right():
+    # A horizontal band, darker below (orientation 90 degrees, +y): with y
+    # down, a walker toward +x has +y on the right.
+    labels = _band((20, 30), 0.0, 10.0, 1.0)
+    fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 90.0))
+    assert fit.endpoints[0, 0] < fit.endpoints[0, 2]
+    fit_up = fit_lines(labels, 1, _uniform_gradient(labels.shape, 270.0))
+    assert fit_up.endpoints[0, 0] > fit_up.endpoints[0, 2]
+    # A vertical band darker to the left (180 degrees): walk toward +y (down).
+    column = _band((30, 20), 0.0, 10.0, 1.0, steep=True)
+    fit_left = fit_lines(column, 1, _uniform_gradient(column.shape, 180.0))
+    assert fit_left.endpoints[0, 1] < fit_left.endpoints[0, 3]
+
+
+def test_fit_of_many_regions_at_once_equals_fitting_each_alone():
+    shape = (80, 80)
+    labels = _band(shape, 0.1, 10.0, 1.0, label=1)
+    # The bands cross: region 2 takes the shared pixels.
+    labels = _band(shape, -0.2, 60.0, 1.0, steep=True, label=2, labels=labels)
+    labels[70:75, 5:30] = 3
+    grad = _uniform_gradient(shape, 90.0)
+    together = fit_lines(labels, 3, grad)
+    for k in (1, 2, 3):
+        alone = fit_lines(np.where(labels == k, 1, 0).astype(np.int32), 1, grad)
+        assert together.endpoints[k - 1] == pytest.approx(alone.endpoints[0])
+        assert together.sigma_slope[k - 1] == pytest.approx(alone.sigma_slope[0])
+        assert together.fit_rms[k - 1] == pytest.approx(alone.fit_rms[0])
+
+
+def test_fit_of_tiny_regions_has_no_uncertainty():
+    labels = np.zeros((5, 5), np.int32)
+    labels[1, 1:3] = 1
+    fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 90.0))
+    assert np.isnan(fit.sigma_slope[0]) and np.isnan(fit.sigma_intercept[0])
+    assert fit.fit_rms[0] == pytest.approx(0.0)

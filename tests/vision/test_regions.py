@@ -1,0 +1,190 @@
+"""Tests of the sector images and line-support regions (seed 000, 6.5)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hephaestos.vision.gradient import Gradient, compute_gradient
+from hephaestos.vision.regions import (
+    SectorRegions,
+    drop_small_regions,
+    label_sectors,
+    line_support_regions,
+    resolve_schemes,
+    sector_image,
+)
+from tests.vision._edges import step_edge
+
+
+def _gradient_from_orientation(orientation: np.ndarray, magnitude: float | np.ndarray = 1.0) -> Gradient:
+    """A Gradient whose orientation (toward the darker side) is the given one."""
+    orientation = np.asarray(orientation, np.float32)
+    magnitude = np.broadcast_to(np.asarray(magnitude, np.float32), orientation.shape).copy()
+    rad = np.radians(orientation)
+    gx = (-magnitude * np.cos(rad)).astype(np.float32)
+    gy = (-magnitude * np.sin(rad)).astype(np.float32)
+    return Gradient(gx=gx, gy=gy, magnitude=magnitude, orientation=orientation)
+
+
+def test_compute_gradient_orientation_points_to_darker_side():
+    # Brighter downward: the gradient points up (-y), i.e. 270 degrees.
+    image = np.tile(np.arange(10, dtype=np.float32)[:, None] * 3.0, (1, 10))
+    gradient = compute_gradient(image)
+    assert gradient.gy[5, 5] == pytest.approx(3.0)
+    assert gradient.gx[5, 5] == pytest.approx(0.0)
+    assert gradient.magnitude[5, 5] == pytest.approx(3.0)
+    assert gradient.orientation[5, 5] == pytest.approx(270.0, abs=0.5)
+    assert gradient.orientation.dtype == np.float32
+
+
+def test_compute_gradient_bad_input():
+    with pytest.raises(ValueError, match="2-D"):
+        compute_gradient(np.zeros((4, 4, 3)))
+    with pytest.raises(ValueError, match="3x3"):
+        compute_gradient(np.zeros((2, 9)))
+
+
+def test_sector_image_numbers_sectors_around_rotation():
+    angles = np.array([[0.0, 44.0, 46.0, 90.0, 134.0, 136.0, 180.0, 270.0, 316.0, 359.0]])
+    sectors = sector_image(_gradient_from_orientation(angles), n_sectors=4, rotation=0.0)
+    assert sectors.tolist() == [[1, 1, 2, 2, 2, 3, 3, 4, 1, 1]]
+    # Turned by half a sector: sector 1 is [0, 90), centred on 45 degrees.
+    turned = sector_image(_gradient_from_orientation(angles), n_sectors=4, rotation=45.0)
+    assert turned.tolist() == [[1, 1, 1, 2, 2, 2, 3, 4, 4, 4]]
+    eight = sector_image(_gradient_from_orientation(angles), n_sectors=8, rotation=0.0)
+    assert eight.tolist() == [[1, 2, 2, 3, 4, 4, 5, 7, 8, 1]]
+
+
+def test_sector_image_weak_and_zero_gradient_get_sector_zero():
+    orientation = np.full((1, 4), 10.0)
+    gradient = _gradient_from_orientation(orientation, np.array([0.0, 0.2, 0.6, 3.0]))
+    assert sector_image(gradient).tolist() == [[0, 1, 1, 1]]
+    assert sector_image(gradient, min_gradient=0.5).tolist() == [[0, 0, 1, 1]]
+
+
+def test_sector_image_bad_sector_count():
+    gradient = _gradient_from_orientation(np.zeros((3, 3)))
+    with pytest.raises(ValueError, match="n_sectors"):
+        sector_image(gradient, n_sectors=1)
+
+
+def test_label_sectors_connects_only_pixels_of_one_sector():
+    sectors = np.array(
+        [
+            [1, 1, 0, 2, 2],
+            [1, 0, 0, 2, 1],
+            [0, 0, 0, 0, 1],
+            [3, 3, 3, 0, 0],
+        ],
+        np.uint8,
+    )
+    regions = label_sectors(sectors, 4)
+    assert regions.n_regions == 4
+    labels = regions.labels
+    # Sector 1 has two separate regions; 8-connectivity joins (1, 4)-(2, 4).
+    assert labels[0, 0] == labels[0, 1] == labels[1, 0] != 0
+    assert labels[1, 4] == labels[2, 4] != labels[0, 0]
+    assert labels[0, 3] == labels[0, 4] not in (0, labels[1, 4])
+    assert (labels == 0).sum() == (sectors == 0).sum()
+    assert sorted(regions.areas[1:].tolist()) == [2, 3, 3, 3]
+    row = labels[3, 0]
+    assert regions.areas[row] == 3
+    assert regions.lengths[row] == pytest.approx(np.hypot(3, 1))
+    assert regions.lengths[0] < 0
+
+
+def _regions(labels: np.ndarray) -> SectorRegions:
+    """SectorRegions of a hand-made label image (lengths from bounding boxes)."""
+    n = int(labels.max())
+    areas = np.bincount(labels.ravel(), minlength=n + 1).astype(np.int64)
+    lengths = np.full(n + 1, -1.0)
+    for k in range(1, n + 1):
+        rows, cols = np.nonzero(labels == k)
+        lengths[k] = np.hypot(np.ptp(cols) + 1, np.ptp(rows) + 1)
+    return SectorRegions(labels=labels.astype(np.int32), areas=areas, lengths=lengths)
+
+
+def test_resolve_schemes_pixels_go_to_the_longer_interpretation():
+    # Scheme A cuts a 1x10 line into two halves; scheme B sees it whole, and
+    # A has a separate short region elsewhere that B splits in two.
+    a = np.zeros((3, 10), np.int32)
+    a[0, :5], a[0, 5:] = 1, 2
+    a[2, 0:4] = 3
+    b = np.zeros((3, 10), np.int32)
+    b[0, :] = 1
+    b[2, 0:2], b[2, 2:4] = 2, 3
+    labels, n = resolve_schemes(_regions(a), _regions(b))
+    assert n == 2
+    line = labels[0, 0]
+    assert line != 0 and (labels[0] == line).all()
+    short = labels[2, 0]
+    assert short not in (0, line) and (labels[2, :4] == short).all()
+    assert (labels[1] == 0).all() and (labels[2, 4:] == 0).all()
+
+
+def _with_lengths(labels: np.ndarray, lengths: list[float]) -> SectorRegions:
+    """SectorRegions of a hand-made label image with chosen lengths."""
+    areas = np.bincount(labels.ravel(), minlength=len(lengths)).astype(np.int64)
+    return SectorRegions(labels=labels.astype(np.int32), areas=areas, lengths=np.array(lengths, float))
+
+
+def test_resolve_schemes_pixel_falls_back_to_its_other_kept_region():
+    # Scheme B's long region L (row 0) wins the vote at columns 0-3 but only
+    # there, so it is not kept; those pixels fall back to A's region P.
+    a = np.zeros((2, 12), np.int32)
+    a[0, :4], a[1, :5] = 1, 1  # P: 9 pixels, 5 of which vote for it
+    a[0, 4:] = 2  # Q: longest of all
+    b = np.zeros((2, 12), np.int32)
+    b[0, :] = 1  # L
+    b[1, :5] = 2  # M: shortest of all
+    labels, n = resolve_schemes(_with_lengths(a, [-1, 50, 1000]), _with_lengths(b, [-1, 100, 1]))
+    assert n == 2
+    p, q = labels[1, 0], labels[0, 4]
+    assert p != 0 and q not in (0, p)
+    assert (labels[0, :4] == p).all() and (labels[1, :5] == p).all()
+    assert (labels[0, 4:] == q).all() and (labels[1, 5:] == 0).all()
+
+
+def test_drop_small_regions_renumbers_in_order():
+    labels = np.array([[1, 1, 1, 0, 2], [3, 3, 3, 3, 0]], np.int32)
+    kept, n = drop_small_regions(labels, 3, 3)
+    assert n == 2
+    assert kept.tolist() == [[1, 1, 1, 0, 0], [2, 2, 2, 2, 0]]
+
+
+def _longest_run_on_edge(labels: np.ndarray, direction: float) -> tuple[int, int]:
+    """Samples of the edge's centre line in its most frequent region, and all samples."""
+    size = labels.shape[0]
+    c = (size - 1) / 2.0
+    s = np.arange(-c * 1.4, c * 1.4, 0.5)
+    t = np.radians(direction)
+    x = np.rint(c + s * np.cos(t)).astype(int)
+    y = np.rint(c + s * np.sin(t)).astype(int)
+    inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
+    on_line = labels[y[inside], x[inside]]
+    on_line = on_line[on_line > 0]
+    return int(np.bincount(on_line).max()) if on_line.size else 0, int(inside.sum())
+
+
+@pytest.mark.parametrize("direction", [45.0, 135.0])
+def test_edge_on_sector_border_stays_whole_with_two_schemes(direction):
+    # With 4 sectors at rotation 0 the borders are at 45, 135, ... degrees:
+    # a 45-degree line (gradient at 135 or 315 degrees) sits on one.
+    gradient = compute_gradient(step_edge(direction, 10.0))
+    single, _ = line_support_regions(gradient, n_sectors=4, rotation=0.0, two_schemes=False)
+    both, _ = line_support_regions(gradient, n_sectors=4, rotation=0.0, two_schemes=True)
+    covered_single, total = _longest_run_on_edge(single, direction)
+    covered_both, _ = _longest_run_on_edge(both, direction)
+    assert covered_both >= 0.95 * total
+    assert covered_single < 0.5 * total
+
+
+def test_line_support_regions_min_size_and_floor():
+    gradient = compute_gradient(step_edge(20.0, 12.0, size=96))
+    labels, n = line_support_regions(gradient, min_region_pixels=9)
+    counts = np.bincount(labels.ravel(), minlength=n + 1)[1:]
+    assert n == int(labels.max()) and counts.min() >= 9
+    floored, n_floored = line_support_regions(gradient, min_region_pixels=9, min_gradient=0.8)
+    assert n_floored < n
+    assert (gradient.magnitude[floored > 0] > 0.8).all()
