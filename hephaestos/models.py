@@ -15,7 +15,18 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-__all__ = ["LineAttributes", "Line", "Provenance", "LineDrawing", "SceneContext"]
+__all__ = [
+    "LineAttributes",
+    "Line",
+    "Provenance",
+    "LineDrawing",
+    "SceneContext",
+    "FiredRule",
+    "LineDecision",
+    "OutputLineSource",
+    "StageReport",
+    "EnhancementResult",
+]
 
 
 class LineAttributes(BaseModel):
@@ -147,3 +158,74 @@ class SceneContext(BaseModel):
     workpiece: str | None = Field(None, description="Workpiece code in the domain database.")
     camera: str | None = Field(None, description="Camera name in the domain database.")
     lighting: str | None = Field(None, description="Lighting condition name in the domain database.")
+
+
+# ---------------------------------------------------------------- rule engine results (issue 3)
+class FiredRule(BaseModel):
+    """One rule that fired on a line, and what it did (the explanation, ``docs/rules.md``)."""
+
+    stage: str = Field(..., description="Name of the stage.")
+    pass_number: int = Field(1, ge=1, description="Pass of the stage (repeating stages run several).")
+    rule: str = Field(..., description="Id of the rule.")
+    action: str = Field(..., description="set_probability, add_evidence, reject, join or connect.")
+    other: int | None = Field(None, description="Pair rules: id of the other line of the pair.")
+    value: float | None = Field(None, description="Probability set or evidence added.")
+    overridden: bool = Field(
+        False, description="A set_probability that lost to an earlier one in the same stage (it did nothing)."
+    )
+    detail: str | None = Field(None, description="Reject reason; the new line of a join; the endpoints a connect moved.")
+
+
+class LineDecision(BaseModel):
+    """What the engine decided about one line: every input line, and every line a join made."""
+
+    id: int
+    origin: str = Field("input", description='"input", or "join" for a line the engine made.')
+    probability: float = Field(..., description="Final probability (sigmoid(logit(prior) + evidence)).")
+    status: str = Field(..., description='"kept", "rejected" or "merged".')
+    merged_into: int | None = Field(None, description="The line a merged line was joined into.")
+    output_id: int | None = Field(
+        None, description="The output line that now carries this line (after chains of joins); None when rejected."
+    )
+    sources: list[int] = Field(default_factory=list, description="Joined lines: the input lines it came from.")
+    fired: list[FiredRule] = Field(default_factory=list, description="Rules that fired on the line, in order.")
+
+
+class OutputLineSource(BaseModel):
+    """For each line of the enhanced drawing, the input lines it came from."""
+
+    id: int
+    probability: float
+    sources: list[int]
+
+
+class StageReport(BaseModel):
+    """How a stage ran: passes, facts asserted, activations, time."""
+
+    name: str
+    passes: int
+    facts: int
+    activations: int
+    seconds: float
+
+
+class EnhancementResult(BaseModel):
+    """The output of the rule engine: the enhanced drawing and the explanation of every decision."""
+
+    rule_base: str = Field(..., description="Name of the rule base.")
+    rule_base_version: str
+    rule_base_source: str = Field(..., description="File the rule base was read from.")
+    parameters: dict[str, float] = Field(default_factory=dict, description="Parameter values used in this run.")
+    drawing: LineDrawing = Field(
+        ..., description="The enhanced drawing: kept lines, each with its probability as attribute 'probability'."
+    )
+    lines: list[LineDecision] = Field(default_factory=list, description="Every input line and every line a join made.")
+    outputs: list[OutputLineSource] = Field(default_factory=list, description="Every output line and its sources.")
+    stages: list[StageReport] = Field(default_factory=list)
+
+    def decision(self, line_id: int) -> LineDecision:
+        """The decision about line ``line_id``; KeyError when there is none."""
+        for decision in self.lines:
+            if decision.id == line_id:
+                return decision
+        raise KeyError(line_id)
