@@ -1,0 +1,65 @@
+"""The domain database (DDB) and camera geometry (seed 000, 6.2 and figure 6.3).
+
+It knows the world: workpieces made of parts and weld seams, cameras,
+camera poses, lighting conditions, pothole models and named rule-parameter
+sets, on SQLite (:class:`DomainDB`), with YAML fixtures and DXF import; and
+the camera geometry that turns them into what a camera should see
+(:class:`PinholeCamera`, :func:`expected_drawing`, :func:`scene_context`).
+It imports nothing from ``engine``.
+"""
+
+from .camera import PinholeCamera, ProjectedSegments, look_at_rotation, pose_rotation
+from .fixtures import FixtureError, Problem, bundled_fixture, dumps_fixture, load_fixture, loads_fixture, save_fixture
+from .models import (
+    Box,
+    Camera,
+    Distortion,
+    Fixture,
+    Lighting,
+    Part,
+    PartKind,
+    PinholeIntrinsics,
+    PotholeModel,
+    Pose,
+    RuleParameter,
+    RuleParameterSet,
+    Seam,
+    SeamType,
+    ThesisCameraModel,
+    Workpiece,
+)
+from .store import DomainDB, RecordExists, RecordNotFound, default_db_path
+
+__all__ = [
+    "Box",
+    "Camera",
+    "Distortion",
+    "DomainDB",
+    "Fixture",
+    "FixtureError",
+    "Lighting",
+    "Part",
+    "PartKind",
+    "PinholeCamera",
+    "PinholeIntrinsics",
+    "PotholeModel",
+    "Pose",
+    "Problem",
+    "ProjectedSegments",
+    "RecordExists",
+    "RecordNotFound",
+    "RuleParameter",
+    "RuleParameterSet",
+    "Seam",
+    "SeamType",
+    "ThesisCameraModel",
+    "Workpiece",
+    "bundled_fixture",
+    "default_db_path",
+    "dumps_fixture",
+    "load_fixture",
+    "loads_fixture",
+    "look_at_rotation",
+    "pose_rotation",
+    "save_fixture",
+]
