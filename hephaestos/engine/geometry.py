@@ -366,8 +366,9 @@ def pair_relations(segments: np.ndarray, pairs: np.ndarray) -> dict[str, np.ndar
         raise ValueError(f"pairs index a segment outside 0..{len(segs) - 1}")
     a = segs[idx[:, 0]]
     b = segs[idx[:, 1]]
-    out = {"distance": _segment_distance(a, b)}
-    out.update(_endpoint_relations(a, b))
+    out = _endpoint_relations(a, b)
+    # Never above the endpoint distance, not even by the last bit of rounding.
+    out = {"distance": np.minimum(_segment_distance(a, b), out["endpoint_distance"]), **out}
     out["angle"] = _acute_angle(a, b)
     out["overlap"] = _overlap(a, b)
     out["parallel_offset"] = _parallel_offset(a, b)
@@ -379,7 +380,8 @@ def _endpoint_relations(a: np.ndarray, b: np.ndarray) -> dict[str, np.ndarray]:
     ends_a = a.reshape(-1, 2, 1, 2)  # (k, end of a, 1, xy)
     ends_b = b.reshape(-1, 1, 2, 2)  # (k, 1, end of b, xy)
     diff = ends_a - ends_b
-    dist = np.hypot(diff[..., 0], diff[..., 1]).reshape(-1, 4)  # order (0,0) (0,1) (1,0) (1,1)
+    # sqrt of the sum of squares, as in _segment_distance, so that equal distances agree to the bit.
+    dist = np.sqrt(diff[..., 0] ** 2 + diff[..., 1] ** 2).reshape(-1, 4)  # order (0,0) (0,1) (1,0) (1,1)
     best = np.argmin(dist, axis=1)
     return {
         "endpoint_distance": dist[np.arange(len(dist)), best],
