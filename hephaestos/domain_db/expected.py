@@ -1,0 +1,492 @@
+"""The expected line drawing of a workpiece seen from a camera pose (seed 000, 7.1).
+
+"If the position and orientation of the camera and a description of the
+expected scene are known then it is possible to calculate an expected line
+drawing" (seed 000, 7.1). This module does that: it takes the edges of the
+workpiece's object models, removes the parts of them hidden behind faces,
+projects the visible parts to pixels, clips them to the image and labels
+each with its part and seam ids and its image direction; and from that the
+scene context the rules read (:func:`scene_context`).
+
+Hidden-line removal is by ray casting: every edge is sampled about once per
+pixel, a sample is hidden when the ray from the centre of projection to it
+crosses the interior of a face before reaching it, and every change from
+seen to hidden is refined by bisection, all samples of the workpiece at once.
+Faces must be planar and convex (boxes and DXF 3DFACEs are).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..models import Line, LineAttributes, LineDrawing, Provenance, SceneContext
+from .camera import PinholeCamera
+from .models import Camera, Part, Pose, Workpiece
+
+__all__ = [
+    "Mesh",
+    "ExpectedDrawing",
+    "PartSize",
+    "workpiece_mesh",
+    "expected_drawing",
+    "part_size_px",
+    "scene_context",
+]
+
+_TOL_MM = 1e-3  # coincidence of model geometry (points, lines)
+_BISECT_STEPS = 14  # 1 px sampling refined to 1/16000 of a sample step
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """The faces and edges of a workpiece, as arrays.
+
+    Attributes
+    ----------
+    faces : (F, V, 3) ndarray
+        Convex polygons, padded with their last vertex to V vertices.
+    face_part : (F,) ndarray of int
+        Index into ``part_codes`` of each face's part.
+    edges : (E, 2, 3) ndarray
+        Distinct model edges (mm).
+    edge_parts : list of tuple of str
+        Part codes of each edge (two when parts share it, as at a butt seam).
+    edge_seam : list of str or None
+        Seam code an edge lies on, if any.
+    part_codes : list of str
+    """
+
+    faces: np.ndarray
+    face_part: np.ndarray
+    edges: np.ndarray
+    edge_parts: list[tuple[str, ...]]
+    edge_seam: list[str | None]
+    part_codes: list[str]
+
+
+def _box_faces(lo: tuple[float, float, float], hi: tuple[float, float, float]) -> list[list[tuple[float, ...]]]:
+    (x0, y0, z0), (x1, y1, z1) = lo, hi
+    return [
+        [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0)],
+        [(x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)],
+        [(x0, y0, z0), (x1, y0, z0), (x1, y0, z1), (x0, y0, z1)],
+        [(x0, y1, z0), (x1, y1, z0), (x1, y1, z1), (x0, y1, z1)],
+        [(x0, y0, z0), (x0, y1, z0), (x0, y1, z1), (x0, y0, z1)],
+        [(x1, y0, z0), (x1, y1, z0), (x1, y1, z1), (x1, y0, z1)],
+    ]
+
+
+def _part_polygons(part: Part) -> list[np.ndarray]:
+    polys = [f for b in part.boxes for f in _box_faces(b.min, b.max)] + [list(f) for f in part.faces]
+    return [np.asarray(p, float) for p in polys]
+
+
+def _normal(poly: np.ndarray) -> np.ndarray:
+    # Newell's method: robust for any planar polygon, whatever its winding.
+    n = np.cross(poly, np.roll(poly, -1, axis=0)).sum(axis=0)
+    return n / np.linalg.norm(n)
+
+
+def workpiece_mesh(workpiece: Workpiece) -> Mesh:
+    """The faces and visible-candidate edges of ``workpiece``.
+
+    Edges are the sides of every face and the segments of every explicit
+    edge polyline, merged where parts share them; an edge between two
+    coplanar faces of one part (a quad drawn as two 3DFACEs) is no edge and
+    is dropped, and so is an edge lying within a longer one.
+    """
+    polys, face_part = [], []
+    raw: dict[tuple, dict] = {}
+    for pi, part in enumerate(workpiece.parts):
+        for poly in _part_polygons(part):
+            polys.append(poly)
+            face_part.append(pi)
+            n = _normal(poly)
+            for a, b in zip(poly, np.roll(poly, -1, axis=0)):
+                _add_edge(raw, a, b, part.code, n)
+        for line in part.edges:
+            pts = np.asarray(line, float)
+            for a, b in zip(pts[:-1], pts[1:]):
+                _add_edge(raw, a, b, part.code, None)
+    kept = [e for e in raw.values() if not _is_flat_fold(e)]
+    edges = np.array([e["points"] for e in kept], float).reshape(-1, 2, 3)
+    parts = [tuple(sorted(e["parts"])) for e in kept]
+    contained = _contained(edges)
+    edges = edges[~contained]
+    parts = [p for p, c in zip(parts, contained) if not c]
+    edges, parts, seams = _attach_seams(workpiece, edges, parts)
+    vmax = max(len(p) for p in polys)
+    faces = np.stack([np.concatenate([p, np.repeat(p[-1:], vmax - len(p), axis=0)]) for p in polys])
+    return Mesh(faces, np.asarray(face_part), edges, parts, seams, [p.code for p in workpiece.parts])
+
+
+def _add_edge(raw: dict, a: np.ndarray, b: np.ndarray, part: str, normal: np.ndarray | None) -> None:
+    ka, kb = tuple(np.round(a / _TOL_MM).astype(np.int64)), tuple(np.round(b / _TOL_MM).astype(np.int64))
+    if ka == kb:
+        return
+    key = (ka, kb) if ka < kb else (kb, ka)
+    entry = raw.setdefault(key, {"points": (a, b) if ka < kb else (b, a), "parts": set(), "normals": [],
+                                 "explicit": False})
+    entry["parts"].add(part)
+    if normal is None:
+        entry["explicit"] = True
+    else:
+        entry["normals"].append((part, normal))
+
+
+def _is_flat_fold(entry: dict) -> bool:
+    normals = entry["normals"]
+    if entry["explicit"] or len(normals) != 2 or normals[0][0] != normals[1][0]:
+        return False
+    return abs(float(normals[0][1] @ normals[1][1])) > 1 - 1e-9
+
+
+def _collinear_overlap(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For segment sets a (N,2,3), b (M,2,3): collinearity (N,M) and b's endpoint parameters on a."""
+    d = a[:, 1] - a[:, 0]
+    length = np.linalg.norm(d, axis=1)
+    u = d / length[:, None]
+    rel = b[None, :, :, :] - a[:, None, None, 0, :]  # (N, M, 2, 3)
+    s = np.einsum("nmkc,nc->nmk", rel, u)
+    off = np.linalg.norm(rel - s[..., None] * u[:, None, None, :], axis=-1)
+    collinear = (off < _TOL_MM * 10).all(axis=-1)
+    return collinear, s, length
+
+
+def _contained(edges: np.ndarray) -> np.ndarray:
+    """Edges lying within another, longer edge (an S1 end edge along the plate's edge)."""
+    if len(edges) == 0:
+        return np.zeros(0, bool)
+    collinear, s, length = _collinear_overlap(edges, edges)
+    inside = collinear & (s.min(-1) > -_TOL_MM) & (s.max(-1) < length[:, None] + _TOL_MM)
+    lb = np.linalg.norm(edges[:, 1] - edges[:, 0], axis=1)
+    longer = length[:, None] > lb[None, :] + _TOL_MM
+    np.fill_diagonal(inside, False)
+    return (inside & longer).any(axis=0)
+
+
+def _attach_seams(workpiece: Workpiece, edges: np.ndarray, parts: list[tuple[str, ...]]):
+    """Tag each edge with the seam it lies along; add seam segments that no edge carries."""
+    seam_segs, seam_codes, seam_parts = [], [], []
+    for seam in workpiece.seams:
+        pts = np.asarray(seam.path, float)
+        for a, b in zip(pts[:-1], pts[1:]):
+            seam_segs.append((a, b))
+            seam_codes.append(seam.code)
+            seam_parts.append(tuple(sorted(seam.parts)))
+    seams: list[str | None] = [None] * len(edges)
+    if not seam_segs:
+        return edges, parts, seams
+    ss = np.asarray(seam_segs, float)
+    collinear, s, length = _collinear_overlap(edges, ss)  # (E, S)
+    lo, hi = s.min(-1), s.max(-1)
+    overlap = np.minimum(hi, length[:, None]) - np.maximum(lo, 0.0)
+    on = collinear & (overlap > _TOL_MM)
+    for e, k in zip(*np.nonzero(on)):
+        if seams[e] is None:
+            seams[e] = seam_codes[k]
+    carried = on.any(axis=0)
+    extra = ss[~carried]
+    edges = np.concatenate([edges, extra.reshape(-1, 2, 3)])
+    parts = parts + [p for p, c in zip(seam_parts, carried) if not c]
+    seams = seams + [c for c, k in zip(seam_codes, carried) if not k]
+    return edges, parts, seams
+
+
+# -- visibility --------------------------------------------------------------
+
+
+def _hidden(points: np.ndarray, C: np.ndarray, faces: np.ndarray, normals: np.ndarray, *, chunk: int = 4096):
+    """Whether each world point (N, 3) is hidden from ``C`` by the interior of a face."""
+    with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a face: t is inf or nan
+        return _hidden_impl(points, C, faces, normals, chunk)
+
+
+def _hidden_impl(points, C, faces, normals, chunk):
+    out = np.zeros(len(points), bool)
+    v0 = faces[:, 0]
+    edge_vec = np.roll(faces, -1, axis=1) - faces  # (F, V, 3); padding gives zero vectors
+    for start in range(0, len(points), chunk):
+        p = points[start:start + chunk]
+        ray = p - C  # (N, 3), the point at t = 1
+        denom = ray @ normals.T  # (N, F)
+        t = ((v0 - C) * normals).sum(-1)[None, :] / denom
+        dist = np.linalg.norm(ray, axis=1)[:, None]
+        # Hits strictly between the camera and the point; a point on the face itself is not hidden by it.
+        front = (t > 1e-9) & (t < 1 - _TOL_MM / dist)
+        x = C + t[..., None] * ray[:, None, :]  # (N, F, 3)
+        rel = x[:, :, None, :] - faces[None]  # (N, F, V, 3)
+        side = np.einsum("nfvc,fc->nfv", np.cross(edge_vec[None], rel), normals)
+        elen = np.linalg.norm(edge_vec, axis=-1)[None]  # zero for padding
+        inside = ((side > _TOL_MM * elen) | (elen == 0)).all(-1)
+        out[start:start + chunk] = (front & inside).any(axis=1)
+    return out
+
+
+def _oriented_normals(faces: np.ndarray) -> np.ndarray:
+    # Normals with the winding of each polygon, so that "inside" is side > 0.
+    n = np.cross(faces, np.roll(faces, -1, axis=1)).sum(axis=1)
+    return n / np.linalg.norm(n, axis=1, keepdims=True)
+
+
+@dataclass(frozen=True)
+class ExpectedDrawing:
+    """The expected line drawing: visible model edges in pixels.
+
+    Attributes
+    ----------
+    width, height : int
+        Image size (px).
+    segments : (M, 2, 2) ndarray
+        Pixel endpoints of each visible, clipped piece of an edge.
+    world : (M, 2, 3) ndarray
+        The same endpoints in world mm.
+    parts : list of tuple of str
+        Part codes of each piece.
+    seams : list of str or None
+        Seam code of each piece, if it lies along a seam.
+    """
+
+    width: int
+    height: int
+    segments: np.ndarray
+    world: np.ndarray
+    parts: list[tuple[str, ...]]
+    seams: list[str | None]
+    workpiece: str = ""
+    camera: str = ""
+    pose: str = ""
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    def __len__(self) -> int:
+        return len(self.segments)
+
+    @property
+    def length_px(self) -> np.ndarray:
+        """(M,) lengths in pixels."""
+        return np.linalg.norm(self.segments[:, 1] - self.segments[:, 0], axis=1)
+
+    @property
+    def direction_deg(self) -> np.ndarray:
+        """(M,) undirected image directions in [0, 180), from +x toward +y (as :attr:`Line.direction`)."""
+        d = self.segments[:, 1] - self.segments[:, 0]
+        return np.degrees(np.arctan2(d[:, 1], d[:, 0])) % 180.0
+
+    def directions(self, *, tolerance_deg: float = 1.0, min_length_px: float = 1.0) -> list[float]:
+        """The distinct directions of the pieces, merged within ``tolerance_deg``, sorted.
+
+        Directions are merged on the circle (179.5 and 0.3 are one direction)
+        and each group is represented by its length-weighted mean.
+        """
+        keep = self.length_px >= min_length_px
+        return _merge_directions(self.direction_deg[keep], self.length_px[keep], tolerance_deg)
+
+    def to_line_drawing(self) -> LineDrawing:
+        """The pieces as a :class:`~hephaestos.models.LineDrawing`, labelled with part and seam ids."""
+        lines = [
+            Line(id=i + 1, x1=float(s[0, 0]), y1=float(s[0, 1]), x2=float(s[1, 0]), y2=float(s[1, 1]),
+                 attributes=LineAttributes(parts=list(p), seam=sm))
+            for i, (s, p, sm) in enumerate(zip(self.segments, self.parts, self.seams))
+        ]
+        prov = Provenance(detector="hephaestos.domain_db.expected",
+                          parameters={"workpiece": self.workpiece, "camera": self.camera, "pose": self.pose})
+        return LineDrawing(width=self.width, height=self.height, lines=lines, provenance=prov)
+
+
+def _merge_directions(angles: np.ndarray, weights: np.ndarray, tol: float) -> list[float]:
+    if len(angles) == 0:
+        return []
+    order = np.argsort(angles)
+    a, w = angles[order], weights[order]
+    gaps = np.diff(np.concatenate([a, a[:1] + 180.0]))
+    # Start after the widest gap and unwrap past 180, so no group straddles 0/180 unseen.
+    start = (int(np.argmax(gaps)) + 1) % len(a)
+    a = np.concatenate([a[start:], a[:start] + 180.0])
+    w = np.concatenate([w[start:], w[:start]])
+    group = np.concatenate([[0], np.cumsum(np.diff(a) > tol)])
+    means = np.bincount(group, weights=a * w) / np.bincount(group, weights=w)
+    return sorted(float(round(m % 180.0, 6)) for m in means)
+
+
+def expected_drawing(workpiece: Workpiece, camera: PinholeCamera, *, min_length_px: float = 0.5,
+                     names: tuple[str, str] = ("", "")) -> ExpectedDrawing:
+    """The expected line drawing of ``workpiece`` seen by ``camera``.
+
+    Parameters
+    ----------
+    workpiece : Workpiece
+        In the world frame (the workpiece frame is the world frame).
+    camera : PinholeCamera
+        Intrinsics and pose.
+    min_length_px : float, optional
+        Visible pieces shorter than this are left out.
+    names : (str, str), optional
+        Camera and pose names, recorded in the result.
+
+    Returns
+    -------
+    ExpectedDrawing
+
+    References
+    ----------
+    Seed 000, 7.1 (the expected line drawing from camera pose and scene).
+    """
+    mesh = workpiece_mesh(workpiece)
+    normals = _oriented_normals(mesh.faces)
+    view = camera.project_segments(mesh.edges, distort=False)
+    if len(view.index) == 0:
+        return _empty(workpiece, camera, names)
+    # Sample each in-view part of an edge about once per pixel of its image.
+    lengths = np.linalg.norm(view.pixels[:, 1] - view.pixels[:, 0], axis=1)
+    n = np.clip(np.ceil(lengths).astype(int) + 1, 2, 20000)
+    owner = np.repeat(np.arange(len(n)), n)
+    k = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    s = k / (n[owner] - 1)  # image parameter; mapped to the 3-D parameter below
+    t = _image_to_edge_param(camera, mesh.edges[view.index[owner]], view.t[owner], s)
+    pts = _edge_points(mesh.edges[view.index[owner]], t)
+    seen = ~_hidden(pts, camera.C, mesh.faces, normals)
+    t_start, t_end, piece_owner = _runs(seen, owner, t, mesh.edges[view.index], camera, mesh.faces, normals)
+    edges = mesh.edges[view.index[piece_owner]]
+    world = np.stack([_edge_points(edges, t_start), _edge_points(edges, t_end)], axis=1)
+    px = camera.project(world.reshape(-1, 3)).reshape(-1, 2, 2)
+    length = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
+    keep = length >= min_length_px
+    src = view.index[piece_owner[keep]]
+    return ExpectedDrawing(
+        camera.width, camera.height, px[keep], world[keep], [mesh.edge_parts[i] for i in src],
+        [mesh.edge_seam[i] for i in src], workpiece.code, *names,
+    )
+
+
+def _empty(workpiece: Workpiece, camera: PinholeCamera, names: tuple[str, str]) -> ExpectedDrawing:
+    return ExpectedDrawing(camera.width, camera.height, np.zeros((0, 2, 2)), np.zeros((0, 2, 3)), [], [],
+                           workpiece.code, *names)
+
+
+def _edge_points(edges: np.ndarray, t: np.ndarray) -> np.ndarray:
+    return edges[:, 0] + t[:, None] * (edges[:, 1] - edges[:, 0])
+
+
+def _image_to_edge_param(camera: PinholeCamera, edges: np.ndarray, tv: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """3-D edge parameter of the image parameter ``s`` in the in-view interval ``tv`` (perspective-correct)."""
+    a = _edge_points(edges, tv[:, 0])
+    b = _edge_points(edges, tv[:, 1])
+    za = camera.world_to_camera(a)[:, 2]
+    zb = camera.world_to_camera(b)[:, 2]
+    u = s * za / ((1 - s) * zb + s * za)
+    return tv[:, 0] + u * (tv[:, 1] - tv[:, 0])
+
+
+def _runs(seen, owner, t, edges, camera, faces, normals):
+    """Visible runs of samples as parameter intervals, their ends refined by bisection."""
+    same_prev = np.concatenate([[False], owner[1:] == owner[:-1]])
+    same_next = np.concatenate([owner[1:] == owner[:-1], [False]])
+    prev_seen = np.concatenate([[False], seen[:-1]]) & same_prev
+    next_seen = np.concatenate([seen[1:], [False]]) & same_next
+    i0 = np.flatnonzero(seen & ~prev_seen)
+    i1 = np.flatnonzero(seen & ~next_seen)
+    # A run that starts after its edge's first sample starts between a hidden sample and i0.
+    refine0, refine1 = same_prev[i0], same_next[i1]
+    lo0 = t[np.where(refine0, i0 - 1, i0)]
+    t0 = _bisect(lo0, t[i0], edges[owner[i0]], refine0, camera, faces, normals)
+    hi1 = t[np.where(refine1, i1 + 1, i1)]
+    t1 = _bisect(hi1, t[i1], edges[owner[i1]], refine1, camera, faces, normals)
+    return t0, t1, owner[i0]
+
+
+def _bisect(hidden_t, seen_t, edges, active, camera, faces, normals):
+    """Move each seen end toward its hidden neighbour while the point stays seen."""
+    h, v = hidden_t.copy(), seen_t.copy()
+    idx = np.flatnonzero(active)
+    for _ in range(_BISECT_STEPS if len(idx) else 0):
+        mid = 0.5 * (h[idx] + v[idx])
+        vis = ~_hidden(_edge_points(edges[idx], mid), camera.C, faces, normals)
+        v[idx] = np.where(vis, mid, v[idx])
+        h[idx] = np.where(vis, h[idx], mid)
+    return v
+
+
+# -- sizes and the scene context ----------------------------------------------
+
+
+@dataclass(frozen=True)
+class PartSize:
+    """The expected size in pixels of one model part (all its edges, hidden or not)."""
+
+    part: str
+    bbox_width_px: float
+    bbox_height_px: float
+    longest_edge_px: float
+    shortest_edge_px: float
+
+
+def part_size_px(part: Part, camera: PinholeCamera) -> PartSize:
+    """The size in pixels of ``part`` as ``camera`` sees it (not clipped to the image).
+
+    Raises
+    ------
+    ValueError
+        When a point of the part is behind the camera.
+    """
+    mesh = workpiece_mesh(Workpiece(code="_", parts=[part]))
+    px = camera.project(mesh.edges.reshape(-1, 3)).reshape(-1, 2, 2)
+    if not np.isfinite(px).all():
+        raise ValueError(f"part {part.code!r} is partly behind the camera; it has no size in the image")
+    lengths = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
+    span = px.reshape(-1, 2).max(axis=0) - px.reshape(-1, 2).min(axis=0)
+    return PartSize(part.code, float(span[0]), float(span[1]), float(lengths.max()), float(lengths.min()))
+
+
+def scene_context(db, workpiece: str | Workpiece, camera: str | Camera, pose: str | Pose,
+                  lighting: str | None = None, *, min_line_px: float = 1.0) -> SceneContext:
+    """The scene context of a workpiece seen by a camera in a pose (seed 000, 7.1).
+
+    Parameters
+    ----------
+    db : DomainDB or None
+        Where names are looked up; may be None when records are given.
+    workpiece, camera, pose : str or record
+        Codes/names in ``db``, or the records themselves.
+    lighting : str, optional
+        Lighting condition name (checked against ``db`` when one is given).
+    min_line_px : float, optional
+        Visible pieces shorter than this do not count as expected lines.
+
+    Returns
+    -------
+    SceneContext
+        ``px_per_mm`` is the scale of the groundplate (z = 0) where the optical
+        axis meets it (at the workpiece centre when it does not); the line
+        lengths and directions come from :func:`expected_drawing`.
+    """
+    wp = db.workpiece(workpiece) if isinstance(workpiece, str) else workpiece
+    cam_rec = db.camera(camera) if isinstance(camera, str) else camera
+    pose_rec = db.pose(pose) if isinstance(pose, str) else pose
+    if lighting is not None and db is not None:
+        lighting = db.lighting(lighting).name
+    cam = PinholeCamera.from_records(cam_rec, pose_rec)
+    drawing = expected_drawing(wp, cam, names=(cam_rec.name, pose_rec.name))
+    lengths = drawing.length_px
+    lengths = lengths[lengths >= min_line_px]
+    return SceneContext(
+        width=cam.width,
+        height=cam.height,
+        px_per_mm=_scale(cam, wp),
+        longest_expected_line_px=float(lengths.max()) if len(lengths) else None,
+        shortest_expected_line_px=float(lengths.min()) if len(lengths) else None,
+        expected_directions=drawing.directions(min_length_px=min_line_px),
+        workpiece=wp.code,
+        camera=cam_rec.name,
+        lighting=lighting,
+    )
+
+
+def _scale(cam: PinholeCamera, wp: Workpiece) -> float | None:
+    ground = cam.principal_ground_point(0.0)
+    if not np.isfinite(ground).all():
+        mesh = workpiece_mesh(wp)
+        ground = mesh.edges.reshape(-1, 3).mean(axis=0) * np.array([1.0, 1.0, 0.0])
+    value = cam.px_per_mm(ground)
+    return value if np.isfinite(value) and value > 0 else None
