@@ -14,3 +14,74 @@ import click
 @click.version_option(package_name="hephaestos")
 def main() -> None:
     """Hephaestos: knowledge-based survey of low-contrast line drawings."""
+
+
+@main.command()
+@click.argument("rules", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--context", is_flag=True, help="Also print each error's source line with a caret.")
+def lint(rules: tuple[str, ...], context: bool) -> None:
+    """Check rule base files; print one error a line (file:line:col: CODE message [rule id]).
+
+    Exit code 0 when every file is clean, 1 otherwise.
+    """
+    from hephaestos.engine.language import lint as lint_files
+
+    diagnostics = lint_files(list(rules))
+    for diagnostic in diagnostics:
+        click.echo(diagnostic.format(source=context))
+    if diagnostics:
+        raise SystemExit(1)
+
+
+@main.command()
+@click.option("--out", "out", type=click.Path(dir_okay=False), help="Write the schema to FILE (default: standard output).")
+def schema(out: str | None) -> None:
+    """Write the JSON Schema of a rule base file (for editors: docs/rulebase.schema.json)."""
+    from hephaestos.engine.language.schema import schema_text, write_schema
+
+    if out:
+        write_schema(out)
+    else:
+        click.echo(schema_text(), nl=False)
+
+
+@main.command()
+@click.argument("images", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("--out", "out", required=True, type=click.Path(dir_okay=False), help="Drawing to write: .json or .d2d.")
+@click.option("--overlay", type=click.Path(dir_okay=False), help="Also write the lines over the image as PNG.")
+@click.option("--stretch", type=click.Choice(["auto", "linear", "equalize", "none"]), default="auto",
+              show_default=True, help="Histogram stretch; auto: linear, only when the grey range used is narrow.")
+@click.option("--filter", "filter_", type=click.Choice(["gaussian", "median", "none"]), default="gaussian",
+              show_default=True, help="7x7 separable Gaussian or 3x3 median.")
+@click.option("--sigma", type=float, help="Sigma of the Gaussian in px (default 1.4).")
+@click.option("--no-check", is_flag=True, help="Survey even an image too dark, bright or flat.")
+@click.option("--sectors", "n_sectors", type=int, help="Gradient orientation sectors per scheme.")
+@click.option("--min-pixels", "min_region_pixels", type=int, help="Smallest line-support region (px).")
+@click.option("--min-gradient", type=float, help="Gradient magnitude floor (grey levels per px).")
+@click.option("--rotation", type=float, help="Centre of the first sector (degrees).")
+def detect(images, out, overlay, stretch, filter_, sigma, no_check, **detector_options) -> None:
+    """Detect the straight lines of IMAGE(S) (several: frames of one scene, averaged)."""
+    from hephaestos.formats.drawing import DrawingFormatError, drawing_suffix, write_drawing
+    from hephaestos.formats.overlay import save_overlay
+    from hephaestos.vision.imageio import ImageError
+    from hephaestos.vision.pipeline import survey_image
+    from hephaestos.vision.preprocess import ImageRefused
+
+    try:
+        drawing_suffix(out)
+    except DrawingFormatError as exc:
+        raise click.BadParameter(str(exc), param_hint="--out") from None
+    if overlay is not None and not overlay.lower().endswith(".png"):
+        raise click.BadParameter(f"{overlay}: the overlay is written as PNG; name it *.png", param_hint="--overlay")
+    options = {k: v for k, v in detector_options.items() if v is not None}
+    preprocess_options = {"check": not no_check, **({"sigma": sigma} if sigma is not None else {})}
+    try:
+        survey = survey_image(list(images), stretch=stretch, filter=filter_,
+                              preprocess_options=preprocess_options, **options)
+        write_drawing(survey.to_drawing(), out)
+        if overlay is not None:
+            save_overlay(overlay, survey.image, survey.detection.endpoints)
+    except (ImageError, ImageRefused, ValueError, OSError) as exc:
+        raise click.ClickException(str(exc)) from None
+    done = survey.report.stretched or "no stretch"
+    click.echo(f"{out}: {len(survey.detection)} lines from {survey.frames} frame(s) ({done}, filter {filter_})")

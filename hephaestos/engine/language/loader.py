@@ -299,8 +299,14 @@ class _Builder:
         self.diags: list[Diagnostic] = []
         self.order = 0
 
-    def expr(self, node: CommentedMap, key: str, unit: str | None = None, rule_id: str | None = None) -> Expr:
-        """The expression at ``node[key]``: a YAML number or boolean, or a parsed string."""
+    def expr(
+        self, node: CommentedMap, key: str, unit: str | None = None, rule_id: str | None = None, condition: bool = False
+    ) -> Expr:
+        """The expression at ``node[key]``: a YAML number or boolean, or a parsed string.
+
+        After a syntax error, a stand-in of the expected kind (``condition``: true, else 0)
+        is returned, so that checking the rest goes on without a cascade of errors.
+        """
         value = node[key]
         pos = node.lc.value(key)
         if isinstance(value, bool):
@@ -311,7 +317,8 @@ class _Builder:
             return parse_expression(str(value), self.source.locator(pos, str(value)))
         except ExpressionSyntaxError as err:
             self.diags.append(Diagnostic.at(err.loc, "E200", err.message, rule_id=rule_id, length=err.length))
-            return Number(0.0, unit, loc=self.source.at(pos))  # stands in so checking goes on
+            stand_in = Bool(True, loc=self.source.at(pos)) if condition else Number(0.0, unit, loc=self.source.at(pos))
+            return stand_in
 
     def parameters(self) -> tuple[Parameter, ...]:
         raw = self.doc.get("parameters")
@@ -372,9 +379,9 @@ class _Builder:
             # Reported by the whole-document validation; a syntax error in `when` is still worth reporting.
             if isinstance(node, CommentedMap) and isinstance(node.get("when"), str):
                 rule_id = node.get("id") if isinstance(node.get("id"), str) else None
-                self.expr(node, "when", rule_id=rule_id)
+                self.expr(node, "when", rule_id=rule_id, condition=True)
             return None
-        when = None if spec.when is None else self.expr(node, "when", rule_id=spec.id)
+        when = None if spec.when is None else self.expr(node, "when", rule_id=spec.id, condition=True)
         then = tuple(self.action(node["then"], k, item, spec.id) for k, item in enumerate(spec.then))
         loc = self.source.at(seq.lc.item(j))
         return Rule(spec.id, spec.description, spec.salience, order, spec.target, when, then, loc=loc)

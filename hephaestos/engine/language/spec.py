@@ -44,7 +44,7 @@ class _Spec(BaseModel):
 
 
 class ParameterSpec(_Spec):
-    """A rule parameter, overridable per run (``--set NAME=VALUE``)."""
+    """A rule parameter, overridable per run (--set NAME=VALUE)."""
 
     default: NumberOrExpression = Field(
         ...,
@@ -72,18 +72,24 @@ class RelationsSpec(_Spec):
 
 
 class SetProbabilitySpec(_Spec):
+    """Set the line's prior probability (the first set_probability of a stage wins)."""
+
     set_probability: NumberOrExpression = Field(..., description="Prior probability of the line, in [0, 1].")
 
     _no_bool = field_validator("set_probability", mode="before")(_reject_bool)
 
 
 class AddEvidenceSpec(_Spec):
+    """Add log-odds evidence to the line (always adds)."""
+
     add_evidence: NumberOrExpression = Field(..., description="Log-odds added to the line's evidence.")
 
     _no_bool = field_validator("add_evidence", mode="before")(_reject_bool)
 
 
 class RejectSpec(_Spec):
+    """Reject the line, saying why."""
+
     reject: str = Field(..., description="Reject the line, giving a reason.")
 
 

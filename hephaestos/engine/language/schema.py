@@ -1,0 +1,59 @@
+"""JSON Schema of a rule base file, from the pydantic models of :mod:`~hephaestos.engine.language.spec`.
+
+``hephaestos schema`` writes it to ``docs/rulebase.schema.json``; rule files
+name it in a ``# yaml-language-server: $schema=...`` header so an editor
+completes keys and checks types while the expert types. The names a
+condition may read come from the one registry
+(:mod:`~hephaestos.engine.language.names`) and are listed in the
+description of ``when``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+from hephaestos.engine.language.ast import FUNCTIONS, QUANTIFIERS
+from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES, SCENE_NAMES
+from hephaestos.engine.language.spec import RuleBaseSpec
+
+__all__ = ["rulebase_schema", "schema_text", "write_schema"]
+
+def _when_description() -> str:
+    return (
+        "The condition, an expression (docs/rules.md), e.g. '20 <= length <= MAXLINELENGTH and straight'. "
+        f"Line rules read: {', '.join(LINE_NAMES)}; inside {', '.join(q + '(...)' for q in QUANTIFIERS)} also "
+        f"{', '.join(RELATION_NAMES)} and other.<line name>. Pair rules read {', '.join(RELATION_NAMES)}, "
+        f"a.<line name>, b.<line name>. Both read parameters and scene.<field> ({', '.join(SCENE_NAMES)}). "
+        f"Functions: {', '.join(FUNCTIONS)}."
+    )
+
+
+def rulebase_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a rule base file, as a dict."""
+    schema = RuleBaseSpec.model_json_schema(by_alias=True)
+    schema["$defs"]["RuleSpec"]["properties"]["when"]["description"] = _when_description()
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **schema}
+
+
+def schema_text() -> str:
+    """The schema as the text of ``docs/rulebase.schema.json`` (sorted keys, 2-space indent)."""
+    return json.dumps(rulebase_schema(), indent=2, sort_keys=True) + "\n"
+
+
+def write_schema(path: str | Path) -> Path:
+    """Write the schema to ``path`` whole or not at all (temp file in the same folder, then replace)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as out:
+            out.write(schema_text())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
