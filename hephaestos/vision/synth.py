@@ -1,0 +1,689 @@
+"""Synthetic ship-part scenes with exact ground truth.
+
+A scene is what the survey camera of seed 000 (chapter 6, figure 7.1) sees
+when it looks straight down on a ship section: groundplates joined by thin
+butt seams, stiffeners (long T-bars: a top face and a shaded side face),
+L-struts (a bright web top and a flange), short knee brackets and walls, all
+of rusty raw steel of nearly one colour, so that most edges have only a few
+grey levels of contrast (seed 000, 6.2: "the edges are straight and low
+contrast", "a lot of spots on the metal"). Over the parts lie rust texture
+(smooth noise), dark and bright spots (which are not edges), an illumination
+ramp, defocus blur and Gaussian sensor noise; optionally the parts cast sharp
+shadows (seed 000, 7.1: the one way a false long line arises).
+
+The scene is a painter's model: convex polygons of constant grey, painted in
+order over a plate of the base grey, plus shadow polygons that darken what
+lies below their caster. The image is rendered from the polygons at 8x8
+sub-samples per pixel and area-averaged, and the truth is computed from the
+same polygons exactly: every polygon edge (and shadow edge) is cut where it
+crosses any other polygon, each piece is classified by the greys just beside
+it, and the pieces where the grey changes by at least
+``SceneSpec.truth_min_contrast`` are joined into segments. Truth and image
+agree to about 0.05 px (rasterisation bias, at most 0.16 px).
+
+Examples
+--------
+>>> scene = make_scene(SceneSpec(width=128, height=96, seed=3))
+>>> scene.image.shape, scene.image.dtype.name
+((96, 128), 'uint8')
+>>> scene.truth_segments.shape[1]
+4
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
+
+__all__ = ["GENERATOR_NAME", "Parts", "SceneSpec", "Scene", "make_scene"]
+
+GENERATOR_NAME = "hephaestos.synth"
+
+# Sub-samples per pixel side when rendering: cv2.fillPoly at 8x dilates a
+# polygon by 0.04 px on average (measured; at most 0.16 px), 4x by 0.07-0.26.
+_SUPERSAMPLE = 8
+_SHIFT = 8  # fixed-point bits of the vertex coordinates given to cv2.fillPoly
+_STRIP_ROWS = 64  # output rows rendered at a time, to bound memory at 2048x2048
+_REFERENCE_SIZE = 512.0  # layout sizes are in px of a 512x512 image; larger images zoom in
+_EPS = 1e-4  # px: distance beside an edge at which its two greys are read
+_MIN_TRUTH_LENGTH = 1.0  # px: shorter visible pieces are slivers, not edges
+
+
+class Parts(BaseModel):
+    """How many of each ship part a scene holds (seed 000, 7.1)."""
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    seams: int = Field(3, ge=0, le=12, description="Butt seams between groundplates (alternately along and across).")
+    stiffeners: int = Field(3, ge=0, le=8, description="Long stiffeners (T-bars): a top face and a shaded side face.")
+    l_struts: int = Field(2, ge=0, le=8, description="L-struts across the stiffeners: a web top and a flange.")
+    brackets: int = Field(3, ge=0, le=12, description="Short triangular knee brackets beside stiffeners.")
+    walls: int = Field(1, ge=0, le=4, description="Walls along the sides of the view: a top and a side face.")
+
+
+class SceneSpec(BaseModel):
+    """Everything that determines a synthetic scene; equal specs give equal scenes.
+
+    Grey levels are in 0-255 units. Part sizes are given for a 512x512 image
+    and scale with ``min(width, height) / 512`` (a larger image is a closer or
+    finer camera); noise and blur are per pixel and do not scale.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    width: int = Field(512, ge=16, le=8192, description="Image width (px).")
+    height: int = Field(512, ge=16, le=8192, description="Image height (px).")
+    seed: int = Field(0, ge=0, description="Seed of the random layout, greys, texture and noise.")
+    contrast_min: float = Field(6.0, gt=0, le=128, description="Smallest designed edge contrast (grey levels).")
+    contrast_max: float = Field(25.0, gt=0, le=128, description="Largest designed edge contrast (grey levels).")
+    base_grey: float = Field(110.0, ge=0, le=255, description="Grey of the groundplates.")
+    noise: float = Field(4.0, ge=0, description="Sigma of the Gaussian sensor noise (grey levels).")
+    blur: float = Field(1.2, ge=0, description="Sigma of the Gaussian defocus blur (px); 0 = sharp.")
+    rust: float = Field(4.0, ge=0, description="Standard deviation of the smooth rust texture (grey levels).")
+    spots: int = Field(12, ge=0, le=1000, description="Number of dark and bright rust spots.")
+    ramp: float = Field(30.0, ge=0, description="Additive illumination ramp: grey difference across the image.")
+    shadows: bool = Field(False, description="Let walls, stiffeners and L-struts cast sharp shadows.")
+    rotation: float = Field(0.0, description="Rotation of the whole layout (degrees, from +x toward +y).")
+    parts: Parts = Field(default_factory=Parts)
+    truth_min_contrast: float | None = Field(
+        None,
+        gt=0,
+        description="Smallest grey change that makes a truth edge; default contrast_min / 2 (equal greys never do).",
+    )
+
+    @model_validator(mode="after")
+    def _contrast_range(self) -> "SceneSpec":
+        if self.contrast_min > self.contrast_max:
+            raise ValueError(f"contrast_min ({self.contrast_min}) must not exceed contrast_max ({self.contrast_max})")
+        return self
+
+    @property
+    def edge_threshold(self) -> float:
+        """The grey change that makes a truth edge (``truth_min_contrast`` or its default)."""
+        return self.truth_min_contrast if self.truth_min_contrast is not None else 0.5 * self.contrast_min
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A rendered scene and its ground truth.
+
+    Attributes
+    ----------
+    image : (H, W) ndarray of uint8
+        The camera image.
+    truth : LineDrawing
+        Every visible straight edge, clipped to the image. Each line carries
+        the nominal ``grey_left``, ``grey_right``, ``contrast`` and
+        ``orientation`` (towards the darker side) of the edge, before texture,
+        ramp, blur and noise, and an extra attribute ``part``: ``seam``,
+        ``wall``, ``stiffener``, ``l_strut``, ``bracket`` or ``shadow``.
+    spec : SceneSpec
+        What made it.
+    """
+
+    image: np.ndarray
+    truth: LineDrawing
+    spec: SceneSpec
+    truth_segments: np.ndarray = field(repr=False)  # (m, 4) float64 x1, y1, x2, y2 of truth.lines
+
+
+@dataclass
+class _Layout:
+    """The painter's model of a scene, in image pixel coordinates."""
+
+    polygons: list[np.ndarray] = field(default_factory=list)  # (V, 2) float64, painted in list order
+    greys: list[float] = field(default_factory=list)
+    parts: list[str] = field(default_factory=list)
+    shadows: list[np.ndarray] = field(default_factory=list)  # (V, 2) float64 convex
+    shadow_depths: list[float] = field(default_factory=list)
+    shadow_layers: list[int] = field(default_factory=list)  # darkens faces with label < layer
+
+    def add(self, polygon: np.ndarray, grey: float, part: str) -> int:
+        """Append a face; returns its label (1-based; 0 is the plate)."""
+        self.polygons.append(_counter_clockwise(polygon))
+        self.greys.append(float(grey))
+        self.parts.append(part)
+        return len(self.polygons)
+
+
+def make_scene(spec: SceneSpec | None = None, **overrides) -> Scene:
+    """Generate a synthetic ship-part scene and its exact line drawing.
+
+    Parameters
+    ----------
+    spec : SceneSpec, optional
+        The scene; default ``SceneSpec()`` (512x512, contrast 6-25, noise 4,
+        blur 1.2).
+    **overrides
+        Fields that replace those of ``spec`` (validated), e.g. ``seed=4``.
+
+    Returns
+    -------
+    Scene
+
+    Notes
+    -----
+    Deterministic for a spec: the layout, the greys, the texture and the noise
+    draw from independent streams of one seed, so changing ``noise`` leaves
+    the layout as it was.
+
+    References
+    ----------
+    seed 000, 6.2 and 7.1 (what the scenes look like).
+    """
+    spec = spec or SceneSpec()
+    if overrides:
+        spec = SceneSpec.model_validate({**spec.model_dump(), **overrides})
+    layout_rng, texture_rng, noise_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(spec.seed).spawn(3))
+    layout = _build_layout(spec, layout_rng)
+    image = _render(layout, spec, texture_rng, noise_rng)
+    segments, columns = _truth_segments(layout, spec)
+    return Scene(image=image, truth=_drawing(segments, columns, spec), spec=spec, truth_segments=segments)
+
+
+# ---------------------------------------------------------------- layout
+
+
+def _counter_clockwise(polygon: np.ndarray) -> np.ndarray:
+    """Vertices ordered with positive signed area in (x, y) axes, so the inside is left of each side."""
+    polygon = np.asarray(polygon, dtype=np.float64)
+    x, y = polygon[:, 0], polygon[:, 1]
+    area = np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1))
+    return polygon if area > 0 else polygon[::-1].copy()
+
+
+def _rect(u0: float, u1: float, v0: float, v1: float) -> np.ndarray:
+    """Axis-aligned rectangle in layout coordinates."""
+    return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]], dtype=np.float64)
+
+
+def _grey_step(rng, ref: float, near: list[float], avoid: list[float], lo: float, hi: float) -> float:
+    """A grey that differs from ``ref`` and each of ``near`` by lo..hi and from each of ``avoid`` by >= lo.
+
+    Rejection sampling; ``avoid`` (faces met only where parts cross) is
+    dropped when it cannot be met, then the best of the draws is taken.
+    """
+    candidates = ref + rng.choice([-1.0, 1.0], 400) * rng.uniform(lo, hi, 400)
+    candidates = np.clip(candidates, 8.0, 247.0)
+    steps = np.abs(candidates[:, None] - np.asarray([ref, *near])[None, :])
+    in_range = ((steps >= lo) & (steps <= hi)).all(axis=1)
+    apart = (np.abs(candidates[:, None] - np.asarray(avoid + [ref])[None, :]) >= lo).all(axis=1)
+    for ok in (in_range & apart, in_range):
+        if ok.any():
+            return float(candidates[np.argmax(ok)])
+    return float(candidates[np.argmax(steps.min(axis=1))])
+
+
+def _build_layout(spec: SceneSpec, rng: np.random.Generator) -> _Layout:
+    """Place the parts in a 512-unit layout frame, then rotate and scale it onto the image.
+
+    The frame has its origin at the image centre and covers the rotated image
+    with a margin, so parts that run "to the end" leave the view at any
+    rotation.
+    """
+    unit = min(spec.width, spec.height) / _REFERENCE_SIZE
+    half = 0.5 * np.array([spec.width, spec.height]) / unit  # image half-extent in layout units
+    reach = float(np.hypot(*half)) + 40.0
+    lo, hi, base = spec.contrast_min, spec.contrast_max, spec.base_grey
+    faces: list[tuple] = []  # polygon, grey, part, caster key (None: casts no shadow), height
+    light = rng.uniform(0.0, 2.0 * np.pi)
+    seam_grey = float(np.clip(base - rng.uniform(lo, hi), 8.0, 247.0))
+    _place_seams(faces, spec.parts.seams, half, reach, seam_grey, rng)
+    inner = _place_walls(faces, spec.parts.walls, half, reach, base, seam_grey, lo, hi, rng)
+    bars = _place_stiffeners(faces, spec.parts.stiffeners, inner, half, reach, base, seam_grey, lo, hi, light, rng)
+    struts = _place_l_struts(faces, spec.parts.l_struts, bars, inner, half, base, seam_grey, lo, hi, rng)
+    brackets = _place_brackets(faces, spec.parts.brackets, bars, half, base, seam_grey, lo, hi, rng)
+    # Painting order: seams, brackets and L-struts under the stiffeners that
+    # hide their ends, stiffeners, then walls over everything.
+    order = [f for f in faces if f[2] == "seam"] + brackets + struts + [f for f in faces if f[2] == "stiffener"]
+    order += [f for f in faces if f[2] == "wall"]
+    return _to_image(order, spec, unit, light, rng)
+
+
+def _place_seams(faces, count, half, reach, grey, rng) -> None:
+    """Butt seams: dark gaps 2-3 units wide across the whole frame, alternately along u and across."""
+    n_long, n_cross = (count + 1) // 2, count // 2
+    for n, axis in ((n_long, 1), (n_cross, 0)):
+        if n == 0:
+            continue
+        span = half[axis]
+        positions = np.linspace(-span, span, n + 2)[1:-1] + rng.uniform(-0.25, 0.25, n) * (2 * span / (n + 1))
+        for c in positions:
+            w = rng.uniform(2.0, 3.0)
+            poly = _rect(-reach, reach, c - w / 2, c + w / 2) if axis == 1 else _rect(c - w / 2, c + w / 2, -reach, reach)
+            faces.append((poly, grey, "seam", None, 0.0))
+
+
+def _place_walls(faces, count, half, reach, base, seam_grey, lo, hi, rng):
+    """Walls along the sides of the view (top, left, bottom, right): a thin top and a wider side face.
+
+    Returns the free interior (u0, u1, v0, v1) between the walls.
+    """
+    inner = [-half[0], half[0], -half[1], half[1]]
+    for k in range(count):
+        top_w, face_w = rng.uniform(8.0, 12.0), rng.uniform(16.0, 30.0)
+        at = rng.uniform(12.0, 45.0)
+        top_g = _grey_step(rng, base, [], [seam_grey], lo, hi)
+        face_g = _grey_step(rng, base, [top_g], [seam_grey], lo, hi)
+        axis = 1 if k % 2 == 0 else 0  # k: 0 top, 1 left, 2 bottom, 3 right
+        edge = -half[axis] if k < 2 else half[axis]
+        inward = 1.0 if k < 2 else -1.0
+        a = edge + inward * at
+        b = a + inward * top_w
+        c = b + inward * face_w
+        bands = [(min(a, b), max(a, b), top_g), (min(b, c), max(b, c), face_g)]
+        for s0, s1, g in bands:
+            poly = _rect(-reach, reach, s0, s1) if axis == 1 else _rect(s0, s1, -reach, reach)
+            faces.append((poly, g, "wall", ("wall", k), 30.0))
+        inner[2 * axis + (0 if k < 2 else 1)] = c
+    return inner
+
+
+def _place_stiffeners(faces, count, inner, half, reach, base, seam_grey, lo, hi, light, rng):
+    """Stiffeners along u, spread across the free interior; some end in view (their short ends are edges).
+
+    Returns per stiffener (v_low, v_high, u_start, u_end, grey_low_side, grey_high_side).
+    """
+    bars = []
+    if count == 0:
+        return bars
+    v0, v1 = inner[2] + 25.0, inner[3] - 25.0
+    centres = np.linspace(v0, v1, count + 2)[1:-1] if count > 1 or v1 > v0 else np.array([0.0])
+    if count == 1:
+        centres = np.array([rng.uniform(v0, v1)])
+    centres = centres + rng.uniform(-0.15, 0.15, count) * (v1 - v0) / (count + 1)
+    shaded_low = np.sin(light) > 0  # the side face is on the side away from the light
+    for c in centres:
+        top_w, side_w = rng.uniform(10.0, 16.0), rng.uniform(4.0, 7.0)
+        side_g = _grey_step(rng, base, [], [seam_grey], lo, hi)
+        top_g = _grey_step(rng, base, [side_g], [seam_grey], lo, hi)
+        u_start = inner[0] - 2.0 if inner[0] > -half[0] else -reach
+        u_end = reach if rng.random() < 0.5 else rng.uniform(-0.3 * half[0], 0.8 * half[0])
+        if shaded_low:
+            bands = [(c - top_w / 2 - side_w, c - top_w / 2, side_g), (c - top_w / 2, c + top_w / 2, top_g)]
+        else:
+            bands = [(c - top_w / 2, c + top_w / 2, top_g), (c + top_w / 2, c + top_w / 2 + side_w, side_g)]
+        for s0, s1, g in bands:
+            faces.append((_rect(u_start, u_end, s0, s1), g, "stiffener", ("stiffener", float(c)), 12.0))
+        bars.append((bands[0][0], bands[1][1], u_start, u_end, bands[0][2], bands[1][2]))
+    return bars
+
+
+def _place_l_struts(faces, count, bars, inner, half, base, seam_grey, lo, hi, rng):
+    """L-struts across u, spanning from one stiffener (or wall) to the next; their ends hide under the bars."""
+    out = []
+    # A stop: (v_low, v_high, grey_low_side, grey_high_side, u_end); walls run to the end of the frame.
+    stops = [(inner[2], inner[2], None, None, np.inf)] + [(b[0], b[1], b[4], b[5], b[3]) for b in bars]
+    stops = sorted(stops + [(inner[3], inner[3], None, None, np.inf)], key=lambda stop: stop[0])
+    for _ in range(count):
+        gap = int(rng.integers(0, len(stops) - 1))
+        (_, a_hi, _, ga, a_end), (b_lo, _, gb, _, b_end) = stops[gap], stops[gap + 1]
+        u_lo, u_hi = inner[0] + 20.0, min(inner[1], a_end, b_end) - 40.0
+        if b_lo - a_hi < 20.0 or u_hi <= u_lo:
+            continue
+        u = rng.uniform(u_lo, u_hi)
+        web_w, flange_w = rng.uniform(3.0, 4.0), rng.uniform(8.0, 12.0)
+        neighbours = [g for g in (ga, gb) if g is not None]
+        web_g = _grey_step(rng, base, [], [seam_grey, *neighbours], lo, hi)
+        flange_g = _grey_step(rng, base, [web_g], [seam_grey, *neighbours], lo, hi)
+        v_lo, v_hi = a_hi - 3.0, b_lo + 3.0  # 3 units under the neighbouring bars
+        out.append((_rect(u, u + web_w, v_lo, v_hi), web_g, "l_strut", ("l_strut", float(u)), 8.0))
+        out.append((_rect(u + web_w, u + web_w + flange_w, v_lo, v_hi), flange_g, "l_strut", None, 0.0))
+    return out
+
+
+def _place_brackets(faces, count, bars, half, base, seam_grey, lo, hi, rng):
+    """Right-triangular knee brackets against a stiffener side, 14-30 units a leg, the hypotenuse oblique."""
+    out = []
+    for _ in range(count if bars else 0):
+        v_lo, v_hi, u_start, u_end, g_lo, g_hi = bars[int(rng.integers(0, len(bars)))]
+        u_max = min(u_end, half[0]) - 35.0
+        u_min = max(u_start, -half[0]) + 5.0
+        if u_max <= u_min:
+            continue
+        u = rng.uniform(u_min, u_max)
+        along, across = rng.uniform(14.0, 30.0), rng.uniform(14.0, 30.0)
+        below = rng.random() < 0.5
+        v_edge, sign, g_touch = (v_lo, -1.0, g_lo) if below else (v_hi, 1.0, g_hi)
+        tri = np.array([[u, v_edge - 2.0 * sign], [u + along, v_edge - 2.0 * sign], [u, v_edge + sign * across]])
+        out.append((tri, _grey_step(rng, base, [g_touch], [seam_grey], lo, hi), "bracket", None, 0.0))
+    return out
+
+
+def _to_image(faces, spec: SceneSpec, unit: float, light: float, rng) -> _Layout:
+    """Rotate and scale the layout onto the image, and add one shadow per part that casts one."""
+    theta = np.radians(spec.rotation)
+    rot = np.array([[np.cos(theta), -np.sin(theta)], [np.sin(theta), np.cos(theta)]])
+    centre = np.array([(spec.width - 1) / 2.0, (spec.height - 1) / 2.0])
+
+    def place(poly: np.ndarray) -> np.ndarray:
+        return poly @ rot.T * unit + centre
+
+    layout = _Layout()
+    casters: dict = {}  # key -> (first label, [polygons], [greys], height)
+    for poly, grey, part, caster, height in faces:
+        label = layout.add(place(poly), grey, part)
+        if caster is not None:
+            casters.setdefault(caster, (label, [], [], height))
+            casters[caster][1].append(poly)
+            casters[caster][2].append(grey)
+    if not spec.shadows:
+        return layout
+    direction = np.array([np.cos(light), np.sin(light)])
+    for label, polys, greys, height in casters.values():
+        footprint = np.vstack(polys)
+        length = height * rng.uniform(0.6, 1.0)
+        hull = cv2.convexHull(np.vstack([footprint, footprint + length * direction]).astype(np.float32))[:, 0, :]
+        layout.shadows.append(_counter_clockwise(place(hull.astype(np.float64))))
+        layout.shadow_depths.append(_shadow_depth(rng, spec, greys))
+        layout.shadow_layers.append(label)
+    return layout
+
+
+def _shadow_depth(rng, spec: SceneSpec, greys: list[float]) -> float:
+    """A shadow depth in the contrast range that keeps the caster's faces in range against their shadow."""
+    lo, hi = spec.contrast_min, spec.contrast_max
+    depth = rng.uniform(lo, hi, 400)
+    shadowed = spec.base_grey - depth
+    steps = np.abs(np.asarray(greys)[None, :] - shadowed[:, None])
+    ok = ((steps >= lo) & (steps <= hi)).all(axis=1)
+    return float(depth[np.argmax(ok)] if ok.any() else depth[np.argmax(steps.min(axis=1))])
+
+
+# ---------------------------------------------------------------- rendering
+
+
+def _render(layout: _Layout, spec: SceneSpec, texture_rng, noise_rng) -> np.ndarray:
+    """The camera image: faces and shadows, rust, spots, ramp, defocus, noise; uint8."""
+    grey = _render_faces(layout, spec)
+    unit = min(spec.width, spec.height) / _REFERENCE_SIZE
+    grey += _rust(spec, unit, texture_rng)
+    grey += _spots(spec, unit, texture_rng)
+    grey += _ramp(spec, texture_rng)
+    if spec.blur > 0:
+        grey = cv2.GaussianBlur(grey, (0, 0), spec.blur, borderType=cv2.BORDER_REFLECT_101)
+    if spec.noise > 0:
+        grey += noise_rng.normal(0.0, spec.noise, grey.shape).astype(np.float32)
+    return np.clip(np.rint(grey), 0, 255).astype(np.uint8)
+
+
+def _fixed_point(polygon: np.ndarray, y0: int) -> np.ndarray:
+    """Vertices in sub-sample units for cv2.fillPoly, for a strip starting at output row ``y0``."""
+    sub = (polygon - np.array([0.0, y0]) + 0.5) * _SUPERSAMPLE - 0.5
+    return np.round(sub * (1 << _SHIFT)).astype(np.int32)
+
+
+def _render_faces(layout: _Layout, spec: SceneSpec) -> np.ndarray:
+    """Area-average of the painter's model over 8x8 sub-samples per pixel, rendered in strips; float32."""
+    f = _SUPERSAMPLE
+    lut = np.asarray([spec.base_grey, *layout.greys], dtype=np.float32)
+    out = np.empty((spec.height, spec.width), np.float32)
+    for y0 in range(0, spec.height, _STRIP_ROWS):
+        rows = min(_STRIP_ROWS, spec.height - y0)
+        labels = np.zeros((rows * f, spec.width * f), np.uint16)
+        for label, poly in enumerate(layout.polygons, start=1):
+            cv2.fillPoly(labels, [_fixed_point(poly, y0)], label, lineType=cv2.LINE_8, shift=_SHIFT)
+        sub = lut[labels]
+        mask = np.empty(labels.shape, np.uint8)
+        for poly, depth, layer in zip(layout.shadows, layout.shadow_depths, layout.shadow_layers):
+            mask[:] = 0
+            cv2.fillPoly(mask, [_fixed_point(poly, y0)], 1, lineType=cv2.LINE_8, shift=_SHIFT)
+            sub -= depth * ((mask == 1) & (labels < layer))
+        out[y0 : y0 + rows] = cv2.resize(sub, (spec.width, rows), interpolation=cv2.INTER_AREA)
+    return out
+
+
+def _smooth_noise(shape, sigma: float, rng) -> np.ndarray:
+    """Gaussian-filtered white noise with unit standard deviation."""
+    field_ = cv2.GaussianBlur(rng.standard_normal(shape).astype(np.float32), (0, 0), sigma)
+    return field_ / max(float(field_.std()), 1e-6)
+
+
+def _rust(spec: SceneSpec, unit: float, rng) -> np.ndarray:
+    """Rust texture: smooth noise at two scales (about 6 and 20 units), standard deviation ``spec.rust``."""
+    shape = (spec.height, spec.width)
+    texture = 0.6 * _smooth_noise(shape, 6.0 * unit, rng) + 0.8 * _smooth_noise(shape, 20.0 * unit, rng)
+    return (spec.rust * texture).astype(np.float32)
+
+
+def _spots(spec: SceneSpec, unit: float, rng) -> np.ndarray:
+    """Dark and bright rust spots: soft elliptical blobs of 2-10 units, 10-40 grey levels deep."""
+    h, w = spec.height, spec.width
+    n = spec.spots
+    if n == 0:
+        return np.zeros((h, w), np.float32)
+    centre = rng.uniform([0, 0], [w, h], (n, 2))
+    axes = rng.uniform(2.0, 10.0, (n, 2)) * unit
+    angle = rng.uniform(0, np.pi, n)
+    depth = rng.choice([-1.0, 1.0], n) * rng.uniform(10.0, 40.0, n)
+    # Each spot is evaluated on a window of +-3 semi-axes: cost ~ n * 36 * axis^2.
+    out = np.zeros((h, w), np.float32)
+    radius = np.ceil(3.0 * axes.max(axis=1)).astype(int)
+    for (cx, cy), (a, b), phi, d, r in zip(centre, axes, angle, depth, radius):
+        x0, x1 = max(int(cx) - r, 0), min(int(cx) + r + 1, w)
+        y0, y1 = max(int(cy) - r, 0), min(int(cy) + r + 1, h)
+        yy, xx = np.mgrid[y0:y1, x0:x1]
+        du, dv = xx - cx, yy - cy
+        p = (du * np.cos(phi) + dv * np.sin(phi)) / a
+        q = (-du * np.sin(phi) + dv * np.cos(phi)) / b
+        out[y0:y1, x0:x1] += (d * np.exp(-0.5 * (p * p + q * q))).astype(np.float32)
+    return out
+
+
+def _ramp(spec: SceneSpec, rng) -> np.ndarray:
+    """Additive illumination ramp of ``spec.ramp`` grey levels across the image, in a random direction.
+
+    Additive so that the designed edge contrasts hold everywhere in the image.
+    """
+    phi = rng.uniform(0, 2 * np.pi)
+    x = (np.arange(spec.width, dtype=np.float32) - (spec.width - 1) / 2) / max(spec.width, spec.height)
+    y = (np.arange(spec.height, dtype=np.float32) - (spec.height - 1) / 2) / max(spec.width, spec.height)
+    return (spec.ramp * (np.cos(phi) * x[None, :] + np.sin(phi) * y[:, None])).astype(np.float32)
+
+
+# ---------------------------------------------------------------- truth
+
+
+def _half_planes(polygons: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Outward unit normals (P, V, 2) and offsets (P, V): inside iff n . x <= c for every side.
+
+    Polygons with fewer than V vertices are padded with always-true sides.
+    """
+    v_max = max((len(p) for p in polygons), default=3)
+    normals = np.zeros((len(polygons), v_max, 2))
+    offsets = np.ones((len(polygons), v_max))
+    for k, poly in enumerate(polygons):
+        side = np.roll(poly, -1, axis=0) - poly
+        n = np.stack([side[:, 1], -side[:, 0]], axis=1)  # outward for a counter-clockwise polygon in (x, y)
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        normals[k, : len(poly)] = n
+        offsets[k, : len(poly)] = np.einsum("ij,ij->i", n, poly)
+    return normals, offsets
+
+
+def _inside(points: np.ndarray, normals: np.ndarray, offsets: np.ndarray) -> np.ndarray:
+    """(N, P) bool: point n lies inside polygon p."""
+    if normals.shape[0] == 0:
+        return np.zeros((len(points), 0), bool)
+    dots = np.einsum("nd,pvd->npv", points, normals)
+    return (dots <= offsets[None]).all(axis=2)
+
+
+class _Model:
+    """The grey value and the top face label at any point of the painter's model."""
+
+    def __init__(self, layout: _Layout, base: float):
+        self.face_planes = _half_planes(layout.polygons)
+        self.shadow_planes = _half_planes(layout.shadows)
+        self.lut = np.asarray([base, *layout.greys])
+        self.depths = np.asarray(layout.shadow_depths, dtype=np.float64)
+        self.layers = np.asarray(layout.shadow_layers, dtype=np.int64)
+
+    def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Top face label (N,) int (0 = plate) and grey (N,) float at ``points`` (N, 2)."""
+        inside = _inside(points, *self.face_planes)
+        label = (inside * np.arange(1, inside.shape[1] + 1)).max(axis=1, initial=0)
+        grey = self.lut[label]
+        if len(self.depths):
+            shaded = _inside(points, *self.shadow_planes) & (label[:, None] < self.layers[None, :])
+            grey = grey - shaded @ self.depths
+        return label, grey
+
+
+def _clip_to_box(p: np.ndarray, q: np.ndarray, box: tuple[float, float, float, float]):
+    """Liang-Barsky clipping of segments p->q (E, 2) to box (x0, x1, y0, y1); returns t0, t1 (E,)."""
+    d = q - p
+    t0, t1 = np.zeros(len(p)), np.ones(len(p))
+    for axis, lo, hi in ((0, box[0], box[1]), (1, box[2], box[3])):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ta = (lo - p[:, axis]) / d[:, axis]
+            tb = (hi - p[:, axis]) / d[:, axis]
+        parallel = d[:, axis] == 0
+        outside = parallel & ((p[:, axis] < lo) | (p[:, axis] > hi))
+        t_enter = np.where(parallel, 0.0, np.minimum(ta, tb))
+        t_leave = np.where(parallel, 1.0, np.maximum(ta, tb))
+        t0 = np.maximum(t0, t_enter)
+        t1 = np.minimum(t1, np.where(outside, -1.0, t_leave))
+    return t0, t1
+
+
+def _candidate_edges(layout: _Layout):
+    """Every side of every face and shadow: start (E, 2), end (E, 2), owner label (E,), is-shadow (E,)."""
+    starts, ends, owner, shadow = [], [], [], []
+    for kind, polys in ((False, layout.polygons), (True, layout.shadows)):
+        for k, poly in enumerate(polys, start=1):
+            starts.append(poly)
+            ends.append(np.roll(poly, -1, axis=0))
+            owner.append(np.full(len(poly), k))
+            shadow.append(np.full(len(poly), kind))
+    if not starts:
+        return np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0, int), np.zeros(0, bool)
+    return np.vstack(starts), np.vstack(ends), np.concatenate(owner), np.concatenate(shadow)
+
+
+def _breakpoints(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, t0, t1) -> np.ndarray:
+    """Parameters (E, S + 2) along p->q where it meets side a->b of any polygon, sorted, NaN-padded.
+
+    Between two consecutive breakpoints nothing changes beside the edge, so
+    one probe per piece classifies it exactly. Collinear sides contribute the
+    projections of their ends.
+    """
+    d, e = q - p, b - a
+    denom = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+    ap = a[None, :, :] - p[:, None, :]
+    cross_e = ap[..., 0] * e[None, :, 1] - ap[..., 1] * e[None, :, 0]
+    cross_d = ap[..., 0] * d[:, None, 1] - ap[..., 1] * d[:, None, 0]
+    scale = np.linalg.norm(d, axis=1)[:, None] * np.linalg.norm(e, axis=1)[None, :]
+    crossing = np.abs(denom) > 1e-12 * scale
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross_e / denom
+        s = cross_d / denom
+    hit = crossing & (s >= -1e-9) & (s <= 1 + 1e-9)
+    dd = np.einsum("ij,ij->i", d, d)[:, None]
+    collinear = ~crossing & (np.abs(cross_d) <= 1e-7 * np.sqrt(dd))
+    ta = np.einsum("ijk,ik->ij", ap, d) / dd
+    tb = np.einsum("ijk,ik->ij", ap + e[None], d) / dd
+    found = np.concatenate([np.where(hit, t, np.nan), np.where(collinear, ta, np.nan), np.where(collinear, tb, np.nan)], axis=1)
+    found = np.where((found > t0[:, None]) & (found < t1[:, None]), found, np.nan)
+    ts = np.sort(np.concatenate([t0[:, None], t1[:, None], found], axis=1), axis=1)
+    # Several sides meet an edge at one point (a corner shared by two faces):
+    # keep one of them, so that no empty piece splits a visible run.
+    repeated = np.zeros(ts.shape, bool)
+    repeated[:, 1:] = np.diff(ts, axis=1) <= 1e-9
+    return np.sort(np.where(repeated, np.nan, ts), axis=1)
+
+
+def _truth_segments(layout: _Layout, spec: SceneSpec):
+    """The visible straight edges of the layout: (m, 4) endpoints and per-segment nominal columns."""
+    p, q, owner, is_shadow = _candidate_edges(layout)
+    box = (-0.5, spec.width - 0.5, -0.5, spec.height - 0.5)
+    t0, t1 = _clip_to_box(p, q, box)
+    keep = t1 - t0 > 1e-9
+    p, q, owner, is_shadow, t0, t1 = p[keep], q[keep], owner[keep], is_shadow[keep], t0[keep], t1[keep]
+    sides_a, sides_b, _, _ = _candidate_edges(layout)
+    ts = _breakpoints(p, q, sides_a, sides_b, t0, t1)
+    lo, hi = ts[:, :-1], ts[:, 1:]
+    valid = np.isfinite(hi)
+    d = q - p
+    normal = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)  # outward (left of walk in y-down)
+    mid = 0.5 * (lo + hi)
+    edge_i, piece_i = np.nonzero(valid)
+    probe = p[edge_i] + mid[edge_i, piece_i, None] * d[edge_i]
+    model = _Model(layout, spec.base_grey)
+    lab_in, grey_in = model.evaluate(probe - _EPS * normal[edge_i])
+    lab_out, grey_out = model.evaluate(probe + _EPS * normal[edge_i])
+    step = np.abs(grey_in - grey_out) >= spec.edge_threshold
+    own = owner[edge_i]
+    owned = np.where(is_shadow[edge_i], lab_in == lab_out, (lab_in == own) & (lab_out < own))
+    visible = np.zeros(valid.shape, bool)
+    visible[edge_i, piece_i] = step & owned
+    pieces = dict(lo=lo, hi=hi, grey_in=grey_in, grey_out=grey_out, edge_i=edge_i, piece_i=piece_i)
+    return _join_pieces(visible, pieces, p, d, layout, owner, is_shadow)
+
+
+def _join_pieces(visible, pieces, p, d, layout, owner, is_shadow):
+    """Join consecutive visible pieces of each edge into segments; length-weighted nominal greys."""
+    n_edges, n_pieces = visible.shape
+    padded = np.zeros((n_edges, n_pieces + 2), bool)
+    padded[:, 1:-1] = visible
+    change = np.diff(padded.astype(np.int8), axis=1)
+    start_e, start_k = np.nonzero(change == 1)
+    end_e, end_k = np.nonzero(change == -1)  # both come out in row-major order, so they pair up
+    lo, hi = pieces["lo"], pieces["hi"]
+    ta, tb = lo[start_e, start_k], hi[end_e, end_k - 1]
+    length = (tb - ta) * np.linalg.norm(d[start_e], axis=1)
+    long_enough = length >= _MIN_TRUTH_LENGTH
+    start_e, start_k, end_k, ta, tb = start_e[long_enough], start_k[long_enough], end_k[long_enough], ta[long_enough], tb[long_enough]
+    a = p[start_e] + ta[:, None] * d[start_e]
+    b = p[start_e] + tb[:, None] * d[start_e]
+    # Run id of every visible probe, to average its nominal greys.
+    for_runs = np.zeros((n_edges, n_pieces + 1), np.int64)
+    np.add.at(for_runs, (start_e, start_k), np.arange(1, len(start_e) + 1))
+    np.add.at(for_runs, (start_e, end_k), -np.arange(1, len(start_e) + 1))
+    run_of = np.cumsum(for_runs, axis=1)[:, :n_pieces] - 1
+    e_i, k_i = pieces["edge_i"], pieces["piece_i"]
+    run = run_of[e_i, k_i]
+    take = visible[e_i, k_i] & (run >= 0)
+    w = (hi - lo)[e_i, k_i][take]
+    n = len(start_e)
+    total = np.bincount(run[take], w, n)
+    g_in = np.bincount(run[take], w * pieces["grey_in"][take], n) / np.maximum(total, 1e-12)
+    g_out = np.bincount(run[take], w * pieces["grey_out"][take], n) / np.maximum(total, 1e-12)
+    step = np.abs(pieces["grey_in"] - pieces["grey_out"])[take]
+    contrast = np.bincount(run[take], w * step, n) / np.maximum(total, 1e-12)
+    parts = np.asarray([*layout.parts], dtype=object)
+    part = np.where(is_shadow[start_e], "shadow", parts[np.clip(owner[start_e] - 1, 0, len(parts) - 1)] if len(parts) else "shadow")
+    segments = np.hstack([a, b])
+    # Walking a -> b in y-down axes the outward normal (dy, -dx) is on the left.
+    direction = np.degrees(np.arctan2(d[start_e, 1], d[start_e, 0]))
+    to_darker = np.where(g_out < g_in, direction - 90.0, direction + 90.0) % 360.0
+    columns = dict(grey_left=g_out, grey_right=g_in, contrast=contrast, orientation=to_darker, part=part)
+    return segments, columns
+
+
+def _drawing(segments: np.ndarray, columns: dict, spec: SceneSpec) -> LineDrawing:
+    """The truth as a LineDrawing with nominal attributes and the part each edge belongs to."""
+    lines = [
+        Line(
+            id=k + 1,
+            x1=float(s[0]),
+            y1=float(s[1]),
+            x2=float(s[2]),
+            y2=float(s[3]),
+            attributes=LineAttributes(
+                grey_left=round(float(columns["grey_left"][k]), 3),
+                grey_right=round(float(columns["grey_right"][k]), 3),
+                contrast=round(float(columns["contrast"][k]), 3),
+                orientation=round(float(columns["orientation"][k]), 3),
+                part=str(columns["part"][k]),
+            ),
+        )
+        for k, s in enumerate(segments)
+    ]
+    provenance = Provenance(detector=GENERATOR_NAME, parameters=spec.model_dump(mode="json"))
+    return LineDrawing(width=spec.width, height=spec.height, lines=lines, provenance=provenance)
