@@ -500,7 +500,9 @@ def read_d2d(text: str, *, source: str = "<string>") -> LineDrawing:
             break
     else:
         if reader.lines_at is None:
-            reader.issue(max(lineno, 1), "no 'Lines:' line: a D2D file declares its vertices, then 'Lines:', then its lines")
+            reader.issue(
+                max(lineno, 1), "no 'Lines:' line: a D2D file declares its vertices, then 'Lines:', then its lines"
+            )
     if reader.issues:
         raise D2DError(source, reader.issues)
     return LineDrawing(width=reader.width, height=reader.height, lines=reader.lines, provenance=reader.provenance)

@@ -316,7 +316,8 @@ def check_surveyable(
     used = high - low
     measured = (
         f"mean grey {mean:.1f} (allowed {min_mean:g}..{max_mean:g}), used range {used:.1f} grey levels "
-        f"({percentiles[0]:g}th-{percentiles[1]:g}th percentile {low:.1f}..{high:.1f}, needs >= {min_range:g})"
+        f"(grey {low:.1f}..{high:.1f} between percentiles {percentiles[0]:g} and {percentiles[1]:g}; "
+        f"needs >= {min_range:g})"
     )
     if mean < min_mean:
         raise ImageRefused(

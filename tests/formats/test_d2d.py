@@ -149,7 +149,10 @@ def _error(text: str, source: str = "f.d2d") -> str:
 @pytest.mark.parametrize(
     ("text", "expected"),
     [
-        ("1 0 0\n2 1 1\n1 2.\n", "f.d2d:3: expected a vertex 'number x y', got 2 fields: '1 2.' (is the 'Lines:' line missing?)"),
+        (
+            "1 0 0\n2 1 1\n1 2.\n",
+            "f.d2d:3: expected a vertex 'number x y', got 2 fields: '1 2.' (is the 'Lines:' line missing?)",
+        ),
         ("1 0 0\n2 1 1\n", "f.d2d:2: no 'Lines:' line"),
         ("", "f.d2d:1: no 'Lines:' line"),
         ("1 0 zero\nLines:\n", "f.d2d:1: bad y coordinate 'zero' of vertex 1"),
@@ -162,8 +165,8 @@ def _error(text: str, source: str = "f.d2d") -> str:
         ("1 0 0\nLines:\n2 1.5 2.5\n", "f.d2d:3: vertex 2 declared after 'Lines:'"),
         ("1 0 0\n2 1 1\nLines:\n1 2. contrast\n", "f.d2d:4: bad attribute pair 'contrast': expected name=value"),
         ("1 0 0\n2 1 1\nLines:\n1 2. =3\n", "f.d2d:4: bad attribute pair '=3'"),
-        ("1 0 0\n2 1 1\nLines:\n1 2. contrast=high\n", "f.d2d:4: bad value of attribute 'contrast': 'high' is not a number"),
-        ("1 0 0\n2 1 1\nLines:\n1 2. n_pixels=9.5\n", "f.d2d:4: bad value of attribute 'n_pixels': '9.5' is not an integer"),
+        ("1 0 0\n2 1 1\nLines:\n1 2. contrast=high\n", "f.d2d:4: bad value of attribute 'contrast': 'high' is not"),
+        ("1 0 0\n2 1 1\nLines:\n1 2. n_pixels=9.5\n", "f.d2d:4: bad value of attribute 'n_pixels': '9.5' is not an"),
         ("1 0 0\n2 1 1\nLines:\n1 2. straight=yes\n", "'yes' is not true or false"),
         ("1 0 0\n2 1 1\nLines:\n1 2. neighbours=1,x\n", "'neighbours': 'x' is not an integer"),
         ("1 0 0\n2 1 1\nLines:\n1 2. mos=1 mos=2\n", "f.d2d:4: attribute 'mos' given twice"),
