@@ -1,0 +1,298 @@
+"""A workpiece from a DXF drawing of its parts, and back (seed 000, 6.1: DXF is the survey's format).
+
+The convention (data, so that a CAD operator can follow it):
+
+- **Parts.** Every entity that belongs to a part is on the layer
+  ``HPH-<kind>-<code>``, e.g. ``HPH-groundplate-G1`` or ``HPH-t_strut-T1``,
+  where ``<kind>`` is one of ``groundplate plate stiffener t_strut l_strut
+  bracket wall``. Instead (or to override the layer) an entity may carry
+  XDATA of the application ``HEPHAESTOS`` with the strings ``part=<code>``
+  and ``kind=<kind>``; ``description=<text>`` describes the part.
+- **Geometry.** ``3DFACE`` entities and polyface ``POLYLINE`` meshes are the
+  part's faces (planar, convex); ``LINE``, 3-D ``POLYLINE`` and
+  ``LWPOLYLINE`` entities are its edges (lines that hide nothing).
+- **Seams.** A ``LINE`` or ``POLYLINE`` on the layer
+  ``HPH-seam-<type>-<code>`` (type ``fillet``, ``butt`` or ``corner``) is
+  the path of a seam; its XDATA ``joins=<part>,<part>`` names the two parts
+  (XDATA ``seam=<code>`` and ``type=<type>`` may replace the layer).
+- **Units.** Coordinates are scaled to millimetres by the header variable
+  ``$INSUNITS`` (0, unitless, is taken as millimetres); ``units=`` overrides it.
+- Entities on other layers (dimensions, notes, a title block) are skipped
+  and counted in the warnings; entities in blocks are not read.
+
+:func:`export_dxf` writes a workpiece in the same convention (a box becomes
+its six 3DFACEs, a face of more than 4 vertices a fan of triangles), so a
+DXF written by it reads back to parts with the same faces and edges.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pydantic import ValidationError
+
+from ..formats.atomic import write_atomic
+from .fixtures import FixtureError, Problem
+from .models import PartKind, SeamType, Workpiece
+
+__all__ = ["APPID", "DxfImportError", "DxfImport", "import_dxf", "export_dxf", "UNITS_MM"]
+
+APPID = "HEPHAESTOS"
+"""XDATA application name of the part and seam tags."""
+
+UNITS_MM = {0: 1.0, 1: 25.4, 2: 304.8, 4: 1.0, 5: 10.0, 6: 1000.0, 14: 100.0}
+"""Millimetres per drawing unit for the ``$INSUNITS`` codes we accept."""
+
+_UNIT_NAMES = {"mm": 4, "cm": 5, "m": 6, "in": 1, "ft": 2, "dm": 14}
+_PART_LAYER = re.compile(r"^HPH-([a-z_]+)-(.+)$", re.IGNORECASE)
+_SEAM_LAYER = re.compile(r"^HPH-seam-([a-z]+)-(.+)$", re.IGNORECASE)
+
+
+class DxfImportError(FixtureError):
+    """A DXF file does not describe a workpiece; ``problems`` names every entity at fault."""
+
+
+@dataclass
+class DxfImport:
+    """The result of :func:`import_dxf`: the workpiece and what was skipped."""
+
+    workpiece: Workpiece
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class _PartAcc:
+    kind: str
+    description: str = ""
+    faces: list = field(default_factory=list)
+    edges: list = field(default_factory=list)
+
+
+def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, description: str = "",
+               units: str | None = None) -> DxfImport:
+    """Read the workpiece drawn in the DXF file ``path``.
+
+    Parameters
+    ----------
+    path : path-like
+    code : str, optional
+        Workpiece code; default the file name without its suffix.
+    description : str, optional
+    units : {'mm', 'cm', 'm', 'in', 'ft', 'dm'}, optional
+        Drawing unit; default from ``$INSUNITS``.
+
+    Returns
+    -------
+    DxfImport
+
+    Raises
+    ------
+    DxfImportError
+        When the file is not DXF, or entities break the convention (each is
+        named by type, handle and layer), or the parts and seams do not make
+        a valid workpiece.
+    """
+    import ezdxf  # heavy; only the DXF commands need it
+
+    path = Path(path)
+    src = str(path)
+    try:
+        doc = ezdxf.readfile(path)
+    except (OSError, ezdxf.DXFStructureError, UnicodeDecodeError) as exc:
+        raise DxfImportError([Problem(src, 0, 0, "", f"not a readable DXF file: {exc}")]) from None
+    scale, problems = _scale(doc, units, src)
+    parts: dict[str, _PartAcc] = {}
+    seams: dict[str, dict] = {}
+    warnings: list[str] = []
+    skipped = 0
+    for entity in doc.modelspace():
+        where = f"{entity.dxftype()} #{entity.dxf.handle} on layer {entity.dxf.layer!r}"
+        tags = _xdata(entity)
+        seam_key = _seam_of(entity.dxf.layer, tags)
+        part_key = None if seam_key else _part_of(entity.dxf.layer, tags)
+        if seam_key is None and part_key is None:
+            skipped += 1
+            continue
+        try:
+            geometry = _geometry(entity, scale)
+        except ValueError as exc:
+            problems.append(Problem(src, 0, 0, where, str(exc)))
+            continue
+        if seam_key is not None:
+            _add_seam(seams, seam_key, tags, geometry, where, src, problems)
+        else:
+            _add_part(parts, part_key, tags, geometry, where, src, problems)
+    if skipped:
+        warnings.append(f"{src}: {skipped} entities on layers that name no part or seam were skipped")
+    if not parts and not problems:
+        problems.append(Problem(src, 0, 0, "", "no entity names a part (layer HPH-<kind>-<code> or XDATA part=)"))
+    if problems:
+        raise DxfImportError(problems)
+    return DxfImport(_workpiece(parts, seams, code or path.stem, description, src), warnings)
+
+
+def _scale(doc, units: str | None, src: str) -> tuple[float, list[Problem]]:
+    if units is not None:
+        if units not in _UNIT_NAMES:
+            return 1.0, [Problem(src, 0, 0, "units", f"unknown unit {units!r}; use one of {sorted(_UNIT_NAMES)}")]
+        return UNITS_MM[_UNIT_NAMES[units]], []
+    code = int(doc.header.get("$INSUNITS", 0))
+    if code not in UNITS_MM:
+        return 1.0, [Problem(src, 0, 0, "$INSUNITS", f"unit code {code} is not supported; give units=")]
+    return UNITS_MM[code], []
+
+
+def _xdata(entity) -> dict[str, str]:
+    if not entity.has_xdata(APPID):
+        return {}
+    out = {}
+    for tag in entity.get_xdata(APPID):
+        if tag.code == 1000 and "=" in str(tag.value):
+            key, value = str(tag.value).split("=", 1)
+            out[key.strip().lower()] = value.strip()
+    return out
+
+
+def _seam_of(layer: str, tags: dict[str, str]) -> tuple[str, str] | None:
+    m = _SEAM_LAYER.match(layer)
+    if "seam" in tags:
+        return tags["seam"], tags.get("type", m.group(1).lower() if m else "")
+    return (m.group(2), m.group(1).lower()) if m else None
+
+
+def _part_of(layer: str, tags: dict[str, str]) -> tuple[str, str] | None:
+    m = _PART_LAYER.match(layer)
+    if "part" in tags:
+        return tags["part"], tags.get("kind", m.group(1).lower() if m else "")
+    return (m.group(2), m.group(1).lower()) if m else None
+
+
+def _geometry(entity, scale: float) -> tuple[str, list]:
+    """('face' or 'edge', list of polygons or polylines) of one entity, in mm."""
+    kind = entity.dxftype()
+
+    def mm(points) -> list:
+        return [(float(p[0]) * scale, float(p[1]) * scale, float(p[2]) * scale) for p in points]
+
+    if kind == "LINE":
+        return "edge", [mm([entity.dxf.start, entity.dxf.end])]
+    if kind == "3DFACE":
+        return "face", [mm(entity.wcs_vertices())]
+    if kind == "LWPOLYLINE":
+        pts = mm(entity.vertices_in_wcs())
+        return "edge", [pts + pts[:1] if entity.closed else pts]
+    if kind == "POLYLINE":
+        if entity.is_poly_face_mesh:
+            from ezdxf.render import MeshBuilder
+
+            mesh = MeshBuilder.from_polyface(entity)
+            return "face", [mm([mesh.vertices[i] for i in face]) for face in mesh.faces]
+        if entity.is_polygon_mesh:
+            raise ValueError("polygon meshes are not read; draw the faces as 3DFACEs or a polyface mesh")
+        pts = mm(entity.points_in_wcs())
+        return "edge", [pts + pts[:1] if entity.is_closed else pts]
+    raise ValueError(f"entity type {kind} is not read on part and seam layers (use LINE, POLYLINE, 3DFACE)")
+
+
+def _add_part(parts, key, tags, geometry, where, src, problems) -> None:
+    code, kind = key
+    if kind not in PartKind.__members__:
+        problems.append(Problem(src, 0, 0, where, f"unknown part kind {kind!r}; kinds: {', '.join(PartKind.__members__)}"))
+        return
+    acc = parts.setdefault(code, _PartAcc(kind=kind))
+    if acc.kind != kind:
+        problems.append(Problem(src, 0, 0, where, f"part {code!r} was {acc.kind!r} on an earlier entity, here {kind!r}"))
+        return
+    acc.description = tags.get("description", acc.description)
+    element, items = geometry
+    (acc.faces if element == "face" else acc.edges).extend(items)
+
+
+def _add_seam(seams, key, tags, geometry, where, src, problems) -> None:
+    code, kind = key
+    if kind not in SeamType.__members__:
+        problems.append(Problem(src, 0, 0, where, f"unknown seam type {kind!r}; types: {', '.join(SeamType.__members__)}"))
+        return
+    joins = [p.strip() for p in tags.get("joins", "").split(",") if p.strip()]
+    if len(joins) != 2:
+        problems.append(Problem(src, 0, 0, where, f"seam {code!r} needs XDATA joins=<part>,<part> ({APPID})"))
+        return
+    element, items = geometry
+    if element != "edge" or len(items) != 1:
+        problems.append(Problem(src, 0, 0, where, f"seam {code!r} must be one LINE or POLYLINE"))
+        return
+    if code in seams:
+        problems.append(Problem(src, 0, 0, where, f"seam {code!r} is drawn twice (first at {seams[code]['where']})"))
+        return
+    seams[code] = {"type": kind, "parts": joins, "path": items[0], "where": where,
+                   "description": tags.get("description", "")}
+
+
+def _workpiece(parts, seams, code, description, src) -> Workpiece:
+    data = {
+        "code": code,
+        "description": description,
+        "parts": [{"code": c, "kind": p.kind, "description": p.description, "faces": p.faces, "edges": p.edges}
+                  for c, p in parts.items()],
+        "seams": [{"code": c, "type": s["type"], "parts": s["parts"], "path": s["path"],
+                   "description": s["description"]} for c, s in seams.items()],
+    }
+    try:
+        return Workpiece.model_validate(data)
+    except ValidationError as exc:
+        raise DxfImportError([
+            Problem(src, 0, 0, ".".join(str(x) for x in err["loc"]) or "workpiece", err["msg"]) for err in exc.errors()
+        ]) from None
+
+
+def export_dxf(workpiece: Workpiece, path: str | os.PathLike[str]) -> None:
+    """Write ``workpiece`` as a DXF drawing in the convention of this module (mm), atomically."""
+    import io
+
+    import ezdxf
+    from ezdxf import units
+
+    from .expected import _box_faces
+
+    doc = ezdxf.new("R2010")
+    doc.units = units.MM
+    doc.appids.add(APPID)
+    msp = doc.modelspace()
+    for part in workpiece.parts:
+        layer = f"HPH-{part.kind.value}-{part.code}"
+        doc.layers.add(layer)
+        tags = [(1000, f"part={part.code}"), (1000, f"kind={part.kind.value}")]
+        if part.description:
+            tags.append((1000, f"description={part.description}"))
+        faces = [f for b in part.boxes for f in _box_faces(b.min, b.max)] + [list(f) for f in part.faces]
+        for face in faces:
+            _add_face(msp, face, layer, tags)
+        for edge in part.edges:
+            e = msp.add_line(edge[0], edge[1], dxfattribs={"layer": layer}) if len(edge) == 2 else \
+                msp.add_polyline3d(edge, dxfattribs={"layer": layer})
+            e.set_xdata(APPID, tags)
+    for seam in workpiece.seams:
+        layer = f"HPH-seam-{seam.type.value}-{seam.code}"
+        doc.layers.add(layer)
+        pts = list(seam.path)
+        e = msp.add_line(pts[0], pts[1], dxfattribs={"layer": layer}) if len(pts) == 2 else \
+            msp.add_polyline3d(pts, dxfattribs={"layer": layer})
+        tags = [(1000, f"seam={seam.code}"), (1000, f"type={seam.type.value}"), (1000, f"joins={','.join(seam.parts)}")]
+        if seam.description:
+            tags.append((1000, f"description={seam.description}"))
+        e.set_xdata(APPID, tags)
+    buf = io.StringIO()
+    doc.write(buf)
+    write_atomic(path, buf.getvalue())
+
+
+def _add_face(msp, face, layer, tags) -> None:
+    # A 3DFACE (and a polyface record) holds at most 4 vertices: larger convex
+    # polygons are written as a fan of triangles, which draw the same edges
+    # (the fold lines between coplanar triangles of one part are not edges).
+    pieces = [face] if len(face) <= 4 else [[face[0], face[i], face[i + 1]] for i in range(1, len(face) - 1)]
+    for piece in pieces:
+        msp.add_3dface(piece, dxfattribs={"layer": layer}).set_xdata(APPID, tags)
