@@ -43,6 +43,10 @@ _MAX_CELLS_PER_SEGMENT = 32.0
 # (benchmarks/bench_geometry.py measures the result).
 _CELL_FRACTION = 0.5
 
+# Raw pairs of grid cells generated and filtered at once (a few MiB of
+# temporaries: they stay in cache).
+_CHUNK_PAIRS = 1 << 17
+
 # The bounding-box pre-filter of candidate_pairs must never drop a pair whose
 # exact distance equals the radius; it is widened by this relative margin so
 # that rounding in the box arithmetic cannot do so. The exact test decides.
@@ -222,9 +226,8 @@ def candidate_pairs(segments: np.ndarray, radius: float) -> np.ndarray:
         raise ValueError(f"radius must be a finite number >= 0, got {radius}")
     if len(segs) < 2:
         return np.empty((0, 2), dtype=np.int64)
-    i, j = _grid_pairs(segs, radius)
-    keep = _segment_distance(segs[i], segs[j]) <= radius
-    return _both_orders_sorted(i[keep], j[keep], len(segs))
+    i, j = _close_pairs(segs, radius)
+    return _both_orders_sorted(i, j, len(segs))
 
 
 def _widened_boxes(segs: np.ndarray, radius: float) -> np.ndarray:
@@ -270,26 +273,47 @@ def _grid_entries(ranges: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return seg, cx, cy
 
 
-def _grid_pairs(segs: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Unordered pairs (i < j) whose widened boxes overlap, each once."""
+def _close_pairs(segs: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """Unordered pairs (i < j) within ``radius``, each once.
+
+    The pairs of the grid cells are generated and filtered a chunk of cells
+    at a time, so that the temporary arrays stay in the processor's cache:
+    in one piece, 30,000 segments took 3 times longer per pair than 10,000.
+    """
     boxes = _widened_boxes(segs, radius)
     ranges = _cell_ranges(boxes)
     seg, cx, cy = _grid_entries(ranges)
     key = cy * (int(cx.max()) + 1) + cx
-    order = np.argsort(key, kind="stable")  # stable: segments ascend within a cell
+    order = np.argsort(key, kind="stable")  # stable: segments ascend within a cell, so i < j
     seg, key = seg[order], key[order]
     # A pair is kept only in the cell of its boxes' intersection corner (the
     # max of the first columns, the max of the first rows): the cell where
     # one of the two is in its first column and one in its first row.
-    first_col = (ranges[seg, 0] == cx[order])
-    first_row = (ranges[seg, 1] == cy[order])
-    left, right = _pairs_within_groups(key)
-    own = (first_col[left] | first_col[right]) & (first_row[left] | first_row[right])
-    i, j = seg[left[own]], seg[right[own]]
-    overlap = np.all(
-        (np.maximum(boxes[i, :2], boxes[j, :2]) <= np.minimum(boxes[i, 2:], boxes[j, 2:])), axis=1
-    )
-    return i[overlap], j[overlap]
+    first_col = ranges[seg, 0] == cx[order]
+    first_row = ranges[seg, 1] == cy[order]
+    found_i, found_j = [], []
+    for lo, hi in _chunks(key):
+        left, right = _pairs_within_groups(key[lo:hi])
+        left += lo
+        right += lo
+        own = (first_col[left] | first_col[right]) & (first_row[left] | first_row[right])
+        i, j = seg[left[own]], seg[right[own]]
+        overlap = np.all(np.maximum(boxes[i, :2], boxes[j, :2]) <= np.minimum(boxes[i, 2:], boxes[j, 2:]), axis=1)
+        i, j = i[overlap], j[overlap]
+        near = _segment_distance(segs[i], segs[j]) <= radius
+        found_i.append(i[near])
+        found_j.append(j[near])
+    return np.concatenate(found_i), np.concatenate(found_j)
+
+
+def _chunks(key: np.ndarray) -> list[tuple[int, int]]:
+    """Slices [lo, hi) of a sorted key, on group boundaries, of about _CHUNK_PAIRS pairs each."""
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    size = np.diff(np.r_[starts, len(key)])
+    n_pairs = size * (size - 1) // 2
+    chunk = (np.cumsum(n_pairs) - n_pairs) // _CHUNK_PAIRS  # chunk of each group's first pair
+    bounds = np.r_[0, starts[1:][np.diff(chunk) != 0], len(key)]
+    return list(zip(bounds[:-1].tolist(), bounds[1:].tolist()))
 
 
 def _pairs_within_groups(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
