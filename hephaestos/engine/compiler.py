@@ -57,7 +57,6 @@ __all__ = [
     "CompileError",
     "Test",
     "Derived",
-    "Quantifier",
     "NormalRule",
     "NormalBase",
     "PlannedRule",
@@ -146,25 +145,16 @@ class Test:
 
 
 @dataclass(frozen=True)
-class Quantifier:
-    """A quantifier call inside a lifted line expression, computed over the line's relations.
-
-    ``name`` is the environment key that replaces the call in ``Derived.expr``.
-    """
-
-    name: str
-    func: Literal["any", "none", "count"]
-    cond: ast.Expr
-
-
-@dataclass(frozen=True)
 class Derived:
-    """A derived fact field computed in numpy: ``expr`` over the fact's names (and quantifiers)."""
+    """A derived fact field computed in numpy by ``evaluate``: ``expr`` over the fact's names.
+
+    ``quantified``: the expression has ``any``/``none``/``count`` and needs the line's relations.
+    """
 
     name: str
     expr: ast.Expr
     kind: Literal["bool", "number"]
-    quantifiers: tuple[Quantifier, ...] = ()
+    quantified: bool = False
 
 
 @dataclass(frozen=True)
@@ -200,7 +190,7 @@ class PlannedRule:
 
 @dataclass(frozen=True)
 class PlannedStage:
-    """A stage's planned rules and the fact fields its durable tests read."""
+    """A stage's planned rules and the fact fields (not derived ones) its durable tests read."""
 
     stage: ast.Stage
     rules: tuple[PlannedRule, ...]
@@ -210,7 +200,7 @@ class PlannedStage:
     @property
     def needs_pairs(self) -> bool:
         """True when the stage has pair rules or quantifiers (it needs candidate pairs)."""
-        return any(r.rule.target == "pair" or any(d.quantifiers for d in r.derived) for r in self.rules)
+        return any(r.rule.target == "pair" or any(d.quantified for d in r.derived) for r in self.rules)
 
 
 @dataclass(frozen=True)
@@ -277,9 +267,26 @@ def _and(parts: list[ast.Expr], like: ast.Expr) -> ast.Expr:
     return out
 
 
+def _always_known(expr: ast.Expr) -> bool:
+    """True when every name ``expr`` reads always has a value (engine names, relations, parameters).
+
+    A comparison with an unmeasured attribute is false and its negation true
+    (the evaluator's rule); durable cannot say "absent or not below", so only
+    comparisons of always-known values are negated by flipping the operator.
+    """
+    for node in ast.walk(expr):
+        if isinstance(node, ast.Name):
+            spec = LINE_NAMES.get(node.parts[-1])
+            if spec is not None and spec.source == "attribute" and (len(node.parts) == 1 or node.parts[0] in LINE_PREFIXES):
+                return False
+    return True
+
+
 def _negated(expr: ast.Expr, node: ast.Unary) -> list[ast.Expr]:
     """Conjuncts of ``not expr``."""
     if isinstance(expr, ast.Compare) and len(expr.ops) == 1:
+        if not _always_known(expr):
+            return [node]
         return [ast.Compare(expr.operands, (_NEGATE[expr.ops[0]],), loc=expr.loc)]
     if isinstance(expr, ast.Unary) and expr.op == "not":
         return _conjuncts(expr.operand)
@@ -340,30 +347,9 @@ class _Planner:
 
     def _lift(self, expr: ast.Expr, kind: Literal["bool", "number"]) -> str:
         name = f"x{self.rule.order}_{next(self.counter)}"
-        quantifiers: list[Quantifier] = []
-        expr = self._replace_quantifiers(expr, name, quantifiers)
-        self.derived.append(Derived(name, expr, kind, tuple(quantifiers)))
+        quantified = any(isinstance(n, ast.Call) and n.func in ast.QUANTIFIERS for n in ast.walk(expr))
+        self.derived.append(Derived(name, expr, kind, quantified))
         return name
-
-    def _replace_quantifiers(self, expr: ast.Expr, owner: str, out: list[Quantifier]) -> ast.Expr:
-        """``expr`` with each any/none/count call replaced by a name bound to its per-line value."""
-        if isinstance(expr, ast.Call) and expr.func in ast.QUANTIFIERS:
-            name = f"__{owner}_q{len(out)}"
-            out.append(Quantifier(name, expr.func, expr.args[0]))  # type: ignore[arg-type]
-            return ast.Name((name,), loc=expr.loc)
-        if isinstance(expr, ast.Unary):
-            return replace(expr, operand=self._replace_quantifiers(expr.operand, owner, out))
-        if isinstance(expr, ast.Binary):
-            return replace(
-                expr,
-                left=self._replace_quantifiers(expr.left, owner, out),
-                right=self._replace_quantifiers(expr.right, owner, out),
-            )
-        if isinstance(expr, ast.Compare):
-            return replace(expr, operands=tuple(self._replace_quantifiers(o, owner, out) for o in expr.operands))
-        if isinstance(expr, ast.Call):
-            return replace(expr, args=tuple(self._replace_quantifiers(a, owner, out) for a in expr.args))
-        return expr
 
     def test(self, expr: ast.Expr) -> Test:
         """The durable test of one conjunct, lifting what durable cannot express."""
@@ -393,7 +379,8 @@ class _Planner:
             for fld_side, const_side, the_op in ((left, right, op), (right, left, _FLIP[op])):
                 fld = self._field_of(fld_side)
                 ok, value = _constant(const_side)
-                if fld is not None and ok:
+                # "!=" with an unmeasured attribute is true for the evaluator; durable would say false.
+                if fld is not None and ok and (the_op != "!=" or _always_known(fld_side)):
                     return Test(the_op, fld, value)
         return None
 
@@ -443,7 +430,8 @@ def plan(normal: NormalBase) -> PlannedBase:
             tests = tuple(planner.test(c) for c in nrule.conjuncts)
             key = f"r{nrule.rule.order}"
             planned.append(PlannedRule(nrule.rule, key, tests, tuple(planner.derived)))
-            (line_fields if nrule.rule.target == "line" else pair_fields).update(_fields_of(tests))
+            own = _fields_of(tests) - {d.name for d in planner.derived}
+            (line_fields if nrule.rule.target == "line" else pair_fields).update(own)
         stages.append(PlannedStage(stage, tuple(planned), tuple(sorted(line_fields)), tuple(sorted(pair_fields))))
     return PlannedBase(normal.rule_base, tuple(stages))
 

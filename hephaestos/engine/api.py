@@ -1,0 +1,121 @@
+"""The Python API of the rule engine: load a rule base once, enhance many drawings, from many threads.
+
+Examples
+--------
+>>> from hephaestos.engine.api import Engine
+>>> from hephaestos.models import Line, LineDrawing
+>>> engine = Engine.load(default_rules_path("linesel-1992"))
+>>> drawing = LineDrawing(width=100, height=100, lines=[Line(id=1, x1=0, y1=10, x2=80, y2=10),
+...                                                    Line(id=2, x1=0, y1=50, x2=8, y2=50)])
+>>> result = engine.enhance(drawing)
+>>> [(d.id, d.probability, d.status) for d in result.lines]
+[(1, 1.0, 'kept'), (2, 0.0, 'rejected')]
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from hephaestos.engine.compiler import CompiledRuleBase, compile_rule_base
+from hephaestos.engine.language import CheckedRuleBase, load_checked, resolve_parameters
+from hephaestos.engine.runtime import Runtime
+from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
+
+__all__ = ["Engine", "default_rules_path", "RULES_DIR"]
+
+#: The repository's ``rules/`` folder (the package is installed editable).
+RULES_DIR = Path(__file__).resolve().parents[2] / "rules"
+_engines = itertools.count(1)
+
+
+def default_rules_path(name: str = "default") -> Path:
+    """``rules/<name>.yaml`` of the repository."""
+    return RULES_DIR / f"{name}.yaml"
+
+
+class Engine:
+    """A loaded, checked and compiled rule base, ready to run on drawings.
+
+    Create it with :meth:`load`. :meth:`enhance` may be called from several
+    threads on one engine; each call runs in its own durable_rules sessions.
+    Engines of different rule bases (or of the same file twice) have their
+    own rulesets and do not interfere.
+    """
+
+    def __init__(self, checked: CheckedRuleBase, *, parameters: Mapping[str, Any] | None = None):
+        self.checked = checked
+        self.rule_base = checked.rule_base
+        self.parameters = dict(parameters or {})
+        if self.parameters:  # check the engine-wide overrides now, not at the first drawing
+            resolve_parameters(checked, SceneContext(), self.parameters)
+        slug = re.sub(r"[^A-Za-z0-9_-]+", "-", self.rule_base.name) or "rules"
+        # durable_rules has one namespace of ruleset names per Host; unique names also keep logs apart.
+        self.compiled: CompiledRuleBase = compile_rule_base(self.rule_base, prefix=f"heph{next(_engines)}-{slug}")
+        self._runtime = Runtime(checked, self.compiled)
+
+    @classmethod
+    def load(cls, path: str | Path | None = None, *, parameters: Mapping[str, Any] | None = None) -> "Engine":
+        """Load the rule base file at ``path`` (default ``rules/default.yaml``).
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            A rule base YAML file.
+        parameters : mapping, optional
+            Parameter overrides for every run of this engine (NAME -> number or expression).
+
+        Raises
+        ------
+        RuleBaseError
+            With every load-time error of the file (or of the overrides).
+        """
+        return cls(load_checked(path or default_rules_path()), parameters=parameters)
+
+    def enhance(
+        self,
+        drawing: LineDrawing,
+        *,
+        scene: SceneContext | None = None,
+        parameters: Mapping[str, Any] | None = None,
+    ) -> EnhancementResult:
+        """Run the rule base on ``drawing``.
+
+        Parameters
+        ----------
+        drawing : LineDrawing
+            The rough line drawing.
+        scene : SceneContext, optional
+            What is known of the scene; default: only the drawing's image size.
+        parameters : mapping, optional
+            Overrides for this run, on top of the engine's.
+
+        Returns
+        -------
+        EnhancementResult
+            The enhanced drawing and the explanation of every decision.
+        """
+        merged = {**self.parameters, **(parameters or {})}
+        return self._runtime.run(drawing, scene, merged or None)
+
+    def enhance_image(
+        self,
+        image: str | Path,
+        *,
+        scene: SceneContext | None = None,
+        parameters: Mapping[str, Any] | None = None,
+        **detect_options: Any,
+    ) -> EnhancementResult:
+        """Detect the lines of the image file ``image`` (``hephaestos.vision``), then :meth:`enhance`.
+
+        ``detect_options`` go to the vision pipeline (preprocessing and detector options).
+        """
+        from hephaestos.vision.pipeline import survey_image
+
+        detection, _report = survey_image([image], **detect_options)
+        drawing = detection.to_drawing(source=str(image))
+        scene = scene or SceneContext(width=drawing.width, height=drawing.height)
+        return self.enhance(drawing, scene=scene, parameters=parameters)

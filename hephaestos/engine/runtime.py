@@ -1,0 +1,782 @@
+"""The runtime: facts, durable_rules sessions, actions, the stage loop and the explanation (issue 3).
+
+The semantics are those of ``docs/rules.md`` (the lead's design):
+
+- Stages run in file order; within a stage (a *pass* of it) every rule sees
+  the drawing as it was at the start of the pass. All matching activations
+  are collected from durable_rules, then applied in a fixed order: salience
+  descending, rule order in the file, line id (pairs: a id, b id). The result
+  never depends on durable's dispatch order.
+- Probability = sigmoid(logit(prior) + evidence); the prior is 0.5 until a
+  rule sets it and is clipped to [1e-6, 1 - 1e-6] for the log-odds; a prior
+  of exactly 0 or 1 with no evidence stays exactly 0 or 1. Within a stage the
+  first ``set_probability`` on a line wins; later ones are recorded as
+  overridden. ``add_evidence`` always adds.
+- Rejected and merged lines take part in no later stage. A join or connect
+  whose lines were consumed or changed earlier in the same pass is skipped;
+  in a repeating stage it is retried in the next pass, which runs on the
+  lines the previous pass changed (and the lines created) only. An
+  activation (a rule on the same line, or pair, with the same geometry)
+  fires at most once per stage, so a repeating stage ends.
+
+durable_rules (DESIGN.md, measured facts): one session (``sid``) per drawing
+and stage pass, ``delete_state`` after. Facts go in as one batch through the
+ruleset's native ``assert_facts``; the Python wrapper would raise
+MessageNotHandledException for a batch in which some fact matched no rule
+(most lines fire nothing in most stages) before running the actions of the
+others. The actions then run synchronously in the caller's thread
+(``do_actions``); the engine's Host starts no background dispatcher, so no
+action of a session runs after its session returned. A sentinel fact
+asserted last must reach its own rule: the session returns only when it has,
+and raises otherwise. Exceptions inside actions are caught, kept and raised
+to the caller after the session. Sessions of one engine are serialised by a
+lock (numpy work runs outside it).
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import threading
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import durable_rules_engine
+from durable import engine as durable_engine
+
+from hephaestos.engine import geometry
+from hephaestos.engine.compiler import (
+    ACTION_PREFIX,
+    END_ACTION,
+    SENTINEL_KIND,
+    CompiledRuleBase,
+    CompiledStage,
+    Derived,
+    PlannedRule,
+)
+from hephaestos.engine.language import CheckedRuleBase, RelationEnv, ast, evaluate, resolve_parameters
+from hephaestos.engine.language.names import LINE_NAMES, SCENE_NAMES
+from hephaestos.models import (
+    EnhancementResult,
+    FiredRule,
+    Line,
+    LineAttributes,
+    LineDecision,
+    LineDrawing,
+    OutputLineSource,
+    SceneContext,
+    StageReport,
+)
+
+__all__ = ["EngineError", "RuleHost", "Runtime", "probability_of"]
+
+KEPT, REJECTED, MERGED = 0, 1, 2
+STATUS_NAMES = ("kept", "rejected", "merged")
+_EPS = 1e-6
+#: Attribute kinds read into float columns (bools as 0/1, NaN where unmeasured).
+_ATTRIBUTE_COLUMNS = tuple(n for n, s in LINE_NAMES.items() if s.source == "attribute")
+_ENGINE_NAMES = ("length", "direction", "probability", "status", "evidence", "id")
+
+
+class EngineError(RuntimeError):
+    """The engine could not run a rule base on a drawing; the message names the rule and file position."""
+
+
+def _evaluate(expr: ast.Expr, env: Mapping[str, Any], relations: RelationEnv | None = None):
+    return evaluate(expr, env, relations=relations)
+
+
+def _where(rule: ast.Rule) -> str:
+    return f"{rule.loc}: rule {rule.id}"
+
+
+# ------------------------------------------------------------------ probability
+def probability_of(prior: np.ndarray, evidence: np.ndarray) -> np.ndarray:
+    """sigmoid(logit(prior) + evidence); an unset prior (NaN) is 0.5 (``docs/rules.md``).
+
+    Parameters
+    ----------
+    prior, evidence : (n,) ndarray
+        Priors (NaN: not set) and summed log-odds.
+
+    Returns
+    -------
+    (n,) ndarray
+        Probabilities; a prior of exactly 0 or 1 with no evidence stays exact.
+
+    Examples
+    --------
+    >>> probability_of(np.array([1.0, np.nan, 0.75]), np.array([0.0, 0.0, 0.0])).tolist()
+    [1.0, 0.5, 0.75]
+    """
+    p = np.where(np.isnan(prior), 0.5, prior)
+    clipped = np.clip(p, _EPS, 1 - _EPS)
+    out = 1.0 / (1.0 + np.exp(-(np.log(clipped / (1 - clipped)) + evidence)))
+    return np.where(evidence == 0, p, out)
+
+
+# ------------------------------------------------------------------ parameters
+def _scene_env(scene: SceneContext) -> dict[str, Any]:
+    return {f"scene.{name}": getattr(scene, name) for name in SCENE_NAMES}
+
+
+def _names(expr: ast.Expr) -> list[ast.Name]:
+    return [node for node in ast.walk(expr) if isinstance(node, ast.Name)]
+
+
+# ------------------------------------------------------------------ durable host
+@dataclass
+class _Session:
+    """What one durable_rules session collected."""
+
+    activations: dict[str, list] = field(default_factory=dict)
+    ended: bool = False
+    errors: list[BaseException] = field(default_factory=list)
+
+
+class RuleHost(durable_engine.Host):
+    """A durable_rules Host for one engine: named actions, sessions by ``sid``, no background dispatcher.
+
+    durable's Host starts two timer threads that poll every ruleset for
+    pending actions and run them; with those, ``assert_facts`` may return
+    before every action ran. Ours starts none: every action runs inside
+    :meth:`run_session`, in the calling thread.
+    """
+
+    _sids = itertools.count(1)
+
+    def __init__(self) -> None:
+        self._sessions: dict[str, _Session] = {}
+        self.lock = threading.Lock()
+        super().__init__()
+
+    def _run(self) -> None:  # durable's dispatcher threads: not started (see the class docstring)
+        pass
+
+    def get_action(self, action_name: str):
+        """The function durable calls for ``run: action_name``."""
+        if action_name == END_ACTION:
+            return self._end
+        if action_name.startswith(ACTION_PREFIX):
+            key = action_name[len(ACTION_PREFIX) :]
+            return lambda c: self._collect(c, key)
+        raise EngineError(f"no action called {action_name!r}")
+
+    def _session(self, c) -> _Session:
+        return self._sessions[c.s.sid]
+
+    def _collect(self, c, key: str) -> None:
+        try:
+            matches = c.m if isinstance(c.m, list) else [c.m]
+            got = self._session(c).activations.setdefault(key, [])
+            for match in matches:
+                fact = match._d
+                got.append(fact["lid"] if "lid" in fact else (fact["a_lid"], fact["b_lid"]))
+        except BaseException as error:  # durable would swallow it: keep it for the caller
+            self._sessions[c.s.sid].errors.append(error)
+
+    def _end(self, c) -> None:
+        try:
+            self._session(c).ended = True
+        except BaseException as error:
+            self._sessions[c.s.sid].errors.append(error)
+
+    def run_session(self, ruleset_name: str, facts: list[dict]) -> dict[str, list]:
+        """Assert ``facts`` in a new session, run every action, delete the session.
+
+        Returns ``{rule key: [lid or (a_lid, b_lid), ...]}``. Raises the first
+        exception an action raised, or EngineError when the sentinel did not
+        reach its rule (an action was lost).
+        """
+        sid = f"s{next(self._sids)}"
+        for fact in facts:
+            fact["sid"] = sid
+        facts.append({"t": SENTINEL_KIND, "sid": sid})
+        session = _Session()
+        with self.lock:
+            ruleset = self.get_ruleset(ruleset_name)
+            self._sessions[sid] = session
+            outcome: list = []
+            try:
+                result = durable_rules_engine.assert_facts(ruleset._handle, json.dumps(facts))
+                ruleset.do_actions(result[1], lambda error, state: outcome.append(error))
+            finally:
+                del self._sessions[sid]
+                ruleset.delete_state(sid)
+        if session.errors:
+            raise session.errors[0]
+        if outcome and outcome[0] is not None:
+            raise EngineError(f"durable_rules failed in ruleset {ruleset_name}: {outcome[0]}")
+        if not session.ended:
+            raise EngineError(f"durable_rules did not run every action of session {sid} in ruleset {ruleset_name}")
+        return session.activations
+
+
+# ------------------------------------------------------------------ line table
+class _Lines:
+    """Every line of one run (input and created), as numpy columns."""
+
+    def __init__(self, drawing: LineDrawing, needed: set[str]):
+        lines = drawing.lines
+        n = len(lines)
+        self.seg = np.array([[l.x1, l.y1, l.x2, l.y2] for l in lines], dtype=np.float64).reshape(n, 4)
+        self.ids = np.array([l.id for l in lines], dtype=np.int64)
+        self.status = np.zeros(n, dtype=np.int8)
+        self.prior = np.full(n, np.nan)
+        self.evidence = np.zeros(n)
+        self.version = np.zeros(n, dtype=np.int64)
+        self.merged_into = np.full(n, -1, dtype=np.int64)
+        self.attrs: dict[str, np.ndarray] = {}
+        for name in sorted(needed & set(_ATTRIBUTE_COLUMNS)):
+            values = [getattr(l.attributes, name) for l in lines]
+            self.attrs[name] = np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
+        moments = [l.attributes.moments for l in lines]
+        self.moments = np.array([m if m is not None and len(m) == 6 else [np.nan] * 6 for m in moments]).reshape(n, 6)
+        self.attributes: list[LineAttributes] = [l.attributes for l in lines]
+        self.origin = ["input"] * n
+        self.sources: list[tuple[int, ...]] = [(int(i),) for i in self.ids]
+        self.n_input = n
+        self.next_id = int(self.ids.max()) + 1 if n else 1
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def probability(self) -> np.ndarray:
+        return probability_of(self.prior, self.evidence)
+
+    def rows_of(self, lids: np.ndarray) -> np.ndarray:
+        """Row indices of line ids."""
+        order = np.argsort(self.ids, kind="stable")
+        return order[np.searchsorted(self.ids, lids, sorter=order)]
+
+    def append(self, new: list[dict]) -> None:
+        """Add lines made by joins (``seg``, ``id``, ``prior``, ``attributes``, ``moments``, ``sources``)."""
+        if not new:
+            return
+        k = len(new)
+        self.seg = np.vstack([self.seg, np.array([d["seg"] for d in new])])
+        self.ids = np.concatenate([self.ids, np.array([d["id"] for d in new], dtype=np.int64)])
+        self.status = np.concatenate([self.status, np.zeros(k, dtype=np.int8)])
+        self.prior = np.concatenate([self.prior, np.array([d["prior"] for d in new])])
+        self.evidence = np.concatenate([self.evidence, np.zeros(k)])
+        self.version = np.concatenate([self.version, np.zeros(k, dtype=np.int64)])
+        self.merged_into = np.concatenate([self.merged_into, np.full(k, -1, dtype=np.int64)])
+        for name in self.attrs:
+            self.attrs[name] = np.concatenate([self.attrs[name], np.array([d["columns"][name] for d in new])])
+        self.moments = np.vstack([self.moments, np.array([d["moments"] for d in new])])
+        self.attributes += [d["attributes"] for d in new]
+        self.origin += ["join"] * k
+        self.sources += [d["sources"] for d in new]
+
+    def line_env(self, rows: np.ndarray, names: set[str]) -> dict[str, Any]:
+        """The values of line ``names`` (``length``, attributes, ...) on ``rows``, keyed as named."""
+        env: dict[str, Any] = {}
+        seg = self.seg[rows]
+        for name in names:
+            if name == "length":
+                env[name] = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
+            elif name == "direction":
+                env[name] = np.degrees(np.arctan2(seg[:, 3] - seg[:, 1], seg[:, 2] - seg[:, 0])) % 180.0
+            elif name == "probability":
+                env[name] = self.probability()[rows]
+            elif name == "evidence":
+                env[name] = self.evidence[rows]
+            elif name == "status":
+                env[name] = np.array(STATUS_NAMES, dtype=object)[self.status[rows]]
+            elif name == "id":
+                env[name] = self.ids[rows].astype(np.float64)
+            elif name in self.attrs:
+                env[name] = self.attrs[name][rows]
+        return env
+
+
+# ------------------------------------------------------------------ one pass
+def _line_names(exprs: Sequence[ast.Expr]) -> set[str]:
+    """Line names read by ``exprs`` (bare, ``a.``/``b.``/``other.`` stripped)."""
+    out = set()
+    for expr in exprs:
+        for node in _names(expr):
+            if node.parts[-1] in LINE_NAMES and (len(node.parts) == 1 or node.parts[0] in ("a", "b", "other")):
+                out.add(node.parts[-1])
+    return out
+
+
+@dataclass
+class _Pass:
+    """Rows and pairs of one stage pass, with their environments for evaluate."""
+
+    rows: np.ndarray  # active rows (kept lines)
+    focus: np.ndarray  # bool over rows: facts of these lines are asserted
+    pairs: np.ndarray | None  # (k, 2) rows into the line table
+    relations: dict[str, np.ndarray] | None
+
+
+class Runtime:
+    """Runs a compiled rule base on drawings (one :class:`RuleHost`, its rulesets registered once).
+
+    Parameters
+    ----------
+    checked : CheckedRuleBase
+        The checked rule base (for parameter resolution).
+    compiled : CompiledRuleBase
+        The compiler's output for it; its ruleset names must be unique in the process.
+    """
+
+    def __init__(self, checked: CheckedRuleBase, compiled: CompiledRuleBase):
+        self.checked = checked
+        self.compiled = compiled
+        self.host = RuleHost()
+        self.host.register_rulesets(compiled.rulesets())
+        exprs: list[ast.Expr] = []
+        for stage in compiled.stages:
+            for prule in stage.plan.rules:
+                exprs += [d.expr for d in prule.derived]
+                exprs += [a.argument for a in prule.rule.then if isinstance(a.argument, ast.Expr.__args__)]
+        self._needed = _line_names(exprs) | {
+            f.split("_", 1)[1] if f[:2] in ("a_", "b_") else f
+            for s in compiled.stages
+            for f in s.plan.line_fields + s.plan.pair_fields
+        }
+
+    # ---------------------------------------------------------------- run
+    def run(
+        self, drawing: LineDrawing, scene: SceneContext | None = None, parameters: Mapping[str, Any] | None = None
+    ) -> EnhancementResult:
+        """Run every stage on ``drawing``; the enhanced drawing and the explanation."""
+        rb = self.compiled.rule_base
+        scene = scene or SceneContext(width=drawing.width, height=drawing.height)
+        values = resolve_parameters(self.checked, scene, parameters)
+        env_run = {**_scene_env(scene), **values}
+        radius = float(_evaluate(rb.relations_radius, env_run)) if rb.relations_radius is not None else None
+        table = _Lines(drawing, self._needed)
+        log: list[tuple] = []
+        reports = []
+        for index, stage in enumerate(self.compiled.stages):
+            reports.append(_StageRun(self, stage, index, table, env_run, radius, log).run())
+        return _result(rb, values, drawing, table, log, reports)
+
+
+class _StageRun:
+    """One stage over its passes."""
+
+    def __init__(self, runtime: Runtime, stage: CompiledStage, index: int, table: _Lines, env_run, radius, log):
+        self.runtime, self.stage, self.index, self.table = runtime, stage, index, table
+        self.env_run, self.radius, self.log = env_run, radius, log
+        self.set_in_stage: set[int] = set()  # rows whose prior this stage set
+        self.fired: set[tuple] = set()  # (rule key, ids and versions) fired in this stage
+        self.facts = 0
+        self.activations = 0
+
+    def run(self) -> StageReport:
+        start = time.perf_counter()
+        focus_rows: np.ndarray | None = None
+        passes = 0
+        for number in range(1, self.stage.plan.stage.repeat + 1):
+            passes = number
+            changed = self._pass(number, focus_rows)
+            if not len(changed) or self.stage.plan.stage.repeat == 1:
+                break
+            focus_rows = changed
+        return StageReport(
+            name=self.stage.plan.stage.name,
+            passes=passes,
+            facts=self.facts,
+            activations=self.activations,
+            seconds=time.perf_counter() - start,
+        )
+
+    # ------------------------------------------------------------ facts
+    def _prepare(self, focus_rows: np.ndarray | None) -> _Pass:
+        t = self.table
+        rows = np.flatnonzero(t.status == KEPT)
+        focus = np.ones(len(rows), bool) if focus_rows is None else np.isin(rows, focus_rows)
+        pairs = relations = None
+        if self.stage.plan.needs_pairs:
+            if self.radius is None:
+                rule = self.stage.plan.rules[0].rule
+                raise EngineError(f"{_where(rule)}: stage {self.stage.plan.stage.name} needs relations.radius")
+            local = geometry.candidate_pairs(t.seg[rows], self.radius)
+            relations = geometry.pair_relations(t.seg[rows], local)
+            pairs = rows[local]
+        return _Pass(rows, focus, pairs, relations)
+
+    def _pair_env(self, p: _Pass, names: set[str], sel: np.ndarray | None = None) -> dict[str, Any]:
+        pairs = p.pairs if sel is None else p.pairs[sel]
+        env = {k: (v if sel is None else v[sel]) for k, v in p.relations.items()}
+        for side, col in (("a", 0), ("b", 1)):
+            for name, values in self.table.line_env(pairs[:, col], names).items():
+                env[f"{side}.{name}"] = values
+        return env
+
+    def _relation_env(self, p: _Pass, names: set[str]) -> RelationEnv:
+        """The active lines' relations for ``any``/``none``/``count``: rows of pairs, by line position."""
+        position = np.full(len(self.table), -1, dtype=np.int64)
+        position[p.rows] = np.arange(len(p.rows))
+        env = dict(p.relations)
+        for name, values in self.table.line_env(p.pairs[:, 1], names).items():
+            env[f"other.{name}"] = values
+        return RelationEnv(position[p.pairs[:, 0]], len(p.rows), env)
+
+    def _derived_columns(self, p: _Pass, prule: PlannedRule) -> dict[str, np.ndarray]:
+        """Each derived field of ``prule`` over the stage's line rows or pairs."""
+        out = {}
+        for d in prule.derived:
+            names = _line_names([d.expr])
+            relations = None
+            if prule.rule.target == "line":
+                env = {**self.env_run, **self.table.line_env(p.rows, names)}
+                relations = self._relation_env(p, names) if d.quantified else None
+                n = len(p.rows)
+            else:
+                env = {**self.env_run, **self._pair_env(p, names)}
+                n = len(p.pairs)
+            try:
+                value = np.broadcast_to(np.asarray(_evaluate(d.expr, env, relations)), (n,))
+            except Exception as error:
+                raise EngineError(f"{_where(prule.rule)}: cannot evaluate its condition: {error}") from error
+            out[d.name] = value.astype(bool) if d.kind == "bool" else value.astype(np.float64)
+        return out
+
+    def _facts(self, p: _Pass, kind: str, derived: dict[str, np.ndarray], rules: list[PlannedRule]) -> list[dict]:
+        """Facts of ``kind`` (line/pair) in focus that could activate some rule (gated by derived booleans)."""
+        t = self.table
+        if kind == "line":
+            n, keep = len(p.rows), p.focus.copy()
+            columns = {"lid": t.ids[p.rows]}
+            fields = self.stage.plan.line_fields
+            env = t.line_env(p.rows, {f if f != "lid" else "id" for f in fields})
+            columns.update({f: env["id" if f == "lid" else f] for f in fields if f != "lid"})
+        else:
+            n = len(p.pairs)
+            keep = p.focus[np.searchsorted(p.rows, p.pairs[:, 0])] | p.focus[np.searchsorted(p.rows, p.pairs[:, 1])]
+            columns = {"a_lid": t.ids[p.pairs[:, 0]], "b_lid": t.ids[p.pairs[:, 1]]}
+            fields = self.stage.plan.pair_fields
+            keys = {f: _pair_key(f) for f in fields}
+            env = self._pair_env(p, {k.split(".", 1)[1] for k in keys.values() if "." in k})
+            columns.update({f: env[k] for f, k in keys.items() if f not in columns})
+        gate = np.zeros(n, bool)
+        for prule in rules:
+            ok = np.ones(n, bool)
+            for g in prule.gates:
+                ok &= derived[g]
+            gate |= ok
+        keep &= gate
+        for name, values in derived.items():
+            columns[name] = values
+        return _rows_as_facts(kind, columns, np.flatnonzero(keep))
+
+    # ------------------------------------------------------------ pass
+    def _pass(self, number: int, focus_rows: np.ndarray | None) -> np.ndarray:
+        p = self._prepare(focus_rows)
+        facts: list[dict] = []
+        for kind in ("line", "pair"):
+            rules = [r for r in self.stage.plan.rules if r.rule.target == kind]
+            if not rules or (kind == "pair" and not len(p.pairs)) or (kind == "line" and not len(p.rows)):
+                continue
+            derived: dict[str, np.ndarray] = {}
+            for prule in rules:
+                derived.update(self._derived_columns(p, prule))
+            facts += self._facts(p, kind, derived, rules)
+        self.facts += len(facts)
+        got = self.runtime.host.run_session(self.stage.ruleset_name, facts) if facts else {}
+        self.activations += sum(len(v) for v in got.values())
+        return _Apply(self, p, number, got).run()
+
+
+def _pair_key(fact_field: str) -> str:
+    """The environment key of a pair fact field: ``a_length`` -> ``a.length``, ``a_lid`` -> ``a.id``."""
+    if fact_field[:2] in ("a_", "b_"):
+        name = fact_field[2:]
+        return f"{fact_field[0]}.{'id' if name == 'lid' else name}"
+    return fact_field
+
+
+def _rows_as_facts(kind: str, columns: dict[str, np.ndarray], rows: np.ndarray) -> list[dict]:
+    """Fact dicts for ``rows``; NaN (unmeasured) fields are left out, so durable tests on them fail."""
+    keys = list(columns)
+    cols = []
+    for key in keys:
+        values = np.asarray(columns[key])[rows]
+        cols.append(values.tolist())
+    facts = [dict(zip(keys, vals), t=kind) for vals in zip(*cols)]
+    for key, col in zip(keys, cols):
+        arr = np.asarray(columns[key])[rows]
+        if arr.dtype.kind == "f":
+            for i in np.flatnonzero(np.isnan(arr)):
+                del facts[i][key]
+    return facts
+
+
+# ------------------------------------------------------------------ apply
+class _Apply:
+    """Applies one pass's activations in the fixed order of ``docs/rules.md``."""
+
+    def __init__(self, stage_run: _StageRun, p: _Pass, number: int, got: dict[str, list]):
+        self.s, self.p, self.number, self.got = stage_run, p, number, got
+        self.t = stage_run.table
+        self.touched = np.zeros(len(self.t), bool)  # rows consumed or changed in this pass
+        self.changed: list[int] = []
+        self.new: list[dict] = []
+
+    def run(self) -> np.ndarray:
+        prules = sorted(self.s.stage.plan.rules, key=lambda r: (-r.rule.salience, r.rule.order))
+        for prule in prules:
+            if prule.key in self.got:
+                self._rule(prule)
+        first_new = len(self.t)
+        self.t.append(self.new)
+        new_rows = np.arange(first_new, len(self.t))
+        return np.unique(np.concatenate([np.array(self.changed, dtype=np.int64), new_rows]))
+
+    def _rule(self, prule: PlannedRule) -> None:
+        t = self.t
+        if prule.rule.target == "line":
+            lids = np.unique(np.array(self.got[prule.key], dtype=np.int64))
+            a, b = t.rows_of(lids), None
+            keys = [(prule.key, int(t.ids[r]), int(t.version[r])) for r in a]
+        else:
+            ab = np.array(self.got[prule.key], dtype=np.int64).reshape(-1, 2)
+            ab = ab[np.lexsort((ab[:, 1], ab[:, 0]))]
+            a, b = t.rows_of(ab[:, 0]), t.rows_of(ab[:, 1])
+            keys = [(prule.key, int(t.ids[i]), int(t.version[i]), int(t.ids[j]), int(t.version[j])) for i, j in zip(a, b)]
+        fresh = np.array([k not in self.s.fired for k in keys], dtype=bool)
+        a = a[fresh]
+        b = b[fresh] if b is not None else None
+        keys = [k for k, f in zip(keys, fresh) if f]
+        for action in prule.rule.then:
+            if not len(a):
+                return
+            if action.kind in ("join", "connect"):
+                done = self._pairwise(prule, action.kind, a, b)
+            else:
+                done = (t.status[a] == KEPT) & ~self.touched[a]
+                if b is not None:
+                    done &= (t.status[b] == KEPT) & ~self.touched[b]
+                self._line_action(prule, action, a[done], None if b is None else b[done])
+            # Applied activations do not fire again in this stage; skipped ones are retried next pass.
+            self.s.fired.update(k for k, d in zip(keys, done) if d)
+
+    def _value(self, prule: PlannedRule, expr: ast.Expr, a: np.ndarray, b: np.ndarray | None) -> np.ndarray:
+        names = _line_names([expr])
+        env = dict(self.s.env_run)
+        if b is None:
+            env.update(self.t.line_env(a, names))
+        else:
+            seg = self.t.seg
+            pairs = np.stack([a, b], axis=1)
+            env.update(geometry.pair_relations(seg, pairs))
+            for side, rows in (("a", a), ("b", b)):
+                env.update({f"{side}.{k}": v for k, v in self.t.line_env(rows, names).items()})
+        try:
+            return np.broadcast_to(np.asarray(_evaluate(expr, env), dtype=np.float64), (len(a),)).copy()
+        except Exception as error:
+            raise EngineError(f"{_where(prule.rule)}: cannot evaluate its action: {error}") from error
+
+    def _line_action(self, prule: PlannedRule, action: ast.Action, a: np.ndarray, b: np.ndarray | None) -> None:
+        if not len(a):
+            return
+        t, kind = self.t, action.kind
+        other = None if b is None else t.ids[b]
+        if kind == "set_probability":
+            values = self._value(prule, action.argument, a, b)
+            bad = (values < 0) | (values > 1) | np.isnan(values)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise EngineError(
+                    f"{_where(prule.rule)}: set_probability gave {values[i]} for line {t.ids[a[i]]}, outside [0, 1]"
+                )
+            first = np.zeros(len(a), bool)
+            first[np.unique(a, return_index=True)[1]] = True
+            wins = first & ~np.isin(a, list(self.s.set_in_stage))
+            t.prior[a[wins]] = values[wins]
+            self.s.set_in_stage.update(a[wins].tolist())
+            self.changed += a[wins].tolist()
+            self._log(prule, kind, a, other, values, ~wins)
+        elif kind == "add_evidence":
+            values = self._value(prule, action.argument, a, b)
+            np.add.at(t.evidence, a, values)
+            self.changed += a.tolist()
+            self._log(prule, kind, a, other, values)
+        elif kind == "reject":
+            a = np.unique(a)
+            t.status[a] = REJECTED
+            self.touched[a] = True
+            self.changed += a.tolist()
+            self._log(prule, kind, a, None, None, detail=action.argument if isinstance(action.argument, str) else None)
+
+    def _log(self, prule, kind, rows, other, values, overridden=None, detail=None) -> None:
+        """Record the activation on each of ``rows`` for the explanation."""
+        t = self.t
+        for i, row in enumerate(rows.tolist()):
+            self.s.log.append(
+                (
+                    row,
+                    self.s.stage.plan.stage.name,
+                    self.number,
+                    prule.rule.id,
+                    kind,
+                    None if other is None else int(other[i]),
+                    None if values is None else float(values[i]),
+                    bool(overridden[i]) if overridden is not None else False,
+                    detail,
+                )
+            )
+
+    def _pairwise(self, prule: PlannedRule, kind: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """Joins or connects in order, skipping pairs whose lines this pass already consumed or changed.
+
+        Returns which pairs were applied (a connect that changes nothing counts as applied).
+        """
+        t = self.t
+        done = np.zeros(len(a), bool)
+        for k, (i, j) in enumerate(zip(a.tolist(), b.tolist())):
+            if t.status[i] != KEPT or t.status[j] != KEPT or self.touched[i] or self.touched[j]:
+                continue
+            done[k] = True
+            if kind == "join":
+                self._join(prule, i, j)
+            else:
+                self._connect(prule, i, j)
+        return done
+
+    def _join(self, prule: PlannedRule, i: int, j: int) -> None:
+        t = self.t
+        mi, mj = t.moments[i], t.moments[j]
+        known = not (np.isnan(mi).any() or np.isnan(mj).any())
+        seg, moments = geometry.join_segments(
+            t.seg[i], t.seg[j], mi if known else None, mj if known else None, return_moments=True
+        )
+        new_id = t.next_id
+        t.next_id += 1
+        p = t.probability()[[i, j]]
+        li, lj = np.hypot(*(t.seg[i, 2:] - t.seg[i, :2])), np.hypot(*(t.seg[j, 2:] - t.seg[j, :2]))
+        columns = {name: _merge_value(col[i], col[j], li, lj, name) for name, col in t.attrs.items()}
+        self.new.append(
+            {
+                "seg": seg,
+                "id": new_id,
+                "prior": float(p.max()),
+                "columns": columns,
+                "moments": moments if moments is not None else np.full(6, np.nan),
+                "attributes": _merged_attributes(t.attributes[i], t.attributes[j], li, lj, moments),
+                "sources": tuple(sorted(t.sources[i] + t.sources[j])),
+            }
+        )
+        t.status[[i, j]] = MERGED
+        t.merged_into[[i, j]] = new_id
+        self.touched[[i, j]] = True
+        for row, other in ((i, j), (j, i)):
+            self.s.log.append(
+                (row, self.s.stage.plan.stage.name, self.number, prule.rule.id, "join", int(t.ids[other]), None, False, f"joined into line {new_id}")
+            )
+
+    def _connect(self, prule: PlannedRule, i: int, j: int) -> None:
+        t = self.t
+        result = geometry.connect_segments(t.seg[i], t.seg[j])
+        if result is None:
+            return
+        new_i, new_j = result
+        if np.allclose(new_i, t.seg[i], atol=1e-9, rtol=0) and np.allclose(new_j, t.seg[j], atol=1e-9, rtol=0):
+            return  # already connected: nothing to do, nothing to explain
+        for row, other, new in ((i, j, new_i), (j, i, new_j)):
+            old = t.seg[row].copy()
+            if np.allclose(new, old, atol=1e-9, rtol=0):
+                detail = "unchanged"
+            else:
+                t.seg[row] = new
+                t.version[row] += 1
+                self.touched[row] = True
+                self.changed.append(row)
+                detail = f"({_fmt(old)}) -> ({_fmt(new)})"
+            self.s.log.append(
+                (row, self.s.stage.plan.stage.name, self.number, prule.rule.id, "connect", int(t.ids[other]), None, False, detail)
+            )
+
+
+def _fmt(seg: np.ndarray) -> str:
+    return ", ".join(f"{v:.6g}" for v in seg)
+
+
+def _merge_value(vi: float, vj: float, li: float, lj: float, name: str) -> float:
+    """A joined line's attribute: counts add, measures are length-weighted means (NaN when unknown)."""
+    if name == "n_pixels":
+        return vi + vj
+    if name == "straight":
+        return min(vi, vj)
+    total = li + lj
+    return (vi * li + vj * lj) / total if total > 0 else (vi + vj) / 2
+
+
+def _merged_attributes(ai: LineAttributes, aj: LineAttributes, li: float, lj: float, moments) -> LineAttributes:
+    """The attributes of a joined line (see :func:`_merge_value`); neighbours are the union of both."""
+    values: dict[str, Any] = {}
+    for name in _ATTRIBUTE_COLUMNS:
+        vi, vj = getattr(ai, name), getattr(aj, name)
+        if vi is None or vj is None:
+            continue
+        merged = _merge_value(float(vi), float(vj), li, lj, name)
+        spec = LINE_NAMES[name]
+        values[name] = bool(merged) if spec.type == "bool" else (int(merged) if name == "n_pixels" else merged)
+    neighbours = sorted(set(ai.neighbours or []) | set(aj.neighbours or [])) if (ai.neighbours or aj.neighbours) else None
+    return LineAttributes(**values, neighbours=neighbours, moments=None if moments is None else [float(v) for v in moments])
+
+
+# ------------------------------------------------------------------ result
+def _final_line(t: _Lines, row: int, row_of_id: dict[int, int]) -> int:
+    while t.status[row] == MERGED:
+        row = row_of_id[int(t.merged_into[row])]
+    return row
+
+
+def _result(rb: ast.RuleBase, values, drawing: LineDrawing, t: _Lines, log, reports) -> EnhancementResult:
+    probability = t.probability()
+    row_of_id = {int(i): r for r, i in enumerate(t.ids)}
+    fired: list[list[FiredRule]] = [[] for _ in range(len(t))]
+    for row, stage, number, rule, action, other, value, overridden, detail in log:
+        fired[row].append(
+            FiredRule.model_construct(
+                stage=stage, pass_number=number, rule=rule, action=action, other=other, value=value,
+                overridden=overridden, detail=detail,
+            )
+        )
+    decisions = []
+    for row in range(len(t)):
+        final = _final_line(t, row, row_of_id)
+        decisions.append(
+            LineDecision.model_construct(
+                id=int(t.ids[row]),
+                origin=t.origin[row],
+                probability=float(probability[row]),
+                status=STATUS_NAMES[t.status[row]],
+                merged_into=int(t.merged_into[row]) if t.merged_into[row] >= 0 else None,
+                output_id=int(t.ids[final]) if t.status[final] == KEPT else None,
+                sources=list(t.sources[row]) if t.origin[row] != "input" else [],
+                fired=fired[row],
+            )
+        )
+    kept = np.flatnonzero(t.status == KEPT)
+    lines = []
+    for row in kept.tolist():
+        attrs = t.attributes[row].model_copy(update={"probability": float(probability[row])})
+        x1, y1, x2, y2 = t.seg[row].tolist()
+        lines.append(Line.model_construct(id=int(t.ids[row]), x1=x1, y1=y1, x2=x2, y2=y2, attributes=attrs))
+    enhanced = LineDrawing.model_construct(
+        width=drawing.width, height=drawing.height, lines=lines, provenance=drawing.provenance
+    )
+    outputs = [
+        OutputLineSource.model_construct(id=int(t.ids[r]), probability=float(probability[r]), sources=list(t.sources[r]))
+        for r in kept.tolist()
+    ]
+    return EnhancementResult.model_construct(
+        rule_base=rb.name,
+        rule_base_version=rb.version,
+        rule_base_source=rb.source,
+        parameters=values,
+        drawing=enhanced,
+        lines=decisions,
+        outputs=outputs,
+        stages=reports,
+    )
