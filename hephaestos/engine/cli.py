@@ -85,3 +85,113 @@ def detect(images, out, overlay, stretch, filter_, sigma, no_check, **detector_o
         raise click.ClickException(str(exc)) from None
     done = survey.report.stretched or "no stretch"
     click.echo(f"{out}: {len(survey.detection)} lines from {survey.frames} frame(s) ({done}, filter {filter_})")
+
+
+# -- the domain database ------------------------------------------------------
+
+_DB_OPTION_HELP = "Domain database file (default: $HEPHAESTOS_DB, else ~/.local/share/hephaestos/domain.sqlite)."
+
+
+def _db_option(func):
+    return click.option("--db", "db_path", type=click.Path(dir_okay=False), help=_DB_OPTION_HELP)(func)
+
+
+def _open_db(ctx: click.Context, db_path: str | None):
+    """Open the database named on the command or on the group; errors become one message."""
+    import sqlite3
+
+    from hephaestos.domain_db import DomainDB
+
+    path = db_path or (ctx.obj or {}).get("db_path")
+    try:
+        return DomainDB(path)
+    except (sqlite3.Error, RuntimeError, OSError) as exc:
+        raise click.ClickException(f"{path or 'domain database'}: {exc}") from None
+
+
+@main.group()
+@_db_option
+@click.pass_context
+def db(ctx: click.Context, db_path: str | None) -> None:
+    """The domain database: workpieces, cameras, poses, lighting, pothole models, rule parameters."""
+    ctx.obj = {"db_path": db_path}
+
+
+@db.command("init")
+@_db_option
+@click.option("--empty", is_flag=True, help="Create and migrate only; do not load the bundled fixtures.")
+@click.pass_context
+def db_init(ctx: click.Context, db_path: str | None, empty: bool) -> None:
+    """Create (or migrate) the database and load the bundled fixtures."""
+    from hephaestos.domain_db.files import init_db
+
+    with _open_db(ctx, db_path) as ddb:
+        counts = init_db(ddb, fixtures=not empty)
+        click.echo(f"{ddb.path}: ready; " + ", ".join(f"{n} {k}" for k, n in counts.items()))
+
+
+@db.command("import")
+@click.argument("file", type=click.Path(exists=True, dir_okay=False))
+@_db_option
+@click.option("--replace", is_flag=True, help="Overwrite records that exist already.")
+@click.option("--code", help="Workpiece code of a DXF file (default: its file name).")
+@click.option("--description", default="", help="Workpiece description of a DXF file.")
+@click.option("--units", type=click.Choice(["mm", "cm", "dm", "m", "in", "ft"]), help="Drawing unit of a DXF file.")
+@click.pass_context
+def db_import(ctx, file, db_path, replace, code, description, units) -> None:
+    """Import FILE: a YAML fixture, or a DXF drawing of a workpiece. All or nothing."""
+    from hephaestos.domain_db import FixtureError, RecordExists
+    from hephaestos.domain_db.files import import_file
+
+    with _open_db(ctx, db_path) as ddb:
+        try:
+            counts, warnings = import_file(ddb, file, replace=replace, code=code, description=description,
+                                           units=units)
+        except (FixtureError, RecordExists, ValueError, OSError) as exc:
+            raise click.ClickException(str(exc)) from None
+    for warning in warnings:
+        click.echo(f"warning: {warning}", err=True)
+    click.echo(f"{file}: imported " + ", ".join(f"{n} {k}" for k, n in counts.items() if n))
+
+
+@db.command("export")
+@_db_option
+@click.option("--out", type=click.Path(dir_okay=False), help="Write the YAML to FILE (default: standard output).")
+@click.pass_context
+def db_export(ctx, db_path, out) -> None:
+    """Write the whole database as one YAML fixture."""
+    from hephaestos.domain_db.files import export_text
+
+    with _open_db(ctx, db_path) as ddb:
+        try:
+            text = export_text(ddb, out)
+        except OSError as exc:
+            raise click.ClickException(str(exc)) from None
+    if out is None:
+        click.echo(text, nl=False)
+
+
+@db.command("list")
+@_db_option
+@click.pass_context
+def db_list(ctx, db_path) -> None:
+    """List every record: kind, code or name, description."""
+    from hephaestos.domain_db.files import list_text
+
+    with _open_db(ctx, db_path) as ddb:
+        click.echo(list_text(ddb))
+
+
+@db.command("show")
+@click.argument("code")
+@_db_option
+@click.pass_context
+def db_show(ctx, code, db_path) -> None:
+    """Print the record(s) called CODE as YAML."""
+    from hephaestos.domain_db.files import show_text
+
+    with _open_db(ctx, db_path) as ddb:
+        try:
+            click.echo(show_text(ddb, code), nl=False)
+        except KeyError as exc:
+            raise click.ClickException(str(exc.args[0])) from None
