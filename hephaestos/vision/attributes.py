@@ -61,8 +61,9 @@ def measure_attributes(
     endpoints: np.ndarray,
     *,
     max_mos: float = 7.5,
-    mos_bin_length: float = 4.0,
-    mos_min_bin_weight: float = 0.25,
+    mos_pieces: int = 4,
+    mos_min_piece_length: float = 4.0,
+    mos_confidence: float = 2.0,
     side_offset: float = 1.0,
 ) -> dict[str, np.ndarray | list[np.ndarray]]:
     """Measure the attributes of seed 000, section 6.7 for every line.
@@ -81,20 +82,27 @@ def measure_attributes(
     endpoints : (n, 4) ndarray
         ``x1, y1, x2, y2`` of the fitted line of region k in row k-1.
     max_mos : float, optional
-        Largest measurement of straightness (degrees) for which a region
-        counts as straight. The default, 7.5 degrees, is the direction
-        tolerance within which a detected line matches a true edge
-        (issue 2's scoring): a region whose edge turns away from its mean
-        direction by more than that somewhere along the line is not
-        described by one straight line.
-    mos_bin_length : float, optional
-        Length (px) of the pieces of the line over which the orientation
-        profile is averaged. Longer pieces lower the noise of the profile
-        and blur short bends.
-    mos_min_bin_weight : float, optional
-        A piece whose summed gradient magnitude is below this fraction of
-        the region's mean per piece is left out of the profile: a few weak
-        pixels at a ragged end of a region carry no reliable orientation.
+        Largest deviation (degrees) of the orientation profile from the
+        region's mean for which a region counts as straight. The default,
+        7.5 degrees, is the direction tolerance within which a detected line
+        matches a true edge (issue 2's scoring): a region whose edge turns
+        away from the line's direction by more than that somewhere is not
+        described by one straight line. Two coinciding edges are flagged
+        when they differ by more than about twice this angle, a curve when
+        it turns by more than about 20 degrees over the line.
+    mos_pieces : int, optional
+        Number of pieces of the line over which the orientation profile is
+        averaged: 4, the quarters over which section 6.6 fits its piecewise
+        polynomials. More pieces resolve the profile finer and average fewer
+        pixels each (at noise sigma 4 and contrast 8, a piece of 4 px along
+        a 3 px wide region has a mean orientation good to about 10 degrees).
+    mos_min_piece_length : float, optional
+        Shortest piece (px along the line): short regions get fewer pieces,
+        down to one (then ``mos`` is 0).
+    mos_confidence : float, optional
+        A piece only makes a region not straight when its deviation exceeds
+        ``max_mos`` by more than this many standard errors of its mean
+        orientation, so that noise alone does not bend a low-contrast line.
     side_offset : float, optional
         Distance (px) beyond the outermost pixel centre of the region at
         which ``grey_left`` and ``grey_right`` are sampled.
@@ -135,13 +143,18 @@ def measure_attributes(
             Measurement of straightness (figure 6.14): the largest absolute
             difference (degrees) between the orientation profile along the
             line and the region's mean orientation. The profile is the
-            magnitude-weighted circular mean of the orientation of the
-            region's pixels in consecutive pieces of about
-            ``mos_bin_length`` px along the line, from its beginning to its
-            end. A straight edge has a flat profile; a curved edge a sloping
-            one; two coinciding edges a step.
+            magnitude-weighted circular mean orientation of the region's
+            pixels in ``mos_pieces`` equal consecutive pieces of the region's
+            extent along the line, from its beginning (endpoint 1) to its end.
+            A straight edge has a flat profile, a curved edge a sloping one,
+            two coinciding edges a step.
         ``straight`` : (n,) bool
-            ``mos <= max_mos``.
+            True unless some piece deviates by more than ``max_mos`` plus
+            ``mos_confidence`` standard errors of its mean orientation. The
+            standard error is ``s * sqrt(sum w^2) / sum w`` over the piece's
+            magnitudes w, with ``s = sqrt(-2 ln R)`` the circular standard
+            deviation within the region's pieces (R: their pooled mean
+            resultant length).
         ``moments`` : (n, 6) float64
             ``[n, sx, sy, sxx, sxy, syy]``: pixel count and the sums of x, y,
             x*x, x*y and y*y of the region's pixel centres, so that a line can
@@ -204,7 +217,7 @@ def measure_attributes(
     orientation = _fill_orientation(orientation, line, grey_left, grey_right)
 
     steep = np.bincount(px.lab, np.abs(px.gx * line.nx[px.lab] + px.gy * line.ny[px.lab]), minlength=n + 1)
-    mos = _straightness(px, t, t_lo, t_hi, orientation, mos_bin_length, mos_min_bin_weight)
+    mos, excess = _straightness(px, t, t_lo, t_hi, orientation, mos_pieces, mos_min_piece_length, mos_confidence)
 
     out: dict[str, np.ndarray | list[np.ndarray]] = {
         "grey_mean": grey_mean[1:],
@@ -218,7 +231,7 @@ def measure_attributes(
         "region_length": (t_hi - t_lo + 1.0)[1:],
         "region_width": (s_hi - s_lo + 1.0)[1:],
         "mos": mos[1:],
-        "straight": mos[1:] <= max_mos,
+        "straight": excess[1:] <= max_mos,
         "moments": _moments(px, counts),
         "neighbours": _neighbours(labels, n),
     }
@@ -489,37 +502,55 @@ def _straightness(
     t_lo: np.ndarray,
     t_hi: np.ndarray,
     orientation: np.ndarray,
-    bin_length: float,
-    min_bin_weight: float,
-) -> np.ndarray:
-    """Measurement of straightness per region (seed 000, 6.7, figure 6.14).
+    pieces: int,
+    min_piece_length: float,
+    confidence: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Orientation profile along each line: MOS and excess deviation (seed 000, 6.7, fig. 6.14).
 
     Region k's extent along its line, ``[t_lo, t_hi]``, is cut into
-    ``nb = max(1, round((t_hi - t_lo + 1) / bin_length))`` equal pieces,
-    numbered from the beginning of the line; the pieces of all regions are
-    one flat array (region k's pieces from ``first[k]``). Each piece's
-    magnitude-weighted circular mean orientation is compared with the
-    region's mean; the largest absolute difference is the MOS.
+    ``nb = clip(floor((t_hi - t_lo + 1) / min_piece_length), 1, pieces)``
+    equal pieces numbered from the beginning of the line; the pieces of all
+    regions are one flat array (region k's from ``first[k]``). Per piece: the
+    magnitude-weighted circular mean orientation, its deviation ``dev`` from
+    the region's mean, and the standard error ``se`` of that mean,
+    ``s / sqrt(n_eff)`` with ``s = sqrt(-2 ln R)`` the circular standard
+    deviation of the orientations *within* the region's pieces (pooled mean
+    resultant length R) and ``n_eff = (sum w)^2 / sum w^2``.
+
+    Returns
+    -------
+    mos, excess : (n + 1,) ndarray
+        ``max(dev)`` and ``max(dev - confidence * se)`` per region, degrees
+        (index 0 unused).
     """
     n = t_lo.size - 1
     span = t_hi - t_lo + 1.0
-    nb = np.maximum(np.rint(span / bin_length), 1).astype(np.int64)
+    nb = np.clip(np.floor(span / min_piece_length), 1, pieces).astype(np.intp)
     nb[0] = 1
     first = np.cumsum(nb) - nb
     lab = px.lab
-    piece = np.floor((t - t_lo[lab].astype(np.float32)) * (nb / span).astype(np.float32)[lab])
-    piece = np.minimum(piece.astype(np.int64), nb[lab] - 1) + first[lab]
-    total = int(nb.sum())
+    # piece = first + floor((t - t_lo) * nb / span), capped at the region's last piece.
+    scale = nb / span
+    shift = first - t_lo * scale
+    piece = np.floor(t * scale[lab] + shift[lab]).astype(np.intp)
+    np.minimum(piece, (first + nb - 1)[lab], out=piece)
+    total = int(first[-1] + nb[-1])
     c = np.bincount(piece, px.wcos, minlength=total)
     s = np.bincount(piece, px.wsin, minlength=total)
-    wsum = np.bincount(piece, px.weight, minlength=total)
+    w = np.bincount(piece, px.weight, minlength=total)
+    w2 = np.bincount(piece, px.weight * px.weight, minlength=total)
     owner = np.repeat(np.arange(n + 1), nb)
-    region_w = np.bincount(owner, wsum, minlength=n + 1)
-    enough = (wsum >= min_bin_weight * (region_w / nb)[owner]) & (np.hypot(c, s) > _TINY)
+    resultant = np.hypot(c, s)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pooled = np.bincount(owner, resultant, minlength=n + 1) / np.bincount(owner, w, minlength=n + 1)
+        spread = np.degrees(np.sqrt(-2.0 * np.log(np.clip(pooled, _TINY, 1.0))))
+        se = spread[owner] * np.sqrt(w2) / w
     diff = np.degrees(np.arctan2(s, c)) - orientation[owner]
-    dev = np.where(enough, np.abs((diff + 180.0) % 360.0 - 180.0), 0.0)
-    dev = np.nan_to_num(dev, nan=0.0)
-    return np.maximum.reduceat(dev, first)
+    has_direction = resultant > _TINY
+    dev = np.where(has_direction, np.abs((diff + 180.0) % 360.0 - 180.0), 0.0)
+    excess = np.where(has_direction, dev - confidence * np.nan_to_num(se), 0.0)
+    return np.maximum.reduceat(dev, first), np.maximum.reduceat(excess, first)
 
 
 # --------------------------------------------------------------------------- list of regions
