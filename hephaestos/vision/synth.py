@@ -19,7 +19,9 @@ same polygons exactly: every polygon edge (and shadow edge) is cut where it
 crosses any other polygon, each piece is classified by the greys just beside
 it, and the pieces where the grey changes by at least
 ``SceneSpec.truth_min_contrast`` are joined into segments. Truth and image
-agree to about 0.05 px (rasterisation bias, at most 0.16 px).
+agree to a fraction of a pixel: the mid-grey crossing of a clean image lies
+a median 0.04-0.07 px from the truth edge, 95 % within 0.13 px
+(``tests/vision/test_synth.py``).
 
 Examples
 --------
@@ -44,9 +46,10 @@ __all__ = ["GENERATOR_NAME", "Parts", "SceneSpec", "Scene", "make_scene"]
 
 GENERATOR_NAME = "hephaestos.synth"
 
-# Sub-samples per pixel side when rendering: cv2.fillPoly at 8x dilates a
-# polygon by 0.04 px on average (measured; at most 0.16 px), 4x by 0.07-0.26.
+# Sub-samples per pixel side when rendering: at 8x the sub-sample grid puts
+# an edge within 1/16 px; 4x doubled the error (measured).
 _SUPERSAMPLE = 8
+_FILL_BIAS = 0.5  # sub-samples by which cv2.fillPoly grows a polygon (measured, see _fixed_point)
 _SHIFT = 8  # fixed-point bits of the vertex coordinates given to cv2.fillPoly
 _STRIP_ROWS = 64  # output rows rendered at a time, to bound memory at 2048x2048
 _REFERENCE_SIZE = 512.0  # layout sizes are in px of a 512x512 image; larger images zoom in
@@ -412,9 +415,25 @@ def _render(layout: _Layout, spec: SceneSpec, texture_rng, noise_rng) -> np.ndar
     return np.clip(np.rint(grey), 0, 255).astype(np.uint8)
 
 
+def _inset(polygon: np.ndarray, delta: float) -> np.ndarray:
+    """The counter-clockwise convex ``polygon`` with every side moved ``delta`` px inwards."""
+    side = np.roll(polygon, -1, axis=0) - polygon
+    normal = np.stack([side[:, 1], -side[:, 0]], axis=1)
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    offset = np.einsum("ij,ij->i", normal, polygon) - delta
+    # Vertex i is where the moved sides i-1 and i meet.
+    a = np.stack([np.roll(normal, 1, axis=0), normal], axis=1)
+    b = np.stack([np.roll(offset, 1), offset], axis=1)
+    return np.linalg.solve(a, b[..., None])[..., 0]
+
+
 def _fixed_point(polygon: np.ndarray, y0: int) -> np.ndarray:
-    """Vertices in sub-sample units for cv2.fillPoly, for a strip starting at output row ``y0``."""
-    sub = (polygon - np.array([0.0, y0]) + 0.5) * _SUPERSAMPLE - 0.5
+    """Vertices in sub-sample units for cv2.fillPoly, for a strip starting at output row ``y0``.
+
+    cv2.fillPoly also fills sub-samples that its outline touches, which moves
+    every side outwards by about half a sub-sample; the inset takes it back.
+    """
+    sub = (_inset(polygon, _FILL_BIAS / _SUPERSAMPLE) - np.array([0.0, y0]) + 0.5) * _SUPERSAMPLE - 0.5
     return np.round(sub * (1 << _SHIFT)).astype(np.int32)
 
 
