@@ -87,7 +87,8 @@ def main() -> None:
             runs = args.brute_repeat if n < 10000 else 1
             t_brute, want = median_time(lambda: brute_force_pairs(segs, args.radius), runs)
             same = "yes" if np.array_equal(pairs, want) else "NO"
-            print(f"{n:>9,} {len(pairs):>9,} {t_grid * 1e3:>9.1f} {t_brute * 1e3:>10.0f} {t_brute / t_grid:>7.0f}  {same}")
+            ratio = t_brute / t_grid
+            print(f"{n:>9,} {len(pairs):>9,} {t_grid * 1e3:>9.1f} {t_brute * 1e3:>10.0f} {ratio:>7.0f}  {same}")
         else:
             print(f"{n:>9,} {len(pairs):>9,} {t_grid * 1e3:>9.1f} {'-':>10} {'-':>7}  -")
     exponent = np.polyfit(np.log(sizes), np.log(grid_times), 1)[0]

@@ -60,6 +60,8 @@ _BOX_SLACK = 1e-9
 def _as_segments(segments, name: str = "segments") -> np.ndarray:
     """``segments`` as a finite (n, 4) float64 array, or a ValueError naming it."""
     arr = np.asarray(segments, dtype=np.float64)
+    if arr.size == 0:  # an empty drawing, however it is shaped
+        arr = arr.reshape(0, 4)
     if arr.ndim != 2 or arr.shape[1] != 4:
         raise ValueError(f"{name} must have shape (n, 4) [x1, y1, x2, y2], got shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
@@ -204,8 +206,8 @@ def candidate_pairs(segments: np.ndarray, radius: float) -> np.ndarray:
     The relations of the rules of seed 000, 7.2 only matter between nearby
     lines, and finding them in the Rete is slow (``shared/DESIGN.md``), so
     they come from a spatial index: a uniform grid over the segments'
-    bounding boxes, each widened by ``radius / 2`` on every side, so that two
-    segments within ``radius`` share at least one cell. Each (segment, cell)
+    bounding boxes, each widened by ``radius / 2`` (and a rounding margin) on
+    every side, so that two segments within ``radius`` share at least one cell. Each (segment, cell)
     entry is bucketed by sorting on the cell key; the pairs of each cell are
     generated with ``np.repeat``; a pair is kept only in the one cell holding
     the corner (max of left edges, max of top edges) of the intersection of
@@ -241,9 +243,9 @@ def _widened_boxes(segs: np.ndarray, radius: float) -> np.ndarray:
 def _cell_ranges(boxes: np.ndarray) -> np.ndarray:
     """(n, 4) int64 cell index ranges [cx0, cy0, cx1, cy1] (inclusive) of the boxes.
 
-    The cell is about the median box extent (seed-independent: a property of
-    the drawing), then coarsened until the entries stay within
-    ``_MAX_CELLS_PER_SEGMENT`` per segment.
+    The cell side is ``_CELL_FRACTION`` of the median box extent, doubled
+    until the entries stay within ``_MAX_CELLS_PER_SEGMENT`` per segment (a
+    few very long segments among short ones).
     """
     extent = np.maximum(boxes[:, 2] - boxes[:, 0], boxes[:, 3] - boxes[:, 1])
     origin = boxes[:, :2].min(axis=0)
@@ -384,6 +386,8 @@ def pair_relations(segments: np.ndarray, pairs: np.ndarray) -> dict[str, np.ndar
     """
     segs = _as_segments(segments)
     idx = np.asarray(pairs)
+    if idx.size == 0:  # no pairs: empty relations
+        idx = np.empty((0, 2), dtype=np.int64)
     if idx.ndim != 2 or idx.shape[1] != 2 or (idx.size and not np.issubdtype(idx.dtype, np.integer)):
         raise ValueError(f"pairs must be a (k, 2) integer array, got shape {idx.shape} dtype {idx.dtype}")
     if idx.size and (idx.min() < 0 or idx.max() >= len(segs)):

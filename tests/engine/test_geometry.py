@@ -161,7 +161,8 @@ def test_overlap_is_not_symmetric():
 def test_parallel_offset_is_distance_of_b_midpoint_from_a_line():
     assert relations_of([0, 0, 10, 0], [20, 4, 30, 6])["parallel_offset"] == 5.0
     assert relations_of([0, 0, 10, 0], [20, -4, 30, -6])["parallel_offset"] == 5.0
-    assert relations_of([0, 0, 10, 10], [-5, 10, 5, 10])["parallel_offset"] == pytest.approx(10 / math.sqrt(2), abs=1e-12)
+    diagonal = relations_of([0, 0, 10, 10], [-5, 10, 5, 10])
+    assert diagonal["parallel_offset"] == pytest.approx(10 / math.sqrt(2), abs=1e-12)
     # a's infinite line, not the segment: far along the line the offset stays.
     assert relations_of([0, 0, 1, 0], [1000, 3, 1010, 3])["parallel_offset"] == 3.0
 
@@ -190,6 +191,11 @@ def test_pair_relations_many_pairs_match_single_pairs():
         assert {name: rel[name][k].item() for name in rel} == one
     assert np.all((rel["angle"] >= 0) & (rel["angle"] <= 90))
     assert np.all(rel["distance"] <= rel["endpoint_distance"])
+
+
+def test_pair_relations_no_pairs():
+    rel = pair_relations(np.zeros((0, 4)), [])
+    assert all(v.shape == (0,) for v in rel.values()) and len(rel) == 7
 
 
 def test_pair_relations_bad_input():
@@ -242,6 +248,7 @@ def test_candidate_pairs_long_and_degenerate_segments():
 
 def test_candidate_pairs_small_and_bad_input():
     assert candidate_pairs(np.zeros((0, 4)), 5.0).shape == (0, 2)
+    assert candidate_pairs([], 5.0).shape == (0, 2)
     assert candidate_pairs([[0, 0, 1, 1]], 5.0).shape == (0, 2)
     assert candidate_pairs([[0, 0, 1, 1], [0, 0, 1, 1]], 0.0).tolist() == [[0, 1], [1, 0]]
     with pytest.raises(ValueError, match="radius must be a finite number >= 0"):
