@@ -173,6 +173,7 @@ class _Checker:
         self.used: list[NameInfo] = []
         self.quantifiers: list[Call] = []
         self.resolved: dict[int, NameInfo] = {}  # by id(): a Name node's meaning
+        self.current: str | None = None  # the parameter whose default is being checked
 
     # ------------------------------------------------------------ reporting
     def error(self, loc: Location, code: str, message: str, length: int = 1) -> None:
@@ -200,14 +201,16 @@ class _Checker:
 
     def check_parameter(self, p: Parameter) -> Type:
         declared = unit_of(p.unit)
+        self.current = p.name
         got = self.expr(p.default, "parameter")
+        self.current = None
         if got is None:
             return Type("number", declared)
         if got.kind != "number":
-            self.error(p.default.loc, "E400", f"parameter '{p.name}' must be a number, found {got}")
+            self.error(start(p.default), "E400", f"parameter '{p.name}' must be a number, found {got}")
             return Type("number", declared)
         if declared is not None and got.unit is not None and got.unit != declared:
-            self.error(p.default.loc, "E401", f"parameter '{p.name}' is declared in {p.unit} but its default is in {unit_name(got.unit)}")
+            self.error(start(p.default), "E401", f"parameter '{p.name}' is declared in {p.unit} but its default is in {unit_name(got.unit)}")
         return Type("number", declared if declared is not None else got.unit)
 
     def check_radius(self) -> None:
@@ -216,9 +219,9 @@ class _Checker:
             return
         got = self.expr(radius, "parameter")
         if got is not None and got.kind != "number":
-            self.error(radius.loc, "E400", f"relations.radius must be a number (px), found {got}")
+            self.error(start(radius), "E400", f"relations.radius must be a number (px), found {got}")
         elif got is not None and got.unit not in (None, PX):
-            self.error(radius.loc, "E401", f"relations.radius is a distance in px, found {unit_name(got.unit)}")
+            self.error(start(radius), "E401", f"relations.radius is a distance in px, found {unit_name(got.unit)}")
 
     # ------------------------------------------------------------ rules
     def check_rules(self) -> dict[str, RuleInfo]:
@@ -247,7 +250,7 @@ class _Checker:
         if rule.when is not None:
             got = self.expr(rule.when, scope)
             if got is not None and got.kind != "bool":
-                self.error(rule.when.loc, "E400", f"'when' must be a condition (true/false), found {got}")
+                self.error(start(rule.when), "E400", f"'when' must be a condition (true/false), found {got}")
         for action in rule.then:
             self.check_action(action, rule)
         if (rule.target == "pair" or self.quantifiers) and self.rb.relations_radius is None:
@@ -274,9 +277,9 @@ class _Checker:
         if got is None:
             return
         if got.kind != "number":
-            self.error(action.argument.loc, "E400", f"'{action.kind}' needs a number, found {got}")
+            self.error(start(action.argument), "E400", f"'{action.kind}' needs a number, found {got}")
         elif got.unit not in (None, DIMENSIONLESS):
-            self.error(action.argument.loc, "E401", f"'{action.kind}' needs a dimensionless number, found {unit_name(got.unit)}")
+            self.error(start(action.argument), "E401", f"'{action.kind}' needs a dimensionless number, found {unit_name(got.unit)}")
         constant = _constant(action.argument)
         if action.kind == "set_probability" and constant is not None and not 0.0 <= constant <= 1.0:
             self.error(action.argument.loc, "E112", f"set_probability must be in [0, 1], found {constant:g}")
@@ -316,7 +319,7 @@ class _Checker:
             return False
         if got.kind != kind:
             wanted = "a number" if kind == "number" else "a condition (true/false)"
-            self.error(e.loc, "E400", f"{what} needs {wanted}, found {got}")
+            self.error(start(e), "E400", f"{what} needs {wanted}, found {got}")
             return False
         return True
 
@@ -459,7 +462,7 @@ class _Checker:
 
     def unknown_bare(self, name: Name, scope: ScopeKind) -> None:
         word = name.parts[0]
-        params = list(self.known_parameters())
+        params = [p for p in self.known_parameters() if p != self.current]
         pool = {"parameter": params, "line": params + list(LINE_NAMES), "pair": params + list(RELATION_NAMES)}
         candidates = pool.get(scope, params + list(LINE_NAMES) + list(RELATION_NAMES)) + ["true", "false"]
         hint = did_you_mean(word, candidates)
@@ -478,7 +481,8 @@ class _Checker:
             if word in LIST_FIELDS["scene"]:
                 self.error(loc, "E313", f"'scene.{word}' is a list; an expression reads numbers, conditions and strings", n)
             else:
-                self.error(loc, "E300", f"unknown scene field '{word}'{did_you_mean(word, SCENE_NAMES)}; scene fields: {', '.join(SCENE_NAMES)}", n)
+                hint = did_you_mean(word, SCENE_NAMES)
+                self.error(loc, "E300", f"unknown scene field '{word}': scene fields are {', '.join(SCENE_NAMES)}{hint}", n)
             return None
         if prefix not in LINE_PREFIXES:
             hint = did_you_mean(prefix, LINE_PREFIXES + ("scene",))
@@ -498,6 +502,13 @@ class _Checker:
 
     def known_parameters(self) -> list[str]:
         return [p.name for p in self.rb.parameters]
+
+
+def start(e: Expr) -> Location:
+    """Where the text of ``e`` starts (operator nodes are located at their operator)."""
+    while isinstance(e, (Binary, Compare)):
+        e = e.left if isinstance(e, Binary) else e.operands[0]
+    return e.loc
 
 
 def _prefix_advice(prefix: str, word: str, scope: ScopeKind) -> str:

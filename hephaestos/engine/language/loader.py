@@ -270,6 +270,8 @@ def _group_diagnostic(group: tuple, errs: list[dict], doc: Any, data: Any, sourc
         key = str(path[-1])
         expected = f": expected one of {', '.join(allowed)}" if allowed else ""
         message = f"unknown key '{key}' in {what}{expected}{did_you_mean(key, allowed)}"
+        if " " in key and _child_path(data, path) is None:
+            message += "; a comma ends a value inside {...}: quote text that has a comma"
         return Diagnostic.at(source.at(_pos(doc, path, True)), "E111", message, rule_id=rule_id, length=len(key))
     if kind == "key":
         message = f"parameter name '{path[-1]}' is not a name: use letters, digits and _, not starting with a digit"
@@ -349,7 +351,23 @@ class _Builder:
         raw = self.doc.get("stages")
         if not isinstance(raw, CommentedSeq):
             return ()
+        self.duplicate_ids(raw)
         return tuple(self.stage(raw, i) for i in range(len(raw)))
+
+    def duplicate_ids(self, stages: CommentedSeq) -> None:
+        """Duplicate rule ids, also among rules that fail validation (the checker sees valid ones only)."""
+        first: dict[str, Location] = {}
+        for stage in stages:
+            rules = stage.get("rules") if isinstance(stage, CommentedMap) else None
+            for j, rule in enumerate(rules if isinstance(rules, CommentedSeq) else []):
+                rule_id = rule.get("id") if isinstance(rule, CommentedMap) else None
+                if not isinstance(rule_id, str):
+                    continue
+                loc = self.source.at(rules.lc.item(j))
+                if rule_id in first:
+                    message = f"duplicate rule id '{rule_id}' (first at line {first[rule_id].line})"
+                    self.diags.append(Diagnostic.at(loc, "E500", message, rule_id=rule_id))
+                first.setdefault(rule_id, loc)
 
     def stage(self, seq: CommentedSeq, i: int) -> Stage:
         node = seq[i]
@@ -407,9 +425,9 @@ def _load_yaml(text: str, source: _Source) -> tuple[Any, list[Diagnostic]]:
         code = "E101" if isinstance(err, DuplicateKeyError) else "E100"
         problem = err.problem or "invalid YAML"
         if err.context and code == "E100":
-            problem = f"{problem} ({err.context})"
-        if code == "E101":
-            problem = "duplicate key: " + (err.problem or "").strip()
+            started = err.context_mark
+            where = f" started at line {started.line + 1}, column {started.column + 1}" if started else ""
+            problem = f"{problem} ({err.context}{where})"
         loc = source.at((mark.line, mark.column)) if mark else Location(source.file, 1, 1)
         return None, [Diagnostic.at(loc, code, problem.replace("\n", " "))]
     except YAMLError as err:
