@@ -46,6 +46,12 @@ class ImageSurvey:
         :func:`~hephaestos.vision.imageio.image_digest` of ``raw``.
     frames : int
         Number of frames averaged.
+
+    Notes
+    -----
+    It unpacks as the pair ``detection, report`` (the form the callers were
+    first promised); :meth:`to_drawing` is the way to a drawing that also
+    records the source digest and the preprocessing.
     """
 
     detection: Detection
@@ -55,6 +61,9 @@ class ImageSurvey:
     source: str | None
     source_digest: str
     frames: int
+
+    def __iter__(self):
+        return iter((self.detection, self.report))
 
     def to_drawing(self) -> LineDrawing:
         """The lines as a :class:`~hephaestos.models.LineDrawing`.

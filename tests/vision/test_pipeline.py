@@ -51,6 +51,8 @@ def test_survey_image_finds_the_step_edge_and_records_what_it_did(frames):
     assert parameters["frames"] == 2 and parameters["preprocess"]["stretched"] == "linear"
     assert parameters["min_region_pixels"] == 9
     assert drawing.provenance.source_digest == survey.source_digest
+    detection, report = survey  # unpacks as the (Detection, report) pair
+    assert detection is survey.detection and report is survey.report
 
 
 def test_survey_image_passes_detector_and_preprocess_options():
