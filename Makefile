@@ -1,15 +1,15 @@
 # The two set-up commands of the README: `make demo` and `make test`.
 # Each creates the virtual environment on first use.
-PYTHON ?= $(shell command -v python3.12 || command -v python3.11 || command -v python3)
+# The first interpreter that runs and is 3.11 or 3.12 (durable_rules does not build on 3.13).
+PYTHON ?= $(shell for p in python3.12 python3.11 python3; do $$p -c 'import sys; sys.exit(not (3, 11) <= sys.version_info[:2] <= (3, 12))' 2>/dev/null && { echo $$p; break; }; done)
 VENV := .venv
 BIN := $(VENV)/bin
 
 .PHONY: demo test bench clean
 
 $(BIN)/hephaestos: pyproject.toml
-	$(PYTHON) -c 'import sys; assert (3, 11) <= sys.version_info[:2] <= (3, 12), "Python 3.11 or 3.12 is needed (durable_rules does not build on 3.13)"'
+	@test -n "$(PYTHON)" || { echo "Python 3.11 or 3.12 is needed (durable_rules does not build on 3.13)"; exit 1; }
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/pip install --quiet --upgrade pip
 	$(BIN)/pip install --quiet -e '.[test]'
 	touch $@
 
