@@ -11,7 +11,7 @@ expressions), ``parameters`` (parameter values for a run, with overrides),
 Entry points: :func:`load_rule_base` (path -> RuleBase, or RuleBaseError with
 every error), :func:`load_checked` (path -> CheckedRuleBase with the type of
 every name), :func:`lint` (paths -> diagnostics), :func:`evaluate`,
-:func:`resolve_parameters`.
+:func:`resolve_parameters` (values for a run), :func:`check_overrides`.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from hephaestos.engine.language.errors import Diagnostic, EvaluationError, RuleB
 from hephaestos.engine.language.evaluate import RelationEnv, evaluate
 from hephaestos.engine.language.expressions import ExpressionSyntaxError, parse_expression
 from hephaestos.engine.language.loader import attach_sources, read_rule_base
-from hephaestos.engine.language.parameters import parse_overrides, resolve_parameters
+from hephaestos.engine.language.parameters import check_overrides, parse_overrides, resolve_parameters
 
 __all__ = [
     "ast",
@@ -43,9 +43,11 @@ __all__ = [
     "load_checked",
     "lint",
     "check",
+    "check_diagnostics",
     "evaluate",
     "parse_expression",
     "parse_overrides",
+    "check_overrides",
     "resolve_parameters",
 ]
 

@@ -52,8 +52,9 @@ _TOKEN = re.compile(
   | (?P<number>(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)
   | (?P<name>[A-Za-z_][A-Za-z0-9_]*)
   | (?P<string>"[^"\n]*"|'[^'\n]*')
+  | (?P<bad>&&|\|\||\*\*)
   | (?P<op><=|>=|==|!=|[-+*/(),.<>])
-  | (?P<bad>&&|\|\||\*\*|=|!|.)
+  | (?P<bad1>=|!|.)
     """,
     re.VERBOSE,
 )
@@ -99,7 +100,7 @@ def tokenize(text: str, locate: Callable[[int], Location]) -> list[Token]:
         kind = match.lastgroup
         if kind == "space":
             continue
-        if kind == "bad":
+        if kind in ("bad", "bad1"):
             bad = match.group()
             if bad in ("'", '"'):
                 raise ExpressionSyntaxError(locate(match.start()), "unterminated string (a string ends on its line with the same quote)")

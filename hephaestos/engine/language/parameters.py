@@ -23,7 +23,7 @@ from hephaestos.engine.language.loader import attach_sources
 from hephaestos.engine.language.expressions import ExpressionSyntaxError, line_locator, parse_expression
 from hephaestos.models import SceneContext
 
-__all__ = ["parse_overrides", "resolve_parameters", "OVERRIDE_FILE"]
+__all__ = ["parse_overrides", "check_overrides", "resolve_parameters", "OVERRIDE_FILE"]
 
 #: The "file" of diagnostics about --set overrides; the line is the override's position (1-based).
 OVERRIDE_FILE = "--set"
@@ -109,6 +109,21 @@ def _scene_known(parameter: str, default: Expr, env: Mapping[str, object]) -> No
     raise EvaluationError(default.loc, f"parameter '{parameter}' evaluates to NaN (not a number)")
 
 
+def check_overrides(checked: CheckedRuleBase, overrides: Mapping[str, object]) -> CheckedRuleBase:
+    """The rule base with ``overrides`` as defaults, checked; no scene needed (nothing is evaluated).
+
+    Raises
+    ------
+    RuleBaseError
+        An override names an unknown parameter, does not parse, or has the wrong
+        unit or type (code E600, located in the override).
+    """
+    rechecked, diags = _apply_overrides(checked, overrides)
+    if diags:
+        raise RuleBaseError(diags)
+    return rechecked
+
+
 def resolve_parameters(
     checked: CheckedRuleBase,
     scene: SceneContext | None = None,
@@ -138,9 +153,7 @@ def resolve_parameters(
         (code E600); a default cannot be evaluated with this scene (E700).
     """
     if overrides:
-        checked, diags = _apply_overrides(checked, overrides)
-        if diags:
-            raise RuleBaseError(diags)
+        checked = check_overrides(checked, overrides)
     env: dict[str, object] = {f"scene.{k}": v for k, v in (scene or SceneContext()).model_dump().items()}
     values: dict[str, float] = {}
     for name in checked.parameter_order:
