@@ -307,7 +307,7 @@ def _merge_directions(angles: np.ndarray, weights: np.ndarray, tol: float) -> li
     w = np.concatenate([w[start:], w[:start]])
     group = np.concatenate([[0], np.cumsum(np.diff(a) > tol)])
     means = np.bincount(group, weights=a * w) / np.bincount(group, weights=w)
-    return sorted(float(round(m % 180.0, 6)) for m in means)
+    return sorted(float(round(m, 6) % 180.0) for m in means)
 
 
 def expected_drawing(workpiece: Workpiece, camera: PinholeCamera, *, min_length_px: float = 0.5,
@@ -430,7 +430,7 @@ def part_size_px(part: Part, camera: PinholeCamera) -> PartSize:
     ValueError
         When a point of the part is behind the camera.
     """
-    mesh = workpiece_mesh(Workpiece(code="_", parts=[part]))
+    mesh = workpiece_mesh(Workpiece(code="PART", parts=[part]))
     px = camera.project(mesh.edges.reshape(-1, 3)).reshape(-1, 2, 2)
     if not np.isfinite(px).all():
         raise ValueError(f"part {part.code!r} is partly behind the camera; it has no size in the image")
