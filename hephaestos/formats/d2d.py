@@ -169,6 +169,11 @@ def _parse_value(name: str, text: str) -> Any:
         items = text.split(",") if text else []
         if items and items[-1] == "":
             items.pop()  # "5," is a one-element list
+        if element is float:
+            try:
+                return [float(item) for item in items]  # fast path; on failure the slow one names the item
+            except ValueError:
+                pass
         return [_parse_scalar(item, element) for item in items]  # type: ignore[arg-type]
     if text.startswith('"'):
         return _parse_string(text)
@@ -181,6 +186,8 @@ def _parse_value(name: str, text: str) -> Any:
 
 
 def _format_scalar(value: Any) -> str:
+    if type(value) is float:  # the common case first: most attributes are floats
+        return repr(value)
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, (int, np.integer)):

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from hephaestos.engine.cli import main
-from hephaestos.formats.d2d import load_d2d
+from hephaestos.formats.d2d import load_d2d, write_d2d
 from hephaestos.models import LineDrawing
 from hephaestos.vision.imageio import image_digest
 from hephaestos.vision.pipeline import survey_image
@@ -78,6 +78,8 @@ def test_detect_command_writes_d2d_and_overlay(tmp_path, frames):
     assert "from 2 frame(s)" in result.output
     drawing = load_d2d(out)
     assert (drawing.width, drawing.height) == (64, 64) and drawing.provenance.parameters["frames"] == 2
+    assert write_d2d(drawing) == out.read_text()  # the detector's drawing round-trips exactly
+    assert drawing == survey_image(frames).to_drawing()
     ends = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in drawing.lines])
     assert abs(_longest(ends)[0] - 31.5) < 1
     picture = cv2.imread(str(overlay), cv2.IMREAD_COLOR)
