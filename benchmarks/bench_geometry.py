@@ -6,7 +6,9 @@ stays that of 3,000 lines in 1024x1024 px (seed 000, 7.2 speaks of drawings
 of ~100 lines; a 1024x1024 detector output holds a few thousand). The peer
 measures the exact segment distance of every pair i < j with the same
 numpy code (in blocks of rows, to bound memory) and keeps those within the
-radius; both return the same sorted (k, 2) array, which is checked.
+radius; both return the same sorted (k, 2) array, which is checked. The
+last column times ``pair_relations`` on the pairs found (what the rule engine
+measures next).
 
 Run: ``python benchmarks/bench_geometry.py [--radius 20] [--repeat 7] [--brute-repeat 3]``
 (about a minute; the brute force at 10,000 segments runs once).
@@ -20,7 +22,7 @@ import time
 
 import numpy as np
 
-from hephaestos.engine.geometry import candidate_pairs, segment_distance
+from hephaestos.engine.geometry import candidate_pairs, pair_relations, segment_distance
 
 DENSITY = 3000 / 1024**2  # lines per px^2
 
@@ -36,9 +38,15 @@ def drawing(n: int, seed: int = 0) -> np.ndarray:
     return np.concatenate([centre - d, centre + d], axis=1)
 
 
-def brute_force_pairs(segs: np.ndarray, radius: float, block: int = 256) -> np.ndarray:
-    """Every pair i < j measured exactly; same output format as candidate_pairs."""
+def brute_force_pairs(segs: np.ndarray, radius: float) -> np.ndarray:
+    """Every pair i < j measured exactly; same output format as candidate_pairs.
+
+    Rows go in blocks of about 65,536 pairs, so that the peer's temporaries
+    stay in cache as candidate_pairs' do (blocks of 256 rows made it about
+    three times slower at 10,000 segments in one run).
+    """
     n = len(segs)
+    block = max(1, (1 << 16) // n)
     found_i, found_j = [], []
     for start in range(0, n, block):
         rows = np.arange(start, min(start + block, n))
@@ -76,25 +84,28 @@ def main() -> None:
 
     candidate_pairs(drawing(1000, 99), args.radius)  # warm up
     print(f"candidate_pairs vs brute force, radius {args.radius:g} px, density 3,000 lines / 1024^2 px")
-    print(f"{'segments':>9} {'pairs':>9} {'grid ms':>9} {'brute ms':>10} {'ratio':>7}  equal")
-    sizes, grid_times = [], []
+    print(f"{'segments':>9} {'pairs':>9} {'grid ms':>9} {'brute ms':>10} {'ratio':>7} {'equal':>6} {'relations ms':>13}")
+    sizes, grid_times, rel_times = [], [], []
     for n in (1000, 3000, 10000, 30000):
         segs = drawing(n)
         t_grid, pairs = median_time(lambda: candidate_pairs(segs, args.radius), args.repeat)
+        t_rel, _ = median_time(lambda: pair_relations(segs, pairs), args.repeat)
         sizes.append(n)
         grid_times.append(t_grid)
+        rel_times.append(t_rel)
+        brute, ratio, same = "-", "-", "-"
         if n <= 10000:
             runs = args.brute_repeat if n < 10000 else 1
             t_brute, want = median_time(lambda: brute_force_pairs(segs, args.radius), runs)
+            brute, ratio = f"{t_brute * 1e3:.0f}", f"{t_brute / t_grid:.0f}"
             same = "yes" if np.array_equal(pairs, want) else "NO"
-            ratio = t_brute / t_grid
-            print(f"{n:>9,} {len(pairs):>9,} {t_grid * 1e3:>9.1f} {t_brute * 1e3:>10.0f} {ratio:>7.0f}  {same}")
-        else:
-            print(f"{n:>9,} {len(pairs):>9,} {t_grid * 1e3:>9.1f} {'-':>10} {'-':>7}  -")
-    exponent = np.polyfit(np.log(sizes), np.log(grid_times), 1)[0]
-    print(f"medians of {args.repeat} (grid) and {args.brute_repeat} (brute; 1 at 10,000) runs; "
-          f"grid time ~ n^{exponent:.2f} over {sizes[0]:,}-{sizes[-1]:,} segments")
-
+        print(f"{n:>9,} {len(pairs):>9,} {t_grid * 1e3:>9.1f} {brute:>10} {ratio:>7} {same:>6} {t_rel * 1e3:>13.1f}")
+    fit = lambda times: np.polyfit(np.log(sizes), np.log(times), 1)[0]  # noqa: E731
+    print(
+        f"medians of {args.repeat} (grid, relations) and {args.brute_repeat} (brute; 1 at 10,000) runs; "
+        f"over {sizes[0]:,}-{sizes[-1]:,} segments grid time ~ n^{fit(grid_times):.2f}, "
+        f"relations ~ n^{fit(rel_times):.2f}"
+    )
 
 if __name__ == "__main__":
     main()

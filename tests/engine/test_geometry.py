@@ -402,6 +402,16 @@ def test_connect_oblique_keeps_directions_and_meets():
     np.testing.assert_allclose(new_b[2:], b[2:], atol=0)
 
 
+@pytest.mark.parametrize(
+    "a, b",
+    [([0, 0, 100, 0], [103, 2, 103, 12]), ([103, 12, 103, 2], [0, 0, 100, 0]), ([0, 0, 20, 0], [23, 2, 23, 22])],
+)
+def test_connect_twice_changes_nothing_more(a, b):
+    once = connect_segments(a, b)
+    twice = connect_segments(*once)
+    np.testing.assert_allclose(np.concatenate(twice), np.concatenate(once), atol=1e-12)
+
+
 def test_connect_refuses_near_parallel_and_turning_lines():
     assert connect_segments([0, 0, 20, 0], [21, 0.1, 41, 0.2]) is None  # 0.3 degrees apart
     assert connect_segments([0, 0, 20, 0], [21, 0.1, 41, 0.2], min_angle=0.1) is not None
