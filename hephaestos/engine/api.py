@@ -103,19 +103,25 @@ class Engine:
 
     def enhance_image(
         self,
-        image: str | Path,
+        image: Any,
         *,
         scene: SceneContext | None = None,
         parameters: Mapping[str, Any] | None = None,
         **detect_options: Any,
     ) -> EnhancementResult:
-        """Detect the lines of the image file ``image`` (``hephaestos.vision``), then :meth:`enhance`.
+        """Detect the lines of an image first (``hephaestos.vision.pipeline.survey_image``), then :meth:`enhance`.
 
-        ``detect_options`` go to the vision pipeline (preprocessing and detector options).
+        Parameters
+        ----------
+        image : path-like or (H, W) ndarray, or a sequence of them
+            The frames of one scene (several are averaged).
+        scene, parameters
+            As for :meth:`enhance`; the scene defaults to the image size.
+        **detect_options
+            Preprocessing and detector options of ``survey_image``.
         """
         from hephaestos.vision.pipeline import survey_image
 
-        detection, _report = survey_image([image], **detect_options)
-        drawing = detection.to_drawing(source=str(image))
+        drawing = survey_image(image, **detect_options).to_drawing()
         scene = scene or SceneContext(width=drawing.width, height=drawing.height)
         return self.enhance(drawing, scene=scene, parameters=parameters)

@@ -227,7 +227,6 @@ class _Lines:
         self.status = np.zeros(n, dtype=np.int8)
         self.prior = np.full(n, np.nan)
         self.evidence = np.zeros(n)
-        self.version = np.zeros(n, dtype=np.int64)
         self.merged_into = np.full(n, -1, dtype=np.int64)
         self.attrs: dict[str, np.ndarray] = {}
         for name in sorted(needed & set(_ATTRIBUTE_COLUMNS)):
@@ -262,7 +261,6 @@ class _Lines:
         self.status = np.concatenate([self.status, np.zeros(k, dtype=np.int8)])
         self.prior = np.concatenate([self.prior, np.array([d["prior"] for d in new])])
         self.evidence = np.concatenate([self.evidence, np.zeros(k)])
-        self.version = np.concatenate([self.version, np.zeros(k, dtype=np.int64)])
         self.merged_into = np.concatenate([self.merged_into, np.full(k, -1, dtype=np.int64)])
         for name in self.attrs:
             self.attrs[name] = np.concatenate([self.attrs[name], np.array([d["columns"][name] for d in new])])
@@ -366,7 +364,7 @@ class _StageRun:
         self.runtime, self.stage, self.index, self.table = runtime, stage, index, table
         self.env_run, self.radius, self.log = env_run, radius, log
         self.set_in_stage: set[int] = set()  # rows whose prior this stage set
-        self.fired: set[tuple] = set()  # (rule key, ids and versions) fired in this stage
+        self.fired: set[tuple] = set()  # (rule key, ids and geometry) fired in this stage
         self.facts = 0
         self.activations = 0
 
@@ -390,6 +388,7 @@ class _StageRun:
 
     # ------------------------------------------------------------ facts
     def _prepare(self, focus_rows: np.ndarray | None) -> _Pass:
+        """Active rows, the focus of this pass, and the candidate pairs that touch the focus."""
         t = self.table
         rows = np.flatnonzero(t.status == KEPT)
         focus = np.ones(len(rows), bool) if focus_rows is None else np.isin(rows, focus_rows)
@@ -398,9 +397,13 @@ class _StageRun:
             if self.radius is None:
                 rule = self.stage.plan.rules[0].rule
                 raise EngineError(f"{_where(rule)}: stage {self.stage.plan.stage.name} needs relations.radius")
-            local = geometry.candidate_pairs(t.seg[rows], self.radius)
-            relations = geometry.pair_relations(t.seg[rows], local)
-            pairs = rows[local]
+            near = rows if focus.all() else rows[_near(t.seg[rows], focus, self.radius)]
+            local = geometry.candidate_pairs(t.seg[near], self.radius)
+            pairs = near[local]
+            if not focus.all():  # later passes: only pairs of a changed line can fire or change a quantifier
+                in_focus = np.isin(pairs, rows[focus])
+                pairs = pairs[in_focus[:, 0] | in_focus[:, 1]]
+            relations = geometry.pair_relations(t.seg, pairs)
         return _Pass(rows, focus, pairs, relations)
 
     def _pair_env(self, p: _Pass, names: set[str], sel: np.ndarray | None = None) -> dict[str, Any]:
@@ -486,6 +489,24 @@ class _StageRun:
         return _Apply(self, p, number, got).run()
 
 
+def _near(seg: np.ndarray, focus: np.ndarray, radius: float) -> np.ndarray:
+    """Which segments may lie within ``radius`` of a focus segment (bounding boxes widened by radius).
+
+    A cheap superset for the later passes of a repeating stage, where few lines changed;
+    with many changed lines it is every segment (the grid of candidate_pairs is then the cheaper way).
+    """
+    if focus.sum() * len(seg) > 20_000_000:
+        return np.ones(len(seg), bool)
+    lo = np.minimum(seg[:, :2], seg[:, 2:])
+    hi = np.maximum(seg[:, :2], seg[:, 2:])
+    flo, fhi = lo[focus] - radius, hi[focus] + radius
+    hit = np.zeros(len(seg), bool)
+    for start in range(0, len(flo), 512):  # blocks of focus boxes keep the (block, n) masks small
+        blo, bhi = flo[start : start + 512, None, :], fhi[start : start + 512, None, :]
+        hit |= np.all((lo[None] <= bhi) & (hi[None] >= blo), axis=2).any(axis=0)
+    return hit | focus
+
+
 def _pair_key(fact_field: str) -> str:
     """The environment key of a pair fact field: ``a_length`` -> ``a.length``, ``a_lid`` -> ``a.id``."""
     if fact_field[:2] in ("a_", "b_"):
@@ -501,7 +522,11 @@ def _rows_as_facts(kind: str, columns: dict[str, np.ndarray], rows: np.ndarray) 
     for key in keys:
         values = np.asarray(columns[key])[rows]
         cols.append(values.tolist())
-    facts = [dict(zip(keys, vals), t=kind) for vals in zip(*cols)]
+    # Our own unique "id" is the fact's identity in durable_rules: without one durable hashes the
+    # content, and at 30,000 facts two hashes collided and one fact was silently dropped (measured).
+    tag = "l" if kind == "line" else "p"
+    ident = [f"{tag}{i}" for i in rows.tolist()]
+    facts = [dict(zip(keys, vals), t=kind, id=i) for vals, i in zip(zip(*cols), ident)]
     for key, col in zip(keys, cols):
         arr = np.asarray(columns[key])[rows]
         if arr.dtype.kind == "f":
@@ -536,12 +561,14 @@ class _Apply:
         if prule.rule.target == "line":
             lids = np.unique(np.array(self.got[prule.key], dtype=np.int64))
             a, b = t.rows_of(lids), None
-            keys = [(prule.key, int(t.ids[r]), int(t.version[r])) for r in a]
+            geom = _geometry_keys(t.seg[a])
+            keys = [(prule.key, int(t.ids[r]), g) for r, g in zip(a.tolist(), geom)]
         else:
             ab = np.array(self.got[prule.key], dtype=np.int64).reshape(-1, 2)
             ab = ab[np.lexsort((ab[:, 1], ab[:, 0]))]
             a, b = t.rows_of(ab[:, 0]), t.rows_of(ab[:, 1])
-            keys = [(prule.key, int(t.ids[i]), int(t.version[i]), int(t.ids[j]), int(t.version[j])) for i, j in zip(a, b)]
+            ga, gb = _geometry_keys(t.seg[a]), _geometry_keys(t.seg[b])
+            keys = [(prule.key, int(t.ids[i]), x, int(t.ids[j]), y) for i, j, x, y in zip(a.tolist(), b.tolist(), ga, gb)]
         fresh = np.array([k not in self.s.fired for k in keys], dtype=bool)
         a = a[fresh]
         b = b[fresh] if b is not None else None
@@ -687,13 +714,19 @@ class _Apply:
                 detail = "unchanged"
             else:
                 t.seg[row] = new
-                t.version[row] += 1
                 self.touched[row] = True
                 self.changed.append(row)
                 detail = f"({_fmt(old)}) -> ({_fmt(new)})"
             self.s.log.append(
                 (row, self.s.stage.plan.stage.name, self.number, prule.rule.id, "connect", int(t.ids[other]), None, False, detail)
             )
+
+
+def _geometry_keys(seg: np.ndarray) -> list[bytes]:
+    """Hashable geometry of each segment: an activation fires once per stage for the same lines *and*
+    geometry, so a connect that would move a line back where it was (two lines taking turns at one
+    short line) does not fire again and a repeating stage ends."""
+    return [row.tobytes() for row in np.round(seg, 9)]
 
 
 def _fmt(seg: np.ndarray) -> str:
