@@ -1,0 +1,134 @@
+"""A workpiece from a DXF drawing (written here with ezdxf), into the database and out unchanged."""
+
+from __future__ import annotations
+
+import ezdxf
+import pytest
+from ezdxf import units
+
+from hephaestos.domain_db import DomainDB, Fixture, bundled_fixture
+from hephaestos.domain_db.dxf_import import APPID, DxfImportError, export_dxf, import_dxf
+from hephaestos.domain_db.expected import workpiece_mesh
+
+
+def _box_faces(x0, y0, z0, x1, y1, z1):
+    return [
+        [(x0, y0, z0), (x1, y0, z0), (x1, y1, z0), (x0, y1, z0)],
+        [(x0, y0, z1), (x1, y0, z1), (x1, y1, z1), (x0, y1, z1)],
+        [(x0, y0, z0), (x1, y0, z0), (x1, y0, z1), (x0, y0, z1)],
+        [(x0, y1, z0), (x1, y1, z0), (x1, y1, z1), (x0, y1, z1)],
+        [(x0, y0, z0), (x0, y1, z0), (x0, y1, z1), (x0, y0, z1)],
+        [(x1, y0, z0), (x1, y1, z0), (x1, y1, z1), (x1, y0, z1)],
+    ]
+
+
+def _write_stiffened_plate(path, *, unit=units.MM, scale=1.0):
+    """A groundplate (3DFACEs on its layer), a stiffener named by XDATA, two seams, some clutter."""
+    doc = ezdxf.new("R2010")
+    doc.units = unit
+    doc.appids.add(APPID)
+    msp = doc.modelspace()
+    s = scale
+    for face in _box_faces(0, 0, -10 * s, 600 * s, 400 * s, 0):
+        msp.add_3dface(face, dxfattribs={"layer": "HPH-groundplate-G1"})
+    for face in _box_faces(0, 295 * s, 0, 600 * s, 305 * s, 80 * s):
+        e = msp.add_3dface(face, dxfattribs={"layer": "STEEL"})
+        e.set_xdata(APPID, [(1000, "part=S1"), (1000, "kind=stiffener"), (1000, "description=Flat bar 80 x 10")])
+    # A centre line drawn on the stiffener as a 3-D polyline, and a marking as an LWPOLYLINE.
+    msp.add_polyline3d([(0, 300 * s, 80 * s), (300 * s, 300 * s, 80 * s), (600 * s, 300 * s, 80 * s)],
+                       dxfattribs={"layer": "HPH-stiffener-S1"})
+    msp.add_lwpolyline([(10 * s, 10 * s), (50 * s, 10 * s), (50 * s, 50 * s)], close=True,
+                       dxfattribs={"layer": "HPH-groundplate-G1"})
+    for code, y in (("F1", 295), ("F2", 305)):
+        e = msp.add_line((0, y * s, 0), (600 * s, y * s, 0), dxfattribs={"layer": f"HPH-seam-fillet-{code}"})
+        e.set_xdata(APPID, [(1000, "joins=S1,G1")])
+    msp.add_text("title block", dxfattribs={"layer": "NOTES"})
+    msp.add_line((0, -50, 0), (600, -50, 0), dxfattribs={"layer": "DIMENSIONS"})
+    doc.saveas(path)
+
+
+def test_dxf_workpiece_reads_parts_faces_edges_and_seams(tmp_path):
+    path = tmp_path / "stiff.dxf"
+    _write_stiffened_plate(path)
+    result = import_dxf(path, code="WP-DXF", description="from CAD")
+    wp = result.workpiece
+    assert [(p.code, p.kind.value) for p in wp.parts] == [("G1", "groundplate"), ("S1", "stiffener")]
+    g1, s1 = wp.parts
+    assert len(g1.faces) == 6 and len(s1.faces) == 6 and s1.description == "Flat bar 80 x 10"
+    assert g1.edges == [[(10.0, 10.0, 0.0), (50.0, 10.0, 0.0), (50.0, 50.0, 0.0), (10.0, 10.0, 0.0)]]
+    assert s1.edges == [[(0.0, 300.0, 80.0), (300.0, 300.0, 80.0), (600.0, 300.0, 80.0)]]
+    assert [(s.code, s.type.value, s.parts) for s in wp.seams] == [("F1", "fillet", ("S1", "G1")),
+                                                                  ("F2", "fillet", ("S1", "G1"))]
+    assert wp.seams[0].path == [(0.0, 295.0, 0.0), (600.0, 295.0, 0.0)]
+    assert result.warnings and "2 entities" in result.warnings[0]
+
+
+def test_dxf_workpiece_goes_into_the_database_and_out_unchanged(tmp_path):
+    path = tmp_path / "stiff.dxf"
+    _write_stiffened_plate(path)
+    wp = import_dxf(path, code="WP-DXF").workpiece
+    with DomainDB(tmp_path / "d.sqlite") as db:
+        db.import_fixture(Fixture(workpieces=[wp]))
+        out = db.workpiece("WP-DXF")
+    assert out == wp
+    # And out as DXF again: the drawing reads back to the same workpiece.
+    export_dxf(out, tmp_path / "again.dxf")
+    assert import_dxf(tmp_path / "again.dxf", code="WP-DXF").workpiece == wp
+
+
+def test_bundled_workpieces_survive_export_to_dxf_and_back(tmp_path):
+    for wp in bundled_fixture().workpieces:
+        export_dxf(wp, tmp_path / f"{wp.code}.dxf")
+        back = import_dxf(tmp_path / f"{wp.code}.dxf", code=wp.code, description=wp.description).workpiece
+        assert back.seams == wp.seams
+        # Boxes come back as their faces: the same edges.
+        a, b = workpiece_mesh(wp), workpiece_mesh(back)
+        assert sorted(map(str, a.edges.round(9).tolist())) == sorted(map(str, b.edges.round(9).tolist()))
+
+
+def test_dxf_units_are_scaled_to_millimetres(tmp_path):
+    path = tmp_path / "metres.dxf"
+    _write_stiffened_plate(path, unit=units.M, scale=0.001)
+    wp = import_dxf(path).workpiece
+    assert wp.code == "metres"
+    assert wp.seams[0].path[1] == pytest.approx((600.0, 295.0, 0.0))
+    # Forced units override the header.
+    as_mm = import_dxf(path, units="mm").workpiece
+    assert as_mm.seams[0].path[1] == pytest.approx((0.6, 0.295, 0.0))
+
+
+def test_dxf_errors_name_the_entity_and_its_layer(tmp_path):
+    doc = ezdxf.new("R2010")
+    doc.units = units.MM
+    doc.appids.add(APPID)
+    msp = doc.modelspace()
+    msp.add_3dface([(0, 0, 0), (1, 0, 0), (1, 1, 0)], dxfattribs={"layer": "HPH-spaceship-X1"})
+    bad_seam = msp.add_line((0, 0, 0), (1, 0, 0), dxfattribs={"layer": "HPH-seam-butt-B1"})
+    circle = msp.add_circle((0, 0), 5, dxfattribs={"layer": "HPH-plate-P1"})
+    doc.saveas(tmp_path / "bad.dxf")
+    with pytest.raises(DxfImportError) as info:
+        import_dxf(tmp_path / "bad.dxf")
+    text = str(info.value)
+    assert "bad.dxf: 3DFACE #" in text and "'HPH-spaceship-X1': unknown part kind 'spaceship'" in text
+    assert f"LINE #{bad_seam.dxf.handle} on layer 'HPH-seam-butt-B1'" in text and "joins=" in text
+    assert f"CIRCLE #{circle.dxf.handle}" in text and "not read" in text
+
+
+def test_dxf_seam_joining_an_unknown_part_is_refused(tmp_path):
+    doc = ezdxf.new("R2010")
+    doc.units = units.MM
+    doc.appids.add(APPID)
+    msp = doc.modelspace()
+    msp.add_3dface([(0, 0, 0), (1, 0, 0), (1, 1, 0)], dxfattribs={"layer": "HPH-plate-P1"})
+    msp.add_line((0, 0, 0), (1, 0, 0), dxfattribs={"layer": "HPH-seam-butt-B1"}).set_xdata(
+        APPID, [(1000, "joins=P1,P7")])
+    doc.saveas(tmp_path / "orphan.dxf")
+    with pytest.raises(DxfImportError, match=r"orphan\.dxf: workpiece: .*B1.*P7"):
+        import_dxf(tmp_path / "orphan.dxf")
+
+
+def test_not_a_dxf_file(tmp_path):
+    path = tmp_path / "x.dxf"
+    path.write_text("hello\n")
+    with pytest.raises(DxfImportError, match=r"x\.dxf: not a readable DXF file"):
+        import_dxf(path)
