@@ -34,7 +34,9 @@ Examples
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -42,7 +44,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
 
-__all__ = ["GENERATOR_NAME", "Parts", "SceneSpec", "Scene", "make_scene"]
+__all__ = ["GENERATOR_NAME", "Parts", "SceneSpec", "Scene", "make_scene", "write_scene"]
 
 GENERATOR_NAME = "hephaestos.synth"
 
@@ -187,6 +189,54 @@ def make_scene(spec: SceneSpec | None = None, **overrides) -> Scene:
     image = _render(layout, spec, texture_rng, noise_rng)
     segments, columns = _truth_segments(layout, spec)
     return Scene(image=image, truth=_drawing(segments, columns, spec), spec=spec, truth_segments=segments)
+
+
+def write_scene(scene: Scene, image_path: str | os.PathLike[str], truth_path: str | os.PathLike[str]) -> LineDrawing:
+    """Write the scene's image (PNG) and its truth drawing (``.json`` or ``.d2d``), each whole or not at all.
+
+    The truth's provenance names the image file and carries its digest as
+    :func:`hephaestos.vision.imageio.load_image` will read it, so a detected
+    drawing of the file and its truth can be paired.
+
+    Parameters
+    ----------
+    scene : Scene
+    image_path : path-like
+        Destination of the image; must end in ``.png`` (lossless 8-bit grey).
+    truth_path : path-like
+        Destination of the truth line drawing.
+
+    Returns
+    -------
+    LineDrawing
+        The truth as written.
+
+    Raises
+    ------
+    ValueError
+        When ``image_path`` does not end in ``.png`` or ``truth_path`` has an
+        unknown extension (the message names the path).
+    OSError
+        When a file cannot be written; the destination is left as it was.
+    """
+    from hephaestos.formats.atomic import write_atomic
+    from hephaestos.formats.drawing import drawing_suffix, write_drawing
+    from hephaestos.vision.imageio import image_digest
+
+    image_path, truth_path = Path(image_path), Path(truth_path)
+    if image_path.suffix.lower() != ".png":
+        raise ValueError(f"{image_path}: a scene image is written as PNG; name it *.png")
+    drawing_suffix(truth_path)
+    ok, png = cv2.imencode(".png", scene.image)
+    if not ok:
+        raise OSError(f"{image_path}: PNG encoding failed")
+    provenance = scene.truth.provenance.model_copy(
+        update={"source": image_path.name, "source_digest": image_digest(scene.image.astype(np.float32))}
+    )
+    truth = scene.truth.model_copy(update={"provenance": provenance})
+    write_atomic(image_path, png.tobytes())
+    write_drawing(truth, truth_path)
+    return truth
 
 
 # ---------------------------------------------------------------- layout
@@ -690,10 +740,10 @@ def _drawing(segments: np.ndarray, columns: dict, spec: SceneSpec) -> LineDrawin
     lines = [
         Line(
             id=k + 1,
-            x1=float(s[0]),
-            y1=float(s[1]),
-            x2=float(s[2]),
-            y2=float(s[3]),
+            x1=round(float(s[0]), 6),  # 1e-6 px: exact for any use, and readable
+            y1=round(float(s[1]), 6),
+            x2=round(float(s[2]), 6),
+            y2=round(float(s[3]), 6),
             attributes=LineAttributes(
                 grey_left=round(float(columns["grey_left"][k]), 3),
                 grey_right=round(float(columns["grey_right"][k]), 3),

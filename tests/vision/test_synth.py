@@ -111,7 +111,7 @@ def test_equal_greys_make_no_edge_where_seams_cross():
     assert len(contrasts) == 1 and 6.0 <= contrasts.pop() <= 25.0
     assert {ln.attributes.part for ln in scene.truth.lines} == {"seam"}
     lengths = np.array([ln.length for ln in scene.truth.lines])
-    assert lengths.sum() == pytest.approx(4 * 512 - _crossing_gaps(scene), abs=1e-6)
+    assert lengths.sum() == pytest.approx(4 * 512 - _crossing_gaps(scene), abs=1e-4)  # drawing rounds to 1e-6 px
 
 
 def _crossing_gaps(scene) -> float:
@@ -186,3 +186,39 @@ def test_large_scene_renders_in_bounded_time():
     scene = make_scene(seed=0, width=1024, height=1024, rotation=30.0)
     assert time.perf_counter() - began < 6.0
     assert scene.image.shape == (1024, 1024)
+
+
+def test_synth_command_writes_the_image_and_its_truth(tmp_path):
+    from click.testing import CliRunner
+
+    from hephaestos.engine.cli import main
+    from hephaestos.formats.drawing import load_drawing
+    from hephaestos.vision.imageio import image_digest, load_image
+
+    out = tmp_path / "scene.png"
+    result = CliRunner().invoke(main, ["synth", "--out", str(out), "--seed", "4", "--size", "160x120",
+                                       "--rotation", "45", "--contrast-min", "8", "--noise", "2", "--shadows"])
+    assert result.exit_code == 0, result.output
+    image = load_image(out)
+    truth = load_drawing(tmp_path / "scene.truth.json")
+    expected = make_scene(SceneSpec(seed=4, width=160, height=120, rotation=45, contrast_min=8, noise=2, shadows=True))
+    np.testing.assert_array_equal(image, expected.image)
+    assert [ln.id for ln in truth.lines] == [ln.id for ln in expected.truth.lines]
+    assert truth.provenance.source == "scene.png" and truth.provenance.source_digest == image_digest(image)
+    assert truth.provenance.parameters["contrast_min"] == 8
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scene.png", "scene.truth.json"]  # no temp files left
+
+
+def test_synth_command_reports_bad_options(tmp_path):
+    from click.testing import CliRunner
+
+    from hephaestos.engine.cli import main
+
+    runner = CliRunner()
+    inverted = runner.invoke(main, ["synth", "--out", str(tmp_path / "a.png"), "--contrast-min", "30", "--contrast-max", "5"])
+    assert inverted.exit_code == 2 and "contrast_min (30.0) must not exceed contrast_max (5.0)" in inverted.output
+    jpeg = runner.invoke(main, ["synth", "--out", str(tmp_path / "a.jpg")])
+    assert jpeg.exit_code == 1 and "a.jpg: a scene image is written as PNG" in jpeg.output
+    size = runner.invoke(main, ["synth", "--out", str(tmp_path / "a.png"), "--size", "big"])
+    assert size.exit_code == 2 and "--size" in size.output
+    assert list(tmp_path.iterdir()) == []

@@ -1,0 +1,220 @@
+"""The vision benchmark of issue 2: our line detector against OpenCV's LSD, same images, same run.
+
+Scenes come from :mod:`hephaestos.vision.synth` (ship parts seen from above,
+edge contrast 6-25 grey levels, noise sigma 4, blur sigma 1.2, rust texture,
+spots, illumination ramp) at several seeds and rotations, including 0, 30 and
+45 degrees. Our pipeline is the 7x7 Gaussian of
+:func:`hephaestos.vision.preprocess.gaussian_filter` followed by
+:func:`hephaestos.vision.detector.detect_lines` (detection and every
+attribute of seed 000, 6.7); the peer is ``cv2.createLineSegmentDetector()``
+with its defaults on the camera image itself (LSD smooths internally), and,
+for reference, on our filtered image. Both are scored by
+:func:`hephaestos.evaluation.score_segments` (length-weighted, 2 px, 7.5
+degrees, covering).
+
+Times are medians over scenes of the median of ``--repeat`` runs, ours and
+LSD interleaved so that both see the same machine load. Peak memory is the
+maximum resident set size of a child process that runs one 2048x2048
+preprocessing and detection (``resource.getrusage(RUSAGE_CHILDREN)``; the
+child is started while this process is small, because Linux starts a
+child's ``ru_maxrss`` at its parent's).
+
+Run: ``python benchmarks/bench_detector.py`` (about two minutes) or with
+``--quick``. Prints a Markdown table and writes nothing else.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+
+import cv2
+import numpy as np
+
+from hephaestos.evaluation import score_segments
+from hephaestos.vision.detector import detect_lines
+from hephaestos.vision.preprocess import gaussian_filter
+from hephaestos.vision.synth import SceneSpec, make_scene
+
+FULL = dict(seeds=(0, 1, 2, 3), rotations=(0.0, 22.5, 30.0, 45.0), large=((0, 0.0), (1, 45.0)), repeat=5)
+QUICK = dict(seeds=(0,), rotations=(0.0, 30.0, 45.0), large=((0, 30.0),), repeat=2)
+LARGE = 2048
+GIB = 1 << 30
+
+
+def _lsd_segments(lsd, image_u8: np.ndarray) -> np.ndarray:
+    lines = lsd.detect(image_u8)[0]
+    return np.zeros((0, 4)) if lines is None else lines.reshape(-1, 4).astype(np.float64)
+
+
+def _timed(function, repeat: int):
+    """The result of ``function()`` and the median of ``repeat`` wall-clock times (s)."""
+    times = []
+    for _ in range(repeat):
+        began = time.perf_counter()
+        result = function()
+        times.append(time.perf_counter() - began)
+    return result, float(np.median(times))
+
+
+def _run_scene(spec: SceneSpec, lsd, repeat: int) -> dict:
+    """Score and time ours and LSD on one scene."""
+    scene = make_scene(spec)
+    truth = scene.truth_segments
+    grey, t_filter = _timed(lambda: gaussian_filter(scene.image.astype(np.float32)), repeat)
+    ours_times, lsd_times = [], []
+    for _ in range(repeat):  # interleaved: both see the same load
+        detection, t = _timed(lambda: detect_lines(grey), 1)
+        ours_times.append(t)
+        lsd_lines, t = _timed(lambda: _lsd_segments(lsd, scene.image), 1)
+        lsd_times.append(t)
+    filtered_u8 = np.clip(np.rint(grey), 0, 255).astype(np.uint8)
+    ours = score_segments(detection.endpoints, truth)
+    theirs = score_segments(lsd_lines, truth)
+    theirs_filtered = score_segments(_lsd_segments(lsd, filtered_u8), truth)
+    return dict(
+        seed=spec.seed, rotation=spec.rotation, size=spec.width, truth_lines=len(truth),
+        ours_lines=len(detection.endpoints), lsd_lines=len(lsd_lines),
+        ours_recall=ours.recall, ours_precision=ours.precision,
+        lsd_recall=theirs.recall, lsd_precision=theirs.precision,
+        lsdf_recall=theirs_filtered.recall, lsdf_precision=theirs_filtered.precision,
+        t_filter=t_filter, t_ours=float(np.median(ours_times)), t_lsd=float(np.median(lsd_times)),
+    )
+
+
+def _child_memory() -> None:
+    """In the child: read a 2048x2048 uint8 image from stdin, preprocess and detect, report memory."""
+    image = np.frombuffer(sys.stdin.buffer.read(), np.uint8).reshape(LARGE, LARGE)
+    before = _high_water_kib()
+    detection = detect_lines(gaussian_filter(image.astype(np.float32)))
+    print(json.dumps({"lines": len(detection.endpoints), "before_kib": before, "after_kib": _high_water_kib()}))
+
+
+def _high_water_kib() -> int:
+    """This process's own peak RSS (VmHWM, KiB): unlike ru_maxrss it does not start at the parent's."""
+    with open("/proc/self/status") as status:
+        return next(int(line.split()[1]) for line in status if line.startswith("VmHWM:"))
+
+
+def _start_memory_child() -> subprocess.Popen:
+    """Start the memory child now, while this process is small.
+
+    Linux carries the parent's peak RSS over into a child's ``ru_maxrss``
+    when the child is spawned, so the child is started before any large
+    scene exists here and is given its image later.
+    """
+    return subprocess.Popen(
+        [sys.executable, os.path.abspath(__file__), "--child-memory"],
+        stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    )
+
+
+def _peak_memory(child: subprocess.Popen, image: np.ndarray) -> dict:
+    """Peak RSS (bytes) of the child process that runs one 2048x2048 detection."""
+    out, err = child.communicate(np.ascontiguousarray(image).tobytes())
+    if child.returncode != 0:
+        raise RuntimeError(f"memory child failed ({child.returncode}): {err.decode()[-2000:]}")
+    report = json.loads(out.decode().strip().splitlines()[-1])
+    peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss * 1024  # Linux: KiB
+    return dict(peak=peak, own_peak=report["after_kib"] * 1024, baseline=report["before_kib"] * 1024,
+                lines=report["lines"])
+
+
+def _median(rows: list[dict], key: str) -> float:
+    return float(np.median([r[key] for r in rows]))
+
+
+def _table(small: list[dict], large: list[dict], memory: dict, command: str) -> str:
+    """The results as Markdown: quality, time, memory, and the targets of issue 2."""
+    ratio_recall = _median(small, "ours_recall") / max(_median(small, "lsd_recall"), 1e-12)
+    t512 = _median(small, "t_ours") / _median(small, "t_lsd")
+    t2048 = _median(large, "t_ours") / _median(large, "t_lsd")
+    ms = lambda rows, key: f"{1000 * _median(rows, key):.1f}"  # noqa: E731
+    rotations = sorted({r["rotation"] for r in small})
+    seeds = sorted({r["seed"] for r in small})
+    out = [
+        f"Command: `{command}`",
+        "",
+        f"{len(small)} scenes of 512x512 (seeds {', '.join(map(str, seeds))} x rotations "
+        f"{', '.join(f'{r:g}' for r in rotations)} degrees; contrast 6-25, noise 4, blur 1.2, rust 4, 12 spots, "
+        f"ramp 30); {len(large)} of {LARGE}x{LARGE} (same layout, zoomed). Medians over scenes.",
+        "",
+        "| detector | recall | precision | lines per scene |",
+        "|---|---:|---:|---:|",
+        f"| ours: 7x7 Gaussian + detect_lines | {_median(small, 'ours_recall'):.3f} | "
+        f"{_median(small, 'ours_precision'):.3f} | {_median(small, 'ours_lines'):.0f} |",
+        f"| OpenCV LSD (defaults, camera image) | {_median(small, 'lsd_recall'):.3f} | "
+        f"{_median(small, 'lsd_precision'):.3f} | {_median(small, 'lsd_lines'):.0f} |",
+        f"| OpenCV LSD on our filtered image (reference) | {_median(small, 'lsdf_recall'):.3f} | "
+        f"{_median(small, 'lsdf_precision'):.3f} | |",
+        f"| truth | | | {_median(small, 'truth_lines'):.0f} |",
+        "",
+        "| image | ours: detection + attributes (ms) | LSD (ms) | ratio ours / LSD | 7x7 Gaussian (ms, not in ratio) |",
+        "|---|---:|---:|---:|---:|",
+        f"| 512x512 | {ms(small, 't_ours')} | {ms(small, 't_lsd')} | {t512:.2f} | {ms(small, 't_filter')} |",
+        f"| {LARGE}x{LARGE} | {ms(large, 't_ours')} | {ms(large, 't_lsd')} | {t2048:.2f} | {ms(large, 't_filter')} |",
+        "",
+        f"Peak memory of a child process running one {LARGE}x{LARGE} preprocessing and detection: "
+        f"{memory['peak'] / 2**20:.0f} MiB (max RSS by getrusage; the child's own VmHWM: "
+        f"{memory['own_peak'] / 2**20:.0f} MiB, of which {memory['baseline'] / 2**20:.0f} MiB before the detection: "
+        "interpreter, numpy, OpenCV and the image).",
+        "",
+        "| target (issue 2) | measured | met |",
+        "|---|---:|:---:|",
+        f"| raw recall >= 0.90 | {_median(small, 'ours_recall'):.3f} | {_yes(_median(small, 'ours_recall') >= 0.90)} |",
+        f"| our recall >= 2 x LSD recall | {ratio_recall:.2f} x | {_yes(ratio_recall >= 2.0)} |",
+        f"| time ratio at 512x512 <= 1.0 | {t512:.2f} | {_yes(t512 <= 1.0)} |",
+        f"| peak memory at {LARGE}x{LARGE} < 1 GiB | {memory['peak'] / 2**20:.0f} MiB | {_yes(memory['peak'] < GIB)} |",
+        "",
+        f"Machine: {platform.machine()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+        f"numpy {np.__version__}, OpenCV {cv2.__version__} ({cv2.getNumThreads()} threads).",
+    ]
+    return "\n".join(out)
+
+
+def _yes(flag: bool) -> str:
+    return "yes" if flag else "no"
+
+
+def _per_scene(rows: list[dict]) -> str:
+    head = "| size | seed | rotation | ours R | ours P | LSD R | LSD P | ours ms | LSD ms |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    body = [
+        f"| {r['size']} | {r['seed']} | {r['rotation']:g} | {r['ours_recall']:.3f} | {r['ours_precision']:.3f} | "
+        f"{r['lsd_recall']:.3f} | {r['lsd_precision']:.3f} | {1000 * r['t_ours']:.1f} | {1000 * r['t_lsd']:.1f} |"
+        for r in rows
+    ]
+    return "\n".join([head, *body])
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="3 scenes at 512x512, 1 at 2048x2048, 2 repeats.")
+    parser.add_argument("--per-scene", action="store_true", help="Also print one row per scene.")
+    parser.add_argument("--child-memory", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args(argv)
+    if args.child_memory:
+        _child_memory()
+        return
+    plan = QUICK if args.quick else FULL
+    child = _start_memory_child()
+    lsd = cv2.createLineSegmentDetector()
+    detect_lines(gaussian_filter(make_scene(SceneSpec(width=64, height=64)).image.astype(np.float32)))  # warm up
+    small = [_run_scene(SceneSpec(seed=s, rotation=r), lsd, plan["repeat"]) for s in plan["seeds"] for r in plan["rotations"]]
+    large_specs = [SceneSpec(seed=s, rotation=r, width=LARGE, height=LARGE) for s, r in plan["large"]]
+    large = [_run_scene(spec, lsd, max(1, plan["repeat"] // 2)) for spec in large_specs]
+    memory = _peak_memory(child, make_scene(large_specs[0]).image)
+    command = "python benchmarks/bench_detector.py" + (" --quick" if args.quick else "")
+    print(_table(small, large, memory, command))
+    if args.per_scene:
+        print()
+        print(_per_scene(small + large))
+
+
+if __name__ == "__main__":
+    main()
