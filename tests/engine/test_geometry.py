@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import doctest
 import math
 import time
 
 import numpy as np
 import pytest
 
+import hephaestos.engine.geometry as geometry_module
 from hephaestos.engine.geometry import (
     candidate_pairs,
     connect_segments,
@@ -423,3 +425,8 @@ def test_connect_refuses_near_parallel_and_turning_lines():
 def test_connect_bad_input():
     with pytest.raises(ValueError, match=r"seg_b must have shape \(4,\)"):
         connect_segments([0, 0, 1, 1], [0, 0, 1])
+
+
+def test_docstring_examples():
+    result = doctest.testmod(geometry_module, optionflags=doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 10 and result.failed == 0
