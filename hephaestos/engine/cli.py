@@ -87,6 +87,63 @@ def detect(images, out, overlay, stretch, filter_, sigma, no_check, **detector_o
     click.echo(f"{out}: {len(survey.detection)} lines from {survey.frames} frame(s) ({done}, filter {filter_})")
 
 
+def _size(text: str) -> tuple[int, int]:
+    """``N`` or ``WxH`` -> (width, height)."""
+    parts = text.lower().split("x")
+    try:
+        values = [int(p) for p in parts]
+    except ValueError:
+        values = []
+    if len(values) not in (1, 2):
+        raise click.BadParameter(f"{text!r}: give N (square) or WIDTHxHEIGHT, e.g. 512 or 640x480", param_hint="--size")
+    return (values[0], values[-1])
+
+
+@main.command()
+@click.option("--out", required=True, type=click.Path(dir_okay=False), help="Scene image to write (.png).")
+@click.option("--truth", type=click.Path(dir_okay=False), help="Ground truth drawing (.json or .d2d; default OUT with .truth.json).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Seed of layout, greys, texture and noise.")
+@click.option("--size", default="512", show_default=True, help="N or WIDTHxHEIGHT in px.")
+@click.option("--rotation", type=float, default=0.0, show_default=True, help="Rotation of the layout (degrees).")
+@click.option("--contrast-min", type=float, help="Smallest edge contrast (grey levels; default 6).")
+@click.option("--contrast-max", type=float, help="Largest edge contrast (grey levels; default 25).")
+@click.option("--base-grey", type=float, help="Grey of the groundplates (default 110).")
+@click.option("--noise", type=float, help="Sensor noise sigma (grey levels; default 4).")
+@click.option("--blur", type=float, help="Defocus blur sigma (px; default 1.2).")
+@click.option("--rust", type=float, help="Rust texture standard deviation (grey levels; default 4).")
+@click.option("--spots", type=int, help="Number of rust spots (default 12).")
+@click.option("--ramp", type=float, help="Illumination ramp across the image (grey levels; default 30).")
+@click.option("--shadows/--no-shadows", default=None, help="Sharp shadows of walls, stiffeners, L-struts (default off).")
+@click.option("--seams", type=int, help="Butt seams between plates (default 3).")
+@click.option("--stiffeners", type=int, help="Stiffeners (default 3).")
+@click.option("--l-struts", type=int, help="L-struts (default 2).")
+@click.option("--brackets", type=int, help="Brackets (default 3).")
+@click.option("--walls", type=int, help="Walls (default 1).")
+def synth(out, truth, seed, size, rotation, seams, stiffeners, l_struts, brackets, walls, **options) -> None:
+    """Write a synthetic ship-part scene and its exact ground truth line drawing."""
+    from pydantic import ValidationError
+
+    from hephaestos.vision.synth import SceneSpec, make_scene, write_scene
+
+    width, height = _size(size)
+    counts = dict(seams=seams, stiffeners=stiffeners, l_struts=l_struts, brackets=brackets, walls=walls)
+    fields = {k: v for k, v in options.items() if v is not None}
+    try:
+        spec = SceneSpec(width=width, height=height, seed=seed, rotation=rotation,
+                         parts={k: v for k, v in counts.items() if v is not None}, **fields)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        where = "--" + "-".join(str(p) for p in first["loc"][-1:]).replace("_", "-") if first["loc"] else "options"
+        raise click.UsageError(f"{where}: {first['msg']}") from None
+    if truth is None:
+        truth = (out[:-4] if out.lower().endswith(".png") else out) + ".truth.json"
+    try:
+        drawing = write_scene(make_scene(spec), out, truth)
+    except (ValueError, OSError) as exc:
+        raise click.ClickException(str(exc)) from None
+    click.echo(f"{out}: {width}x{height} scene; {truth}: {len(drawing.lines)} truth lines")
+
+
 # -- the domain database ------------------------------------------------------
 
 _DB_OPTION_HELP = "Domain database file (default: $HEPHAESTOS_DB, else ~/.local/share/hephaestos/domain.sqlite)."
