@@ -158,6 +158,13 @@ class SceneContext(BaseModel):
     workpiece: str | None = Field(None, description="Workpiece code in the domain database.")
     camera: str | None = Field(None, description="Camera name in the domain database.")
     lighting: str | None = Field(None, description="Lighting condition name in the domain database.")
+    pose: str | None = Field(None, description="Camera pose name in the domain database.")
+    sharp_shadows: bool | None = Field(
+        None, description="Whether the lighting casts sharp shadows, which make false long lines (seed 000, 7.2)."
+    )
+    expected_contrast: float | None = Field(
+        None, gt=0, description="Typical grey-level step across a real edge under this lighting (grey levels)."
+    )
 
 
 # ---------------------------------------------------------------- rule engine results (issue 3)

@@ -8,6 +8,16 @@ the camera geometry that turns them into what a camera should see
 It imports nothing from ``engine``.
 """
 
+from .dxf_import import DxfImport, DxfImportError, export_dxf, import_dxf
+from .expected import (
+    ExpectedDrawing,
+    PartSize,
+    expected_drawing,
+    expected_scene,
+    part_size_px,
+    scene_context,
+    workpiece_mesh,
+)
 from .camera import PinholeCamera, ProjectedSegments, look_at_rotation, pose_rotation
 from .fixtures import FixtureError, Problem, bundled_fixture, dumps_fixture, load_fixture, loads_fixture, save_fixture
 from .models import (
@@ -31,6 +41,17 @@ from .models import (
 from .store import DomainDB, RecordExists, RecordNotFound, default_db_path
 
 __all__ = [
+    "DxfImport",
+    "DxfImportError",
+    "ExpectedDrawing",
+    "PartSize",
+    "export_dxf",
+    "expected_drawing",
+    "expected_scene",
+    "import_dxf",
+    "part_size_px",
+    "scene_context",
+    "workpiece_mesh",
     "Box",
     "Camera",
     "Distortion",

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..models import Line, LineAttributes, LineDrawing, Provenance, SceneContext
 from .camera import PinholeCamera
-from .models import Camera, Part, Pose, Workpiece
+from .models import Camera, Lighting, Part, Pose, Workpiece
 
 __all__ = [
     "Mesh",
@@ -33,6 +33,7 @@ __all__ = [
     "expected_drawing",
     "part_size_px",
     "scene_context",
+    "expected_scene",
 ]
 
 _TOL_MM = 1e-3  # coincidence of model geometry (points, lines)
@@ -440,7 +441,7 @@ def part_size_px(part: Part, camera: PinholeCamera) -> PartSize:
 
 
 def scene_context(db, workpiece: str | Workpiece, camera: str | Camera, pose: str | Pose,
-                  lighting: str | None = None, *, min_line_px: float = 1.0) -> SceneContext:
+                  lighting: str | Lighting | None = None, *, min_line_px: float = 1.0) -> SceneContext:
     """The scene context of a workpiece seen by a camera in a pose (seed 000, 7.1).
 
     Parameters
@@ -449,8 +450,8 @@ def scene_context(db, workpiece: str | Workpiece, camera: str | Camera, pose: st
         Where names are looked up; may be None when records are given.
     workpiece, camera, pose : str or record
         Codes/names in ``db``, or the records themselves.
-    lighting : str, optional
-        Lighting condition name (checked against ``db`` when one is given).
+    lighting : str or Lighting, optional
+        Lighting condition (a name is looked up in ``db``).
     min_line_px : float, optional
         Visible pieces shorter than this do not count as expected lines.
 
@@ -460,17 +461,31 @@ def scene_context(db, workpiece: str | Workpiece, camera: str | Camera, pose: st
         ``px_per_mm`` is the scale of the groundplate (z = 0) where the optical
         axis meets it (at the workpiece centre when it does not); the line
         lengths and directions come from :func:`expected_drawing`.
+
+    See Also
+    --------
+    expected_scene : the context and the expected drawing together.
+    """
+    return expected_scene(db, workpiece, camera, pose, lighting, min_line_px=min_line_px)[0]
+
+
+def expected_scene(db, workpiece: str | Workpiece, camera: str | Camera, pose: str | Pose,
+                   lighting: str | Lighting | None = None, *,
+                   min_line_px: float = 1.0) -> tuple[SceneContext, ExpectedDrawing]:
+    """:func:`scene_context` and the :class:`ExpectedDrawing` it was measured on.
+
+    The drawing's pieces are the expected lines that rules relate detected
+    lines to (near an expected line, parallel to an expected direction).
     """
     wp = db.workpiece(workpiece) if isinstance(workpiece, str) else workpiece
     cam_rec = db.camera(camera) if isinstance(camera, str) else camera
     pose_rec = db.pose(pose) if isinstance(pose, str) else pose
-    if lighting is not None and db is not None:
-        lighting = db.lighting(lighting).name
+    light = db.lighting(lighting) if isinstance(lighting, str) else lighting
     cam = PinholeCamera.from_records(cam_rec, pose_rec)
     drawing = expected_drawing(wp, cam, names=(cam_rec.name, pose_rec.name))
     lengths = drawing.length_px
     lengths = lengths[lengths >= min_line_px]
-    return SceneContext(
+    context = SceneContext(
         width=cam.width,
         height=cam.height,
         px_per_mm=_scale(cam, wp),
@@ -479,8 +494,12 @@ def scene_context(db, workpiece: str | Workpiece, camera: str | Camera, pose: st
         expected_directions=drawing.directions(min_length_px=min_line_px),
         workpiece=wp.code,
         camera=cam_rec.name,
-        lighting=lighting,
+        pose=pose_rec.name,
+        lighting=light.name if light is not None else None,
+        sharp_shadows=light.sharp_shadows if light is not None else None,
+        expected_contrast=light.expected_contrast if light is not None else None,
     )
+    return context, drawing
 
 
 def _scale(cam: PinholeCamera, wp: Workpiece) -> float | None:

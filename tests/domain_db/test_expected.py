@@ -124,7 +124,9 @@ def test_scene_context_from_the_database_scales_with_distance(tmp_path):
         db.import_fixture(bundled_fixture())
         near = scene_context(db, "WP-BRACKET", "thesis-mx", "top-down-1m", lighting="diffuse")
         far = scene_context(db, "WP-BRACKET", "thesis-mx", "top-down-1m5")
-    assert near.lighting == "diffuse" and far.lighting is None
+    assert (near.lighting, near.sharp_shadows, near.expected_contrast, near.pose) == (
+        "diffuse", False, 20.0, "top-down-1m")
+    assert far.lighting is None and far.sharp_shadows is None
     # The thesis model at 1 m: sqrt(kx * ky) * b / 1000 with b = 16 * 1000 / 984.
     assert near.px_per_mm == pytest.approx(np.sqrt(58.18181818181818 * 77.57575757575758) * 16 / 984)
     assert far.px_per_mm == pytest.approx(near.px_per_mm / 1.5)
