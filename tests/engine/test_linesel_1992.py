@@ -153,12 +153,20 @@ def test_join_through_support_pixels_uses_moments(engine):
 
 @pytest.mark.parametrize("offset", [3.0, 4.0, 8.0])
 def test_close_parallel_lines_are_never_merged(engine, offset):
-    # Figure 7.4: two parallel lines close together must not be put onto each other.
-    result, d = decided(engine, horizontal(0, 0, 100), horizontal(10, offset, 100))
+    # Figure 7.4: two parallel lines close together must not be put onto each other. Their
+    # endpoints are close (< CDISTANCE1) and the angle is 0: the thesis's join rule alone would fire.
+    result, d = decided(engine, horizontal(0, 0, 100), horizontal(3, offset, 100))
     assert d[1].status == d[2].status == "kept"
     assert not [f for f in d[1].fired + d[2].fired if f.action in ("join", "connect")]
     assert sorted(ln.id for ln in result.drawing.lines) == [1, 2]
     assert {(ln.y1, ln.y2) for ln in result.drawing.lines} == {(0.0, 0.0), (offset, offset)}
+
+
+def test_without_the_offset_constraint_parallel_lines_would_merge():
+    # The same pair as above with JOINOFFSET opened up: the constraint is what keeps them apart.
+    loose = Engine.load(default_rules_path("linesel-1992"), parameters={"JOINOFFSET": 10})
+    result = loose.enhance(drawing(horizontal(0, 0, 100), horizontal(3, 4.0, 100)))
+    assert [d.status for d in result.lines[:2]] == ["merged", "merged"]
 
 
 def test_joined_lines_join_again_in_the_next_pass(engine):
