@@ -479,9 +479,9 @@ def segment_moments(segment) -> np.ndarray:
     Returns
     -------
     (6,) ndarray
-        ``n`` is the length; the sums are the integrals of 1, x, y, x^2, xy,
-        y^2 along the segment. A zero-length segment counts as one point of
-        mass 1.
+        ``n`` is the length, at least 1 (a line has at least one pixel);
+        the sums are ``n`` times the means of 1, x, y, x^2, xy, y^2 along the
+        segment.
 
     Notes
     -----
@@ -494,7 +494,7 @@ def segment_moments(segment) -> np.ndarray:
     """
     seg = _as_segment(segment, "segment")
     d = seg[2:] - seg[:2]
-    mass = max(float(np.hypot(*d)), 1.0) if np.any(d) else 1.0
+    mass = max(float(np.hypot(*d)), 1.0)
     m = 0.5 * (seg[:2] + seg[2:])
     second = np.outer(m, m) + np.outer(d, d) / 12.0
     return mass * np.array([1.0, m[0], m[1], second[0, 0], second[0, 1], second[1, 1]])
@@ -507,8 +507,9 @@ def _principal_axis(moments: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None
     cxx = sxx / n - c[0] * c[0]
     cxy = sxy / n - c[0] * c[1]
     cyy = syy / n - c[1] * c[1]
-    # Isotropic scatter (a point, a disc) has no principal axis.
-    if np.hypot(cxx - cyy, 2 * cxy) <= 1e-12 * max(cxx + cyy, 1e-300):
+    # Isotropic scatter (a point, a disc) has no principal axis; the second
+    # term allows for the cancellation in sxx / n - cx^2 far from the origin.
+    if np.hypot(cxx - cyy, 2 * cxy) <= 1e-12 * max(cxx + cyy, 0.0) + 1e-14 * (sxx + syy) / n:
         return None
     theta = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
     return c, np.array([np.cos(theta), np.sin(theta)])

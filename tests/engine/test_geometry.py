@@ -345,6 +345,21 @@ def test_join_uses_pixels_only_when_both_moments_given():
         join_segments(a, b, ma, [0, 0, 0, 0, 0, 0])
 
 
+def test_join_of_isotropic_pixels_falls_back_to_the_segments():
+    # The union of the pixels is the four corners of a square far from the origin: no
+    # principal axis, so the fit goes through the segments themselves (vertical here).
+    ma = moments_of(np.array([[2999, 2004], [3001, 2006]], float))
+    mb = moments_of(np.array([[2999, 2006], [3001, 2004]], float))
+    a, b = [3000, 2000, 3001, 2010], [2999, 2014, 3003, 2020]
+    joined = join_segments(a, b, ma, mb)
+    np.testing.assert_allclose(joined, join_segments(a, b), atol=1e-9)
+    assert abs(unit(joined) @ unit(a)) < 1 - 1e-4  # the fit, not a's direction
+    np.testing.assert_allclose(join_segments([3000, 2000, 3000, 2010], [3000, 2014, 3000, 2020], ma, mb),
+                               [3000, 2000, 3000, 2020], atol=1e-9)
+    # Two zero-length segments: a line from one to the other.
+    np.testing.assert_allclose(join_segments([5, 5, 5, 5], [9, 5, 9, 5]), [5, 5, 9, 5], atol=1e-12)
+
+
 def test_segment_moments_of_uniform_line():
     m = segment_moments([0, 0, 6, 8])
     assert m[0] == 10.0
