@@ -2,8 +2,9 @@
 
 The survey works on grey values in 8-bit units (0..255) held as float32,
 whatever the file stored: colour is converted to grey with the ITU-R BT.601
-weights (OpenCV's ``cvtColor``), 16-bit images are scaled by 255/65535 so that
-thresholds stated in grey levels mean the same for every camera. The thesis
+weights (OpenCV's ``cvtColor``), 16-bit images are scaled by 255/65535 (a
+PGM/PPM by 255/maxval of its header) so that thresholds stated in grey levels
+mean the same for every camera. The thesis
 grabs four frames of one scene and averages them to remove part of the random
 noise; :func:`average_frames` does that for frames given as files or arrays.
 """
@@ -12,6 +13,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -76,12 +78,56 @@ def load_image(path: str | os.PathLike[str]) -> np.ndarray:
         raise ImageError(f"{name}: cannot read the image file: {exc.strerror or exc}") from None
     if raw.size == 0:
         raise ImageError(f"{name}: the image file is empty")
+    pnm = _read_pnm(raw, name)
+    if pnm is not None:
+        return pnm
     # imdecode (rather than imread) reads through numpy, so non-ASCII paths work
     # and a missing file is told apart from a corrupt one.
     image = cv2.imdecode(raw, cv2.IMREAD_UNCHANGED | cv2.IMREAD_ANYDEPTH | cv2.IMREAD_ANYCOLOR)
     if image is None or image.size == 0:
         raise ImageError(f"{name}: not a readable image (corrupt, truncated or of an unknown format)")
     return _to_grey(image, name)
+
+
+# A PNM header token, after whitespace and comments.
+_PNM_TOKEN = re.compile(rb"(?:\s|#[^\n]*(?:\n|\Z))*([^\s#]+)")
+
+
+def _read_pnm(raw: np.ndarray, name: str) -> np.ndarray | None:
+    """Decode a PGM/PPM (P2, P3, P5, P6) ourselves, scaled by its own maxval.
+
+    OpenCV scales ASCII files of maxval < 256 to 255 but returns the others
+    unscaled, so a 12-bit camera's PGM (maxval 4095) would look 16 times too
+    dark. Returns None for files that are no such PNM.
+    """
+    data = raw.tobytes()
+    if len(data) < 2 or data[:1] != b"P" or data[1:2] not in (b"2", b"3", b"5", b"6"):
+        return None
+    tokens, position = [], 0
+    for _ in range(4):
+        match = _PNM_TOKEN.match(data, position)
+        if not match or not (tokens == [] or match[1].isdigit()):
+            raise ImageError(f"{name}: not a readable image (bad PNM header)")
+        tokens.append(match[1])
+        position = match.end()
+    width, height, maxval = (int(t) for t in tokens[1:])
+    channels = 3 if data[1:2] in (b"3", b"6") else 1
+    count = width * height * channels
+    if not (0 < maxval < 65536) or count == 0:
+        raise ImageError(f"{name}: not a readable image (PNM size {width}x{height}, maxval {maxval})")
+    if data[1:2] in (b"5", b"6"):
+        dtype = np.dtype(">u2") if maxval > 255 else np.dtype(np.uint8)
+        body = data[position + 1 : position + 1 + count * dtype.itemsize]
+        samples = np.frombuffer(body[: len(body) - len(body) % dtype.itemsize], dtype=dtype)
+    else:
+        samples = np.array(data[position:].split(), dtype=np.int64) if position < len(data) else np.zeros(0)
+    if samples.size < count:
+        raise ImageError(f"{name}: not a readable image (PNM truncated: {samples.size} of {count} samples)")
+    image = samples[:count].astype(np.float32).reshape((height, width, channels))
+    if channels == 3:
+        image = cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)  # PNM stores red first
+    grey = image.reshape(height, width)
+    return grey * np.float32(255.0 / maxval)
 
 
 def _to_grey(image: np.ndarray, name: str) -> np.ndarray:

@@ -40,6 +40,25 @@ def test_load_image_16bit_is_scaled_to_8bit_units(tmp_path, ext):
     assert grey.max() == pytest.approx(255.0)
 
 
+def test_load_image_pgm_is_scaled_by_its_maxval(tmp_path):
+    # A 12-bit camera's PGM: white is 4095, not 65535.
+    samples = np.array([[0, 4095], [2048, 1000]], dtype=">u2")
+    path = tmp_path / "t12.pgm"
+    path.write_bytes(b"P5\n# 12-bit camera\n2 2\n4095\n" + samples.tobytes())
+    np.testing.assert_allclose(load_image(path), samples.astype(float) * 255 / 4095, rtol=1e-6)
+    ascii_path = tmp_path / "t100.pgm"
+    ascii_path.write_text("P2\n2 1\n100\n0 100\n")
+    np.testing.assert_allclose(load_image(ascii_path), [[0.0, 255.0]])
+    # A 16-bit colour PPM (red first), and a truncated PGM.
+    rgb = np.zeros((1, 1, 3), ">u2")
+    rgb[..., 0] = 1000
+    (tmp_path / "c.ppm").write_bytes(b"P6 1 1 1000\n" + rgb.tobytes())
+    assert load_image(tmp_path / "c.ppm")[0, 0] == pytest.approx(0.299 * 255, abs=0.01)
+    (tmp_path / "cut.pgm").write_bytes(b"P5\n4 4\n4095\n" + b"\x00" * 9)
+    with pytest.raises(ImageError, match=r"cut\.pgm: not a readable image \(PNM truncated: 4 of 16 samples\)"):
+        load_image(tmp_path / "cut.pgm")
+
+
 def test_load_image_colour_is_converted_with_bt601_weights(tmp_path):
     bgr = np.zeros((4, 4, 3), np.uint8)
     bgr[..., 0], bgr[..., 1], bgr[..., 2] = 200, 100, 50  # blue, green, red
