@@ -2,11 +2,12 @@
 
 The survey works on grey values in 8-bit units (0..255) held as float32,
 whatever the file stored: colour is converted to grey with the ITU-R BT.601
-weights (OpenCV's ``cvtColor``), 16-bit images are scaled by 255/65535 (a
-PGM/PPM by 255/maxval of its header) so that thresholds stated in grey levels
-mean the same for every camera. The thesis
-grabs four frames of one scene and averages them to remove part of the random
-noise; :func:`average_frames` does that for frames given as files or arrays.
+weights (OpenCV's ``cvtColor``); 16-bit images are scaled by 255/65535, and a
+PGM/PPM by 255/maxval of its own header (so a 12-bit camera's file is not 16
+times too dark). Thresholds stated in grey levels then mean the same for every
+camera. The thesis grabs four frames of one scene and averages them to remove
+part of the random noise; :func:`average_frames` does that for frames given as
+files or arrays.
 """
 
 from __future__ import annotations
