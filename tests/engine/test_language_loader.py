@@ -148,7 +148,8 @@ def test_cli_lint_exit_codes_and_one_message_a_line(tmp_path):
 
 
 def test_schema_file_is_up_to_date_and_written_by_the_command(tmp_path):
-    assert (ROOT / "docs" / "rulebase.schema.json").read_text(encoding="utf-8") == schema_text()
+    current = (ROOT / "docs" / "rulebase.schema.json").read_text(encoding="utf-8")
+    assert current == schema_text(), "regenerate it: hephaestos schema --out docs/rulebase.schema.json"
     out = tmp_path / "sub" / "schema.json"
     result = CliRunner().invoke(main, ["schema", "--out", str(out)])
     assert result.exit_code == 0 and out.read_text(encoding="utf-8") == schema_text()

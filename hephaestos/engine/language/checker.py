@@ -238,6 +238,7 @@ class _Checker:
                 if rule.id in seen_rules:
                     first = seen_rules[rule.id].loc
                     self.error(rule.loc, "E500", f"duplicate rule id '{rule.id}' (first at line {first.line})")
+                    self.check_rule(rule, stage.name)  # its other errors, in the same run
                     continue
                 seen_rules[rule.id] = rule
                 infos[rule.id] = self.check_rule(rule, stage.name)
@@ -481,8 +482,8 @@ class _Checker:
             if word in LIST_FIELDS["scene"]:
                 self.error(loc, "E313", f"'scene.{word}' is a list; an expression reads numbers, conditions and strings", n)
             else:
-                hint = did_you_mean(word, SCENE_NAMES)
-                self.error(loc, "E300", f"unknown scene field '{word}': scene fields are {', '.join(SCENE_NAMES)}{hint}", n)
+                hint = did_you_mean(word, SCENE_NAMES) or " (docs/rules.md lists the scene fields)"
+                self.error(loc, "E300", f"unknown scene field '{word}'{hint}", n)
             return None
         if prefix not in LINE_PREFIXES:
             hint = did_you_mean(prefix, LINE_PREFIXES + ("scene",))

@@ -16,7 +16,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, ValidationError
+from pydantic import BaseModel, TypeAdapter, ValidationError
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.constructor import DuplicateKeyError
@@ -36,6 +36,7 @@ from hephaestos.engine.language.ast import (
 from hephaestos.engine.language.errors import Diagnostic, did_you_mean
 from hephaestos.engine.language.expressions import ExpressionSyntaxError, parse_expression
 from hephaestos.engine.language.spec import (
+    ActionSpec,
     AddEvidenceSpec,
     ParameterSpec,
     RejectSpec,
@@ -49,6 +50,16 @@ from hephaestos.engine.language.spec import (
 __all__ = ["read_rule_base", "parse_rule_base", "attach_sources"]
 
 _ACTION_WORDS = ("reject", "join", "connect")
+_RULE_KEYS = tuple(info.alias or name for name, info in RuleSpec.model_fields.items())
+_ACTION = TypeAdapter(ActionSpec)
+
+
+def _action_ok(item: Any) -> bool:
+    try:
+        _ACTION.validate_python(item)
+    except ValidationError:
+        return False
+    return True
 _ACTION_KEYS = ("set_probability", "add_evidence", "reject")
 
 
@@ -330,7 +341,9 @@ class _Builder:
         for name, node in raw.items():
             loc = self.source.at(raw.lc.key(name))
             try:
-                spec = ParameterSpec.model_validate(_plain(node))
+                # unknown keys are reported by the whole-document validation; check the rest.
+                known = {k: v for k, v in _plain(node).items() if k in ParameterSpec.model_fields} if isinstance(node, dict) else node
+                spec = ParameterSpec.model_validate(known)
             except ValidationError:
                 out.append(Parameter(str(name), Number(0.0), None, "", loc=loc))
                 continue
@@ -391,18 +404,42 @@ class _Builder:
         node = seq[j]
         order = self.order
         self.order += 1
-        try:
-            spec = RuleSpec.model_validate(_plain(node))
-        except ValidationError:
-            # Reported by the whole-document validation; a syntax error in `when` is still worth reporting.
-            if isinstance(node, CommentedMap) and isinstance(node.get("when"), str):
+        if not isinstance(node, CommentedMap):
+            return None  # reported by the whole-document validation
+        spec, kept = self.salvage(_plain(node))
+        if spec is None:
+            if isinstance(node.get("when"), str):  # a syntax error in it is still worth reporting
                 rule_id = node.get("id") if isinstance(node.get("id"), str) else None
                 self.expr(node, "when", rule_id=rule_id, condition=True)
             return None
         when = None if spec.when is None else self.expr(node, "when", rule_id=spec.id, condition=True)
-        then = tuple(self.action(node["then"], k, item, spec.id) for k, item in enumerate(spec.then))
+        then = tuple(self.action(node["then"], k, item, spec.id) for k, item in zip(kept, spec.then))
         loc = self.source.at(seq.lc.item(j))
         return Rule(spec.id, spec.description, spec.salience, order, spec.target, when, then, loc=loc)
+
+    @staticmethod
+    def salvage(data: dict) -> tuple[RuleSpec | None, list[int]]:
+        """The rule, or what validates of it: bad keys and bad actions dropped, so that the rest is checked.
+
+        Returns the spec and the indices of the ``then`` items it kept. A rule with bad parts is
+        never returned to the user (its errors are reported); this only lets the checker see
+        its condition and good actions in the same run.
+        """
+        items = data.get("then") if isinstance(data.get("then"), list) else []
+        kept = [k for k, item in enumerate(items) if _action_ok(item)]
+        fixed = {k: v for k, v in data.items() if k in _RULE_KEYS}
+        # a stand-in keeps `then` valid when no action is; only the kept items become actions.
+        fixed["then"] = [items[k] for k in kept] or ["reject"]
+        for _ in range(len(_RULE_KEYS)):
+            try:
+                return RuleSpec.model_validate(fixed), kept
+            except ValidationError as err:
+                bad = {e["loc"][0] for e in err.errors() if e["loc"]}
+                if not bad or bad & {"for", "id", "then"}:
+                    return None, []
+                for key in bad:
+                    fixed.pop(key, None)
+        return None, []
 
     def action(self, seq: CommentedSeq, k: int, item: Any, rule_id: str) -> Action:
         loc = self.source.at(seq.lc.item(k))

@@ -20,4 +20,4 @@ rules: |
 want_error:
   - "rules.yaml:10:15: E300 unknown name 'lenght': not a line attribute or a parameter; did you mean 'length'? [rule bare]"
   - "rules.yaml:13:36: E300 unknown line attribute 'probabilty' in 'other.probabilty'; did you mean 'probability'? [rule other]"
-  - "rules.yaml:16:24: E300 unknown scene field 'longest_expected_line': scene fields are width, height, px_per_mm, longest_expected_line_px, shortest_expected_line_px, workpiece, camera, lighting; did you mean 'longest_expected_line_px'? [rule scene]"
+  - "rules.yaml:16:24: E300 unknown scene field 'longest_expected_line'; did you mean 'longest_expected_line_px'? [rule scene]"

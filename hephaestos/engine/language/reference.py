@@ -1,0 +1,78 @@
+"""Reference tables of docs/rules.md, generated from the registries so the docs cannot drift.
+
+``docs/rules.md`` holds the output of :func:`names_tables` and
+:func:`codes_table` between ``<!-- generated: names -->`` / ``<!-- end: names -->``
+(and ``codes``) markers; a test checks that they are current, and
+``python -m hephaestos.engine.language.reference docs/rules.md`` rewrites them
+(after a change to ``hephaestos.models``, say).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import sys
+import tempfile
+from pathlib import Path
+
+from hephaestos.engine.language.errors import CODES
+from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES, SCENE_NAMES, NameSpec
+from hephaestos.engine.language.units import unit_name
+
+__all__ = ["names_tables", "codes_table", "update_doc"]
+
+
+def _rows(specs: dict[str, NameSpec], prefix: str = "") -> list[str]:
+    rows = ["| name | type | unit | from | meaning |", "|---|---|---|---|---|"]
+    for spec in specs.values():
+        unit = unit_name(spec.unit) if spec.type == "number" else ""
+        meaning = spec.description.replace("|", "\\|")
+        rows.append(f"| `{prefix}{spec.name}` | {spec.type} | {unit} | {spec.source} | {meaning} |")
+    return rows
+
+
+def names_tables() -> str:
+    """Markdown tables of the line, relation and scene names."""
+    parts = [
+        "#### Line names",
+        "",
+        *_rows(LINE_NAMES),
+        "",
+        "#### Relation names",
+        "",
+        *_rows(RELATION_NAMES),
+        "",
+        "#### Scene names",
+        "",
+        *_rows(SCENE_NAMES, "scene."),
+    ]
+    return "\n".join(parts) + "\n"
+
+
+def codes_table() -> str:
+    """A markdown table of the diagnostic codes."""
+    rows = ["| code | meaning |", "|---|---|"] + [f"| {code} | {title} |" for code, title in CODES.items()]
+    return "\n".join(rows) + "\n"
+
+
+def update_doc(text: str) -> str:
+    """``text`` with its generated sections replaced by the current tables."""
+    for name, table in (("names", names_tables()), ("codes", codes_table())):
+        pattern = re.compile(rf"(<!-- generated: {name} -->\n).*?(<!-- end: {name} -->)", re.S)
+        if not pattern.search(text):
+            raise ValueError(f"no '<!-- generated: {name} -->' ... '<!-- end: {name} -->' section")
+        text = pattern.sub(lambda m: m.group(1) + table + m.group(2), text)
+    return text
+
+
+def _main(path: str) -> None:
+    target = Path(path)
+    new = update_doc(target.read_text(encoding="utf-8"))
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
+    with os.fdopen(fd, "w", encoding="utf-8") as out:
+        out.write(new)
+    os.replace(tmp, target)
+
+
+if __name__ == "__main__":
+    _main(sys.argv[1])
