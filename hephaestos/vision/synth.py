@@ -23,6 +23,12 @@ agree to a fraction of a pixel: the mid-grey crossing of a clean image lies
 a median 0.04-0.07 px from the truth edge, 95 % within 0.13 px
 (``tests/vision/test_synth.py``).
 
+Greys are drawn so that every designed edge (a face against the plate, the
+two faces of one part, a part against the part it abuts) steps by
+``contrast_min`` to ``contrast_max``. Where a part crosses a seam, or meets
+its own shadow, the step can fall outside that range: on default scenes at
+least 95 % of the truth length is within it (with shadows, about 90 %).
+
 Examples
 --------
 >>> scene = make_scene(SceneSpec(width=128, height=96, seed=3))
@@ -122,19 +128,24 @@ class Scene:
     image : (H, W) ndarray of uint8
         The camera image.
     truth : LineDrawing
-        Every visible straight edge, clipped to the image. Each line carries
-        the nominal ``grey_left``, ``grey_right``, ``contrast`` and
+        Every visible straight edge, clipped to the image (to the outer
+        border of its pixels, -0.5 .. W - 0.5), none shorter than 1 px. Each
+        line carries the nominal ``grey_left``, ``grey_right``, ``contrast``
+        (length-weighted means of the grey steps along it) and
         ``orientation`` (towards the darker side) of the edge, before texture,
         ramp, blur and noise, and an extra attribute ``part``: ``seam``,
         ``wall``, ``stiffener``, ``l_strut``, ``bracket`` or ``shadow``.
     spec : SceneSpec
         What made it.
+    truth_segments : (m, 4) ndarray of float64
+        The truth lines' ``x1, y1, x2, y2``, row k for line id k + 1,
+        unrounded (the drawing rounds to 1e-6 px).
     """
 
     image: np.ndarray
     truth: LineDrawing
     spec: SceneSpec
-    truth_segments: np.ndarray = field(repr=False)  # (m, 4) float64 x1, y1, x2, y2 of truth.lines
+    truth_segments: np.ndarray = field(repr=False)
 
 
 @dataclass

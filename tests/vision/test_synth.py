@@ -222,3 +222,13 @@ def test_synth_command_reports_bad_options(tmp_path):
     size = runner.invoke(main, ["synth", "--out", str(tmp_path / "a.png"), "--size", "big"])
     assert size.exit_code == 2 and "--size" in size.output
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("seed", [0, 2, 5])
+def test_truth_contrast_stays_in_the_chosen_range(seed):
+    scene = make_scene(seed=seed, rotation=30.0)
+    contrast = np.array([ln.attributes.contrast for ln in scene.truth.lines])
+    length = np.array([ln.length for ln in scene.truth.lines])
+    inside = (contrast >= 6.0) & (contrast <= 25.0)
+    assert length[inside].sum() >= 0.95 * length.sum()
+    assert contrast.min() >= scene.spec.edge_threshold
