@@ -13,9 +13,9 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
-from hephaestos.vision.fit import fit_lines
+from hephaestos.vision.fit import fit_region_pixels
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient
-from hephaestos.vision.regions import line_support_regions
+from hephaestos.vision.regions import region_pixels
 
 __all__ = ["DETECTOR_NAME", "Detection", "detect_lines"]
 
@@ -148,8 +148,9 @@ def detect_lines(
     )
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
-    labels, n_regions = line_support_regions(gradient, **parameters)
-    fit = fit_lines(labels, n_regions, gradient)
+    pixels, pixel_labels, n_regions = region_pixels(gradient, **parameters)
+    fit = fit_region_pixels(pixels, pixel_labels, n_regions, gradient)
+    labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
         from hephaestos.vision.attributes import measure_attributes
@@ -164,8 +165,8 @@ def detect_lines(
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     """The parameters as plain Python values; ValueError naming a bad one."""
     n_sectors = parameters["n_sectors"]
-    if isinstance(n_sectors, bool) or int(n_sectors) != n_sectors or not 2 <= n_sectors <= 255:
-        raise ValueError(f"n_sectors must be an integer from 2 to 255, got {n_sectors!r}")
+    if isinstance(n_sectors, bool) or int(n_sectors) != n_sectors or not 2 <= n_sectors <= 63:
+        raise ValueError(f"n_sectors must be an integer from 2 to 63, got {n_sectors!r}")
     min_pixels = parameters["min_region_pixels"]
     if isinstance(min_pixels, bool) or int(min_pixels) != min_pixels or min_pixels < 1:
         raise ValueError(f"min_region_pixels must be an integer of at least 1, got {min_pixels!r}")

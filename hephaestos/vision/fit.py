@@ -12,8 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hephaestos.vision.gradient import Gradient
+from hephaestos.vision.regions import ActivePixels
 
-__all__ = ["LineFit", "fit_lines"]
+__all__ = ["LineFit", "fit_lines", "fit_region_pixels"]
 
 
 @dataclass(frozen=True)
@@ -55,6 +56,7 @@ class _Sums:
     """Per-region sums over the pixels, coordinates relative to ``centre``."""
 
     n: np.ndarray
+    s: np.ndarray
     sx: np.ndarray
     sy: np.ndarray
     sxx: np.ndarray
@@ -101,12 +103,38 @@ def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit
     seed 000, 6.6.1, eqs. 6.6-6.12; W. H. Press, B. P. Flannery et al.,
     Numerical Recipes in C, 1988, section 15.2.
     """
-    pixels = _labelled_pixels(labels)
-    sums = _region_sums(pixels, n_regions, gradient)
+    pixels = ActivePixels.of(labels)
+    return fit_region_pixels(pixels, np.take(labels, pixels.index).astype(np.intp), n_regions, gradient)
+
+
+def fit_region_pixels(
+    pixels: ActivePixels,
+    labels: np.ndarray,
+    n_regions: int,
+    gradient: Gradient,
+    *,
+    weights: np.ndarray | None = None,
+) -> LineFit:
+    """`fit_lines` on a pixel list (as `hephaestos.vision.regions.region_pixels` gives it).
+
+    Parameters
+    ----------
+    pixels : ActivePixels
+        The labelled pixels.
+    labels : (m,) ndarray of int
+        Their region numbers 1..n_regions.
+    n_regions : int
+        Number of regions; every one must own a pixel.
+    gradient : Gradient
+        Gradient images.
+    weights : (m,) ndarray, optional
+        Weight ``1 / sigma_i^2`` of each pixel in eq. 6.6 (default 1).
+    """
+    sums = _region_sums(pixels, labels, n_regions, gradient, weights)
     steep = np.abs(sums.gx) > np.abs(sums.gy)
     n = sums.n.astype(np.float64)
-    safe_n = np.maximum(n, 1.0)
-    mx, my = sums.sx / safe_n, sums.sy / safe_n
+    safe_s = np.maximum(sums.s, 1e-300)
+    mx, my = sums.sx / safe_s, sums.sy / safe_s
     cxx = np.maximum(sums.sxx - sums.sx * mx, 0.0)
     cyy = np.maximum(sums.syy - sums.sy * my, 0.0)
     cxy = sums.sxy - sums.sx * my
@@ -120,10 +148,10 @@ def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit
     mu = np.where(steep, my, mx) + np.where(steep, sums.centre[1], sums.centre[0])
     mv = np.where(steep, mx, my) + np.where(steep, sums.centre[0], sums.centre[1])
     intercept = mv - slope * mu
-    sigma_slope, sigma_intercept = _uncertainty(n, suu, chi2, mu)
-    fit_rms = np.sqrt(chi2 / safe_n / (1.0 + slope**2))
+    sigma_slope, sigma_intercept = _uncertainty(n, sums.s, suu, chi2, mu)
+    fit_rms = np.sqrt(chi2 / safe_s / (1.0 + slope**2))
     direction = _direction(slope, steep, sums.gx, sums.gy)
-    endpoints = _endpoints(pixels, (mx, my), direction, sums.centre, n_regions)
+    endpoints = _endpoints(pixels, labels, (mx, my), direction, sums.centre, n_regions)
     return LineFit(
         endpoints=endpoints,
         steep=steep,
@@ -136,67 +164,57 @@ def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit
     )
 
 
-@dataclass(frozen=True)
-class _Pixels:
-    """The labelled pixels: flat index, label, and coordinates relative to ``centre``."""
-
-    index: np.ndarray
-    label: np.ndarray
-    x: np.ndarray
-    y: np.ndarray
-    centre: tuple[float, float]
-
-
-def _labelled_pixels(labels: np.ndarray) -> _Pixels:
-    """Flat index, label and centred coordinates of the pixels with a label."""
-    height, width = labels.shape
-    flat = labels.ravel()
-    index = np.flatnonzero(flat)
-    row, col = np.divmod(index, width)
+def _region_sums(
+    pixels: ActivePixels, lab: np.ndarray, n_regions: int, gradient: Gradient, weights: np.ndarray | None
+) -> _Sums:
+    """Pixel count, weighted coordinate moments and summed gradient of every region (row 0 dropped)."""
+    height, width = pixels.shape
     # Centred coordinates keep the squared sums small and their differences exact.
     centre = ((width - 1) / 2.0, (height - 1) / 2.0)
-    return _Pixels(
-        index=index,
-        label=flat[index],
-        x=col.astype(np.float64) - centre[0],
-        y=row.astype(np.float64) - centre[1],
-        centre=centre,
-    )
-
-
-def _region_sums(pixels: _Pixels, n_regions: int, gradient: Gradient) -> _Sums:
-    """Pixel count, coordinate moments and summed gradient of every region (row 0 dropped)."""
-    lab, x, y, index = pixels.label, pixels.x, pixels.y, pixels.index
+    x = pixels.x - centre[0]
+    y = pixels.y - centre[1]
+    index = pixels.index
     size = n_regions + 1
 
     def total(weights: np.ndarray | None) -> np.ndarray:
         return np.bincount(lab, weights, minlength=size)[1:]
 
+    n = np.bincount(lab, minlength=size)[1:].astype(np.int64)
+    if weights is None:
+        wx, wy, s = x, y, n.astype(np.float64)
+    else:
+        weights = np.asarray(weights, np.float64)
+        wx, wy, s = weights * x, weights * y, total(weights)
     return _Sums(
-        n=np.bincount(lab, minlength=size)[1:].astype(np.int64),
-        sx=total(x),
-        sy=total(y),
-        sxx=total(x * x),
-        sxy=total(x * y),
-        syy=total(y * y),
-        gx=total(gradient.gx.ravel()[index]),
-        gy=total(gradient.gy.ravel()[index]),
-        centre=pixels.centre,
+        n=n,
+        s=s,
+        sx=total(wx),
+        sy=total(wy),
+        sxx=total(wx * x),
+        sxy=total(wx * y),
+        syy=total(wy * y),
+        gx=total(np.take(gradient.gx, index).astype(np.float64)),
+        gy=total(np.take(gradient.gy, index).astype(np.float64)),
+        centre=centre,
     )
 
 
-def _uncertainty(n: np.ndarray, suu: np.ndarray, chi2: np.ndarray, mu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _uncertainty(
+    n: np.ndarray, s: np.ndarray, suu: np.ndarray, chi2: np.ndarray, mu: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """sigma of slope and intercept, eqs. 6.11-6.12 scaled by chi^2 / (N - 2).
 
-    With sigma_i = 1, ``S = N`` and ``S_tt = suu`` (the centred sum of squares
-    of the independent variable), so ``sigma_a^2 = 1 / S_tt`` and
-    ``sigma_b^2 = (1 + S_x^2 / (S S_tt)) / S = 1 / N + mean_u^2 / S_tt``.
+    ``S`` is the sum of the weights (N for unit weights) and ``S_tt = suu``
+    the weighted centred sum of squares of the independent variable, so
+    ``sigma_a^2 = 1 / S_tt`` and ``sigma_b^2 = (1 + S_x^2 / (S S_tt)) / S =
+    1 / S + mean_u^2 / S_tt``; both are scaled by the estimated error
+    variance ``chi^2 / (N - 2)`` of a unit-weight pixel.
     """
     with np.errstate(divide="ignore", invalid="ignore"):
         variance = np.where(n > 2, chi2 / (n - 2.0), np.nan)
         inv_stt = 1.0 / np.maximum(suu, 1e-12)
         sigma_slope = np.sqrt(variance * inv_stt)
-        sigma_intercept = np.sqrt(variance * (1.0 / np.maximum(n, 1.0) + mu**2 * inv_stt))
+        sigma_intercept = np.sqrt(variance * (1.0 / np.maximum(s, 1e-300) + mu**2 * inv_stt))
     return sigma_slope, sigma_intercept
 
 
@@ -215,18 +233,22 @@ def _direction(slope: np.ndarray, steep: np.ndarray, gx: np.ndarray, gy: np.ndar
 
 
 def _endpoints(
-    pixels: _Pixels,
+    pixels: ActivePixels,
+    labels: np.ndarray,
     mean: tuple[np.ndarray, np.ndarray],
     direction: tuple[np.ndarray, np.ndarray],
     centre: tuple[float, float],
     n_regions: int,
 ) -> np.ndarray:
     """Endpoints from the extreme projections of each region's pixels (seed 000, 6.6)."""
-    lab = pixels.label - 1
+    lab = labels - 1
     dx, dy = direction
-    # Projection onto the direction, measured from the centroid.
-    offset = mean[0] * dx + mean[1] * dy
-    t = pixels.x * dx[lab] + pixels.y * dy[lab] - offset[lab]
+    # Projection onto the direction, measured from the centroid (all in
+    # coordinates relative to `centre`).
+    offset = (mean[0] + centre[0]) * dx + (mean[1] + centre[1]) * dy
+    t = pixels.x * np.take(dx, lab)
+    t += pixels.y * np.take(dy, lab)
+    t -= np.take(offset, lab)
     t_min = np.full(n_regions, np.inf)
     t_max = np.full(n_regions, -np.inf)
     np.minimum.at(t_min, lab, t)

@@ -29,30 +29,70 @@ import numpy as np
 from hephaestos.vision.gradient import Gradient
 
 __all__ = [
+    "ActivePixels",
     "SectorRegions",
     "sector_image",
     "label_sectors",
     "resolve_schemes",
     "drop_small_regions",
     "line_support_regions",
+    "region_pixels",
 ]
 
 
 @dataclass(frozen=True)
-class SectorRegions:
-    """The line-support regions of one partition scheme.
+class ActivePixels:
+    """The pixels that have a sector (gradient above the floor), in raster order.
 
     Attributes
     ----------
-    labels : (H, W) ndarray of int32
-        0 where the pixel has sector 0, else the region number 1..n.
-    areas : (n + 1,) ndarray of int64
-        Pixels per region; ``areas[0]`` counts the unlabelled pixels.
-    lengths : (n + 1,) ndarray of float64
-        Length of each region: the diagonal of its bounding box (px);
-        ``lengths[0]`` is -1 so that "no region" never wins a vote.
+    index : (m,) ndarray of intp
+        Flat (row-major) indices into the (H, W) image, ascending.
+    x, y : (m,) ndarray of float64
+        Column and row of each pixel.
+    shape : tuple of int
+        (H, W).
     """
 
+    index: np.ndarray
+    x: np.ndarray
+    y: np.ndarray
+    shape: tuple[int, int]
+
+    @classmethod
+    def of(cls, mask: np.ndarray) -> "ActivePixels":
+        """The nonzero pixels of ``mask`` (H, W)."""
+        index = np.flatnonzero(mask.astype(bool, copy=False))
+        row = index // mask.shape[1]
+        col = index - row * mask.shape[1]
+        return cls(index=index, x=col.astype(np.float64), y=row.astype(np.float64), shape=mask.shape)
+
+    def image(self, values: np.ndarray, dtype=np.int32) -> np.ndarray:
+        """An (H, W) image holding ``values`` at these pixels and 0 elsewhere."""
+        out = np.zeros(self.shape[0] * self.shape[1], dtype)
+        out[self.index] = values
+        return out.reshape(self.shape)
+
+
+@dataclass(frozen=True)
+class SectorRegions:
+    """The line-support regions of one partition scheme, over its active pixels.
+
+    Attributes
+    ----------
+    pixels : ActivePixels
+        The pixels that have a sector.
+    labels : (m,) ndarray of intp
+        Region number 1..n of each of those pixels.
+    areas : (n + 1,) ndarray of int64
+        Pixels per region; ``areas[0]`` is 0.
+    lengths : (n + 1,) ndarray of float64
+        Length of each region: the extent of its pixels along the line
+        direction of its sector (perpendicular to the sector's centre), plus
+        one pixel. ``lengths[0]`` is -1 so that "no region" never wins a vote.
+    """
+
+    pixels: ActivePixels
     labels: np.ndarray
     areas: np.ndarray
     lengths: np.ndarray
@@ -61,6 +101,10 @@ class SectorRegions:
     def n_regions(self) -> int:
         """Number of regions (labels 1..n)."""
         return len(self.areas) - 1
+
+    def image(self) -> np.ndarray:
+        """The (H, W) int32 label image, 0 for no region."""
+        return self.pixels.image(self.labels)
 
 
 def sector_image(
@@ -74,16 +118,15 @@ def sector_image(
         Gradient images of shape (H, W).
     n_sectors : int
         Number of equal sectors the 360 degrees of orientation are cut into
-        (2..255).
+        (2..63).
     rotation : float
         Centre of sector 1 in degrees: sector ``i`` holds the orientations
         within ``180 / n_sectors`` of ``rotation + (i - 1) * 360 / n_sectors``
-        (its lower border included, its upper one not).
-        Eq. 6.3's initial rotation theta (a sector's lower border) is
-        ``rotation - 180 / n_sectors``.
+        (its lower border included, its upper one not). Eq. 6.3's initial
+        rotation theta (a sector's lower border) is ``rotation - 180 / n_sectors``.
     min_gradient : float
-        Pixels whose gradient magnitude is below this (grey levels per pixel)
-        get sector 0, as do pixels with no gradient at all.
+        Pixels whose gradient magnitude is not above this (grey levels per
+        pixel) get sector 0, as do pixels with no gradient at all.
 
     Returns
     -------
@@ -98,23 +141,42 @@ def sector_image(
     >>> int(sector_image(g, n_sectors=4)[2, 3])  # 180 degrees: sector III
     3
     """
+    return _sector_images(gradient, n_sectors, rotation, min_gradient)[0]
+
+
+def _sector_images(
+    gradient: Gradient, n_sectors: int, rotation: float, min_gradient: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Sector images of the scheme at ``rotation`` and of the one turned by half a sector.
+
+    One pass finds the half-sector of every pixel (over two turns, so that no
+    modulo is needed per pixel; 255 for pixels without a sector); two
+    256-entry lookup tables turn it into the sector of each scheme.
+    """
     _check_sectors(n_sectors)
-    width = 360.0 / n_sectors
-    # Shift so that sector 1 starts at 0; the fraction of a turn times n is
-    # then the 0-based sector, folded into [0, n) by the modulo.
-    shifted = gradient.orientation - np.float32(rotation - width / 2.0)
-    turns = shifted * np.float32(1.0 / 360.0)
-    turns -= np.floor(turns)
-    sectors = (turns * np.float32(n_sectors)).astype(np.uint8)
-    # Rounding can give exactly n for a turn of 1 - epsilon.
-    sectors[sectors >= n_sectors] = 0
-    sectors += 1
-    floor = max(float(min_gradient), 0.0)
-    sectors[gradient.magnitude <= floor] = 0
-    return sectors
+    halves = 2 * n_sectors
+    # Half-sector 0 starts at the lower border of sector 1 of the first scheme;
+    # shifting by less than a turn keeps every value in [0, 2 turns).
+    shift = (180.0 / n_sectors - rotation) % 360.0
+    scaled = gradient.orientation * np.float32(halves / 360.0) + np.float32(shift * halves / 360.0)
+    half = scaled.astype(np.uint8)
+    weak = cv2.compare(gradient.magnitude, max(float(min_gradient), 0.0), cv2.CMP_LE)
+    half = cv2.bitwise_or(half, weak)  # 255 where weak
+    steps = np.arange(256) % halves
+    first = (steps // 2 + 1).astype(np.uint8)
+    second = ((steps - 1) % halves // 2 + 1).astype(np.uint8)
+    first[255] = second[255] = 0
+    return cv2.LUT(half, first), cv2.LUT(half, second)
 
 
-def label_sectors(sectors: np.ndarray, n_sectors: int) -> SectorRegions:
+def label_sectors(
+    sectors: np.ndarray,
+    n_sectors: int,
+    *,
+    rotation: float = 0.0,
+    connectivity: int = 8,
+    pixels: ActivePixels | None = None,
+) -> SectorRegions:
     """Line-support regions: 8-connected pixels of one sector (seed 000, 6.5).
 
     Parameters
@@ -123,6 +185,12 @@ def label_sectors(sectors: np.ndarray, n_sectors: int) -> SectorRegions:
         Output of `sector_image`.
     n_sectors : int
         Number of sectors used to make it.
+    rotation : float
+        Its rotation (centre of sector 1, degrees), for the region lengths.
+    connectivity : {8, 4}
+        Pixel neighbourhood of a region.
+    pixels : ActivePixels, optional
+        The nonzero pixels of ``sectors`` when the caller has them already.
 
     Returns
     -------
@@ -130,46 +198,63 @@ def label_sectors(sectors: np.ndarray, n_sectors: int) -> SectorRegions:
         Regions numbered sector by sector, in raster order within a sector.
     """
     _check_sectors(n_sectors)
+    pixels = ActivePixels.of(sectors) if pixels is None else pixels
+    labels, offsets = _connected_regions(sectors, n_sectors, connectivity)
+    sector = np.take(sectors, pixels.index)
+    lab = np.take(labels, pixels.index).astype(np.intp) + np.take(offsets, sector)
+    n_regions = int(offsets[-1])
+    areas = np.bincount(lab, minlength=n_regions + 1)
+    # Line direction of each sector: its centre turned by 90 degrees.
+    line = np.radians(rotation + 90.0 + 360.0 / n_sectors * np.arange(-1, n_sectors))
+    along = pixels.x * np.take(np.cos(line), sector)
+    along += pixels.y * np.take(np.sin(line), sector)
+    top = np.full(n_regions + 1, -np.inf)
+    bottom = np.full(n_regions + 1, np.inf)
+    np.maximum.at(top, lab, along)
+    np.minimum.at(bottom, lab, along)
+    lengths = top - bottom + 1.0
+    lengths[0] = -1.0
+    return SectorRegions(pixels=pixels, labels=lab, areas=areas.astype(np.int64), lengths=lengths)
+
+
+def _connected_regions(sectors: np.ndarray, n_sectors: int, connectivity: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-sector connected labels in one image, and each sector's label offset.
+
+    Returns the sum of the sectors' label images (each is 0 off its own
+    sector, so they do not mix) and ``offsets`` (n_sectors + 2,): region
+    ``k`` of sector ``s`` is region ``k + offsets[s]`` of the scheme;
+    ``offsets[-1]`` is the number of regions.
+    """
     labels = np.zeros(sectors.shape, np.int32)
-    areas = [np.zeros(1, np.int64)]
-    lengths = [np.full(1, -1.0)]
-    offset = 0
+    offsets = np.zeros(n_sectors + 2, np.intp)
     for sector in range(1, n_sectors + 1):
-        mask = (sectors == sector).view(np.uint8)
-        count, sector_labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8, ltype=cv2.CV_32S)
-        if count <= 1:
-            continue
-        # Label 0 of each sector is its background: shift the others past the
-        # regions of the sectors before, keeping 0 where the mask is empty.
-        np.add(sector_labels, offset, out=sector_labels, where=mask.view(bool))
+        mask = cv2.compare(sectors, sector, cv2.CMP_EQ)
+        count, sector_labels = cv2.connectedComponents(mask, connectivity=connectivity, ltype=cv2.CV_32S)
         labels += sector_labels
-        offset += count - 1
-        areas.append(stats[1:, cv2.CC_STAT_AREA].astype(np.int64))
-        lengths.append(np.hypot(stats[1:, cv2.CC_STAT_WIDTH], stats[1:, cv2.CC_STAT_HEIGHT]).astype(np.float64))
-    areas_all = np.concatenate(areas)
-    areas_all[0] = sectors.size - int(areas_all[1:].sum())
-    return SectorRegions(labels=labels, areas=areas_all, lengths=np.concatenate(lengths))
+        offsets[sector + 1] = offsets[sector] + count - 1
+    return labels, offsets
 
 
 def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.ndarray, int]:
     """Resolve two partition schemes into one set of regions (Burns et al. 1986).
 
-    Every pixel labelled in both schemes belongs to one region of each. It
-    votes for the longer of the two (the first scheme wins ties). A region is
-    kept when more than half of its pixels voted for it. A pixel then goes to
-    the region it voted for when that region is kept, otherwise to its other
+    Every active pixel belongs to one region of each scheme. It votes for
+    the longer of the two (the first scheme wins ties). A region is kept when
+    more than half of its pixels voted for it. A pixel then goes to the
+    region it voted for when that region is kept, otherwise to its other
     region when that one is kept, otherwise to none.
 
     Parameters
     ----------
     first, second : SectorRegions
-        The regions of the two schemes, over the same pixels.
+        The regions of the two schemes, over the same active pixels.
 
     Returns
     -------
-    labels : (H, W) ndarray of int32
-        0 for no region; kept regions of ``first`` come first, numbered 1..k
-        in their order, then those of ``second``.
+    labels : (m,) ndarray of int32
+        Final region of each active pixel, 0 for none; kept regions of
+        ``first`` come first, numbered 1..k in their order, then those of
+        ``second``.
     n_regions : int
         Number of kept regions.
 
@@ -178,23 +263,25 @@ def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.nda
     seed 000, 6.5 ("two partition schemes"); Burns, Hanson and Riseman,
     "Extracting straight lines", IEEE PAMI 8(4), 1986, section III-B.
     """
-    la = first.labels.ravel()
-    lb = second.labels.ravel()
-    votes_a = first.lengths[la] >= second.lengths[lb]
-    support_a = np.bincount(la[votes_a], minlength=first.n_regions + 1)
-    support_b = np.bincount(lb[~votes_a], minlength=second.n_regions + 1)
+    if first.labels.shape != second.labels.shape:
+        raise ValueError("the two schemes must cover the same active pixels")
+    la, lb = first.labels, second.labels
+    votes_a = np.take(first.lengths, la) >= np.take(second.lengths, lb)
+    support_a = np.bincount(la, votes_a, minlength=first.n_regions + 1)
+    support_b = np.bincount(lb, ~votes_a, minlength=second.n_regions + 1)
     keep_a = 2 * support_a > first.areas
     keep_b = 2 * support_b > second.areas
     keep_a[0] = keep_b[0] = False
     # New numbers: kept regions of the first scheme, then of the second.
-    new_a = np.where(keep_a, np.cumsum(keep_a), 0).astype(np.int32)
     n_a = int(keep_a.sum())
+    new_a = np.where(keep_a, np.cumsum(keep_a), 0).astype(np.int32)
     new_b = np.where(keep_b, np.cumsum(keep_b) + n_a, 0).astype(np.int32)
-    to_a = new_a[la]
-    to_b = new_b[lb]
+    to_a = np.take(new_a, la)
+    to_b = np.take(new_b, lb)
     # Voted-for region if kept, else the other one if kept, else 0.
-    labels = np.where(votes_a, np.where(to_a > 0, to_a, to_b), np.where(to_b > 0, to_b, to_a))
-    return labels.reshape(first.labels.shape).astype(np.int32, copy=False), n_a + int(keep_b.sum())
+    voted = np.where(votes_a, to_a, to_b)
+    other = np.where(votes_a, to_b, to_a)
+    return np.where(voted > 0, voted, other), n_a + int(keep_b.sum())
 
 
 def drop_small_regions(labels: np.ndarray, n_regions: int, min_pixels: int) -> tuple[np.ndarray, int]:
@@ -202,8 +289,8 @@ def drop_small_regions(labels: np.ndarray, n_regions: int, min_pixels: int) -> t
 
     Parameters
     ----------
-    labels : (H, W) ndarray of int32
-        Region labels 0..n_regions.
+    labels : ndarray of int
+        Region labels 0..n_regions, of any shape (an image or a pixel list).
     n_regions : int
         Highest label.
     min_pixels : int
@@ -213,8 +300,8 @@ def drop_small_regions(labels: np.ndarray, n_regions: int, min_pixels: int) -> t
 
     Returns
     -------
-    labels : (H, W) ndarray of int32
-        Renumbered in the same order, 0 for no region.
+    labels : ndarray of int32
+        Renumbered in the same order, 0 for no region; same shape.
     n_regions : int
         Number of regions kept.
     """
@@ -222,7 +309,7 @@ def drop_small_regions(labels: np.ndarray, n_regions: int, min_pixels: int) -> t
     keep = counts >= max(int(min_pixels), 1)
     keep[0] = False
     renumber = np.where(keep, np.cumsum(keep), 0).astype(np.int32)
-    return renumber[labels], int(keep.sum())
+    return np.take(renumber, labels), int(keep.sum())
 
 
 def line_support_regions(
@@ -233,6 +320,7 @@ def line_support_regions(
     min_gradient: float = 0.0,
     min_region_pixels: int = 9,
     two_schemes: bool = True,
+    connectivity: int = 8,
 ) -> tuple[np.ndarray, int]:
     """Final line-support regions of one image (seed 000, 6.5).
 
@@ -247,6 +335,8 @@ def line_support_regions(
     two_schemes : bool
         False uses the first scheme alone (the thesis's single partition),
         which fragments lines whose gradient lies on a sector border.
+    connectivity : {8, 4}
+        Pixel neighbourhood of a region.
 
     Returns
     -------
@@ -255,21 +345,56 @@ def line_support_regions(
     n_regions : int
         Number of regions.
     """
-    first = label_sectors(
-        sector_image(gradient, n_sectors=n_sectors, rotation=rotation, min_gradient=min_gradient), n_sectors
+    pixels, lab, n_regions = region_pixels(
+        gradient,
+        n_sectors=n_sectors,
+        rotation=rotation,
+        min_gradient=min_gradient,
+        min_region_pixels=min_region_pixels,
+        two_schemes=two_schemes,
+        connectivity=connectivity,
     )
+    return pixels.image(lab), n_regions
+
+
+def region_pixels(
+    gradient: Gradient,
+    *,
+    n_sectors: int = 4,
+    rotation: float = 0.0,
+    min_gradient: float = 0.0,
+    min_region_pixels: int = 9,
+    two_schemes: bool = True,
+    connectivity: int = 8,
+) -> tuple[ActivePixels, np.ndarray, int]:
+    """`line_support_regions` as a pixel list: the labelled pixels and their labels.
+
+    Returns
+    -------
+    pixels : ActivePixels
+        The pixels that belong to a region, in raster order.
+    labels : (m,) ndarray of int32
+        Their region numbers 1..n.
+    n_regions : int
+        Number of regions.
+    """
+    sectors_a, sectors_b = _sector_images(gradient, n_sectors, rotation, min_gradient)
+    pixels = ActivePixels.of(gradient.magnitude > np.float32(max(float(min_gradient), 0.0)))
+    first = label_sectors(sectors_a, n_sectors, rotation=rotation, connectivity=connectivity, pixels=pixels)
     if two_schemes:
-        half = 180.0 / n_sectors
-        second = label_sectors(
-            sector_image(gradient, n_sectors=n_sectors, rotation=rotation + half, min_gradient=min_gradient),
-            n_sectors,
-        )
-        labels, n_regions = resolve_schemes(first, second)
+        turned = rotation + 180.0 / n_sectors
+        second = label_sectors(sectors_b, n_sectors, rotation=turned, connectivity=connectivity, pixels=pixels)
+        lab, n_regions = resolve_schemes(first, second)
     else:
-        labels, n_regions = first.labels, first.n_regions
-    return drop_small_regions(labels, n_regions, min_region_pixels)
+        lab, n_regions = first.labels, first.n_regions
+    lab, n_regions = drop_small_regions(lab, n_regions, min_region_pixels)
+    kept = lab > 0
+    labelled = ActivePixels(
+        index=pixels.index[kept], x=pixels.x[kept], y=pixels.y[kept], shape=pixels.shape
+    )
+    return labelled, lab[kept], n_regions
 
 
 def _check_sectors(n_sectors: int) -> None:
-    if not 2 <= int(n_sectors) <= 255 or int(n_sectors) != n_sectors:
-        raise ValueError(f"n_sectors must be an integer from 2 to 255, got {n_sectors!r}")
+    if isinstance(n_sectors, bool) or int(n_sectors) != n_sectors or not 2 <= int(n_sectors) <= 63:
+        raise ValueError(f"n_sectors must be an integer from 2 to 63, got {n_sectors!r}")

@@ -7,6 +7,7 @@ import pytest
 
 from hephaestos.vision.gradient import Gradient, compute_gradient
 from hephaestos.vision.regions import (
+    ActivePixels,
     SectorRegions,
     drop_small_regions,
     label_sectors,
@@ -81,7 +82,7 @@ def test_label_sectors_connects_only_pixels_of_one_sector():
     )
     regions = label_sectors(sectors, 4)
     assert regions.n_regions == 4
-    labels = regions.labels
+    labels = regions.image()
     # Sector 1 has two separate regions; 8-connectivity joins (1, 4)-(2, 4).
     assert labels[0, 0] == labels[0, 1] == labels[1, 0] != 0
     assert labels[1, 4] == labels[2, 4] != labels[0, 0]
@@ -90,19 +91,26 @@ def test_label_sectors_connects_only_pixels_of_one_sector():
     assert sorted(regions.areas[1:].tolist()) == [2, 3, 3, 3]
     row = labels[3, 0]
     assert regions.areas[row] == 3
-    assert regions.lengths[row] == pytest.approx(np.hypot(3, 1))
+    # Sector 3 (gradient at 180 degrees) has vertical lines: a horizontal row
+    # of 3 pixels is 1 pixel long, the sector-1 corner region 2 pixels.
+    assert regions.lengths[row] == pytest.approx(1.0)
+    assert regions.lengths[labels[0, 0]] == pytest.approx(2.0)
     assert regions.lengths[0] < 0
 
 
-def _regions(labels: np.ndarray) -> SectorRegions:
-    """SectorRegions of a hand-made label image (lengths from bounding boxes)."""
-    n = int(labels.max())
-    areas = np.bincount(labels.ravel(), minlength=n + 1).astype(np.int64)
-    lengths = np.full(n + 1, -1.0)
-    for k in range(1, n + 1):
-        rows, cols = np.nonzero(labels == k)
-        lengths[k] = np.hypot(np.ptp(cols) + 1, np.ptp(rows) + 1)
-    return SectorRegions(labels=labels.astype(np.int32), areas=areas, lengths=lengths)
+def _with_lengths(labels: np.ndarray, lengths: list[float], active: np.ndarray) -> SectorRegions:
+    """SectorRegions of a hand-made label image over the ``active`` pixels, with chosen lengths."""
+    pixels = ActivePixels.of(active)
+    lab = np.take(labels, pixels.index).astype(np.intp)
+    areas = np.bincount(lab, minlength=len(lengths)).astype(np.int64)
+    return SectorRegions(pixels=pixels, labels=lab, areas=areas, lengths=np.array(lengths, float))
+
+
+def _resolved_image(a, lengths_a, b, lengths_b):
+    active = (a > 0) | (b > 0)
+    first = _with_lengths(a, lengths_a, active)
+    labels, n = resolve_schemes(first, _with_lengths(b, lengths_b, active))
+    return first.pixels.image(labels), n
 
 
 def test_resolve_schemes_pixels_go_to_the_longer_interpretation():
@@ -114,19 +122,13 @@ def test_resolve_schemes_pixels_go_to_the_longer_interpretation():
     b = np.zeros((3, 10), np.int32)
     b[0, :] = 1
     b[2, 0:2], b[2, 2:4] = 2, 3
-    labels, n = resolve_schemes(_regions(a), _regions(b))
+    labels, n = _resolved_image(a, [-1, 5, 5, 4], b, [-1, 10, 2, 2])
     assert n == 2
     line = labels[0, 0]
     assert line != 0 and (labels[0] == line).all()
     short = labels[2, 0]
     assert short not in (0, line) and (labels[2, :4] == short).all()
     assert (labels[1] == 0).all() and (labels[2, 4:] == 0).all()
-
-
-def _with_lengths(labels: np.ndarray, lengths: list[float]) -> SectorRegions:
-    """SectorRegions of a hand-made label image with chosen lengths."""
-    areas = np.bincount(labels.ravel(), minlength=len(lengths)).astype(np.int64)
-    return SectorRegions(labels=labels.astype(np.int32), areas=areas, lengths=np.array(lengths, float))
 
 
 def test_resolve_schemes_pixel_falls_back_to_its_other_kept_region():
@@ -138,7 +140,7 @@ def test_resolve_schemes_pixel_falls_back_to_its_other_kept_region():
     b = np.zeros((2, 12), np.int32)
     b[0, :] = 1  # L
     b[1, :5] = 2  # M: shortest of all
-    labels, n = resolve_schemes(_with_lengths(a, [-1, 50, 1000]), _with_lengths(b, [-1, 100, 1]))
+    labels, n = _resolved_image(a, [-1, 50, 1000], b, [-1, 100, 1])
     assert n == 2
     p, q = labels[1, 0], labels[0, 4]
     assert p != 0 and q not in (0, p)
