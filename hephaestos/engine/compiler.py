@@ -396,6 +396,8 @@ class _Planner:
         (left, right), op = expr.operands, expr.ops[0]
         for num_side, const_side, the_op in ((left, right, op), (right, left, _FLIP[op])):
             ok, value = _constant(const_side)
+            if the_op == "!=" and not _always_known(num_side):
+                return None  # NaN != c is true for the evaluator; an absent field fails in durable
             if ok and not isinstance(value, (bool, str)) and _numeric(num_side) and not self._reads_run_values(num_side):
                 return Test(the_op, self._lift(num_side, "number"), value)
         return None
