@@ -252,3 +252,35 @@ def db_show(ctx, code, db_path) -> None:
             click.echo(show_text(ddb, code), nl=False)
         except KeyError as exc:
             raise click.ClickException(str(exc.args[0])) from None
+
+
+@main.command()
+@click.argument("source", metavar="INPUT", type=click.Path(exists=True, dir_okay=False))
+@click.option("--out", required=True, type=click.Path(dir_okay=False),
+              help="Result to write: .json (drawing and explanation), .d2d or .dxf.")
+@click.option("--rules", type=click.Path(exists=True, dir_okay=False), help="Rule base (default: rules/default.yaml).")
+@click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a rule parameter (repeatable).")
+@click.option("--overlay", type=click.Path(dir_okay=False), help="Also draw the lines coloured by probability (PNG).")
+def enhance(source, out, rules, overrides, overlay) -> None:
+    """Judge the lines of INPUT (.json/.d2d drawing, or an image: detected first) with a rule base."""
+    from hephaestos.engine.api import enhance_file, result_suffix
+    from hephaestos.engine.language import RuleBaseError, parse_overrides
+    from hephaestos.engine.runtime import EngineError
+
+    try:
+        result_suffix(out)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--out") from None
+    try:
+        result = enhance_file(source, out, rules=rules, parameters=parse_overrides(overrides) or None, overlay=overlay)
+    except RuleBaseError as exc:
+        raise click.ClickException("\n".join(d.format() for d in exc.diagnostics)) from None
+    except (EngineError, ValueError, OSError) as exc:
+        raise click.ClickException(str(exc)) from None
+    kept = sum(d.status == "kept" for d in result.lines if d.origin == "input")
+    rejected = sum(d.status == "rejected" for d in result.lines)
+    merged = sum(d.status == "merged" for d in result.lines if d.origin == "input")
+    click.echo(
+        f"{out}: {len(result.drawing.lines)} lines ({kept} kept, {merged} merged, {rejected} rejected "
+        f"of {sum(d.origin == 'input' for d in result.lines)}) by {result.rule_base} {result.rule_base_version}"
+    )
