@@ -174,6 +174,11 @@ def _segment_distance(p: np.ndarray, q: np.ndarray) -> np.ndarray:
             _point_segment_sqdist(q2x, q2y, p1x, p1y, p2x, p2y),
         ),
     )
+    # The endpoint pairs too: an interior foot point next to an endpoint can
+    # come out a last bit above the endpoint distance, which must bound it.
+    for ex, ey in ((p1x, p1y), (p2x, p2y)):
+        for fx, fy in ((q1x, q1y), (q2x, q2y)):
+            d2 = np.minimum(d2, (ex - fx) ** 2 + (ey - fy) ** 2)
     d = np.sqrt(d2)
     crosses = (
         _orientation(p1x, p1y, p2x, p2y, q1x, q1y) * _orientation(p1x, p1y, p2x, p2y, q2x, q2y) < 0
@@ -401,9 +406,7 @@ def pair_relations(segments: np.ndarray, pairs: np.ndarray) -> dict[str, np.ndar
 
 def _relations(a: np.ndarray, b: np.ndarray) -> dict[str, np.ndarray]:
     """:func:`pair_relations` of segments a[i] and b[i]."""
-    out = _endpoint_relations(a, b)
-    # Never above the endpoint distance, not even by the last bit of rounding.
-    out = {"distance": np.minimum(_segment_distance(a, b), out["endpoint_distance"]), **out}
+    out = {"distance": _segment_distance(a, b), **_endpoint_relations(a, b)}
     out["angle"] = _acute_angle(a, b)
     out["overlap"] = _overlap(a, b)
     out["parallel_offset"] = _parallel_offset(a, b)
