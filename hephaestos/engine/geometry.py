@@ -398,7 +398,7 @@ def pair_relations(segments: np.ndarray, pairs: np.ndarray) -> dict[str, np.ndar
         raise ValueError(f"pairs must be a (k, 2) integer array, got shape {idx.shape} dtype {idx.dtype}")
     if idx.size and (idx.min() < 0 or idx.max() >= len(segs)):
         raise ValueError(f"pairs index a segment outside 0..{len(segs) - 1}")
-    # In chunks, so that the temporaries stay in cache (3x faster at 600,000 pairs).
+    # In chunks, so that the temporaries stay in cache (about 2x faster at 600,000 pairs).
     parts = [_relations(segs[idx[k : k + _CHUNK_RELATIONS, 0]], segs[idx[k : k + _CHUNK_RELATIONS, 1]])
              for k in range(0, max(len(idx), 1), _CHUNK_RELATIONS)]
     return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
