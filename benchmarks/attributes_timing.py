@@ -43,20 +43,30 @@ def main() -> None:
     grey = scene(args.size)
     detection = detect_lines(grey, attributes=False)
     grad, labels, endpoints = detection.gradient, detection.labels, detection.endpoints
+    grey8 = np.clip(grey, 0, 255).astype(np.uint8)
+    lsd = cv2.createLineSegmentDetector()
     measure_attributes(grey, grad, labels, endpoints)  # warm up
-    times = []
-    for _ in range(args.repeat):
+    lsd.detect(grey8)
+    ours, theirs = [], []
+    for _ in range(args.repeat):  # interleaved, so that load on the machine hits both alike
         t0 = time.perf_counter()
         measure_attributes(grey, grad, labels, endpoints)
-        times.append(time.perf_counter() - t0)
+        t1 = time.perf_counter()
+        lsd.detect(grey8)
+        t2 = time.perf_counter()
+        ours.append(t1 - t0)
+        theirs.append(t2 - t1)
     tracemalloc.start()
     measure_attributes(grey, grad, labels, endpoints)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
+    ratio = np.median(np.array(ours) / np.array(theirs))
     print(
-        f"size {args.size}x{args.size}: {endpoints.shape[0]} regions, {np.count_nonzero(labels)} labelled pixels; "
-        f"measure_attributes median {np.median(times) * 1e3:.2f} ms (min {min(times) * 1e3:.2f}) over "
-        f"{args.repeat} runs; peak traced memory (numpy allocations inside the call) {peak / 2**20:.1f} MiB"
+        f"size {args.size}x{args.size}: {endpoints.shape[0]} regions, {np.count_nonzero(labels)} labelled pixels\n"
+        f"  measure_attributes  median {np.median(ours) * 1e3:7.2f} ms  (min {min(ours) * 1e3:.2f})\n"
+        f"  OpenCV LSD detect   median {np.median(theirs) * 1e3:7.2f} ms  (min {min(theirs) * 1e3:.2f})\n"
+        f"  median ratio attributes / LSD over {args.repeat} interleaved runs: {ratio:.3f}\n"
+        f"  peak traced memory (numpy allocations inside measure_attributes): {peak / 2**20:.1f} MiB"
     )
 
 

@@ -7,11 +7,14 @@ returns one column per attribute, named as the fields of
 :class:`hephaestos.models.LineAttributes`. Line length and the uncertainty of
 the fit (6.11-6.12) are measured by the line estimator, not here.
 
-Everything is vectorised over the labelled pixels: per-region sums are
-``np.bincount`` with weights, per-region extremes are ``np.maximum.at``,
-and the samples beside each line are one flattened ragged array built with
-``np.repeat``. No Python loop runs over pixels, regions or lines, except the
-final split of the neighbour lists into one array per line.
+Everything is vectorised over the labelled pixels. They are gathered once
+and sorted by region (a radix sort), so that every per-region sum, minimum
+and maximum is one ``ufunc.reduceat`` and every per-region value is spread
+back to the pixels with ``np.repeat``; the pieces of the orientation
+profile are summed with ``np.bincount``, and the samples beside each line
+are one flat ragged array. No Python loop runs over pixels, regions or
+lines, except the final split of the neighbour lists into one array per
+line.
 
 Geometry conventions (``shared/DESIGN.md``): x to the right, y down, origin
 at the centre of the top-left pixel, angles in degrees measured from +x
@@ -26,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from hephaestos.vision.gradient import Gradient
@@ -52,6 +56,8 @@ ATTRIBUTE_NAMES = (
 
 # A resultant (sum of weighted unit vectors) shorter than this is no direction.
 _TINY = 1e-9
+# Samples per row of the maps handed to cv2.remap (its limit is 32767).
+_REMAP_ROW = 4096
 
 
 def measure_attributes(
@@ -151,9 +157,9 @@ def measure_attributes(
         ``straight`` : (n,) bool
             True unless some piece deviates by more than ``max_mos`` plus
             ``mos_confidence`` standard errors of its mean orientation. The
-            standard error is ``s * sqrt(sum w^2) / sum w`` over the piece's
-            magnitudes w, with ``s = sqrt(-2 ln R)`` the circular standard
-            deviation within the region's pieces (R: their pooled mean
+            standard error is ``s / sqrt(m)`` for a piece of m pixels, with
+            ``s = sqrt(-2 ln R)`` the circular standard deviation within the
+            region's pieces (R: their pooled, magnitude-weighted mean
             resultant length).
         ``moments`` : (n, 6) float64
             ``[n, sx, sy, sxx, sxy, syy]``: pixel count and the sums of x, y,
@@ -198,44 +204,32 @@ def measure_attributes(
     n = endpoints.shape[0]
     if n == 0:
         return _no_lines()
-    px = _gather_pixels(grey, gradient, labels)
-    counts = np.bincount(px.lab, minlength=n + 1)
-    _check_every_region_has_pixels(counts)
-    counts = counts.astype(np.float64)
-    counts[0] = 1.0  # row 0 (no region) is dropped from every column; keep it finite
-
-    grey_mean, grey_variance = _grey_statistics(px, counts)
-    sum_c = np.bincount(px.lab, px.wcos, minlength=n + 1)
-    sum_s = np.bincount(px.lab, px.wsin, minlength=n + 1)
-    orientation = _circular_mean(sum_c, sum_s)  # NaN where no gradient at all
+    px = _gather_pixels(grey, gradient, labels, n)
+    grey_mean, grey_variance = _grey_statistics(px)
+    orientation = _circular_mean(px.sum(px.wcos), px.sum(px.wsin))  # NaN where no gradient at all
     line = _line_frames(endpoints, orientation)
-
-    t, s = _project(px, line)
-    t_lo, t_hi = _extremes(px.lab, t, n)
-    s_lo, s_hi = _extremes(px.lab, s, n)
+    t, s, across = _project(px, line)
+    t_lo, t_hi = np.minimum.reduceat(t, px.starts), np.maximum.reduceat(t, px.starts)
+    s_lo, s_hi = np.minimum.reduceat(s, px.starts), np.maximum.reduceat(s, px.starts)
     grey_left, grey_right = _side_means(grey, line, s_lo, s_hi, side_offset)
     orientation = _fill_orientation(orientation, line, grey_left, grey_right)
-
-    steep = np.bincount(px.lab, np.abs(px.gx * line.nx[px.lab] + px.gy * line.ny[px.lab]), minlength=n + 1)
     mos, excess = _straightness(px, t, t_lo, t_hi, orientation, mos_pieces, mos_min_piece_length, mos_confidence)
-
-    out: dict[str, np.ndarray | list[np.ndarray]] = {
-        "grey_mean": grey_mean[1:],
-        "grey_variance": grey_variance[1:],
-        "orientation": orientation[1:],
+    return {
+        "grey_mean": grey_mean,
+        "grey_variance": grey_variance,
+        "orientation": orientation,
         "grey_left": grey_left,
         "grey_right": grey_right,
         "contrast": np.abs(grey_left - grey_right),
-        "steepness": (steep / counts)[1:],
-        "n_pixels": counts[1:].astype(np.int64),
-        "region_length": (t_hi - t_lo + 1.0)[1:],
-        "region_width": (s_hi - s_lo + 1.0)[1:],
-        "mos": mos[1:],
-        "straight": excess[1:] <= max_mos,
-        "moments": _moments(px, counts),
+        "steepness": px.sum(across) / px.counts,
+        "n_pixels": px.counts.copy(),
+        "region_length": (t_hi - t_lo + 1.0).astype(np.float64),
+        "region_width": (s_hi - s_lo + 1.0).astype(np.float64),
+        "mos": mos,
+        "straight": excess <= max_mos,
+        "moments": _moments(px),
         "neighbours": _neighbours(labels, n),
     }
-    return out
 
 
 # --------------------------------------------------------------------------- input
@@ -274,7 +268,7 @@ def _check_inputs(
     lo, hi = (int(labels.min()), int(labels.max())) if labels.size else (0, 0)
     if lo < 0 or hi > n:
         raise ValueError(f"labels: ids must lie in 0..{n} (one per endpoints row), found {lo}..{hi}")
-    return grey, labels.astype(np.int32, copy=False), endpoints
+    return grey, labels, endpoints
 
 
 def _check_every_region_has_pixels(counts: np.ndarray) -> None:
@@ -287,56 +281,86 @@ def _check_every_region_has_pixels(counts: np.ndarray) -> None:
 
 @dataclass(frozen=True)
 class _Pixels:
-    """The labelled pixels, gathered once, raster order (float32 columns)."""
+    """The labelled pixels, gathered once and sorted by region (float32 columns).
 
-    lab: np.ndarray  # region id, 1..n
+    Region k (row k - 1) holds pixels ``starts[k-1] : starts[k-1] + counts[k-1]``.
+    """
+
+    starts: np.ndarray
+    counts: np.ndarray
     x: np.ndarray
     y: np.ndarray
     grey: np.ndarray
     gx: np.ndarray
     gy: np.ndarray
     weight: np.ndarray  # gradient magnitude
-    wcos: np.ndarray  # magnitude * cos(orientation)
-    wsin: np.ndarray  # magnitude * sin(orientation)
+    wcos: np.ndarray  # magnitude * cos(orientation) = -gx
+    wsin: np.ndarray  # magnitude * sin(orientation) = -gy
+
+    def sum(self, values: np.ndarray) -> np.ndarray:
+        """Per-region sums of a pixel column, accumulated in float64."""
+        return np.add.reduceat(values, self.starts, dtype=np.float64)
+
+    def spread(self, per_region: np.ndarray, dtype: type = np.float32) -> np.ndarray:
+        """A per-region column repeated onto the region's pixels."""
+        return np.repeat(per_region.astype(dtype, copy=False), self.counts)
 
 
-def _gather_pixels(grey: np.ndarray, gradient: Gradient, labels: np.ndarray) -> _Pixels:
-    """Collect the columns of every labelled pixel with one index array."""
+def _gather_pixels(grey: np.ndarray, gradient: Gradient, labels: np.ndarray, n: int) -> _Pixels:
+    """Collect the columns of every labelled pixel, sorted by region, with one index array."""
     flat = labels.ravel()
-    idx = np.flatnonzero(flat)
-    yi, xi = np.divmod(idx, labels.shape[1])
-    weight = _take(gradient.magnitude, idx)
-    theta = np.deg2rad(_take(gradient.orientation, idx))
+    idx = np.flatnonzero(flat != 0)  # on a boolean image: several times faster than on int32
+    lab = flat.take(idx)
+    counts = np.bincount(lab, minlength=n + 1)
+    _check_every_region_has_pixels(counts)
+    idx = idx.take(_region_order(lab, n))
+    yi = idx // labels.shape[1]
+    xi = idx - yi * labels.shape[1]
+    counts = counts[1:].astype(np.int64)
+    # Gradient's orientation is the direction of (-gx, -gy) and its magnitude
+    # their length, so magnitude * (cos, sin)(orientation) is (-gx, -gy).
+    gx, gy = _take(gradient.gx, idx), _take(gradient.gy, idx)
     return _Pixels(
-        lab=flat[idx].astype(np.intp),  # intp: bincount and take do not convert it again
+        starts=np.cumsum(counts) - counts,
+        counts=counts,
         x=xi.astype(np.float32),
         y=yi.astype(np.float32),
         grey=_take(grey, idx),
-        gx=_take(gradient.gx, idx),
-        gy=_take(gradient.gy, idx),
-        weight=weight,
-        wcos=weight * np.cos(theta),
-        wsin=weight * np.sin(theta),
+        gx=gx,
+        gy=gy,
+        weight=_take(gradient.magnitude, idx),
+        wcos=-gx,
+        wsin=-gy,
     )
+
+
+def _region_order(lab: np.ndarray, n: int) -> np.ndarray:
+    """Stable order of the pixels by region id.
+
+    numpy sorts 16-bit keys by radix (linear time); ids above 65535 are
+    sorted by their low 16 bits and then, stably, by their high bits.
+    """
+    if n < 1 << 16:
+        return np.argsort(lab.astype(np.uint16), kind="stable")
+    low = np.argsort((lab & 0xFFFF).astype(np.uint16), kind="stable")
+    high = np.argsort((lab.take(low) >> 16).astype(np.uint16), kind="stable")
+    return low.take(high)
 
 
 def _take(image: np.ndarray, idx: np.ndarray) -> np.ndarray:
     """Pixels ``idx`` of the flattened ``image`` as float32."""
-    return np.asarray(image).ravel()[idx].astype(np.float32, copy=False)
+    return np.asarray(image).ravel().take(idx).astype(np.float32, copy=False)
 
 
 # --------------------------------------------------------------------------- grey and orientation
 
 
-def _grey_statistics(px: _Pixels, counts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and population variance of grey per region (index 0 unused)."""
-    with np.errstate(invalid="ignore", divide="ignore"):
-        g = px.grey.astype(np.float64)
-        mean = np.bincount(px.lab, g, minlength=counts.size) / counts
-        # Centred second pass: sum of squared deviations, no cancellation.
-        dev = g - mean[px.lab]
-        var = np.bincount(px.lab, dev * dev, minlength=counts.size) / counts
-    return mean, var
+def _grey_statistics(px: _Pixels) -> tuple[np.ndarray, np.ndarray]:
+    """Mean and population variance of grey per region."""
+    mean = px.sum(px.grey) / px.counts
+    # Second pass on the deviations: no cancellation of large squares.
+    dev = px.grey - px.spread(mean)
+    return mean, px.sum(dev * dev) / px.counts
 
 
 def _circular_mean(sum_c: np.ndarray, sum_s: np.ndarray) -> np.ndarray:
@@ -350,13 +374,11 @@ def _fill_orientation(
     orientation: np.ndarray, line: "_Frames", grey_left: np.ndarray, grey_right: np.ndarray
 ) -> np.ndarray:
     """Give a region without gradient the line normal toward its darker side."""
-    missing = np.flatnonzero(np.isnan(orientation[1:])) + 1
+    missing = np.flatnonzero(np.isnan(orientation))
     if missing.size:
-        toward_left = grey_left[missing - 1] <= grey_right[missing - 1]
-        sign = np.where(toward_left, 1.0, -1.0)
-        nx, ny = sign * line.nx[missing], sign * line.ny[missing]
+        sign = np.where(grey_left[missing] <= grey_right[missing], 1.0, -1.0)
         orientation = orientation.copy()
-        orientation[missing] = np.degrees(np.arctan2(ny, nx)) % 360.0
+        orientation[missing] = np.degrees(np.arctan2(sign * line.ny[missing], sign * line.nx[missing])) % 360.0
     return orientation
 
 
@@ -365,7 +387,7 @@ def _fill_orientation(
 
 @dataclass(frozen=True)
 class _Frames:
-    """Per-line frame, index 0 unused: origin, unit direction, left normal, length."""
+    """Per-line frame (row k - 1 = line k): origin, unit direction, left normal, length."""
 
     x1: np.ndarray
     y1: np.ndarray
@@ -377,44 +399,32 @@ class _Frames:
 
 
 def _line_frames(endpoints: np.ndarray, orientation: np.ndarray) -> _Frames:
-    """Unit direction and left normal of each line, with a row 0 for label 0.
+    """Unit direction and left normal of each line.
 
     A line of zero length takes the region's mean orientation turned by
     +90 degrees as its direction, so that its left normal is the mean
     orientation; a region without an orientation either takes the +x axis.
     """
-    ep = np.vstack([np.zeros((1, 4)), endpoints])
-    vx, vy = ep[:, 2] - ep[:, 0], ep[:, 3] - ep[:, 1]
+    x1, y1, x2, y2 = endpoints.T
+    vx, vy = x2 - x1, y2 - y1
     length = np.hypot(vx, vy)
     degenerate = length <= _TINY
     theta = np.deg2rad(np.nan_to_num(orientation, nan=90.0))
-    # Perpendicular to the gradient: rotate the orientation by +90 degrees.
-    fallback_x, fallback_y = -np.sin(theta), np.cos(theta)
     with np.errstate(invalid="ignore", divide="ignore"):
-        dx = np.where(degenerate, fallback_x, vx / length)
-        dy = np.where(degenerate, fallback_y, vy / length)
-    return _Frames(ep[:, 0], ep[:, 1], dx, dy, dy, -dx, length)
+        dx = np.where(degenerate, -np.sin(theta), vx / length)
+        dy = np.where(degenerate, np.cos(theta), vy / length)
+    return _Frames(x1, y1, dx, dy, dy, -dx, length)
 
 
-def _project(px: _Pixels, line: _Frames) -> tuple[np.ndarray, np.ndarray]:
-    """Coordinates of every pixel along (t) and across (s, + on the left) its line."""
-    ox = px.x - line.x1[px.lab].astype(np.float32)
-    oy = px.y - line.y1[px.lab].astype(np.float32)
-    dx, dy = line.dx[px.lab].astype(np.float32), line.dy[px.lab].astype(np.float32)
+def _project(px: _Pixels, line: _Frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per pixel: coordinates along (t) and across (s, + on the left) its line, and ``|g . n|``."""
+    ox = px.x - px.spread(line.x1)
+    oy = px.y - px.spread(line.y1)
+    dx, dy = px.spread(line.dx), px.spread(line.dy)
     t = ox * dx + oy * dy
     s = ox * dy - oy * dx  # (ox, oy) . n_left with n_left = (dy, -dx)
-    return t, s
-
-
-def _extremes(lab: np.ndarray, v: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-region minimum and maximum of ``v`` (float64, index 0 unused)."""
-    # Same dtype for target and values: ufunc.at has a fast path only then.
-    lo = np.full(n + 1, np.inf, dtype=v.dtype)
-    hi = np.full(n + 1, -np.inf, dtype=v.dtype)
-    np.minimum.at(lo, lab, v)
-    np.maximum.at(hi, lab, v)
-    lo[0] = hi[0] = 0.0
-    return lo.astype(np.float64), hi.astype(np.float64)
+    across = np.abs(px.gx * dy - px.gy * dx)
+    return t, s, across
 
 
 # --------------------------------------------------------------------------- grey beside the line
@@ -430,67 +440,49 @@ def _side_means(
     to ``s_hi + offset`` (left) and ``s_lo - offset`` (right). The sides are
     groups ``0..n-1`` (left of lines 1..n) and ``n..2n-1`` (right); each
     group is a start point and a step, expanded into one flat ragged array
-    of samples with ``np.repeat``, block by block (see `_group_blocks`).
+    of samples with ``np.repeat`` and sampled bilinearly by ``cv2.remap``.
     """
-    n = line.length.size - 1
-    length = line.length[1:]
-    m = np.tile(np.maximum(np.ceil(length).astype(np.intp) + 1, 2), 2)
-    side = np.concatenate([s_hi[1:] + offset, s_lo[1:] - offset])
-    x1, y1, dx, dy, nx, ny = (np.tile(v[1:], 2) for v in (line.x1, line.y1, line.dx, line.dy, line.nx, line.ny))
-    step = np.tile(length, 2) / (m - 1)
-    start_x, start_y = x1 + side * nx, y1 + side * ny
-    step_x, step_y = step * dx, step * dy
-    image = _padded_to_two(np.asarray(grey, dtype=np.float32))
+    n = line.length.size
+    m = np.tile(np.maximum(np.ceil(line.length).astype(np.intp) + 1, 2), 2)
+    side = np.concatenate([s_hi + offset, s_lo - offset])
+    x1, y1, dx, dy, nx, ny = (np.tile(v, 2) for v in (line.x1, line.y1, line.dx, line.dy, line.nx, line.ny))
+    step = np.tile(line.length, 2) / (m - 1)
+    j = (np.arange(m.sum()) - np.repeat(np.cumsum(m) - m, m)).astype(np.float32)  # sample number in its group
+    x = np.repeat((x1 + side * nx).astype(np.float32), m) + j * np.repeat((step * dx).astype(np.float32), m)
+    y = np.repeat((y1 + side * ny).astype(np.float32), m) + j * np.repeat((step * dy).astype(np.float32), m)
     h, w = grey.shape
-    sum_in = np.zeros(2 * n)
-    n_in = np.zeros(2 * n)
-    sum_all = np.zeros(2 * n)
-    for g0, g1 in _group_blocks(m):  # blocks of ~2**16 samples bound the temporaries, not a loop over lines
-        group = np.repeat(np.arange(g0, g1), m[g0:g1])
-        j = (np.arange(group.size) - (np.cumsum(m[g0:g1]) - m[g0:g1] - 0)[group - g0]).astype(np.float32)
-        x = start_x.astype(np.float32)[group] + j * step_x.astype(np.float32)[group]
-        y = start_y.astype(np.float32)[group] + j * step_y.astype(np.float32)[group]
-        inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
-        values = _bilinear(image, np.clip(x, 0, w - 1, out=x), np.clip(y, 0, h - 1, out=y))
-        sum_all += np.bincount(group, values, minlength=2 * n)
-        sum_in += np.bincount(group, np.where(inside, values, 0), minlength=2 * n)
-        n_in += np.bincount(group, inside, minlength=2 * n)
-    # A side with no sample inside the image (a line along the border) takes its clamped samples.
+    inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+    values = _bilinear(grey, x, y)
+    # The samples are grouped in order, every group non-empty: sums are reduceat.
+    first = np.cumsum(m) - m
+    sum_all = np.add.reduceat(values, first, dtype=np.float64)
+    sum_in = np.add.reduceat(np.where(inside, values, 0.0), first, dtype=np.float64)
+    n_in = np.add.reduceat(inside, first, dtype=np.intp)
+    # A side with no sample inside the image (a line along the border) takes
+    # its samples clamped to the image instead.
     means = np.where(n_in > 0, sum_in / np.maximum(n_in, 1), sum_all / m)
     return means[:n], means[n:]
 
 
-def _group_blocks(sizes: np.ndarray, block: int = 1 << 16) -> list[tuple[int, int]]:
-    """Consecutive ranges of groups holding about ``block`` samples each."""
-    ends = np.cumsum(sizes)
-    cuts = np.searchsorted(ends, np.arange(block, int(ends[-1]), block), side="right") if sizes.size else []
-    bounds = np.unique(np.r_[0, cuts, sizes.size]).tolist()
-    return list(zip(bounds[:-1], bounds[1:]))
-
-
-def _padded_to_two(image: np.ndarray) -> np.ndarray:
-    """``image`` repeated at its edge to at least 2x2, so a 2x2 cell always exists."""
-    if min(image.shape) < 2:
-        image = np.pad(image, ((0, int(image.shape[0] < 2)), (0, int(image.shape[1] < 2))), mode="edge")
-    return image
-
-
 def _bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Bilinear interpolation of a float32 ``image`` (at least 2x2) at points inside it.
+    """Bilinear samples of ``image`` at (x, y); points outside are clamped to the image.
 
-    The top-left pixel of the 2x2 cell is clamped one short of the last row
-    and column, so its partners always exist; the weight then reaches 1 at
-    the border.
+    ``cv2.remap`` needs 2-D maps shorter than 32767 in both directions, so the
+    points are laid out in rows of ``_REMAP_ROW``. Replicating the border
+    makes a point outside the image read the nearest border pixel, exactly as
+    clamping its coordinates would.
     """
-    h, w = image.shape
-    x0 = np.minimum(x.astype(np.intp), w - 2)  # x >= 0, so truncation is floor
-    y0 = np.minimum(y.astype(np.intp), h - 2)
-    fx, fy = x - x0.astype(np.float32), y - y0.astype(np.float32)
-    flat = image.ravel()
-    i = y0 * w + x0
-    top = flat.take(i) * (1 - fx) + flat.take(i + 1) * fx
-    bottom = flat.take(i + w) * (1 - fx) + flat.take(i + w + 1) * fx
-    return top * (1 - fy) + bottom * fy
+    size = x.size
+    rows = -(-size // _REMAP_ROW)
+    map_x = np.zeros(rows * _REMAP_ROW, np.float32)
+    map_y = np.zeros(rows * _REMAP_ROW, np.float32)
+    map_x[:size], map_y[:size] = x, y
+    shape = (rows, _REMAP_ROW)
+    image = np.ascontiguousarray(image, dtype=np.float32)
+    out = cv2.remap(
+        image, map_x.reshape(shape), map_y.reshape(shape), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
+    )
+    return out.ravel()[:size]
 
 
 # --------------------------------------------------------------------------- straightness
@@ -510,58 +502,56 @@ def _straightness(
 
     Region k's extent along its line, ``[t_lo, t_hi]``, is cut into
     ``nb = clip(floor((t_hi - t_lo + 1) / min_piece_length), 1, pieces)``
-    equal pieces numbered from the beginning of the line; the pieces of all
-    regions are one flat array (region k's from ``first[k]``). Per piece: the
-    magnitude-weighted circular mean orientation, its deviation ``dev`` from
-    the region's mean, and the standard error ``se`` of that mean,
-    ``s / sqrt(n_eff)`` with ``s = sqrt(-2 ln R)`` the circular standard
-    deviation of the orientations *within* the region's pieces (pooled mean
-    resultant length R) and ``n_eff = (sum w)^2 / sum w^2``.
+    equal pieces numbered from the beginning of the line; a pixel at ``t``
+    is in piece ``floor((t - t_lo) nb / (t_hi - t_lo + 1))``, which is below
+    ``nb`` because of the ``+ 1``. The pieces are one (n, pieces) table;
+    unused cells stay empty. Per piece: the magnitude-weighted circular mean
+    orientation, its deviation ``dev`` from the region's mean, and the
+    standard error ``se`` of that mean, ``s / sqrt(n_eff)`` with
+    ``s = sqrt(-2 ln R)`` the circular standard deviation of the
+    orientations *within* the region's pieces (pooled mean resultant length
+    R) and ``n_eff`` the piece's pixel count.
 
     Returns
     -------
-    mos, excess : (n + 1,) ndarray
-        ``max(dev)`` and ``max(dev - confidence * se)`` per region, degrees
-        (index 0 unused).
+    mos, excess : (n,) ndarray
+        ``max(dev)`` and ``max(dev - confidence * se)`` per region, degrees.
     """
-    n = t_lo.size - 1
-    span = t_hi - t_lo + 1.0
-    nb = np.clip(np.floor(span / min_piece_length), 1, pieces).astype(np.intp)
-    nb[0] = 1
-    first = np.cumsum(nb) - nb
-    lab = px.lab
-    # piece = first + floor((t - t_lo) * nb / span), capped at the region's last piece.
-    scale = nb / span
-    shift = first - t_lo * scale
-    piece = np.floor(t * scale[lab] + shift[lab]).astype(np.intp)
-    np.minimum(piece, (first + nb - 1)[lab], out=piece)
-    total = int(first[-1] + nb[-1])
-    c = np.bincount(piece, px.wcos, minlength=total)
-    s = np.bincount(piece, px.wsin, minlength=total)
-    w = np.bincount(piece, px.weight, minlength=total)
-    w2 = np.bincount(piece, px.weight * px.weight, minlength=total)
-    owner = np.repeat(np.arange(n + 1), nb)
+    n = t_lo.size
+    span = t_hi.astype(np.float64) - t_lo + 1.0
+    nb = np.clip(np.floor(span / min_piece_length), 1, pieces)
+    local = ((t - px.spread(t_lo)) * px.spread(nb / span)).astype(np.intp)  # >= 0, so truncation is floor
+    np.minimum(local, pieces - 1, out=local)  # guard against rounding at the far end
+    cell = px.spread(np.arange(0, n * pieces, pieces), np.intp)
+    cell += local
+    c, s = (np.bincount(cell, v, minlength=n * pieces).reshape(n, pieces) for v in (px.wcos, px.wsin))
+    count = np.bincount(cell, minlength=n * pieces).reshape(n, pieces)
     resultant = np.hypot(c, s)
     with np.errstate(invalid="ignore", divide="ignore"):
-        pooled = np.bincount(owner, resultant, minlength=n + 1) / np.bincount(owner, w, minlength=n + 1)
+        pooled = resultant.sum(axis=1) / px.sum(px.weight)
         spread = np.degrees(np.sqrt(-2.0 * np.log(np.clip(pooled, _TINY, 1.0))))
-        se = spread[owner] * np.sqrt(w2) / w
-    diff = np.degrees(np.arctan2(s, c)) - orientation[owner]
+        se = np.where(count > 0, spread[:, None] / np.sqrt(np.maximum(count, 1)), 0.0)
+    diff = np.degrees(np.arctan2(s, c)) - orientation[:, None]
     has_direction = resultant > _TINY
     dev = np.where(has_direction, np.abs((diff + 180.0) % 360.0 - 180.0), 0.0)
-    excess = np.where(has_direction, dev - confidence * np.nan_to_num(se), 0.0)
-    return np.maximum.reduceat(dev, first), np.maximum.reduceat(excess, first)
+    excess = np.where(has_direction, dev - confidence * se, 0.0)
+    return dev.max(axis=1), excess.max(axis=1)
 
 
 # --------------------------------------------------------------------------- list of regions
 
 
-def _moments(px: _Pixels, counts: np.ndarray) -> np.ndarray:
-    """``[n, sx, sy, sxx, sxy, syy]`` of each region's pixel centres, (n, 6)."""
-    x, y = px.x.astype(np.float64), px.y.astype(np.float64)
-    size = counts.size
-    cols = [counts] + [np.bincount(px.lab, w, minlength=size) for w in (x, y, x * x, x * y, y * y)]
-    return np.stack(cols, axis=1)[1:]
+def _moments(px: _Pixels) -> np.ndarray:
+    """``[n, sx, sy, sxx, sxy, syy]`` of each region's pixel centres, (n, 6), float64.
+
+    Products of coordinates below 4096 are integers below 2**24, exact in
+    float32; larger images multiply in float64. Sums accumulate in float64.
+    """
+    x, y = px.x, px.y
+    if x.size and max(float(x.max()), float(y.max())) >= 4096:
+        x, y = x.astype(np.float64), y.astype(np.float64)
+    cols = [px.counts.astype(np.float64)] + [px.sum(v) for v in (x, y, x * x, x * y, y * y)]
+    return np.stack(cols, axis=1)
 
 
 def _neighbours(labels: np.ndarray, n: int) -> list[np.ndarray]:
@@ -578,13 +568,14 @@ def _neighbours(labels: np.ndarray, n: int) -> list[np.ndarray]:
     padded = np.zeros((h + 1, w + 2), np.int32)
     padded[:h, 1 : w + 1] = labels
     flat = padded.ravel()
+    labelled = flat != 0
     wp = w + 2
     codes = []
     for offset in (1, wp, wp + 1, wp - 1):  # four directions, not a loop over pixels
         a, b = flat[:-offset], flat[offset:]
         touch = a != b
-        touch &= a > 0
-        touch &= b > 0
+        touch &= labelled[:-offset]
+        touch &= labelled[offset:]
         where = np.flatnonzero(touch)
         pa, pb = a.take(where), b.take(where)
         code = np.minimum(pa, pb).astype(np.int64)
