@@ -17,12 +17,13 @@ def main() -> None:
 
 
 @main.command()
-@click.argument("rules", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.argument("rules", nargs=-1, required=True, type=click.Path())
 @click.option("--context", is_flag=True, help="Also print each error's source line with a caret.")
 def lint(rules: tuple[str, ...], context: bool) -> None:
-    """Check rule base files; print one error a line (file:line:col: CODE message [rule id]).
+    """Check rule base files (a directory: its *.yaml); print one error a line.
 
-    Exit code 0 when every file is clean, 1 otherwise.
+    Each line is file:line:col: CODE message [rule id]. Exit code 0 when every
+    file is clean, 1 otherwise.
     """
     from hephaestos.engine.language import lint as lint_files
 

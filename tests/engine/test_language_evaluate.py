@@ -104,3 +104,13 @@ def test_evaluate_quantifier_with_no_relations_at_all():
 def test_evaluate_quantifier_without_relations_is_an_error():
     with pytest.raises(EvaluationError, match="needs the line's relations"):
         ev("any(distance < 5)", {"distance": 1.0})
+
+
+def test_docstring_examples_run():
+    import doctest
+    import importlib
+
+    for name in ("evaluate", "expressions"):
+        module = importlib.import_module(f"hephaestos.engine.language.{name}")
+        failed, attempted = doctest.testmod(module)
+        assert attempted and not failed, module.__name__

@@ -206,3 +206,12 @@ def test_override_cycle_is_reported(tmp_path):
     checked = load_checked(write(tmp_path, GOOD))
     with pytest.raises(RuleBaseError, match="E502 parameter cycle: MAX -> HALF -> MAX"):
         check_overrides(checked, {"MAX": "HALF * 2"})
+
+
+def test_cli_lint_a_directory_lints_its_yaml_files(tmp_path):
+    write(tmp_path, GOOD, "good.yaml")
+    bad = write(tmp_path, GOOD.replace("for: pair", "for: pairs"), "bad.yaml")
+    write(tmp_path, "not: [yaml", "notes.txt")
+    result = CliRunner().invoke(main, ["lint", str(tmp_path)])
+    assert result.exit_code == 1
+    assert result.output == f"{bad}:24:14: E112 'for' of the rule: expected one of 'line' or 'pair', found the string 'pairs' [rule glue]\n"

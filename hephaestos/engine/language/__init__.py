@@ -61,10 +61,15 @@ def _load(path: str | Path) -> tuple[CheckedRuleBase | None, list[Diagnostic]]:
 
 
 def lint(paths: list[str | Path]) -> list[Diagnostic]:
-    """Every load-time error of every rule base file in ``paths``, sorted, with source lines."""
+    """Every load-time error of every rule base file in ``paths``, sorted, with source lines.
+
+    A directory stands for the ``*.yaml`` files in it.
+    """
     out: list[Diagnostic] = []
     for path in paths:
-        out.extend(_load(path)[1])
+        files = sorted(Path(path).glob("*.yaml")) if Path(path).is_dir() else [path]
+        for file in files:
+            out.extend(_load(file)[1])
     return sorted(out)
 
 

@@ -130,6 +130,17 @@ def parse_expression(text: str, locate: Callable[[int], Location] | None = None)
     ------
     ExpressionSyntaxError
         At the first syntax error, with its location.
+
+    Examples
+    --------
+    >>> parse_expression("20 <= length <= 50")
+    ... # doctest: +NORMALIZE_WHITESPACE +ELLIPSIS
+    Compare(operands=(Number(value=20.0, unit=None, loc=...), Name(parts=('length',), loc=...),
+    Number(value=50.0, unit=None, loc=...)), ops=('<=', '<='), loc=...)
+    >>> parse_expression("length > 10 && straight")
+    Traceback (most recent call last):
+    ...
+    hephaestos.engine.language.expressions.ExpressionSyntaxError: <expression>:1:13: unexpected '&&': use 'and'
     """
     locate = locate or line_locator()
     if not text.strip():
