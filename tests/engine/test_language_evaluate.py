@@ -42,6 +42,11 @@ def test_evaluate_missing_attribute_is_nan_so_comparisons_are_false():
     np.testing.assert_array_equal(ev("contrast > 5", {"contrast": contrast}), [True, False, False])
     np.testing.assert_array_equal(ev("not (contrast > 5)", {"contrast": contrast}), [False, True, True])
     assert ev("x > 1", {"x": None}) is False
+    straight = np.array([True, None, False], dtype=object)
+    np.testing.assert_array_equal(ev("straight", {"straight": straight}), [True, False, False])
+    np.testing.assert_array_equal(ev("not straight", {"straight": straight}), [False, True, True])
+    np.testing.assert_array_equal(ev("straight or x > 0", {"straight": None, "x": np.array([1.0, -1.0])}), [True, False])
+    np.testing.assert_array_equal(ev("x > 1", {"x": np.array([None, None], dtype=object)}), [False, False])
     assert ev("max(50, 0.5 * s)", {"s": None}) == 50.0  # fmax ignores the unknown value
 
 

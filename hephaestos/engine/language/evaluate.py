@@ -5,8 +5,9 @@ once: ``env`` maps names as written (``"length"``, ``"a.probability"``,
 ``"scene.px_per_mm"``, parameter names) to scalars or to arrays of one common
 length, and numpy broadcasting does the rest; no Python loop over lines.
 
-Missing attribute values are NaN (``None`` in ``env`` is read as NaN), so a
-comparison with an unmeasured attribute is false; ``not`` of it is true.
+Missing attribute values (``None`` in ``env``, or in an object array) are
+NaN for numbers, so a comparison with an unmeasured attribute is false and
+``not`` of it is true; a missing boolean (``straight``) is false.
 
 The quantifiers ``any``, ``none`` and ``count`` run over a line's relations:
 :class:`RelationEnv` gives, for M relation rows, the index (0..N-1) of the
@@ -137,13 +138,13 @@ def _eval(e: Expr, env: Mapping[str, Value], rel: RelationEnv | None) -> Value:
         return _lookup(e, env)
     if isinstance(e, Unary):
         operand = _eval(e.operand, env, rel)
-        return np.negative(operand) if e.op == "-" else np.logical_not(operand)
+        return np.negative(operand) if e.op == "-" else np.logical_not(_truth(operand))
     if isinstance(e, Binary):
         left, right = _eval(e.left, env, rel), _eval(e.right, env, rel)
         if e.op == "and":
-            return np.logical_and(left, right)
+            return np.logical_and(_truth(left), _truth(right))
         if e.op == "or":
-            return np.logical_or(left, right)
+            return np.logical_or(_truth(left), _truth(right))
         return _ARITHMETIC[e.op](left, right)
     if isinstance(e, Compare):
         values = [_eval(operand, env, rel) for operand in e.operands]
@@ -164,9 +165,31 @@ def _lookup(name: Name, env: Mapping[str, Value]) -> Value:
         raise EvaluationError(name.loc, f"no value for '{name.dotted}'") from None
     if value is None:
         return np.nan
-    if isinstance(value, np.ndarray) and value.dtype == object and name.dotted.split(".")[-1] != "status":
-        # attributes with missing values (None) in an object array: NaN where missing.
-        return np.array([np.nan if v is None else v for v in value], dtype=float)
+    if isinstance(value, np.ndarray) and value.dtype == object:
+        return _fill_missing(value)
+    return value
+
+
+def _fill_missing(value: np.ndarray) -> np.ndarray:
+    """An object array with None for missing values as a float (NaN) or bool (False) array.
+
+    Strings (``status``) stay as they are; the kind is read from the first value present.
+    """
+    missing = np.equal(value, None)
+    present = value[~missing]
+    if not len(present):
+        return np.full(value.shape, np.nan)
+    if isinstance(present[0], str):
+        return value
+    if isinstance(present[0], (bool, np.bool_)):
+        return np.where(missing, False, value).astype(bool)
+    return np.where(missing, np.nan, value).astype(float)
+
+
+def _truth(value: Value) -> Value:
+    """Truth of a condition operand: a missing value (NaN) is false, not true as numpy would have it."""
+    if isinstance(value, float) or (isinstance(value, np.ndarray) and value.dtype.kind == "f"):
+        return np.where(np.isnan(value), False, value != 0)
     return value
 
 
@@ -183,7 +206,7 @@ def _call(e: Call, env: Mapping[str, Value], rel: RelationEnv | None) -> Value:
     if rel is None:
         raise EvaluationError(e.loc, f"'{e.func}(...)' needs the line's relations")
     cond = _eval(e.args[0], _Gathered(env, rel), None)
-    cond = np.broadcast_to(np.asarray(cond, dtype=bool), rel.index.shape)
+    cond = np.broadcast_to(np.asarray(_truth(cond), dtype=bool), rel.index.shape)
     counts = np.bincount(rel.index, weights=cond, minlength=rel.size) if len(rel.index) else np.zeros(rel.size)
     if e.func == "count":
         return counts
