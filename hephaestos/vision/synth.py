@@ -501,27 +501,51 @@ def _fixed_point(polygon: np.ndarray, y0: int) -> np.ndarray:
 def _render_faces(layout: _Layout, spec: SceneSpec) -> np.ndarray:
     """Area-average of the painter's model over 8x8 sub-samples per pixel, rendered in strips; float32."""
     f = _SUPERSAMPLE
-    lut = np.asarray([spec.base_grey, *layout.greys], dtype=np.float32)
+    # Labels fit in 8 bits (Parts allows at most 64 faces), so cv2.LUT maps them to greys.
+    lut = np.zeros(256, np.float32)
+    lut[: len(layout.greys) + 1] = [spec.base_grey, *layout.greys]
     out = np.empty((spec.height, spec.width), np.float32)
     for y0 in range(0, spec.height, _STRIP_ROWS):
         rows = min(_STRIP_ROWS, spec.height - y0)
-        labels = np.zeros((rows * f, spec.width * f), np.uint16)
+        labels = np.zeros((rows * f, spec.width * f), np.uint8)
         for label, poly in enumerate(layout.polygons, start=1):
             cv2.fillPoly(labels, [_fixed_point(poly, y0)], label, lineType=cv2.LINE_8, shift=_SHIFT)
-        sub = lut[labels]
-        mask = np.empty(labels.shape, np.uint8)
+        sub = cv2.LUT(labels, lut)
         for poly, depth, layer in zip(layout.shadows, layout.shadow_depths, layout.shadow_layers):
-            mask[:] = 0
-            cv2.fillPoly(mask, [_fixed_point(poly, y0)], 1, lineType=cv2.LINE_8, shift=_SHIFT)
-            sub -= depth * ((mask == 1) & (labels < layer))
+            _darken(sub, labels, _fixed_point(poly, y0), depth, layer)
         out[y0 : y0 + rows] = cv2.resize(sub, (spec.width, rows), interpolation=cv2.INTER_AREA)
     return out
 
 
+def _darken(sub: np.ndarray, labels: np.ndarray, points: np.ndarray, depth: float, layer: int) -> None:
+    """Subtract ``depth`` inside the fixed-point polygon ``points`` where the top face is below ``layer``.
+
+    Works on the polygon's bounding box only: a shadow is a thin band.
+    """
+    lo = np.maximum(np.floor(points.min(axis=0) / (1 << _SHIFT)).astype(int) - 1, 0)
+    hi = np.minimum(np.ceil(points.max(axis=0) / (1 << _SHIFT)).astype(int) + 2, labels.shape[::-1])
+    if (hi <= lo).any():
+        return
+    mask = np.zeros((hi[1] - lo[1], hi[0] - lo[0]), np.uint8)
+    cv2.fillPoly(mask, [points - (lo << _SHIFT).astype(np.int32)], 1, lineType=cv2.LINE_8, shift=_SHIFT)
+    box = (slice(lo[1], hi[1]), slice(lo[0], hi[0]))
+    np.subtract(sub[box], np.float32(depth), out=sub[box], where=(mask == 1) & (labels[box] < layer))
+
+
 def _smooth_noise(shape, sigma: float, rng) -> np.ndarray:
-    """Gaussian-filtered white noise with unit standard deviation."""
-    field_ = cv2.GaussianBlur(rng.standard_normal(shape).astype(np.float32), (0, 0), sigma)
-    return field_ / max(float(field_.std()), 1e-6)
+    """Gaussian-filtered white noise of correlation length ``sigma`` px, unit standard deviation.
+
+    Filtered on a grid ``sigma / 3`` px coarse and interpolated up: the field
+    is smooth at that scale anyway, and a 2048x2048 image with sigma 80 px
+    would otherwise take seconds.
+    """
+    step = max(1, int(sigma // 3))
+    h, w = shape
+    coarse = rng.standard_normal((h // step + 2, w // step + 2)).astype(np.float32)
+    coarse = cv2.GaussianBlur(coarse, (0, 0), sigma / step)
+    fine = cv2.resize(coarse, (coarse.shape[1] * step, coarse.shape[0] * step), interpolation=cv2.INTER_LINEAR)
+    fine = np.ascontiguousarray(fine[:h, :w])
+    return (fine - fine.mean()) / max(float(fine.std()), 1e-6)
 
 
 def _rust(spec: SceneSpec, unit: float, rng) -> np.ndarray:
