@@ -145,7 +145,7 @@ def _is_flat_fold(entry: dict) -> bool:
 
 
 def _collinear_overlap(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For segment sets a (N,2,3), b (M,2,3): collinearity (N,M) and b's endpoint parameters on a."""
+    """For segment sets a (N,2,3), b (M,2,3): collinearity (N,M) and b's endpoint parameters on a (mm)."""
     d = a[:, 1] - a[:, 0]
     length = np.linalg.norm(d, axis=1)
     u = d / length[:, None]
@@ -156,16 +156,40 @@ def _collinear_overlap(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.nda
     return collinear, s, length
 
 
+def _blocks(n: int, m: int, budget: int = 2_000_000) -> list[slice]:
+    # Row blocks of an (n, m) pairwise computation that keep its arrays small.
+    step = max(1, budget // max(1, 6 * m))
+    return [slice(start, start + step) for start in range(0, n, step)]
+
+
 def _contained(edges: np.ndarray) -> np.ndarray:
-    """Edges lying within another, longer edge (an S1 end edge along the plate's edge)."""
-    if len(edges) == 0:
-        return np.zeros(0, bool)
-    collinear, s, length = _collinear_overlap(edges, edges)
-    inside = collinear & (s.min(-1) > -_TOL_MM) & (s.max(-1) < length[:, None] + _TOL_MM)
-    lb = np.linalg.norm(edges[:, 1] - edges[:, 0], axis=1)
-    longer = length[:, None] > lb[None, :] + _TOL_MM
-    np.fill_diagonal(inside, False)
-    return (inside & longer).any(axis=0)
+    """Edges lying within another, longer edge (an S1 end edge along the plate's edge).
+
+    Edges are grouped by their infinite line (direction to 1e-6, foot point
+    to 0.01 mm); within a line, an interval is contained when an interval
+    that starts no later reaches at least as far: a running maximum over the
+    intervals sorted by start.
+    """
+    if len(edges) < 2:
+        return np.zeros(len(edges), bool)
+    d = edges[:, 1] - edges[:, 0]
+    u = d / np.linalg.norm(d, axis=1, keepdims=True)
+    big = np.argmax(np.abs(u), axis=1)
+    u *= np.sign(u[np.arange(len(u)), big])[:, None]  # one direction per line
+    s0, s1 = (edges[:, 0] * u).sum(1), (edges[:, 1] * u).sum(1)
+    lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    foot = edges[:, 0] - s0[:, None] * u
+    key = np.concatenate([np.round(u * 1e6), np.round(foot / (10 * _TOL_MM))], axis=1).astype(np.int64)
+    _, group = np.unique(key, axis=0, return_inverse=True)
+    group = group.ravel()
+    order = np.lexsort((-hi, lo, group))
+    span = 2.0 * (hi.max() - lo.min() + 1.0)
+    # Shift each line's values above every earlier line's, so one running max serves all lines.
+    shifted = (hi - lo.min())[order] + group[order] * span
+    before = np.concatenate([[-np.inf], np.maximum.accumulate(shifted)[:-1]])
+    out = np.zeros(len(edges), bool)
+    out[order] = before >= shifted - _TOL_MM
+    return out
 
 
 def _attach_seams(workpiece: Workpiece, edges: np.ndarray, parts: list[tuple[str, ...]]):
@@ -181,10 +205,12 @@ def _attach_seams(workpiece: Workpiece, edges: np.ndarray, parts: list[tuple[str
     if not seam_segs:
         return edges, parts, seams
     ss = np.asarray(seam_segs, float)
-    collinear, s, length = _collinear_overlap(edges, ss)  # (E, S)
-    lo, hi = s.min(-1), s.max(-1)
-    overlap = np.minimum(hi, length[:, None]) - np.maximum(lo, 0.0)
-    on = collinear & (overlap > _TOL_MM)
+    blocks = []
+    for rows in _blocks(len(edges), len(ss)):
+        collinear, s, length = _collinear_overlap(edges[rows], ss)
+        overlap = np.minimum(s.max(-1), length[:, None]) - np.maximum(s.min(-1), 0.0)
+        blocks.append(collinear & (overlap > _TOL_MM))
+    on = np.concatenate(blocks) if blocks else np.zeros((0, len(ss)), bool)  # (E, S)
     for e, k in zip(*np.nonzero(on)):
         if seams[e] is None:
             seams[e] = seam_codes[k]
@@ -199,37 +225,75 @@ def _attach_seams(workpiece: Workpiece, edges: np.ndarray, parts: list[tuple[str
 # -- visibility --------------------------------------------------------------
 
 
-def _hidden(points: np.ndarray, C: np.ndarray, faces: np.ndarray, normals: np.ndarray, *, chunk: int = 4096):
-    """Whether each world point (N, 3) is hidden from ``C`` by the interior of a face."""
-    with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a face: t is inf or nan
-        return _hidden_impl(points, C, faces, normals, chunk)
+@dataclass(frozen=True, eq=False)
+class _Occluders:
+    """The faces of a mesh as seen by one camera, ready to hide points.
 
+    A point is hidden when the ray from the centre of projection to it crosses
+    the interior of a face strictly before reaching it (a point on the face
+    itself is not hidden by it).
+    The points are grouped into image tiles and each tile is tested only
+    against the faces whose image bounding box overlaps it (faces reaching
+    behind the camera always count), and only where the ray crosses the
+    face's plane before the point.
+    """
 
-def _hidden_impl(points, C, faces, normals, chunk):
-    out = np.zeros(len(points), bool)
-    v0 = faces[:, 0]
-    edge_vec = np.roll(faces, -1, axis=1) - faces  # (F, V, 3); padding gives zero vectors
-    for start in range(0, len(points), chunk):
-        p = points[start:start + chunk]
-        ray = p - C  # (N, 3), the point at t = 1
-        denom = ray @ normals.T  # (N, F)
-        t = ((v0 - C) * normals).sum(-1)[None, :] / denom
+    camera: PinholeCamera
+    faces: np.ndarray  # (F, V, 3)
+    normals: np.ndarray  # (F, 3), with the winding of each polygon
+    edge_vec: np.ndarray  # (F, V, 3); zero vectors for padding
+    lo: np.ndarray  # (F, 2) image bounding boxes (ideal pixels)
+    hi: np.ndarray
+
+    @classmethod
+    def build(cls, faces: np.ndarray, camera: PinholeCamera) -> "_Occluders":
+        n = np.cross(faces, np.roll(faces, -1, axis=1)).sum(axis=1)
+        normals = n / np.linalg.norm(n, axis=1, keepdims=True)
+        depth = camera.world_to_camera(faces.reshape(-1, 3))[:, 2].reshape(faces.shape[:2])
+        uv = camera.project(faces.reshape(-1, 3), distort=False).reshape(*faces.shape[:2], 2)
+        behind = (depth <= 1.0).any(axis=1)
+        lo = np.where(behind[:, None], -np.inf, np.nanmin(np.where(behind[:, None, None], 0.0, uv), axis=1))
+        hi = np.where(behind[:, None], np.inf, np.nanmax(np.where(behind[:, None, None], 0.0, uv), axis=1))
+        return cls(camera, faces, normals, np.roll(faces, -1, axis=1) - faces, lo, hi)
+
+    def hidden(self, points: np.ndarray, *, tile_px: float = 32.0) -> np.ndarray:
+        """Whether each world point (N, 3) is hidden behind a face."""
+        out = np.zeros(len(points), bool)
+        if len(points) == 0 or len(self.faces) == 0:
+            return out
+        uv = self.camera.project(points, distort=False)
+        tile = np.floor(uv / tile_px).astype(np.int64)
+        tile -= tile.min(axis=0)
+        tile_id = tile[:, 1] * (tile[:, 0].max() + 1) + tile[:, 0]
+        order = np.argsort(tile_id, kind="stable")
+        bounds = np.flatnonzero(np.diff(tile_id[order])) + 1
+        with np.errstate(divide="ignore", invalid="ignore"):  # rays parallel to a face: t is inf or nan
+            for idx in np.split(order, bounds):
+                box_lo, box_hi = uv[idx].min(axis=0), uv[idx].max(axis=0)
+                near = np.flatnonzero(((self.lo <= box_hi) & (self.hi >= box_lo)).all(axis=1))
+                if len(near):
+                    out[idx] = self._hidden_by(points[idx], near)
+        return out
+
+    def _hidden_by(self, p: np.ndarray, f: np.ndarray) -> np.ndarray:
+        C, faces, normals = self.camera.C, self.faces[f], self.normals[f]
+        ray = p - C  # (N, 3): the point is at t = 1
+        t = ((faces[:, 0] - C) * normals).sum(-1)[None, :] / (ray @ normals.T)  # (N, F)
         dist = np.linalg.norm(ray, axis=1)[:, None]
-        # Hits strictly between the camera and the point; a point on the face itself is not hidden by it.
-        front = (t > 1e-9) & (t < 1 - _TOL_MM / dist)
-        x = C + t[..., None] * ray[:, None, :]  # (N, F, 3)
-        rel = x[:, :, None, :] - faces[None]  # (N, F, V, 3)
-        side = np.einsum("nfvc,fc->nfv", np.cross(edge_vec[None], rel), normals)
-        elen = np.linalg.norm(edge_vec, axis=-1)[None]  # zero for padding
+        # Only pairs whose plane is crossed between the camera and the point are tested further.
+        n, k = np.nonzero((t > 1e-9) & (t < 1 - _TOL_MM / dist))
+        hidden = np.zeros(len(p), bool)
+        if len(n) == 0:
+            return hidden
+        x = C + t[n, k][:, None] * ray[n]  # (P, 3)
+        rel = x[:, None, :] - faces[k]  # (P, V, 3)
+        edge_vec = self.edge_vec[f][k]
+        side = np.einsum("pvc,pc->pv", np.cross(edge_vec, rel), normals[k])
+        elen = np.linalg.norm(edge_vec, axis=-1)
+        # Strictly inside (1 um from every side), so rays through a shared edge hide nothing.
         inside = ((side > _TOL_MM * elen) | (elen == 0)).all(-1)
-        out[start:start + chunk] = (front & inside).any(axis=1)
-    return out
-
-
-def _oriented_normals(faces: np.ndarray) -> np.ndarray:
-    # Normals with the winding of each polygon, so that "inside" is side > 0.
-    n = np.cross(faces, np.roll(faces, -1, axis=1)).sum(axis=1)
-    return n / np.linalg.norm(n, axis=1, keepdims=True)
+        hidden[n[inside]] = True
+        return hidden
 
 
 @dataclass(frozen=True)
@@ -335,7 +399,7 @@ def expected_drawing(workpiece: Workpiece, camera: PinholeCamera, *, min_length_
     Seed 000, 7.1 (the expected line drawing from camera pose and scene).
     """
     mesh = workpiece_mesh(workpiece)
-    normals = _oriented_normals(mesh.faces)
+    occluders = _Occluders.build(mesh.faces, camera)
     view = camera.project_segments(mesh.edges, distort=False)
     if len(view.index) == 0:
         return _empty(workpiece, camera, names)
@@ -347,8 +411,8 @@ def expected_drawing(workpiece: Workpiece, camera: PinholeCamera, *, min_length_
     s = k / (n[owner] - 1)  # image parameter; mapped to the 3-D parameter below
     t = _image_to_edge_param(camera, mesh.edges[view.index[owner]], view.t[owner], s)
     pts = _edge_points(mesh.edges[view.index[owner]], t)
-    seen = ~_hidden(pts, camera.C, mesh.faces, normals)
-    t_start, t_end, piece_owner = _runs(seen, owner, t, mesh.edges[view.index], camera, mesh.faces, normals)
+    seen = ~occluders.hidden(pts)
+    t_start, t_end, piece_owner = _runs(seen, owner, t, mesh.edges[view.index], occluders)
     edges = mesh.edges[view.index[piece_owner]]
     world = np.stack([_edge_points(edges, t_start), _edge_points(edges, t_end)], axis=1)
     px = camera.project(world.reshape(-1, 3)).reshape(-1, 2, 2)
@@ -380,7 +444,7 @@ def _image_to_edge_param(camera: PinholeCamera, edges: np.ndarray, tv: np.ndarra
     return tv[:, 0] + u * (tv[:, 1] - tv[:, 0])
 
 
-def _runs(seen, owner, t, edges, camera, faces, normals):
+def _runs(seen, owner, t, edges, occluders):
     """Visible runs of samples as parameter intervals, their ends refined by bisection."""
     same_prev = np.concatenate([[False], owner[1:] == owner[:-1]])
     same_next = np.concatenate([owner[1:] == owner[:-1], [False]])
@@ -391,19 +455,19 @@ def _runs(seen, owner, t, edges, camera, faces, normals):
     # A run that starts after its edge's first sample starts between a hidden sample and i0.
     refine0, refine1 = same_prev[i0], same_next[i1]
     lo0 = t[np.where(refine0, i0 - 1, i0)]
-    t0 = _bisect(lo0, t[i0], edges[owner[i0]], refine0, camera, faces, normals)
+    t0 = _bisect(lo0, t[i0], edges[owner[i0]], refine0, occluders)
     hi1 = t[np.where(refine1, i1 + 1, i1)]
-    t1 = _bisect(hi1, t[i1], edges[owner[i1]], refine1, camera, faces, normals)
+    t1 = _bisect(hi1, t[i1], edges[owner[i1]], refine1, occluders)
     return t0, t1, owner[i0]
 
 
-def _bisect(hidden_t, seen_t, edges, active, camera, faces, normals):
+def _bisect(hidden_t, seen_t, edges, active, occluders):
     """Move each seen end toward its hidden neighbour while the point stays seen."""
     h, v = hidden_t.copy(), seen_t.copy()
     idx = np.flatnonzero(active)
     for _ in range(_BISECT_STEPS if len(idx) else 0):
         mid = 0.5 * (h[idx] + v[idx])
-        vis = ~_hidden(_edge_points(edges[idx], mid), camera.C, faces, normals)
+        vis = ~occluders.hidden(_edge_points(edges[idx], mid))
         v[idx] = np.where(vis, mid, v[idx])
         h[idx] = np.where(vis, h[idx], mid)
     return v

@@ -283,6 +283,12 @@ class Pose(_Record):
             raise ValueError(f"pose {self.name!r}: 'up' goes with 'look_at', not with 'rotation'")
         if self.look_at is not None and math.dist(self.look_at, self.position) == 0:
             raise ValueError(f"pose {self.name!r}: look_at equals position")
+        if self.up is not None and self.look_at is not None:
+            axis = [t - p for t, p in zip(self.look_at, self.position)]
+            cross = (axis[1] * self.up[2] - axis[2] * self.up[1], axis[2] * self.up[0] - axis[0] * self.up[2],
+                     axis[0] * self.up[1] - axis[1] * self.up[0])
+            if math.hypot(*cross) <= 1e-9 * math.hypot(*axis) * max(math.hypot(*self.up), 1e-300):
+                raise ValueError(f"pose {self.name!r}: up {list(self.up)} is parallel to the optical axis")
         if self.rotation is not None:
             _check_rotation(self.rotation, self.name)
         return self
