@@ -1,0 +1,78 @@
+# yaml-language-server: $schema=../docs/rulebase.schema.json
+name: default
+version: "1.0"
+description: >-
+  The default line selection: the evidence of seed 000, 7.1's "extra line
+  properties" (steepness and contrast of the edge, length, straightness,
+  agreement with the strong lines around it) added as log-odds, then filtering
+  below 0.5, joining of broken lines and corner connection as in linesel-1992.
+  Tuned on the synthetic scenes of hephaestos.vision.synth (benchmarks/bench_engine.py).
+parameters:
+  MAXLINELENGTH:
+    default: "max(50, 0.5 * scene.longest_expected_line_px)"
+    unit: px
+    doc: Lines longer than this are strong evidence of a real edge (seed 000, 7.1; 50 px without a scene).
+  MINLINELENGTH: {default: 12, unit: px, doc: Lines shorter than this are weak evidence against (noise makes short lines).}
+  STEEP: {default: 3.0, doc: Mean gradient across the line (grey levels per px) at or above which the edge is real.}
+  FLAT: {default: 2.6, doc: Mean gradient below which the line is most likely noise or texture.}
+  CONTRAST: {default: 8, doc: Grey-level contrast across the line at or above which it counts for the line.}
+  SUPPORT: {default: 15, unit: px, doc: Distance within which a strong line supports a line parallel or square to it.}
+  SQUARE: {default: 4, unit: deg, doc: Tolerance of "parallel" (angle below) and "perpendicular" (angle above 90 - SQUARE).}
+  CDISTANCE1: {default: 10, unit: px, doc: "Join: endpoint distance below this (as linesel-1992)."}
+  CDISTANCE2: {default: 10, unit: px, doc: "Connect: endpoint distance below this (as linesel-1992)."}
+  JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
+relations:
+  radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2)"
+stages:
+  - name: evidence
+    description: Evidence from each line's own attributes, added as log-odds to a prior of 0.5.
+    rules:
+      - id: steep-edge
+        description: A steep grey-level change across the line is a real edge.
+        when: steepness >= STEEP
+        then: [{add_evidence: 2.5}]
+      - id: flat-edge
+        description: A flat change is what noise and rust texture give.
+        when: steepness < FLAT
+        then: [{add_evidence: -3}]
+      - id: long-line
+        description: Noise does not make long lines (seed 000, 7.2).
+        when: length > MAXLINELENGTH
+        then: [{add_evidence: 2}]
+      - id: short-line
+        description: Short lines are mostly noise (seed 000, 7.1).
+        when: length < MINLINELENGTH
+        then: [{add_evidence: -1}]
+      - id: contrasted
+        description: Contrast across the line adds a little.
+        when: contrast >= CONTRAST
+        then: [{add_evidence: 0.5}]
+  - name: context
+    description: A line parallel or square to a strong line close by agrees with the scene's directions.
+    rules:
+      - id: square-to-strong
+        description: Strong lines nearby, parallel or perpendicular to this one (the scene's dominant directions).
+        when: probability < 0.9 and any(distance < SUPPORT and other.probability >= 0.9 and (angle < SQUARE or angle > 90 - SQUARE))
+        then: [{add_evidence: 1}]
+  - name: filtering
+    description: Lines below a probability of 0.5 are filtered out.
+    rules:
+      - id: drop-unlikely
+        when: probability < 0.5
+        then: [{reject: "probability below 0.5"}]
+  - name: joining
+    description: Broken lines are joined, again on the changed lines.
+    repeat: 10
+    rules:
+      - id: join-collinear
+        for: pair
+        when: angle < 5 and endpoint_distance < CDISTANCE1 and parallel_offset <= JOINOFFSET and b.probability >= 0.9
+        then: [join]
+  - name: connecting
+    description: Nearly perpendicular lines are connected at their corner; directions never change.
+    repeat: 10
+    rules:
+      - id: connect-corner
+        for: pair
+        when: angle > 80 and endpoint_distance < CDISTANCE2 and b.probability >= 0.9
+        then: [connect]
