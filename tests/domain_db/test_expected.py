@@ -148,3 +148,58 @@ def test_expected_drawing_as_a_line_drawing_keeps_the_labels():
     assert len(drawing.lines) == len(d)
     seam_lines = [ln for ln in drawing.lines if ln.attributes.model_extra.get("seam") == "B1"]
     assert len(seam_lines) == 1 and seam_lines[0].attributes.model_extra["parts"] == ["G1", "G2"]
+
+
+def _visible_brute_force(points, C, polygons):
+    """Independent visibility: Moller-Trumbore against fan triangles of every polygon (test's own code)."""
+    tris = np.array([[p[0], p[i], p[i + 1]] for p in polygons for i in range(1, len(p) - 1)], float)
+    d = points - C  # (N, 3), point at t = 1
+    e1, e2 = tris[:, 1] - tris[:, 0], tris[:, 2] - tris[:, 0]
+    h = np.cross(d[:, None, :], e2[None])  # (N, T, 3)
+    a = np.einsum("ntc,tc->nt", h, e1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f = 1.0 / a
+        s = C - tris[:, 0]
+        u = f * np.einsum("tc,ntc->nt", s, h)
+        q = np.cross(s, e1)  # (T, 3)
+        v = f * np.einsum("nc,tc->nt", d, q)
+        t = f * np.einsum("tc,tc->t", e2, q)[None]
+    eps = 1e-6
+    hit = (np.abs(a) > 1e-12) & (u > eps) & (v > eps) & (u + v < 1 - eps) & (t > 1e-9) & (t < 1 - 1e-5)
+    return ~hit.any(axis=1)
+
+
+@pytest.mark.parametrize("code", ["WP-TSTRUT", "WP-BRACKET", "WP-LSTRUT"])
+def test_hidden_lines_agree_with_brute_force_ray_casting(code):
+    from hephaestos.domain_db.expected import _part_polygons
+
+    wp = {w.code: w for w in bundled_fixture().workpieces}[code]
+    polygons = [p for part in wp.parts for p in _part_polygons(part)]
+    mesh = workpiece_mesh(wp)
+    rng = np.random.default_rng(7)
+    wide = Camera(name="w", width=640, height=480, intrinsics={"fx": 400.0, "fy": 400.0, "cx": 319.5, "cy": 239.5})
+    for _ in range(4):
+        position = (rng.uniform(-300, 900), rng.uniform(-400, 800), rng.uniform(300, 1200))
+        cam = PinholeCamera.from_records(wide, Pose(name="p", position=position, look_at=(300.0, 200.0, 0.0)))
+        d = expected_drawing(wp, cam, min_length_px=0.0)
+        # Dense samples of every model edge, inside the image and away from piece ends.
+        t = np.linspace(0.003, 0.997, 300)
+        pts = (mesh.edges[:, None, 0] + t[None, :, None] * (mesh.edges[:, None, 1] - mesh.edges[:, None, 0]))
+        pts = pts.reshape(-1, 3)
+        uv = cam.project(pts)
+        inside = (uv[:, 0] > 1) & (uv[:, 0] < 638) & (uv[:, 1] > 1) & (uv[:, 1] < 478)
+        pts, uv = pts[inside], uv[inside]
+        truth = _visible_brute_force(pts, cam.C, polygons)
+        # Covered by a returned piece: within 1e-3 mm of a piece's 3-D segment.
+        a, b = d.world[:, 0], d.world[:, 1]
+        ab = b - a
+        ab2 = np.maximum(np.einsum("pc,pc->p", ab, ab), 1e-30)
+        s = np.clip(np.einsum("npc,pc->np", pts[:, None] - a[None], ab) / ab2, 0, 1)
+        dist = np.linalg.norm(pts[:, None] - (a[None] + s[..., None] * ab[None]), axis=-1)
+        covered = (dist < 1e-3).any(axis=1)
+        # Near a piece's end the two may differ by the bisection tolerance: skip samples within 0.2 px of one.
+        ends = d.segments.reshape(-1, 2)
+        near_end = (np.linalg.norm(uv[:, None] - ends[None], axis=-1) < 0.2).any(axis=1)
+        disagree = (covered != truth) & ~near_end
+        assert disagree.sum() == 0, (position, int(disagree.sum()), int(truth.sum()))
+        assert truth.sum() > 100 and (~truth).sum() > 100  # the scenes do hide lines

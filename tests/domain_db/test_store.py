@@ -166,3 +166,18 @@ def test_a_newer_file_is_refused_with_its_name(tmp_path):
     conn.close()
     with pytest.raises(RuntimeError, match=r"future\.sqlite: schema version 99 is newer"):
         DomainDB(path)
+
+
+def test_rule_parameter_sets_use_the_names_and_units_their_rule_base_declares():
+    from pathlib import Path
+
+    from ruamel.yaml import YAML
+
+    rules_dir = Path(__file__).resolve().parents[2] / "rules"
+    for rps in bundled_fixture().rule_parameter_sets:
+        declared = YAML(typ="safe").load((rules_dir / f"{rps.rule_base}.yaml").read_text())["parameters"]
+        for p in rps.parameters:
+            assert p.name in declared, f"{rps.name}: {p.name} is not a parameter of {rps.rule_base}"
+            assert p.unit == declared[p.name].get("unit", ""), f"{rps.name}: unit of {p.name}"
+        if rps.name == "linesel-1992":
+            assert {p.name: p.value for p in rps.parameters} == {k: v["default"] for k, v in declared.items()}
