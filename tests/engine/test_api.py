@@ -1,0 +1,70 @@
+"""The Python API: Engine.load once, enhance many drawings (and images), engine-wide parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hephaestos.engine.api import RULES_DIR, Engine, default_rules_path, write_result
+from hephaestos.engine.language import RuleBaseError
+from hephaestos.models import EnhancementResult, Line, LineDrawing, SceneContext
+
+
+def test_default_rules_path_is_in_the_repository():
+    assert default_rules_path() == RULES_DIR / "default.yaml"
+    assert default_rules_path().is_file() and default_rules_path("linesel-1992").is_file()
+
+
+def test_load_defaults_to_rules_default():
+    engine = Engine.load()
+    assert engine.rule_base.name == "default"
+
+
+def test_one_engine_many_drawings():
+    engine = Engine.load(default_rules_path("linesel-1992"))
+    for k in range(5):
+        d = LineDrawing(width=200, height=200, lines=[Line(id=1, x1=0, y1=0, x2=60 + k, y2=0)])
+        assert engine.enhance(d).lines[0].probability == 1.0
+
+
+def test_engine_wide_parameters_and_per_run_overrides():
+    engine = Engine.load(default_rules_path("linesel-1992"), parameters={"MAXLINELENGTH": 30})
+    d = LineDrawing(width=200, height=200, lines=[Line(id=1, x1=0, y1=0, x2=40, y2=0)])
+    assert engine.enhance(d).lines[0].probability == 1.0
+    assert engine.enhance(d, parameters={"MAXLINELENGTH": 45}).lines[0].probability == 0.5
+
+
+def test_bad_engine_wide_parameters_fail_at_load():
+    with pytest.raises(RuleBaseError, match="E600"):
+        Engine.load(default_rules_path("linesel-1992"), parameters={"MAXLENGTH": 30})
+
+
+def test_empty_drawing():
+    result = Engine.load(default_rules_path("linesel-1992")).enhance(LineDrawing(width=10, height=10))
+    assert result.lines == [] and result.drawing.lines == [] and len(result.stages) == 5
+
+
+def test_result_round_trips_through_json(tmp_path):
+    engine = Engine.load(default_rules_path("linesel-1992"))
+    d = LineDrawing(
+        width=200,
+        height=200,
+        lines=[Line(id=1, x1=0, y1=0, x2=60, y2=0), Line(id=2, x1=66, y1=0, x2=126, y2=0), Line(id=7, x1=0, y1=90, x2=5, y2=90)],
+    )
+    result = engine.enhance(d)
+    path = tmp_path / "r.json"
+    write_result(result, path)
+    back = EnhancementResult.model_validate_json(path.read_text())
+    assert back.model_dump() == EnhancementResult.model_validate(result.model_dump()).model_dump()
+    assert back.decision(8).sources == [1, 2]
+    assert [o.sources for o in back.outputs] == [[1, 2]]
+
+
+def test_enhance_image_detects_then_judges():
+    grey = np.full((160, 200), 60, np.uint8)
+    grey[40:120, 50:150] = 180
+    grey = np.clip(grey + np.random.default_rng(1).normal(0, 3, grey.shape), 0, 255).astype(np.float32)
+    engine = Engine.load(default_rules_path("linesel-1992"))
+    result = engine.enhance_image(grey, scene=SceneContext(width=200, height=160))
+    assert len(result.drawing.lines) == 4
+    assert result.drawing.provenance.detector
