@@ -173,9 +173,22 @@ def _table(small: list[dict], large: list[dict], memory: dict, command: str) -> 
         f"| peak memory at {LARGE}x{LARGE} < 1 GiB | {memory['peak'] / 2**20:.0f} MiB | {_yes(memory['peak'] < GIB)} |",
         "",
         f"Machine: {platform.machine()}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
-        f"numpy {np.__version__}, OpenCV {cv2.__version__} ({cv2.getNumThreads()} threads).",
+        f"numpy {np.__version__}, OpenCV {cv2.__version__} ({cv2.getNumThreads()} threads). {_code_version()}",
     ]
     return "\n".join(out)
+
+
+def _code_version() -> str:
+    """The commit measured, and whether the vision code differs from it (others may be editing)."""
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    try:
+        head = subprocess.run(["git", "-C", root, "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", root, "status", "--porcelain", "--", "hephaestos/vision"],
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "Code: not a git checkout."
+    return f"Code: commit {head}" + (", with uncommitted changes in hephaestos/vision." if dirty else ".")
 
 
 def _yes(flag: bool) -> str:

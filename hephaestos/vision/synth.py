@@ -43,6 +43,7 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import cv2
 import numpy as np
@@ -266,21 +267,61 @@ def _rect(u0: float, u1: float, v0: float, v1: float) -> np.ndarray:
     return np.array([[u0, v0], [u1, v0], [u1, v1], [u0, v1]], dtype=np.float64)
 
 
-def _grey_step(rng, ref: float, near: list[float], avoid: list[float], lo: float, hi: float) -> float:
-    """A grey that differs from ``ref`` and each of ``near`` by lo..hi and from each of ``avoid`` by >= lo.
+class _Face(NamedTuple):
+    """One convex face of a part, in layout coordinates."""
 
-    Rejection sampling; ``avoid`` (faces met only where parts cross) is
-    dropped when it cannot be met, then the best of the draws is taken.
-    """
-    candidates = ref + rng.choice([-1.0, 1.0], 400) * rng.uniform(lo, hi, 400)
-    candidates = np.clip(candidates, 8.0, 247.0)
-    steps = np.abs(candidates[:, None] - np.asarray([ref, *near])[None, :])
-    in_range = ((steps >= lo) & (steps <= hi)).all(axis=1)
-    apart = (np.abs(candidates[:, None] - np.asarray(avoid + [ref])[None, :]) >= lo).all(axis=1)
-    for ok in (in_range & apart, in_range):
-        if ok.any():
-            return float(candidates[np.argmax(ok)])
-    return float(candidates[np.argmax(steps.min(axis=1))])
+    polygon: np.ndarray
+    grey: float
+    part: str
+    caster: tuple | None = None  # faces with one key cast one shadow together; None casts none
+    height: float = 0.0  # above the plate, in layout units: the length of the shadow
+
+
+class _Bar(NamedTuple):
+    """Where a stiffener lies: across-extent, along-extent, and the greys of its two long faces."""
+
+    v_low: float
+    v_high: float
+    u_start: float
+    u_end: float
+    grey_low: float
+    grey_high: float
+
+
+@dataclass
+class _Frame:
+    """The layout frame (origin at the image centre, 512 units across) and the grey palette."""
+
+    half: np.ndarray  # half-extent of the image, layout units
+    reach: float  # half-extent of the frame: covers the image at any rotation
+    base: float
+    seam_grey: float
+    lo: float
+    hi: float
+    rng: np.random.Generator
+
+    def grey(self, near: list[float], avoid: list[float]) -> float:
+        """A face grey that steps lo..hi from the plate and from ``near``, and >= lo from ``avoid``.
+
+        Rejection sampling; ``avoid`` (faces met only where parts cross) is
+        dropped when it cannot be met, then the best of the draws is taken.
+        """
+        rng, ref, lo, hi = self.rng, self.base, self.lo, self.hi
+        candidates = ref + rng.choice([-1.0, 1.0], 400) * rng.uniform(lo, hi, 400)
+        candidates = np.clip(candidates, 8.0, 247.0)
+        steps = np.abs(candidates[:, None] - np.asarray([ref, *near])[None, :])
+        in_range = ((steps >= lo) & (steps <= hi)).all(axis=1)
+        apart = (np.abs(candidates[:, None] - np.asarray([*avoid, ref])[None, :]) >= lo).all(axis=1)
+        for ok in (in_range & apart, in_range):
+            if ok.any():
+                return float(candidates[np.argmax(ok)])
+        return float(candidates[np.argmax(steps.min(axis=1))])
+
+    def band(self, axis: int, s0: float, s1: float, u0: float | None = None, u1: float | None = None) -> np.ndarray:
+        """A rectangle s0..s1 across ``axis`` (1: a band along u), from u0 to u1 along it (default: the frame)."""
+        u0 = -self.reach if u0 is None else u0
+        u1 = self.reach if u1 is None else u1
+        return _rect(u0, u1, s0, s1) if axis == 1 else _rect(s0, s1, u0, u1)
 
 
 def _build_layout(spec: SceneSpec, rng: np.random.Generator) -> _Layout:
@@ -291,132 +332,124 @@ def _build_layout(spec: SceneSpec, rng: np.random.Generator) -> _Layout:
     rotation.
     """
     unit = min(spec.width, spec.height) / _REFERENCE_SIZE
-    half = 0.5 * np.array([spec.width, spec.height]) / unit  # image half-extent in layout units
-    reach = float(np.hypot(*half)) + 40.0
-    lo, hi, base = spec.contrast_min, spec.contrast_max, spec.base_grey
-    faces: list[tuple] = []  # polygon, grey, part, caster key (None: casts no shadow), height
+    half = 0.5 * np.array([spec.width, spec.height]) / unit
     light = rng.uniform(0.0, 2.0 * np.pi)
-    seam_grey = float(np.clip(base - rng.uniform(lo, hi), 8.0, 247.0))
-    _place_seams(faces, spec.parts.seams, half, reach, seam_grey, rng)
-    inner = _place_walls(faces, spec.parts.walls, half, reach, base, seam_grey, lo, hi, rng)
-    bars = _place_stiffeners(faces, spec.parts.stiffeners, inner, half, reach, base, seam_grey, lo, hi, light, rng)
-    struts = _place_l_struts(faces, spec.parts.l_struts, bars, inner, half, base, seam_grey, lo, hi, rng)
-    brackets = _place_brackets(faces, spec.parts.brackets, bars, half, base, seam_grey, lo, hi, rng)
-    # Painting order: seams, brackets and L-struts under the stiffeners that
-    # hide their ends, stiffeners, then walls over everything.
-    order = [f for f in faces if f[2] == "seam"] + brackets + struts + [f for f in faces if f[2] == "stiffener"]
-    order += [f for f in faces if f[2] == "wall"]
-    return _to_image(order, spec, unit, light, rng)
+    seam_grey = float(np.clip(spec.base_grey - rng.uniform(spec.contrast_min, spec.contrast_max), 8.0, 247.0))
+    frame = _Frame(half, float(np.hypot(*half)) + 40.0, spec.base_grey, seam_grey,
+                   spec.contrast_min, spec.contrast_max, rng)
+    seams = _place_seams(frame, spec.parts.seams)
+    walls, inner = _place_walls(frame, spec.parts.walls)
+    stiffeners, bars = _place_stiffeners(frame, spec.parts.stiffeners, inner, light)
+    struts = _place_l_struts(frame, spec.parts.l_struts, bars, inner)
+    brackets = _place_brackets(frame, spec.parts.brackets, bars)
+    # Painting order: brackets and L-struts under the stiffeners that hide
+    # their ends, walls over everything.
+    return _to_image(seams + brackets + struts + stiffeners + walls, spec, unit, light, rng)
 
 
-def _place_seams(faces, count, half, reach, grey, rng) -> None:
+def _place_seams(frame: _Frame, count: int) -> list[_Face]:
     """Butt seams: dark gaps 2-3 units wide across the whole frame, alternately along u and across."""
-    n_long, n_cross = (count + 1) // 2, count // 2
-    for n, axis in ((n_long, 1), (n_cross, 0)):
+    faces = []
+    for n, axis in (((count + 1) // 2, 1), (count // 2, 0)):
         if n == 0:
             continue
-        span = half[axis]
-        positions = np.linspace(-span, span, n + 2)[1:-1] + rng.uniform(-0.25, 0.25, n) * (2 * span / (n + 1))
-        for c in positions:
-            w = rng.uniform(2.0, 3.0)
-            poly = _rect(-reach, reach, c - w / 2, c + w / 2) if axis == 1 else _rect(c - w / 2, c + w / 2, -reach, reach)
-            faces.append((poly, grey, "seam", None, 0.0))
+        span = frame.half[axis]
+        jitter = frame.rng.uniform(-0.25, 0.25, n) * (2 * span / (n + 1))
+        for c in np.linspace(-span, span, n + 2)[1:-1] + jitter:
+            w = frame.rng.uniform(2.0, 3.0)
+            faces.append(_Face(frame.band(axis, c - w / 2, c + w / 2), frame.seam_grey, "seam"))
+    return faces
 
 
-def _place_walls(faces, count, half, reach, base, seam_grey, lo, hi, rng):
+def _place_walls(frame: _Frame, count: int) -> tuple[list[_Face], list[float]]:
     """Walls along the sides of the view (top, left, bottom, right): a thin top and a wider side face.
 
-    Returns the free interior (u0, u1, v0, v1) between the walls.
+    Returns the faces and the free interior [u0, u1, v0, v1] between the walls.
     """
-    inner = [-half[0], half[0], -half[1], half[1]]
-    for k in range(count):
-        top_w, face_w = rng.uniform(8.0, 12.0), rng.uniform(16.0, 30.0)
-        at = rng.uniform(12.0, 45.0)
-        top_g = _grey_step(rng, base, [], [seam_grey], lo, hi)
-        face_g = _grey_step(rng, base, [top_g], [seam_grey], lo, hi)
-        axis = 1 if k % 2 == 0 else 0  # k: 0 top, 1 left, 2 bottom, 3 right
-        edge = -half[axis] if k < 2 else half[axis]
-        inward = 1.0 if k < 2 else -1.0
-        a = edge + inward * at
-        b = a + inward * top_w
-        c = b + inward * face_w
-        bands = [(min(a, b), max(a, b), top_g), (min(b, c), max(b, c), face_g)]
-        for s0, s1, g in bands:
-            poly = _rect(-reach, reach, s0, s1) if axis == 1 else _rect(s0, s1, -reach, reach)
-            faces.append((poly, g, "wall", ("wall", k), 30.0))
+    rng, half = frame.rng, frame.half
+    faces, inner = [], [-half[0], half[0], -half[1], half[1]]
+    for k in range(count):  # k: 0 top, 1 left, 2 bottom, 3 right
+        top_w, face_w, at = rng.uniform(8.0, 12.0), rng.uniform(16.0, 30.0), rng.uniform(12.0, 45.0)
+        top_g = frame.grey([], [frame.seam_grey])
+        face_g = frame.grey([top_g], [frame.seam_grey])
+        axis, inward = (1 if k % 2 == 0 else 0), (1.0 if k < 2 else -1.0)
+        a = -inward * half[axis] + inward * at
+        b, c = a + inward * top_w, a + inward * (top_w + face_w)
+        for s0, s1, g in ((min(a, b), max(a, b), top_g), (min(b, c), max(b, c), face_g)):
+            faces.append(_Face(frame.band(axis, s0, s1), g, "wall", ("wall", k), 30.0))
         inner[2 * axis + (0 if k < 2 else 1)] = c
-    return inner
+    return faces, inner
 
 
-def _place_stiffeners(faces, count, inner, half, reach, base, seam_grey, lo, hi, light, rng):
+def _place_stiffeners(frame: _Frame, count: int, inner: list[float], light: float):
     """Stiffeners along u, spread across the free interior; some end in view (their short ends are edges).
 
-    Returns per stiffener (v_low, v_high, u_start, u_end, grey_low_side, grey_high_side).
+    Returns the faces and one :class:`_Bar` per stiffener.
     """
-    bars = []
+    rng, half = frame.rng, frame.half
     if count == 0:
-        return bars
+        return [], []
     v0, v1 = inner[2] + 25.0, inner[3] - 25.0
-    centres = np.linspace(v0, v1, count + 2)[1:-1] if count > 1 or v1 > v0 else np.array([0.0])
-    if count == 1:
-        centres = np.array([rng.uniform(v0, v1)])
+    centres = np.linspace(v0, v1, count + 2)[1:-1] if count > 1 else np.array([rng.uniform(v0, v1)])
     centres = centres + rng.uniform(-0.15, 0.15, count) * (v1 - v0) / (count + 1)
     shaded_low = np.sin(light) > 0  # the side face is on the side away from the light
+    faces, bars = [], []
     for c in centres:
         top_w, side_w = rng.uniform(10.0, 16.0), rng.uniform(4.0, 7.0)
-        side_g = _grey_step(rng, base, [], [seam_grey], lo, hi)
-        top_g = _grey_step(rng, base, [side_g], [seam_grey], lo, hi)
-        u_start = inner[0] - 2.0 if inner[0] > -half[0] else -reach
-        u_end = reach if rng.random() < 0.5 else rng.uniform(-0.3 * half[0], 0.8 * half[0])
-        if shaded_low:
-            bands = [(c - top_w / 2 - side_w, c - top_w / 2, side_g), (c - top_w / 2, c + top_w / 2, top_g)]
-        else:
-            bands = [(c - top_w / 2, c + top_w / 2, top_g), (c + top_w / 2, c + top_w / 2 + side_w, side_g)]
+        side_g = frame.grey([], [frame.seam_grey])
+        top_g = frame.grey([side_g], [frame.seam_grey])
+        u_start = inner[0] - 2.0 if inner[0] > -half[0] else -frame.reach
+        u_end = frame.reach if rng.random() < 0.5 else rng.uniform(-0.3 * half[0], 0.8 * half[0])
+        t0, t1 = c - top_w / 2, c + top_w / 2
+        bands = [(t0 - side_w, t0, side_g), (t0, t1, top_g)] if shaded_low else [(t0, t1, top_g), (t1, t1 + side_w, side_g)]
         for s0, s1, g in bands:
-            faces.append((_rect(u_start, u_end, s0, s1), g, "stiffener", ("stiffener", float(c)), 12.0))
-        bars.append((bands[0][0], bands[1][1], u_start, u_end, bands[0][2], bands[1][2]))
-    return bars
+            faces.append(_Face(frame.band(1, s0, s1, u_start, u_end), g, "stiffener", ("stiffener", float(c)), 12.0))
+        bars.append(_Bar(bands[0][0], bands[1][1], u_start, u_end, bands[0][2], bands[1][2]))
+    return faces, bars
 
 
-def _place_l_struts(faces, count, bars, inner, half, base, seam_grey, lo, hi, rng):
+def _place_l_struts(frame: _Frame, count: int, bars: list[_Bar], inner: list[float]) -> list[_Face]:
     """L-struts across u, spanning from one stiffener (or wall) to the next; their ends hide under the bars."""
-    out = []
-    # A stop: (v_low, v_high, grey_low_side, grey_high_side, u_end); walls run to the end of the frame.
-    stops = [(inner[2], inner[2], None, None, np.inf)] + [(b[0], b[1], b[4], b[5], b[3]) for b in bars]
-    stops = sorted(stops + [(inner[3], inner[3], None, None, np.inf)], key=lambda stop: stop[0])
+    rng = frame.rng
+    # The walls (or the view's sides) are stops that run the whole frame.
+    stops = [_Bar(inner[2], inner[2], -np.inf, np.inf, None, None), *bars,
+             _Bar(inner[3], inner[3], -np.inf, np.inf, None, None)]
+    stops.sort(key=lambda stop: stop.v_low)
+    faces = []
     for _ in range(count):
         gap = int(rng.integers(0, len(stops) - 1))
-        (_, a_hi, _, ga, a_end), (b_lo, _, gb, _, b_end) = stops[gap], stops[gap + 1]
-        u_lo, u_hi = inner[0] + 20.0, min(inner[1], a_end, b_end) - 40.0
-        if b_lo - a_hi < 20.0 or u_hi <= u_lo:
+        a, b = stops[gap], stops[gap + 1]
+        u_lo, u_hi = inner[0] + 20.0, min(inner[1], a.u_end, b.u_end) - 40.0
+        if b.v_low - a.v_high < 20.0 or u_hi <= u_lo:
             continue
         u = rng.uniform(u_lo, u_hi)
         web_w, flange_w = rng.uniform(3.0, 4.0), rng.uniform(8.0, 12.0)
-        neighbours = [g for g in (ga, gb) if g is not None]
-        web_g = _grey_step(rng, base, [], [seam_grey, *neighbours], lo, hi)
-        flange_g = _grey_step(rng, base, [web_g], [seam_grey, *neighbours], lo, hi)
-        v_lo, v_hi = a_hi - 3.0, b_lo + 3.0  # 3 units under the neighbouring bars
-        out.append((_rect(u, u + web_w, v_lo, v_hi), web_g, "l_strut", ("l_strut", float(u)), 8.0))
-        out.append((_rect(u + web_w, u + web_w + flange_w, v_lo, v_hi), flange_g, "l_strut", None, 0.0))
-    return out
+        avoid = [frame.seam_grey, *(g for g in (a.grey_high, b.grey_low) if g is not None)]
+        web_g = frame.grey([], avoid)
+        flange_g = frame.grey([web_g], avoid)
+        v_lo, v_hi = a.v_high - 3.0, b.v_low + 3.0  # 3 units under the neighbouring bars
+        faces.append(_Face(frame.band(0, u, u + web_w, v_lo, v_hi), web_g, "l_strut", ("l_strut", float(u)), 8.0))
+        faces.append(_Face(frame.band(0, u + web_w, u + web_w + flange_w, v_lo, v_hi), flange_g, "l_strut"))
+    return faces
 
 
-def _place_brackets(faces, count, bars, half, base, seam_grey, lo, hi, rng):
+def _place_brackets(frame: _Frame, count: int, bars: list[_Bar]) -> list[_Face]:
     """Right-triangular knee brackets against a stiffener side, 14-30 units a leg, the hypotenuse oblique."""
-    out = []
+    rng, half = frame.rng, frame.half
+    faces = []
     for _ in range(count if bars else 0):
-        v_lo, v_hi, u_start, u_end, g_lo, g_hi = bars[int(rng.integers(0, len(bars)))]
-        u_max = min(u_end, half[0]) - 35.0
-        u_min = max(u_start, -half[0]) + 5.0
+        bar = bars[int(rng.integers(0, len(bars)))]
+        u_min, u_max = max(bar.u_start, -half[0]) + 5.0, min(bar.u_end, half[0]) - 35.0
         if u_max <= u_min:
             continue
         u = rng.uniform(u_min, u_max)
         along, across = rng.uniform(14.0, 30.0), rng.uniform(14.0, 30.0)
         below = rng.random() < 0.5
-        v_edge, sign, g_touch = (v_lo, -1.0, g_lo) if below else (v_hi, 1.0, g_hi)
+        v_edge, sign, g_touch = (bar.v_low, -1.0, bar.grey_low) if below else (bar.v_high, 1.0, bar.grey_high)
+        # The leg along the bar lies 2 units under it, so only the other two sides show.
         tri = np.array([[u, v_edge - 2.0 * sign], [u + along, v_edge - 2.0 * sign], [u, v_edge + sign * across]])
-        out.append((tri, _grey_step(rng, base, [g_touch], [seam_grey], lo, hi), "bracket", None, 0.0))
-    return out
+        faces.append(_Face(tri, frame.grey([g_touch], [frame.seam_grey]), "bracket"))
+    return faces
 
 
 def _to_image(faces, spec: SceneSpec, unit: float, light: float, rng) -> _Layout:
@@ -705,66 +738,64 @@ def _breakpoints(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, t0,
 def _truth_segments(layout: _Layout, spec: SceneSpec):
     """The visible straight edges of the layout: (m, 4) endpoints and per-segment nominal columns."""
     p, q, owner, is_shadow = _candidate_edges(layout)
-    box = (-0.5, spec.width - 0.5, -0.5, spec.height - 0.5)
-    t0, t1 = _clip_to_box(p, q, box)
+    t0, t1 = _clip_to_box(p, q, (-0.5, spec.width - 0.5, -0.5, spec.height - 0.5))
     keep = t1 - t0 > 1e-9
     p, q, owner, is_shadow, t0, t1 = p[keep], q[keep], owner[keep], is_shadow[keep], t0[keep], t1[keep]
+    pieces = _classified_pieces(layout, spec, p, q - p, owner, is_shadow, t0, t1)
+    return _join_pieces(pieces, p, q - p, layout, owner, is_shadow)
+
+
+def _classified_pieces(layout, spec, p, d, owner, is_shadow, t0, t1) -> dict[str, np.ndarray]:
+    """Every edge cut at its breakpoints; each piece probed just inside and just outside.
+
+    Returns flat arrays in (edge, position) order: ``edge``, ``lo``, ``hi``
+    (parameters along the edge), ``grey_in``, ``grey_out`` and ``visible``.
+    A face edge's piece is visible when the grey steps there and the face is
+    on top of what it borders (so an edge two faces share is counted once,
+    for the upper face); a shadow edge's piece when the grey steps there
+    and the same face lies on both sides.
+    """
     sides_a, sides_b, _, _ = _candidate_edges(layout)
-    ts = _breakpoints(p, q, sides_a, sides_b, t0, t1)
-    lo, hi = ts[:, :-1], ts[:, 1:]
-    valid = np.isfinite(hi)
-    d = q - p
-    normal = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)  # outward (left of walk in y-down)
-    mid = 0.5 * (lo + hi)
-    edge_i, piece_i = np.nonzero(valid)
-    probe = p[edge_i] + mid[edge_i, piece_i, None] * d[edge_i]
+    ts = _breakpoints(p, p + d, sides_a, sides_b, t0, t1)
+    edge, k = np.nonzero(np.isfinite(ts[:, 1:]))
+    lo, hi = ts[edge, k], ts[edge, k + 1]
+    # Outward normal (dy, -dx) of a counter-clockwise polygon's side; left of the walk in y-down axes.
+    normal = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1, keepdims=True)
+    probe = p[edge] + (0.5 * (lo + hi))[:, None] * d[edge]
     model = _Model(layout, spec.base_grey)
-    lab_in, grey_in = model.evaluate(probe - _EPS * normal[edge_i])
-    lab_out, grey_out = model.evaluate(probe + _EPS * normal[edge_i])
-    step = np.abs(grey_in - grey_out) >= spec.edge_threshold
-    own = owner[edge_i]
-    owned = np.where(is_shadow[edge_i], lab_in == lab_out, (lab_in == own) & (lab_out < own))
-    visible = np.zeros(valid.shape, bool)
-    visible[edge_i, piece_i] = step & owned
-    pieces = dict(lo=lo, hi=hi, grey_in=grey_in, grey_out=grey_out, edge_i=edge_i, piece_i=piece_i)
-    return _join_pieces(visible, pieces, p, d, layout, owner, is_shadow)
+    label_in, grey_in = model.evaluate(probe - _EPS * normal[edge])
+    label_out, grey_out = model.evaluate(probe + _EPS * normal[edge])
+    own = owner[edge]
+    owned = np.where(is_shadow[edge], label_in == label_out, (label_in == own) & (label_out < own))
+    visible = owned & (np.abs(grey_in - grey_out) >= spec.edge_threshold)
+    return dict(edge=edge, lo=lo, hi=hi, grey_in=grey_in, grey_out=grey_out, visible=visible)
 
 
-def _join_pieces(visible, pieces, p, d, layout, owner, is_shadow):
-    """Join consecutive visible pieces of each edge into segments; length-weighted nominal greys."""
-    n_edges, n_pieces = visible.shape
-    padded = np.zeros((n_edges, n_pieces + 2), bool)
-    padded[:, 1:-1] = visible
-    change = np.diff(padded.astype(np.int8), axis=1)
-    start_e, start_k = np.nonzero(change == 1)
-    end_e, end_k = np.nonzero(change == -1)  # both come out in row-major order, so they pair up
-    lo, hi = pieces["lo"], pieces["hi"]
-    ta, tb = lo[start_e, start_k], hi[end_e, end_k - 1]
-    length = (tb - ta) * np.linalg.norm(d[start_e], axis=1)
-    long_enough = length >= _MIN_TRUTH_LENGTH
-    start_e, start_k, end_k, ta, tb = start_e[long_enough], start_k[long_enough], end_k[long_enough], ta[long_enough], tb[long_enough]
-    a = p[start_e] + ta[:, None] * d[start_e]
-    b = p[start_e] + tb[:, None] * d[start_e]
-    # Run id of every visible probe, to average its nominal greys.
-    for_runs = np.zeros((n_edges, n_pieces + 1), np.int64)
-    np.add.at(for_runs, (start_e, start_k), np.arange(1, len(start_e) + 1))
-    np.add.at(for_runs, (start_e, end_k), -np.arange(1, len(start_e) + 1))
-    run_of = np.cumsum(for_runs, axis=1)[:, :n_pieces] - 1
-    e_i, k_i = pieces["edge_i"], pieces["piece_i"]
-    run = run_of[e_i, k_i]
-    take = visible[e_i, k_i] & (run >= 0)
-    w = (hi - lo)[e_i, k_i][take]
-    n = len(start_e)
-    total = np.bincount(run[take], w, n)
-    g_in = np.bincount(run[take], w * pieces["grey_in"][take], n) / np.maximum(total, 1e-12)
-    g_out = np.bincount(run[take], w * pieces["grey_out"][take], n) / np.maximum(total, 1e-12)
-    step = np.abs(pieces["grey_in"] - pieces["grey_out"])[take]
-    contrast = np.bincount(run[take], w * step, n) / np.maximum(total, 1e-12)
-    parts = np.asarray([*layout.parts], dtype=object)
-    part = np.where(is_shadow[start_e], "shadow", parts[np.clip(owner[start_e] - 1, 0, len(parts) - 1)] if len(parts) else "shadow")
-    segments = np.hstack([a, b])
-    # Walking a -> b in y-down axes the outward normal (dy, -dx) is on the left.
-    direction = np.degrees(np.arctan2(d[start_e, 1], d[start_e, 0]))
+def _join_pieces(pieces: dict, p, d, layout: _Layout, owner, is_shadow):
+    """Join consecutive visible pieces of each edge into segments, with length-weighted nominal greys."""
+    edge, visible = pieces["edge"], pieces["visible"]
+    same_edge = edge[1:] == edge[:-1]
+    first = visible & ~np.r_[False, same_edge & visible[:-1]]
+    last = visible & ~np.r_[same_edge & visible[1:], False]
+    run = np.cumsum(first) - 1  # run id of each visible piece
+    run_edge, ta, tb = edge[first], pieces["lo"][first], pieces["hi"][last]
+    length = (tb - ta) * np.linalg.norm(d[run_edge], axis=1)
+    n = len(run_edge)
+    w = (pieces["hi"] - pieces["lo"])[visible]
+    ids = run[visible]
+
+    def mean(values: np.ndarray) -> np.ndarray:
+        return np.bincount(ids, w * values[visible], n) / np.maximum(np.bincount(ids, w, n), 1e-300)
+
+    g_in, g_out = mean(pieces["grey_in"]), mean(pieces["grey_out"])
+    contrast = mean(np.abs(pieces["grey_in"] - pieces["grey_out"]))
+    keep = length >= _MIN_TRUTH_LENGTH
+    run_edge, ta, tb, g_in, g_out, contrast = (x[keep] for x in (run_edge, ta, tb, g_in, g_out, contrast))
+    segments = np.hstack([p[run_edge] + ta[:, None] * d[run_edge], p[run_edge] + tb[:, None] * d[run_edge]])
+    parts = np.asarray(["shadow", *layout.parts], dtype=object)
+    part = parts[np.where(is_shadow[run_edge], 0, owner[run_edge])]
+    # The outward normal is on the left of the walk, at direction - 90 degrees.
+    direction = np.degrees(np.arctan2(d[run_edge, 1], d[run_edge, 0]))
     to_darker = np.where(g_out < g_in, direction - 90.0, direction + 90.0) % 360.0
     columns = dict(grey_left=g_out, grey_right=g_in, contrast=contrast, orientation=to_darker, part=part)
     return segments, columns
