@@ -37,17 +37,30 @@ def test_evaluate_chain_is_conjunction_of_each_pair():
     np.testing.assert_array_equal(ev("2 < x < 8 != x", {"x": x}), [False, True, False])
 
 
-def test_evaluate_missing_attribute_is_nan_so_comparisons_are_false():
+def test_evaluate_missing_values_make_conditions_unknown_which_never_hold():
     contrast = np.array([12.0, None, 3.0], dtype=object)
     np.testing.assert_array_equal(ev("contrast > 5", {"contrast": contrast}), [True, False, False])
-    np.testing.assert_array_equal(ev("not (contrast > 5)", {"contrast": contrast}), [False, True, True])
-    assert ev("x > 1", {"x": None}) is False
-    straight = np.array([True, None, False], dtype=object)
-    np.testing.assert_array_equal(ev("straight", {"straight": straight}), [True, False, False])
-    np.testing.assert_array_equal(ev("not straight", {"straight": straight}), [False, True, True])
-    np.testing.assert_array_equal(ev("straight or x > 0", {"straight": None, "x": np.array([1.0, -1.0])}), [True, False])
+    np.testing.assert_array_equal(ev("contrast <= 5", {"contrast": contrast}), [False, False, True])
+    # Kleene logic: not unknown is unknown, so `not (x > 5)` means the same as `x <= 5`.
+    np.testing.assert_array_equal(ev("not (contrast > 5)", {"contrast": contrast}), [False, False, True])
+    np.testing.assert_array_equal(ev("contrast > 5 or length > 1", {"contrast": contrast, "length": 2.0}), [True, True, True])
+    np.testing.assert_array_equal(ev("not (contrast > 5 and length > 1)", {"contrast": contrast, "length": 0.0}), [True, True, True])
+    np.testing.assert_array_equal(ev("not (contrast > 5 and length > 1)", {"contrast": contrast, "length": 2.0}), [False, False, True])
+    assert ev("x > 1", {"x": None}) is False and ev("not (x > 1)", {"x": None}) is False
+    assert ev("x > 1", {"x": np.nan}) is False
     np.testing.assert_array_equal(ev("x > 1", {"x": np.array([None, None], dtype=object)}), [False, False])
     assert ev("max(50, 0.5 * s)", {"s": None}) == 50.0  # fmax ignores the unknown value
+    assert np.isnan(ev("s + 1", {"s": None}))
+
+
+def test_evaluate_missing_booleans_are_unknown():
+    straight = np.array([True, None, False], dtype=object)
+    np.testing.assert_array_equal(ev("straight", {"straight": straight}), [True, False, False])
+    np.testing.assert_array_equal(ev("not straight", {"straight": straight}), [False, False, True])
+    # the runtime's form: floats 1.0 / 0.0 / NaN
+    as_float = np.array([1.0, np.nan, 0.0])
+    np.testing.assert_array_equal(ev("straight == true", {"straight": as_float}), [True, False, False])
+    np.testing.assert_array_equal(ev("straight or x > 0", {"straight": None, "x": np.array([1.0, -1.0])}), [True, False])
 
 
 def test_evaluate_strings_compare_elementwise():
@@ -98,6 +111,12 @@ def test_evaluate_quantifier_reads_the_lines_own_names_gathered_to_its_rows():
     np.testing.assert_array_equal(ev("count(distance < length / 2)", env, relations=relations()), [0, 0, 1, 1, 0])
     got = ev("20 <= length and any(distance < 5)", env, relations=relations())
     np.testing.assert_array_equal(got, [False, False, True, False, False])
+
+
+def test_evaluate_quantifier_rows_of_unknown_truth_do_not_count():
+    rel = RelationEnv(index=np.array([0, 0, 1]), size=2, env={"other.contrast": np.array([np.nan, 9.0, np.nan])})
+    np.testing.assert_array_equal(ev("count(other.contrast > 5)", {}, relations=rel), [1, 0])
+    np.testing.assert_array_equal(ev("none(other.contrast > 5)", {}, relations=rel), [False, True])
 
 
 def test_evaluate_quantifier_with_no_relations_at_all():

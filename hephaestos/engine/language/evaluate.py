@@ -5,9 +5,12 @@ once: ``env`` maps names as written (``"length"``, ``"a.probability"``,
 ``"scene.px_per_mm"``, parameter names) to scalars or to arrays of one common
 length, and numpy broadcasting does the rest; no Python loop over lines.
 
-Missing attribute values (``None`` in ``env``, or in an object array) are
-NaN for numbers, so a comparison with an unmeasured attribute is false and
-``not`` of it is true; a missing boolean (``straight``) is false.
+Missing attribute values (``None`` in ``env``, or in an object array, or NaN)
+make conditions *unknown*, in three-valued (Kleene) logic as in SQL:
+``contrast > 5`` and ``not (contrast > 5)`` are both unknown for an
+unmeasured contrast, ``unknown and false`` is false, ``unknown or true`` is
+true, and a condition holds only when it is known true. ``min`` and ``max``
+ignore a missing value; other arithmetic with one is missing.
 
 The quantifiers ``any``, ``none`` and ``count`` run over a line's relations:
 :class:`RelationEnv` gives, for M relation rows, the index (0..N-1) of the
@@ -116,7 +119,31 @@ def evaluate(expr: Expr, env: Mapping[str, Value], *, relations: RelationEnv | N
     array([False,  True,  True, False])
     """
     with np.errstate(divide="ignore", invalid="ignore"):
-        return _scalar(_eval(expr, env, relations))
+        value = _eval(expr, env, relations)
+    if _is_condition(expr) or (isinstance(expr, Name) and _is_boolean(env.get(expr.dotted))):
+        value = _holds(value)
+    return _scalar(value)
+
+
+def _is_boolean(raw: Value) -> bool:
+    """A boolean attribute's value: bool, a bool array, or an object array of bools and None."""
+    if isinstance(raw, (bool, np.bool_)):
+        return True
+    if isinstance(raw, np.ndarray) and raw.dtype == object:
+        present = raw[~np.equal(raw, None)]
+        return bool(len(present)) and isinstance(present[0], (bool, np.bool_))
+    return isinstance(raw, np.ndarray) and raw.dtype == bool
+
+
+def _is_condition(e: Expr) -> bool:
+    """Whether ``e`` is a condition by its form (the checker guarantees the rest)."""
+    if isinstance(e, Binary):
+        return e.op in ("and", "or")
+    if isinstance(e, Unary):
+        return e.op == "not"
+    if isinstance(e, Call):
+        return e.func in ("any", "none")
+    return isinstance(e, (Compare, Bool))
 
 
 def _scalar(value: Value) -> Value:
@@ -129,6 +156,70 @@ def _scalar(value: Value) -> Value:
     return value
 
 
+# Conditions are evaluated in three-valued (Kleene) logic, as SQL does: a truth value is
+# true, false or unknown (it reads a missing value). Then `not (x > 5)` is unknown for a
+# missing x, like its rewrite `x <= 5`, so the compiler may push `not` inwards without
+# changing the meaning; a condition holds only when it is known true. A fully known truth
+# value is a bool (array), the fast common case; one with unknowns is a float array of
+# 1.0 / 0.0 / NaN.
+def _known(value: Value) -> bool:
+    return isinstance(value, (bool, np.bool_)) or (isinstance(value, np.ndarray) and value.dtype == bool)
+
+
+def _tri(value: Value) -> Value:
+    """A condition operand as a truth value: bool when known everywhere, else 1.0 / 0.0 / NaN."""
+    if _known(value):
+        return value
+    value = np.asarray(value, dtype=float)
+    unknown = np.isnan(value)
+    if not unknown.any():
+        return value != 0
+    return np.where(unknown, np.nan, (value != 0).astype(float))
+
+
+def _holds(value: Value) -> Value:
+    """Known true: unknown counts as false."""
+    value = _tri(value)
+    return value if _known(value) else value == 1.0
+
+
+def _not(value: Value) -> Value:
+    value = _tri(value)
+    return np.logical_not(value) if _known(value) else 1.0 - value
+
+
+def _and(left: Value, right: Value) -> Value:
+    left, right = _tri(left), _tri(right)
+    if _known(left) and _known(right):
+        return np.logical_and(left, right)
+    false = (left == 0) | (right == 0)
+    return np.where(false, 0.0, np.where(np.isnan(left) | np.isnan(right), np.nan, 1.0))
+
+
+def _or(left: Value, right: Value) -> Value:
+    left, right = _tri(left), _tri(right)
+    if _known(left) and _known(right):
+        return np.logical_or(left, right)
+    true = (left == 1) | (right == 1)
+    return np.where(true, 1.0, np.where(np.isnan(left) | np.isnan(right), np.nan, 0.0))
+
+
+def _missing(value: Value) -> Value:
+    """Where a number is missing (NaN); strings and booleans are never missing here."""
+    if isinstance(value, float) or (isinstance(value, np.ndarray) and value.dtype.kind == "f"):
+        return np.isnan(value)
+    return False
+
+
+def _compare(op: str, left: Value, right: Value) -> Value:
+    left, right = _cmp(left), _cmp(right)
+    result = _COMPARE[op](left, right)
+    missing = _missing(left) | _missing(right)
+    if not np.any(missing):
+        return result
+    return np.where(missing, np.nan, np.asarray(result, dtype=float))
+
+
 def _eval(e: Expr, env: Mapping[str, Value], rel: RelationEnv | None) -> Value:
     if isinstance(e, Number):
         return e.value * _px_per_mm(e, env) if e.unit == "mm" else e.value
@@ -138,18 +229,15 @@ def _eval(e: Expr, env: Mapping[str, Value], rel: RelationEnv | None) -> Value:
         return _lookup(e, env)
     if isinstance(e, Unary):
         operand = _eval(e.operand, env, rel)
-        return np.negative(operand) if e.op == "-" else np.logical_not(_truth(operand))
+        return np.negative(operand) if e.op == "-" else _not(operand)
     if isinstance(e, Binary):
         left, right = _eval(e.left, env, rel), _eval(e.right, env, rel)
-        if e.op == "and":
-            return np.logical_and(_truth(left), _truth(right))
-        if e.op == "or":
-            return np.logical_or(_truth(left), _truth(right))
+        if e.op in ("and", "or"):
+            return (_and if e.op == "and" else _or)(left, right)
         return _ARITHMETIC[e.op](left, right)
     if isinstance(e, Compare):
         values = [_eval(operand, env, rel) for operand in e.operands]
-        results = [_COMPARE[op](_cmp(values[i]), _cmp(values[i + 1])) for i, op in enumerate(e.ops)]
-        return functools.reduce(np.logical_and, results)
+        return functools.reduce(_and, [_compare(op, values[i], values[i + 1]) for i, op in enumerate(e.ops)])
     return _call(e, env, rel)
 
 
@@ -171,26 +259,14 @@ def _lookup(name: Name, env: Mapping[str, Value]) -> Value:
 
 
 def _fill_missing(value: np.ndarray) -> np.ndarray:
-    """An object array with None for missing values as a float (NaN) or bool (False) array.
+    """An object array with None for missing values as a float array with NaN there.
 
-    Strings (``status``) stay as they are; the kind is read from the first value present.
+    Strings (``status``) stay as they are; booleans become 1.0 / 0.0 (NaN: unknown).
     """
     missing = np.equal(value, None)
-    present = value[~missing]
-    if not len(present):
-        return np.full(value.shape, np.nan)
-    if isinstance(present[0], str):
+    if len(value) and not missing.all() and isinstance(value[~missing][0], str):
         return value
-    if isinstance(present[0], (bool, np.bool_)):
-        return np.where(missing, False, value).astype(bool)
     return np.where(missing, np.nan, value).astype(float)
-
-
-def _truth(value: Value) -> Value:
-    """Truth of a condition operand: a missing value (NaN) is false, not true as numpy would have it."""
-    if isinstance(value, float) or (isinstance(value, np.ndarray) and value.dtype.kind == "f"):
-        return np.where(np.isnan(value), False, value != 0)
-    return value
 
 
 def _px_per_mm(e: Number, env: Mapping[str, Value]) -> float:
@@ -206,8 +282,8 @@ def _call(e: Call, env: Mapping[str, Value], rel: RelationEnv | None) -> Value:
     if rel is None:
         raise EvaluationError(e.loc, f"'{e.func}(...)' needs the line's relations")
     cond = _eval(e.args[0], _Gathered(env, rel), None)
-    cond = np.broadcast_to(np.asarray(_truth(cond), dtype=bool), rel.index.shape)
-    counts = np.bincount(rel.index, weights=cond, minlength=rel.size) if len(rel.index) else np.zeros(rel.size)
+    cond = np.broadcast_to(_holds(cond), rel.index.shape)  # rows where it is unknown do not count
+    counts = np.bincount(rel.index[cond], minlength=rel.size)
     if e.func == "count":
-        return counts
+        return counts.astype(float)
     return counts > 0 if e.func == "any" else counts == 0
