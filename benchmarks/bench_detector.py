@@ -196,7 +196,10 @@ def _yes(flag: bool) -> str:
 
 
 def _per_scene(rows: list[dict]) -> str:
-    head = "| size | seed | rotation | ours R | ours P | LSD R | LSD P | ours ms | LSD ms |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    head = (
+        "| size | seed | rotation | ours R | ours P | LSD R | LSD P | ours ms | LSD ms |\n"
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
+    )
     body = [
         f"| {r['size']} | {r['seed']} | {r['rotation']:g} | {r['ours_recall']:.3f} | {r['ours_precision']:.3f} | "
         f"{r['lsd_recall']:.3f} | {r['lsd_precision']:.3f} | {1000 * r['t_ours']:.1f} | {1000 * r['t_lsd']:.1f} |"
@@ -218,7 +221,8 @@ def main(argv: list[str] | None = None) -> None:
     child = _start_memory_child()
     lsd = cv2.createLineSegmentDetector()
     detect_lines(gaussian_filter(make_scene(SceneSpec(width=64, height=64)).image.astype(np.float32)))  # warm up
-    small = [_run_scene(SceneSpec(seed=s, rotation=r), lsd, plan["repeat"]) for s in plan["seeds"] for r in plan["rotations"]]
+    small_specs = [SceneSpec(seed=s, rotation=r) for s in plan["seeds"] for r in plan["rotations"]]
+    small = [_run_scene(spec, lsd, plan["repeat"]) for spec in small_specs]
     large_specs = [SceneSpec(seed=s, rotation=r, width=LARGE, height=LARGE) for s, r in plan["large"]]
     large = [_run_scene(spec, lsd, max(1, plan["repeat"] // 2)) for spec in large_specs]
     memory = _peak_memory(child, make_scene(large_specs[0]).image)

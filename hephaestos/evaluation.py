@@ -249,6 +249,7 @@ def _matched_points(points, direction, segments, tol: float, cos_tol: float) -> 
         along = rel[:, 0] * unit[s_j, 0] + rel[:, 1] * unit[s_j, 1]
         across = np.abs(rel[:, 0] * unit[s_j, 1] - rel[:, 1] * unit[s_j, 0])
         parallel = np.abs(np.einsum("ij,ij->i", direction[block][p_i], unit[s_j]))
-        ok = (across <= tol + slack) & (along >= -slack) & (along <= length[s_j] + slack) & (parallel >= cos_tol - 1e-12)
+        ok = (across <= tol + slack) & (along >= -slack) & (along <= length[s_j] + slack)
+        ok &= parallel >= cos_tol - 1e-12
         hit[begin + p_i[ok]] = True
     return hit

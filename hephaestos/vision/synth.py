@@ -401,7 +401,10 @@ def _place_stiffeners(frame: _Frame, count: int, inner: list[float], light: floa
         u_start = inner[0] - 2.0 if inner[0] > -half[0] else -frame.reach
         u_end = frame.reach if rng.random() < 0.5 else rng.uniform(-0.3 * half[0], 0.8 * half[0])
         t0, t1 = c - top_w / 2, c + top_w / 2
-        bands = [(t0 - side_w, t0, side_g), (t0, t1, top_g)] if shaded_low else [(t0, t1, top_g), (t1, t1 + side_w, side_g)]
+        if shaded_low:
+            bands = [(t0 - side_w, t0, side_g), (t0, t1, top_g)]
+        else:
+            bands = [(t0, t1, top_g), (t1, t1 + side_w, side_g)]
         for s0, s1, g in bands:
             faces.append(_Face(frame.band(1, s0, s1, u_start, u_end), g, "stiffener", ("stiffener", float(c)), 12.0))
         bars.append(_Bar(bands[0][0], bands[1][1], u_start, u_end, bands[0][2], bands[1][2]))
@@ -725,7 +728,9 @@ def _breakpoints(p: np.ndarray, q: np.ndarray, a: np.ndarray, b: np.ndarray, t0,
     collinear = ~crossing & (np.abs(cross_d) <= 1e-7 * np.sqrt(dd))
     ta = np.einsum("ijk,ik->ij", ap, d) / dd
     tb = np.einsum("ijk,ik->ij", ap + e[None], d) / dd
-    found = np.concatenate([np.where(hit, t, np.nan), np.where(collinear, ta, np.nan), np.where(collinear, tb, np.nan)], axis=1)
+    found = np.concatenate(
+        [np.where(hit, t, np.nan), np.where(collinear, ta, np.nan), np.where(collinear, tb, np.nan)], axis=1
+    )
     found = np.where((found > t0[:, None]) & (found < t1[:, None]), found, np.nan)
     ts = np.sort(np.concatenate([t0[:, None], t1[:, None], found], axis=1), axis=1)
     # Several sides meet an edge at one point (a corner shared by two faces):

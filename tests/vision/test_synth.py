@@ -151,9 +151,12 @@ def test_larger_image_zooms_the_same_layout():
     small = make_scene(seed=11, width=256, height=256)
     large = make_scene(seed=11, width=512, height=512)
     zoomed = (small.truth_segments - 127.5) * 2 + 255.5
-    long_small = _as_set(zoomed[np.hypot(*(zoomed[:, 2:] - zoomed[:, :2]).T) > 2.0])
-    long_large = _as_set(large.truth_segments[np.hypot(*(large.truth_segments[:, 2:] - large.truth_segments[:, :2]).T) > 2.0])
-    assert long_small == long_large
+    # The 1 px floor on truth length is 2 px of the zoomed drawing: compare longer segments.
+    assert _as_set(_longer_than(zoomed, 2.0)) == _as_set(_longer_than(large.truth_segments, 2.0))
+
+
+def _longer_than(segments: np.ndarray, length: float) -> np.ndarray:
+    return segments[np.hypot(segments[:, 2] - segments[:, 0], segments[:, 3] - segments[:, 1]) > length]
 
 
 def _as_set(segments: np.ndarray) -> set:
@@ -215,7 +218,8 @@ def test_synth_command_reports_bad_options(tmp_path):
     from hephaestos.engine.cli import main
 
     runner = CliRunner()
-    inverted = runner.invoke(main, ["synth", "--out", str(tmp_path / "a.png"), "--contrast-min", "30", "--contrast-max", "5"])
+    out = str(tmp_path / "a.png")
+    inverted = runner.invoke(main, ["synth", "--out", out, "--contrast-min", "30", "--contrast-max", "5"])
     assert inverted.exit_code == 2 and "contrast_min (30.0) must not exceed contrast_max (5.0)" in inverted.output
     jpeg = runner.invoke(main, ["synth", "--out", str(tmp_path / "a.jpg")])
     assert jpeg.exit_code == 1 and "a.jpg: a scene image is written as PNG" in jpeg.output
