@@ -12,6 +12,7 @@ reports them all.
 from __future__ import annotations
 
 import bisect
+import re
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -293,6 +294,10 @@ def _group_diagnostic(group: tuple, errs: list[dict], doc: Any, data: Any, sourc
         expected = expected.replace("a string", "an expression string")
     value = _child_path(data, path)
     message = f"'{path[-1]}' of {what}: expected {expected}, found {_describe_value(value)}"
+    if expected == "a string" and isinstance(value, (int, float)) and not isinstance(value, bool):
+        # YAML reads 1.0 as a number (and 1.10 as 1.1): quote what was written.
+        written = re.match(r"[^\s,}\]#]+", source.text[source.index(*_pos(doc, path, False)):])
+        message += f' (quote it: "{written.group() if written else value}")'
     return Diagnostic.at(source.at(_pos(doc, path, False)), "E112", message, rule_id=rule_id)
 
 

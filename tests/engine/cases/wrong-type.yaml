@@ -11,6 +11,6 @@ rules: |
           when: length > 10
           then: [reject]
 want_error:
-  - "rules.yaml:2:10: E112 'version' of the rule base: expected a string, found the number 1.0"
+  - "rules.yaml:2:10: E112 'version' of the rule base: expected a string, found the number 1.0 (quote it: \"1.0\")"
   - "rules.yaml:5:13: E112 'repeat' of stage 1: expected an integer, found the string 'many'"
   - "rules.yaml:8:19: E112 'salience' of the rule: expected an integer, found the string 'high' [rule r]"
