@@ -240,8 +240,8 @@ def main() -> None:
     parser.add_argument("--no-speed", action="store_true")
     args = parser.parse_args()
     if not args.no_speed:
-        sizes = [300, 3000] if args.quick else [300, 3000, 30000]
-        speed(args.repeat, sizes, [300, 3000])
+        sizes = [300, 3000] if args.quick else [300, 3000, 10000, 30000]
+        speed(args.repeat, sizes, [300, 3000] if args.quick else [300, 3000, 10000])
     if not args.no_quality:
         scenes = [(1, 0.0), (2, 30.0)] if args.quick else [(1, 0.0), (2, 30.0), (3, 45.0), (4, 10.0), (5, 60.0), (6, 0.0)]
         quality(scenes)

@@ -80,7 +80,10 @@ stages:
         then: [join]
   - name: connecting
     description: Nearly perpendicular lines are connected at their corner; directions are never changed.
-    repeat: 10
+    # A line has two ends: the first pass connects each corner once, the next two retry the
+    # connections skipped because a line was already moved in that pass. More passes would chase
+    # chains of short lines that keep moving each other's ends.
+    repeat: 3
     rules:
       - id: connect-corner
         description: >-
