@@ -1,11 +1,18 @@
-"""Time and peak memory of ``measure_attributes`` (seed 000, 6.7) on realistic regions.
+"""Time and memory of ``measure_attributes`` (seed 000, 6.7) on the detector's own regions.
 
-The regions and lines come from the project's detector
-(``detect_lines(..., attributes=False)``, defaults) run on a scene of
-plates with low-contrast edges (6-25 grey levels), smooth texture, blur
-1.2, noise sigma 4 and the 7x7 Gaussian of preprocessing.
+The scene is :func:`hephaestos.vision.synth.make_scene` (ship parts, edge
+contrast 6-25, noise sigma 4, blur 1.2, rust, spots, illumination ramp),
+filtered by :func:`hephaestos.vision.preprocess.gaussian_filter`; the
+regions and lines come from ``detect_lines(..., attributes=False)`` with its
+defaults. ``measure_attributes`` is then timed alone, interleaved with
+OpenCV's LSD on the same image so that load on the machine hits both alike.
+Both wall-clock and CPU (thread) time are reported: on a shared machine the
+CPU time is the steadier of the two.
 
-Run: ``python benchmarks/attributes_timing.py [--size 512] [--repeat 30]``.
+Peak memory is the numpy allocations that tracemalloc sees inside one call
+(the inputs are not counted).
+
+Run: ``python benchmarks/attributes_timing.py [--size 512] [--repeat 30] [--seed 0]``.
 """
 
 from __future__ import annotations
@@ -19,54 +26,48 @@ import numpy as np
 
 from hephaestos.vision.attributes import measure_attributes
 from hephaestos.vision.detector import detect_lines
-
-
-def scene(size: int, seed: int = 0) -> np.ndarray:
-    """Grey plates (contrast 6-25) with texture, blur 1.2 and noise sigma 4, then 7x7 Gaussian."""
-    rng = np.random.default_rng(seed)
-    img = np.full((size, size), 90.0, np.float32)
-    for _ in range(max(6, size // 40)):
-        centre = rng.uniform(0, size, 2)
-        w, h = rng.uniform(size / 12, size / 3, 2)
-        box = cv2.boxPoints(((float(centre[0]), float(centre[1])), (float(w), float(h)), float(rng.uniform(0, 180))))
-        cv2.fillPoly(img, [box.astype(np.int32)], float(90 + rng.choice([-1, 1]) * rng.uniform(6, 25)))
-    texture = cv2.GaussianBlur(rng.normal(0, 6, img.shape).astype(np.float32), (0, 0), 6)
-    img = cv2.GaussianBlur(img + texture, (0, 0), 1.2) + rng.normal(0, 4, img.shape).astype(np.float32)
-    return cv2.GaussianBlur(img, (7, 7), 0)
+from hephaestos.vision.preprocess import gaussian_filter
+from hephaestos.vision.synth import SceneSpec, make_scene
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--size", type=int, default=512)
     parser.add_argument("--repeat", type=int, default=30)
+    parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
-    grey = scene(args.size)
+    scene = make_scene(SceneSpec(seed=args.seed, width=args.size, height=args.size, rotation=30.0))
+    grey = gaussian_filter(scene.image)
     detection = detect_lines(grey, attributes=False)
-    grad, labels, endpoints = detection.gradient, detection.labels, detection.endpoints
-    grey8 = np.clip(grey, 0, 255).astype(np.uint8)
+    inputs = (grey, detection.gradient, detection.labels, detection.endpoints)
     lsd = cv2.createLineSegmentDetector()
-    measure_attributes(grey, grad, labels, endpoints)  # warm up
-    lsd.detect(grey8)
-    ours, theirs = [], []
-    for _ in range(args.repeat):  # interleaved, so that load on the machine hits both alike
-        t0 = time.perf_counter()
-        measure_attributes(grey, grad, labels, endpoints)
-        t1 = time.perf_counter()
-        lsd.detect(grey8)
-        t2 = time.perf_counter()
-        ours.append(t1 - t0)
-        theirs.append(t2 - t1)
+    measure_attributes(*inputs)  # warm up
+    lsd.detect(scene.image)
+    wall, cpu, lsd_wall, lsd_cpu = [], [], [], []
+    for _ in range(args.repeat):
+        w0, c0 = time.perf_counter(), time.thread_time()
+        measure_attributes(*inputs)
+        w1, c1 = time.perf_counter(), time.thread_time()
+        lsd.detect(scene.image)
+        w2, c2 = time.perf_counter(), time.thread_time()
+        wall.append(w1 - w0)
+        cpu.append(c1 - c0)
+        lsd_wall.append(w2 - w1)
+        lsd_cpu.append(c2 - c1)
     tracemalloc.start()
-    measure_attributes(grey, grad, labels, endpoints)
+    measure_attributes(*inputs)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
-    ratio = np.median(np.array(ours) / np.array(theirs))
+    ms = 1e3
     print(
-        f"size {args.size}x{args.size}: {endpoints.shape[0]} regions, {np.count_nonzero(labels)} labelled pixels\n"
-        f"  measure_attributes  median {np.median(ours) * 1e3:7.2f} ms  (min {min(ours) * 1e3:.2f})\n"
-        f"  OpenCV LSD detect   median {np.median(theirs) * 1e3:7.2f} ms  (min {min(theirs) * 1e3:.2f})\n"
-        f"  median ratio attributes / LSD over {args.repeat} interleaved runs: {ratio:.3f}\n"
-        f"  peak traced memory (numpy allocations inside measure_attributes): {peak / 2**20:.1f} MiB"
+        f"size {args.size}x{args.size}, seed {args.seed}: {len(detection)} regions, "
+        f"{np.count_nonzero(detection.labels)} labelled pixels\n"
+        f"  measure_attributes  wall median {np.median(wall) * ms:7.2f} ms, cpu median {np.median(cpu) * ms:7.2f} ms\n"
+        f"  OpenCV LSD detect   wall median {np.median(lsd_wall) * ms:7.2f} ms, "
+        f"cpu median {np.median(lsd_cpu) * ms:7.2f} ms\n"
+        f"  ratio attributes / LSD (median of {args.repeat} interleaved runs): wall "
+        f"{np.median(np.array(wall) / np.array(lsd_wall)):.3f}, cpu {np.median(np.array(cpu) / np.array(lsd_cpu)):.3f}\n"
+        f"  peak traced memory inside measure_attributes: {peak / 2**20:.1f} MiB"
     )
 
 

@@ -109,6 +109,10 @@ def measure_attributes(
         A piece only makes a region not straight when its deviation exceeds
         ``max_mos`` by more than this many standard errors of its mean
         orientation, so that noise alone does not bend a low-contrast line.
+        The standard error treats the pixels as independent; after the 7x7
+        Gaussian of 6.4 neighbouring orientations are correlated, so it is
+        optimistic, and a larger value flags fewer noisy regions
+        (``benchmarks/attributes_straightness.py`` measures the trade-off).
     side_offset : float, optional
         Distance (px) beyond the outermost pixel centre of the region at
         which ``grey_left`` and ``grey_right`` are sampled.
@@ -177,6 +181,10 @@ def measure_attributes(
 
     Notes
     -----
+    The magnitude-weighted sums of unit orientation vectors are the sums of
+    ``(-gx, -gy)``: `Gradient` defines ``orientation`` as the direction of
+    that vector and ``magnitude`` as its length.
+
     The thesis notes (6.7) that steepness times width is about the contrast;
     with a gradient in grey levels per pixel and a region as wide as the
     edge's ramp the three attributes agree in that way.
@@ -565,7 +573,8 @@ def _neighbours(labels: np.ndarray, n: int) -> list[np.ndarray]:
     offset and a row's end never pairs with the next row's start.
     """
     h, w = labels.shape
-    padded = np.zeros((h + 1, w + 2), np.int32)
+    # 16-bit labels when they fit: half the memory traffic in the comparisons.
+    padded = np.zeros((h + 1, w + 2), np.int16 if n < 1 << 15 else np.int32)
     padded[:h, 1 : w + 1] = labels
     flat = padded.ravel()
     labelled = flat != 0
@@ -582,13 +591,16 @@ def _neighbours(labels: np.ndarray, n: int) -> list[np.ndarray]:
         code *= n + 1
         code += np.maximum(pa, pb)
         codes.append(code)
-    # Sorting and dropping repeats is much faster here than np.unique's hashing.
+    # Sorting and dropping repeats is much faster here than np.unique's hashing;
+    # // and - instead of np.divmod, which is several times slower.
+    k = n + 1
     code = np.sort(np.concatenate(codes))
     code = code[np.r_[True, code[1:] != code[:-1]]] if code.size else code
-    lo, hi = np.divmod(code, n + 1)
+    lo = code // k
     # (lo, hi) pairs are unique with lo < hi, so both orders together are unique too: sort suffices.
-    both = np.sort(np.concatenate([code, hi * (n + 1) + lo]))
-    owner, other = np.divmod(both, n + 1)
-    ends = np.cumsum(np.bincount(owner, minlength=n + 1)[1:]).tolist()
+    both = np.sort(np.concatenate([code, (code - lo * k) * k + lo]))
+    owner = both // k
+    other = both - owner * k
+    ends = np.cumsum(np.bincount(owner, minlength=k)[1:]).tolist()
     # The one loop over lines: the result is a list of n arrays (views of one buffer).
     return [other[a:b] for a, b in zip([0] + ends[:-1], ends)]
