@@ -93,3 +93,17 @@ def test_a_fixture_must_be_a_mapping():
 def test_duplicate_names_within_a_kind_are_refused():
     problems = _problems("version: 1\nlighting:\n  - {name: a}\n  - {name: a}\n")
     assert "occur more than once" in problems[0].message
+
+
+def test_the_error_lines_quoted_in_the_docs_are_what_the_loader_prints():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "domain_db.md").read_text()
+    quoted = [line for line in doc.splitlines() if line.startswith("bad.yaml:")]
+    with pytest.raises(FixtureError) as info:
+        loads_fixture(BAD, source="bad.yaml")
+    printed = str(info.value).splitlines()
+    assert len(quoted) == 3
+    for line in quoted:
+        prefix = line.removesuffix("...")
+        assert any(p.startswith(prefix) for p in printed), line
