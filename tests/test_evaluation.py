@@ -142,3 +142,12 @@ def test_segments_of_reads_a_drawing():
     drawing = LineDrawing(width=10, height=10, lines=[Line(id=1, x1=0, y1=1, x2=2, y2=3)])
     np.testing.assert_array_equal(segments_of(drawing), [[0, 1, 2, 3]])
     assert segments_of(LineDrawing(width=0, height=0)).shape == (0, 4)
+
+
+def test_evaluation_docstring_examples_run():
+    import doctest
+
+    import hephaestos.evaluation
+
+    result = doctest.testmod(hephaestos.evaluation)
+    assert result.attempted > 0 and result.failed == 0

@@ -236,3 +236,12 @@ def test_truth_contrast_stays_in_the_chosen_range(seed):
     inside = (contrast >= 6.0) & (contrast <= 25.0)
     assert length[inside].sum() >= 0.95 * length.sum()
     assert contrast.min() >= scene.spec.edge_threshold
+
+
+def test_synth_docstring_examples_run():
+    import doctest
+
+    import hephaestos.vision.synth
+
+    result = doctest.testmod(hephaestos.vision.synth)
+    assert result.attempted > 0 and result.failed == 0
