@@ -84,6 +84,13 @@ class SceneSpec(BaseModel):
     Grey levels are in 0-255 units. Part sizes are given for a 512x512 image
     and scale with ``min(width, height) / 512`` (a larger image is a closer or
     finer camera); noise and blur are per pixel and do not scale.
+    ``size=N`` is short for ``width=N, height=N``.
+
+    Examples
+    --------
+    >>> spec = SceneSpec(size=2048, rotation=45, contrast_min=8)
+    >>> spec.width, spec.height, spec.edge_threshold
+    (2048, 2048, 4.0)
     """
 
     model_config = ConfigDict(frozen=True, extra="forbid")
@@ -107,6 +114,18 @@ class SceneSpec(BaseModel):
         gt=0,
         description="Smallest grey change that makes a truth edge; default contrast_min / 2 (equal greys never do).",
     )
+
+    @model_validator(mode="before")
+    @classmethod
+    def _square_size(cls, data):
+        """Accept ``size=N`` as a shorthand for ``width=N, height=N``."""
+        if isinstance(data, dict) and "size" in data:
+            data = dict(data)
+            size = data.pop("size")
+            for name in ("width", "height"):
+                if data.setdefault(name, size) != size:
+                    raise ValueError(f"size ({size}) and {name} ({data[name]}) disagree; give one or the other")
+        return data
 
     @model_validator(mode="after")
     def _contrast_range(self) -> "SceneSpec":
@@ -195,7 +214,8 @@ def make_scene(spec: SceneSpec | None = None, **overrides) -> Scene:
     """
     spec = spec or SceneSpec()
     if overrides:
-        spec = SceneSpec.model_validate({**spec.model_dump(), **overrides})
+        base = spec.model_dump(exclude={"width", "height"} if "size" in overrides else None)
+        spec = SceneSpec.model_validate({**base, **overrides})
     layout_rng, texture_rng, noise_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(spec.seed).spawn(3))
     layout = _build_layout(spec, layout_rng)
     image = _render(layout, spec, texture_rng, noise_rng)

@@ -245,3 +245,10 @@ def test_synth_docstring_examples_run():
 
     result = doctest.testmod(hephaestos.vision.synth)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_scene_spec_size_is_a_square_shorthand():
+    assert (SceneSpec(size=300).width, SceneSpec(size=300).height) == (300, 300)
+    assert make_scene(size=64).image.shape == (64, 64)
+    with pytest.raises(ValidationError, match="size"):
+        SceneSpec(size=300, width=200)
