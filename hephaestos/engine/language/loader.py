@@ -170,7 +170,9 @@ def _context(doc: Any, path: tuple) -> tuple[str, type[BaseModel] | None, str | 
     if path == ("relations",):
         return "relations", RelationsSpec, None
     if len(path) == 2 and path[0] == "stages":
-        return f"stage {path[1] + 1}", StageSpec, None
+        stage = _child(_child(doc, "stages"), path[1])
+        name = stage.get("name") if isinstance(stage, dict) else None
+        return (f"stage '{name}'" if isinstance(name, str) else f"stage {path[1] + 1}"), StageSpec, None
     if len(path) == 4 and path[2] == "rules":
         return ("the rule" if rule_id else f"rule {path[3] + 1} of stage {path[1] + 1}"), RuleSpec, rule_id
     return "'" + ".".join(map(str, path)) + "'", None, rule_id
@@ -217,6 +219,10 @@ def _expected(error: dict) -> str:
         return _EXPECTED[kind]
     if kind == "literal_error":
         return "one of " + error["ctx"]["expected"]
+    bounds = {"greater_than_equal": ("ge", ">="), "greater_than": ("gt", ">"), "less_than_equal": ("le", "<="), "less_than": ("lt", "<")}
+    if kind in bounds:
+        key, op = bounds[kind]
+        return f"a number {op} {error['ctx'][key]}"
     if kind == "too_short":
         return f"a list of at least {error['ctx']['min_length']} item(s)"
     return error["msg"].removeprefix("Value error, ")
