@@ -498,8 +498,10 @@ def _to_image(faces, spec: SceneSpec, unit: float, light: float, rng) -> _Layout
     for label, polys, greys, height in casters.values():
         footprint = np.vstack(polys)
         length = height * rng.uniform(0.6, 1.0)
-        hull = cv2.convexHull(np.vstack([footprint, footprint + length * direction]).astype(np.float32))[:, 0, :]
-        layout.shadows.append(_counter_clockwise(place(hull.astype(np.float64))))
+        swept = np.vstack([footprint, footprint + length * direction])
+        # Hull indices, not points: cv2 computes in float32, the shadow keeps the caster's exact corners.
+        hull = swept[cv2.convexHull(swept.astype(np.float32), returnPoints=False)[:, 0]]
+        layout.shadows.append(_counter_clockwise(place(hull)))
         layout.shadow_depths.append(_shadow_depth(rng, spec, greys))
         layout.shadow_layers.append(label)
     return layout
