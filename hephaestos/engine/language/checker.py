@@ -174,6 +174,7 @@ class _Checker:
         self.quantifiers: list[Call] = []
         self.resolved: dict[int, NameInfo] = {}  # by id(): a Name node's meaning
         self.current: str | None = None  # the parameter whose default is being checked
+        self.in_action = False
 
     # ------------------------------------------------------------ reporting
     def error(self, loc: Location, code: str, message: str, length: int = 1) -> None:
@@ -274,7 +275,9 @@ class _Checker:
             return
         if not isinstance(action.argument, (Number, Bool, String, Name, Unary, Binary, Compare, Call)):
             return
+        self.in_action = True  # the runtime evaluates action values without relations
         got = self.expr(action.argument, "line")
+        self.in_action = False
         if got is None:
             return
         if got.kind != "number":
@@ -409,6 +412,9 @@ class _Checker:
         return Type("number", unit)
 
     def quantifier(self, e: Call, scope: ScopeKind) -> Type | None:
+        if self.in_action:
+            self.error(e.loc, "E311", f"'{e.func}(...)' is for conditions; an action's value reads the line's own names", len(e.func))
+            return None
         if scope != "line":
             where = {
                 "pair": "a pair rule (it already matches one pair; write the condition directly)",
