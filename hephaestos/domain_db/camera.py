@@ -26,7 +26,7 @@ import numpy as np
 
 from .models import Camera, Pose
 
-__all__ = ["PinholeCamera", "ProjectedSegments", "ImageEllipse", "look_at_rotation", "pose_rotation"]
+__all__ = ["PinholeCamera", "ProjectedSegments", "look_at_rotation", "pose_rotation"]
 
 _NEAR_MM = 1.0  # segments are clipped to 1 mm in front of the centre of projection
 
@@ -87,29 +87,6 @@ class ProjectedSegments:
     pixels: np.ndarray
     index: np.ndarray
     t: np.ndarray
-
-
-@dataclass(frozen=True)
-class ImageEllipse:
-    """The image of a circle on a plane: an exact conic (seed 001: a pothole seen by a tilted camera).
-
-    Attributes
-    ----------
-    conic : (3, 3) ndarray
-        Symmetric ``C`` with ``[u, v, 1] C [u, v, 1]^T = 0`` on the ellipse (ideal pixels), scaled
-        so that the form is -1 at the centre (negative inside, positive outside).
-    centre : (2,) ndarray
-        Centre of the ellipse (px). Not the image of the circle's centre under perspective.
-    axes : (2,) ndarray
-        Semi-major and semi-minor axes (px).
-    angle_deg : float
-        Direction of the major axis, degrees in [0, 180) from +x toward +y.
-    """
-
-    conic: np.ndarray
-    centre: np.ndarray
-    axes: np.ndarray
-    angle_deg: float
 
 
 @dataclass(frozen=True, eq=False)
@@ -302,46 +279,6 @@ class PinholeCamera:
     def principal_ground_point(self, z: float = 0.0) -> np.ndarray:
         """Where the optical axis meets the plane ``z``; NaN when it does not (looking up)."""
         return self.back_project_to_plane(self.K[:2, 2][None], z, distorted=False)[0]
-
-    def plane_homography(self, z: float = 0.0) -> np.ndarray:
-        """(3, 3) ``H`` taking ``[X, Y, 1]`` on the plane ``z`` (world mm) to ideal homogeneous pixels."""
-        return self.K @ np.column_stack([self.R[:, 0], self.R[:, 1], z * self.R[:, 2] + self.t])
-
-    def project_circle(self, centre: tuple[float, float], radius: float, z: float = 0.0) -> ImageEllipse:
-        """The exact image (ideal pixels) of the circle of ``radius`` mm about ``centre`` on the plane ``z``.
-
-        Notes
-        -----
-        The circle is the conic ``Q`` of the plane; the image conic is
-        ``H^-T Q H^-1`` with the plane homography ``H``. Under perspective the
-        ellipse's centre is not the image of the circle's centre (issue 4, item 5).
-
-        Raises
-        ------
-        ValueError
-            When the circle's image is no ellipse (the circle reaches the
-            horizon or behind the camera).
-        """
-        cx, cy = centre
-        Q = np.array([[1.0, 0.0, -cx], [0.0, 1.0, -cy], [-cx, -cy, cx * cx + cy * cy - radius * radius]])
-        Hinv = np.linalg.inv(self.plane_homography(z))
-        C = Hinv.T @ Q @ Hinv
-        C = 0.5 * (C + C.T)
-        M, g = C[:2, :2], C[:2, 2]
-        evals, evecs = np.linalg.eigh(M)
-        if evals[0] * evals[1] <= 0:
-            raise ValueError(f"the circle of radius {radius} mm at {centre} is not seen as an ellipse")
-        c = np.linalg.solve(M, -g)
-        f0 = float(c @ M @ c + 2 * g @ c + C[2, 2])
-        half = -f0 / evals
-        in_front = self.world_to_camera(np.array([[cx, cy, z]]))[0, 2] > 0
-        if not (half > 0).all() or not in_front:
-            raise ValueError(f"the circle of radius {radius} mm at {centre} is not seen as an ellipse")
-        axes = np.sqrt(half)
-        major = int(np.argmax(axes))
-        direction = evecs[:, major]
-        angle = float(np.degrees(np.arctan2(direction[1], direction[0])) % 180.0)
-        return ImageEllipse(-C / f0, c, axes[[major, 1 - major]], angle)
 
     def project_segments(self, segments: np.ndarray, *, clip: bool = True, distort: bool = True) -> ProjectedSegments:
         """World segments ``(N, 2, 3)`` to image segments, clipped to the view.

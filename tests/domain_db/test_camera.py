@@ -146,33 +146,6 @@ def test_project_segments_clips_to_the_image_and_to_the_front():
     np.testing.assert_allclose(out.t[2], [0.0, 499.0 / 1500.0], atol=1e-12)
 
 
-def test_a_circle_seen_from_above_is_a_circle_of_f_r_over_depth():
-    pose = Pose(name="p", position=(0.0, 0.0, 1000.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0))
-    cam = PinholeCamera.from_records(_simple(), pose)
-    e = cam.project_circle((100.0, 50.0), 300.0, z=0.0)
-    np.testing.assert_allclose(e.centre, [355.5, 205.5], atol=1e-9)
-    np.testing.assert_allclose(e.axes, [300.0, 300.0], atol=1e-9)
-
-
-def test_seed_001_pothole_ellipse_is_exact_and_its_centre_is_not_the_projected_centre():
-    cam = _bundled("bearcat-pothole", "bearcat-4ft-12ft")
-    centre, r = (0.0, 6 * FT), FT  # the 2 ft circle, 6 ft ahead
-    e = cam.project_circle(centre, r)
-    theta = np.linspace(0, 2 * np.pi, 64, endpoint=False)
-    rim = np.column_stack([centre[0] + r * np.cos(theta), centre[1] + r * np.sin(theta), np.zeros_like(theta)])
-    uv = cam.project(rim)
-    h = np.column_stack([uv, np.ones(len(uv))])
-    assert np.abs(np.einsum("ni,ij,nj->n", h, e.conic, h)).max() < 1e-9
-    projected_centre = cam.project([[centre[0], centre[1], 0.0]])[0]
-    assert abs(e.centre[1] - projected_centre[1]) > 1.0  # the ellipse centre lies nearer the camera
-    assert e.centre[0] == pytest.approx(127.5) and e.angle_deg == pytest.approx(0.0, abs=1e-9)
-    # Hand check of the ellipse's vertical extent: the rim's nearest and farthest points, 5 ft and 7 ft ahead.
-    near, far = cam.project([[0.0, 5 * FT, 0.0], [0.0, 7 * FT, 0.0]])
-    assert 2 * e.axes[1] == pytest.approx(near[1] - far[1])  # angle 0: the minor axis is vertical
-    with pytest.raises(ValueError, match="not seen as an ellipse"):
-        cam.project_circle((0.0, 0.0), 3 * FT)  # under the camera: it reaches behind the image plane
-
-
 def test_camera_from_rotation_and_translation():
     cam = _bundled("bearcat-pothole", "bearcat-4ft-12ft")
     again = PinholeCamera.from_matrices(cam.width, cam.height, cam.K, cam.R, cam.t, cam.distortion)
