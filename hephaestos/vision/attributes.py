@@ -185,9 +185,9 @@ def measure_attributes(
     ``(-gx, -gy)``: `Gradient` defines ``orientation`` as the direction of
     that vector and ``magnitude`` as its length.
 
-    The thesis notes (6.7) that steepness times width is about the contrast;
-    with a gradient in grey levels per pixel and a region as wide as the
-    edge's ramp the three attributes agree in that way.
+    The thesis notes (6.7) that the contrast is about the steepness times
+    the width. That holds only roughly here: a region is usually wider than
+    the edge's ramp, so steepness times width overestimates the contrast.
 
     References
     ----------
@@ -322,8 +322,10 @@ def _gather_pixels(grey: np.ndarray, gradient: Gradient, labels: np.ndarray, n: 
     counts = np.bincount(lab, minlength=n + 1)
     _check_every_region_has_pixels(counts)
     idx = idx.take(_region_order(lab, n))
-    yi = idx // labels.shape[1]
-    xi = idx - yi * labels.shape[1]
+    # Integer division is several times faster in 32 bits.
+    small = idx.astype(np.int32) if labels.size < 1 << 31 else idx
+    yi = small // labels.shape[1]
+    xi = small - yi * labels.shape[1]
     counts = counts[1:].astype(np.int64)
     # Gradient's orientation is the direction of (-gx, -gy) and its magnitude
     # their length, so magnitude * (cos, sin)(orientation) is (-gx, -gy).

@@ -428,3 +428,14 @@ def test_shape_mismatch_and_bad_endpoints_are_refused():
         measure_attributes(grey, gradient, labels, endpoints[:, :3])
     with pytest.raises(ValueError, match=r"row 0 \(line 1\) is not finite"):
         measure_attributes(grey, gradient, labels, np.array([[1.0, np.nan, 6.0, 2.5]]))
+
+
+def test_a_row_of_the_columns_is_a_valid_line_attributes_model():
+    out = measure_attributes(*horizontal_edge())
+    row = {
+        name: (value[0].tolist() if isinstance(value[0], np.ndarray) else np.asarray(value[0]).item())
+        for name, value in out.items()
+    }
+    attributes = LineAttributes.model_validate(row)
+    assert attributes.n_pixels == 12 and attributes.straight is True
+    assert attributes.moments == [12, 42, 30, 182, 105, 78] and attributes.neighbours == []
