@@ -118,8 +118,9 @@ def workpiece_mesh(workpiece: Workpiece) -> Mesh:
     edges = edges[~contained]
     parts = [p for p, c in zip(parts, contained) if not c]
     edges, parts, seams = _attach_seams(workpiece, edges, parts)
-    vmax = max(len(p) for p in polys)
-    faces = np.stack([np.concatenate([p, np.repeat(p[-1:], vmax - len(p), axis=0)]) for p in polys])
+    vmax = max((len(p) for p in polys), default=3)
+    faces = np.stack([np.concatenate([p, np.repeat(p[-1:], vmax - len(p), axis=0)]) for p in polys]) \
+        if polys else np.zeros((0, 3, 3))
     return Mesh(faces, np.asarray(face_part), edges, parts, seams, [p.code for p in workpiece.parts])
 
 

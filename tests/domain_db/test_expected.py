@@ -203,3 +203,10 @@ def test_hidden_lines_agree_with_brute_force_ray_casting(code):
         disagree = (covered != truth) & ~near_end
         assert disagree.sum() == 0, (position, int(disagree.sum()), int(truth.sum()))
         assert truth.sum() > 100 and (~truth).sum() > 100  # the scenes do hide lines
+
+
+def test_a_wireframe_without_faces_hides_nothing():
+    wp = Workpiece(code="WIRE", parts=[{"code": "E", "kind": "plate", "edges": [
+        [(-100.0, 0.0, 0.0), (100.0, 0.0, 0.0)], [(0.0, -100.0, 50.0), (0.0, 100.0, 50.0)]]}])
+    d = expected_drawing(wp, _above())
+    assert len(d) == 2 and d.directions() == [0.0, 90.0]
