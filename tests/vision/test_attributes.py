@@ -439,3 +439,28 @@ def test_a_row_of_the_columns_is_a_valid_line_attributes_model():
     attributes = LineAttributes.model_validate(row)
     assert attributes.n_pixels == 12 and attributes.straight is True
     assert attributes.moments == [12, 42, 30, 182, 105, 78] and attributes.neighbours == []
+
+
+def test_more_than_65535_regions_are_sorted_correctly():
+    # 70,000 one- and two-pixel regions in shuffled order: the pixels must be
+    # sorted by the two-pass radix path. Region k's moments give back where
+    # its pixels are; the four pixels of the last row form region 1.
+    h, w = 281, 250
+    rng = np.random.default_rng(3)
+    ids = rng.permutation(np.arange(2, 70_001))
+    labels = np.zeros((h, w), np.int32)
+    labels.ravel()[: ids.size] = ids
+    labels[-1, :4] = 1
+    ys, xs = np.divmod(np.arange(ids.size), w)
+    endpoints = np.zeros((70_000, 4))
+    endpoints[ids - 1] = np.stack([xs, ys, xs + 1.0, ys], axis=1)
+    endpoints[0] = [0, h - 1, 3, h - 1]
+    grey = np.zeros((h, w), np.float32)
+    gradient = gradient_from(np.full((h, w), 90.0), np.ones((h, w)))
+    out = measure_attributes(grey, gradient, labels, endpoints)
+    assert out["n_pixels"][0] == 4 and (out["n_pixels"][1:] == 1).all()
+    np.testing.assert_array_equal(out["moments"][ids - 1, 1], xs)
+    np.testing.assert_array_equal(out["moments"][ids - 1, 2], ys)
+    assert out["region_length"][0] == pytest.approx(4.0)
+    # The pixel right of the first pixel of the grid is its neighbour.
+    assert ids[1] in out["neighbours"][ids[0] - 1]
