@@ -11,10 +11,12 @@ It imports nothing from ``engine``.
 from .dxf_import import DxfImport, DxfImportError, export_dxf, import_dxf
 from .expected import (
     ExpectedDrawing,
+    ExpectedRelations,
     PartSize,
     expected_drawing,
     expected_scene,
     part_size_px,
+    relate_to_expected,
     scene_context,
     workpiece_mesh,
 )
@@ -44,12 +46,14 @@ __all__ = [
     "DxfImport",
     "DxfImportError",
     "ExpectedDrawing",
+    "ExpectedRelations",
     "PartSize",
     "export_dxf",
     "expected_drawing",
     "expected_scene",
     "import_dxf",
     "part_size_px",
+    "relate_to_expected",
     "scene_context",
     "workpiece_mesh",
     "Box",

@@ -34,6 +34,8 @@ __all__ = [
     "part_size_px",
     "scene_context",
     "expected_scene",
+    "ExpectedRelations",
+    "relate_to_expected",
 ]
 
 _TOL_MM = 1e-3  # coincidence of model geometry (points, lines)
@@ -472,6 +474,70 @@ def _bisect(hidden_t, seen_t, edges, active, occluders):
         v[idx] = np.where(vis, mid, v[idx])
         h[idx] = np.where(vis, h[idx], mid)
     return v
+
+
+# -- detected lines against the expected drawing ---------------------------------
+
+
+@dataclass(frozen=True)
+class ExpectedRelations:
+    """How each detected line relates to the expected drawing (per line, arrays of length N).
+
+    Attributes
+    ----------
+    index : (N,) ndarray of int
+        The nearest expected piece (-1 when the drawing is empty).
+    distance_px : (N,) ndarray
+        Largest distance of the detected segment's points from that piece
+        (the one-sided Hausdorff distance; attained at an endpoint).
+    angle_deg : (N,) ndarray
+        Angle between the detected line and that piece, in [0, 90].
+    direction_error_deg : (N,) ndarray
+        Angle to the nearest of the drawing's expected directions, in [0, 90].
+    seam : list of str or None
+        Seam code of the nearest piece.
+    """
+
+    index: np.ndarray
+    distance_px: np.ndarray
+    angle_deg: np.ndarray
+    direction_error_deg: np.ndarray
+    seam: list[str | None]
+
+
+def relate_to_expected(segments: np.ndarray, drawing: ExpectedDrawing) -> ExpectedRelations:
+    """Relate detected segments ``(N, 4)`` ``[x1, y1, x2, y2]`` to the pieces of ``drawing``.
+
+    The rule engine's conditions have no functions (``shared/DESIGN.md``), so
+    "near an expected line" and "parallel to an expected direction" (seed
+    000, 7.1) are measured here and handed to the rules as numbers.
+    """
+    seg = np.asarray(segments, float).reshape(-1, 2, 2)
+    n, m = len(seg), len(drawing)
+    if m == 0:
+        nan = np.full(n, np.nan)
+        return ExpectedRelations(np.full(n, -1), nan, nan, nan.copy(), [None] * n)
+    a, b = drawing.segments[:, 0], drawing.segments[:, 1]  # (M, 2)
+    ab = b - a
+    ab2 = np.maximum((ab * ab).sum(-1), 1e-30)
+    rel = seg[:, :, None, :] - a[None, None]  # (N, 2, M, 2)
+    t = np.clip((rel * ab[None, None]).sum(-1) / ab2, 0.0, 1.0)
+    dist = np.linalg.norm(rel - t[..., None] * ab[None, None], axis=-1).max(axis=1)  # (N, M)
+    index = dist.argmin(axis=1)
+    own = _undirected(np.degrees(np.arctan2(seg[:, 1, 1] - seg[:, 0, 1], seg[:, 1, 0] - seg[:, 0, 0])))
+    angle = _angle_between(own, drawing.direction_deg[index])
+    dirs = np.asarray(drawing.directions(min_length_px=0.0))
+    err = _angle_between(own[:, None], dirs[None]).min(axis=1)
+    return ExpectedRelations(index, dist[np.arange(n), index], angle, err, [drawing.seams[i] for i in index])
+
+
+def _undirected(deg: np.ndarray) -> np.ndarray:
+    return np.mod(deg, 180.0)
+
+
+def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    d = np.abs(_undirected(a) - _undirected(b))
+    return np.minimum(d, 180.0 - d)
 
 
 # -- sizes and the scene context ----------------------------------------------

@@ -210,3 +210,23 @@ def test_a_wireframe_without_faces_hides_nothing():
         [(-100.0, 0.0, 0.0), (100.0, 0.0, 0.0)], [(0.0, -100.0, 50.0), (0.0, 100.0, 50.0)]]}])
     d = expected_drawing(wp, _above())
     assert len(d) == 2 and d.directions() == [0.0, 90.0]
+
+
+def test_detected_lines_related_to_the_expected_drawing():
+    from hephaestos.domain_db import relate_to_expected
+
+    d = expected_drawing(BOX, _above())
+    a, b = 1000 * 100 / 950, 1000 * 50 / 950
+    top = 255.5 - b  # image row of the top face edge y = +50 (world +y is image up)
+    detected = np.array([
+        [200.0, top + 2.0, 300.0, top + 2.0],  # a fragment of the top edge, 2 px off
+        [200.0, top, 300.0, top + 30.0],  # crosses it at an angle
+        [10.0, 10.0, 10.0, 60.0],  # far away, vertical
+    ])
+    r = relate_to_expected(detected, d)
+    assert r.distance_px[0] == pytest.approx(2.0) and r.angle_deg[0] == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(d.world[r.index[0], :, 1], 50.0)
+    assert r.distance_px[1] == pytest.approx(30.0) and r.angle_deg[1] == pytest.approx(np.degrees(np.arctan(0.3)))
+    assert r.direction_error_deg[2] == pytest.approx(0.0, abs=1e-9)
+    assert r.distance_px[2] == pytest.approx(np.hypot(10.0 - (255.5 - a), top - 10.0))
+    assert r.seam == [None, None, None]
