@@ -66,7 +66,7 @@ def main() -> None:
         f"  OpenCV LSD detect   wall median {np.median(lsd_wall) * ms:7.2f} ms, "
         f"cpu median {np.median(lsd_cpu) * ms:7.2f} ms\n"
         f"  ratio attributes / LSD (median of {args.repeat} interleaved runs): wall "
-        f"{np.median(np.array(wall) / np.array(lsd_wall)):.3f}, cpu {np.median(np.array(cpu) / np.array(lsd_cpu)):.3f}\n"
+        f"{np.median(np.divide(wall, lsd_wall)):.3f}, cpu {np.median(np.divide(cpu, lsd_cpu)):.3f}\n"
         f"  peak traced memory inside measure_attributes: {peak / 2**20:.1f} MiB"
     )
 
