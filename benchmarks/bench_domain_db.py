@@ -139,7 +139,8 @@ def scale() -> None:
         Pose(name="p", position=(1000, 1000, 2500), look_at=(1000, 1000, 0), up=(0, 1, 0)))
     d = expected_drawing(wp, cam)
     ms = 1000 * _median_time(lambda: expected_drawing(wp, cam), repeat=3)
-    print(f"150-part model ({len(workpiece_mesh(wp).faces)} faces): expected drawing {ms:.0f} ms, {len(d)} visible pieces")
+    faces = len(workpiece_mesh(wp).faces)
+    print(f"150-part model ({faces} faces): expected drawing {ms:.0f} ms, {len(d)} visible pieces")
 
 
 if __name__ == "__main__":

@@ -200,11 +200,13 @@ def _geometry(entity, scale: float) -> tuple[str, list]:
 def _add_part(parts, key, tags, geometry, where, src, problems) -> None:
     code, kind = key
     if kind not in PartKind.__members__:
-        problems.append(Problem(src, 0, 0, where, f"unknown part kind {kind!r}; kinds: {', '.join(PartKind.__members__)}"))
+        kinds = ", ".join(PartKind.__members__)
+        problems.append(Problem(src, 0, 0, where, f"unknown part kind {kind!r}; kinds: {kinds}"))
         return
     acc = parts.setdefault(code, _PartAcc(kind=kind))
     if acc.kind != kind:
-        problems.append(Problem(src, 0, 0, where, f"part {code!r} was {acc.kind!r} on an earlier entity, here {kind!r}"))
+        message = f"part {code!r} was {acc.kind!r} on an earlier entity, here {kind!r}"
+        problems.append(Problem(src, 0, 0, where, message))
         return
     acc.description = tags.get("description", acc.description)
     element, items = geometry
@@ -214,7 +216,8 @@ def _add_part(parts, key, tags, geometry, where, src, problems) -> None:
 def _add_seam(seams, key, tags, geometry, where, src, problems) -> None:
     code, kind = key
     if kind not in SeamType.__members__:
-        problems.append(Problem(src, 0, 0, where, f"unknown seam type {kind!r}; types: {', '.join(SeamType.__members__)}"))
+        types = ", ".join(SeamType.__members__)
+        problems.append(Problem(src, 0, 0, where, f"unknown seam type {kind!r}; types: {types}"))
         return
     joins = [p.strip() for p in tags.get("joins", "").split(",") if p.strip()]
     if len(joins) != 2:

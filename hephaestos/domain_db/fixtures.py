@@ -88,7 +88,8 @@ def loads_fixture(text: str, *, source: str = "<string>") -> Fixture:
     if tree is None:
         tree = CommentedMap()
     if not isinstance(tree, CommentedMap):
-        raise FixtureError([Problem(source, 1, 1, "", "a fixture must be a mapping (version, workpieces, cameras, ...)")])
+        message = "a fixture must be a mapping (version, workpieces, cameras, ...)"
+        raise FixtureError([Problem(source, 1, 1, "", message)])
     try:
         return Fixture.model_validate(_plain(tree))
     except ValidationError as exc:

@@ -147,7 +147,7 @@ class DomainDB:
         """
         with self._transaction() as conn:
             if not replace:
-                clashes = [f"{kind[:-1] if kind.endswith('s') else kind} {key!r}" for kind, key in self._clashes(fixture)]
+                clashes = [f"{kind.removesuffix('s')} {key!r}" for kind, key in self._clashes(fixture)]
                 if clashes:
                     raise RecordExists(
                         f"{self.path}: already holds {', '.join(clashes)}; use replace (--replace) to overwrite"

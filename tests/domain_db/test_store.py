@@ -141,7 +141,8 @@ def _make_version_1(path) -> None:
     )
     conn.execute("INSERT INTO workpieces (code, description) VALUES ('W', 'old workpiece')")
     conn.execute("INSERT INTO parts (workpiece_id, seq, code, kind) VALUES (1, 0, 'G1', 'groundplate')")
-    conn.execute("INSERT INTO part_elements (part_id, seq, element, points) VALUES (1, 0, 'box', '[[0,0,-5],[10,10,0]]')")
+    conn.execute("INSERT INTO part_elements (part_id, seq, element, points) "
+                 "VALUES (1, 0, 'box', '[[0,0,-5],[10,10,0]]')")
     conn.close()
 
 
