@@ -243,7 +243,8 @@ def main() -> None:
         sizes = [300, 3000] if args.quick else [300, 3000, 10000, 30000]
         speed(args.repeat, sizes, [300, 3000] if args.quick else [300, 3000, 10000])
     if not args.no_quality:
-        scenes = [(1, 0.0), (2, 30.0)] if args.quick else [(1, 0.0), (2, 30.0), (3, 45.0), (4, 10.0), (5, 60.0), (6, 0.0)]
+        # default.yaml was tuned on seeds 10-17: these are other scenes.
+        scenes = [(1, 0.0), (2, 30.0)] if args.quick else [(s, r) for s in (0, 1, 2, 3) for r in (0.0, 22.5, 30.0, 45.0)]
         quality(scenes)
 
 

@@ -6,15 +6,17 @@ description: >-
   properties" (steepness and contrast of the edge, length, straightness,
   agreement with the strong lines around it) added as log-odds, then filtering
   below 0.5, joining of broken lines and corner connection as in linesel-1992.
-  Tuned on the synthetic scenes of hephaestos.vision.synth (benchmarks/bench_engine.py).
+  Thresholds tuned on synthetic scenes of hephaestos.vision.synth of seeds 10-17 (the
+  benchmark, benchmarks/bench_engine.py, scores other seeds). Lines without measured
+  attributes (a D2D file from elsewhere) are judged by length and context only.
 parameters:
   MAXLINELENGTH:
     default: "max(50, 0.5 * scene.longest_expected_line_px)"
     unit: px
     doc: Lines longer than this are strong evidence of a real edge (seed 000, 7.1; 50 px without a scene).
   MINLINELENGTH: {default: 12, unit: px, doc: Lines shorter than this are weak evidence against (noise makes short lines).}
-  STEEP: {default: 3.0, doc: Mean gradient across the line (grey levels per px) at or above which the edge is real.}
-  FLAT: {default: 2.6, doc: Mean gradient below which the line is most likely noise or texture.}
+  STEEP: {default: 3.5, doc: Mean gradient across the line (grey levels per px) at or above which the edge is real.}
+  FLAT: {default: 3.5, doc: Mean gradient below which the line is most likely noise or texture.}
   CONTRAST: {default: 8, doc: Grey-level contrast across the line at or above which it counts for the line.}
   SUPPORT: {default: 15, unit: px, doc: Distance within which a strong line supports a line parallel or square to it.}
   SQUARE: {default: 4, unit: deg, doc: Tolerance of "parallel" (angle below) and "perpendicular" (angle above 90 - SQUARE).}
