@@ -1,0 +1,340 @@
+"""Bright-blob analysis: threshold from the histogram, binary image, blobs with ellipses (seed 001).
+
+Seed 001 (3.4.3, figure 3-4) finds simulated potholes, white circles on grass,
+asphalt or sand, in four steps: a histogram of the image chooses a brightness
+threshold (2.2.1: "the histogram always followed a bimodal plot"), the
+threshold makes a binary image, noise and the painted lane lines are removed,
+and the remaining blobs are measured ("checked for the ellipsoid pattern").
+:func:`find_bright_blobs` does the same, with these choices:
+
+* **Illumination.** The light over a frame is not even (sun, shade, the
+  camera's gain), and a bright sand next to a dim white overlaps in grey. The
+  image is divided by a smooth background: the median of each of about 8 x 8
+  blocks, fitted by a quadratic surface with the blocks that hold white
+  objects rejected as outliers (iterated, 3 x MAD). Reflectance over
+  illumination is what separates white from the ground, so the ratio image is
+  thresholded, not the grey.
+* **Threshold from the histogram.** On the ratio image the ground is one
+  broad mode near 1 and white objects a small mode far above it. The ground
+  level ``m`` is the median, its spread ``s`` the distance from the median
+  down to the 15.9th percentile (one sigma of a normal mode, measured on the
+  dark side where no white object reaches). Everything brighter than the
+  floor ``m + k s`` (and at least ``min_contrast`` above ``m``) is in the
+  bright tail; its median is the bright mode ``w``, and the threshold is the
+  midpoint ``(m + w) / 2``: the valley of the bimodal histogram, and the
+  grey at which an area-averaged edge pixel is half covered, so that blob
+  areas are unbiased. With no bright tail (no white object in view) the
+  threshold stays at the floor, above the ground's own texture.
+* **Noise.** A morphological opening (3 x 3 cross) removes specks of one or
+  two pixels; components smaller than ``min_area`` pixels are dropped.
+* **Lane lines.** A painted line 3 in wide (seed 001, 1) is a component far
+  longer than it is wide; components with ``semi_major / semi_minor >
+  max_elongation`` (or longer than ``max_length`` px, when given) are
+  removed. A 2 ft circle seen at a slant is an ellipse of aspect at most
+  about 5 in the seed's geometry (at 30 ft); the default, 8, keeps it.
+* **Blob analysis.** Area, centroid and second moments of each component
+  come from one ``np.bincount`` each over the labelled pixels (no loop over
+  blobs); the ellipse of equal moments has semi-axes ``2 sqrt(lambda)`` for
+  the eigenvalues ``lambda`` of the covariance (a filled ellipse of semi-axes
+  ``a, b`` has variances ``a^2 / 4, b^2 / 4``; each pixel adds 1/12 of its
+  own).
+
+Pixel coordinates follow ``shared/DESIGN.md``: x right, y down, the origin
+at the centre of the top-left pixel.
+
+Examples
+--------
+>>> import cv2
+>>> img = np.full((120, 160), 90, np.uint8)
+>>> _ = cv2.ellipse(img, (80, 60), (30, 12), 0, 0, 360, 240, -1)
+>>> blobs = find_bright_blobs(img)
+>>> len(blobs), blobs.centroid.round(1).tolist()
+(1, [[80.0, 60.0]])
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+__all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs"]
+
+_BLOCKS = 8  # background blocks per image side
+_MIN_BLOCK = 8  # px
+_ROBUST_ITERATIONS = 4
+_MAD_SIGMA = 1.4826  # MAD of a normal distribution to its sigma
+_PIXEL_VARIANCE = 1.0 / 12.0  # variance of a unit pixel's own area along each axis
+
+
+@dataclass(frozen=True)
+class BrightThreshold:
+    """The threshold :func:`bright_threshold` chose, and the image it applies to.
+
+    Attributes
+    ----------
+    ratio : (M, N) ndarray of float32
+        The image over its smooth background (1 = ground level); the
+        input's grey when a fixed threshold was given.
+    threshold : float
+        Pixels of ``ratio`` above it are bright.
+    ground : float
+        Ground level ``m`` of ``ratio``.
+    spread : float
+        Robust sigma ``s`` of the ground mode.
+    bright_mode : float
+        Median of the bright tail ``w`` (NaN when there is none).
+    background : (M, N) ndarray of float32 or None
+        The fitted illumination (grey levels); None with a fixed threshold.
+    """
+
+    ratio: np.ndarray
+    threshold: float
+    ground: float
+    spread: float
+    bright_mode: float
+    background: np.ndarray | None
+
+
+@dataclass(frozen=True)
+class Blobs:
+    """Bright blobs of one image, columnar: entry ``i`` of every array is blob ``i``.
+
+    Attributes
+    ----------
+    label : (N,) ndarray of int
+        The blob's value in ``labels``.
+    area : (N,) ndarray of int
+        Pixels.
+    centroid : (N, 2) ndarray
+        Centre of mass (x, y) in px: also the centre of its moment ellipse.
+    semi_major, semi_minor : (N,) ndarray
+        Semi-axes (px) of the ellipse with the blob's second moments.
+    angle : (N,) ndarray
+        Direction of the major axis, degrees in [0, 180) from +x toward +y.
+    bbox : (N, 4) ndarray of int
+        ``x, y, width, height`` of the bounding box (px).
+    fill_ratio : (N,) ndarray
+        ``area / (pi semi_major semi_minor)``: 1 for a filled ellipse,
+        ``3 / pi`` for a rectangle, less for a ring or a ragged blob.
+    elongation : (N,) ndarray
+        ``semi_major / semi_minor`` (>= 1).
+    touches_border : (N,) ndarray of bool
+        The bounding box reaches the image edge: the blob may be cut off.
+    labels : (M, N) ndarray of int32
+        Label image of the kept blobs (0 elsewhere).
+    threshold : BrightThreshold
+        How the binary image was made.
+    n_small, n_elongated : int
+        Components removed as noise (too small) and as lane lines.
+    """
+
+    label: np.ndarray
+    area: np.ndarray
+    centroid: np.ndarray
+    semi_major: np.ndarray
+    semi_minor: np.ndarray
+    angle: np.ndarray
+    bbox: np.ndarray
+    fill_ratio: np.ndarray
+    elongation: np.ndarray
+    touches_border: np.ndarray
+    labels: np.ndarray
+    threshold: BrightThreshold
+    n_small: int
+    n_elongated: int
+
+    def __len__(self) -> int:
+        return len(self.label)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The per-blob columns as a dict of flat arrays (for tables and facts)."""
+        return {
+            "label": self.label, "area": self.area,
+            "centroid_x": self.centroid[:, 0], "centroid_y": self.centroid[:, 1],
+            "semi_major": self.semi_major, "semi_minor": self.semi_minor, "angle": self.angle,
+            "bbox_x": self.bbox[:, 0], "bbox_y": self.bbox[:, 1], "bbox_width": self.bbox[:, 2],
+            "bbox_height": self.bbox[:, 3], "fill_ratio": self.fill_ratio, "elongation": self.elongation,
+            "touches_border": self.touches_border,
+        }
+
+
+def _check_grey(grey: np.ndarray) -> np.ndarray:
+    g = np.asarray(grey)
+    if g.ndim != 2:
+        raise ValueError(f"grey must be a 2-D image, got shape {g.shape}")
+    if g.shape[0] < 2 * _MIN_BLOCK or g.shape[1] < 2 * _MIN_BLOCK:
+        raise ValueError(f"grey image {g.shape} is too small; at least {2 * _MIN_BLOCK} px a side")
+    return g.astype(np.float32, copy=False)
+
+
+def _background(grey: np.ndarray) -> np.ndarray:
+    """Smooth illumination: block medians fitted robustly by a quadratic surface."""
+    h, w = grey.shape
+    b = max(_MIN_BLOCK, min(h, w) // _BLOCKS)
+    ny, nx = h // b, w // b
+    blocks = grey[: ny * b, : nx * b].reshape(ny, b, nx, b).transpose(0, 2, 1, 3).reshape(ny, nx, b * b)
+    med = np.median(blocks, axis=2).ravel()
+    yc, xc = np.meshgrid((np.arange(ny) + 0.5) * b - 0.5, (np.arange(nx) + 0.5) * b - 0.5, indexing="ij")
+    sx, sy = 2.0 / w, 2.0 / h  # coordinates scaled to about [-1, 1] for conditioning
+    X, Y = xc.ravel() * sx - 1, yc.ravel() * sy - 1
+    A = np.column_stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y])
+    keep = np.ones(len(med), bool)
+    coef = np.zeros(6)
+    for _ in range(_ROBUST_ITERATIONS):  # a few rounds of refit, not a loop over data
+        coef = np.linalg.lstsq(A[keep], med[keep], rcond=None)[0]
+        res = med - A @ coef
+        mad = np.median(np.abs(res[keep]))
+        new = np.abs(res) <= 3 * _MAD_SIGMA * max(mad, 1e-3 * max(float(np.median(med)), 1.0))
+        if new.sum() < 6 or np.array_equal(new, keep):
+            break
+        keep = new
+    x = (np.arange(w, dtype=np.float32) * sx - 1)[None, :]
+    y = (np.arange(h, dtype=np.float32) * sy - 1)[:, None]
+    c = coef.astype(np.float32)
+    surface = c[0] + c[1] * x + c[2] * y + c[3] * x * x + c[4] * x * y + c[5] * y * y
+    return np.maximum(surface, 1.0)
+
+
+def bright_threshold(grey: np.ndarray, *, k: float = 6.0, min_contrast: float = 0.25,
+                     flatten: bool = True, threshold: float | None = None) -> BrightThreshold:
+    """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
+
+    Parameters
+    ----------
+    grey : (M, N) ndarray
+        Grey image (any real dtype; 0-255 for uint8).
+    k : float, optional
+        The bright tail starts ``k`` robust sigmas above the ground level.
+    min_contrast : float, optional
+        ... and at least this much above it, relative (0.25: 25 % brighter
+        than the ground), so that a flat, noise-free ground makes no tail.
+    flatten : bool, optional
+        Divide by the fitted illumination first (module notes). Without it
+        the ratio is to the image median.
+    threshold : float, optional
+        A fixed threshold in grey levels instead (no histogram, no
+        flattening): seed 001's program thresholded between two fixed
+        histogram peaks.
+
+    Returns
+    -------
+    BrightThreshold
+
+    Notes
+    -----
+    See the module notes: ground level = median, spread = median - 15.9th
+    percentile, bright mode = median of the tail above ``m + k s``,
+    threshold = ``(m + w) / 2``, never below the tail's floor.
+    """
+    g = _check_grey(grey)
+    if threshold is not None:
+        return BrightThreshold(g, float(threshold), float(np.median(g)), float("nan"), float("nan"), None)
+    background = _background(g) if flatten else None
+    ratio = g / (background if flatten else max(float(np.median(g)), 1.0))
+    ratio = ratio.astype(np.float32, copy=False)
+    lo, m = np.percentile(ratio, [15.87, 50.0])
+    spread = float(m - lo)
+    floor = float(max(m + k * spread, m * (1.0 + min_contrast)))
+    tail = ratio[ratio > floor]
+    bright = float(np.median(tail)) if tail.size else float("nan")
+    thr = floor if not tail.size else max(floor, 0.5 * (float(m) + bright))
+    return BrightThreshold(ratio, thr, float(m), spread, bright, background)
+
+
+def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
+    """Area, centroid and central second moments of labels 1..n-1, one bincount each."""
+    ys, xs = np.nonzero(labels)
+    lab = labels[ys, xs]
+    xs = xs.astype(np.float64)
+    ys = ys.astype(np.float64)
+    cnt = np.bincount(lab, minlength=n).astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        mx = np.bincount(lab, xs, n) / cnt
+        my = np.bincount(lab, ys, n) / cnt
+        # Centred per pixel before squaring: sums of raw squares lose digits.
+        dx, dy = xs - mx[lab], ys - my[lab]
+        cxx = np.bincount(lab, dx * dx, n) / cnt + _PIXEL_VARIANCE
+        cyy = np.bincount(lab, dy * dy, n) / cnt + _PIXEL_VARIANCE
+        cxy = np.bincount(lab, dx * dy, n) / cnt
+    return cnt, mx, my, cxx, cxy, cyy
+
+
+def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 6.0,
+                      min_contrast: float = 0.25, flatten: bool = True, opening: int = 3, min_area: int = 20,
+                      max_elongation: float = 8.0, max_length: float | None = None,
+                      connectivity: int = 8) -> Blobs:
+    """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
+
+    Parameters
+    ----------
+    grey : (M, N) ndarray
+        Grey image.
+    threshold : float, optional
+        Fixed threshold in grey levels; default: chosen from the histogram
+        (:func:`bright_threshold`, with ``k``, ``min_contrast``, ``flatten``).
+    opening : int, optional
+        Size of the cross-shaped opening that removes specks (0: none).
+    min_area : int, optional
+        Smallest blob kept (px, after the opening).
+    max_elongation : float, optional
+        Lane-line removal: blobs with ``semi_major / semi_minor`` above it go.
+    max_length : float, optional
+        Lane-line removal: blobs whose major axis ``2 semi_major`` is longer
+        than this (px) go too (default: no limit).
+    connectivity : {4, 8}, optional
+        Pixel connectivity of a blob.
+
+    Returns
+    -------
+    Blobs
+        The kept blobs, ordered by label (top to bottom of their first pixel).
+
+    References
+    ----------
+    Seed 001, 2.2.1 (histogram threshold), 2.3.3 (blob analysis), 3.4.3
+    (noise and lane-line removal, the ellipsoid check).
+    """
+    chosen = bright_threshold(grey, k=k, min_contrast=min_contrast, flatten=flatten, threshold=threshold)
+    binary = (chosen.ratio > chosen.threshold).astype(np.uint8)
+    if opening > 1:
+        kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (opening, opening))
+        binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=connectivity, ltype=cv2.CV_32S)
+    cnt, mx, my, cxx, cxy, cyy = _moments(labels, n)
+    half_tr = 0.5 * (cxx + cyy)
+    root = np.sqrt(np.maximum(0.25 * (cxx - cyy) ** 2 + cxy * cxy, 0.0))
+    semi_major = 2.0 * np.sqrt(np.maximum(half_tr + root, 0.0))
+    semi_minor = 2.0 * np.sqrt(np.maximum(half_tr - root, _PIXEL_VARIANCE))
+    angle = np.degrees(0.5 * np.arctan2(2.0 * cxy, cxx - cyy)) % 180.0
+    elongation = semi_major / semi_minor
+    ids = np.arange(n)
+    small = (cnt < min_area) & (ids > 0)
+    too_long = elongation > max_elongation
+    if max_length is not None:
+        too_long |= 2.0 * semi_major > max_length
+    long_ = too_long & ~small & (ids > 0)
+    keep = (ids > 0) & ~small & ~long_
+    kept = ids[keep]
+    remap = np.zeros(n, np.int32)
+    remap[kept] = kept
+    h, w = labels.shape
+    x, y, bw, bh = (stats[kept, i] for i in range(4))
+    border = (x == 0) | (y == 0) | (x + bw == w) | (y + bh == h)
+    return Blobs(
+        label=kept,
+        area=cnt[kept].astype(np.int64),
+        centroid=np.column_stack([mx[kept], my[kept]]),
+        semi_major=semi_major[kept],
+        semi_minor=semi_minor[kept],
+        angle=angle[kept],
+        bbox=stats[kept, :4].astype(np.int64),
+        fill_ratio=cnt[kept] / (np.pi * semi_major[kept] * semi_minor[kept]),
+        elongation=elongation[kept],
+        touches_border=border,
+        labels=remap[labels],
+        threshold=chosen,
+        n_small=int(small.sum()),
+        n_elongated=int(long_.sum()),
+    )

@@ -1,0 +1,110 @@
+"""Bright-blob analysis (seed 001, 2.2.1 and 3.4.3): ellipse parameters, noise and lane-line removal."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from hephaestos.vision.blobs import bright_threshold, find_bright_blobs
+
+S = 8  # sub-samples per pixel side of the test renderings
+
+
+def _render(shape, draw, ground=90.0, white=235.0, noise=3.0, ramp=0.0, seed=0):
+    """Area-averaged white shapes (drawn by ``draw`` on an S-times finer mask) on a grey ground."""
+    h, w = shape
+    fine = np.zeros((h * S, w * S), np.uint8)
+    draw(fine)
+    cover = cv2.resize(fine.astype(np.float32) / 255.0, (w, h), interpolation=cv2.INTER_AREA)
+    light = 1.0 + ramp * (np.arange(w) / (w - 1) - 0.5)[None, :]
+    img = (ground + cover * (white - ground)) * light
+    img += np.random.default_rng(seed).normal(0.0, noise, img.shape)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+
+
+def _fine(x):
+    """Pixel coordinate to the fine grid (pixel centres at (i + 0.5) S - 0.5)."""
+    return int(round((x + 0.5) * S - 0.5))
+
+
+def test_white_ellipse_found_with_its_parameters():
+    cx, cy, a, b, ang = 140.0, 95.0, 42.0, 16.0, 25.0
+    img = _render((200, 300), lambda m: cv2.ellipse(m, (_fine(cx), _fine(cy)), (int(a * S), int(b * S)), ang, 0, 360, 255, -1))
+    blobs = find_bright_blobs(img)
+    assert len(blobs) == 1
+    np.testing.assert_allclose(blobs.centroid[0], [cx, cy], atol=0.1)
+    assert blobs.semi_major[0] == pytest.approx(a, rel=0.02)
+    assert blobs.semi_minor[0] == pytest.approx(b, rel=0.03)
+    assert blobs.angle[0] == pytest.approx(ang, abs=1.0)
+    assert blobs.fill_ratio[0] == pytest.approx(1.0, abs=0.03)
+    assert blobs.elongation[0] == pytest.approx(a / b, rel=0.05)
+    assert not blobs.touches_border[0]
+    assert blobs.area[0] == pytest.approx(np.pi * a * b, rel=0.02)
+    x, y, w, h = blobs.bbox[0]
+    assert x < cx < x + w and y < cy < y + h
+
+
+def test_lane_line_and_small_white_spot_removed():
+    def draw(m):
+        cv2.ellipse(m, (_fine(200), _fine(120)), (30 * S, 14 * S), 0, 0, 360, 255, -1)  # a pothole-sized blob
+        cv2.line(m, (_fine(10), _fine(190)), (_fine(150), _fine(5)), 255, 4 * S)  # a lane line 4 px wide
+        cv2.circle(m, (_fine(260), _fine(40)), int(1.8 * S), 255, -1)  # a spot of about 10 px
+
+    blobs = find_bright_blobs(_render((200, 300), draw))
+    assert len(blobs) == 1
+    np.testing.assert_allclose(blobs.centroid[0], [200, 120], atol=0.2)
+    assert blobs.n_elongated == 1
+    assert blobs.n_small >= 1
+    # Without lane-line removal the line is a blob too, a long thin one.
+    every = find_bright_blobs(_render((200, 300), draw), max_elongation=np.inf)
+    assert len(every) == 2 and every.elongation.max() > 15
+    # ...and a length limit removes it as well.
+    assert len(find_bright_blobs(_render((200, 300), draw), max_elongation=np.inf, max_length=150)) == 1
+
+
+def test_ground_alone_makes_no_blob_on_textured_dim_and_bright_ground():
+    rng = np.random.default_rng(3)
+    for ground, texture in ((60.0, 8.0), (170.0, 10.0), (110.0, 14.0)):
+        smooth = cv2.GaussianBlur(rng.normal(0.0, 1.0, (240, 320)), (0, 0), 2.0)
+        img = ground + texture * smooth / smooth.std()
+        img = np.clip(img + rng.normal(0, 3, img.shape), 0, 255).astype(np.uint8)
+        assert len(find_bright_blobs(img)) == 0
+
+
+def test_threshold_follows_uneven_light():
+    # A 50 % light ramp across the frame: sand (140 x 1.25) on the bright
+    # side is brighter than the white (200 x 0.75) on the dim side.
+    def draw(m):
+        cv2.circle(m, (_fine(50), _fine(100)), 20 * S, 255, -1)
+        cv2.circle(m, (_fine(250), _fine(100)), 20 * S, 255, -1)
+
+    img = _render((200, 300), draw, ground=140.0, white=200.0, ramp=0.5)
+    assert img[100, 50] < img[20, 280]
+    blobs = find_bright_blobs(img)
+    assert len(blobs) == 2
+    assert blobs.area == pytest.approx(np.pi * 400, rel=0.05)
+    # A global threshold cannot separate both whites from the ground.
+    for t in range(100, 256, 2):
+        fixed = find_bright_blobs(img, threshold=t)
+        assert not (len(fixed) == 2 and np.allclose(fixed.area, np.pi * 400, rtol=0.05)), t
+    assert bright_threshold(img).background is not None
+
+
+def test_fixed_threshold_and_bad_input():
+    img = _render((100, 100), lambda m: cv2.circle(m, (_fine(50), _fine(50)), 15 * S, 255, -1))
+    fixed = bright_threshold(img, threshold=200)
+    assert fixed.threshold == 200 and fixed.background is None
+    assert len(find_bright_blobs(img, threshold=200)) == 1
+    with pytest.raises(ValueError, match="2-D"):
+        find_bright_blobs(np.zeros((10, 10, 3), np.uint8))
+    with pytest.raises(ValueError, match="too small"):
+        find_bright_blobs(np.zeros((10, 10), np.uint8))
+
+
+def test_border_blob_is_flagged():
+    img = _render((120, 160), lambda m: cv2.circle(m, (_fine(5), _fine(60)), 20 * S, 255, -1))
+    blobs = find_bright_blobs(img)
+    assert len(blobs) == 1 and bool(blobs.touches_border[0])
+    cols = blobs.columns()
+    assert set(cols) >= {"area", "centroid_x", "semi_major", "fill_ratio", "touches_border"}
