@@ -179,6 +179,8 @@ class PinholeCamera:
         # starting point is the distorted one (the map is near the identity).
         k1, k2, p1, p2 = self.distortion
         xy = xyd.copy()
+        if not self.distortion.any():
+            return xy
         for _ in range(iterations):
             x, y = xy[..., 0], xy[..., 1]
             r = self._distort(xy) - xyd
@@ -187,12 +189,17 @@ class PinholeCamera:
             r2 = x * x + y * y
             g = 1 + k1 * r2 + k2 * r2 * r2
             dg = 2 * (k1 + 2 * k2 * r2)  # d g / d(x or y), divided by x or y
+            # The Jacobian [[a, b], [b, d]] is symmetric for this model.
             a = g + x * x * dg + 2 * p1 * y + 6 * p2 * x
             b = x * y * dg + 2 * p1 * x + 2 * p2 * y
-            c = x * y * dg + 2 * p1 * x + 2 * p2 * y
             d = g + y * y * dg + 6 * p1 * y + 2 * p2 * x
-            det = a * d - b * c
-            xy = xy - np.stack([(d * r[..., 0] - b * r[..., 1]) / det, (a * r[..., 1] - c * r[..., 0]) / det], -1)
+            det = a * d - b * b
+            with np.errstate(divide="ignore", invalid="ignore"):
+                xy = xy - np.stack([(d * r[..., 0] - b * r[..., 1]) / det, (a * r[..., 1] - b * r[..., 0]) / det], -1)
+        # Beyond the polynomial's range there is no inverse (and far out Newton may not converge): NaN.
+        with np.errstate(invalid="ignore"):
+            bad = ~(np.abs(self._distort(xy) - xyd).max(axis=-1) < 1e-9)
+        xy[bad] = np.nan
         return xy
 
     def distort_points(self, pixels: np.ndarray) -> np.ndarray:
@@ -206,7 +213,9 @@ class PinholeCamera:
         -----
         Solved by Newton's method on the normalised coordinates (seed 002,
         2.11 gives the distortion only forward); inverts it to far below
-        1e-6 px inside the image for the calibration of seed 002.
+        1e-6 px inside the image for the calibration of seed 002. Points the
+        lens model cannot have produced, or where the iteration does not
+        converge (far outside the calibrated field), give NaN.
         """
         return self._to_pixels(self._undistort(self._to_normalised(np.asarray(pixels, float))))
 

@@ -154,3 +154,12 @@ def test_camera_from_rotation_and_translation():
     np.testing.assert_allclose(again.project(pts), cam.project(pts), atol=1e-9)
     np.testing.assert_allclose(cam.P @ np.array([10.0, 2000.0, 0.0, 1.0]) / (cam.P @ [10.0, 2000.0, 0.0, 1.0])[2],
                                [*cam.project(pts)[0], 1.0], atol=1e-9)
+
+
+def test_pixels_the_lens_cannot_produce_undistort_to_nan():
+    # k1 = -0.5 alone: r (1 - 0.5 r^2) is largest, 0.544, at r = 0.816; no ideal point lands beyond.
+    pose = Pose(name="p", position=(0.0, 0.0, 1000.0), look_at=(0.0, 0.0, 0.0), up=(0.0, 1.0, 0.0))
+    cam = PinholeCamera.from_records(_simple(k1=-0.5), pose)
+    out = cam.undistort_points([[255.5 + 500.0, 255.5], [255.5 + 600.0, 255.5]])
+    assert np.isfinite(out[0]).all() and np.isnan(out[1]).all()
+    assert abs(cam.distort_points(out[:1])[0, 0] - 755.5) < 1e-6
