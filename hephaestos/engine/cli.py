@@ -255,6 +255,30 @@ def db_show(ctx, code, db_path) -> None:
             raise click.ClickException(str(exc.args[0])) from None
 
 
+@db.command("scene")
+@click.argument("workpiece")
+@click.argument("camera")
+@click.argument("pose")
+@_db_option
+@click.option("--lighting", help="Lighting condition name.")
+@click.option("--expected", type=click.Path(dir_okay=False),
+              help="Also write the expected line drawing (.json or .d2d), labelled with part and seam ids.")
+@click.pass_context
+def db_scene(ctx, workpiece, camera, pose, db_path, lighting, expected) -> None:
+    """Print the scene context (JSON) of WORKPIECE seen by CAMERA from POSE: what rules read as scene.<field>."""
+    from hephaestos.domain_db import RecordNotFound, expected_scene
+    from hephaestos.formats.drawing import DrawingFormatError, write_drawing
+
+    with _open_db(ctx, db_path) as ddb:
+        try:
+            context, drawing = expected_scene(ddb, workpiece, camera, pose, lighting)
+            if expected is not None:
+                write_drawing(drawing.to_line_drawing(), expected)
+        except (RecordNotFound, DrawingFormatError, ValueError, OSError) as exc:
+            raise click.ClickException(str(exc)) from None
+    click.echo(context.model_dump_json(indent=2))
+
+
 @main.command()
 @click.argument("source", metavar="INPUT", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", required=True, type=click.Path(dir_okay=False),

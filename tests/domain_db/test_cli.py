@@ -64,3 +64,23 @@ def test_show_unknown_code(tmp_path):
     db = str(tmp_path / "d.sqlite")
     r = _run("db", "--db", db, "show", "NOPE")
     assert r.exit_code == 1 and "no record 'NOPE'" in r.output
+
+
+def test_scene_prints_the_context_and_writes_the_expected_drawing(tmp_path):
+    import json
+
+    from hephaestos.formats.drawing import load_drawing
+
+    db = str(tmp_path / "d.sqlite")
+    _run("db", "--db", db, "init")
+    out = tmp_path / "expected.json"
+    r = _run("db", "--db", db, "scene", "WP-STIFF", "thesis-mx", "top-down-1m", "--lighting", "diffuse",
+             "--expected", str(out))
+    assert r.exit_code == 0, r.output
+    ctx = json.loads(r.output)
+    assert ctx["workpiece"] == "WP-STIFF" and ctx["pose"] == "top-down-1m" and ctx["lighting"] == "diffuse"
+    assert ctx["px_per_mm"] > 1.0 and ctx["expected_directions"] == [0.0]
+    drawing = load_drawing(out)
+    assert any(line.attributes.model_extra.get("seam") == "F1" for line in drawing.lines)
+    r = _run("db", "--db", db, "scene", "WP-STIFF", "nikon", "top-down-1m")
+    assert r.exit_code == 1 and "no camera 'nikon'" in r.output
