@@ -352,10 +352,15 @@ class ExpectedDrawing:
         return _merge_directions(self.direction_deg[keep], self.length_px[keep], tolerance_deg)
 
     def to_line_drawing(self) -> LineDrawing:
-        """The pieces as a :class:`~hephaestos.models.LineDrawing`, labelled with part and seam ids."""
+        """The pieces as a :class:`~hephaestos.models.LineDrawing`, labelled with part and seam ids.
+
+        Each line carries the extra attributes ``parts`` (part codes joined by
+        commas, e.g. ``"G1,G2"`` at a butt seam: a string, so that D2D files
+        can hold it too) and, on a seam, ``seam``.
+        """
         lines = [
             Line(id=i + 1, x1=float(s[0, 0]), y1=float(s[0, 1]), x2=float(s[1, 0]), y2=float(s[1, 1]),
-                 attributes=LineAttributes(parts=list(p), seam=sm))
+                 attributes=LineAttributes(parts=",".join(p), **({"seam": sm} if sm else {})))
             for i, (s, p, sm) in enumerate(zip(self.segments, self.parts, self.seams))
         ]
         prov = Provenance(detector="hephaestos.domain_db.expected",

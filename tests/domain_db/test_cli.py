@@ -82,5 +82,9 @@ def test_scene_prints_the_context_and_writes_the_expected_drawing(tmp_path):
     assert ctx["px_per_mm"] > 1.0 and ctx["expected_directions"] == [0.0]
     drawing = load_drawing(out)
     assert any(line.attributes.model_extra.get("seam") == "F1" for line in drawing.lines)
+    d2d = tmp_path / "expected.d2d"
+    r = _run("db", "--db", db, "scene", "WP-BUTT", "thesis-mx", "top-down-1m", "--expected", str(d2d))
+    assert r.exit_code == 0, r.output
+    assert any(line.attributes.model_extra.get("seam") == "B1" for line in load_drawing(d2d).lines)
     r = _run("db", "--db", db, "scene", "WP-STIFF", "nikon", "top-down-1m")
     assert r.exit_code == 1 and "no camera 'nikon'" in r.output

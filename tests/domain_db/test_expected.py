@@ -147,7 +147,7 @@ def test_expected_drawing_as_a_line_drawing_keeps_the_labels():
     drawing = d.to_line_drawing()
     assert len(drawing.lines) == len(d)
     seam_lines = [ln for ln in drawing.lines if ln.attributes.model_extra.get("seam") == "B1"]
-    assert len(seam_lines) == 1 and seam_lines[0].attributes.model_extra["parts"] == ["G1", "G2"]
+    assert len(seam_lines) == 1 and seam_lines[0].attributes.model_extra["parts"] == "G1,G2"
 
 
 def _visible_brute_force(points, C, polygons):
