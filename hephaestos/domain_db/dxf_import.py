@@ -17,8 +17,12 @@ The convention (data, so that a CAD operator can follow it):
   (XDATA ``seam=<code>`` and ``type=<type>`` may replace the layer).
 - **Units.** Coordinates are scaled to millimetres by the header variable
   ``$INSUNITS`` (0, unitless, is taken as millimetres); ``units=`` overrides it.
+- **Blocks.** The entities of a block reference (``INSERT``) are read in
+  world coordinates; those that do not name a part themselves belong to the
+  part (or seam) that the INSERT names by its layer, its XDATA or its block
+  attributes ``PART``, ``KIND`` (``SEAM``, ``TYPE``, ``JOINS``, ``DESCRIPTION``).
 - Entities on other layers (dimensions, notes, a title block) are skipped
-  and counted in the warnings; entities in blocks are not read.
+  and counted in the warnings.
 
 :func:`export_dxf` writes a workpiece in the same convention (a box becomes
 its six 3DFACEs, a face of more than 4 vertices a fan of triangles), so a
@@ -47,6 +51,7 @@ UNITS_MM = {0: 1.0, 1: 25.4, 2: 304.8, 4: 1.0, 5: 10.0, 6: 1000.0, 14: 100.0}
 """Millimetres per drawing unit for the ``$INSUNITS`` codes we accept."""
 
 _UNIT_NAMES = {"mm": 4, "cm": 5, "m": 6, "in": 1, "ft": 2, "dm": 14}
+_GEOMETRY_TYPES = frozenset({"LINE", "3DFACE", "LWPOLYLINE", "POLYLINE"})
 _PART_LAYER = re.compile(r"^HPH-([a-z_]+)-(.+)$", re.IGNORECASE)
 _SEAM_LAYER = re.compile(r"^HPH-seam-([a-z]+)-(.+)$", re.IGNORECASE)
 
@@ -108,11 +113,18 @@ def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, descrip
     seams: dict[str, dict] = {}
     warnings: list[str] = []
     skipped = 0
-    for entity in doc.modelspace():
+    for entity, parent in _entities(doc.modelspace()):
         where = f"{entity.dxftype()} #{entity.dxf.handle} on layer {entity.dxf.layer!r}"
-        tags = _xdata(entity)
-        seam_key = _seam_of(entity.dxf.layer, tags)
-        part_key = None if seam_key else _part_of(entity.dxf.layer, tags)
+        layer, tags = entity.dxf.layer, _xdata(entity)
+        if parent is not None and _names_nothing(layer, tags):
+            # An entity of a block takes its part from the INSERT: layer, XDATA or attributes;
+            # a block's text or circles are its annotations, not its geometry.
+            if entity.dxftype() not in _GEOMETRY_TYPES:
+                skipped += 1
+                continue
+            layer, tags, where = parent[0], parent[1], f"{entity.dxftype()} in {parent[2]}"
+        seam_key = _seam_of(layer, tags)
+        part_key = None if seam_key else _part_of(layer, tags)
         if seam_key is None and part_key is None:
             skipped += 1
             continue
@@ -132,6 +144,27 @@ def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, descrip
     if problems:
         raise DxfImportError(problems)
     return DxfImport(_workpiece(parts, seams, code or path.stem, description, src), warnings)
+
+
+def _entities(entities, parent=None, depth: int = 0):
+    """Model-space entities, with the entities of block references expanded (in WCS) and their INSERT."""
+    for entity in entities:
+        if entity.dxftype() == "INSERT" and depth < 16:
+            tags = {**_xdata(entity), **_attribs(entity)}
+            mine = (entity.dxf.layer, tags, f"INSERT #{entity.dxf.handle} of block {entity.dxf.name!r}")
+            inherited = parent if parent is not None and _names_nothing(entity.dxf.layer, tags) else mine
+            yield from _entities(entity.virtual_entities(), inherited, depth + 1)
+        else:
+            yield entity, parent
+
+
+def _attribs(insert) -> dict[str, str]:
+    # Block attributes PART, KIND, SEAM, TYPE, JOINS, DESCRIPTION name what the block is.
+    return {a.dxf.tag.strip().lower(): a.dxf.text.strip() for a in insert.attribs}
+
+
+def _names_nothing(layer: str, tags: dict[str, str]) -> bool:
+    return _seam_of(layer, tags) is None and _part_of(layer, tags) is None
 
 
 def _scale(doc, units: str | None, src: str) -> tuple[float, list[Problem]]:

@@ -132,3 +132,25 @@ def test_not_a_dxf_file(tmp_path):
     path.write_text("hello\n")
     with pytest.raises(DxfImportError, match=r"x\.dxf: not a readable DXF file"):
         import_dxf(path)
+
+
+def test_block_references_name_their_part_by_attributes(tmp_path):
+    doc = ezdxf.new("R2010")
+    doc.units = units.MM
+    block = doc.blocks.new("FLATBAR")
+    for face in _box_faces(0, 0, 0, 600, 10, 80):
+        block.add_3dface(face)
+    block.add_text("FB 80x10", dxfattribs={"insert": (10, 0)})  # an annotation: skipped, not an error
+    block.add_attdef("PART", (0, 0))
+    block.add_attdef("KIND", (0, 0))
+    msp = doc.modelspace()
+    for face in _box_faces(0, 0, -10, 600, 400, 0):
+        msp.add_3dface(face, dxfattribs={"layer": "HPH-groundplate-G1"})
+    for code, y in (("S1", 95.0), ("S2", 295.0)):
+        msp.add_blockref("FLATBAR", (0, y, 0)).add_auto_attribs({"PART": code, "KIND": "stiffener"})
+    doc.saveas(tmp_path / "blocks.dxf")
+    wp = import_dxf(tmp_path / "blocks.dxf").workpiece
+    assert [(p.code, p.kind.value, len(p.faces)) for p in wp.parts] == [
+        ("G1", "groundplate", 6), ("S1", "stiffener", 6), ("S2", "stiffener", 6)]
+    ys = sorted({pt[1] for face in wp.part("S2").faces for pt in face})
+    assert ys == [295.0, 305.0]
