@@ -138,7 +138,7 @@ def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, descrip
         else:
             _add_part(parts, part_key, tags, geometry, where, src, problems)
     if skipped:
-        warnings.append(f"{src}: {skipped} entities on layers that name no part or seam were skipped")
+        warnings.append(f"{src}: {skipped} entities that name no part or seam (other layers, annotations) were skipped")
     if not parts and not problems:
         problems.append(Problem(src, 0, 0, "", "no entity names a part (layer HPH-<kind>-<code> or XDATA part=)"))
     if problems:
