@@ -35,6 +35,13 @@ image to image, so a cache of rulesets per parameter set would grow with the
 images seen. (Joining every fact to one parameter fact instead was measured:
 durable_rules 2.0.28 crashes with a segmentation fault on it.)
 
+Unmeasured attributes: the evaluator's logic is three-valued (a comparison
+with a missing value is unknown, so is its negation, and a condition holds only
+when known true); durable_rules agrees, because a missing value is an absent
+field and any test of an absent field fails. So ``not`` can be pushed into a
+comparison (``not (contrast > 5)`` is ``contrast <= 5``: false for both when
+the contrast is unmeasured) and ``!=`` is a durable test like the others.
+
 Fact fields: a line fact has ``t: "line"``, ``lid`` (our own key: ``id`` and
 ``sid`` are reserved by durable_rules) and the fields its stage's tests read;
 a pair fact has ``t: "pair"``, ``a_lid``, ``b_lid``, the relation fields and
@@ -267,26 +274,9 @@ def _and(parts: list[ast.Expr], like: ast.Expr) -> ast.Expr:
     return out
 
 
-def _always_known(expr: ast.Expr) -> bool:
-    """True when every name ``expr`` reads always has a value (engine names, relations, parameters).
-
-    A comparison with an unmeasured attribute is false and its negation true
-    (the evaluator's rule); durable cannot say "absent or not below", so only
-    comparisons of always-known values are negated by flipping the operator.
-    """
-    for node in ast.walk(expr):
-        if isinstance(node, ast.Name):
-            spec = LINE_NAMES.get(node.parts[-1])
-            if spec is not None and spec.source == "attribute" and (len(node.parts) == 1 or node.parts[0] in LINE_PREFIXES):
-                return False
-    return True
-
-
 def _negated(expr: ast.Expr, node: ast.Unary) -> list[ast.Expr]:
     """Conjuncts of ``not expr``."""
     if isinstance(expr, ast.Compare) and len(expr.ops) == 1:
-        if not _always_known(expr):
-            return [node]
         return [ast.Compare(expr.operands, (_NEGATE[expr.ops[0]],), loc=expr.loc)]
     if isinstance(expr, ast.Unary) and expr.op == "not":
         return _conjuncts(expr.operand)
@@ -379,8 +369,7 @@ class _Planner:
             for fld_side, const_side, the_op in ((left, right, op), (right, left, _FLIP[op])):
                 fld = self._field_of(fld_side)
                 ok, value = _constant(const_side)
-                # "!=" with an unmeasured attribute is true for the evaluator; durable would say false.
-                if fld is not None and ok and (the_op != "!=" or _always_known(fld_side)):
+                if fld is not None and ok:
                     return Test(the_op, fld, value)
         return None
 
@@ -396,8 +385,6 @@ class _Planner:
         (left, right), op = expr.operands, expr.ops[0]
         for num_side, const_side, the_op in ((left, right, op), (right, left, _FLIP[op])):
             ok, value = _constant(const_side)
-            if the_op == "!=" and not _always_known(num_side):
-                return None  # NaN != c is true for the evaluator; an absent field fails in durable
             if ok and not isinstance(value, (bool, str)) and _numeric(num_side) and not self._reads_run_values(num_side):
                 return Test(the_op, self._lift(num_side, "number"), value)
         return None

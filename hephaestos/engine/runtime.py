@@ -78,7 +78,6 @@ STATUS_NAMES = ("kept", "rejected", "merged")
 _EPS = 1e-6
 #: Attribute kinds read into float columns (bools as 0/1, NaN where unmeasured).
 _ATTRIBUTE_COLUMNS = tuple(n for n, s in LINE_NAMES.items() if s.source == "attribute")
-_ENGINE_NAMES = ("length", "direction", "probability", "status", "evidence", "id")
 
 
 class EngineError(RuntimeError):
@@ -118,7 +117,7 @@ def probability_of(prior: np.ndarray, evidence: np.ndarray) -> np.ndarray:
     return np.where(evidence == 0, p, out)
 
 
-# ------------------------------------------------------------------ parameters
+# ------------------------------------------------------------------ environments
 def _scene_env(scene: SceneContext) -> dict[str, Any]:
     return {f"scene.{name}": getattr(scene, name) for name in SCENE_NAMES}
 
@@ -352,16 +351,16 @@ class Runtime:
         table = _Lines(drawing, self._needed)
         log: list[tuple] = []
         reports = []
-        for index, stage in enumerate(self.compiled.stages):
-            reports.append(_StageRun(self, stage, index, table, env_run, radius, log).run())
+        for stage in self.compiled.stages:
+            reports.append(_StageRun(self, stage, table, env_run, radius, log).run())
         return _result(rb, values, drawing, table, log, reports)
 
 
 class _StageRun:
     """One stage over its passes."""
 
-    def __init__(self, runtime: Runtime, stage: CompiledStage, index: int, table: _Lines, env_run, radius, log):
-        self.runtime, self.stage, self.index, self.table = runtime, stage, index, table
+    def __init__(self, runtime: Runtime, stage: CompiledStage, table: _Lines, env_run, radius, log):
+        self.runtime, self.stage, self.table = runtime, stage, table
         self.env_run, self.radius, self.log = env_run, radius, log
         self.set_in_stage: set[int] = set()  # rows whose prior this stage set
         self.fired: set[tuple] = set()  # (rule key, ids and geometry) fired in this stage

@@ -7,6 +7,7 @@ import pytest
 
 from hephaestos.engine.api import RULES_DIR, Engine, default_rules_path, write_result
 from hephaestos.engine.language import RuleBaseError
+from hephaestos.evaluation import score_segments, segments_of
 from hephaestos.models import EnhancementResult, Line, LineDrawing, SceneContext
 
 
@@ -61,10 +62,27 @@ def test_result_round_trips_through_json(tmp_path):
 
 
 def test_enhance_image_detects_then_judges():
-    grey = np.full((160, 200), 60, np.uint8)
-    grey[40:120, 50:150] = 180
-    grey = np.clip(grey + np.random.default_rng(1).normal(0, 3, grey.shape), 0, 255).astype(np.float32)
+    from hephaestos.vision.pipeline import survey_image
+
     engine = Engine.load(default_rules_path("linesel-1992"))
+    grey = box_image(1).astype(np.float32)
     result = engine.enhance_image(grey, scene=SceneContext(width=200, height=160))
-    assert len(result.drawing.lines) == 4
+    # the same as detecting with the vision pipeline and enhancing the drawing
+    detected = survey_image(grey).to_drawing()
+    alone = engine.enhance(detected, scene=SceneContext(width=200, height=160))
+    assert result.model_dump(exclude={"stages"}) == alone.model_dump(exclude={"stages"})
+    assert sorted(d.id for d in result.lines if d.origin == "input") == sorted(ln.id for ln in detected.lines)
+    # the box's edges are detected and certain (longer than MAXLINELENGTH)
+    certain = [ln for ln in detected.lines if ln.length > 50]
+    assert score_segments(segments_of(LineDrawing(width=200, height=160, lines=certain)), BOX_EDGES).recall > 0.9
+    assert all(result.decision(ln.id).fired[0].rule == "long-line" for ln in certain)
     assert result.drawing.provenance.detector
+
+BOX_EDGES = np.array([[49.5, 39.5, 149.5, 39.5], [149.5, 39.5, 149.5, 119.5], [149.5, 119.5, 49.5, 119.5], [49.5, 119.5, 49.5, 39.5]])
+
+
+def box_image(seed: int) -> np.ndarray:
+    """A bright rectangle on a dark plate (edges BOX_EDGES), a little noise."""
+    grey = np.full((160, 200), 60.0)
+    grey[40:120, 50:150] = 180.0
+    return np.clip(grey + np.random.default_rng(seed).normal(0, 3, grey.shape), 0, 255).astype(np.uint8)

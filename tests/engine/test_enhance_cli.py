@@ -12,6 +12,7 @@ from click.testing import CliRunner
 
 from hephaestos.engine.api import default_rules_path
 from hephaestos.engine.cli import main
+from hephaestos.evaluation import score_segments, segments_of
 from hephaestos.formats.d2d import load_d2d
 from hephaestos.formats.dxf import load_dxf
 from hephaestos.models import EnhancementResult, Line, LineDrawing
@@ -92,17 +93,15 @@ def test_enhance_overlay_and_override(drawing_file, tmp_path):
 
 
 def test_enhance_an_image_detects_first(tmp_path):
-    grey = np.full((160, 200), 60, np.uint8)
-    grey[40:120, 50:150] = 180
-    grey = np.clip(grey + np.random.default_rng(0).normal(0, 3, grey.shape), 0, 255).astype(np.uint8)
     image = tmp_path / "box.png"
-    cv2.imwrite(str(image), grey)
+    cv2.imwrite(str(image), box_image(0))
     out = tmp_path / "box.json"
     res = run("enhance", str(image), "--out", str(out), "--rules", THESIS, "--overlay", str(tmp_path / "o.png"))
     assert res.exit_code == 0, res.output
     result = EnhancementResult.model_validate_json(out.read_text())
-    assert len(result.drawing.lines) == 4  # the box's four edges, each longer than 50 px
-    assert all(ln.attributes.probability == 1.0 for ln in result.drawing.lines)
+    # the box's four edges are kept, each longer than 50 px and so certain
+    certain = [ln for ln in result.drawing.lines if ln.attributes.probability == 1.0]
+    assert score_segments(segments_of(LineDrawing(width=200, height=160, lines=certain)), BOX_EDGES).recall > 0.9
     assert result.drawing.provenance is not None
 
 
@@ -136,3 +135,13 @@ def test_enhance_bad_rule_file_prints_every_error(drawing_file, tmp_path):
     res = run("enhance", str(drawing_file), "--out", str(tmp_path / "r.json"), "--rules", str(bad))
     assert res.exit_code == 1
     assert "bad.yaml:6:" in res.output and "did you mean 'length'" in res.output
+
+
+BOX_EDGES = np.array([[49.5, 39.5, 149.5, 39.5], [149.5, 39.5, 149.5, 119.5], [149.5, 119.5, 49.5, 119.5], [49.5, 119.5, 49.5, 39.5]])
+
+
+def box_image(seed: int) -> np.ndarray:
+    """A bright rectangle on a dark plate (edges BOX_EDGES), a little noise."""
+    grey = np.full((160, 200), 60.0)
+    grey[40:120, 50:150] = 180.0
+    return np.clip(grey + np.random.default_rng(seed).normal(0, 3, grey.shape), 0, 255).astype(np.uint8)

@@ -45,7 +45,7 @@ def test_compiler_is_a_named_list_of_passes():
     assert set(compiled.timings) == {"normalise", "plan", "emit"}
 
 
-def test_chains_are_split_and_not_is_pushed_into_comparisons_of_known_values():
+def test_chains_are_split_and_not_is_pushed_into_comparisons():
     normal = normalise(one_rule_base("20 <= length <= 50 and not (angle_like < 3)".replace("angle_like", "length")))
     conjuncts = normal.stages[0][0].conjuncts
     assert [(c.ops, c.operands[1]) for c in conjuncts] == [
@@ -67,6 +67,8 @@ def test_chains_are_split_and_not_is_pushed_into_comparisons_of_known_values():
         ("not a.straight", "pair", {"a_straight": False}),
         ("length < 5 or length > 50", "line", {"$or": [{"$lt": {"length": 5.0}}, {"$gt": {"length": 50.0}}]}),
         ("id == 3", "line", {"lid": 3.0}),
+        ("not (contrast < 3)", "line", {"$gte": {"contrast": 3.0}}),  # unknown stays unknown: false in both
+        ("contrast != 3", "line", {"$neq": {"contrast": 3.0}}),
     ],
 )
 def test_comparisons_with_constants_go_to_durable(when, target, want):
@@ -82,8 +84,6 @@ def test_comparisons_with_constants_go_to_durable(when, target, want):
         ("length > 2 * a_param", "bool", {"x0_0": True}),
         ("contrast > steepness", "bool", {"x0_0": True}),  # field against field
         ("abs(direction - 90) < 5", "number", {"$lt": {"x0_0": 5.0}}),  # arithmetic: lifted as a number
-        ("not (contrast < 3)", "bool", {"x0_0": True}),  # unmeasured contrast: "not" must be true
-        ("contrast != 3", "bool", {"x0_0": True}),
         ("count(distance < 3) >= 2", "number", {"$gte": {"x0_0": 2.0}}),
         ("any(distance < MAX and other.probability == 1.0)", "bool", {"x0_0": True}),
     ],
@@ -202,13 +202,17 @@ def test_unmeasured_attributes_follow_the_evaluator(tmp_path):
     rules:
       - {id: bright, when: contrast > 5, then: [{add_evidence: 1}]}
       - {id: not-bright, when: not (contrast > 5), then: [{add_evidence: -1}]}
+      - {id: bright-or-long, when: contrast > 5 or length > 5, then: [{add_evidence: 0.5}]}
+      - {id: bright-or-long-lifted, when: contrast > 2 * 2.5 or length > 2 * 2.5, then: [{add_evidence: 0.5}]}
 """,
     )
     result = Engine.load(path).enhance(
         drawing((0, 0, 10, 0), (0, 50, 10, 50), attributes={1: LineAttributes(contrast=9.0)})
     )
-    assert [f.rule for f in result.lines[0].fired] == ["bright"]
-    assert [f.rule for f in result.lines[1].fired] == ["not-bright"]  # no contrast measured
+    assert [f.rule for f in result.lines[0].fired] == ["bright", "bright-or-long", "bright-or-long-lifted"]
+    # No contrast measured: "contrast > 5" and its negation are both unknown, neither fires; "unknown
+    # or true" is true, whether durable tests it ($or) or the evaluator (lifted).
+    assert [f.rule for f in result.lines[1].fired] == ["bright-or-long", "bright-or-long-lifted"]
 
 
 def test_rejected_lines_take_no_part_in_later_stages(tmp_path):
