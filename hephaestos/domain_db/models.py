@@ -51,7 +51,7 @@ _Code = Annotated[str, Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9]
 
 class _Record(BaseModel):
     # Unknown keys in a fixture are typing mistakes, not extensions: refuse them.
-    model_config = ConfigDict(extra="forbid", frozen=False)
+    model_config = ConfigDict(extra="forbid")
 
 
 class PartKind(str, Enum):

@@ -295,11 +295,9 @@ class DomainDB:
         return getattr(self, _GETTERS[kind])(key)
 
     def _row(self, table: str, column: str, key: str, what: str) -> sqlite3.Row:
-        self._conn.row_factory = sqlite3.Row
-        try:
-            row = self._conn.execute(f"SELECT * FROM {table} WHERE {column} = ?", (key,)).fetchone()
-        finally:
-            self._conn.row_factory = None
+        cur = self._conn.cursor()
+        cur.row_factory = sqlite3.Row  # named columns for this read only
+        row = cur.execute(f"SELECT * FROM {table} WHERE {column} = ?", (key,)).fetchone()
         if row is None:
             known = [k for k, _ in self.names(_KIND_OF_TABLE[table])]
             raise RecordNotFound(f"{self.path}: no {what} {key!r}; known: {', '.join(known) or 'none'}")
