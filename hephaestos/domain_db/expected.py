@@ -214,9 +214,9 @@ def _attach_seams(workpiece: Workpiece, edges: np.ndarray, parts: list[tuple[str
         overlap = np.minimum(s.max(-1), length[:, None]) - np.maximum(s.min(-1), 0.0)
         blocks.append(collinear & (overlap > _TOL_MM))
     on = np.concatenate(blocks) if blocks else np.zeros((0, len(ss)), bool)  # (E, S)
-    for e, k in zip(*np.nonzero(on)):
-        if seams[e] is None:
-            seams[e] = seam_codes[k]
+    # The whole edge carries the code of the first seam along it (seams are not split off edges).
+    first = on.argmax(axis=1)
+    seams = [seam_codes[k] if hit else None for k, hit in zip(first, on.any(axis=1))]
     carried = on.any(axis=0)
     extra = ss[~carried]
     edges = np.concatenate([edges, extra.reshape(-1, 2, 3)])
