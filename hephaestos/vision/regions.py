@@ -1,11 +1,18 @@
 """Line-support regions from gradient-orientation sectors (seed 000, 6.5).
 
-The pipeline, after Burns, Hanson and Riseman:
+The pipeline, after Burns, Hanson and Riseman, with two additions that the
+measurements on low-contrast scenes asked for (marked *):
 
 1. ``sector_image``: each pixel gets the number of the orientation sector its
-   gradient falls in (eq. 6.3), 0 where there is no (or too weak a) gradient.
+   gradient falls in (eq. 6.3), 0 where the gradient is below a floor.
+   (*) Only pixels on a gradient-magnitude ridge (``ridge_mask``, a
+   non-maximum suppression across the edge) take part, so that two parallel
+   edges of one polarity a few pixels apart, or an edge and the noise beside
+   it, do not melt into one region.
 2. ``label_sectors``: a line-support region is a set of 8-connected pixels of
-   one sector; each sector mask is labelled with OpenCV's connected components.
+   one sector, labelled with OpenCV's connected components. (*) A region may
+   jump a gap of a few pixels along its sector's line direction
+   (``bridge``), so that a faint edge broken by noise stays one region.
 3. Steps 1-2 run for two partition schemes offset by half a sector, so that a
    line whose gradient lies on a border of one scheme lies mid-sector in the
    other.
@@ -16,7 +23,8 @@ The pipeline, after Burns, Hanson and Riseman:
 5. Regions smaller than a minimum size (default 9 pixels, seed 000, 6.6.1)
    are dropped.
 
-``line_support_regions`` runs all of it and returns the final label image.
+``region_pixels`` runs all of it and returns the labelled pixels as a list;
+``line_support_regions`` returns the label image.
 """
 
 from __future__ import annotations
@@ -35,8 +43,10 @@ __all__ = [
     "label_sectors",
     "resolve_schemes",
     "drop_small_regions",
+    "gradient_floor",
     "line_support_regions",
     "region_pixels",
+    "ridge_mask",
 ]
 
 
@@ -144,14 +154,63 @@ def sector_image(
     return _sector_images(gradient, n_sectors, rotation, min_gradient)[0]
 
 
+def ridge_mask(gradient: Gradient) -> np.ndarray:
+    """Pixels whose gradient magnitude is a maximum across the edge (non-maximum suppression).
+
+    The gradient direction is rounded to one of four axes (0, 45, 90 or 135
+    degrees); a pixel is on a ridge when its magnitude is not below that of
+    either neighbour along its axis. Border pixels compare with a replicated
+    border.
+
+    Parameters
+    ----------
+    gradient : Gradient
+        Gradient images of shape (H, W).
+
+    Returns
+    -------
+    (H, W) ndarray of uint8
+        255 on a ridge, 0 elsewhere.
+
+    Notes
+    -----
+    Restricting the line-support regions to ridge pixels keeps two parallel
+    edges of the same polarity a few pixels apart in two regions (the
+    thesis's "first problem", seed 000, 6.5) and keeps noise pixels beside an
+    edge out of its region, where they would pull the fit.
+    """
+    magnitude = gradient.magnitude
+    # Axis 0..3 of the gradient: orientation / 45 rounded, modulo 4.
+    axis = cv2.convertScaleAbs(gradient.orientation, alpha=1.0 / 45.0)  # rounds to nearest
+    axis = cv2.bitwise_and(axis, 3)
+    ridge = np.zeros(magnitude.shape, np.uint8)
+    for k, kernel in enumerate(_NEIGHBOUR_KERNELS):
+        neighbours = cv2.dilate(magnitude, kernel, borderType=cv2.BORDER_REPLICATE)
+        on_axis = cv2.compare(axis, k, cv2.CMP_EQ)
+        is_max = cv2.compare(magnitude, neighbours, cv2.CMP_GE)
+        ridge = cv2.bitwise_or(ridge, cv2.bitwise_and(on_axis, is_max))
+    return ridge
+
+
+# The two neighbours across an edge whose gradient lies along axis k
+# (0, 45, 90, 135 degrees; y down), as dilation kernels without the centre.
+_NEIGHBOUR_KERNELS = (
+    np.array([[0, 0, 0], [1, 0, 1], [0, 0, 0]], np.uint8),
+    np.array([[1, 0, 0], [0, 0, 0], [0, 0, 1]], np.uint8),
+    np.array([[0, 1, 0], [0, 0, 0], [0, 1, 0]], np.uint8),
+    np.array([[0, 0, 1], [0, 0, 0], [1, 0, 0]], np.uint8),
+)
+
+
 def _sector_images(
-    gradient: Gradient, n_sectors: int, rotation: float, min_gradient: float
+    gradient: Gradient, n_sectors: int, rotation: float, min_gradient: float, keep: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Sector images of the scheme at ``rotation`` and of the one turned by half a sector.
 
     One pass finds the half-sector of every pixel (over two turns, so that no
     modulo is needed per pixel; 255 for pixels without a sector); two
-    256-entry lookup tables turn it into the sector of each scheme.
+    256-entry lookup tables turn it into the sector of each scheme. Only
+    pixels above the floor and, if given, nonzero in ``keep`` get a sector.
     """
     _check_sectors(n_sectors)
     halves = 2 * n_sectors
@@ -161,6 +220,8 @@ def _sector_images(
     scaled = gradient.orientation * np.float32(halves / 360.0) + np.float32(shift * halves / 360.0)
     half = scaled.astype(np.uint8)
     weak = cv2.compare(gradient.magnitude, max(float(min_gradient), 0.0), cv2.CMP_LE)
+    if keep is not None:
+        weak = cv2.bitwise_or(weak, cv2.compare(keep, 0, cv2.CMP_EQ))
     half = cv2.bitwise_or(half, weak)  # 255 where weak
     steps = np.arange(256) % halves
     first = (steps // 2 + 1).astype(np.uint8)
@@ -175,9 +236,11 @@ def label_sectors(
     *,
     rotation: float = 0.0,
     connectivity: int = 8,
+    bridge: int = 0,
+    pair_opposite: bool = True,
     pixels: ActivePixels | None = None,
 ) -> SectorRegions:
-    """Line-support regions: 8-connected pixels of one sector (seed 000, 6.5).
+    """Line-support regions: connected pixels of one sector (seed 000, 6.5).
 
     Parameters
     ----------
@@ -186,23 +249,48 @@ def label_sectors(
     n_sectors : int
         Number of sectors used to make it.
     rotation : float
-        Its rotation (centre of sector 1, degrees), for the region lengths.
+        Its rotation (centre of sector 1, degrees): it gives each sector's
+        line direction, for the region lengths and the bridges.
     connectivity : {8, 4}
         Pixel neighbourhood of a region.
+    bridge : int
+        Also join pixels of a sector that lie up to ``bridge`` px apart along
+        the sector's line direction (0: only neighbours), so that a faint
+        edge broken by noise stays one region. Done by dilating the sector's
+        mask with a line ``2 bridge + 1`` px long before labelling it; the
+        labels are kept on the sector's own pixels only.
+    pair_opposite : bool
+        With an even number of sectors, label sectors ``s`` and
+        ``s + n / 2`` (the same line direction, opposite polarity) in one pass
+        and split the result by sector: half the labelling work. The result
+        differs from labelling each sector alone only where two pieces of a
+        sector touch each other through pixels of the opposite sector, which
+        on gradient ridges (two edges of a thin bar lie about 2 blur sigmas
+        apart) hardly happens.
     pixels : ActivePixels, optional
         The nonzero pixels of ``sectors`` when the caller has them already.
 
     Returns
     -------
     SectorRegions
-        Regions numbered sector by sector, in raster order within a sector.
+        Regions numbered sector by sector (pair by pair), in raster order
+        within a sector. Some numbers may have no pixel (area 0).
     """
     _check_sectors(n_sectors)
     pixels = ActivePixels.of(sectors) if pixels is None else pixels
-    labels, offsets = _connected_regions(sectors, n_sectors, connectivity)
+    paired = pair_opposite and n_sectors % 2 == 0
+    groups = n_sectors // 2 if paired else n_sectors
+    # Group of every sector number (0 stays 0).
+    group_of = np.zeros(256, np.uint8)
+    group_of[1 : n_sectors + 1] = (np.arange(n_sectors) % groups) + 1
+    labels, offsets = _connected_regions(cv2.LUT(sectors, group_of), groups, connectivity, rotation, n_sectors, bridge)
     sector = np.take(sectors, pixels.index)
-    lab = np.take(labels, pixels.index).astype(np.intp) + np.take(offsets, sector)
+    lab = np.take(labels, pixels.index).astype(np.intp) + np.take(offsets, np.take(group_of, sector))
     n_regions = int(offsets[-1])
+    if paired:
+        # Split each joint region by sector: 2k - 1 for the first half, 2k for the second.
+        lab = 2 * lab - 1 + (sector > groups)
+        n_regions *= 2
     areas = np.bincount(lab, minlength=n_regions + 1)
     # Line direction of each sector: its centre turned by 90 degrees.
     line = np.radians(rotation + 90.0 + 360.0 / n_sectors * np.arange(-1, n_sectors))
@@ -212,27 +300,45 @@ def label_sectors(
     bottom = np.full(n_regions + 1, np.inf)
     np.maximum.at(top, lab, along)
     np.minimum.at(bottom, lab, along)
-    lengths = top - bottom + 1.0
+    lengths = np.where(areas > 0, top - bottom + 1.0, -1.0)
     lengths[0] = -1.0
     return SectorRegions(pixels=pixels, labels=lab, areas=areas.astype(np.int64), lengths=lengths)
 
 
-def _connected_regions(sectors: np.ndarray, n_sectors: int, connectivity: int) -> tuple[np.ndarray, np.ndarray]:
-    """Per-sector connected labels in one image, and each sector's label offset.
+def _connected_regions(
+    groups: np.ndarray, n_groups: int, connectivity: int, rotation: float, n_sectors: int, bridge: int
+) -> tuple[np.ndarray, np.ndarray]:
+    """Connected labels of every group of sectors in one image, and each group's label offset.
 
-    Returns the sum of the sectors' label images (each is 0 off its own
-    sector, so they do not mix) and ``offsets`` (n_sectors + 2,): region
-    ``k`` of sector ``s`` is region ``k + offsets[s]`` of the scheme;
-    ``offsets[-1]`` is the number of regions.
+    ``groups`` holds 1..n_groups (0 for none); group ``g`` holds sectors
+    whose line direction is that of sector ``g``. Returns the sum of the
+    groups' label images (each is 0 off its own group, so they do not mix)
+    and ``offsets`` (n_groups + 2,): region ``k`` of group ``g`` is region
+    ``k + offsets[g]``; ``offsets[-1]`` is the number of regions.
     """
-    labels = np.zeros(sectors.shape, np.int32)
-    offsets = np.zeros(n_sectors + 2, np.intp)
-    for sector in range(1, n_sectors + 1):
-        mask = cv2.compare(sectors, sector, cv2.CMP_EQ)
-        count, sector_labels = cv2.connectedComponents(mask, connectivity=connectivity, ltype=cv2.CV_32S)
-        labels += sector_labels
-        offsets[sector + 1] = offsets[sector] + count - 1
+    labels = np.zeros(groups.shape, np.int32)
+    offsets = np.zeros(n_groups + 2, np.intp)
+    for group in range(1, n_groups + 1):
+        mask = cv2.compare(groups, group, cv2.CMP_EQ)
+        if bridge > 0:
+            kernel = _line_kernel(rotation + 90.0 + 360.0 / n_sectors * (group - 1), bridge)
+            grown = cv2.dilate(mask, kernel)
+            count, group_labels = cv2.connectedComponents(grown, connectivity=connectivity, ltype=cv2.CV_32S)
+            np.multiply(group_labels, mask.view(bool), out=group_labels)
+        else:
+            count, group_labels = cv2.connectedComponents(mask, connectivity=connectivity, ltype=cv2.CV_32S)
+        labels += group_labels
+        offsets[group + 1] = offsets[group] + count - 1
     return labels, offsets
+
+
+def _line_kernel(direction: float, reach: int) -> np.ndarray:
+    """A (2 reach + 1)^2 uint8 kernel holding a line through its centre along ``direction`` degrees."""
+    size = 2 * reach + 1
+    kernel = np.zeros((size, size), np.uint8)
+    dx, dy = np.cos(np.radians(direction)) * reach, np.sin(np.radians(direction)) * reach
+    cv2.line(kernel, (round(reach - dx), round(reach - dy)), (round(reach + dx), round(reach + dy)), 1)
+    return kernel
 
 
 def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.ndarray, int]:
@@ -312,17 +418,51 @@ def drop_small_regions(labels: np.ndarray, n_regions: int, min_pixels: int) -> t
     return np.take(renumber, labels), int(keep.sum())
 
 
-def line_support_regions(
+def gradient_floor(gradient: Gradient, factor: float) -> float:
+    """``factor`` times the median gradient magnitude of the image (grey levels per pixel).
+
+    In a survey image most pixels lie on flat, textured steel, so the median
+    magnitude measures the noise and rust texture; a floor relative to it
+    does not change when the image is stretched. The median is taken over
+    every fourth pixel of every fourth row (fast, and plenty for a median).
+    """
+    return float(factor) * float(np.median(gradient.magnitude[::4, ::4]))
+
+
+def line_support_regions(gradient: Gradient, **options) -> tuple[np.ndarray, int]:
+    """Final line-support regions of one image as a label image (seed 000, 6.5).
+
+    Parameters
+    ----------
+    gradient : Gradient
+        Gradient images.
+    **options
+        Those of `region_pixels`.
+
+    Returns
+    -------
+    labels : (H, W) ndarray of int32
+        0 for no region, 1..n for the regions.
+    n_regions : int
+        Number of regions.
+    """
+    pixels, lab, n_regions = region_pixels(gradient, **options)
+    return pixels.image(lab), n_regions
+
+
+def region_pixels(
     gradient: Gradient,
     *,
-    n_sectors: int = 4,
+    n_sectors: int = 8,
     rotation: float = 0.0,
     min_gradient: float = 0.0,
     min_region_pixels: int = 9,
     two_schemes: bool = True,
+    ridges: bool = True,
+    bridge: int = 4,
     connectivity: int = 8,
-) -> tuple[np.ndarray, int]:
-    """Final line-support regions of one image (seed 000, 6.5).
+) -> tuple[ActivePixels, np.ndarray, int]:
+    """Final line-support regions of one image as a pixel list (seed 000, 6.5).
 
     Parameters
     ----------
@@ -335,39 +475,12 @@ def line_support_regions(
     two_schemes : bool
         False uses the first scheme alone (the thesis's single partition),
         which fragments lines whose gradient lies on a sector border.
+    ridges : bool
+        Only pixels on a gradient-magnitude ridge (`ridge_mask`) get a sector.
+    bridge : int
+        Gap along the line direction that a region may jump (see `label_sectors`).
     connectivity : {8, 4}
         Pixel neighbourhood of a region.
-
-    Returns
-    -------
-    labels : (H, W) ndarray of int32
-        0 for no region, 1..n for the regions.
-    n_regions : int
-        Number of regions.
-    """
-    pixels, lab, n_regions = region_pixels(
-        gradient,
-        n_sectors=n_sectors,
-        rotation=rotation,
-        min_gradient=min_gradient,
-        min_region_pixels=min_region_pixels,
-        two_schemes=two_schemes,
-        connectivity=connectivity,
-    )
-    return pixels.image(lab), n_regions
-
-
-def region_pixels(
-    gradient: Gradient,
-    *,
-    n_sectors: int = 4,
-    rotation: float = 0.0,
-    min_gradient: float = 0.0,
-    min_region_pixels: int = 9,
-    two_schemes: bool = True,
-    connectivity: int = 8,
-) -> tuple[ActivePixels, np.ndarray, int]:
-    """`line_support_regions` as a pixel list: the labelled pixels and their labels.
 
     Returns
     -------
@@ -378,20 +491,19 @@ def region_pixels(
     n_regions : int
         Number of regions.
     """
-    sectors_a, sectors_b = _sector_images(gradient, n_sectors, rotation, min_gradient)
-    pixels = ActivePixels.of(gradient.magnitude > np.float32(max(float(min_gradient), 0.0)))
-    first = label_sectors(sectors_a, n_sectors, rotation=rotation, connectivity=connectivity, pixels=pixels)
+    keep = ridge_mask(gradient) if ridges else None
+    sectors_a, sectors_b = _sector_images(gradient, n_sectors, rotation, min_gradient, keep)
+    pixels = ActivePixels.of(sectors_a)
+    options = {"connectivity": connectivity, "bridge": bridge, "pixels": pixels}
+    first = label_sectors(sectors_a, n_sectors, rotation=rotation, **options)
     if two_schemes:
-        turned = rotation + 180.0 / n_sectors
-        second = label_sectors(sectors_b, n_sectors, rotation=turned, connectivity=connectivity, pixels=pixels)
+        second = label_sectors(sectors_b, n_sectors, rotation=rotation + 180.0 / n_sectors, **options)
         lab, n_regions = resolve_schemes(first, second)
     else:
         lab, n_regions = first.labels, first.n_regions
     lab, n_regions = drop_small_regions(lab, n_regions, min_region_pixels)
     kept = lab > 0
-    labelled = ActivePixels(
-        index=pixels.index[kept], x=pixels.x[kept], y=pixels.y[kept], shape=pixels.shape
-    )
+    labelled = ActivePixels(index=pixels.index[kept], x=pixels.x[kept], y=pixels.y[kept], shape=pixels.shape)
     return labelled, lab[kept], n_regions
 
 

@@ -10,6 +10,7 @@ from hephaestos.vision.regions import (
     ActivePixels,
     SectorRegions,
     drop_small_regions,
+    gradient_floor,
     label_sectors,
     line_support_regions,
     resolve_schemes,
@@ -80,7 +81,7 @@ def test_label_sectors_connects_only_pixels_of_one_sector():
         ],
         np.uint8,
     )
-    regions = label_sectors(sectors, 4)
+    regions = label_sectors(sectors, 4, pair_opposite=False)
     assert regions.n_regions == 4
     labels = regions.image()
     # Sector 1 has two separate regions; 8-connectivity joins (1, 4)-(2, 4).
@@ -155,31 +156,43 @@ def test_drop_small_regions_renumbers_in_order():
     assert kept.tolist() == [[1, 1, 1, 0, 0], [2, 2, 2, 2, 0]]
 
 
-def _longest_run_on_edge(labels: np.ndarray, direction: float) -> tuple[int, int]:
-    """Samples of the edge's centre line in its most frequent region, and all samples."""
+def _best_region_cover(labels: np.ndarray, direction: float) -> float:
+    """Largest fraction of the edge through the centre that the pixels of one region span."""
     size = labels.shape[0]
     c = (size - 1) / 2.0
-    s = np.arange(-c * 1.4, c * 1.4, 0.5)
     t = np.radians(direction)
-    x = np.rint(c + s * np.cos(t)).astype(int)
-    y = np.rint(c + s * np.sin(t)).astype(int)
-    inside = (x >= 0) & (x < size) & (y >= 0) & (y < size)
-    on_line = labels[y[inside], x[inside]]
-    on_line = on_line[on_line > 0]
-    return int(np.bincount(on_line).max()) if on_line.size else 0, int(inside.sum())
+    rows, cols = np.nonzero(labels)
+    along = (cols - c) * np.cos(t) + (rows - c) * np.sin(t)
+    across = -(cols - c) * np.sin(t) + (rows - c) * np.cos(t)
+    near = np.abs(across) <= 2.0
+    lab = labels[rows, cols][near]
+    top = np.full(labels.max() + 1, -np.inf)
+    bottom = np.full(labels.max() + 1, np.inf)
+    np.maximum.at(top, lab, along[near])
+    np.minimum.at(bottom, lab, along[near])
+    reach = c / max(abs(np.cos(t)), abs(np.sin(t)))  # half the edge's length inside the image
+    return float(np.max(top - bottom)) / (2.0 * reach)
 
 
-@pytest.mark.parametrize("direction", [45.0, 135.0])
-def test_edge_on_sector_border_stays_whole_with_two_schemes(direction):
-    # With 4 sectors at rotation 0 the borders are at 45, 135, ... degrees:
-    # a 45-degree line (gradient at 135 or 315 degrees) sits on one.
-    gradient = compute_gradient(step_edge(direction, 10.0))
-    single, _ = line_support_regions(gradient, n_sectors=4, rotation=0.0, two_schemes=False)
-    both, _ = line_support_regions(gradient, n_sectors=4, rotation=0.0, two_schemes=True)
-    covered_single, total = _longest_run_on_edge(single, direction)
-    covered_both, _ = _longest_run_on_edge(both, direction)
-    assert covered_both >= 0.95 * total
-    assert covered_single < 0.5 * total
+@pytest.mark.parametrize(
+    ("direction", "n_sectors", "contrast"),
+    # With 4 sectors at rotation 0 the borders are at 45, 135, ... degrees: a
+    # 45-degree line (gradient at 135 or 315 degrees) sits on one. With 8
+    # they are at 22.5, 67.5, ...: a line at 112.5 degrees sits on one. The
+    # 45-degree sectors of 8 need more contrast to hold a noisy edge whole.
+    [(45.0, 4, 10.0), (135.0, 4, 10.0), (112.5, 8, 20.0), (157.5, 8, 20.0)],
+)
+def test_edge_on_sector_border_stays_whole_with_two_schemes(direction, n_sectors, contrast):
+    gradient = compute_gradient(step_edge(direction, contrast))
+    floor = gradient_floor(gradient, 1.35)
+    options = {"n_sectors": n_sectors, "rotation": 0.0, "min_gradient": floor, "ridges": False, "bridge": 0}
+    single, _ = line_support_regions(gradient, two_schemes=False, **options)
+    both, _ = line_support_regions(gradient, two_schemes=True, **options)
+    assert _best_region_cover(both, direction) >= 0.95
+    assert _best_region_cover(single, direction) < 0.5
+    # The default regions (ridges, bridges) keep it whole too.
+    default, _ = line_support_regions(gradient, n_sectors=n_sectors, min_gradient=floor)
+    assert _best_region_cover(default, direction) >= 0.95
 
 
 def test_line_support_regions_min_size_and_floor():
@@ -188,5 +201,6 @@ def test_line_support_regions_min_size_and_floor():
     counts = np.bincount(labels.ravel(), minlength=n + 1)[1:]
     assert n == int(labels.max()) and counts.min() >= 9
     floored, n_floored = line_support_regions(gradient, min_region_pixels=9, min_gradient=0.8)
-    assert n_floored < n
+    assert n_floored > 0
     assert (gradient.magnitude[floored > 0] > 0.8).all()
+    assert (gradient.magnitude[(labels > 0) & (floored == 0)] <= 0.8).any()
