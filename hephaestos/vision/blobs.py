@@ -66,6 +66,8 @@ _MIN_BLOCK = 8  # px
 _ROBUST_ITERATIONS = 4
 _MAD_SIGMA = 1.4826  # MAD of a normal distribution to its sigma
 _PIXEL_VARIANCE = 1.0 / 12.0  # variance of a unit pixel's own area along each axis
+_HIST_BINS = 512  # histogram bins from 0 to the 99.9th percentile of the ratio image
+_HWHM_SIGMA = 1.1774  # half width at half maximum of a normal distribution, in sigmas
 
 
 @dataclass(frozen=True)
@@ -197,7 +199,7 @@ def _background(grey: np.ndarray) -> np.ndarray:
     return np.maximum(surface, 1.0)
 
 
-def bright_threshold(grey: np.ndarray, *, k: float = 6.0, min_contrast: float = 0.25,
+def bright_threshold(grey: np.ndarray, *, k: float = 4.0, min_contrast: float = 0.15,
                      flatten: bool = True, threshold: float | None = None) -> BrightThreshold:
     """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
 
@@ -234,13 +236,32 @@ def bright_threshold(grey: np.ndarray, *, k: float = 6.0, min_contrast: float = 
     background = _background(g) if flatten else None
     ratio = g / (background if flatten else max(float(np.median(g)), 1.0))
     ratio = ratio.astype(np.float32, copy=False)
-    lo, m = np.percentile(ratio, [15.87, 50.0])
-    spread = float(m - lo)
+    m, spread = _ground_mode(ratio)
     floor = float(max(m + k * spread, m * (1.0 + min_contrast)))
     tail = ratio[ratio > floor]
     bright = float(np.median(tail)) if tail.size else float("nan")
-    thr = floor if not tail.size else max(floor, 0.5 * (float(m) + bright))
+    thr = floor if not tail.size else max(floor, 0.5 * (m + bright))
     return BrightThreshold(ratio, thr, float(m), spread, bright, background)
+
+
+def _ground_mode(ratio: np.ndarray) -> tuple[float, float]:
+    """Peak of the histogram of ``ratio`` and the robust sigma of that peak (from its narrower half-width)."""
+    top = float(max(np.percentile(ratio, 99.9), 1e-6))
+    bins = _HIST_BINS
+    hist, edges = np.histogram(ratio, bins=bins, range=(0.0, top))
+    # A little smoothing so that the peak is not one noisy bin.
+    hist = np.convolve(hist, np.ones(5) / 5.0, mode="same")
+    peak = int(np.argmax(hist))
+    half = 0.5 * hist[peak]
+    below = np.flatnonzero(hist[:peak] < half)
+    above = np.flatnonzero(hist[peak:] < half)
+    width = edges[1] - edges[0]
+    left = (peak - below[-1]) if len(below) else peak + 1
+    right = above[0] if len(above) else bins - peak
+    # Half width at half maximum of a normal peak is 1.1774 sigma; take the
+    # narrower side: dark sky or shade widens one, white paint the other.
+    sigma = max(min(left, right) - 0.5, 0.5) * width / _HWHM_SIGMA
+    return float((peak + 0.5) * width), float(sigma)
 
 
 def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
@@ -261,8 +282,8 @@ def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     return cnt, mx, my, cxx, cxy, cyy
 
 
-def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 6.0,
-                      min_contrast: float = 0.25, flatten: bool = True, opening: int = 3, min_area: int = 20,
+def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 4.0,
+                      min_contrast: float = 0.15, flatten: bool = True, opening: int = 3, min_area: int = 20,
                       max_elongation: float = 8.0, max_length: float | None = None,
                       connectivity: int = 8) -> Blobs:
     """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
