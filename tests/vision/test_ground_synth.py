@@ -82,9 +82,13 @@ def test_light_gain_ramp_noise_and_seed():
     n2, _ = render_ground_frame(TOP, noise=5.0, seed=1)
     n3, _ = render_ground_frame(TOP, noise=5.0, seed=2)
     assert np.array_equal(n1, n2) and not np.array_equal(n1, n3)
-    for texture, (lo, hi) in {"grass": (80, 110), "asphalt": (60, 90), "sand": (145, 175)}.items():
-        img, _ = render_ground_frame(TOP, texture=texture, seed=3)
-        assert lo < img.mean() < hi, texture
+    # Over the wide tilted view the textures average near their albedos.
+    means = {}
+    for texture in ("asphalt", "grass", "sand"):
+        img, _ = render_ground_frame(TILT, texture=texture, seed=3)
+        means[texture] = img[50:].mean()
+    assert means["asphalt"] + 10 < means["grass"] < means["sand"] - 40
+    assert means == pytest.approx({"asphalt": 75.0, "grass": 95.0, "sand": 160.0}, abs=10.0)
 
 
 def test_bad_input_is_refused():
