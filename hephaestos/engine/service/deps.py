@@ -1,0 +1,58 @@
+"""Dependencies of the routes: the rule catalogue and the domain database (tests swap them).
+
+Each reads what :func:`~hephaestos.engine.service.create_app` put on
+``app.state``; override one with ``app.dependency_overrides[get_catalogue] = ...``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fastapi import Request
+
+from hephaestos.engine.service.catalogue import RuleCatalogue
+from hephaestos.engine.service.errors import ServiceError
+
+__all__ = ["get_catalogue", "get_database_path", "parameter_set_overrides"]
+
+
+def get_catalogue(request: Request) -> RuleCatalogue:
+    """The app's rule bases and their cached engines."""
+    return request.app.state.catalogue
+
+
+def get_database_path(request: Request) -> Path | None:
+    """The domain database file the app was given (None: it has none)."""
+    return request.app.state.db_path
+
+
+def parameter_set_overrides(db_path: Path | None, name: str, rule_base: str, *, field: str) -> dict[str, object]:
+    """The values of rule-parameter set ``name`` of the domain database, as overrides of ``rule_base``.
+
+    A number with a unit becomes ``"<number><unit>"``, so that the checker converts (mm) or refuses
+    (a unit the parameter does not have) it; other values go as they are.
+
+    Raises
+    ------
+    ServiceError
+        S103 (no database file), S102 (no such set: 404; a set for another rule base: 422).
+    """
+    from hephaestos.domain_db import DomainDB, RecordNotFound
+
+    if db_path is None or not db_path.is_file():
+        where = f" at {db_path}" if db_path is not None else ""
+        message = f"the service has no domain database{where}; create it with `hephaestos db init` and restart"
+        raise ServiceError.at_field(422, "S103", message, field)
+    with DomainDB(db_path) as db:
+        try:
+            record = db.rule_parameter_set(name)
+        except RecordNotFound as exc:
+            raise ServiceError.at_field(404, "S102", str(exc), field) from None
+    if record.rule_base != rule_base:
+        message = f"rule-parameter set '{name}' is for rule base '{record.rule_base}', not '{rule_base}'"
+        raise ServiceError.at_field(422, "S102", message, field)
+    numeric = (int, float)
+    return {
+        p.name: f"{p.value}{p.unit}" if p.unit and isinstance(p.value, numeric) and not isinstance(p.value, bool) else p.value
+        for p in record.parameters
+    }

@@ -1,0 +1,119 @@
+"""Images sent to the service: multipart uploads or raw bodies, surveyed as the ``detect`` command does.
+
+The bytes are written to a file in a private temporary folder and read by
+:func:`hephaestos.vision.pipeline.survey_image` exactly as a file named on the
+command line would be (the same decoder, PNM reader, 16-bit scaling and
+digest), so a drawing from the service equals the command's for the same
+image and options; only the provenance's ``source`` is the upload's name.
+"""
+
+from __future__ import annotations
+
+import re
+import tempfile
+from pathlib import Path
+
+from starlette.datastructures import UploadFile
+from starlette.requests import Request
+
+from hephaestos.engine.service.errors import ServiceError
+from hephaestos.engine.service.schemas import DetectOptions
+from hephaestos.vision.pipeline import ImageSurvey, survey_image
+
+__all__ = ["MAX_BODY_BYTES", "IMAGE_BODY", "read_body", "read_image", "survey_bytes", "survey_arguments"]
+
+#: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
+MAX_BODY_BYTES = 64 * 2**20
+
+#: The OpenAPI request body of the image routes (they read the body themselves, to take either form).
+IMAGE_BODY = {
+    "requestBody": {
+        "required": True,
+        "description": "The image: a multipart upload (field `file`), or the raw bytes of a PNG, JPEG, TIFF, PGM or BMP.",
+        "content": {
+            "multipart/form-data": {
+                "schema": {"type": "object", "required": ["file"],
+                           "properties": {"file": {"type": "string", "format": "binary"}}}
+            },
+            "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
+            "image/png": {"schema": {"type": "string", "format": "binary"}},
+        },
+    }
+}
+
+_UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def _too_large(size: int) -> ServiceError:
+    message = f"request body of {size} bytes is larger than the {MAX_BODY_BYTES} bytes accepted"
+    return ServiceError.at_field(413, "S104", message, "body")
+
+
+async def read_body(request: Request) -> bytes:
+    """The raw body, refused (413, S104) beyond :data:`MAX_BODY_BYTES` before it is read when the length is told."""
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
+        raise _too_large(int(declared))
+    data = await request.body()
+    if len(data) > MAX_BODY_BYTES:
+        raise _too_large(len(data))
+    return data
+
+
+async def read_image(request: Request, filename: str | None = None) -> tuple[bytes, str]:
+    """The image bytes and name: multipart field ``file`` (or its only file), else the raw body.
+
+    Raises
+    ------
+    ServiceError
+        S100 for a form without a file, S200 for an empty image, S104 for a body too large.
+    """
+    if request.headers.get("content-type", "").startswith("multipart/form-data"):
+        declared = request.headers.get("content-length", "")
+        if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
+            raise _too_large(int(declared))
+        form = await request.form()
+        files = [v for v in form.values() if isinstance(v, UploadFile)]
+        upload = form.get("file") if isinstance(form.get("file"), UploadFile) else (files[0] if len(files) == 1 else None)
+        if upload is None:
+            raise ServiceError.at_field(422, "S100", "the form has no image: send it as the file field 'file'", "body.file")
+        data, name = await upload.read(), upload.filename or filename or "upload"
+    else:
+        data, name = await read_body(request), filename or "upload"
+    if not data:
+        raise ServiceError.at_field(422, "S200", f"{name}: the image is empty", "body")
+    return data, name
+
+
+def survey_arguments(options: DetectOptions) -> dict:
+    """Keyword arguments of ``survey_image`` for ``options``, mapped as the ``detect`` command maps its own."""
+    detector = {"n_sectors": options.sectors, "min_region_pixels": options.min_pixels,
+                "min_gradient": options.min_gradient, "rotation": options.rotation}
+    preprocess = {"check": not options.no_check, **({"sigma": options.sigma} if options.sigma is not None else {})}
+    return {"stretch": options.stretch, "filter": options.filter, "preprocess_options": preprocess,
+            **{k: v for k, v in detector.items() if v is not None}}
+
+
+def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
+    """Detect the lines of the image in ``data`` (seed 000, 6.4-6.7, through ``survey_image``).
+
+    Raises
+    ------
+    ServiceError
+        S200 (unreadable image), S201 (refused, with the measured numbers), S202 (bad detector option).
+    """
+    from hephaestos.vision.imageio import ImageError
+    from hephaestos.vision.preprocess import ImageRefused
+
+    safe = _UNSAFE.sub("_", Path(name).name).lstrip(".") or "upload"
+    with tempfile.TemporaryDirectory(prefix="hephaestos-upload-") as folder:
+        path = Path(folder) / safe
+        path.write_bytes(data)
+        try:
+            return survey_image([path], source=name, **survey_arguments(options))
+        except ImageRefused as exc:
+            raise ServiceError.refused(exc) from None
+        except ImageError as exc:  # the message names the temporary file: name the upload instead
+            raise ServiceError.at_field(422, "S200", str(exc).replace(str(path), name), "body") from None
+        except ValueError as exc:
+            raise ServiceError.at_field(422, "S202", str(exc), "query") from None
