@@ -116,9 +116,12 @@ def workpiece_mesh(workpiece: Workpiece) -> Mesh:
     kept = [e for e in raw.values() if not _is_flat_fold(e)]
     edges = np.array([e["points"] for e in kept], float).reshape(-1, 2, 3)
     parts = [tuple(sorted(e["parts"])) for e in kept]
-    contained = _contained(edges)
-    edges = edges[~contained]
-    parts = [p for p, c in zip(parts, contained) if not c]
+    container = _container(edges)
+    # A contained edge is drawn by its container, which then belongs to both parts.
+    for i in np.flatnonzero(container >= 0):
+        parts[container[i]] = tuple(sorted(set(parts[container[i]]) | set(parts[i])))
+    edges = edges[container < 0]
+    parts = [p for p, c in zip(parts, container) if c < 0]
     edges, parts, seams = _attach_seams(workpiece, edges, parts)
     vmax = max((len(p) for p in polys), default=3)
     faces = np.stack([np.concatenate([p, np.repeat(p[-1:], vmax - len(p), axis=0)]) for p in polys]) \
@@ -165,16 +168,18 @@ def _blocks(n: int, m: int, budget: int = 2_000_000) -> list[slice]:
     return [slice(start, start + step) for start in range(0, n, step)]
 
 
-def _contained(edges: np.ndarray) -> np.ndarray:
-    """Edges lying within another, longer edge (an S1 end edge along the plate's edge).
+def _container(edges: np.ndarray) -> np.ndarray:
+    """For each edge, an edge it lies within (an S1 end edge along the plate's edge), or -1.
 
     Edges are grouped by their infinite line (direction to 1e-6, foot point
     to 0.01 mm); within a line, an interval is contained when an interval
     that starts no later reaches at least as far: a running maximum over the
-    intervals sorted by start.
+    intervals sorted by start, which also names the interval that reaches it.
+    Containers are never contained themselves.
     """
+    out = np.full(len(edges), -1)
     if len(edges) < 2:
-        return np.zeros(len(edges), bool)
+        return out
     d = edges[:, 1] - edges[:, 0]
     u = d / np.linalg.norm(d, axis=1, keepdims=True)
     big = np.argmax(np.abs(u), axis=1)
@@ -190,8 +195,11 @@ def _contained(edges: np.ndarray) -> np.ndarray:
     # Shift each line's values above every earlier line's, so one running max serves all lines.
     shifted = (hi - lo.min())[order] + group[order] * span
     before = np.concatenate([[-np.inf], np.maximum.accumulate(shifted)[:-1]])
-    out = np.zeros(len(edges), bool)
-    out[order] = before >= shifted - _TOL_MM
+    inside = before >= shifted - _TOL_MM
+    # The running maximum is set by the intervals that are not inside: the last of them owns it.
+    setter = np.maximum.accumulate(np.where(~inside, np.arange(len(order)), 0))
+    owner = np.concatenate([[0], setter[:-1]])
+    out[order[inside]] = order[owner[inside]]
     return out
 
 

@@ -230,3 +230,27 @@ def test_detected_lines_related_to_the_expected_drawing():
     assert r.direction_error_deg[2] == pytest.approx(0.0, abs=1e-9)
     assert r.distance_px[2] == pytest.approx(np.hypot(10.0 - (255.5 - a), top - 10.0))
     assert r.seam == [None, None, None]
+
+
+def test_an_edge_within_a_longer_one_is_drawn_once_for_both_parts():
+    # Plates of unequal width meet at x = 400: G1's edge (y 0..300) lies within G2's (y 0..400).
+    wp = Workpiece(code="UNEQUAL", parts=[
+        {"code": "G1", "kind": "groundplate", "boxes": [{"min": (0.0, 0.0, -10.0), "max": (400.0, 300.0, 0.0)}]},
+        {"code": "G2", "kind": "groundplate", "boxes": [{"min": (400.0, 0.0, -10.0), "max": (800.0, 400.0, 0.0)}]},
+    ], seams=[{"code": "B1", "type": "butt", "parts": ["G1", "G2"], "path": [(400.0, 0.0, 0.0), (400.0, 300.0, 0.0)]}])
+    mesh = workpiece_mesh(wp)
+    at_joint = [(e, p, s) for e, p, s in zip(mesh.edges, mesh.edge_parts, mesh.edge_seam)
+                if np.allclose(e[:, 0], 400.0) and np.allclose(e[:, 2], 0.0)]
+    assert len(at_joint) == 1
+    edge, parts, seam = at_joint[0]
+    assert parts == ("G1", "G2") and seam == "B1"
+    np.testing.assert_allclose(sorted(edge[:, 1]), [0.0, 400.0])
+
+
+def test_nested_collinear_edges_all_go_to_the_outermost():
+    from hephaestos.domain_db.expected import _container
+
+    line = lambda a, b: [(a, 0.0, 0.0), (b, 0.0, 0.0)]  # noqa: E731
+    edges = np.array([line(0, 400), line(100, 400), line(200, 300), line(500, 600), line(550, 560),
+                      [(0.0, 1.0, 0.0), (10.0, 1.0, 0.0)]])
+    assert _container(edges).tolist() == [-1, 0, 0, -1, 3, -1]
