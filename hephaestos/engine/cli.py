@@ -309,3 +309,23 @@ def enhance(source, out, rules, overrides, overlay) -> None:
         f"{out}: {len(result.drawing.lines)} lines ({kept} kept, {merged} merged, {rejected} rejected "
         f"of {sum(d.origin == 'input' for d in result.lines)}) by {result.rule_base} {result.rule_base_version}"
     )
+
+
+@main.command()
+@click.option("--host", default="127.0.0.1", show_default=True, help="Interface to listen on.")
+@click.option("--port", default=8000, show_default=True, type=click.IntRange(0, 65535), help="TCP port.")
+@click.option("--rules", "rules", multiple=True, type=click.Path(exists=True),
+              help="Rule base file, or folder of *.yaml (repeatable; default: the repository's rules/).")
+@_db_option
+def serve(host, port, rules, db_path) -> None:
+    """Run the HTTP service (GET /health, /rules; POST /rules/lint, /detect, /enhance, /enhance/image)."""
+    import uvicorn
+
+    from hephaestos.engine.api import RULES_DIR
+    from hephaestos.engine.service import create_app
+
+    try:
+        app = create_app(rules_dir=list(rules) or RULES_DIR, db_path=db_path)
+    except ValueError as exc:
+        raise click.ClickException(str(exc)) from None
+    uvicorn.run(app, host=host, port=port)
