@@ -12,6 +12,7 @@ __all__ = ["Gradient", "as_grey", "compute_gradient"]
 # cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; dividing by 8 turns its
 # response into a central difference in grey levels per pixel.
 _SOBEL_SCALE = 1.0 / 8.0
+_BELOW_360 = float(np.nextafter(np.float32(360.0), np.float32(0.0)))
 
 
 @dataclass(frozen=True)
@@ -72,8 +73,8 @@ def compute_gradient(grey: np.ndarray) -> Gradient:
     gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3, scale=_SOBEL_SCALE, borderType=cv2.BORDER_REFLECT_101)
     magnitude = cv2.magnitude(gx, gy)
     orientation = cv2.phase(-gx, -gy, angleInDegrees=True)
-    # cv2.phase may return exactly 360.0 for angles a hair below it.
-    orientation[orientation >= 360.0] -= 360.0
+    # cv2.phase may return exactly 360.0 for angles a hair below it: make it 0.
+    cv2.threshold(orientation, _BELOW_360, 0.0, cv2.THRESH_TOZERO_INV, dst=orientation)
     return Gradient(gx=gx, gy=gy, magnitude=magnitude, orientation=orientation)
 
 

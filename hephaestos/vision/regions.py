@@ -278,22 +278,62 @@ def label_sectors(
     """
     _check_sectors(n_sectors)
     pixels = ActivePixels.of(sectors) if pixels is None else pixels
+    return _label_schemes([sectors], [rotation], n_sectors, connectivity, bridge, pair_opposite, pixels)[0]
+
+
+def _label_schemes(
+    sector_images: list[np.ndarray],
+    rotations: list[float],
+    n_sectors: int,
+    connectivity: int,
+    bridge: int,
+    pair_opposite: bool,
+    pixels: ActivePixels,
+) -> list[SectorRegions]:
+    """`label_sectors` for several schemes over the same active pixels, in one labelling pass.
+
+    Region numbers are unique across the schemes (each scheme's tables have
+    zero area for the other schemes' numbers).
+    """
     paired = pair_opposite and n_sectors % 2 == 0
     groups = n_sectors // 2 if paired else n_sectors
     # Group of every sector number (0 stays 0).
     group_of = np.zeros(256, np.uint8)
     group_of[1 : n_sectors + 1] = (np.arange(n_sectors) % groups) + 1
-    labels, offsets = _connected_regions(cv2.LUT(sectors, group_of), groups, connectivity, rotation, n_sectors, bridge)
-    sector = np.take(sectors, pixels.index)
-    lab = np.take(labels, pixels.index).astype(np.intp) + np.take(offsets, np.take(group_of, sector))
-    n_regions = int(offsets[-1])
+    height, width = sector_images[0].shape
+    masks = [
+        (cv2.compare(cv2.LUT(sectors, group_of), group, cv2.CMP_EQ), _group_direction(rotation, n_sectors, group))
+        for sectors, rotation in zip(sector_images, rotations)
+        for group in range(1, groups + 1)
+    ]
+    stacked, n_regions = _connected_regions(masks, connectivity, bridge)
     if paired:
-        # Split each joint region by sector: 2k - 1 for the first half, 2k for the second.
-        lab = 2 * lab - 1 + (sector > groups)
         n_regions *= 2
+    plane = (height + 1) * width
+    result = []
+    for scheme, (sectors, rotation) in enumerate(zip(sector_images, rotations)):
+        sector = np.take(sectors, pixels.index)
+        # Mask k of the stack starts at row k (H + 1).
+        mask_number = np.take(group_of, sector).astype(np.intp) - 1 + scheme * groups
+        lab = np.take(stacked, pixels.index + mask_number * plane).astype(np.intp)
+        if paired:
+            # Split each joint region by sector: 2k - 1 for the first half, 2k for the second.
+            lab = 2 * lab - 1 + (sector > groups)
+        result.append(_measure_regions(pixels, lab, sector, n_regions, rotation, n_sectors))
+    return result
+
+
+def _group_direction(rotation: float, n_sectors: int, group: int) -> float:
+    """Line direction (degrees) of sector ``group``: its centre turned by 90 degrees."""
+    return rotation + 90.0 + 360.0 / n_sectors * (group - 1)
+
+
+def _measure_regions(
+    pixels: ActivePixels, lab: np.ndarray, sector: np.ndarray, n_regions: int, rotation: float, n_sectors: int
+) -> SectorRegions:
+    """Areas and lengths (extent along the sector's line direction + 1) of the regions."""
     areas = np.bincount(lab, minlength=n_regions + 1)
-    # Line direction of each sector: its centre turned by 90 degrees.
-    line = np.radians(rotation + 90.0 + 360.0 / n_sectors * np.arange(-1, n_sectors))
+    line = np.radians(_group_direction(rotation, n_sectors, np.arange(0, n_sectors + 1)))
     along = pixels.x * np.take(np.cos(line), sector)
     along += pixels.y * np.take(np.sin(line), sector)
     top = np.full(n_regions + 1, -np.inf)
@@ -305,31 +345,26 @@ def label_sectors(
     return SectorRegions(pixels=pixels, labels=lab, areas=areas.astype(np.int64), lengths=lengths)
 
 
-def _connected_regions(
-    groups: np.ndarray, n_groups: int, connectivity: int, rotation: float, n_sectors: int, bridge: int
-) -> tuple[np.ndarray, np.ndarray]:
-    """Connected labels of every group of sectors in one image, and each group's label offset.
+def _connected_regions(masks: list[tuple[np.ndarray, float]], connectivity: int, bridge: int) -> tuple[np.ndarray, int]:
+    """Connected labels of several (H, W) masks, all from one labelling pass.
 
-    ``groups`` holds 1..n_groups (0 for none); group ``g`` holds sectors
-    whose line direction is that of sector ``g``. Returns the sum of the
-    groups' label images (each is 0 off its own group, so they do not mix)
-    and ``offsets`` (n_groups + 2,): region ``k`` of group ``g`` is region
-    ``k + offsets[g]``; ``offsets[-1]`` is the number of regions.
+    Each mask comes with its line direction (degrees); when ``bridge`` > 0 it
+    is dilated along that direction first. The masks are stacked in one
+    image with a blank row between them, so that one call labels them all
+    and the labels are unique across masks. Returns the flattened stacked
+    label image (pixel ``i`` of mask ``k`` is at ``i + k (H + 1) W``) and
+    the number of regions.
     """
-    labels = np.zeros(groups.shape, np.int32)
-    offsets = np.zeros(n_groups + 2, np.intp)
-    for group in range(1, n_groups + 1):
-        mask = cv2.compare(groups, group, cv2.CMP_EQ)
+    height, width = masks[0][0].shape
+    stacked = np.zeros((len(masks) * (height + 1) - 1, width), np.uint8)
+    for k, (mask, direction) in enumerate(masks):
+        rows = stacked[k * (height + 1) : k * (height + 1) + height]
         if bridge > 0:
-            kernel = _line_kernel(rotation + 90.0 + 360.0 / n_sectors * (group - 1), bridge)
-            grown = cv2.dilate(mask, kernel)
-            count, group_labels = cv2.connectedComponents(grown, connectivity=connectivity, ltype=cv2.CV_32S)
-            np.multiply(group_labels, mask.view(bool), out=group_labels)
+            cv2.dilate(mask, _line_kernel(direction, bridge), dst=rows)
         else:
-            count, group_labels = cv2.connectedComponents(mask, connectivity=connectivity, ltype=cv2.CV_32S)
-        labels += group_labels
-        offsets[group + 1] = offsets[group] + count - 1
-    return labels, offsets
+            rows[...] = mask
+    count, labels = cv2.connectedComponents(stacked, connectivity=connectivity, ltype=cv2.CV_32S)
+    return labels.ravel(), count - 1
 
 
 def _line_kernel(direction: float, reach: int) -> np.ndarray:
@@ -494,12 +529,13 @@ def region_pixels(
     keep = ridge_mask(gradient) if ridges else None
     sectors_a, sectors_b = _sector_images(gradient, n_sectors, rotation, min_gradient, keep)
     pixels = ActivePixels.of(sectors_a)
-    options = {"connectivity": connectivity, "bridge": bridge, "pixels": pixels}
-    first = label_sectors(sectors_a, n_sectors, rotation=rotation, **options)
     if two_schemes:
-        second = label_sectors(sectors_b, n_sectors, rotation=rotation + 180.0 / n_sectors, **options)
+        first, second = _label_schemes(
+            [sectors_a, sectors_b], [rotation, rotation + 180.0 / n_sectors], n_sectors, connectivity, bridge, True, pixels
+        )
         lab, n_regions = resolve_schemes(first, second)
     else:
+        first = _label_schemes([sectors_a], [rotation], n_sectors, connectivity, bridge, True, pixels)[0]
         lab, n_regions = first.labels, first.n_regions
     lab, n_regions = drop_small_regions(lab, n_regions, min_region_pixels)
     kept = lab > 0
