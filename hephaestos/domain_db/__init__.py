@@ -18,6 +18,7 @@ from .expected import (
     part_size_px,
     relate_to_expected,
     scene_context,
+    seam_size_px,
     workpiece_mesh,
 )
 from .camera import PinholeCamera, ProjectedSegments, look_at_rotation, pose_rotation
@@ -54,6 +55,7 @@ __all__ = [
     "import_dxf",
     "part_size_px",
     "relate_to_expected",
+    "seam_size_px",
     "scene_context",
     "workpiece_mesh",
     "Box",

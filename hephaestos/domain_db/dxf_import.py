@@ -14,7 +14,8 @@ The convention (data, so that a CAD operator can follow it):
 - **Seams.** A ``LINE`` or ``POLYLINE`` on the layer
   ``HPH-seam-<type>-<code>`` (type ``fillet``, ``butt`` or ``corner``) is
   the path of a seam; its XDATA ``joins=<part>,<part>`` names the two parts
-  (XDATA ``seam=<code>`` and ``type=<type>`` may replace the layer).
+  and ``width=<mm>`` its width (XDATA ``seam=<code>`` and ``type=<type>``
+  may replace the layer).
 - **Units.** Coordinates are scaled to millimetres by the header variable
   ``$INSUNITS`` (0, unitless, is taken as millimetres); ``units=`` overrides it.
 - **Blocks.** The entities of a block reference (``INSERT``) are read in
@@ -263,7 +264,12 @@ def _add_seam(seams, key, tags, geometry, where, src, problems) -> None:
     if code in seams:
         problems.append(Problem(src, 0, 0, where, f"seam {code!r} is drawn twice (first at {seams[code]['where']})"))
         return
-    seams[code] = {"type": kind, "parts": joins, "path": items[0], "where": where,
+    try:
+        width = float(tags["width"]) if "width" in tags else None
+    except ValueError:
+        problems.append(Problem(src, 0, 0, where, f"seam {code!r}: width={tags['width']!r} is not a number (mm)"))
+        return
+    seams[code] = {"type": kind, "parts": joins, "path": items[0], "where": where, "width_mm": width,
                    "description": tags.get("description", "")}
 
 
@@ -273,7 +279,7 @@ def _workpiece(parts, seams, code, description, src) -> Workpiece:
         "description": description,
         "parts": [{"code": c, "kind": p.kind, "description": p.description, "faces": p.faces, "edges": p.edges}
                   for c, p in parts.items()],
-        "seams": [{"code": c, "type": s["type"], "parts": s["parts"], "path": s["path"],
+        "seams": [{"code": c, "type": s["type"], "parts": s["parts"], "path": s["path"], "width_mm": s["width_mm"],
                    "description": s["description"]} for c, s in seams.items()],
     }
     try:
@@ -317,6 +323,8 @@ def export_dxf(workpiece: Workpiece, path: str | os.PathLike[str]) -> None:
         e = msp.add_line(pts[0], pts[1], dxfattribs={"layer": layer}) if len(pts) == 2 else \
             msp.add_polyline3d(pts, dxfattribs={"layer": layer})
         tags = [(1000, f"seam={seam.code}"), (1000, f"type={seam.type.value}"), (1000, f"joins={','.join(seam.parts)}")]
+        if seam.width_mm is not None:
+            tags.append((1000, f"width={seam.width_mm!r}"))
         if seam.description:
             tags.append((1000, f"description={seam.description}"))
         e.set_xdata(APPID, tags)

@@ -23,7 +23,7 @@ import numpy as np
 
 from ..models import Line, LineAttributes, LineDrawing, Provenance, SceneContext
 from .camera import PinholeCamera
-from .models import Camera, Lighting, Part, Pose, Workpiece
+from .models import Camera, Lighting, Part, Pose, Seam, Workpiece
 
 __all__ = [
     "Mesh",
@@ -32,6 +32,8 @@ __all__ = [
     "workpiece_mesh",
     "expected_drawing",
     "part_size_px",
+    "SeamSize",
+    "seam_size_px",
     "scene_context",
     "expected_scene",
     "ExpectedRelations",
@@ -582,6 +584,45 @@ def part_size_px(part: Part, camera: PinholeCamera) -> PartSize:
     lengths = np.linalg.norm(px[:, 1] - px[:, 0], axis=1)
     span = px.reshape(-1, 2).max(axis=0) - px.reshape(-1, 2).min(axis=0)
     return PartSize(part.code, float(span[0]), float(span[1]), float(lengths.max()), float(lengths.min()))
+
+
+@dataclass(frozen=True)
+class SeamSize:
+    """The expected size in pixels of one weld seam."""
+
+    seam: str
+    length_px: float
+    width_px: float | None
+
+
+def seam_size_px(seam: Seam, camera: PinholeCamera) -> SeamSize:
+    """The image length of ``seam``'s path and its apparent width at the middle of it (px).
+
+    The width is the seam's ``width_mm`` across the path and across the line
+    of sight at the middle of the path: the widest the bead can look there.
+    None when the seam has no width.
+
+    Raises
+    ------
+    ValueError
+        When a point of the seam is behind the camera.
+    """
+    pts = np.asarray(seam.path, float)
+    px = camera.project(pts)
+    if not np.isfinite(px).all():
+        raise ValueError(f"seam {seam.code!r} is partly behind the camera; it has no size in the image")
+    length_px = float(np.linalg.norm(np.diff(px, axis=0), axis=1).sum())
+    if seam.width_mm is None:
+        return SeamSize(seam.code, length_px, None)
+    seg = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    k = int(np.searchsorted(np.cumsum(seg), seg.sum() / 2))  # the segment holding the middle
+    k = min(k, len(seg) - 1)
+    along = (pts[k + 1] - pts[k]) / seg[k]
+    middle = pts[k] + along * (seg.sum() / 2 - (np.cumsum(seg)[k] - seg[k]))
+    across = np.cross(along, middle - camera.C)
+    across /= np.linalg.norm(across)
+    ends = camera.project(middle + np.outer([-0.5, 0.5], across) * seam.width_mm)
+    return SeamSize(seam.code, length_px, float(np.linalg.norm(ends[1] - ends[0])))
 
 
 def scene_context(db, workpiece: str | Workpiece, camera: str | Camera, pose: str | Pose,

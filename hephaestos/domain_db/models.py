@@ -132,6 +132,7 @@ class Seam(_Record):
     type: SeamType
     parts: tuple[_Code, _Code] = Field(..., description="Codes of the two parts the seam joins.")
     path: list[Point3] = Field(..., min_length=2, description="Polyline of the seam in the workpiece frame.")
+    width_mm: float | None = Field(None, gt=0, description="Width of the weld across its path: bead or gap (mm).")
     description: str = ""
 
     @model_validator(mode="after")

@@ -14,7 +14,8 @@ calibration parameters", and the DDB parameters of 7.1):
   its points are a JSON array of [x, y, z] in millimetres.
 - ``cameras`` (image size; pinhole intrinsics or the thesis model of 2.2;
   distortion k1 k2 p1 p2 since version 2), ``poses``, ``lighting``,
-  ``pothole_models``, ``rule_parameter_sets`` and ``rule_parameters``.
+  ``pothole_models``, ``rule_parameter_sets`` and ``rule_parameters``
+  (version 2); the seams' ``width_mm`` since version 3.
 """
 
 from __future__ import annotations
@@ -135,7 +136,13 @@ CREATE TABLE rule_parameters (
 );
 """
 
-MIGRATIONS: tuple[str, ...] = (_V1, _V2)
+# Version 3: the width of a weld seam, so that its expected width in pixels
+# can be checked (issue 4: seam hypotheses checked for length and width).
+_V3 = """
+ALTER TABLE seams ADD COLUMN width_mm REAL CHECK (width_mm IS NULL OR width_mm > 0);
+"""
+
+MIGRATIONS: tuple[str, ...] = (_V1, _V2, _V3)
 """Migration scripts; script ``i`` (0-based) takes the schema to version ``i + 1``."""
 
 SCHEMA_VERSION = len(MIGRATIONS)

@@ -212,11 +212,11 @@ class DomainDB:
                 [(pid, i, kind, _j(points)) for i, (kind, points) in enumerate(elements)],
             )
         conn.executemany(
-            "INSERT INTO seams (workpiece_id, seq, code, type, part_a, part_b, path, description) "
-            "VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+            "INSERT INTO seams (workpiece_id, seq, code, type, part_a, part_b, path, width_mm, description) "
+            "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
             [
                 (wid, seq, s.code, s.type.value, part_ids[s.parts[0]], part_ids[s.parts[1]],
-                 _j([list(p) for p in s.path]), s.description)
+                 _j([list(p) for p in s.path]), s.width_mm, s.description)
                 for seq, s in enumerate(wp.seams)
             ],
         )
@@ -322,9 +322,10 @@ class DomainDB:
                      boxes=[Box(min=b[0], max=b[1]) for b in geometry["box"]])
             )
         seams = [
-            Seam(code=c, type=t, parts=(codes[a], codes[b]), path=json.loads(p), description=d)
-            for c, t, a, b, p, d in self._conn.execute(
-                "SELECT code, type, part_a, part_b, path, description FROM seams WHERE workpiece_id = ? ORDER BY seq",
+            Seam(code=c, type=t, parts=(codes[a], codes[b]), path=json.loads(p), width_mm=w, description=d)
+            for c, t, a, b, p, w, d in self._conn.execute(
+                "SELECT code, type, part_a, part_b, path, width_mm, description FROM seams "
+                "WHERE workpiece_id = ? ORDER BY seq",
                 (row["id"],),
             )
         ]

@@ -254,3 +254,16 @@ def test_nested_collinear_edges_all_go_to_the_outermost():
     edges = np.array([line(0, 400), line(100, 400), line(200, 300), line(500, 600), line(550, 560),
                       [(0.0, 1.0, 0.0), (10.0, 1.0, 0.0)]])
     assert _container(edges).tolist() == [-1, 0, 0, -1, 3, -1]
+
+
+def test_seam_size_in_pixels():
+    from hephaestos.domain_db import Seam, seam_size_px
+
+    seam = Seam(code="F1", type="fillet", parts=("A", "B"), width_mm=6.0,
+                path=[(-150.0, 0.0, 0.0), (0.0, 0.0, 0.0), (150.0, 0.0, 0.0)])
+    size = seam_size_px(seam, _above())
+    # 300 mm at depth 1000 with fx = 1000; 6 mm across it, straight below the camera.
+    assert size.length_px == pytest.approx(300.0) and size.width_px == pytest.approx(6.0)
+    far = seam_size_px(seam, _above(z=2000.0))
+    assert far.width_px == pytest.approx(3.0)
+    assert seam_size_px(seam.model_copy(update={"width_mm": None}), _above()).width_px is None

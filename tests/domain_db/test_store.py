@@ -143,6 +143,11 @@ def _make_version_1(path) -> None:
     conn.execute("INSERT INTO parts (workpiece_id, seq, code, kind) VALUES (1, 0, 'G1', 'groundplate')")
     conn.execute("INSERT INTO part_elements (part_id, seq, element, points) "
                  "VALUES (1, 0, 'box', '[[0,0,-5],[10,10,0]]')")
+    conn.execute("INSERT INTO parts (workpiece_id, seq, code, kind) VALUES (1, 1, 'G2', 'groundplate')")
+    conn.execute("INSERT INTO part_elements (part_id, seq, element, points) "
+                 "VALUES (2, 0, 'box', '[[10,0,-5],[20,10,0]]')")
+    conn.execute("INSERT INTO seams (workpiece_id, seq, code, type, part_a, part_b, path) "
+                 "VALUES (1, 0, 'B1', 'butt', 1, 2, '[[10,0,0],[10,10,0]]')")
     conn.close()
 
 
@@ -152,10 +157,12 @@ def test_an_older_file_is_migrated_on_open_and_keeps_its_records(tmp_path):
     with DomainDB(path) as db:
         cam = db.camera("old")
         assert cam.intrinsics.fx == 500 and cam.distortion.k1 == 0.0  # version 2 added distortion
-        assert db.workpiece("W").parts[0].boxes[0].max == (10.0, 10.0, 0.0)
+        old = db.workpiece("W")
+        assert old.parts[0].boxes[0].max == (10.0, 10.0, 0.0)
+        assert old.seams[0].code == "B1" and old.seams[0].width_mm is None  # version 3 added widths
         db.put(Lighting(name="lamp"))  # a version-2 table
     conn = sqlite3.connect(path)
-    assert current_version(conn) == SCHEMA_VERSION == 2
+    assert current_version(conn) == SCHEMA_VERSION == 3
     conn.close()
 
 
