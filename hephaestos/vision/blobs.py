@@ -16,15 +16,18 @@ and the remaining blobs are measured ("checked for the ellipsoid pattern").
   thresholded, not the grey.
 * **Threshold from the histogram.** On the ratio image the ground is one
   broad mode near 1 and white objects a small mode far above it. The ground
-  level ``m`` is the median, its spread ``s`` the distance from the median
-  down to the 15.9th percentile (one sigma of a normal mode, measured on the
-  dark side where no white object reaches). Everything brighter than the
-  floor ``m + k s`` (and at least ``min_contrast`` above ``m``) is in the
-  bright tail; its median is the bright mode ``w``, and the threshold is the
-  midpoint ``(m + w) / 2``: the valley of the bimodal histogram, and the
-  grey at which an area-averaged edge pixel is half covered, so that blob
-  areas are unbiased. With no bright tail (no white object in view) the
-  threshold stays at the floor, above the ground's own texture.
+  level ``m`` is the peak of the (lightly smoothed) histogram and its spread
+  ``s`` the peak's half width at half maximum / 1.1774 (one sigma of a normal
+  peak), taken on the narrower side: dark sky or shade widens one side,
+  white paint the other. Pixels above the floor ``max(m + k s, (1 +
+  min_contrast) m)`` form the bright tail: the ground's own brightest texture
+  and, when one is in view, the white mode. Otsu's threshold of the tail
+  alone splits the two; the median of its upper class is the white level
+  ``w``, and the threshold is the midpoint ``(m + w) / 2`` (never below the
+  floor): the valley of seed 001's bimodal histogram, and the grey at which
+  an area-averaged edge pixel is half covered, so that blob areas are
+  unbiased. With nothing white in view the threshold rises into the texture's
+  sparse tail, whose specks the next step removes.
 * **Noise.** A morphological opening (3 x 3 cross) removes specks of one or
   two pixels; components smaller than ``min_area`` pixels are dropped.
 * **Lane lines.** A painted line 3 in wide (seed 001, 1) is a component far
@@ -82,11 +85,11 @@ class BrightThreshold:
     threshold : float
         Pixels of ``ratio`` above it are bright.
     ground : float
-        Ground level ``m`` of ``ratio``.
+        Ground level ``m`` of ``ratio`` (the histogram's peak).
     spread : float
         Robust sigma ``s`` of the ground mode.
     bright_mode : float
-        Median of the bright tail ``w`` (NaN when there is none).
+        The white level ``w`` (NaN when there is no bright tail).
     background : (M, N) ndarray of float32 or None
         The fitted illumination (grey levels); None with a fixed threshold.
     """
@@ -199,7 +202,7 @@ def _background(grey: np.ndarray) -> np.ndarray:
     return np.maximum(surface, 1.0)
 
 
-def bright_threshold(grey: np.ndarray, *, k: float = 4.0, min_contrast: float = 0.15,
+def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 0.2,
                      flatten: bool = True, threshold: float | None = None) -> BrightThreshold:
     """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
 
@@ -226,9 +229,10 @@ def bright_threshold(grey: np.ndarray, *, k: float = 4.0, min_contrast: float = 
 
     Notes
     -----
-    See the module notes: ground level = median, spread = median - 15.9th
-    percentile, bright mode = median of the tail above ``m + k s``,
-    threshold = ``(m + w) / 2``, never below the tail's floor.
+    See the module notes: ground level = histogram peak, spread = its
+    narrower half width at half maximum / 1.1774, bright mode = median of
+    the upper Otsu class of the tail above the floor, threshold = ``(m + w)
+    / 2``, never below the floor.
     """
     g = _check_grey(grey)
     if threshold is not None:
@@ -239,9 +243,31 @@ def bright_threshold(grey: np.ndarray, *, k: float = 4.0, min_contrast: float = 
     m, spread = _ground_mode(ratio)
     floor = float(max(m + k * spread, m * (1.0 + min_contrast)))
     tail = ratio[ratio > floor]
-    bright = float(np.median(tail)) if tail.size else float("nan")
-    thr = floor if not tail.size else max(floor, 0.5 * (m + bright))
+    bright = float("nan")
+    thr = floor
+    if tail.size:
+        # The tail holds the ground's own brightest texture and, when one is
+        # in view, the white mode; Otsu's split of the tail separates the two,
+        # and the median of its upper class is the white level.
+        upper = tail[tail > _otsu(tail)]
+        bright = float(np.median(upper if upper.size else tail))
+        thr = max(floor, 0.5 * (m + bright))
     return BrightThreshold(ratio, thr, float(m), spread, bright, background)
+
+
+def _otsu(values: np.ndarray) -> float:
+    """Otsu's threshold of ``values`` (maximum between-class variance over a 256-bin histogram)."""
+    lo, hi = float(values.min()), float(values.max())
+    if hi <= lo:
+        return lo
+    hist, edges = np.histogram(values, bins=256, range=(lo, hi))
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(hist)
+    w1 = w0[-1] - w0
+    s0 = np.cumsum(hist * centres)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        between = w0 * w1 * (s0 / w0 - (s0[-1] - s0) / w1) ** 2
+    return float(edges[1 + int(np.nanargmax(between[:-1]))]) if len(between) > 1 else lo
 
 
 def _ground_mode(ratio: np.ndarray) -> tuple[float, float]:
@@ -282,8 +308,8 @@ def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     return cnt, mx, my, cxx, cxy, cyy
 
 
-def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 4.0,
-                      min_contrast: float = 0.15, flatten: bool = True, opening: int = 3, min_area: int = 20,
+def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 5.0,
+                      min_contrast: float = 0.2, flatten: bool = True, opening: int = 3, min_area: int = 20,
                       max_elongation: float = 8.0, max_length: float | None = None,
                       connectivity: int = 8) -> Blobs:
     """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
