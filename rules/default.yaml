@@ -14,14 +14,32 @@ parameters:
     default: "max(50, 0.5 * scene.longest_expected_line_px)"
     unit: px
     doc: Lines longer than this are strong evidence of a real edge (seed 000, 7.1; 50 px without a scene).
-  MINLINELENGTH: {default: 12, unit: px, doc: Lines shorter than this are weak evidence against (noise makes short lines).}
-  STEEP: {default: 3.5, doc: Mean gradient across the line (grey levels per px) at or above which the edge is real.}
-  FLAT: {default: 3.5, doc: Mean gradient below which the line is most likely noise or texture.}
-  CONTRAST: {default: 8, doc: Grey-level contrast across the line at or above which it counts for the line.}
+  MINLINELENGTH: {default: 20, unit: px, doc: Lines shorter than this are evidence against (noise makes short lines).}
+  STEEP: {default: 7, doc: Mean gradient across the line (grey levels per px) at or above which the edge counts as real.}
+  FLAT: {default: 6, doc: Mean gradient below which the line is most likely noise or texture.}
+  CONTRAST: {default: 25, doc: Grey-level contrast across the line at or above which it counts for the line.}
+  WAVY: {default: 12, unit: deg, doc: Measurement of straightness (mos) above which the line is not one straight edge.}
+  W_STEEP: {default: 2, doc: Log-odds of a steep edge.}
+  W_FLAT: {default: 2.5, doc: Log-odds against a flat edge.}
+  W_LONG: {default: 3, doc: Log-odds of a long line.}
+  W_SHORT: {default: 1, doc: Log-odds against a short line.}
+  W_CONTRAST: {default: 0.5, doc: Log-odds of a contrasted line.}
+  W_WAVY: {default: 1, doc: Log-odds against a line that is not straight.}
+  W_SUPPORT: {default: 1, doc: Log-odds of a line supported by a strong line parallel or square to it.}
+  RAGGED: {default: 0.6, unit: px, doc: RMS distance of the region's pixels from the fitted line above which the line is ragged.}
+  W_RAGGED: {default: 2.5, doc: Log-odds against a ragged line.}
+  RAGGED_LONG: {default: 1.2, unit: px, doc: The same for lines longer than MAXLINELENGTH (true long edges stay below about 1 px).}
+  W_RAGGED_LONG: {default: 5, doc: Log-odds against a ragged long line.}
   SUPPORT: {default: 15, unit: px, doc: Distance within which a strong line supports a line parallel or square to it.}
   SQUARE: {default: 4, unit: deg, doc: Tolerance of "parallel" (angle below) and "perpendicular" (angle above 90 - SQUARE).}
-  CDISTANCE1: {default: 10, unit: px, doc: "Join: endpoint distance below this (as linesel-1992)."}
-  CDISTANCE2: {default: 10, unit: px, doc: "Connect: endpoint distance below this (as linesel-1992)."}
+  CDISTANCE1: {default: 5, unit: px, doc: "Join: endpoint distance below this (gaps of broken lines)."}
+  CDISTANCE2:
+    default: 3
+    unit: px
+    doc: >-
+      Connect: endpoint distance below this. The detector's endpoints are good to about
+      1 px (seed 000, 8); moving lines farther displaced real edges (10 px lost 24 truth
+      edges on the tuning scenes, 3 px lost 3).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
 relations:
   radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2)"
@@ -32,30 +50,42 @@ stages:
       - id: steep-edge
         description: A steep grey-level change across the line is a real edge.
         when: steepness >= STEEP
-        then: [{add_evidence: 2.5}]
+        then: [{add_evidence: W_STEEP}]
       - id: flat-edge
         description: A flat change is what noise and rust texture give.
         when: steepness < FLAT
-        then: [{add_evidence: -3}]
+        then: [{add_evidence: -W_FLAT}]
       - id: long-line
         description: Noise does not make long lines (seed 000, 7.2).
         when: length > MAXLINELENGTH
-        then: [{add_evidence: 2}]
+        then: [{add_evidence: W_LONG}]
       - id: short-line
         description: Short lines are mostly noise (seed 000, 7.1).
         when: length < MINLINELENGTH
-        then: [{add_evidence: -1}]
+        then: [{add_evidence: -W_SHORT}]
       - id: contrasted
         description: Contrast across the line adds a little.
         when: contrast >= CONTRAST
-        then: [{add_evidence: 0.5}]
+        then: [{add_evidence: W_CONTRAST}]
+      - id: wavy
+        description: A line-support region whose orientation wanders holds no single straight edge (seed 000, 6.7).
+        when: mos > WAVY
+        then: [{add_evidence: -W_WAVY}]
+      - id: ragged
+        description: The pixels of a short line's region scatter about the fitted line (seed 000, 6.6), as noise regions do; long edges may (blur, a slight bend).
+        when: fit_rms > RAGGED and length <= MAXLINELENGTH
+        then: [{add_evidence: -W_RAGGED}]
+      - id: ragged-long
+        description: A long line whose pixels scatter more than a real edge's do is a streak of texture.
+        when: fit_rms > RAGGED_LONG and length > MAXLINELENGTH
+        then: [{add_evidence: -W_RAGGED_LONG}]
   - name: context
     description: A line parallel or square to a strong line close by agrees with the scene's directions.
     rules:
       - id: square-to-strong
         description: Strong lines nearby, parallel or perpendicular to this one (the scene's dominant directions).
         when: probability < 0.9 and any(distance < SUPPORT and other.probability >= 0.9 and (angle < SQUARE or angle > 90 - SQUARE))
-        then: [{add_evidence: 1}]
+        then: [{add_evidence: W_SUPPORT}]
   - name: filtering
     description: Lines below a probability of 0.5 are filtered out.
     rules:
