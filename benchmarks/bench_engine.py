@@ -23,7 +23,9 @@ Quality
     ``hephaestos.vision.pipeline.survey_image``, then each rule base; lines of probability
     >= 0.5 kept. Scored with ``hephaestos.evaluation.score_segments`` (length-weighted, 2 px,
     7.5 degrees). "true lines rejected" counts detected lines at least half of whose length
-    matches the truth and that a rule rejected (the thesis's mistake II).
+    matches the truth and that a rule rejected (the thesis's mistake II); "truth edges lost"
+    counts truth edges at least half covered by the raw detection and less than half after
+    the rule base (rejections, and joins or connects that moved a line off its edge).
 
 Run: ``python benchmarks/bench_engine.py [--repeat 5] [--quick] [--no-quality] [--no-speed]``.
 """
@@ -206,13 +208,16 @@ def quality(scenes: list[tuple[int, float]]) -> None:
 
     engines = {name: Engine.load(default_rules_path(name)) for name in ("linesel-1992", "default")}
     rows: dict[str, list] = {"raw detector": [], **{name: [] for name in engines}}
+    detected: list[int] = []
     lost: dict[str, list] = {name: [] for name in engines}
+    gone: dict[str, list] = {name: [] for name in engines}
     for seed, rotation in scenes:
         scene = make_scene(seed=seed, rotation=rotation)
         d = survey_image(scene.image).to_drawing()
         seg = segments_of(d)
         raw = score_segments(seg, scene.truth_segments)
         rows["raw detector"].append(raw)
+        detected.append(len(d.lines))
         length = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
         true_line = raw.detected_matched >= 0.5 * np.maximum(length, 1e-9)
         position = {ln.id: k for k, ln in enumerate(d.lines)}
@@ -220,16 +225,23 @@ def quality(scenes: list[tuple[int, float]]) -> None:
             result = engine.enhance(d)
             kept = [ln for ln in result.drawing.lines if ln.attributes.probability >= 0.5]
             kept_seg = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in kept], dtype=np.float64).reshape(-1, 4)
-            rows[name].append(score_segments(kept_seg, scene.truth_segments))
+            score = score_segments(kept_seg, scene.truth_segments)
+            rows[name].append(score)
+            truth_length = np.hypot(*(scene.truth_segments[:, 2:] - scene.truth_segments[:, :2]).T)
+            found = raw.truth_matched >= 0.5 * truth_length
+            gone[name].append(int((found & (score.truth_matched < 0.5 * truth_length)).sum()))
             rejected = [position[x.id] for x in result.lines if x.status == "rejected" and x.origin == "input"]
             lost[name].append(int(true_line[rejected].sum()))
     print(f"\nquality on {len(scenes)} synthetic scenes (seed, rotation): {scenes}")
-    print("| lines judged by | precision (median) | recall (median) | F1 (median) | true lines rejected (total) |")
-    print("|:---|---:|---:|---:|---:|")
+    print("| lines judged by | precision (median) | recall (median) | F1 (median) | true lines rejected (total) | truth edges lost (total) |")
+    print("|:---|---:|---:|---:|---:|---:|")
     for name, scores in rows.items():
         med = lambda attr: statistics.median(getattr(s, attr) for s in scores)  # noqa: E731
         rejected = str(sum(lost[name])) if name in lost else "-"
-        print(f"| {name} | {med('precision'):.3f} | {med('recall'):.3f} | {med('f1'):.3f} | {rejected} |")
+        edges = str(sum(gone[name])) if name in gone else "-"
+        print(f"| {name} | {med('precision'):.3f} | {med('recall'):.3f} | {med('f1'):.3f} | {rejected} | {edges} |")
+    truth_edges = sum(len(make_scene(seed=s, rotation=r).truth.lines) for s, r in scenes)
+    print(f"(truth edges in all scenes: {truth_edges}; detected lines: {sum(detected)})")
 
 
 def main() -> None:
