@@ -16,6 +16,9 @@ $(BIN)/hephaestos: pyproject.toml
 demo: $(BIN)/hephaestos
 	mkdir -p out
 	$(BIN)/hephaestos detect samples/scene.png --out out/scene.d2d --overlay out/scene-lines.png
+	$(BIN)/hephaestos enhance samples/scene.png --out out/scene.enhanced.json --overlay out/scene-enhanced.png
+	$(BIN)/hephaestos enhance out/scene.d2d --out out/scene.enhanced.dxf
+	@echo "Written: $$(ls out | tr '\n' ' ')"
 
 test: $(BIN)/hephaestos
 	$(BIN)/python -m pytest -q
