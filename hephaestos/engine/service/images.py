@@ -94,6 +94,19 @@ def survey_arguments(options: DetectOptions) -> dict:
             **{k: v for k, v in detector.items() if v is not None}}
 
 
+#: Detector keyword -> query parameter, so that an option error names what the client sent.
+_QUERY_NAMES = {"n_sectors": "sectors", "min_region_pixels": "min_pixels", "min_gradient": "min_gradient",
+                "rotation": "rotation", "sigma": "sigma"}
+
+
+def _option_error(message: str) -> ServiceError:
+    """S202 for a detector option ``survey_image`` refused, in the query's names."""
+    named = [q for keyword, q in _QUERY_NAMES.items() if re.search(rf"\b{keyword}\b", message)]
+    for keyword, query in _QUERY_NAMES.items():
+        message = re.sub(rf"\b{keyword}\b", query, message)
+    return ServiceError.at_field(422, "S202", message, f"query.{named[0]}" if named else "query")
+
+
 def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
     """Detect the lines of the image in ``data`` (seed 000, 6.4-6.7, through ``survey_image``).
 
@@ -116,4 +129,4 @@ def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
         except ImageError as exc:  # the message names the temporary file: name the upload instead
             raise ServiceError.at_field(422, "S200", str(exc).replace(str(path), name), "body") from None
         except ValueError as exc:
-            raise ServiceError.at_field(422, "S202", str(exc), "query") from None
+            raise _option_error(str(exc)) from None

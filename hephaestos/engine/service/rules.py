@@ -26,7 +26,7 @@ _LINT_BODY = {
         "required": True,
         "description": "The YAML text of a rule base file (text/yaml, text/plain), or a LintRequest as JSON.",
         "content": {
-            "application/json": {"schema": {"$ref": "#/components/schemas/LintRequest"}},
+            "application/json": {"schema": LintRequest.model_json_schema()},
             "text/yaml": {"schema": {"type": "string"}},
             "text/plain": {"schema": {"type": "string"}},
         },
