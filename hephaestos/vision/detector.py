@@ -17,7 +17,7 @@ from hephaestos.vision.fit import fit_region_pixels
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient
 from hephaestos.vision.regions import gradient_floor, region_pixels
 
-__all__ = ["DEFAULT_FLOOR_FACTOR", "DETECTOR_NAME", "Detection", "detect_lines"]
+__all__ = ["DEFAULT_BRIDGE_FACTOR", "DEFAULT_FLOOR_FACTOR", "DETECTOR_NAME", "Detection", "detect_lines"]
 
 DETECTOR_NAME = "hephaestos.vision.detect_lines"
 
@@ -25,13 +25,25 @@ DETECTOR_NAME = "hephaestos.vision.detect_lines"
 _FIT_COLUMNS = ("sigma_slope", "sigma_intercept", "fit_rms")
 
 # The parameters that go to `region_pixels`.
-_REGION_PARAMETERS = ("n_sectors", "rotation", "min_gradient", "min_region_pixels", "two_schemes", "ridges", "bridge")
+_REGION_PARAMETERS = (
+    "n_sectors",
+    "rotation",
+    "min_gradient",
+    "min_region_pixels",
+    "two_schemes",
+    "ridges",
+    "bridge",
+    "bridge_gradient",
+)
 
-#: Default factor of the automatic gradient floor: 1.35 times the median
-#: gradient magnitude (tuned on generated 512x512 scenes, contrast 6-25,
-#: noise sigma 4, blur 1.2: recall stays within 0.01 of its best while the
-#: number of false lines falls by a third against 1.2).
-DEFAULT_FLOOR_FACTOR = 1.35
+#: Default factor of the automatic gradient floor: 1.2 times the median
+#: gradient magnitude, and of the bridge floor: 1.25 times that. Tuned on
+#: generated 512x512 scenes (contrast 6-25, noise sigma 4, blur 1.2, seeds
+#: 0-3, rotations 0/17/30/45): lower floors or bridges from every pixel
+#: gain under 0.01 of recall but let chains of noise join into regions that
+#: span the image and swallow the edges in them.
+DEFAULT_FLOOR_FACTOR = 1.2
+DEFAULT_BRIDGE_FACTOR = 1.25
 
 
 @dataclass(frozen=True)
@@ -110,6 +122,7 @@ def detect_lines(
     two_schemes: bool = True,
     ridges: bool = True,
     bridge: int = 4,
+    bridge_factor: float = DEFAULT_BRIDGE_FACTOR,
     weighted_fit: bool = True,
     attributes: bool = True,
 ) -> Detection:
@@ -132,7 +145,7 @@ def detect_lines(
         median gradient magnitude (see `gradient_floor`), which follows the
         image's noise and does not change when it is stretched.
     floor_factor : float
-        Factor of the automatic floor (default 1.35).
+        Factor of the automatic floor (default 1.2).
     rotation : float
         Centre of sector 1 of the first scheme, degrees; the second scheme is
         turned by half a sector.
@@ -144,6 +157,10 @@ def detect_lines(
     bridge : int
         Gap (px) along its line direction that a region may jump (default 4;
         0 = plain connectivity).
+    bridge_factor : float
+        Only pixels stronger than ``bridge_factor`` times the floor start a
+        bridge (default 1.25), so that bridges join the pieces of an edge
+        but rarely chains of noise pixels.
     weighted_fit : bool
         Weight each pixel by its squared gradient magnitude in the least
         squares fit (default True), so strong edge pixels count more than
@@ -187,12 +204,14 @@ def detect_lines(
         two_schemes=two_schemes,
         ridges=ridges,
         bridge=bridge,
+        bridge_factor=bridge_factor,
         weighted_fit=weighted_fit,
     )
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
     if parameters["min_gradient"] is None:
         parameters["min_gradient"] = gradient_floor(gradient, parameters["floor_factor"])
+    parameters["bridge_gradient"] = parameters["bridge_factor"] * parameters["min_gradient"]
     region_options = {key: parameters[key] for key in _REGION_PARAMETERS}
     pixels, pixel_labels, n_regions = region_pixels(gradient, **region_options)
     weights = None
@@ -230,6 +249,9 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     floor_factor = _finite(parameters["floor_factor"], "floor_factor", "a number >= 0")
     if floor_factor < 0:
         raise ValueError(f"floor_factor must be a number >= 0, got {floor_factor!r}")
+    bridge_factor = _finite(parameters["bridge_factor"], "bridge_factor", "a number >= 0")
+    if bridge_factor < 0:
+        raise ValueError(f"bridge_factor must be a number >= 0, got {bridge_factor!r}")
     rotation = _finite(parameters["rotation"], "rotation", "a finite number of degrees")
     return {
         "n_sectors": int(n_sectors),
@@ -240,6 +262,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "two_schemes": bool(parameters["two_schemes"]),
         "ridges": bool(parameters["ridges"]),
         "bridge": int(bridge),
+        "bridge_factor": bridge_factor,
         "weighted_fit": bool(parameters["weighted_fit"]),
     }
 

@@ -289,6 +289,7 @@ def _label_schemes(
     bridge: int,
     pair_opposite: bool,
     pixels: ActivePixels,
+    seeds: np.ndarray | None = None,
 ) -> list[SectorRegions]:
     """`label_sectors` for several schemes over the same active pixels, in one labelling pass.
 
@@ -306,7 +307,7 @@ def _label_schemes(
         for sectors, rotation in zip(sector_images, rotations)
         for group in range(1, groups + 1)
     ]
-    stacked, n_regions = _connected_regions(masks, connectivity, bridge)
+    stacked, n_regions = _connected_regions(masks, connectivity, bridge, seeds)
     if paired:
         n_regions *= 2
     plane = (height + 1) * width
@@ -345,7 +346,9 @@ def _measure_regions(
     return SectorRegions(pixels=pixels, labels=lab, areas=areas.astype(np.int64), lengths=lengths)
 
 
-def _connected_regions(masks: list[tuple[np.ndarray, float]], connectivity: int, bridge: int) -> tuple[np.ndarray, int]:
+def _connected_regions(
+    masks: list[tuple[np.ndarray, float]], connectivity: int, bridge: int, seeds: np.ndarray | None = None
+) -> tuple[np.ndarray, int]:
     """Connected labels of several (H, W) masks, all from one labelling pass.
 
     Each mask comes with its line direction (degrees); when ``bridge`` > 0 it
@@ -359,7 +362,10 @@ def _connected_regions(masks: list[tuple[np.ndarray, float]], connectivity: int,
     stacked = np.zeros((len(masks) * (height + 1) - 1, width), np.uint8)
     for k, (mask, direction) in enumerate(masks):
         rows = stacked[k * (height + 1) : k * (height + 1) + height]
-        if bridge > 0:
+        if bridge > 0 and seeds is not None:
+            grown = cv2.dilate(cv2.bitwise_and(mask, seeds), _line_kernel(direction, bridge))
+            cv2.bitwise_or(grown, mask, dst=rows)
+        elif bridge > 0:
             cv2.dilate(mask, _line_kernel(direction, bridge), dst=rows)
         else:
             rows[...] = mask
@@ -495,6 +501,7 @@ def region_pixels(
     two_schemes: bool = True,
     ridges: bool = True,
     bridge: int = 4,
+    bridge_gradient: float | None = None,
     connectivity: int = 8,
 ) -> tuple[ActivePixels, np.ndarray, int]:
     """Final line-support regions of one image as a pixel list (seed 000, 6.5).
@@ -514,6 +521,9 @@ def region_pixels(
         Only pixels on a gradient-magnitude ridge (`ridge_mask`) get a sector.
     bridge : int
         Gap along the line direction that a region may jump (see `label_sectors`).
+    bridge_gradient : float, optional
+        Only pixels with a gradient magnitude above this start a bridge
+        (default: every pixel of the region).
     connectivity : {8, 4}
         Pixel neighbourhood of a region.
 
@@ -528,14 +538,18 @@ def region_pixels(
     """
     keep = ridge_mask(gradient) if ridges else None
     sectors_a, sectors_b = _sector_images(gradient, n_sectors, rotation, min_gradient, keep)
+    seeds = None
+    if bridge > 0 and bridge_gradient is not None:
+        seeds = cv2.compare(gradient.magnitude, float(bridge_gradient), cv2.CMP_GT)
     pixels = ActivePixels.of(sectors_a)
     if two_schemes:
         first, second = _label_schemes(
-            [sectors_a, sectors_b], [rotation, rotation + 180.0 / n_sectors], n_sectors, connectivity, bridge, True, pixels
+            [sectors_a, sectors_b], [rotation, rotation + 180.0 / n_sectors], n_sectors, connectivity, bridge, True, pixels,
+            seeds,
         )
         lab, n_regions = resolve_schemes(first, second)
     else:
-        first = _label_schemes([sectors_a], [rotation], n_sectors, connectivity, bridge, True, pixels)[0]
+        first = _label_schemes([sectors_a], [rotation], n_sectors, connectivity, bridge, True, pixels, seeds)[0]
         lab, n_regions = first.labels, first.n_regions
     lab, n_regions = drop_small_regions(lab, n_regions, min_region_pixels)
     kept = lab > 0

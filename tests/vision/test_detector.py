@@ -1,0 +1,140 @@
+"""Tests of the public line detector (seed 000, 6.5-6.6) on scenes with known ground truth."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import pytest
+
+from hephaestos.evaluation import score_segments
+from hephaestos.models import LineAttributes, LineDrawing
+from hephaestos.vision.detector import DETECTOR_NAME, detect_lines
+from hephaestos.vision.preprocess import preprocess
+from hephaestos.vision.synth import SceneSpec, make_scene
+from tests.vision._edges import edge_segment, matches, step_edge
+
+
+def _longest(endpoints: np.ndarray) -> np.ndarray:
+    lengths = np.hypot(endpoints[:, 2] - endpoints[:, 0], endpoints[:, 3] - endpoints[:, 1])
+    return endpoints[np.argmax(lengths)]
+
+
+@pytest.mark.parametrize("direction", [0.0, 17.0, 45.0, 90.0, 112.5, 135.0, 160.0])
+def test_low_contrast_edge_comes_out_as_one_line(direction):
+    # Contrast 8 grey levels under noise sigma 4: one line covers the edge.
+    found = detect_lines(step_edge(direction, 8.0), attributes=False)
+    assert matches(_longest(found.endpoints), edge_segment(direction)) >= 0.9
+
+
+@pytest.mark.parametrize("direction", [45.0, 135.0])
+def test_line_on_a_sector_border_is_whole_only_with_two_schemes(direction):
+    # 4 sectors at rotation 0 have borders at 45, 135, ... degrees.
+    image = step_edge(direction, 10.0)
+    options = {"n_sectors": 4, "rotation": 0.0, "attributes": False, "ridges": False, "bridge": 0}
+    both = detect_lines(image, two_schemes=True, **options)
+    single = detect_lines(image, two_schemes=False, **options)
+    truth = edge_segment(direction)
+    assert matches(_longest(both.endpoints), truth) >= 0.9
+    assert matches(_longest(single.endpoints), truth) < 0.5
+
+
+def test_labels_endpoints_and_columns_agree():
+    found = detect_lines(step_edge(30.0, 12.0), attributes=False)
+    n = len(found)
+    assert found.endpoints.shape == (n, 4) and found.endpoints.dtype == np.float64
+    assert found.labels.dtype == np.int32 and found.labels.max() == n
+    counts = np.bincount(found.labels.ravel(), minlength=n + 1)[1:]
+    assert counts.tolist() == found.attributes["n_pixels"].tolist()
+    assert counts.min() >= 9
+    for name in ("sigma_slope", "sigma_intercept", "fit_rms"):
+        assert found.attributes[name].shape == (n,)
+
+
+def test_darker_side_is_on_the_right_of_each_line():
+    # Brighter below a horizontal edge: walking with the dark side (up) on
+    # the right means walking toward -x (y down).
+    found = detect_lines(step_edge(0.0, 15.0), attributes=True)
+    x1, _, x2, _ = _longest(found.endpoints)
+    assert x1 > x2
+    k = int(np.argmax(np.hypot(*(found.endpoints[:, 2:] - found.endpoints[:, :2]).T)))
+    assert found.attributes["grey_left"][k] > found.attributes["grey_right"][k]
+
+
+def test_attributes_cover_every_line_attribute():
+    found = detect_lines(step_edge(60.0, 12.0))
+    assert set(LineAttributes.model_fields) <= set(found.attributes)
+    assert len(found.attributes["neighbours"]) == len(found)
+
+
+def test_floor_is_relative_to_the_image_unless_given():
+    image = step_edge(20.0, 12.0)
+    auto = detect_lines(image, attributes=False)
+    doubled = detect_lines(image * 2.0, attributes=False)
+    # Stretching the image scales the automatic floor with it: same lines.
+    assert doubled.parameters["min_gradient"] == pytest.approx(2.0 * auto.parameters["min_gradient"], rel=1e-5)
+    assert len(doubled) == len(auto)
+    fixed = detect_lines(image, min_gradient=0.25, attributes=False)
+    assert fixed.parameters["min_gradient"] == 0.25
+    assert len(fixed) > len(auto)
+
+
+@pytest.mark.parametrize(
+    ("options", "name"),
+    [
+        ({"n_sectors": 1}, "n_sectors"),
+        ({"n_sectors": 4.5}, "n_sectors"),
+        ({"min_region_pixels": 0}, "min_region_pixels"),
+        ({"min_gradient": -1.0}, "min_gradient"),
+        ({"min_gradient": "high"}, "min_gradient"),
+        ({"floor_factor": float("nan")}, "floor_factor"),
+        ({"bridge": -1}, "bridge"),
+        ({"rotation": float("inf")}, "rotation"),
+    ],
+)
+def test_bad_parameter_is_named(options, name):
+    with pytest.raises(ValueError, match=name):
+        detect_lines(np.zeros((16, 16), np.float32), **options)
+
+
+def test_bad_image_is_refused():
+    with pytest.raises(ValueError, match="2-D"):
+        detect_lines(np.zeros((8, 8, 3), np.float32))
+
+
+def test_to_drawing_builds_valid_models_that_round_trip():
+    found = detect_lines(step_edge(30.0, 12.0))
+    drawing = found.to_drawing(source="edge.png", source_digest="sha256:" + "0" * 64)
+    assert (drawing.width, drawing.height) == (128, 128)
+    assert [line.id for line in drawing.lines] == list(range(1, len(found) + 1))
+    first = drawing.lines[0]
+    assert [first.x1, first.y1, first.x2, first.y2] == found.endpoints[0].tolist()
+    assert first.attributes.n_pixels == int(found.attributes["n_pixels"][0])
+    assert first.attributes.neighbours == [int(v) for v in found.attributes["neighbours"][0]]
+    assert drawing.provenance.detector == DETECTOR_NAME
+    assert drawing.provenance.parameters["n_sectors"] == found.parameters["n_sectors"]
+    assert drawing.provenance.source == "edge.png"
+    # Built without validation: validating it now must succeed and keep every value.
+    again = LineDrawing.model_validate_json(drawing.model_dump_json())
+    assert again.model_dump() == LineDrawing.model_validate(drawing.model_dump()).model_dump()
+    assert len(again.lines) == len(found)
+
+
+def _lsd_segments(image: np.ndarray) -> np.ndarray:
+    lines = cv2.createLineSegmentDetector().detect(np.clip(np.rint(image), 0, 255).astype(np.uint8))[0]
+    return np.zeros((0, 4)) if lines is None else lines.reshape(-1, 4).astype(np.float64)
+
+
+@pytest.mark.parametrize("rotation", [0.0, 30.0, 45.0])
+def test_recall_on_generated_scenes(rotation):
+    # Issue 2's scenes: 512x512, contrast 6-25, noise 4, blur 1.2, through the
+    # default preprocessing. Measured (16 scenes, seeds 0-3, rotations 0, 17,
+    # 30, 45): median recall 0.86, lowest 0.84; LSD 0.63. The issue's target
+    # is 0.90: not reached yet, see the detector report.
+    for seed in (0, 1):
+        scene = make_scene(SceneSpec(seed=seed, rotation=rotation))
+        image, _ = preprocess(scene.image)
+        found = detect_lines(image, attributes=False)
+        recall = score_segments(found.endpoints, scene.truth_segments).recall
+        lsd = score_segments(_lsd_segments(image), scene.truth_segments).recall
+        assert recall >= 0.82, (seed, rotation, recall)
+        assert recall >= 1.2 * lsd, (seed, rotation, recall, lsd)
