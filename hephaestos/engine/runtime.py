@@ -238,6 +238,8 @@ class _Lines:
         self.sources: list[tuple[int, ...]] = [(int(i),) for i in self.ids]
         self.n_input = n
         self.next_id = int(self.ids.max()) + 1 if n else 1
+        self.epoch = 0  # bumped whenever a segment moves or lines are added
+        self.pair_cache: tuple | None = None  # (epoch, radius, pairs, relations) of the last full pairing
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -254,6 +256,7 @@ class _Lines:
         """Add lines made by joins (``seg``, ``id``, ``prior``, ``attributes``, ``moments``, ``sources``)."""
         if not new:
             return
+        self.epoch += 1
         k = len(new)
         self.seg = np.vstack([self.seg, np.array([d["seg"] for d in new])])
         self.ids = np.concatenate([self.ids, np.array([d["id"] for d in new], dtype=np.int64)])
@@ -396,14 +399,34 @@ class _StageRun:
             if self.radius is None:
                 rule = self.stage.plan.rules[0].rule
                 raise EngineError(f"{_where(rule)}: stage {self.stage.plan.stage.name} needs relations.radius")
-            near = rows if focus.all() else rows[_near(t.seg[rows], focus, self.radius)]
-            local = geometry.candidate_pairs(t.seg[near], self.radius)
-            pairs = near[local]
-            if not focus.all():  # later passes: only pairs of a changed line can fire or change a quantifier
+            if focus.all():
+                pairs, relations = self._all_pairs(rows)
+            else:  # later passes: only pairs of a changed line can fire or change a quantifier
+                near = rows[_near(t.seg[rows], focus, self.radius)]
+                pairs = near[geometry.candidate_pairs(t.seg[near], self.radius)]
                 in_focus = np.isin(pairs, rows[focus])
                 pairs = pairs[in_focus[:, 0] | in_focus[:, 1]]
-            relations = geometry.pair_relations(t.seg, pairs)
+                relations = geometry.pair_relations(t.seg, pairs)
         return _Pass(rows, focus, pairs, relations)
+
+    def _all_pairs(self, rows: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Candidate pairs of the active ``rows`` with their relations.
+
+        While no segment moved and no line was added, the pairs of an earlier stage
+        restricted to the lines still active are the same pairs (rejections only remove
+        lines), so they are reused rather than searched again.
+        """
+        t = self.table
+        cache = t.pair_cache
+        if cache is not None and cache[0] == t.epoch and cache[1] == self.radius:
+            active = np.zeros(len(t), bool)
+            active[rows] = True
+            keep = active[cache[2][:, 0]] & active[cache[2][:, 1]]
+            return cache[2][keep], {k: v[keep] for k, v in cache[3].items()}
+        pairs = rows[geometry.candidate_pairs(t.seg[rows], self.radius)]
+        relations = geometry.pair_relations(t.seg, pairs)
+        t.pair_cache = (t.epoch, self.radius, pairs, relations)
+        return pairs, relations
 
     def _pair_env(self, p: _Pass, names: set[str], sel: np.ndarray | None = None) -> dict[str, Any]:
         pairs = p.pairs if sel is None else p.pairs[sel]
@@ -713,6 +736,7 @@ class _Apply:
                 detail = "unchanged"
             else:
                 t.seg[row] = new
+                t.epoch += 1
                 self.touched[row] = True
                 self.changed.append(row)
                 detail = f"({_fmt(old)}) -> ({_fmt(new)})"
