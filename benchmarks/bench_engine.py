@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 import json
 import math
 import statistics
@@ -67,12 +68,16 @@ def drawing(n: int, seed: int = 0) -> LineDrawing:
     return LineDrawing(width=int(side), height=int(side), lines=lines)
 
 
-def median_time(func, repeat: int) -> float:
-    times = []
+def median_time(func, repeat: int, cpu: list | None = None) -> float:
+    """Median wall time of ``repeat`` calls; the median CPU time of this process goes to ``cpu``."""
+    times, cpus = [], []
     for _ in range(repeat):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         func()
         times.append(time.perf_counter() - start)
+        cpus.append(time.process_time() - start_cpu)
+    if cpu is not None:
+        cpu.append(statistics.median(cpus))
     return statistics.median(times)
 
 
@@ -176,13 +181,14 @@ def speed(repeat: int, sizes: list[int], naive_sizes: list[int]) -> None:
     with tempfile.TemporaryDirectory() as folder:
         five = Engine.load(five_rules_file(Path(folder)))
     peer = NaivePeer()
-    print("| lines | image | linesel-1992 enhance (s) | five rules, ours (s) | five rules, naive durable (s) | naive / ours | same probabilities |")
-    print("|---:|---:|---:|---:|---:|---:|:---|")
+    print("| lines | image | linesel-1992 enhance (s) | its CPU time (s) | five rules, ours (s) | five rules, naive durable (s) | naive / ours | same probabilities |")
+    print("|---:|---:|---:|---:|---:|---:|---:|:---|")
     full_times = []
     for n in sizes:
         d = drawing(n, seed=n)
         thesis.enhance(d)  # warm
-        t_full = median_time(lambda: thesis.enhance(d), repeat if n < 30000 else max(1, repeat // 2))
+        cpu: list[float] = []
+        t_full = median_time(lambda: thesis.enhance(d), repeat if n < 30000 else max(1, repeat // 2), cpu)
         t_five = median_time(lambda: five.enhance(d), repeat if n < 30000 else max(1, repeat // 2))
         full_times.append(t_full)
         naive = ratio = same = "-"
@@ -192,9 +198,10 @@ def speed(repeat: int, sizes: list[int], naive_sizes: list[int]) -> None:
             theirs = peer.run(d)
             same = "yes" if ours == theirs else f"no ({sum(ours[k] != theirs[k] for k in ours)} differ)"
             naive, ratio = f"{t_naive:.3f}", f"{t_naive / t_five:.1f}"
-        print(f"| {n:,} | {d.width}x{d.height} | {t_full:.3f} | {t_five:.3f} | {naive} | {ratio} | {same} |")
+        print(f"| {n:,} | {d.width}x{d.height} | {t_full:.3f} | {cpu[0]:.3f} | {t_five:.3f} | {naive} | {ratio} | {same} |")
     slope = np.polyfit(np.log(sizes), np.log(full_times), 1)[0]
-    print(f"\nfitted exponent of linesel-1992 enhance time over n: {slope:.2f}")
+    print(f"\nfitted exponent of linesel-1992 enhance time over n: {slope:.2f}; load average {os.getloadavg()[0]:.2f} "
+          f"on {os.cpu_count()} CPUs (wall times grow with the load; CPU time is this process's own)")
     r = thesis.enhance(drawing(sizes[-1], seed=sizes[-1]))
     print(f"stages at {sizes[-1]:,} lines (passes, facts, activations, s): "
           + "; ".join(f"{s.name} {s.passes}/{s.facts}/{s.activations}/{s.seconds:.2f}" for s in r.stages))
