@@ -145,7 +145,8 @@ def test_lint_yaml_text_gives_the_diagnostics_of_hephaestos_lint(client, tmp_pat
     body = res.json()
     assert body["ok"] is False
     (diag,) = body["diagnostics"]
-    assert (diag["code"], diag["file"], diag["line"], diag["col"], diag["rule_id"]) == ("E300", "broken.yaml", 8, 15, "bad-name")
+    where = (diag["code"], diag["file"], diag["line"], diag["col"], diag["rule_id"])
+    assert where == ("E300", "broken.yaml", 8, 15, "bad-name")
     assert "did you mean 'length'?" in diag["message"] and diag["source_line"] == "        when: lenght > 10"
     path = tmp_path / "broken.yaml"
     path.write_text(BROKEN, encoding="utf-8")
@@ -204,8 +205,10 @@ def test_detect_errors_name_the_upload_and_the_option(client, box_png):
     assert bad.json()["diagnostics"][0]["field"] == "query.sectors" and "sectors" in bad.json()["message"]
     typo = client.post("/detect?filtr=median", content=box_png.read_bytes())
     assert typo.status_code == 422 and typo.json()["diagnostics"][0]["field"] == "query.filtr"
-    no_file = client.post("/detect", data={"other": "x"}, files={"a": ("a", b"1"), "b": ("b", b"2")})
-    assert no_file.status_code == 422 and no_file.json()["diagnostics"][0]["field"] == "body.file"
+    no_file = client.post("/detect", files={"image": ("a.png", box_png.read_bytes())})
+    assert no_file.status_code == 422 and no_file.json()["diagnostics"][0]["field"] == "body.image"
+    only_text = client.post("/detect", files={"file": (None, "box.png")})  # a text field, not a file
+    assert only_text.status_code == 422 and only_text.json()["diagnostics"][0]["field"] == "body.file"
 
 
 def test_a_body_too_large_is_refused_before_it_is_read(client, box_png, monkeypatch):
@@ -245,7 +248,8 @@ def test_overrides_change_the_run_and_bad_ones_say_where(client):
     assert "did you mean 'MAXLINELENGTH'?" in diags["body.parameters.MAXLENGTH"]["message"]
     assert (diags["body.parameters.DISTANCE1"]["file"], diags["body.parameters.DISTANCE1"]["line"]) == ("parameters", 3)
     boolean = _enhance(client, d, rules="linesel-1992", parameters={"PIFILTER": True})
-    assert boolean.status_code == 422 and boolean.json()["diagnostics"][0]["field"].startswith("body.parameters.PIFILTER")
+    assert boolean.status_code == 422
+    assert boolean.json()["diagnostics"][0]["field"].startswith("body.parameters.PIFILTER")
 
 
 def test_unknown_rule_base_and_invalid_drawings(client):
@@ -260,8 +264,8 @@ def test_unknown_rule_base_and_invalid_drawings(client):
     drawing["lines"][1]["id"] = 1
     twice = client.post("/enhance", json={"drawing": drawing})
     assert twice.status_code == 422 and "line id 1 occurs more than once" in twice.json()["message"]
-    nan = client.post("/enhance", content='{"drawing": {"width": 9, "height": 9, "lines": '
-                      '[{"id": 1, "x1": NaN, "y1": 0, "x2": 5, "y2": 0}]}}', headers={"content-type": "application/json"})
+    nan_json = '{"drawing": {"width": 9, "height": 9, "lines": [{"id": 1, "x1": NaN, "y1": 0, "x2": 5, "y2": 0}]}}'
+    nan = client.post("/enhance", content=nan_json, headers={"content-type": "application/json"})
     assert nan.status_code == 422 and nan.json()["diagnostics"][0]["field"] == "body.drawing.lines.0.x1"
     broken_json = client.post("/enhance", content="{", headers={"content-type": "application/json"})
     assert broken_json.status_code == 422 and broken_json.json()["error"] == "S100"
@@ -306,12 +310,22 @@ def test_enhance_image_equals_the_enhance_command_on_the_image(client, box_png, 
     short = client.post("/enhance/image?rules=linesel-1992&set=MAXLINELENGTH=30&set=PIFILTER=0.6",
                         content=box_png.read_bytes())
     assert short.json()["parameters"]["MAXLINELENGTH"] == 30 and short.json()["parameters"]["PIFILTER"] == 0.6
-    bad = client.post("/enhance/image?rules=linesel-1992&set=PIFILTER=0.6&set=MAXLENGTH=30", content=box_png.read_bytes())
+    bad = client.post("/enhance/image?rules=linesel-1992&set=PIFILTER=0.6&set=MAXLENGTH=30",
+                      content=box_png.read_bytes())
     assert bad.status_code == 422
     (diag,) = bad.json()["diagnostics"]
     assert (diag["code"], diag["file"], diag["line"], diag["field"]) == ("E600", "--set", 2, "query.set.1")
     malformed = client.post("/enhance/image?set=MAXLINELENGTH", content=box_png.read_bytes())
     assert malformed.status_code == 422 and malformed.json()["diagnostics"][0]["field"] == "query.set.0"
+
+
+def test_enhance_image_takes_a_scene_field(client, box_png):
+    upload = {"file": ("box.png", box_png.read_bytes())}
+    scene = {"width": 200, "height": 160, "longest_expected_line_px": 300}
+    res = client.post("/enhance/image", data={"scene": json.dumps(scene)}, files=upload)
+    assert res.status_code == 200 and res.json()["parameters"]["MAXLINELENGTH"] == 150
+    bad = client.post("/enhance/image", data={"scene": json.dumps({"width": -1})}, files=upload)
+    assert bad.status_code == 422 and bad.json()["diagnostics"][0]["field"] == "body.scene.width"
 
 
 # ------------------------------------------------------------------ catalogue, schema, serve

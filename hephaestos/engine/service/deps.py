@@ -51,8 +51,10 @@ def parameter_set_overrides(db_path: Path | None, name: str, rule_base: str, *, 
     if record.rule_base != rule_base:
         message = f"rule-parameter set '{name}' is for rule base '{record.rule_base}', not '{rule_base}'"
         raise ServiceError.at_field(422, "S102", message, field)
-    numeric = (int, float)
-    return {
-        p.name: f"{p.value}{p.unit}" if p.unit and isinstance(p.value, numeric) and not isinstance(p.value, bool) else p.value
-        for p in record.parameters
-    }
+    return {p.name: _with_unit(p.value, p.unit) for p in record.parameters}
+
+
+def _with_unit(value: object, unit: str) -> object:
+    """``50, "px"`` -> ``"50px"``; expressions, booleans and unitless numbers as they are."""
+    is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    return f"{value}{unit}" if unit and is_number else value

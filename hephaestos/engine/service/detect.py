@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Query, Request
 from starlette.concurrency import run_in_threadpool
 
-from hephaestos.engine.service.images import IMAGE_BODY, read_image, survey_bytes
+from hephaestos.engine.service.images import image_body, read_image, survey_bytes
 from hephaestos.engine.service.schemas import DetectOptions, ErrorResponse
 from hephaestos.models import LineDrawing
 
@@ -19,17 +19,18 @@ router = APIRouter(tags=["detect"])
 IMAGE_ERRORS = {
     404: {"model": ErrorResponse, "description": "Unknown rule base or rule-parameter set."},
     413: {"model": ErrorResponse, "description": "Body too large."},
-    422: {"model": ErrorResponse, "description": "Unreadable or refused image (with the measured numbers), bad option."},
+    422: {"model": ErrorResponse,
+          "description": "Unreadable or refused image (with the measured numbers), bad option."},
 }
 
 
-@router.post("/detect", response_model=LineDrawing, responses=IMAGE_ERRORS, openapi_extra=IMAGE_BODY)
+@router.post("/detect", response_model=LineDrawing, responses=IMAGE_ERRORS, openapi_extra=image_body())
 async def detect(request: Request, options: Annotated[DetectOptions, Query()]) -> LineDrawing:
     """Detect the straight lines of an image; the drawing's provenance says how (detector, preprocessing, digest).
 
     An image too dark, too bright or too flat is refused (422) with the mean grey and grey range measured;
     ``no_check=true`` surveys it anyway.
     """
-    data, name = await read_image(request, options.filename)
-    survey = await run_in_threadpool(survey_bytes, data, name, options)
+    image = await read_image(request, options.filename)
+    survey = await run_in_threadpool(survey_bytes, image.data, image.name, options)
     return survey.to_drawing()

@@ -7,7 +7,7 @@ from typing import Annotated
 
 import numpy as np
 from fastapi import APIRouter, Depends, Query, Request
-from pydantic import Field
+from pydantic import Field, ValidationError
 from starlette.concurrency import run_in_threadpool
 
 from hephaestos.engine.api import Engine
@@ -17,7 +17,7 @@ from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path, parameter_set_overrides
 from hephaestos.engine.service.detect import IMAGE_ERRORS
 from hephaestos.engine.service.errors import ServiceError, rule_base_error
-from hephaestos.engine.service.images import IMAGE_BODY, read_image, survey_bytes
+from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes
 from hephaestos.engine.service.schemas import DetectOptions, EnhanceRequest, ErrorResponse
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
@@ -113,24 +113,45 @@ def _query_overrides(items: list[str]) -> dict[str, object]:
         raise rule_base_error(exc, {("--set", i): f"query.set.{i - 1}" for i in range(1, len(items) + 1)}) from None
 
 
-def _survey_and_enhance(engine: Engine, data: bytes, name: str, options: EnhanceImageOptions,
+def _scene_field(image: ImageUpload) -> SceneContext | None:
+    """The multipart field ``scene`` (a SceneContext as JSON), when sent."""
+    text = image.fields.get("scene")
+    if text is None:
+        return None
+    try:
+        return SceneContext.model_validate_json(text)
+    except ValidationError as exc:
+        first = exc.errors()[0]
+        field = ".".join(["body.scene", *map(str, first["loc"])])
+        raise ServiceError.at_field(422, "S100", f"{field}: {first['msg']}", field) from None
+
+
+def _survey_and_enhance(engine: Engine, image: ImageUpload, options: EnhanceImageOptions, scene: SceneContext | None,
                         overrides: dict[str, object], fields: dict[str, str]) -> EnhancementResult:
-    drawing = survey_bytes(data, name, options).to_drawing()
-    scene = SceneContext(width=drawing.width, height=drawing.height)  # as Engine.enhance_image
+    drawing = survey_bytes(image.data, image.name, options).to_drawing()
+    scene = scene or SceneContext(width=drawing.width, height=drawing.height)  # as Engine.enhance_image
     return run_engine(engine, drawing, scene, overrides, fields)
 
 
-@router.post("/image", response_model=EnhancementResult, responses=IMAGE_ERRORS, openapi_extra=IMAGE_BODY)
+_SCENE_DOC = "Optional: what is known of the scene, a SceneContext as JSON (default: the image size)."
+
+
+@router.post("/image", response_model=EnhancementResult, responses=IMAGE_ERRORS,
+             openapi_extra=image_body(scene=_SCENE_DOC))
 async def enhance_image(
     request: Request,
     options: Annotated[EnhanceImageOptions, Query()],
     catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ) -> EnhancementResult:
-    """Detect the lines of an image (as ``POST /detect``), then judge them (as ``POST /enhance``)."""
+    """Detect the lines of an image (as ``POST /detect``), then judge them (as ``POST /enhance``).
+
+    A multipart upload may carry a ``scene`` field besides ``file``; overrides are ``set=NAME=VALUE``.
+    """
     engine = catalogue.engine(options.rules, field="query.rules")
     named = _query_overrides(options.set)
     fields = {name: f"query.set.{where.line - 1}" for name, (_, where) in named.items()}
     merged, fields = _overrides(db_path, options.parameter_set, options.rules, named, fields, "query.parameter_set")
-    data, name = await read_image(request, options.filename)
-    return await run_in_threadpool(_survey_and_enhance, engine, data, name, options, merged, fields)
+    image = await read_image(request, options.filename, text_fields=("scene",))
+    scene = _scene_field(image)  # a bad scene is refused before the image is surveyed
+    return await run_in_threadpool(_survey_and_enhance, engine, image, options, scene, merged, fields)

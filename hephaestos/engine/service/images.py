@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import re
 import tempfile
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from starlette.datastructures import UploadFile
@@ -20,26 +21,34 @@ from hephaestos.engine.service.errors import ServiceError
 from hephaestos.engine.service.schemas import DetectOptions
 from hephaestos.vision.pipeline import ImageSurvey, survey_image
 
-__all__ = ["MAX_BODY_BYTES", "IMAGE_BODY", "read_body", "read_image", "survey_bytes", "survey_arguments"]
+__all__ = ["MAX_BODY_BYTES", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes", "survey_arguments"]
 
 #: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
 MAX_BODY_BYTES = 64 * 2**20
 
-#: The OpenAPI request body of the image routes (they read the body themselves, to take either form).
-IMAGE_BODY = {
-    "requestBody": {
-        "required": True,
-        "description": "The image: a multipart upload (field `file`), or the raw bytes of a PNG, JPEG, TIFF, PGM or BMP.",
-        "content": {
-            "multipart/form-data": {
-                "schema": {"type": "object", "required": ["file"],
-                           "properties": {"file": {"type": "string", "format": "binary"}}}
+_BINARY = {"type": "string", "format": "binary"}
+
+
+def image_body(**text_fields: str) -> dict:
+    """The OpenAPI request body of an image route (it reads the body itself, to take either form).
+
+    ``text_fields`` are further multipart fields, name -> description.
+    """
+    form = {"file": {**_BINARY, "description": "The image file."},
+            **{k: {"type": "string", "description": d} for k, d in text_fields.items()}}
+    return {
+        "requestBody": {
+            "required": True,
+            "description": "The image: a multipart upload (field `file`), or the raw bytes of a PNG, JPEG, TIFF, "
+                           "PGM or BMP file.",
+            "content": {
+                "multipart/form-data": {"schema": {"type": "object", "required": ["file"], "properties": form}},
+                "application/octet-stream": {"schema": _BINARY},
+                "image/png": {"schema": _BINARY},
             },
-            "application/octet-stream": {"schema": {"type": "string", "format": "binary"}},
-            "image/png": {"schema": {"type": "string", "format": "binary"}},
-        },
+        }
     }
-}
+
 
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
@@ -60,29 +69,50 @@ async def read_body(request: Request) -> bytes:
     return data
 
 
-async def read_image(request: Request, filename: str | None = None) -> tuple[bytes, str]:
-    """The image bytes and name: multipart field ``file`` (or its only file), else the raw body.
+@dataclass(frozen=True)
+class ImageUpload:
+    """An image sent to the service: its bytes, its name, and the form's text fields (multipart only)."""
+
+    data: bytes
+    name: str
+    fields: dict[str, str] = field(default_factory=dict)
+
+
+async def _read_form(request: Request, text_fields: tuple[str, ...]):
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
+        raise _too_large(int(declared))
+    form = await request.form()
+    known = ("file", *text_fields)
+    for key in form.keys():
+        if key not in known:
+            message = f"form field '{key}' is not read here; the fields are {', '.join(map(repr, known))}"
+            raise ServiceError.at_field(422, "S100", message, f"body.{key}")
+    upload = form.get("file")
+    if not isinstance(upload, UploadFile):
+        raise ServiceError.at_field(422, "S100", "the form has no image: send it as the file field 'file'", "body.file")
+    texts = {k: v for k in text_fields if isinstance(v := form.get(k), str)}
+    return upload, texts
+
+
+async def read_image(request: Request, filename: str | None = None, *,
+                     text_fields: tuple[str, ...] = ()) -> ImageUpload:
+    """The image: multipart field ``file`` (and the text fields named), else the raw body.
 
     Raises
     ------
     ServiceError
-        S100 for a form without a file, S200 for an empty image, S104 for a body too large.
+        S100 for a form without a file or with a field not read, S200 for an empty image,
+        S104 for a body too large.
     """
     if request.headers.get("content-type", "").startswith("multipart/form-data"):
-        declared = request.headers.get("content-length", "")
-        if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
-            raise _too_large(int(declared))
-        form = await request.form()
-        files = [v for v in form.values() if isinstance(v, UploadFile)]
-        upload = form.get("file") if isinstance(form.get("file"), UploadFile) else (files[0] if len(files) == 1 else None)
-        if upload is None:
-            raise ServiceError.at_field(422, "S100", "the form has no image: send it as the file field 'file'", "body.file")
-        data, name = await upload.read(), upload.filename or filename or "upload"
+        upload, texts = await _read_form(request, text_fields)
+        image = ImageUpload(await upload.read(), upload.filename or filename or "upload", texts)
     else:
-        data, name = await read_body(request), filename or "upload"
-    if not data:
-        raise ServiceError.at_field(422, "S200", f"{name}: the image is empty", "body")
-    return data, name
+        image = ImageUpload(await read_body(request), filename or "upload")
+    if not image.data:
+        raise ServiceError.at_field(422, "S200", f"{image.name}: the image is empty", "body")
+    return image
 
 
 def survey_arguments(options: DetectOptions) -> dict:

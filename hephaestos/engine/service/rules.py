@@ -71,8 +71,8 @@ def _lint_request(data: bytes, content_type: str, file: str) -> LintRequest:
         raise ServiceError.at_field(422, "S100", first["msg"], field) from None
 
 
-@router.post("/lint", response_model=LintResult, responses={413: {"model": ErrorResponse}, 422: {"model": ErrorResponse}},
-             openapi_extra=_LINT_BODY)
+@router.post("/lint", response_model=LintResult, openapi_extra=_LINT_BODY,
+             responses={413: {"model": ErrorResponse}, 422: {"model": ErrorResponse}})
 async def lint(
     request: Request,
     file: Annotated[str, Query(description="Name of the file in the diagnostics (raw text bodies).")] = "rules.yaml",

@@ -50,9 +50,13 @@ OverrideValue = StrictInt | StrictFloat | StrictStr
 class Diagnostic(BaseModel):
     """One error at one place: a rule base file position, or a field of the request."""
 
-    code: str = Field(..., description="Stable code: E100..E700 (rule language, docs/rules.md) or S100..S500 (service).")
+    code: str = Field(
+        ..., description="Stable code: E100..E700 (rule language, docs/rules.md) or S100..S500 (SERVICE_CODES)."
+    )
     message: str
-    file: str | None = Field(None, description='Rule base file, "parameters" (overrides by position), "--set", or "request".')
+    file: str | None = Field(
+        None, description='Rule base file, "parameters" (overrides by position), "--set", or "request".'
+    )
     line: int | None = Field(None, description="1-based line in the file (for overrides: the override's position).")
     col: int | None = Field(None, description="1-based column.")
     rule_id: str | None = Field(None, description="Id of the rule the error is in.")
@@ -153,7 +157,9 @@ class DetectOptions(BaseModel):
     stretch: Literal["auto", "linear", "equalize", "none"] = Field(
         "auto", description="Histogram stretch; auto: linear, only when the grey range used is narrow."
     )
-    filter: Literal["gaussian", "median", "none"] = Field("gaussian", description="7x7 separable Gaussian or 3x3 median.")
+    filter: Literal["gaussian", "median", "none"] = Field(
+        "gaussian", description="7x7 separable Gaussian or 3x3 median."
+    )
     sigma: float | None = Field(None, gt=0, description="Sigma of the Gaussian in px (default 1.4).")
     no_check: bool = Field(False, description="Survey even an image too dark, bright or flat.")
     sectors: int | None = Field(None, description="Gradient orientation sectors per scheme.")
