@@ -3,6 +3,25 @@
 ``detect_lines`` turns a preprocessed grey image into line segments with
 their line-support regions and attributes; ``Detection.to_drawing`` turns
 that into the data contract's ``LineDrawing``.
+
+The steps (defaults in brackets):
+
+1. Gradient by 3x3 Sobel masks / 8 (`hephaestos.vision.gradient`).
+2. Gradient floor [1.2 x the image's median gradient magnitude, so it
+   follows the noise and ignores stretching] and gradient-magnitude ridges
+   (non-maximum suppression across the edge) [on].
+3. Sector images of two partition schemes offset by half a sector [8
+   sectors, sector 1 centred on 0 degrees]; line-support regions are
+   8-connected pixels of one sector, which may jump gaps of up to [4] px
+   along the sector's line direction from pixels stronger than [1.25 x]
+   the floor (`hephaestos.vision.regions`).
+4. Burns's resolution of the two schemes: each pixel votes for the longer
+   of its two regions, regions with more than half of the votes are kept;
+   regions of fewer than [9] pixels are dropped.
+5. Least squares line through each region, weighted by squared gradient
+   magnitude [on], with the uncertainty of eqs. 6.11-6.12 and endpoints at
+   the extreme projections of the region's pixels (`hephaestos.vision.fit`).
+6. The attributes of 6.7 (`hephaestos.vision.attributes`).
 """
 
 from __future__ import annotations

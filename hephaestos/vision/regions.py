@@ -302,9 +302,10 @@ def _label_schemes(
     group_of = np.zeros(256, np.uint8)
     group_of[1 : n_sectors + 1] = (np.arange(n_sectors) % groups) + 1
     height, width = sector_images[0].shape
+    group_images = [cv2.LUT(sectors, group_of) for sectors in sector_images]
     masks = [
-        (cv2.compare(cv2.LUT(sectors, group_of), group, cv2.CMP_EQ), _group_direction(rotation, n_sectors, group))
-        for sectors, rotation in zip(sector_images, rotations)
+        (cv2.compare(image, group, cv2.CMP_EQ), _group_direction(rotation, n_sectors, group))
+        for image, rotation in zip(group_images, rotations)
         for group in range(1, groups + 1)
     ]
     stacked, n_regions = _connected_regions(masks, connectivity, bridge, seeds)
