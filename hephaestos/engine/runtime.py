@@ -728,11 +728,11 @@ class _Apply:
         if result is None:
             return
         new_i, new_j = result
-        if np.allclose(new_i, t.seg[i], atol=1e-9, rtol=0) and np.allclose(new_j, t.seg[j], atol=1e-9, rtol=0):
+        if _same(new_i, t.seg[i]) and _same(new_j, t.seg[j]):
             return  # already connected: nothing to do, nothing to explain
         for row, other, new in ((i, j, new_i), (j, i, new_j)):
             old = t.seg[row].copy()
-            if np.allclose(new, old, atol=1e-9, rtol=0):
+            if _same(new, old):
                 detail = "unchanged"
             else:
                 t.seg[row] = new
@@ -743,6 +743,11 @@ class _Apply:
             self.s.log.append(
                 (row, self.s.stage.plan.stage.name, self.number, prule.rule.id, "connect", int(t.ids[other]), None, False, detail)
             )
+
+
+def _same(p: np.ndarray, q: np.ndarray) -> bool:
+    """Two segments equal to 1e-9 px (np.allclose costs ten times more on four numbers)."""
+    return float(np.abs(p - q).max()) <= 1e-9
 
 
 def _geometry_keys(seg: np.ndarray) -> list[bytes]:
@@ -781,34 +786,46 @@ def _merged_attributes(ai: LineAttributes, aj: LineAttributes, li: float, lj: fl
 
 
 # ------------------------------------------------------------------ result
-def _final_line(t: _Lines, row: int, row_of_id: dict[int, int]) -> int:
-    while t.status[row] == MERGED:
-        row = row_of_id[int(t.merged_into[row])]
-    return row
+def _record(cls, **values):
+    """A model instance from trusted values: what ``model_construct`` does, without its per-field
+    default handling (every field is given), which was a third of the time of a small run."""
+    obj = cls.__new__(cls)
+    object.__setattr__(obj, "__dict__", values)
+    object.__setattr__(obj, "__pydantic_fields_set__", set(values))
+    object.__setattr__(obj, "__pydantic_extra__", None)
+    object.__setattr__(obj, "__pydantic_private__", None)
+    return obj
 
 
 def _result(rb: ast.RuleBase, values, drawing: LineDrawing, t: _Lines, log, reports) -> EnhancementResult:
+    """The EnhancementResult of a run: the kept lines, and the decision about every line with its rules."""
     probability = t.probability()
-    row_of_id = {int(i): r for r, i in enumerate(t.ids)}
+    # Python lists: this loop is over lines, and numpy scalars cost more than list items here.
+    ids, status, merged, p = t.ids.tolist(), t.status.tolist(), t.merged_into.tolist(), probability.tolist()
+    row_of_id = {i: r for r, i in enumerate(ids)}
     fired: list[list[FiredRule]] = [[] for _ in range(len(t))]
     for row, stage, number, rule, action, other, value, overridden, detail in log:
         fired[row].append(
-            FiredRule.model_construct(
+            _record(
+                FiredRule,
                 stage=stage, pass_number=number, rule=rule, action=action, other=other, value=value,
                 overridden=overridden, detail=detail,
             )
         )
     decisions = []
     for row in range(len(t)):
-        final = _final_line(t, row, row_of_id)
+        final = row
+        while status[final] == MERGED:  # follow chains of joins to the line that carries it now
+            final = row_of_id[merged[final]]
         decisions.append(
-            LineDecision.model_construct(
-                id=int(t.ids[row]),
+            _record(
+                LineDecision,
+                id=ids[row],
                 origin=t.origin[row],
-                probability=float(probability[row]),
-                status=STATUS_NAMES[t.status[row]],
-                merged_into=int(t.merged_into[row]) if t.merged_into[row] >= 0 else None,
-                output_id=int(t.ids[final]) if t.status[final] == KEPT else None,
+                probability=p[row],
+                status=STATUS_NAMES[status[row]],
+                merged_into=merged[row] if merged[row] >= 0 else None,
+                output_id=ids[final] if status[final] == KEPT else None,
                 sources=list(t.sources[row]) if t.origin[row] != "input" else [],
                 fired=fired[row],
             )
@@ -816,14 +833,14 @@ def _result(rb: ast.RuleBase, values, drawing: LineDrawing, t: _Lines, log, repo
     kept = np.flatnonzero(t.status == KEPT)
     lines = []
     for row in kept.tolist():
-        attrs = t.attributes[row].model_copy(update={"probability": float(probability[row])})
+        attrs = t.attributes[row].model_copy(update={"probability": p[row]})
         x1, y1, x2, y2 = t.seg[row].tolist()
-        lines.append(Line.model_construct(id=int(t.ids[row]), x1=x1, y1=y1, x2=x2, y2=y2, attributes=attrs))
+        lines.append(_record(Line, id=ids[row], x1=x1, y1=y1, x2=x2, y2=y2, attributes=attrs))
     enhanced = LineDrawing.model_construct(
         width=drawing.width, height=drawing.height, lines=lines, provenance=drawing.provenance
     )
     outputs = [
-        OutputLineSource.model_construct(id=int(t.ids[r]), probability=float(probability[r]), sources=list(t.sources[r]))
+        _record(OutputLineSource, id=ids[r], probability=p[r], sources=list(t.sources[r]))
         for r in kept.tolist()
     ]
     return EnhancementResult.model_construct(
