@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hephaestos.vision.fit import fit_lines
+from hephaestos.vision.fit import fit_lines, fit_region_pixels
 from hephaestos.vision.gradient import Gradient
+from hephaestos.vision.regions import ActivePixels
 
 
 def _uniform_gradient(shape: tuple[int, int], dark: float) -> Gradient:
@@ -126,3 +127,24 @@ def test_fit_of_tiny_regions_has_no_uncertainty():
     fit = fit_lines(labels, 1, _uniform_gradient(labels.shape, 90.0))
     assert np.isnan(fit.sigma_slope[0]) and np.isnan(fit.sigma_intercept[0])
     assert fit.fit_rms[0] == pytest.approx(0.0)
+
+
+def test_weighted_fit_matches_numpy_weighted_polyfit():
+    labels = _noisy_line((50, 80), (5, 75), seed=5)
+    rows, cols = np.nonzero(labels)
+    weights = 1.0 + (cols % 7).astype(float)  # any positive weights, in raster order
+    pixels = ActivePixels.of(labels)
+    gradient = _uniform_gradient(labels.shape, 90.0)
+    one_region = np.ones(len(pixels.index), np.intp)
+    fit = fit_region_pixels(pixels, one_region, 1, gradient, weights=weights)
+    # numpy's w multiplies the residuals: w = sqrt(1 / sigma^2).
+    (a, b), cov = np.polyfit(cols.astype(float), rows.astype(float), 1, w=np.sqrt(weights), cov=True)
+    assert fit.slope[0] == pytest.approx(a, rel=1e-9)
+    assert fit.intercept[0] == pytest.approx(b, rel=1e-9)
+    assert fit.sigma_slope[0] == pytest.approx(np.sqrt(cov[0, 0]), rel=1e-6)
+    assert fit.sigma_intercept[0] == pytest.approx(np.sqrt(cov[1, 1]), rel=1e-6)
+    # Heavier weight on one pixel pulls the line toward it.
+    heavy = weights.copy()
+    heavy[np.argmax(rows - (a * cols + b))] = 1e4
+    pulled = fit_region_pixels(pixels, one_region, 1, gradient, weights=heavy)
+    assert pulled.intercept[0] != pytest.approx(b, abs=1e-3)
