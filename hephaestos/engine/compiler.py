@@ -288,7 +288,7 @@ def _negated(expr: ast.Expr, node: ast.Unary) -> list[ast.Expr]:
         return _conjuncts(ast.Binary("or", left, right, loc=node.loc))
     if isinstance(expr, ast.Compare):  # a chain: not (a and b) again
         return _negated(_and(_conjuncts(expr), expr), node)
-    return [node]
+    return [ast.Unary("not", expr, loc=node.loc)]
 
 
 def normalise(rule_base: ast.RuleBase) -> NormalBase:

@@ -67,13 +67,18 @@ def test_chains_are_split_and_not_is_pushed_into_comparisons():
         ("not a.straight", "pair", {"a_straight": False}),
         ("length < 5 or length > 50", "line", {"$or": [{"$lt": {"length": 5.0}}, {"$gt": {"length": 50.0}}]}),
         ("id == 3", "line", {"lid": 3.0}),
-        ("not (contrast < 3)", "line", {"$gte": {"contrast": 3.0}}),  # unknown stays unknown: false in both
+        ("not (contrast < 3)", "line", {"$gte": {"contrast": 3.0}}),
+        ("not (straight or length < 3)", "line", {"straight": False}),  # and length >= 3: see below  # unknown stays unknown: false in both
         ("contrast != 3", "line", {"$neq": {"contrast": 3.0}}),
     ],
 )
 def test_comparisons_with_constants_go_to_durable(when, target, want):
     prule = plan(normalise(one_rule_base(when, target))).stages[0].rules[0]
-    assert [t.to_durable() for t in prule.tests] == [want]
+    assert [t.to_durable() for t in prule.tests][:1] == [want]
+    if when.startswith("not (straight"):
+        assert [t.to_durable() for t in prule.tests][1:] == [{"$gte": {"length": 3.0}}]
+    else:
+        assert len(prule.tests) == 1
     assert prule.derived == ()
 
 
@@ -341,3 +346,60 @@ def test_threads_share_one_engine():
         t.join()
     assert not errors
     assert [got[i] for i in range(len(drawings))] == want
+
+
+CONDITIONS = [
+    "length > 20",
+    "20 <= length <= 50 and contrast >= 10",
+    "not (contrast < 10) or steepness > 3",
+    "contrast != 12 and not straight",
+    "abs(direction - 90) < 30",
+    "contrast > steepness * 3",
+    "length > MAXLEN and (straight or mos < 5)",
+    "not (length < 10 and contrast > 15)",
+    "any(distance < 8 and other.length > length)",
+    "count(angle > 45) >= 2 and length < MAXLEN",
+]
+
+
+def test_compiled_rules_fire_exactly_where_their_conditions_hold(tmp_path):
+    # durable tests plus lifted fields must agree with evaluating each `when` directly in numpy,
+    # unmeasured attributes included (three-valued logic).
+    from hephaestos.engine.language import RelationEnv, evaluate
+    from hephaestos.engine.geometry import candidate_pairs, pair_relations
+
+    rules = "\n".join(f"      - {{id: c{k}, when: \"{c}\", then: [{{add_evidence: 0.1}}]}}" for k, c in enumerate(CONDITIONS))
+    path = rule_base_file(
+        tmp_path,
+        "parameters:\n  MAXLEN: {default: 40, unit: px, doc: a length}\nrelations:\n  radius: 8\n"
+        f"stages:\n  - name: s\n    rules:\n{rules}\n",
+    )
+    engine = Engine.load(path)
+    rng = np.random.default_rng(7)
+    n = 200
+    d = random_drawing(n, seed=5)
+    for line in d.lines:
+        known = rng.uniform(size=4) < 0.8
+        line.attributes = LineAttributes(
+            contrast=float(rng.choice([12.0, rng.uniform(0, 30)])) if known[0] else None,
+            steepness=float(rng.uniform(0, 8)) if known[1] else None,
+            straight=bool(rng.uniform() < 0.5) if known[2] else None,
+            mos=float(rng.uniform(0, 10)) if known[3] else None,
+        )
+    result = engine.enhance(d)
+    got = {(f.rule, dec.id) for dec in result.lines for f in dec.fired}
+    seg = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in d.lines])
+    col = lambda name: np.array([np.nan if getattr(ln.attributes, name) is None else float(getattr(ln.attributes, name)) for ln in d.lines])  # noqa: E731
+    env = {name: col(name) for name in ("contrast", "steepness", "straight", "mos")}
+    env["length"] = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
+    env["direction"] = np.degrees(np.arctan2(seg[:, 3] - seg[:, 1], seg[:, 2] - seg[:, 0])) % 180
+    env["MAXLEN"] = 40.0
+    pairs = candidate_pairs(seg, 8.0)
+    rel = pair_relations(seg, pairs)
+    relations = RelationEnv(pairs[:, 0], n, {**rel, "other.length": env["length"][pairs[:, 1]]})
+    want = set()
+    for rule in engine.rule_base.rules:
+        holds = np.broadcast_to(np.asarray(evaluate(rule.when, env, relations=relations), dtype=bool), (n,))
+        want |= {(rule.id, d.lines[k].id) for k in np.flatnonzero(holds)}
+    assert got == want
+    assert len(want) > 300  # the conditions are not trivially false
