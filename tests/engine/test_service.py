@@ -215,6 +215,8 @@ def test_a_body_too_large_is_refused_before_it_is_read(client, box_png, monkeypa
     monkeypatch.setattr(service_images, "MAX_BODY_BYTES", 100)
     res = client.post("/detect", content=box_png.read_bytes())
     assert res.status_code == 413 and res.json()["error"] == "S104"
+    big = _enhance(client, ROUGH)
+    assert big.status_code == 413 and "larger than the 100 bytes accepted" in big.json()["message"]
 
 
 # ------------------------------------------------------------------ enhance

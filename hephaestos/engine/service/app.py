@@ -7,12 +7,14 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, FastAPI
+from fastapi import APIRouter, Depends, FastAPI, Request
+from fastapi.responses import JSONResponse
 
 from hephaestos.engine.api import RULES_DIR
 from hephaestos.engine.service import detect, enhance, rules
 from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path
+from hephaestos.engine.service import images
 from hephaestos.engine.service.errors import install_handlers
 from hephaestos.engine.service.schemas import Health
 
@@ -41,6 +43,15 @@ def health(catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     """The service is up: its version, the rule bases it can run, its domain database."""
     database = str(db_path) if db_path is not None and db_path.is_file() else None
     return Health(version=_version(), rule_bases=catalogue.names(), database=database)
+
+
+async def _refuse_large_bodies(request: Request, call_next):
+    """413 (S104) for any request whose declared length passes ``images.MAX_BODY_BYTES``, before it is read."""
+    declared = request.headers.get("content-length", "")
+    if declared.isdigit() and int(declared) > images.MAX_BODY_BYTES:
+        error = images.too_large(int(declared))
+        return JSONResponse(status_code=error.status, content=error.body.model_dump(mode="json"))
+    return await call_next(request)
 
 
 def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
@@ -73,6 +84,7 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     app.state.catalogue = RuleCatalogue(rules_dir)
     app.state.db_path = Path(db_path) if db_path is not None else default_db_path()
     install_handlers(app)
+    app.middleware("http")(_refuse_large_bodies)
     for router in (health_router, rules.router, detect.router, enhance.router):
         app.include_router(router)
     return app

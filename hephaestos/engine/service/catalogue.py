@@ -19,7 +19,7 @@ from pathlib import Path
 from ruamel.yaml import YAML, YAMLError
 
 from hephaestos.engine.api import Engine
-from hephaestos.engine.language import CheckedRuleBase, Diagnostic, EvaluationError, check_diagnostics, evaluate
+from hephaestos.engine.language import CheckedRuleBase, EvaluationError, check_diagnostics, evaluate
 from hephaestos.engine.language.errors import did_you_mean
 from hephaestos.engine.language.loader import attach_sources, read_rule_base
 from hephaestos.engine.service.errors import ServiceError, diagnostic_model
@@ -86,9 +86,8 @@ def _info(path: Path, checked: CheckedRuleBase) -> RuleBaseInfo:
     rb = checked.rule_base
     written = _written_defaults(path)
     values = _empty_scene_values(checked)
-    parameters = [
-        ParameterInfo(name=p.name, default=written.get(p.name, values[p.name] if values[p.name] is not None else ""),
-                      value=values[p.name], unit=p.unit, doc=p.doc)
+    parameters = [  # a file that checked has every default written; "" only if it changed since
+        ParameterInfo(name=p.name, default=written.get(p.name, ""), value=values[p.name], unit=p.unit, doc=p.doc)
         for p in rb.parameters
     ]
     return RuleBaseInfo(name=rb.name, version=rb.version, description=rb.description, source=str(path),

@@ -21,7 +21,7 @@ from hephaestos.engine.service.errors import ServiceError
 from hephaestos.engine.service.schemas import DetectOptions
 from hephaestos.vision.pipeline import ImageSurvey, survey_image
 
-__all__ = ["MAX_BODY_BYTES", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes", "survey_arguments"]
+__all__ = ["MAX_BODY_BYTES", "too_large", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes", "survey_arguments"]
 
 #: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
 MAX_BODY_BYTES = 64 * 2**20
@@ -53,7 +53,8 @@ def image_body(**text_fields: str) -> dict:
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
-def _too_large(size: int) -> ServiceError:
+def too_large(size: int) -> ServiceError:
+    """413 (S104) for a body of ``size`` bytes."""
     message = f"request body of {size} bytes is larger than the {MAX_BODY_BYTES} bytes accepted"
     return ServiceError.at_field(413, "S104", message, "body")
 
@@ -62,10 +63,10 @@ async def read_body(request: Request) -> bytes:
     """The raw body, refused (413, S104) beyond :data:`MAX_BODY_BYTES` before it is read when the length is told."""
     declared = request.headers.get("content-length", "")
     if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
-        raise _too_large(int(declared))
+        raise too_large(int(declared))
     data = await request.body()
     if len(data) > MAX_BODY_BYTES:
-        raise _too_large(len(data))
+        raise too_large(len(data))
     return data
 
 
@@ -81,7 +82,7 @@ class ImageUpload:
 async def _read_form(request: Request, text_fields: tuple[str, ...]):
     declared = request.headers.get("content-length", "")
     if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
-        raise _too_large(int(declared))
+        raise too_large(int(declared))
     form = await request.form()
     known = ("file", *text_fields)
     for key in form.keys():
