@@ -21,7 +21,10 @@ from hephaestos.engine.service.errors import ServiceError
 from hephaestos.engine.service.schemas import DetectOptions
 from hephaestos.vision.pipeline import ImageSurvey, survey_image
 
-__all__ = ["MAX_BODY_BYTES", "too_large", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes", "survey_arguments"]
+__all__ = [
+    "MAX_BODY_BYTES", "too_large", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes",
+    "survey_arguments",
+]
 
 #: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
 MAX_BODY_BYTES = 64 * 2**20
@@ -60,10 +63,11 @@ def too_large(size: int) -> ServiceError:
 
 
 async def read_body(request: Request) -> bytes:
-    """The raw body, refused (413, S104) beyond :data:`MAX_BODY_BYTES` before it is read when the length is told."""
-    declared = request.headers.get("content-length", "")
-    if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
-        raise too_large(int(declared))
+    """The raw body; 413 (S104) beyond :data:`MAX_BODY_BYTES`.
+
+    A declared length is refused before the body is read by the app's middleware; this catches
+    a chunked body of no declared length.
+    """
     data = await request.body()
     if len(data) > MAX_BODY_BYTES:
         raise too_large(len(data))
@@ -80,9 +84,6 @@ class ImageUpload:
 
 
 async def _read_form(request: Request, text_fields: tuple[str, ...]):
-    declared = request.headers.get("content-length", "")
-    if declared.isdigit() and int(declared) > MAX_BODY_BYTES:
-        raise too_large(int(declared))
     form = await request.form()
     known = ("file", *text_fields)
     for key in form.keys():
