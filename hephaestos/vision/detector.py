@@ -20,7 +20,8 @@ The steps (defaults in brackets):
    regions of fewer than [9] pixels are dropped.
 5. Least squares line through each region, weighted by squared gradient
    magnitude [on], with the uncertainty of eqs. 6.11-6.12 and endpoints at
-   the extreme projections of the region's pixels (`hephaestos.vision.fit`).
+   the extreme projections of the region's pixels, lengthened by [1] px at
+   each end (`hephaestos.vision.fit`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`).
 """
 
@@ -36,7 +37,14 @@ from hephaestos.vision.fit import fit_region_pixels
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient
 from hephaestos.vision.regions import gradient_floor, region_pixels
 
-__all__ = ["DEFAULT_BRIDGE_FACTOR", "DEFAULT_FLOOR_FACTOR", "DETECTOR_NAME", "Detection", "detect_lines"]
+__all__ = [
+    "DEFAULT_BRIDGE_FACTOR",
+    "DEFAULT_END_EXTENSION",
+    "DEFAULT_FLOOR_FACTOR",
+    "DETECTOR_NAME",
+    "Detection",
+    "detect_lines",
+]
 
 DETECTOR_NAME = "hephaestos.vision.detect_lines"
 
@@ -63,6 +71,9 @@ _REGION_PARAMETERS = (
 #: span the image and swallow the edges in them.
 DEFAULT_FLOOR_FACTOR = 1.2
 DEFAULT_BRIDGE_FACTOR = 1.25
+
+#: Default lengthening of each line at both ends (px); see `detect_lines`.
+DEFAULT_END_EXTENSION = 1.0
 
 
 @dataclass(frozen=True)
@@ -143,6 +154,7 @@ def detect_lines(
     bridge: int = 4,
     bridge_factor: float = DEFAULT_BRIDGE_FACTOR,
     weighted_fit: bool = True,
+    end_extension: float = DEFAULT_END_EXTENSION,
     attributes: bool = True,
 ) -> Detection:
     """Find straight lines by line-support regions (seed 000, 6.5-6.6).
@@ -184,6 +196,12 @@ def detect_lines(
         Weight each pixel by its squared gradient magnitude in the least
         squares fit (default True), so strong edge pixels count more than
         noise pixels that joined the region.
+    end_extension : float
+        Lengthen each line by this much (px) at both ends beyond the extreme
+        projections of its pixel centres (default 1.0): half a pixel because
+        the end pixels have an extent, and half a pixel for the blurred end
+        of an edge, where the gradient falls below the floor or its
+        orientation turns toward the edge that meets it.
     attributes : bool
         Measure the attributes of seed 000, 6.7
         (`hephaestos.vision.attributes.measure_attributes`); False gives only
@@ -212,7 +230,7 @@ def detect_lines(
     >>> found = detect_lines(image, attributes=False)
     >>> longest = np.argmax(np.hypot(*(found.endpoints[:, 2:] - found.endpoints[:, :2]).T))
     >>> [round(float(v), 1) for v in found.endpoints[longest]]
-    [31.5, 0.0, 31.5, 63.0]
+    [31.5, -0.5, 31.5, 63.5]
     """
     parameters = _checked_parameters(
         n_sectors=n_sectors,
@@ -225,6 +243,7 @@ def detect_lines(
         bridge=bridge,
         bridge_factor=bridge_factor,
         weighted_fit=weighted_fit,
+        end_extension=end_extension,
     )
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
@@ -236,7 +255,9 @@ def detect_lines(
     weights = None
     if parameters["weighted_fit"]:
         weights = np.square(np.take(gradient.magnitude, pixels.index), dtype=np.float64)
-    fit = fit_region_pixels(pixels, pixel_labels, n_regions, gradient, weights=weights)
+    fit = fit_region_pixels(
+        pixels, pixel_labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"]
+    )
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
@@ -272,6 +293,9 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     if bridge_factor < 0:
         raise ValueError(f"bridge_factor must be a number >= 0, got {bridge_factor!r}")
     rotation = _finite(parameters["rotation"], "rotation", "a finite number of degrees")
+    end_extension = _finite(parameters["end_extension"], "end_extension", "a number >= 0 (px)")
+    if end_extension < 0:
+        raise ValueError(f"end_extension must be a number >= 0 (px), got {end_extension!r}")
     return {
         "n_sectors": int(n_sectors),
         "rotation": rotation % 360.0,
@@ -283,6 +307,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "bridge": int(bridge),
         "bridge_factor": bridge_factor,
         "weighted_fit": bool(parameters["weighted_fit"]),
+        "end_extension": end_extension,
     }
 
 

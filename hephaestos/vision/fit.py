@@ -114,6 +114,7 @@ def fit_region_pixels(
     gradient: Gradient,
     *,
     weights: np.ndarray | None = None,
+    extend: float = 0.0,
 ) -> LineFit:
     """`fit_lines` on a pixel list (as `hephaestos.vision.regions.region_pixels` gives it).
 
@@ -129,6 +130,10 @@ def fit_region_pixels(
         Gradient images.
     weights : (m,) ndarray, optional
         Weight ``1 / sigma_i^2`` of each pixel in eq. 6.6 (default 1).
+    extend : float
+        Lengthen each line by this much (px) at both ends, beyond the
+        extreme projections of its pixel centres (default 0), but not past
+        the image's outer pixel edges.
     """
     sums = _region_sums(pixels, labels, n_regions, gradient, weights)
     steep = np.abs(sums.gx) > np.abs(sums.gy)
@@ -151,7 +156,9 @@ def fit_region_pixels(
     sigma_slope, sigma_intercept = _uncertainty(n, sums.s, suu, chi2, mu)
     fit_rms = np.sqrt(chi2 / safe_s / (1.0 + slope**2))
     direction = _direction(slope, steep, sums.gx, sums.gy)
-    endpoints = _endpoints(pixels, labels, (mx, my), direction, sums.centre, n_regions)
+    endpoints = _endpoints(pixels, labels, (mx, my), direction, sums.centre, n_regions, extend)
+    if extend > 0:
+        endpoints = _clip_to_image(endpoints, pixels.shape)
     return LineFit(
         endpoints=endpoints,
         steep=steep,
@@ -239,6 +246,7 @@ def _endpoints(
     direction: tuple[np.ndarray, np.ndarray],
     centre: tuple[float, float],
     n_regions: int,
+    extend: float = 0.0,
 ) -> np.ndarray:
     """Endpoints from the extreme projections of each region's pixels (seed 000, 6.6)."""
     lab = labels - 1
@@ -253,6 +261,27 @@ def _endpoints(
     t_max = np.full(n_regions, -np.inf)
     np.minimum.at(t_min, lab, t)
     np.maximum.at(t_max, lab, t)
+    t_min -= extend
+    t_max += extend
     x0 = mean[0] + centre[0]
     y0 = mean[1] + centre[1]
     return np.column_stack([x0 + t_min * dx, y0 + t_min * dy, x0 + t_max * dx, y0 + t_max * dy])
+
+
+def _clip_to_image(endpoints: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """Cut segments to the image rectangle ``[-0.5, W - 0.5] x [-0.5, H - 0.5]`` (Liang-Barsky).
+
+    Every segment must have a point inside (its region's pixels are).
+    """
+    height, width = shape
+    p = endpoints[:, :2]
+    d = endpoints[:, 2:] - p
+    low = np.array([-0.5, -0.5])
+    high = np.array([width - 0.5, height - 0.5])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Parameters where the segment crosses each side; a zero d never crosses.
+        t_low = np.where(d != 0, (low - p) / d, -np.inf)
+        t_high = np.where(d != 0, (high - p) / d, np.inf)
+    t_enter = np.max(np.minimum(t_low, t_high), axis=1).clip(0.0, 1.0)
+    t_leave = np.min(np.maximum(t_low, t_high), axis=1).clip(0.0, 1.0)
+    return np.hstack([p + t_enter[:, None] * d, p + t_leave[:, None] * d])

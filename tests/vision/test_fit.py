@@ -148,3 +148,15 @@ def test_weighted_fit_matches_numpy_weighted_polyfit():
     heavy[np.argmax(rows - (a * cols + b))] = 1e4
     pulled = fit_region_pixels(pixels, one_region, 1, gradient, weights=heavy)
     assert pulled.intercept[0] != pytest.approx(b, abs=1e-3)
+
+
+def test_extension_lengthens_lines_but_not_past_the_image():
+    labels = _band((20, 30), 0.0, 10.0, 0.5)  # row 10, x = 0..29
+    labels[:, 25:] = 0  # x = 0..24: the left end touches the image border
+    gradient = _uniform_gradient(labels.shape, 90.0)
+    plain = fit_lines(labels, 1, gradient)
+    pixels = ActivePixels.of(labels)
+    longer = fit_region_pixels(pixels, np.ones(len(pixels.index), np.intp), 1, gradient, extend=2.0)
+    assert plain.endpoints[0] == pytest.approx([0.0, 10.0, 24.0, 10.0])
+    # Right end: 2 px further; left end: stopped at the image's outer edge.
+    assert longer.endpoints[0] == pytest.approx([-0.5, 10.0, 26.0, 10.0])
