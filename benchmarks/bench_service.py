@@ -44,15 +44,20 @@ THESIS = default_rules_path("linesel-1992")
 SAMPLE = HERE.parent / "samples" / "scene.png"
 
 
-def median_time(func, repeat: int) -> float:
-    """Median wall time of ``repeat`` calls after one warm-up call."""
-    func()
-    times = []
-    for _ in range(repeat):
-        start = time.perf_counter()
-        func()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def median_times(funcs, repeat: int) -> list[float]:
+    """Median wall time of each function over ``repeat`` rounds after a warm-up round.
+
+    The functions take turns within a round, so that a change in the machine's load (it is
+    shared) falls on all of them alike.
+    """
+    times: list[list[float]] = [[] for _ in funcs]
+    for round_ in range(repeat + 1):
+        for func, kept in zip(funcs, times):
+            start = time.perf_counter()
+            func()
+            if round_:
+                kept.append(time.perf_counter() - start)
+    return [statistics.median(t) for t in times]
 
 
 def _free_port() -> int:
@@ -100,20 +105,26 @@ def enhance_table(repeat: int, server: Server) -> list[str]:
     for n in (300, 3000):
         d = drawing(n)
         body = {"drawing": d.model_dump(mode="json"), "rules": "linesel-1992"}
-        api = median_time(lambda: engine.enhance(d), repeat)
-        asgi = median_time(lambda: _checked(client.post("/enhance", json=body)), repeat)
-        http = median_time(lambda: _checked(server.http.post("/enhance", json=body)), repeat)
+        api, asgi, http = median_times([lambda: engine.enhance(d),
+                                        lambda: _checked(client.post("/enhance", json=body)),
+                                        lambda: _checked(server.http.post("/enhance", json=body))], repeat)
         rows.append(f"| {n:,} | {api * 1e3:.1f} | {asgi * 1e3:.1f} | {asgi / api:.2f} | {http * 1e3:.1f} "
                     f"| {http / api:.2f} |")
     return rows
+
+
+def health_row(repeat: int, server: Server) -> str:
+    (health,) = median_times([lambda: _checked(server.http.get("/health"))], repeat)
+    return f"GET /health over HTTP: {health * 1e3:.1f} ms (the fixed cost of a request)"
 
 
 def detect_table(repeat: int, server: Server) -> list[str]:
     from hephaestos.vision.pipeline import survey_image
 
     data = SAMPLE.read_bytes()
-    api = median_time(lambda: survey_image([SAMPLE]).to_drawing(), repeat)
-    http = median_time(lambda: _checked(server.http.post("/detect", files={"file": ("scene.png", data)})), repeat)
+    api, http = median_times([lambda: survey_image([SAMPLE]).to_drawing(),
+                              lambda: _checked(server.http.post("/detect", files={"file": ("scene.png", data)}))],
+                             repeat)
     return ["| image | API (ms) | POST /detect over HTTP (ms) | ratio |", "|---|---:|---:|---:|",
             f"| {SAMPLE.name} | {api * 1e3:.0f} | {http * 1e3:.0f} | {http / api:.2f} |"]
 
@@ -129,6 +140,8 @@ def main() -> None:
         print("\n".join(enhance_table(args.repeat, server)))
         print()
         print("\n".join(detect_table(args.repeat, server)))
+        print()
+        print(health_row(args.repeat, server))
 
 
 if __name__ == "__main__":
