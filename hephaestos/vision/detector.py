@@ -7,13 +7,13 @@ that into the data contract's ``LineDrawing``.
 The steps (defaults in brackets):
 
 1. Gradient by 3x3 Sobel masks / 8 (`hephaestos.vision.gradient`).
-2. Gradient floor [1.2 x the image's median gradient magnitude, so it
+2. Gradient floor [1.3 x the image's median gradient magnitude, so it
    follows the noise and ignores stretching] and gradient-magnitude ridges
    (non-maximum suppression across the edge) [on].
 3. Sector images of two partition schemes offset by half a sector [8
    sectors, sector 1 centred on 0 degrees]; line-support regions are
    8-connected pixels of one sector, which may jump gaps of up to [4] px
-   along the sector's line direction from pixels stronger than [1.25 x]
+   along the sector's line direction from pixels stronger than [1.15 x]
    the floor (`hephaestos.vision.regions`).
 4. Burns's resolution of the two schemes: each pixel votes for the longer
    of its two regions, regions with more than half of the votes are kept;
@@ -63,14 +63,16 @@ _REGION_PARAMETERS = (
     "bridge_gradient",
 )
 
-#: Default factor of the automatic gradient floor: 1.2 times the median
-#: gradient magnitude, and of the bridge floor: 1.25 times that. Tuned on
-#: generated 512x512 scenes (contrast 6-25, noise sigma 4, blur 1.2, seeds
-#: 0-3, rotations 0/17/30/45): lower floors or bridges from every pixel
-#: gain under 0.01 of recall but let chains of noise join into regions that
-#: span the image and swallow the edges in them.
-DEFAULT_FLOOR_FACTOR = 1.2
-DEFAULT_BRIDGE_FACTOR = 1.25
+#: Default factor of the automatic gradient floor: 1.3 times the median
+#: gradient magnitude, and of the bridge floor: 1.15 times that (1.5 times
+#: the median). Tuned on generated 512x512 scenes (contrast 6-25, noise
+#: sigma 4, blur 1.2, seeds 0-3, rotations 0/17/30/45): recall is flat
+#: (within 0.005) for floors of 1.1-1.3 at this bridge floor, and a higher
+#: floor gives fewer false lines; bridges from weaker pixels gain under 0.005
+#: of recall but let chains of noise join into regions that span the image
+#: and swallow the edges in them.
+DEFAULT_FLOOR_FACTOR = 1.3
+DEFAULT_BRIDGE_FACTOR = 1.15
 
 #: Default lengthening of each line at both ends (px); see `detect_lines`.
 DEFAULT_END_EXTENSION = 1.0
@@ -176,7 +178,7 @@ def detect_lines(
         median gradient magnitude (see `gradient_floor`), which follows the
         image's noise and does not change when it is stretched.
     floor_factor : float
-        Factor of the automatic floor (default 1.2).
+        Factor of the automatic floor (default 1.3).
     rotation : float
         Centre of sector 1 of the first scheme, degrees; the second scheme is
         turned by half a sector.
@@ -190,7 +192,7 @@ def detect_lines(
         0 = plain connectivity).
     bridge_factor : float
         Only pixels stronger than ``bridge_factor`` times the floor start a
-        bridge (default 1.25), so that bridges join the pieces of an edge
+        bridge (default 1.15), so that bridges join the pieces of an edge
         but rarely chains of noise pixels.
     weighted_fit : bool
         Weight each pixel by its squared gradient magnitude in the least
