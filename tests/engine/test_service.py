@@ -112,9 +112,20 @@ def test_rules_give_parameters_with_defaults_units_and_docs(client):
         "doc": "Lines longer than this are certainly real (PI = 1.0).",
     }
     assert params["PIFILTER"]["unit"] is None and params["PIFILTER"]["value"] == 0.5
-    # An expression default is given as written, with its value when the scene is unknown.
-    derived = {p["name"]: p for p in bases["default"]["parameters"]}["MAXLINELENGTH"]
-    assert derived["default"] == "max(50, 0.5 * scene.longest_expected_line_px)" and derived["value"] == 50
+    assert [b["name"] for b in bases.values()] == ["default", "linesel-1992"]
+
+
+def test_an_expression_default_is_given_as_written_with_its_value_without_a_scene(tmp_path):
+    text = THESIS.read_text(encoding="utf-8").replace(
+        "MAXLINELENGTH: {default: 50,", "MAXLINELENGTH: {default: 'max(50, 0.5 * scene.longest_expected_line_px)',"
+    ).replace("MINLINELENGTH: {default: 20,", "MINLINELENGTH: {default: 0.1 * scene.longest_expected_line_px,")
+    (tmp_path / "scaled.yaml").write_text(text, encoding="utf-8")
+    served = TestClient(create_app(rules_dir=tmp_path, db_path=tmp_path / "none.sqlite"))
+    params = {p["name"]: p for p in served.get("/rules/linesel-1992").json()["parameters"]}
+    assert params["MAXLINELENGTH"]["default"] == "max(50, 0.5 * scene.longest_expected_line_px)"
+    assert params["MAXLINELENGTH"]["value"] == 50  # max ignores the unknown scene field
+    assert params["MINLINELENGTH"]["default"] == "0.1 * scene.longest_expected_line_px"
+    assert params["MINLINELENGTH"]["value"] is None  # needs the scene
 
 
 def test_one_rule_base_and_an_unknown_one(client):
@@ -277,9 +288,9 @@ def test_unknown_rule_base_and_invalid_drawings(client):
 
 def test_scene_context_and_a_parameter_set_of_the_database(client):
     scene = {"width": 240, "height": 180, "longest_expected_line_px": 300}
-    res = _enhance(client, ROUGH, rules="default", scene=scene)
-    assert res.json()["parameters"]["MAXLINELENGTH"] == 150
-    assert res.json() ["rule_base"] == "default"
+    res = _enhance(client, ROUGH, rules="linesel-1992", scene=scene,
+                   parameters={"MINLINELENGTH": "0.1 * scene.longest_expected_line_px"})
+    assert res.json()["parameters"]["MINLINELENGTH"] == 30
     scaled = _enhance(client, ROUGH, rules="linesel-1992", parameter_set="linesel-scene", scene=scene)
     assert scaled.status_code == 200, scaled.text
     assert scaled.json()["parameters"]["MAXLINELENGTH"] == 150
@@ -324,7 +335,8 @@ def test_enhance_image_equals_the_enhance_command_on_the_image(client, box_png, 
 def test_enhance_image_takes_a_scene_field(client, box_png):
     upload = {"file": ("box.png", box_png.read_bytes())}
     scene = {"width": 200, "height": 160, "longest_expected_line_px": 300}
-    res = client.post("/enhance/image", data={"scene": json.dumps(scene)}, files=upload)
+    query = {"rules": "linesel-1992", "set": "MAXLINELENGTH=0.5 * scene.longest_expected_line_px"}
+    res = client.post("/enhance/image", params=query, data={"scene": json.dumps(scene)}, files=upload)
     assert res.status_code == 200 and res.json()["parameters"]["MAXLINELENGTH"] == 150
     bad = client.post("/enhance/image", data={"scene": json.dumps({"width": -1})}, files=upload)
     assert bad.status_code == 422 and bad.json()["diagnostics"][0]["field"] == "body.scene.width"
