@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -174,5 +174,5 @@ class RuleCatalogue:
             raise ServiceError.at_field(404, "S101", f"unknown rule base '{name}'{hint} (known: {known})", field)
         return self._entries[name]
 
-    def __iter__(self) -> Iterable[str]:
+    def __iter__(self) -> Iterator[str]:
         return iter(sorted(self._entries))

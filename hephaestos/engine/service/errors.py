@@ -22,7 +22,7 @@ from hephaestos.engine.language import Diagnostic as LanguageDiagnostic
 from hephaestos.engine.language import RuleBaseError
 from hephaestos.engine.service.schemas import Diagnostic, ErrorResponse, ImageRefusal
 
-__all__ = ["ServiceError", "diagnostic_model", "install_handlers"]
+__all__ = ["ServiceError", "diagnostic_model", "rule_base_error", "install_handlers"]
 
 _log = logging.getLogger("hephaestos.service")
 
@@ -70,8 +70,10 @@ def rule_base_error(exc: RuleBaseError, fields: Mapping[tuple[str, int], str] | 
     """
     fields = fields or {}
     out = [diagnostic_model(d, field=fields.get((d.file, d.line))) for d in exc.diagnostics]
-    n = len(out)
-    return ServiceError.of_diagnostics(422, f"{n} error{'s' if n != 1 else ''} in the rule base or its overrides", out)
+    message = str(exc.diagnostics[0]) if exc.diagnostics else "error in the rule base or its overrides"
+    if len(out) > 1:
+        message += f" (and {len(out) - 1} more)"
+    return ServiceError.of_diagnostics(422, message, out)
 
 
 def _field(loc: Iterable[object]) -> str:
