@@ -281,7 +281,7 @@ class _Lines:
             elif name == "direction":
                 env[name] = np.degrees(np.arctan2(seg[:, 3] - seg[:, 1], seg[:, 2] - seg[:, 0])) % 180.0
             elif name == "probability":
-                env[name] = self.probability()[rows]
+                env[name] = probability_of(self.prior[rows], self.evidence[rows])
             elif name == "evidence":
                 env[name] = self.evidence[rows]
             elif name == "status":
@@ -402,10 +402,11 @@ class _StageRun:
             if focus.all():
                 pairs, relations = self._all_pairs(rows)
             else:  # later passes: only pairs of a changed line can fire or change a quantifier
-                near = rows[_near(t.seg[rows], focus, self.radius)]
-                pairs = near[geometry.candidate_pairs(t.seg[near], self.radius)]
-                in_focus = np.isin(pairs, rows[focus])
-                pairs = pairs[in_focus[:, 0] | in_focus[:, 1]]
+                # (the grid search over all active lines costs less than any prefilter we measured)
+                pairs = rows[geometry.candidate_pairs(t.seg[rows], self.radius)]
+                changed = np.zeros(len(t), bool)
+                changed[rows[focus]] = True
+                pairs = pairs[changed[pairs[:, 0]] | changed[pairs[:, 1]]]
                 relations = geometry.pair_relations(t.seg, pairs)
         return _Pass(rows, focus, pairs, relations)
 
@@ -509,24 +510,6 @@ class _StageRun:
         got = self.runtime.host.run_session(self.stage.ruleset_name, facts) if facts else {}
         self.activations += sum(len(v) for v in got.values())
         return _Apply(self, p, number, got).run()
-
-
-def _near(seg: np.ndarray, focus: np.ndarray, radius: float) -> np.ndarray:
-    """Which segments may lie within ``radius`` of a focus segment (bounding boxes widened by radius).
-
-    A cheap superset for the later passes of a repeating stage, where few lines changed;
-    with many changed lines it is every segment (the grid of candidate_pairs is then the cheaper way).
-    """
-    if focus.sum() * len(seg) > 20_000_000:
-        return np.ones(len(seg), bool)
-    lo = np.minimum(seg[:, :2], seg[:, 2:])
-    hi = np.maximum(seg[:, :2], seg[:, 2:])
-    flo, fhi = lo[focus] - radius, hi[focus] + radius
-    hit = np.zeros(len(seg), bool)
-    for start in range(0, len(flo), 512):  # blocks of focus boxes keep the (block, n) masks small
-        blo, bhi = flo[start : start + 512, None, :], fhi[start : start + 512, None, :]
-        hit |= np.all((lo[None] <= bhi) & (hi[None] >= blo), axis=2).any(axis=0)
-    return hit | focus
 
 
 def _pair_key(fact_field: str) -> str:
@@ -700,7 +683,7 @@ class _Apply:
         )
         new_id = t.next_id
         t.next_id += 1
-        p = t.probability()[[i, j]]
+        p = probability_of(t.prior[[i, j]], t.evidence[[i, j]])
         li, lj = np.hypot(*(t.seg[i, 2:] - t.seg[i, :2])), np.hypot(*(t.seg[j, 2:] - t.seg[j, :2]))
         columns = {name: _merge_value(col[i], col[j], li, lj, name) for name, col in t.attrs.items()}
         self.new.append(
