@@ -257,3 +257,23 @@ def test_every_rule_fires_on_a_random_drawing(engine):
     result = engine.enhance(random_drawing(400, seed=11))
     fired = {f.rule for d in result.lines for f in d.fired}
     assert fired == {rule.id for rule in engine.rule_base.rules}
+
+
+def test_a_repeating_stage_ends_when_lines_take_turns(tmp_path):
+    # A short line between the ends of two long ones: each connect moves it back to the other.
+    # An activation fires once per stage for the same lines and geometry, so the stage stops
+    # (at pass 4 here) long before its limit of 10 passes.
+    text = default_rules_path("linesel-1992").read_text(encoding="utf-8").replace("    repeat: 3", "    repeat: 10")
+    path = tmp_path / "linesel-10.yaml"
+    path.write_text(text, encoding="utf-8")
+    lines = [
+        (522.1142958823581, 459.66931529650003, 508.36902640498016, 480.1314726413792),
+        (463.37801094212443, 436.7101325112534, 515.7637202421414, 478.41194414708303),
+        (505.6733105698239, 472.1697256791141, 576.1364811007741, 506.59243349339016),
+    ]
+    result = Engine.load(path).enhance(LineDrawing(width=600, height=600, lines=[
+        Line(id=k, x1=a, y1=b, x2=c, y2=d) for k, (a, b, c, d) in enumerate(lines, start=1)]))
+    connecting = [s for s in result.stages if s.name == "connecting"][0]
+    assert connecting.passes == 4
+    moves = [(f.pass_number, f.other) for f in result.decision(1).fired if f.action == "connect"]
+    assert moves == [(1, 2), (2, 3), (3, 2)]
