@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -14,6 +15,7 @@ from hephaestos.vision.regions import (
     label_sectors,
     line_support_regions,
     resolve_schemes,
+    ridge_mask,
     sector_image,
 )
 from tests.vision._edges import step_edge
@@ -204,3 +206,35 @@ def test_line_support_regions_min_size_and_floor():
     assert n_floored > 0
     assert (gradient.magnitude[floored > 0] > 0.8).all()
     assert (gradient.magnitude[(labels > 0) & (floored == 0)] <= 0.8).any()
+
+
+def test_pairing_opposite_sectors_gives_the_same_regions_on_a_thin_bar():
+    # A bright bar 3 px wide: its two edges are opposite sectors, their
+    # ridges about 2 blur sigmas apart, so labelling them together and
+    # splitting by sector equals labelling each sector alone.
+    image = np.full((64, 64), 100.0, np.float32)
+    image[:, 30:33] += 25.0
+    gradient = compute_gradient(cv2.GaussianBlur(image, (7, 7), 0))
+    sectors = sector_image(gradient, n_sectors=8, min_gradient=0.5)
+    sectors[ridge_mask(gradient) == 0] = 0
+    paired = label_sectors(sectors, 8, pair_opposite=True, bridge=2)
+    alone = label_sectors(sectors, 8, pair_opposite=False, bridge=2)
+    # Same partition: each paired region is exactly one unpaired region.
+    pairs = set(zip(paired.labels.tolist(), alone.labels.tolist()))
+    assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
+    assert len(pairs) >= 2  # the two edges of the bar
+
+
+def test_ridge_mask_keeps_the_crest_of_each_edge_only():
+    # Two parallel steps of one polarity 6 px apart: one crest each.
+    image = np.full((40, 64), 100.0, np.float32)
+    image[:, 26:] += 15.0
+    image[:, 32:] += 15.0
+    gradient = compute_gradient(cv2.GaussianBlur(image, (7, 7), 0))
+    crest = (ridge_mask(gradient) > 0) & (gradient.magnitude > 0.5)
+    columns = np.flatnonzero(crest[5:35].any(axis=0))
+    # Each step lies between two columns (25|26 and 31|32): its crest is one
+    # or both of them, and nothing in between survives.
+    assert set(columns) <= {25, 26, 31, 32}
+    assert set(columns) & {25, 26} and set(columns) & {31, 32}
+    assert crest[5:35, columns].all()
