@@ -25,6 +25,8 @@ parameters:
   W_SHORT: {default: 1, doc: Log-odds against a short line.}
   W_CONTRAST: {default: 0.5, doc: Log-odds of a contrasted line.}
   W_WAVY: {default: 1, doc: Log-odds against a line that is not straight.}
+  CROWD: {default: 4, doc: "Short lines within 5 px that make a line part of a cluster of noise (seed 000, 7.1: the number of lines within a certain distance)."}
+  W_CROWD: {default: 1, doc: Log-odds against a line in a cluster of short lines.}
   W_SUPPORT: {default: 1, doc: Log-odds of a line supported by a strong line parallel or square to it.}
   RAGGED: {default: 0.6, unit: px, doc: RMS distance of the region's pixels from the fitted line above which the line is ragged.}
   W_RAGGED: {default: 2.5, doc: Log-odds against a ragged line.}
@@ -79,6 +81,10 @@ stages:
         description: A long line whose pixels scatter more than a real edge's do is a streak of texture.
         when: fit_rms > RAGGED_LONG and length > MAXLINELENGTH
         then: [{add_evidence: -W_RAGGED_LONG}]
+      - id: crowded
+        description: Noise and rust spots leave clusters of short lines; real edges stand alone or meet at corners.
+        when: count(distance < 5 and other.length < MINLINELENGTH) >= CROWD
+        then: [{add_evidence: -W_CROWD}]
   - name: context
     description: A line parallel or square to a strong line close by agrees with the scene's directions.
     rules:
