@@ -39,7 +39,9 @@ Columns of :class:`PotholeMatch` (index ``i`` is blob ``i`` of the Blobs):
 ``centre_offset_px``  how far the circle centre's image lies from the ellipse
                       centre: the error of taking one for the other
 ``fill_ratio``        blob area / (pi a b) of its own moments (1: an ellipse)
-``touches_border``    the blob reaches the image edge (may be cut off)
+``touches_border``    the blob reaches the image edge
+``expected_inside``   the expected ellipse lies inside the image (to 0.5 px):
+                      a blob touching the edge is then not cut off
 ``is_pothole``        the default decision (:func:`match_potholes`)
 ====================  ==========================================================
 """
@@ -72,7 +74,8 @@ class MatchCriteria(BaseModel):
     angle_below_aspect: float = Field(0.8, gt=0, le=1, description="... checked only when expected_aspect < this.")
     min_fill: float = Field(0.85, gt=0, le=1, description="Smallest fill ratio (a filled ellipse has 1).")
     max_fill: float = Field(1.10, ge=1, description="Largest fill ratio.")
-    reject_border: bool = Field(True, description="Reject blobs that touch the image edge (perhaps cut off).")
+    reject_border: bool = Field(
+        True, description="Reject blobs that touch the image edge where the expected ellipse is not wholly inside.")
 
 
 @dataclass(frozen=True)
@@ -96,6 +99,7 @@ class PotholeMatch:
     centre_offset_px: np.ndarray
     fill_ratio: np.ndarray
     touches_border: np.ndarray
+    expected_inside: np.ndarray
     is_pothole: np.ndarray
 
     def __len__(self) -> int:
@@ -207,7 +211,8 @@ def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,
         Columns per blob; ``is_pothole`` is True where the blob is located,
         both axis ratios are within the size tolerance, the fill ratio is in
         range, the angle agrees (when the expected ellipse is elongated) and,
-        by default, the blob does not touch the image border.
+        by default, the blob does not touch the image border, unless the
+        expected ellipse lies wholly inside the image (then it is not cut).
     """
     crit = criteria or MatchCriteria()
     tol = crit.size_tolerance if crit.size_tolerance is not None else model.size_tolerance
@@ -240,15 +245,23 @@ def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,
         decided = (located & (np.abs(major_ratio - 1) <= tol) & (np.abs(minor_ratio - 1) <= tol)
                    & (fill >= crit.min_fill) & (fill <= crit.max_fill)
                    & ((aspect_exp >= crit.angle_below_aspect) | (angle_error <= crit.max_angle_error)))
+    # The expected ellipse's bounding box: half extents sqrt(a^2 c^2 + b^2 s^2).
+    th = np.radians(np.where(located, e.angle, 0.0))
+    half_w = np.sqrt((a_exp * np.cos(th)) ** 2 + (b_exp * np.sin(th)) ** 2)
+    half_h = np.sqrt((a_exp * np.sin(th)) ** 2 + (b_exp * np.cos(th)) ** 2)
+    ec = np.where(located[:, None], e.centre, np.nan)
+    with np.errstate(invalid="ignore"):
+        inside = ((ec[:, 0] - half_w >= -1.0) & (ec[:, 0] + half_w <= camera.width)
+                  & (ec[:, 1] - half_h >= -1.0) & (ec[:, 1] + half_h <= camera.height))
     if crit.reject_border:
-        decided &= ~border
+        decided &= ~border | inside
     return PotholeMatch(
         located=located, world_x_mm=wx, world_y_mm=wy, distance_mm=np.hypot(dx, dy),
         ahead_mm=dx * heading[0] + dy * heading[1],
         expected_major_px=a_exp, expected_minor_px=b_exp, expected_angle=e.angle * nan, expected_aspect=aspect_exp,
         major_ratio=major_ratio, minor_ratio=minor_ratio, area_ratio=area_ratio, aspect_ratio=aspect_ratio,
         angle_error=angle_error, centre_offset_px=exp.centre_offset * nan, fill_ratio=fill, touches_border=border,
-        is_pothole=decided,
+        expected_inside=inside, is_pothole=decided,
     )
 
 

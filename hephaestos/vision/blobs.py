@@ -28,6 +28,10 @@ and the remaining blobs are measured ("checked for the ellipsoid pattern").
   an area-averaged edge pixel is half covered, so that blob areas are
   unbiased. With nothing white in view the threshold rises into the texture's
   sparse tail, whose specks the next step removes.
+* **Saturation.** Under strong light a white clips at the sensor's top
+  grey, and over bright sand its ratio can fall below the threshold; clipped
+  pixels at least ``min_contrast / 2`` above their ground count as bright
+  (the ground's own texture rarely clips, and then in specks).
 * **Noise.** A morphological opening (3 x 3 cross) removes specks of one or
   two pixels; components smaller than ``min_area`` pixels are dropped.
 * **Lane lines.** A painted line 3 in wide (seed 001, 1) is a component far
@@ -57,6 +61,7 @@ Examples
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass
 
 import cv2
@@ -66,10 +71,12 @@ __all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs"]
 
 _BLOCKS = 8  # background blocks per image side
 _MIN_BLOCK = 8  # px
-_ROBUST_ITERATIONS = 4
+_ROBUST_ITERATIONS = 6
+_LMEDS_TRIALS = 200  # random block triples: P(no all-ground triple) < 1e-9 at 40 % outliers
 _MAD_SIGMA = 1.4826  # MAD of a normal distribution to its sigma
 _PIXEL_VARIANCE = 1.0 / 12.0  # variance of a unit pixel's own area along each axis
 _HIST_BINS = 512  # histogram bins from 0 to the 99.9th percentile of the ratio image
+_GROUND_WINDOW = 1.3  # the ground's histogram peak is sought between 1 / 1.3 and 1.3
 _HWHM_SIGMA = 1.1774  # half width at half maximum of a normal distribution, in sigmas
 
 
@@ -174,27 +181,36 @@ def _check_grey(grey: np.ndarray) -> np.ndarray:
     return g.astype(np.float32, copy=False)
 
 
-def _background(grey: np.ndarray) -> np.ndarray:
-    """Smooth illumination: block medians fitted robustly by a quadratic surface."""
+def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:
+    """Smooth illumination: block medians (of the pixels not excluded) fitted robustly by a quadratic surface."""
     h, w = grey.shape
     b = max(_MIN_BLOCK, min(h, w) // _BLOCKS)
     ny, nx = h // b, w // b
-    blocks = grey[: ny * b, : nx * b].reshape(ny, b, nx, b).transpose(0, 2, 1, 3).reshape(ny, nx, b * b)
-    med = np.median(blocks, axis=2).ravel()
+    g = grey if exclude is None else np.where(exclude, np.nan, grey)
+    blocks = g[: ny * b, : nx * b].reshape(ny, b, nx, b).transpose(0, 2, 1, 3).reshape(ny, nx, b * b)
+    if exclude is None:
+        med = np.median(blocks, axis=2).ravel()
+    else:
+        # A block mostly covered by white tells nothing of the ground's light.
+        enough = (np.isfinite(blocks).sum(axis=2) >= b * b // 4).ravel()
+        with warnings.catch_warnings():  # all-NaN blocks are expected
+            warnings.simplefilter("ignore", RuntimeWarning)
+            med = np.nanmedian(blocks, axis=2).ravel()
+        med = np.where(enough, med, np.nan)
     yc, xc = np.meshgrid((np.arange(ny) + 0.5) * b - 0.5, (np.arange(nx) + 0.5) * b - 0.5, indexing="ij")
     sx, sy = 2.0 / w, 2.0 / h  # coordinates scaled to about [-1, 1] for conditioning
     X, Y = xc.ravel() * sx - 1, yc.ravel() * sy - 1
     A = np.column_stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y])
-    keep = np.ones(len(med), bool)
-    coef = np.zeros(6)
-    for _ in range(_ROBUST_ITERATIONS):  # a few rounds of refit, not a loop over data
-        coef = np.linalg.lstsq(A[keep], med[keep], rcond=None)[0]
-        res = med - A @ coef
-        mad = np.median(np.abs(res[keep]))
-        new = np.abs(res) <= 3 * _MAD_SIGMA * max(mad, 1e-3 * max(float(np.median(med)), 1.0))
-        if new.sum() < 6 or np.array_equal(new, keep):
-            break
-        keep = new
+    keep = np.isfinite(med)
+    if keep.sum() < 6:
+        return _background(grey) if exclude is not None else np.full(grey.shape, max(float(np.median(grey)), 1.0),
+                                                                       np.float32)
+    # A least-median plane first: it fits the majority of the blocks (the
+    # ground) and ignores the sky above the horizon, a shaded band or white
+    # paint, which least squares would bend around; the quadratic refit
+    # starts from the blocks it keeps.
+    keep = _lmeds_plane_inliers(A[:, :3], med, keep)
+    coef, _ = _robust_fit(A, med, keep)
     x = (np.arange(w, dtype=np.float32) * sx - 1)[None, :]
     y = (np.arange(h, dtype=np.float32) * sy - 1)[:, None]
     c = coef.astype(np.float32)
@@ -202,8 +218,43 @@ def _background(grey: np.ndarray) -> np.ndarray:
     return np.maximum(surface, 1.0)
 
 
+def _lmeds_plane_inliers(A: np.ndarray, values: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """Rows within 2.5 robust sigmas of the least-median-of-squares plane (Rousseeuw) through ``values``."""
+    rows = np.flatnonzero(keep)
+    rng = np.random.default_rng(0)  # fixed: the same image always gets the same background
+    trip = np.stack([rng.choice(rows, 3, replace=False) for _ in range(_LMEDS_TRIALS)])
+    M = A[trip]  # (T, 3, 3)
+    ok = np.abs(np.linalg.det(M)) > 1e-9
+    coef = np.linalg.solve(M[ok], values[trip[ok]][..., None])[..., 0]  # (T, 3)
+    res = values[rows][None, :] - coef @ A[rows].T
+    med2 = np.median(res * res, axis=1)
+    best = int(np.argmin(med2))
+    # Rousseeuw and Leroy's scale: 1.4826 (1 + 5 / (n - p)) sqrt(median r^2).
+    scale = _MAD_SIGMA * (1 + 5.0 / max(len(rows) - 3, 1)) * np.sqrt(med2[best])
+    scale = max(scale, 1e-3 * max(float(np.median(values[rows])), 1.0))
+    r_all = values - A @ coef[best]
+    with np.errstate(invalid="ignore"):
+        return keep & (np.abs(r_all) <= 2.5 * scale)
+
+
+def _robust_fit(A: np.ndarray, values: np.ndarray, keep: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least squares of ``values ~ A coef`` refitted without residuals beyond 3 MAD; (coef, kept rows)."""
+    coef = np.zeros(A.shape[1])
+    floor = 1e-3 * max(float(np.nanmedian(values)), 1.0)
+    for _ in range(_ROBUST_ITERATIONS):  # a few rounds of refit, not a loop over data
+        coef = np.linalg.lstsq(A[keep], values[keep], rcond=None)[0]
+        res = values - A @ coef
+        mad = np.median(np.abs(res[keep]))
+        with np.errstate(invalid="ignore"):
+            new = np.abs(res) <= 3 * _MAD_SIGMA * max(mad, floor)
+        if new.sum() < A.shape[1] or np.array_equal(new, keep):
+            break
+        keep = new
+    return coef, keep
+
+
 def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 0.2,
-                     flatten: bool = True, threshold: float | None = None) -> BrightThreshold:
+                     flatten: bool = True, smooth: float = 1.0, threshold: float | None = None) -> BrightThreshold:
     """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
 
     Parameters
@@ -218,6 +269,9 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
     flatten : bool, optional
         Divide by the fitted illumination first (module notes). Without it
         the ratio is to the image median.
+    smooth : float, optional
+        Sigma (px) of a Gaussian applied to the ratio image before its
+        histogram is taken and it is thresholded; 0: none.
     threshold : float, optional
         A fixed threshold in grey levels instead (no histogram, no
         flattening): seed 001's program thresholded between two fixed
@@ -238,8 +292,26 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
     if threshold is not None:
         return BrightThreshold(g, float(threshold), float(np.median(g)), float("nan"), float("nan"), None)
     background = _background(g) if flatten else None
-    ratio = g / (background if flatten else max(float(np.median(g)), 1.0))
+    chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+    if flatten and np.isfinite(chosen[3]):
+        # Second pass: fit the light to the ground alone, the white (and a
+        # margin of blur around it) left out, and choose again.
+        white = cv2.dilate((chosen[0] > chosen[1]).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+        if white.any():
+            background = _background(g, white)
+            chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+    ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
+    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background)
+
+
+def _threshold_ratio(g: np.ndarray, background: np.ndarray | None, k: float, min_contrast: float, smooth: float):
+    """The ratio image and (threshold, ground, bright mode, spread) of one pass (module notes)."""
+    ratio = g / (background if background is not None else max(float(np.median(g)), 1.0))
     ratio = ratio.astype(np.float32, copy=False)
+    if smooth > 0:
+        # Sensor noise and the finest grain are smaller than any blob worth
+        # finding; smoothing them narrows the ground mode, lowering the floor.
+        ratio = cv2.GaussianBlur(ratio, (0, 0), smooth, borderType=cv2.BORDER_REFLECT)
     m, spread = _ground_mode(ratio)
     floor = float(max(m + k * spread, m * (1.0 + min_contrast)))
     tail = ratio[ratio > floor]
@@ -252,7 +324,7 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         upper = tail[tail > _otsu(tail)]
         bright = float(np.median(upper if upper.size else tail))
         thr = max(floor, 0.5 * (m + bright))
-    return BrightThreshold(ratio, thr, float(m), spread, bright, background)
+    return ratio, thr, m, bright, spread
 
 
 def _otsu(values: np.ndarray) -> float:
@@ -272,12 +344,17 @@ def _otsu(values: np.ndarray) -> float:
 
 def _ground_mode(ratio: np.ndarray) -> tuple[float, float]:
     """Peak of the histogram of ``ratio`` and the robust sigma of that peak (from its narrower half-width)."""
-    top = float(max(np.percentile(ratio, 99.9), 1e-6))
+    top = float(max(np.percentile(ratio, 99.9), 1.5 * _GROUND_WINDOW))
     bins = _HIST_BINS
     hist, edges = np.histogram(ratio, bins=bins, range=(0.0, top))
     # A little smoothing so that the peak is not one noisy bin.
     hist = np.convolve(hist, np.ones(5) / 5.0, mode="same")
-    peak = int(np.argmax(hist))
+    # The light was fitted to the ground, so the ground's peak is the one
+    # near 1; the sky above the horizon, flat and so a tall narrow peak,
+    # lies well below it.
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    near = (centres > 1.0 / _GROUND_WINDOW) & (centres < _GROUND_WINDOW)
+    peak = int(np.argmax(np.where(near, hist, -1.0))) if near.any() else int(np.argmax(hist))
     half = 0.5 * hist[peak]
     below = np.flatnonzero(hist[:peak] < half)
     above = np.flatnonzero(hist[peak:] < half)
@@ -309,9 +386,10 @@ def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
 
 
 def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 5.0,
-                      min_contrast: float = 0.2, flatten: bool = True, opening: int = 3, min_area: int = 20,
+                      min_contrast: float = 0.2, flatten: bool = True, smooth: float = 1.0, opening: int = 3,
+                      min_area: int = 20,
                       max_elongation: float = 8.0, max_length: float | None = None,
-                      connectivity: int = 8) -> Blobs:
+                      saturation: float | None = None, connectivity: int = 8) -> Blobs:
     """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
 
     Parameters
@@ -320,7 +398,8 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
         Grey image.
     threshold : float, optional
         Fixed threshold in grey levels; default: chosen from the histogram
-        (:func:`bright_threshold`, with ``k``, ``min_contrast``, ``flatten``).
+        (:func:`bright_threshold`, with ``k``, ``min_contrast``, ``flatten``,
+        ``smooth``).
     opening : int, optional
         Size of the cross-shaped opening that removes specks (0: none).
     min_area : int, optional
@@ -330,6 +409,11 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     max_length : float, optional
         Lane-line removal: blobs whose major axis ``2 semi_major`` is longer
         than this (px) go too (default: no limit).
+    saturation : float, optional
+        Grey at which the sensor clips (default 254 for uint8 input, none
+        otherwise): saturated pixels more than ``min_contrast / 2`` above
+        their ground are bright whatever the threshold (not with a fixed
+        ``threshold``).
     connectivity : {4, 8}, optional
         Pixel connectivity of a blob.
 
@@ -343,8 +427,17 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     Seed 001, 2.2.1 (histogram threshold), 2.3.3 (blob analysis), 3.4.3
     (noise and lane-line removal, the ellipsoid check).
     """
-    chosen = bright_threshold(grey, k=k, min_contrast=min_contrast, flatten=flatten, threshold=threshold)
-    binary = (chosen.ratio > chosen.threshold).astype(np.uint8)
+    chosen = bright_threshold(grey, k=k, min_contrast=min_contrast, flatten=flatten, smooth=smooth,
+                              threshold=threshold)
+    bright = chosen.ratio > chosen.threshold
+    if saturation is None and np.asarray(grey).dtype == np.uint8:
+        saturation = 254.0
+    if saturation is not None and threshold is None:
+        # A clipped white reads only as bright as the sensor goes: on bright
+        # ground under strong light its ratio falls below the threshold.
+        # Saturated pixels clearly above their ground count as bright.
+        bright |= (np.asarray(grey) >= saturation) & (chosen.ratio > chosen.ground * (1.0 + 0.5 * min_contrast))
+    binary = bright.astype(np.uint8)
     if opening > 1:
         kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (opening, opening))
         binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)

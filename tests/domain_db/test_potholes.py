@@ -143,3 +143,16 @@ def test_pot_result_json_uses_the_seed_field_name():
     assert data["is_present"] is True and "present" not in data
     back = PotResult.model_validate(data)
     assert back.is_present() and back.get_result() == (0.0, 1828.8) and back.get_distance() == 6.0
+
+
+def test_pothole_grazing_the_edge_but_whole_is_reported(setup):
+    cam, model, H = setup
+    # At (-720 mm, 6 ft) the rim's leftmost image point is u = -0.13: inside
+    # the image (which begins at -0.5), so the blob touches column 0 uncut.
+    img, truth = _frame(H, texture="grass", potholes=[(-720.0, 6 * FT, FT)], lane_lines=[], seed=8)
+    assert truth.potholes[0].fully_in_view
+    result, match, blobs = detect_potholes(img, cam, model)
+    assert result.is_present()
+    i = result.blob.index
+    assert blobs.touches_border[i] and match.expected_inside[i]
+    assert result.get_distance() == pytest.approx(np.hypot(720.0, 6 * FT) / FT, rel=0.01)
