@@ -521,7 +521,11 @@ def _pair_key(fact_field: str) -> str:
 
 
 def _rows_as_facts(kind: str, columns: dict[str, np.ndarray], rows: np.ndarray) -> list[dict]:
-    """Fact dicts for ``rows``; NaN (unmeasured) fields are left out, so durable tests on them fail."""
+    """Fact dicts for ``rows``; NaN (unmeasured) fields are left out, so durable tests on them fail.
+
+    Boolean attributes travel as 1.0 / 0.0 (the float columns of the line table); durable_rules
+    compares them equal to true / false (tested in ``tests/engine/test_runtime.py``).
+    """
     keys = list(columns)
     cols = []
     for key in keys:

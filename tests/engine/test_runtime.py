@@ -67,8 +67,8 @@ def test_chains_are_split_and_not_is_pushed_into_comparisons():
         ("not a.straight", "pair", {"a_straight": False}),
         ("length < 5 or length > 50", "line", {"$or": [{"$lt": {"length": 5.0}}, {"$gt": {"length": 50.0}}]}),
         ("id == 3", "line", {"lid": 3.0}),
-        ("not (contrast < 3)", "line", {"$gte": {"contrast": 3.0}}),
-        ("not (straight or length < 3)", "line", {"straight": False}),  # and length >= 3: see below  # unknown stays unknown: false in both
+        ("not (contrast < 3)", "line", {"$gte": {"contrast": 3.0}}),  # unknown stays unknown: false in both
+        ("not (straight or length < 3)", "line", {"straight": False}),  # and length >= 3: see below
         ("contrast != 3", "line", {"$neq": {"contrast": 3.0}}),
     ],
 )
