@@ -71,11 +71,27 @@ def compute_gradient(grey: np.ndarray) -> Gradient:
     grey = as_grey(grey)
     gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3, scale=_SOBEL_SCALE, borderType=cv2.BORDER_REFLECT_101)
     gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3, scale=_SOBEL_SCALE, borderType=cv2.BORDER_REFLECT_101)
-    magnitude = cv2.magnitude(gx, gy)
+    magnitude = _magnitude(gx, gy)
     orientation = cv2.phase(-gx, -gy, angleInDegrees=True)
     # cv2.phase may return exactly 360.0 for angles a hair below it: make it 0.
     cv2.threshold(orientation, _BELOW_360, 0.0, cv2.THRESH_TOZERO_INV, dst=orientation)
     return Gradient(gx=gx, gy=gy, magnitude=magnitude, orientation=orientation)
+
+
+def _magnitude(gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
+    """``sqrt(gx^2 + gy^2)`` in float32, the same bits wherever the arrays lie in memory.
+
+    Not ``cv2.magnitude``: OpenCV 5.1's vectorised loop rounds the last bit
+    differently from its scalar head and tail, and where the head ends
+    depends on the output buffer's address modulo 32 bytes, so two calls on
+    the same gradient gave magnitudes differing in the last bit, and through
+    the floor, the ridges and the fit weights different lines (measured: 8
+    distinct results over 16 output alignments). numpy's multiply, add and
+    sqrt are correctly rounded per element in every code path.
+    """
+    magnitude = np.multiply(gx, gx)
+    magnitude += np.multiply(gy, gy)
+    return np.sqrt(magnitude, out=magnitude)
 
 
 def as_grey(grey: np.ndarray) -> np.ndarray:
