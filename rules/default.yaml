@@ -40,8 +40,8 @@ parameters:
     unit: px
     doc: >-
       Connect: endpoint distance below this. The detector's endpoints are good to about
-      1 px (seed 000, 8); moving lines farther displaced real edges (10 px lost 24 truth
-      edges on the tuning scenes, 3 px lost 3).
+      1 px (seed 000, 8); connecting farther displaced real edges (on the tuning scenes 10 px
+      lost 14 more truth edges than no connection, 3 px one more).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
 relations:
   radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2)"
@@ -114,6 +114,13 @@ stages:
     repeat: 3
     rules:
       - id: connect-corner
+        description: >-
+          The thesis's corner connection, except that a long line is never translated: when one
+          line is more than three times the other, connect moves the shorter one sideways as a
+          whole, which displaced real edges; only short lines (whose position is poor anyway)
+          are moved so.
         for: pair
-        when: angle > 80 and endpoint_distance < CDISTANCE2 and b.probability >= 0.9
+        when: >-
+          angle > 80 and endpoint_distance < CDISTANCE2 and b.probability >= 0.9
+          and (max(a.length, b.length) <= 3 * min(a.length, b.length) or min(a.length, b.length) < MINLINELENGTH)
         then: [connect]
