@@ -30,12 +30,12 @@ def test_stretch_linear_maps_a_narrow_range_onto_the_full_scale():
     out = stretch(grey, "linear")
     low, high = grey_range(out)
     assert low == pytest.approx(0.0, abs=0.05) and high == pytest.approx(255.0, abs=0.05)
-    assert out.min() >= 0 and out.max() <= 255
-    # Linear: grey order and proportions are kept.
-    inside = (grey > 95) & (grey < 125)
-    g, o = grey[inside], out[inside]
-    slope, intercept = np.polyfit(g, o, 1)
-    np.testing.assert_allclose(o, slope * g + intercept, atol=1e-3)
+    # Linear over the whole image: the 2 % outside the used range are not
+    # clipped (clipping flattened dark faces), they lie a little beyond 0..255.
+    slope, intercept = np.polyfit(grey.ravel(), out.ravel(), 1)
+    np.testing.assert_allclose(out, slope * grey + intercept, atol=1e-3)
+    assert out.min() < 0 and out.max() > 255
+    assert out.min() > -10 and out.max() < 265
 
 
 def test_stretch_leaves_a_broad_image_alone():
