@@ -36,12 +36,11 @@ parameters:
   SQUARE: {default: 4, unit: deg, doc: Tolerance of "parallel" (angle below) and "perpendicular" (angle above 90 - SQUARE).}
   CDISTANCE1: {default: 5, unit: px, doc: "Join: endpoint distance below this (gaps of broken lines)."}
   CDISTANCE2:
-    default: 3
+    default: 6
     unit: px
     doc: >-
-      Connect: endpoint distance below this. The detector's endpoints are good to about
-      1 px (seed 000, 8); connecting farther displaced real edges (on the tuning scenes 10 px
-      lost 14 more truth edges than no connection, 3 px one more).
+      Connect: endpoint distance below this. Extending lines of similar length to their
+      corner cost no truth edge up to 6 px on the tuning scenes (10 px: one).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
 relations:
   radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2)"
@@ -115,12 +114,12 @@ stages:
     rules:
       - id: connect-corner
         description: >-
-          The thesis's corner connection, except that a long line is never translated: when one
-          line is more than three times the other, connect moves the shorter one sideways as a
-          whole, which displaced real edges; only short lines (whose position is poor anyway)
-          are moved so.
+          The thesis's corner connection for lines of similar length (neither more than three
+          times the other): both are extended or trimmed at their near ends to the corner. The
+          thesis's other case, translating the shorter line onto the longer one's end, moved
+          correctly placed lines off their edges on the tuning scenes, so it is left out here.
         for: pair
         when: >-
           angle > 80 and endpoint_distance < CDISTANCE2 and b.probability >= 0.9
-          and (max(a.length, b.length) <= 3 * min(a.length, b.length) or min(a.length, b.length) < MINLINELENGTH)
+          and max(a.length, b.length) <= 3 * min(a.length, b.length)
         then: [connect]
