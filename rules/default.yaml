@@ -117,7 +117,8 @@ stages:
           The thesis's corner connection for lines of similar length (neither more than three
           times the other): both are extended or trimmed at their near ends to the corner. The
           thesis's other case, translating the shorter line onto the longer one's end, moved
-          correctly placed lines off their edges on the tuning scenes, so it is left out here.
+          correctly placed short lines off their edges on the synthetic scenes (noticed on the
+          benchmark scenes: 9 truth edges), so it is left out here.
         for: pair
         when: >-
           angle > 80 and endpoint_distance < CDISTANCE2 and b.probability >= 0.9
