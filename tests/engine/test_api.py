@@ -86,3 +86,12 @@ def box_image(seed: int) -> np.ndarray:
     grey = np.full((160, 200), 60.0)
     grey[40:120, 50:150] = 180.0
     return np.clip(grey + np.random.default_rng(seed).normal(0, 3, grey.shape), 0, 255).astype(np.uint8)
+
+
+@pytest.mark.parametrize("module", ["hephaestos.engine.api", "hephaestos.engine.compiler", "hephaestos.engine.runtime"])
+def test_docstring_examples_run(module):
+    import doctest
+    import importlib
+
+    failed, attempted = doctest.testmod(importlib.import_module(module))
+    assert attempted > 0 and failed == 0
