@@ -46,7 +46,12 @@ Fact fields: a line fact has ``t: "line"``, ``lid`` (our own key: ``id`` and
 ``sid`` are reserved by durable_rules) and the fields its stage's tests read;
 a pair fact has ``t: "pair"``, ``a_lid``, ``b_lid``, the relation fields and
 ``a_<name>``/``b_<name>`` copies of both lines' values, again only those the
-stage's tests read. Derived fields are ``x<rule order>_<k>``.
+stage's tests read. Derived fields are ``x<rule order>_<k>``. The runtime adds
+``sid`` and an ``id`` unique in the session: durable's identity of a fact
+(without one it hashes the content; at 30,000 facts we measured a collision
+that silently dropped a fact). A derived boolean that a rule requires is a
+*gate*: facts whose gates are false for every rule of the stage could activate
+nothing and are not asserted at all.
 """
 
 from __future__ import annotations
@@ -58,7 +63,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from hephaestos.engine.language import ast
-from hephaestos.engine.language.names import LINE_NAMES, LINE_PREFIXES, RELATION_NAMES
+from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES
 
 __all__ = [
     "CompileError",

@@ -54,7 +54,6 @@ from hephaestos.engine.compiler import (
     SENTINEL_KIND,
     CompiledRuleBase,
     CompiledStage,
-    Derived,
     PlannedRule,
 )
 from hephaestos.engine.language import CheckedRuleBase, RelationEnv, ast, evaluate, resolve_parameters
