@@ -286,7 +286,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=100, help="Frames per ground texture (default 100).")
     parser.add_argument("--quick", action="store_true", help="20 frames per texture.")
-    parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--seed", type=int, default=2026)
     args = parser.parse_args(argv)
     n = 20 if args.quick else args.frames
     began = time.perf_counter()

@@ -61,7 +61,6 @@ Examples
 
 from __future__ import annotations
 
-import warnings
 from dataclasses import dataclass
 
 import cv2
@@ -192,11 +191,11 @@ def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarr
         med = np.median(blocks, axis=2).ravel()
     else:
         # A block mostly covered by white tells nothing of the ground's light.
-        enough = (np.isfinite(blocks).sum(axis=2) >= b * b // 4).ravel()
-        with warnings.catch_warnings():  # all-NaN blocks are expected
-            warnings.simplefilter("ignore", RuntimeWarning)
-            med = np.nanmedian(blocks, axis=2).ravel()
-        med = np.where(enough, med, np.nan)
+        count = np.isfinite(blocks).sum(axis=2)
+        ordered = np.sort(blocks, axis=2)  # NaN sort last; np.nanmedian loops over blocks
+        lo = np.take_along_axis(ordered, np.maximum(count - 1, 0)[..., None] // 2, axis=2)[..., 0]
+        hi = np.take_along_axis(ordered, (count // 2)[..., None], axis=2)[..., 0]
+        med = np.where(count >= b * b // 4, 0.5 * (lo + hi), np.nan).ravel()
     yc, xc = np.meshgrid((np.arange(ny) + 0.5) * b - 0.5, (np.arange(nx) + 0.5) * b - 0.5, indexing="ij")
     sx, sy = 2.0 / w, 2.0 / h  # coordinates scaled to about [-1, 1] for conditioning
     X, Y = xc.ravel() * sx - 1, yc.ravel() * sy - 1
@@ -222,7 +221,8 @@ def _lmeds_plane_inliers(A: np.ndarray, values: np.ndarray, keep: np.ndarray) ->
     """Rows within 2.5 robust sigmas of the least-median-of-squares plane (Rousseeuw) through ``values``."""
     rows = np.flatnonzero(keep)
     rng = np.random.default_rng(0)  # fixed: the same image always gets the same background
-    trip = np.stack([rng.choice(rows, 3, replace=False) for _ in range(_LMEDS_TRIALS)])
+    # Three distinct rows per trial: the 3 smallest of random keys.
+    trip = rows[np.argpartition(rng.random((_LMEDS_TRIALS, len(rows))), 3, axis=1)[:, :3]]
     M = A[trip]  # (T, 3, 3)
     ok = np.abs(np.linalg.det(M)) > 1e-9
     coef = np.linalg.solve(M[ok], values[trip[ok]][..., None])[..., 0]  # (T, 3)

@@ -96,3 +96,12 @@ def test_bad_input_is_refused():
         render_ground_frame(TOP, texture="snow")
     with pytest.raises(ValueError, match="3 x 3"):
         render_ground_frame(np.eye(4))
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import hephaestos.vision.ground_synth
+
+    result = doctest.testmod(hephaestos.vision.ground_synth)
+    assert result.attempted > 0 and result.failed == 0
