@@ -8,15 +8,23 @@ and the remaining blobs are measured ("checked for the ellipsoid pattern").
 :func:`find_bright_blobs` does the same, with these choices:
 
 * **Illumination.** The light over a frame is not even (sun, shade, the
-  camera's gain), and a bright sand next to a dim white overlaps in grey. The
-  image is divided by a smooth background: the median of each of about 8 x 8
-  blocks, fitted by a quadratic surface with the blocks that hold white
-  objects rejected as outliers (iterated, 3 x MAD). Reflectance over
-  illumination is what separates white from the ground, so the ratio image is
-  thresholded, not the grey.
+  camera's gain), and a bright sand next to a dim white overlaps in grey.
+  Reflectance over illumination is what separates white from the ground, so
+  the image is divided by a smooth background and the ratio is thresholded,
+  not the grey. The background is fitted to the medians of about 8 x 8
+  blocks: first a least-median-of-squares plane (Rousseeuw; 200 random block
+  triples), which follows the majority of the blocks, the ground, and
+  ignores the sky above the horizon, a shaded band or white paint, around
+  which least squares would bend; then a quadratic surface refitted to the
+  plane's inlier blocks (3 x MAD rejection). Once a threshold is chosen, the
+  fit is repeated with the bright pixels (dilated by 3 px) left out of the
+  block medians, and the threshold chosen again. The ratio image is smoothed
+  by a Gaussian (``smooth``, 1 px): noise and the finest grain are smaller
+  than any blob worth finding.
 * **Threshold from the histogram.** On the ratio image the ground is one
   broad mode near 1 and white objects a small mode far above it. The ground
-  level ``m`` is the peak of the (lightly smoothed) histogram and its spread
+  level ``m`` is the peak of the (lightly smoothed) histogram between 1 / 1.3
+  and 1.3 (the flat sky makes a taller, narrower peak lower down) and its spread
   ``s`` the peak's half width at half maximum / 1.1774 (one sigma of a normal
   peak), taken on the narrower side: dark sky or shade widens one side,
   white paint the other. Pixels above the floor ``max(m + k s, (1 +
