@@ -2,7 +2,7 @@
 
 Examples
 --------
->>> from hephaestos.engine.api import Engine
+>>> from hephaestos.engine.api import Engine, default_rules_path
 >>> from hephaestos.models import Line, LineDrawing
 >>> engine = Engine.load(default_rules_path("linesel-1992"))
 >>> drawing = LineDrawing(width=100, height=100, lines=[Line(id=1, x1=0, y1=10, x2=80, y2=10),

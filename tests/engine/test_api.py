@@ -95,3 +95,12 @@ def test_docstring_examples_run(module):
 
     failed, attempted = doctest.testmod(importlib.import_module(module))
     assert attempted > 0 and failed == 0
+
+
+def test_docs_engine_example_is_the_api_example():
+    # docs/engine.md shows the docstring example of hephaestos.engine.api; keep them the same.
+    import hephaestos.engine.api as api
+
+    doc = (RULES_DIR.parent / "docs" / "engine.md").read_text(encoding="utf-8")
+    example = [ln.strip() for ln in api.__doc__.splitlines() if ln.strip().startswith((">>>", "...", "["))]
+    assert all(line in doc for line in example)
