@@ -29,8 +29,10 @@ others. The actions then run synchronously in the caller's thread
 action of a session runs after its session returned. A sentinel fact
 asserted last must reach its own rule: the session returns only when it has,
 and raises otherwise. Exceptions inside actions are caught, kept and raised
-to the caller after the session. Sessions of one engine are serialised by a
-lock (numpy work runs outside it).
+to the caller after the session. durable's native calls (sessions, ruleset
+registration) are serialised by one process-wide lock: its engine keeps
+process-wide tables and is not documented as thread-safe; the numpy work of
+concurrent calls runs outside the lock.
 """
 
 from __future__ import annotations
@@ -145,11 +147,18 @@ class RuleHost(durable_engine.Host):
     """
 
     _sids = itertools.count(1)
+    #: One lock for every host in the process: durable_rules' native engine keeps its rulesets
+    #: and sessions in process-wide tables, and nothing says it may be entered from two threads.
+    lock = threading.RLock()
 
     def __init__(self) -> None:
         self._sessions: dict[str, _Session] = {}
-        self.lock = threading.Lock()
         super().__init__()
+
+    def register_rulesets(self, ruleset_definitions):
+        """durable's ``register_rulesets``, under the process-wide lock."""
+        with self.lock:
+            return super().register_rulesets(ruleset_definitions)
 
     def _run(self) -> None:  # durable's dispatcher threads: not started (see the class docstring)
         pass

@@ -403,3 +403,32 @@ def test_compiled_rules_fire_exactly_where_their_conditions_hold(tmp_path):
         want |= {(rule.id, d.lines[k].id) for k in np.flatnonzero(holds)}
     assert got == want
     assert len(want) > 300  # the conditions are not trivially false
+
+
+def test_threads_with_engines_of_different_rule_bases(tmp_path):
+    path = rule_base_file(
+        tmp_path,
+        """stages:
+  - name: s
+    rules:
+      - {id: long, when: length > 30, then: [{set_probability: 0.9}]}
+""",
+    )
+    engines = [Engine.load(default_rules_path("linesel-1992")), Engine.load(path)]
+    drawings = [random_drawing(100, seed=s) for s in range(6)]
+    want = {(e, i): engines[e].enhance(d).model_dump_json(exclude={"stages"}) for e in (0, 1) for i, d in enumerate(drawings)}
+    got, errors = {}, []
+
+    def work(e: int) -> None:
+        try:
+            for i, d in enumerate(drawings):
+                got[(e, i)] = engines[e].enhance(d).model_dump_json(exclude={"stages"})
+        except BaseException as error:  # surfaced below
+            errors.append(error)
+
+    threads = [threading.Thread(target=work, args=(e,)) for e in (0, 1, 0, 1)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors and got == want
