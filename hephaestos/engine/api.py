@@ -28,6 +28,7 @@ from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 __all__ = [
     "Engine",
     "default_rules_path",
+    "resolve_rules",
     "RULES_DIR",
     "enhance_file",
     "write_result",
@@ -45,6 +46,21 @@ _engines = itertools.count(1)
 def default_rules_path(name: str = "default") -> Path:
     """``rules/<name>.yaml`` of the repository."""
     return RULES_DIR / f"{name}.yaml"
+
+
+def resolve_rules(rules: str | Path | None) -> Path:
+    """A rule base file: ``rules`` itself when it is a file, else ``rules/<rules>.yaml``; the default when None.
+
+    Raises ValueError naming the argument and the rule bases in ``rules/`` when neither exists.
+    """
+    if rules is None:
+        return default_rules_path()
+    if Path(rules).is_file():
+        return Path(rules)
+    if Path(rules).suffix == "" and default_rules_path(str(rules)).is_file():
+        return default_rules_path(str(rules))
+    names = ", ".join(sorted(p.stem for p in RULES_DIR.glob("*.yaml")))
+    raise ValueError(f"{rules}: no such rule base file, nor a rule base of that name in {RULES_DIR} ({names})")
 
 
 class Engine:

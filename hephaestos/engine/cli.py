@@ -283,12 +283,12 @@ def db_scene(ctx, workpiece, camera, pose, db_path, lighting, expected) -> None:
 @click.argument("source", metavar="INPUT", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", required=True, type=click.Path(dir_okay=False),
               help="Result to write: .json (drawing and explanation), .d2d or .dxf.")
-@click.option("--rules", type=click.Path(exists=True, dir_okay=False), help="Rule base (default: rules/default.yaml).")
+@click.option("--rules", help="Rule base file, or the name of one in rules/ (default: rules/default.yaml).")
 @click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a rule parameter (repeatable).")
 @click.option("--overlay", type=click.Path(dir_okay=False), help="Also draw the lines coloured by probability (PNG).")
 def enhance(source, out, rules, overrides, overlay) -> None:
     """Judge the lines of INPUT (.json/.d2d drawing, or an image: detected first) with a rule base."""
-    from hephaestos.engine.api import enhance_file, result_suffix
+    from hephaestos.engine.api import enhance_file, resolve_rules, result_suffix
     from hephaestos.engine.language import RuleBaseError, parse_overrides
     from hephaestos.engine.runtime import EngineError
 
@@ -296,6 +296,10 @@ def enhance(source, out, rules, overrides, overlay) -> None:
         result_suffix(out)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--out") from None
+    try:
+        rules = resolve_rules(rules)
+    except ValueError as exc:
+        raise click.BadParameter(str(exc), param_hint="--rules") from None
     try:
         result = enhance_file(source, out, rules=rules, parameters=parse_overrides(overrides) or None, overlay=overlay)
     except RuleBaseError as exc:

@@ -105,6 +105,12 @@ def test_enhance_an_image_detects_first(tmp_path):
     assert result.drawing.provenance is not None
 
 
+def test_rules_by_name(drawing_file, tmp_path):
+    out = tmp_path / "r.json"
+    assert run("enhance", str(drawing_file), "--out", str(out), "--rules", "linesel-1992").exit_code == 0
+    assert EnhancementResult.model_validate_json(out.read_text()).rule_base == "linesel-1992"
+
+
 def test_default_rules_are_found_from_the_repository(drawing_file, tmp_path):
     out = tmp_path / "r.json"
     res = run("enhance", str(drawing_file), "--out", str(out))
@@ -119,6 +125,7 @@ def test_default_rules_are_found_from_the_repository(drawing_file, tmp_path):
         (["--out", "x.json", "--set", "NOPE=3"], "E600"),
         (["--out", "x.json", "--set", "DISTANCE1"], "expected NAME=VALUE"),
         (["--out", "x.json", "--overlay", "o.jpg"], "written as PNG"),
+        (["--out", "x.json", "--rules", "linesel-1993"], "no such rule base file, nor a rule base of that name"),
     ],
 )
 def test_enhance_errors_are_one_clear_message(drawing_file, tmp_path, args, message):
