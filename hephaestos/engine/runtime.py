@@ -227,6 +227,8 @@ class _Lines:
     """Every line of one run (input and created), as numpy columns."""
 
     def __init__(self, drawing: LineDrawing, needed: set[str]):
+        # The only pass over the input models (pydantic objects, one at a time by nature); only the
+        # attributes some rule reads become columns. Everything after this works on the columns.
         lines = drawing.lines
         n = len(lines)
         self.seg = np.array([[l.x1, l.y1, l.x2, l.y2] for l in lines], dtype=np.float64).reshape(n, 4)
@@ -671,6 +673,9 @@ class _Apply:
 
     def _pairwise(self, prule: PlannedRule, kind: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Joins or connects in order, skipping pairs whose lines this pass already consumed or changed.
+
+        A loop over the pair activations, not over lines: each join or connect decides whether
+        the next one may touch its lines, so they are applied one after the other.
 
         Returns which pairs were applied (a connect that changes nothing counts as applied).
         """
