@@ -31,6 +31,7 @@ __all__ = [
     "resolve_rules",
     "RULES_DIR",
     "enhance_file",
+    "summary_line",
     "write_result",
     "save_result_overlay",
     "result_suffix",
@@ -224,6 +225,24 @@ def save_result_overlay(path: str | Path, result: EnhancementResult, input_drawi
         width = input_drawing.width or int(np.ceil(lines[:, [0, 2]].max(initial=0) + 2))
         grey = np.full((max(height, 1), max(width, 1)), 128, dtype=np.uint8)
     save_overlay(path, grey, lines, probability_colours(p))
+
+
+def summary_line(result: EnhancementResult) -> str:
+    """One line about a result: output lines, what became of the input lines, and how many input
+    lines fell in each probability class of seed 000, figure 7.6 (as the thesis counts them in 7.2)."""
+    import numpy as np
+
+    from hephaestos.formats.overlay import PROBABILITY_CLASSES, probability_class
+
+    inputs = [d for d in result.lines if d.origin == "input"]
+    count = {s: sum(d.status == s for d in inputs) for s in ("kept", "merged", "rejected")}
+    classes = np.bincount(probability_class(np.array([d.probability for d in inputs], dtype=float)),
+                          minlength=len(PROBABILITY_CLASSES))
+    per_class = ", ".join(f"{c.name} {k}" for c, k in zip(PROBABILITY_CLASSES, classes.tolist()))
+    return (
+        f"{len(result.drawing.lines)} lines ({count['kept']} kept, {count['merged']} merged, "
+        f"{count['rejected']} rejected of {len(inputs)}; {per_class}) by {result.rule_base} {result.rule_base_version}"
+    )
 
 
 def enhance_file(

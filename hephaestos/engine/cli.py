@@ -288,7 +288,7 @@ def db_scene(ctx, workpiece, camera, pose, db_path, lighting, expected) -> None:
 @click.option("--overlay", type=click.Path(dir_okay=False), help="Also draw the lines coloured by probability (PNG).")
 def enhance(source, out, rules, overrides, overlay) -> None:
     """Judge the lines of INPUT (.json/.d2d drawing, or an image: detected first) with a rule base."""
-    from hephaestos.engine.api import enhance_file, resolve_rules, result_suffix
+    from hephaestos.engine.api import enhance_file, resolve_rules, result_suffix, summary_line
     from hephaestos.engine.language import RuleBaseError, parse_overrides
     from hephaestos.engine.runtime import EngineError
 
@@ -306,13 +306,7 @@ def enhance(source, out, rules, overrides, overlay) -> None:
         raise click.ClickException("\n".join(d.format() for d in exc.diagnostics)) from None
     except (EngineError, ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    kept = sum(d.status == "kept" for d in result.lines if d.origin == "input")
-    rejected = sum(d.status == "rejected" for d in result.lines)
-    merged = sum(d.status == "merged" for d in result.lines if d.origin == "input")
-    click.echo(
-        f"{out}: {len(result.drawing.lines)} lines ({kept} kept, {merged} merged, {rejected} rejected "
-        f"of {sum(d.origin == 'input' for d in result.lines)}) by {result.rule_base} {result.rule_base_version}"
-    )
+    click.echo(f"{out}: {summary_line(result)}")
 
 
 @main.command()

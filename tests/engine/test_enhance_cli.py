@@ -42,7 +42,8 @@ def test_enhance_json_explains_every_input_line(drawing_file, tmp_path):
     out = tmp_path / "result.json"
     res = run("enhance", str(drawing_file), "--out", str(out), "--rules", THESIS)
     assert res.exit_code == 0, res.output
-    assert "3 lines" in res.output
+    assert "3 lines (2 kept, 2 merged, 1 rejected of 5; P100 3, P075 1, P050 0, P025 0, P000 1)" in res.output
+    assert "by linesel-1992 1.0" in res.output
     result = EnhancementResult.model_validate_json(out.read_text())
     by_id = {d.id: d for d in result.lines}
     assert [(i, by_id[i].probability, by_id[i].status) for i in range(1, 6)] == [
