@@ -233,6 +233,9 @@ class _Lines:
         n = len(lines)
         self.seg = np.array([[l.x1, l.y1, l.x2, l.y2] for l in lines], dtype=np.float64).reshape(n, 4)
         self.ids = np.array([l.id for l in lines], dtype=np.int64)
+        bad = ~np.isfinite(self.seg).all(axis=1)
+        if bad.any():
+            raise EngineError(f"line {int(self.ids[bad][0])}: endpoints must be finite numbers, got {self.seg[bad][0].tolist()}")
         self.status = np.zeros(n, dtype=np.int8)
         self.prior = np.full(n, np.nan)
         self.evidence = np.zeros(n)

@@ -432,3 +432,10 @@ def test_threads_with_engines_of_different_rule_bases(tmp_path):
     for t in threads:
         t.join()
     assert not errors and got == want
+
+
+def test_non_finite_endpoints_name_the_line():
+    engine = Engine.load(default_rules_path("linesel-1992"))
+    d = drawing((0, 0, 10, 0), (0, 5, float("nan"), 5))
+    with pytest.raises(EngineError, match=r"line 2: endpoints must be finite numbers"):
+        engine.enhance(d)
