@@ -153,3 +153,16 @@ def box_image(seed: int) -> np.ndarray:
     grey = np.full((160, 200), 60.0)
     grey[40:120, 50:150] = 180.0
     return np.clip(grey + np.random.default_rng(seed).normal(0, 3, grey.shape), 0, 255).astype(np.uint8)
+
+
+def test_enhance_reads_a_d2d_drawing(drawing_file, tmp_path):
+    from hephaestos.formats.drawing import load_drawing, write_drawing
+
+    d2d = tmp_path / "rough.d2d"
+    write_drawing(load_drawing(drawing_file), d2d)
+    out_json, out_d2d = tmp_path / "a.json", tmp_path / "b.json"
+    assert run("enhance", str(drawing_file), "--out", str(out_json), "--rules", THESIS).exit_code == 0
+    assert run("enhance", str(d2d), "--out", str(out_d2d), "--rules", THESIS).exit_code == 0
+    a = EnhancementResult.model_validate_json(out_json.read_text())
+    b = EnhancementResult.model_validate_json(out_d2d.read_text())
+    assert [(d.id, d.probability, d.status) for d in a.lines] == [(d.id, d.probability, d.status) for d in b.lines]
