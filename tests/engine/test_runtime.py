@@ -439,3 +439,30 @@ def test_non_finite_endpoints_name_the_line():
     d = drawing((0, 0, 10, 0), (0, 5, float("nan"), 5))
     with pytest.raises(EngineError, match=r"line 2: endpoints must be finite numbers"):
         engine.enhance(d)
+
+
+def test_same_output_in_other_processes():
+    # Nothing depends on hash order or on durable's dispatch: two interpreters with different
+    # hash seeds give byte-identical results.
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import hashlib, numpy as np\n"
+        "from hephaestos.engine.api import Engine, default_rules_path\n"
+        "from hephaestos.models import Line, LineDrawing\n"
+        "rng = np.random.default_rng(3)\n"
+        "s = rng.uniform(0, 300, (300, 2)); a = np.radians(rng.choice([0.0, 90.0], 300) + rng.normal(0, 2, 300))\n"
+        "l = rng.choice([8.0, 25.0, 40.0, 80.0], 300)\n"
+        "d = LineDrawing(width=300, height=300, lines=[Line(id=k + 1, x1=x, y1=y, x2=x + m * np.cos(t), y2=y + m * np.sin(t))"
+        " for k, (x, y, t, m) in enumerate(zip(s[:, 0], s[:, 1], a, l))])\n"
+        "r = Engine.load(default_rules_path('linesel-1992')).enhance(d)\n"
+        "print(hashlib.sha256(r.model_dump_json(exclude={'stages'}).encode()).hexdigest())\n"
+    )
+    out = {
+        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                       env={**os.environ, "PYTHONHASHSEED": seed}).stdout
+        for seed in ("1", "2")
+    }
+    assert len(out) == 1 and len(out.pop().strip()) == 64
