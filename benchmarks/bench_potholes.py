@@ -38,8 +38,11 @@ Methods, run on the same frames, interleaved for time:
 * **ours, centroid as centre** (ablation): our blobs and match, but the
   distance from the back-projected centroid, to show what the conic adds.
 
-Run: ``python benchmarks/bench_potholes.py`` (300 frames, about 2 minutes) or
-``--quick`` (60 frames). Prints Markdown tables and writes nothing else.
+Run: ``python benchmarks/bench_potholes.py`` (300 frames, about 80 s) or
+``--quick`` (60 frames); ``--stress`` draws harder frames beyond the targets
+(gain 0.4-1.6, ramp up to 90 %, noise sigma up to 10, up to 12 spots up to
+1 ft across, potholes allowed on and across the lane lines). Prints Markdown
+tables and writes nothing else.
 """
 
 from __future__ import annotations
@@ -66,6 +69,12 @@ NAIVE_THRESHOLD = 200
 HIT_RADIUS = 1 * FT
 MAX_RANGE = 12 * FT
 METHODS = ("ours", "naive", "ours_centroid")
+# The drawn ranges of a frame: the benchmark's (the targets of issue 4) and a
+# harder stress setting beyond them (--stress).
+NORMAL = dict(gain=(0.55, 1.3), ramp=(0.0, 0.5), offset=(-10, 10), noise=(2, 6), blur=(0.3, 1.0),
+              spots=6, spot_radius=(12.7, 101.6), lane_margin=True)
+STRESS = dict(gain=(0.4, 1.6), ramp=(0.0, 0.9), offset=(-20, 20), noise=(2, 10), blur=(0.3, 1.5),
+              spots=12, spot_radius=(12.7, 152.4), lane_margin=False)
 
 
 @dataclass
@@ -98,7 +107,7 @@ def _camera():
     return cam, model
 
 
-def _frame(rng: np.random.Generator, H: np.ndarray, texture: str, seed: int) -> Frame:
+def _frame(rng: np.random.Generator, H: np.ndarray, texture: str, seed: int, cfg: dict = NORMAL) -> Frame:
     yaw = np.radians(rng.uniform(-10, 10))
     offset = rng.uniform(-1.5, 1.5) * FT
     c, s = np.cos(yaw), np.sin(yaw)
@@ -115,20 +124,21 @@ def _frame(rng: np.random.Generator, H: np.ndarray, texture: str, seed: int) -> 
         y = rng.uniform(3, 12) * FT
         x = rng.uniform(-4, 4) * FT
         u = c * x - s * y + offset  # world to track: inside, clear of the lane lines
-        if abs(u) > TRACK_HALF_WIDTH - FT - 2 * LANE_WIDTH:
+        margin = FT + 2 * LANE_WIDTH if cfg["lane_margin"] else 0.0  # stress: on or across a lane line
+        if abs(u) > TRACK_HALF_WIDTH - margin:
             continue
         if any(np.hypot(x - p[0], y - p[1]) < 2.5 * FT for p in potholes):
             continue
         potholes.append((x, y, FT))
     spots: list[tuple[float, float, float]] = []
-    for _ in range(int(rng.integers(0, 7))):
-        x, y, r = rng.uniform(-6, 6) * FT, rng.uniform(4, 30) * FT, rng.uniform(12.7, 101.6)
+    for _ in range(int(rng.integers(0, cfg["spots"] + 1))):
+        x, y, r = rng.uniform(-6, 6) * FT, rng.uniform(4, 30) * FT, rng.uniform(*cfg["spot_radius"])
         if all(np.hypot(x - p[0], y - p[1]) > FT + r + 50 for p in potholes):
             spots.append((x, y, r))
-    light = Light(gain=rng.uniform(0.55, 1.3), ramp=rng.uniform(0, 0.5), ramp_angle=rng.uniform(0, 360),
-                  offset=rng.uniform(-10, 10))
+    light = Light(gain=rng.uniform(*cfg["gain"]), ramp=rng.uniform(*cfg["ramp"]), ramp_angle=rng.uniform(0, 360),
+                  offset=rng.uniform(*cfg["offset"]))
     image, truth = render_ground_frame(H, texture=texture, potholes=potholes, lane_lines=lanes, spots=spots,
-                                       light=light, noise=rng.uniform(2, 6), blur=rng.uniform(0.3, 1.0),
+                                       light=light, noise=rng.uniform(*cfg["noise"]), blur=rng.uniform(*cfg["blur"]),
                                        lane_width_mm=LANE_WIDTH, seed=seed)
     return Frame(image, truth, texture)
 
@@ -186,7 +196,7 @@ def _timed(function, *args):
     return out, time.perf_counter() - began
 
 
-def run(frames_per_texture: int, seed: int) -> tuple[dict, dict, int]:
+def run(frames_per_texture: int, seed: int, cfg: dict = NORMAL) -> tuple[dict, dict, int]:
     cam, model = _camera()
     H = ground_homography(cam, model.plane_z_mm)
     rng = np.random.default_rng(seed)
@@ -195,7 +205,7 @@ def run(frames_per_texture: int, seed: int) -> tuple[dict, dict, int]:
     n_empty = 0
     for i in range(frames_per_texture):
         for texture in TEXTURES:
-            frame = _frame(rng, H, texture, seed=seed * 100003 + i * 3 + TEXTURES.index(texture))
+            frame = _frame(rng, H, texture, seed=seed * 100003 + i * 3 + TEXTURES.index(texture), cfg=cfg)
             n_empty += not frame.truth.potholes
             # Interleave the methods so both see the same machine load.
             (ours, centroid), t_ours = _timed(_ours, frame.image, cam, model)
@@ -216,8 +226,12 @@ def _fmt(x, digits=3):
 def report(scores, n_frames, n_empty, args) -> str:
     out = []
     total = n_frames["all"]
-    out.append(f"{total} frames of 256x256 ({n_frames['grass']} each on grass, asphalt, sand; {n_empty} with no "
-               f"pothole), seed {args.seed}; camera bearcat-pothole at 4 ft looking 12 ft ahead (f = 256 px).\n")
+    cfg = STRESS if args.stress else NORMAL
+    out.append(f"{'Stress setting: ' if args.stress else ''}{total} frames of 256x256 ({n_frames['grass']} each on "
+               f"grass, asphalt, sand; {n_empty} with no pothole), seed {args.seed}; camera bearcat-pothole at 4 ft "
+               f"looking 12 ft ahead (f = 256 px); gain {cfg['gain']}, ramp {cfg['ramp']}, noise sigma {cfg['noise']}, "
+               f"up to {cfg['spots']} spots of radius up to {cfg['spot_radius'][1]:.0f} mm"
+               f"{', potholes may lie on the lane lines' if not cfg['lane_margin'] else ''}.\n")
     out.append("| method | ground | potholes in view <= 12 ft | detected | detection rate | false per 100 frames "
                "| distance error median | p95 | max | within 5 % | on cut-off potholes |")
     out.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
@@ -236,9 +250,10 @@ def report(scores, n_frames, n_empty, args) -> str:
             out.append("| " + " | ".join(row) + " |")
     out.append("")
     # Detection by distance.
+    # The image's bottom row sees the ground 4 ft ahead: a whole pothole is at least about 5.1 ft away.
     edges = np.array([0, 7, 9, 10.5, 12.0]) * FT
-    out.append("| method | " + " | ".join(f"{edges[i] / FT:.1f}-{edges[i + 1] / FT:.1f} ft" for i in range(len(edges) - 1))
-               + " |")
+    labels = ["up to 7.0 ft"] + [f"{edges[i] / FT:.1f}-{edges[i + 1] / FT:.1f} ft" for i in range(1, len(edges) - 1)]
+    out.append("| method | " + " | ".join(labels) + " |")
     out.append("|---|" + "---:|" * (len(edges) - 1))
     for method in ("ours", "naive"):
         s = scores[method, "all"]
@@ -287,10 +302,13 @@ def main(argv=None) -> int:
     parser.add_argument("--frames", type=int, default=100, help="Frames per ground texture (default 100).")
     parser.add_argument("--quick", action="store_true", help="20 frames per texture.")
     parser.add_argument("--seed", type=int, default=2026)
+    parser.add_argument("--stress", action="store_true",
+                        help="Harder frames beyond the targets: gain 0.4-1.6, ramp to 90 %%, noise to 10, bigger "
+                             "spots, potholes on the lane lines.")
     args = parser.parse_args(argv)
     n = 20 if args.quick else args.frames
     began = time.perf_counter()
-    scores, n_frames, n_empty = run(n, args.seed)
+    scores, n_frames, n_empty = run(n, args.seed, STRESS if args.stress else NORMAL)
     print(report(scores, n_frames, n_empty, args))
     print(f"\n(run took {time.perf_counter() - began:.0f} s)", file=sys.stderr)
     return 0

@@ -46,7 +46,11 @@ and the remaining blobs are measured ("checked for the ellipsoid pattern").
   longer than it is wide; components with ``semi_major / semi_minor >
   max_elongation`` (or longer than ``max_length`` px, when given) are
   removed. A 2 ft circle seen at a slant is an ellipse of aspect at most
-  about 5 in the seed's geometry (at 30 ft); the default, 8, keeps it.
+  about 5 in the seed's geometry (at 30 ft); the default, 8, keeps it. A
+  white blob that touches a line makes one component with it, elongated or
+  ragged (fill ratio below 0.9, where an ellipse has 1); such components are
+  first opened by a disc of ``split`` px (7), wider than a line's image and
+  narrower than a pothole's, which cuts the line away.
 * **Blob analysis.** Area, centroid and second moments of each component
   come from one ``np.bincount`` each over the labelled pixels (no loop over
   blobs); the ellipse of equal moments has semi-axes ``2 sqrt(lambda)`` for
@@ -141,12 +145,18 @@ class Blobs:
         ``semi_major / semi_minor`` (>= 1).
     touches_border : (N,) ndarray of bool
         The bounding box reaches the image edge: the blob may be cut off.
+    split : (N,) ndarray of bool
+        The blob was cut out of a larger elongated or ragged one by the
+        ``split`` opening (e.g. a pothole touching a lane line).
     labels : (M, N) ndarray of int32
         Label image of the kept blobs (0 elsewhere).
     threshold : BrightThreshold
         How the binary image was made.
     n_small, n_elongated : int
         Components removed as noise (too small) and as lane lines.
+    n_split : int
+        Elongated or ragged components opened by the ``split`` disc (a lane
+        line narrower than the disc vanishes there).
     """
 
     label: np.ndarray
@@ -159,10 +169,12 @@ class Blobs:
     fill_ratio: np.ndarray
     elongation: np.ndarray
     touches_border: np.ndarray
+    split: np.ndarray
     labels: np.ndarray
     threshold: BrightThreshold
     n_small: int
     n_elongated: int
+    n_split: int
 
     def __len__(self) -> int:
         return len(self.label)
@@ -175,7 +187,7 @@ class Blobs:
             "semi_major": self.semi_major, "semi_minor": self.semi_minor, "angle": self.angle,
             "bbox_x": self.bbox[:, 0], "bbox_y": self.bbox[:, 1], "bbox_width": self.bbox[:, 2],
             "bbox_height": self.bbox[:, 3], "fill_ratio": self.fill_ratio, "elongation": self.elongation,
-            "touches_border": self.touches_border,
+            "touches_border": self.touches_border, "split": self.split,
         }
 
 
@@ -393,11 +405,27 @@ def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
     return cnt, mx, my, cxx, cxy, cyy
 
 
+def _components(binary: np.ndarray, connectivity: int) -> dict[str, np.ndarray]:
+    """Connected components of ``binary`` with their moment ellipses (index 0: the background)."""
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=connectivity, ltype=cv2.CV_32S)
+    cnt, mx, my, cxx, cxy, cyy = _moments(labels, n)
+    half_tr = 0.5 * (cxx + cyy)
+    root = np.sqrt(np.maximum(0.25 * (cxx - cyy) ** 2 + cxy * cxy, 0.0))
+    semi_major = 2.0 * np.sqrt(np.maximum(half_tr + root, 0.0))
+    semi_minor = 2.0 * np.sqrt(np.maximum(half_tr - root, _PIXEL_VARIANCE))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fill = cnt / (np.pi * semi_major * semi_minor)
+    return dict(n=n, labels=labels, stats=stats, area=cnt, mx=mx, my=my, semi_major=semi_major,
+                semi_minor=semi_minor, angle=np.degrees(0.5 * np.arctan2(2.0 * cxy, cxx - cyy)) % 180.0,
+                elongation=semi_major / semi_minor, fill=fill)
+
+
 def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 5.0,
                       min_contrast: float = 0.2, flatten: bool = True, smooth: float = 1.0, opening: int = 3,
                       min_area: int = 20,
                       max_elongation: float = 8.0, max_length: float | None = None,
-                      saturation: float | None = None, connectivity: int = 8) -> Blobs:
+                      split: int = 7, split_fill: float = 0.9, saturation: float | None = None,
+                      connectivity: int = 8) -> Blobs:
     """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
 
     Parameters
@@ -417,6 +445,13 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     max_length : float, optional
         Lane-line removal: blobs whose major axis ``2 semi_major`` is longer
         than this (px) go too (default: no limit).
+    split : int, optional
+        Diameter (px) of the disc that opens blobs that are elongated or
+        ragged (fill ratio below ``split_fill``) before they are judged: a
+        white blob joined to a lane line is split from it (0: no split).
+        Wider than a lane line's image, narrower than the blobs sought.
+    split_fill : float, optional
+        Fill ratio below which a blob is opened by ``split``.
     saturation : float, optional
         Grey at which the sensor clips (default 254 for uint8 input, none
         otherwise): saturated pixels more than ``min_contrast / 2`` above
@@ -449,15 +484,29 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     if opening > 1:
         kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (opening, opening))
         binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
-    n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=connectivity, ltype=cv2.CV_32S)
-    cnt, mx, my, cxx, cxy, cyy = _moments(labels, n)
-    half_tr = 0.5 * (cxx + cyy)
-    root = np.sqrt(np.maximum(0.25 * (cxx - cyy) ** 2 + cxy * cxy, 0.0))
-    semi_major = 2.0 * np.sqrt(np.maximum(half_tr + root, 0.0))
-    semi_minor = 2.0 * np.sqrt(np.maximum(half_tr - root, _PIXEL_VARIANCE))
-    angle = np.degrees(0.5 * np.arctan2(2.0 * cxy, cxx - cyy)) % 180.0
-    elongation = semi_major / semi_minor
-    ids = np.arange(n)
+    c = _components(binary, connectivity)
+    ids = np.arange(c["n"])
+    split_from = np.zeros(binary.shape, bool)
+    n_split = 0
+    if split > 1:
+        # A pothole that touches a lane line makes one blob with the line: an
+        # elongated or ragged one. Opened by a disc wider than the line's
+        # image, the line goes and the pothole stays (its ends a little
+        # trimmed where they are sharper than the disc).
+        suspect = (ids > 0) & (c["area"] >= min_area) & ((c["elongation"] > max_elongation)
+                                                          | (c["fill"] < split_fill))
+        n_split = int(suspect.sum())
+        if n_split:
+            mask = suspect[c["labels"]]
+            disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (split, split))
+            opened = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, disc) > 0
+            binary = np.where(mask, opened, binary > 0).astype(np.uint8)
+            split_from = mask & opened
+            c = _components(binary, connectivity)
+            ids = np.arange(c["n"])
+    labels, stats, cnt = c["labels"], c["stats"], c["area"]
+    semi_major, semi_minor, elongation = c["semi_major"], c["semi_minor"], c["elongation"]
+    was_split = np.bincount(labels[split_from], minlength=c["n"]) > 0
     small = (cnt < min_area) & (ids > 0)
     too_long = elongation > max_elongation
     if max_length is not None:
@@ -465,7 +514,7 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     long_ = too_long & ~small & (ids > 0)
     keep = (ids > 0) & ~small & ~long_
     kept = ids[keep]
-    remap = np.zeros(n, np.int32)
+    remap = np.zeros(c["n"], np.int32)
     remap[kept] = kept
     h, w = labels.shape
     x, y, bw, bh = (stats[kept, i] for i in range(4))
@@ -473,16 +522,18 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     return Blobs(
         label=kept,
         area=cnt[kept].astype(np.int64),
-        centroid=np.column_stack([mx[kept], my[kept]]),
+        centroid=np.column_stack([c["mx"][kept], c["my"][kept]]),
         semi_major=semi_major[kept],
         semi_minor=semi_minor[kept],
-        angle=angle[kept],
+        angle=c["angle"][kept],
         bbox=stats[kept, :4].astype(np.int64),
-        fill_ratio=cnt[kept] / (np.pi * semi_major[kept] * semi_minor[kept]),
+        fill_ratio=c["fill"][kept],
         elongation=elongation[kept],
         touches_border=border,
+        split=was_split[kept],
         labels=remap[labels],
         threshold=chosen,
         n_small=int(small.sum()),
         n_elongated=int(long_.sum()),
+        n_split=n_split,
     )

@@ -62,7 +62,7 @@ def test_lane_lines_and_small_white_spots_rejected(setup):
     assert not result.is_present()
     assert result.get_distance() is None and result.get_result() is None
     # The far lane lines go as lane lines; dashes and spots reach the match and fail there.
-    assert blobs.n_elongated >= 1
+    assert blobs.n_elongated + blobs.n_split >= 1
     assert len(match) >= 3 and not match.is_pothole.any()
     # The 8 in (100 mm radius) spot is located but far too small.
     spot_px = cam.project([[0.0, 10 * FT, 0.0]])[0]
@@ -156,3 +156,18 @@ def test_pothole_grazing_the_edge_but_whole_is_reported(setup):
     i = result.blob.index
     assert blobs.touches_border[i] and match.expected_inside[i]
     assert result.get_distance() == pytest.approx(np.hypot(720.0, 6 * FT) / FT, rel=0.01)
+
+
+@pytest.mark.parametrize("texture", ["grass", "sand"])
+def test_pothole_across_a_lane_line_is_split_from_it_and_found(setup, texture):
+    cam, model, H = setup
+    # Centre 0.8 ft inside the right lane line: the line crosses the pothole.
+    img, truth = _frame(H, texture=texture, potholes=[(4.2 * FT, 10 * FT, FT)], seed=3)
+    assert truth.potholes[0].fully_in_view
+    result, _, blobs = detect_potholes(img, cam, model)
+    assert result.is_present()
+    assert blobs.split[result.blob.index]
+    assert result.get_distance() == pytest.approx(np.hypot(4.2, 10.0), rel=0.02)
+    # Without the split, pothole and line make one blob that does not match.
+    result, _, _ = detect_potholes(img, cam, model, split=0)
+    assert not result.is_present()

@@ -54,13 +54,34 @@ def test_lane_line_and_small_white_spot_removed():
     blobs = find_bright_blobs(_render((200, 300), draw))
     assert len(blobs) == 1
     np.testing.assert_allclose(blobs.centroid[0], [200, 120], atol=0.2)
-    assert blobs.n_elongated == 1
+    assert blobs.n_split == 1  # the line, opened away by the 7 px disc
     assert blobs.n_small >= 1
+    assert not blobs.split.any()
+    # Without the split the line goes as elongated.
+    assert find_bright_blobs(_render((200, 300), draw), split=0).n_elongated == 1
     # Without lane-line removal the line is a blob too, a long thin one.
-    every = find_bright_blobs(_render((200, 300), draw), max_elongation=np.inf)
+    every = find_bright_blobs(_render((200, 300), draw), max_elongation=np.inf, split=0)
     assert len(every) == 2 and every.elongation.max() > 15
     # ...and a length limit removes it as well.
-    assert len(find_bright_blobs(_render((200, 300), draw), max_elongation=np.inf, max_length=150)) == 1
+    assert len(find_bright_blobs(_render((200, 300), draw), max_elongation=np.inf, max_length=150, split=0)) == 1
+
+
+def test_blob_touching_a_lane_line_is_split_from_it():
+    cx, cy, a, b = 150.0, 100.0, 30.0, 12.0
+
+    def draw(m):
+        cv2.ellipse(m, (_fine(cx), _fine(cy)), (int(a * S), int(b * S)), 0, 0, 360, 255, -1)
+        cv2.line(m, (_fine(60), _fine(195)), (_fine(200), _fine(5)), 255, 4 * S)  # crosses the ellipse's left part
+
+    img = _render((200, 300), draw)
+    joined = find_bright_blobs(img, split=0, max_elongation=np.inf)
+    assert len(joined) == 1 and joined.fill_ratio[0] < 0.9
+    blobs = find_bright_blobs(img)
+    assert len(blobs) == 1 and blobs.split[0]
+    # The line is cut away: the ellipse's own size and centre come back.
+    assert blobs.semi_major[0] == pytest.approx(a, rel=0.1)
+    assert blobs.semi_minor[0] == pytest.approx(b, rel=0.1)
+    np.testing.assert_allclose(blobs.centroid[0], [cx, cy], atol=2.0)
 
 
 def test_ground_alone_makes_no_blob_on_textured_dim_and_bright_ground():
