@@ -187,6 +187,17 @@ def _wrap90(d: np.ndarray) -> np.ndarray:
     return np.minimum(d, 180.0 - d)
 
 
+def _inside_image(centre, a, b, angle, width: int, height: int) -> np.ndarray:
+    """Whether ellipses lie inside the image ``[-0.5, width - 0.5]`` x ``[-0.5, height - 0.5]``, to 0.5 px."""
+    th = np.radians(angle)
+    # Half extents of an ellipse's bounding box: sqrt(a^2 cos^2 + b^2 sin^2) and the like.
+    half_w = np.sqrt((a * np.cos(th)) ** 2 + (b * np.sin(th)) ** 2)
+    half_h = np.sqrt((a * np.sin(th)) ** 2 + (b * np.cos(th)) ** 2)
+    with np.errstate(invalid="ignore"):
+        return ((centre[:, 0] - half_w >= -1.0) & (centre[:, 0] + half_w <= width)
+                & (centre[:, 1] - half_h >= -1.0) & (centre[:, 1] + half_h <= height))
+
+
 def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,
                    criteria: MatchCriteria | None = None) -> PotholeMatch:
     """Compare each blob with the image the pothole model would make where the blob is (seed 001, 3.4.3).
@@ -245,14 +256,7 @@ def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,
         decided = (located & (np.abs(major_ratio - 1) <= tol) & (np.abs(minor_ratio - 1) <= tol)
                    & (fill >= crit.min_fill) & (fill <= crit.max_fill)
                    & ((aspect_exp >= crit.angle_below_aspect) | (angle_error <= crit.max_angle_error)))
-    # The expected ellipse's bounding box: half extents sqrt(a^2 c^2 + b^2 s^2).
-    th = np.radians(np.where(located, e.angle, 0.0))
-    half_w = np.sqrt((a_exp * np.cos(th)) ** 2 + (b_exp * np.sin(th)) ** 2)
-    half_h = np.sqrt((a_exp * np.sin(th)) ** 2 + (b_exp * np.cos(th)) ** 2)
-    ec = np.where(located[:, None], e.centre, np.nan)
-    with np.errstate(invalid="ignore"):
-        inside = ((ec[:, 0] - half_w >= -1.0) & (ec[:, 0] + half_w <= camera.width)
-                  & (ec[:, 1] - half_h >= -1.0) & (ec[:, 1] + half_h <= camera.height))
+    inside = _inside_image(e.centre, a_exp, b_exp, np.where(located, e.angle, 0.0), camera.width, camera.height)
     if crit.reject_border:
         decided &= ~border | inside
     return PotholeMatch(
