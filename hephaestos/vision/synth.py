@@ -51,7 +51,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
 
-__all__ = ["GENERATOR_NAME", "Parts", "SceneSpec", "Scene", "make_scene", "write_scene"]
+__all__ = ["GENERATOR_NAME", "Parts", "SceneSpec", "Scene", "apply_noise_model", "make_scene", "write_scene"]
 
 GENERATOR_NAME = "hephaestos.synth"
 
@@ -522,8 +522,43 @@ def _shadow_depth(rng, spec: SceneSpec, greys: list[float]) -> float:
 
 def _render(layout: _Layout, spec: SceneSpec, texture_rng, noise_rng) -> np.ndarray:
     """The camera image: faces and shadows, rust, spots, ramp, defocus, noise; uint8."""
-    grey = _render_faces(layout, spec)
-    unit = min(spec.width, spec.height) / _REFERENCE_SIZE
+    return apply_noise_model(_render_faces(layout, spec), spec, texture_rng=texture_rng, noise_rng=noise_rng)
+
+
+def apply_noise_model(grey: np.ndarray, spec: SceneSpec, *, texture_rng: np.random.Generator,
+                      noise_rng: np.random.Generator, unit: float | None = None) -> np.ndarray:
+    """The vision noise model of issue 2 over a noise-free grey image, to the camera's uint8 image.
+
+    Rust texture, dark and bright spots, an additive illumination ramp,
+    defocus blur and Gaussian sensor noise, as ``spec`` sets them (its
+    ``rust``, ``spots``, ``ramp``, ``blur`` and ``noise``); the image size is
+    that of ``grey``, not of ``spec``. Used by :func:`make_scene` and by
+    ``hephaestos.domain_db.render`` (scenes rendered from workpiece models).
+
+    Parameters
+    ----------
+    grey : (H, W) ndarray of float32
+        The noise-free image (grey levels 0-255); modified in place.
+    spec : SceneSpec
+        The noise model's parameters.
+    texture_rng, noise_rng : numpy.random.Generator
+        Streams of the texture (rust, spots, ramp) and of the sensor noise.
+    unit : float, optional
+        Pixels per layout unit, which sets the size of the rust grain and of
+        the spots; default ``min(H, W) / 512``.
+
+    Returns
+    -------
+    (H, W) ndarray of uint8
+
+    References
+    ----------
+    seed 000, 6.2 (rust, spots, low contrast) and 6.4 (the camera's noise).
+    """
+    if grey.ndim != 2 or grey.dtype != np.float32:
+        raise ValueError(f"apply_noise_model: grey must be a 2-D float32 image, got {grey.ndim}-D {grey.dtype}")
+    spec = spec.model_copy(update={"height": grey.shape[0], "width": grey.shape[1]})
+    unit = min(grey.shape) / _REFERENCE_SIZE if unit is None else unit
     grey += _rust(spec, unit, texture_rng)
     grey += _spots(spec, unit, texture_rng)
     grey += _ramp(spec, texture_rng)
