@@ -31,7 +31,8 @@ Methods, run on the same frames, interleaved for time:
   exact conic: ``locate_circle`` from the blob centre, then the axes, fill
   and angle against the expected ellipse, the model's 25 % tolerance).
 * **naive (seed 001)**: a fixed global threshold of 200 grey levels, the same
-  opening and lane-line removal, every blob's centroid back-projected to the
+  opening and lane-line removal by elongation (not our split opening, which
+  makes the naive worse), every blob's centroid back-projected to the
   ground as if it were the circle's centre, accepted when its area is within
   25 % of the model's expected area there and it does not touch the border
   (seed 001 kept only the largest blob; all are kept here, in its favour).
@@ -153,7 +154,10 @@ def _ours(image, cam, model):
 
 
 def _naive(image, cam, model):
-    blobs = find_bright_blobs(image, threshold=NAIVE_THRESHOLD)
+    # No split opening: it is ours, and on bright sand it cuts the naive
+    # threshold's large false regions into pothole-sized pieces (measured:
+    # 24 instead of 7 false potholes per 100 sand frames).
+    blobs = find_bright_blobs(image, threshold=NAIVE_THRESHOLD, split=0)
     if not len(blobs):
         return np.zeros((0, 2))
     ground = cam.back_project_to_plane(blobs.centroid, model.plane_z_mm)[:, :2]
