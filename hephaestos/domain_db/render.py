@@ -46,7 +46,7 @@ import numpy as np
 
 from ..models import LineDrawing
 from .camera import PinholeCamera
-from .expected import ExpectedDrawing, expected_drawing, seam_size_px, workpiece_mesh
+from .expected import ExpectedDrawing, expected_drawing, workpiece_mesh
 from .models import Box, Camera, Lighting, Part, Pose, Seam, SeamType, Workpiece
 
 __all__ = ["TruthSeam", "RenderedScene", "render_workpiece", "scaled_workpiece", "truth_seams", "DEFAULT_LIGHT"]
@@ -175,7 +175,7 @@ def render_workpiece(source, camera: str | Camera | PinholeCamera, pose: str | P
     """
     from hephaestos.vision.synth import SceneSpec, apply_noise_model
 
-    wp, cam, pose_rec, light = _records(source, camera, pose, workpiece, lighting)
+    wp, cam, pose_rec, light, cam_name = _records(source, camera, pose, workpiece, lighting)
     if scale:
         wp = scaled_workpiece(wp, scale)
     spec = noise if noise is not None else SceneSpec()
@@ -188,13 +188,13 @@ def render_workpiece(source, camera: str | Camera | PinholeCamera, pose: str | P
     normals = _outward_normals(wp, faces, counts, cam)
     greys, background = _face_greys(normals, mesh.face_part, faces, counts, cam, _light_vector(light), spec,
                                     grey_rng, [p.kind.value for p in wp.parts])
-    bands, band_greys = _seam_bands(wp, cam, spec, grey_rng)
+    bands, band_greys = _seam_bands(wp, cam, faces, normals, mesh.face_part, mesh.part_codes, spec, grey_rng)
     all_faces = faces + bands
     all_counts = np.concatenate([counts, np.full(len(bands), 4)]).astype(int)
     lut = np.concatenate([greys, band_greys, [background]]).astype(np.float32)
     clean = _rasterise(all_faces, all_counts, cam, lut, supersample)
     image = apply_noise_model(clean, spec, texture_rng=texture_rng, noise_rng=noise_rng)
-    drawing = expected_drawing(wp, cam, names=(getattr(camera, "name", ""), pose_rec.name if pose_rec else ""))
+    drawing = expected_drawing(wp, cam, names=(cam_name, pose_rec.name if pose_rec else ""))
     return RenderedScene(image, drawing.to_line_drawing(), truth_seams(drawing, wp), cam, pose_rec, wp, drawing,
                          greys)
 
@@ -203,7 +203,7 @@ def render_workpiece(source, camera: str | Camera | PinholeCamera, pose: str | P
 
 
 def _records(source, camera, pose, workpiece, lighting):
-    """The workpiece, the camera in its pose, the pose and the lighting records the arguments name."""
+    """The workpiece, the camera in its pose, the pose and lighting records, and the camera's name."""
     db = None if isinstance(source, Workpiece) else source
     if db is None:
         wp = source
@@ -221,11 +221,11 @@ def _records(source, camera, pose, workpiece, lighting):
 
     light = look_up(lighting, "lighting")
     if isinstance(camera, PinholeCamera):
-        return wp, camera, look_up(pose, "pose"), light
+        return wp, camera, look_up(pose, "pose"), light, ""
     if pose is None:
         raise ValueError("render_workpiece: a camera record needs a pose")
     cam_rec, pose_rec = look_up(camera, "camera"), look_up(pose, "pose")
-    return wp, PinholeCamera.from_records(cam_rec, pose_rec), pose_rec, light
+    return wp, PinholeCamera.from_records(cam_rec, pose_rec), pose_rec, light, cam_rec.name
 
 
 def scaled_workpiece(workpiece: Workpiece, scale: Mapping[str, float | tuple[float, float, float]]) -> Workpiece:
@@ -378,7 +378,9 @@ def _face_greys(normals, face_part, faces, counts, cam, light, spec, rng, kinds)
             greys[own] = base + plate_gain * shade[own]
             continue
         offset = rng.choice([-1.0, 1.0], _CANDIDATES) * rng.uniform(lo, hi, _CANDIDATES)
-        gain = rng.uniform(lo, 2.5 * hi, _CANDIDATES) / max(1.0 - light[2], 1e-3)
+        # The side turned furthest from the light steps lo..hi from the part's top.
+        steepest = float(np.abs(shade[own][seen[own]]).max(initial=0.0))
+        gain = rng.uniform(lo, hi, _CANDIDATES) / max(steepest, 1e-3)
         cand = np.clip(base + offset[:, None] + gain[:, None] * shade[own][None, :], 8.0, 247.0)  # (C, k)
         greys[own] = cand[_pick(cand, normals[own], seen[own], base, lo, hi, taken)]
         taken += list(greys[own][seen[own]])
@@ -422,34 +424,45 @@ def _seen_faces(faces, counts, cam: PinholeCamera, normals) -> np.ndarray:
     return inside & facing
 
 
-def _seam_bands(wp: Workpiece, cam: PinholeCamera, spec, rng) -> tuple[list[np.ndarray], np.ndarray]:
-    """Butt seams as thin dark quads, 2-3 px wide in the image, a little in front of their plates.
+def _seam_bands(wp: Workpiece, cam: PinholeCamera, faces, normals, face_part, part_codes, spec,
+                rng) -> tuple[list[np.ndarray], np.ndarray]:
+    """Butt seams as thin dark quads on their plates' surface, 2-3 px wide in the image.
 
-    The quad of a path segment spans the seam's bead width across the path
-    and across the line of sight (the direction ``seam_size_px`` measures the
-    width in), clamped so that it looks 2 to 3 px wide.
+    The quad of a path segment lies in the plane of the seen face of the
+    joined parts that carries the segment (the plates' top), spans the
+    seam's bead width across the path, widened or narrowed so that it looks
+    2 to 3 px wide at its middle, and is lifted a little off the face so
+    that it is painted over it.
     """
     bands, greys = [], []
     grey = float(np.clip(spec.base_grey - rng.uniform(spec.contrast_min, spec.contrast_max), 8.0, 247.0))
     for seam in wp.seams:
         if seam.type != SeamType.butt:
             continue
-        size = seam_size_px(seam, cam)
-        nominal_mm = seam.width_mm or 3.0
-        px = size.width_px if size.width_px is not None else float(np.mean(_SEAM_PX))
-        width_px = float(np.clip(px, *_SEAM_PX))
-        width_mm = nominal_mm * width_px / max(px, 1e-9)
+        own = np.flatnonzero(np.isin(np.asarray(part_codes)[face_part], seam.parts))
         pts = np.asarray(seam.path, float)
         for a, b in zip(pts[:-1], pts[1:]):
+            normal = _carrier_normal(a, b, [faces[k] for k in own], normals[own], cam)
+            along = (b - a) / np.linalg.norm(b - a)
+            across = np.cross(along, normal)
             mid = 0.5 * (a + b)
-            sight = cam.C - mid
-            across = np.cross(b - a, sight)
-            across /= np.linalg.norm(across)
-            lift = _SEAM_RAISE_MM * sight / np.linalg.norm(sight)
+            ends = cam.project(np.stack([mid - 0.5 * across, mid + 0.5 * across]))
+            px_per_mm = float(np.linalg.norm(ends[1] - ends[0]))
+            nominal_px = (seam.width_mm or 2.5 / px_per_mm) * px_per_mm
+            width_mm = float(np.clip(nominal_px, *_SEAM_PX)) / px_per_mm
             h = 0.5 * width_mm * across
-            bands.append(np.stack([a - h, b - h, b + h, a + h]) + lift)
+            bands.append(np.stack([a - h, b - h, b + h, a + h]) + _SEAM_RAISE_MM * normal)
             greys.append(grey)
     return bands, np.asarray(greys, float)
+
+
+def _carrier_normal(a, b, faces, normals, cam: PinholeCamera) -> np.ndarray:
+    """Outward normal of a seen face whose plane holds the segment a-b; else the unit vector to the camera."""
+    for f, n in zip(faces, normals):
+        if abs(n @ (a - f[0])) < 1e-3 and abs(n @ (b - f[0])) < 1e-3 and n @ (cam.C - f[0]) > 0:
+            return n
+    sight = cam.C - 0.5 * (a + b)
+    return sight / np.linalg.norm(sight)
 
 
 # ---------------------------------------------------------------- rasterising
