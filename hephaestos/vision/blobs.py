@@ -420,6 +420,37 @@ def _components(binary: np.ndarray, connectivity: int) -> dict[str, np.ndarray]:
                 elongation=semi_major / semi_minor, fill=fill)
 
 
+def _binary(grey: np.ndarray, chosen: BrightThreshold, saturation: float | None, from_histogram: bool,
+            min_contrast: float, opening: int) -> np.ndarray:
+    """The binary image: bright pixels (and clipped ones), opened to remove specks."""
+    bright = chosen.ratio > chosen.threshold
+    if saturation is None and grey.dtype == np.uint8:
+        saturation = 254.0
+    if saturation is not None and from_histogram:
+        # A clipped white reads only as bright as the sensor goes: on bright
+        # ground under strong light its ratio falls below the threshold.
+        # Saturated pixels clearly above their ground count as bright.
+        bright |= (grey >= saturation) & (chosen.ratio > chosen.ground * (1.0 + 0.5 * min_contrast))
+    binary = bright.astype(np.uint8)
+    if opening > 1:
+        kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (opening, opening))
+        binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
+    return binary
+
+
+def _split(binary: np.ndarray, mask: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
+    """Open the pixels of ``mask`` by a disc of ``size`` px; (new binary, pixels kept from the mask).
+
+    A pothole that touches a lane line makes one blob with the line, an
+    elongated or ragged one. Opened by a disc wider than the line's image,
+    the line goes and the pothole stays (its ends a little trimmed where they
+    are sharper than the disc).
+    """
+    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    opened = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, disc) > 0
+    return np.where(mask, opened, binary > 0).astype(np.uint8), mask & opened
+
+
 def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 5.0,
                       min_contrast: float = 0.2, flatten: bool = True, smooth: float = 1.0, opening: int = 3,
                       min_area: int = 20,
@@ -472,38 +503,18 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     """
     chosen = bright_threshold(grey, k=k, min_contrast=min_contrast, flatten=flatten, smooth=smooth,
                               threshold=threshold)
-    bright = chosen.ratio > chosen.threshold
-    if saturation is None and np.asarray(grey).dtype == np.uint8:
-        saturation = 254.0
-    if saturation is not None and threshold is None:
-        # A clipped white reads only as bright as the sensor goes: on bright
-        # ground under strong light its ratio falls below the threshold.
-        # Saturated pixels clearly above their ground count as bright.
-        bright |= (np.asarray(grey) >= saturation) & (chosen.ratio > chosen.ground * (1.0 + 0.5 * min_contrast))
-    binary = bright.astype(np.uint8)
-    if opening > 1:
-        kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (opening, opening))
-        binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
+    binary = _binary(np.asarray(grey), chosen, saturation, threshold is None, min_contrast, opening)
     c = _components(binary, connectivity)
-    ids = np.arange(c["n"])
     split_from = np.zeros(binary.shape, bool)
     n_split = 0
     if split > 1:
-        # A pothole that touches a lane line makes one blob with the line: an
-        # elongated or ragged one. Opened by a disc wider than the line's
-        # image, the line goes and the pothole stays (its ends a little
-        # trimmed where they are sharper than the disc).
-        suspect = (ids > 0) & (c["area"] >= min_area) & ((c["elongation"] > max_elongation)
-                                                          | (c["fill"] < split_fill))
+        suspect = (np.arange(c["n"]) > 0) & (c["area"] >= min_area) & ((c["elongation"] > max_elongation)
+                                                                       | (c["fill"] < split_fill))
         n_split = int(suspect.sum())
         if n_split:
-            mask = suspect[c["labels"]]
-            disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (split, split))
-            opened = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, disc) > 0
-            binary = np.where(mask, opened, binary > 0).astype(np.uint8)
-            split_from = mask & opened
+            binary, split_from = _split(binary, suspect[c["labels"]], split)
             c = _components(binary, connectivity)
-            ids = np.arange(c["n"])
+    ids = np.arange(c["n"])
     labels, stats, cnt = c["labels"], c["stats"], c["area"]
     semi_major, semi_minor, elongation = c["semi_major"], c["semi_minor"], c["elongation"]
     was_split = np.bincount(labels[split_from], minlength=c["n"]) > 0
