@@ -21,7 +21,9 @@ The steps (defaults in brackets):
 5. Least squares line through each region, weighted by squared gradient
    magnitude [on], with the uncertainty of eqs. 6.11-6.12 and endpoints at
    the extreme projections of the region's pixels, lengthened by [1] px at
-   each end (`hephaestos.vision.fit`).
+   each end (`hephaestos.vision.fit`). A region whose pixels lie [0.8] px
+   or more (RMS) from its line holds two parallel edges: it is cut along
+   the line and both halves are fitted again.
 6. The attributes of 6.7 (`hephaestos.vision.attributes`).
 """
 
@@ -33,14 +35,15 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
-from hephaestos.vision.fit import fit_region_pixels
+from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient
-from hephaestos.vision.regions import gradient_floor, region_pixels
+from hephaestos.vision.regions import ActivePixels, gradient_floor, region_pixels
 
 __all__ = [
     "DEFAULT_BRIDGE_FACTOR",
     "DEFAULT_END_EXTENSION",
     "DEFAULT_FLOOR_FACTOR",
+    "DEFAULT_SPLIT_RMS",
     "DETECTOR_NAME",
     "Detection",
     "detect_lines",
@@ -76,6 +79,16 @@ DEFAULT_BRIDGE_FACTOR = 1.15
 
 #: Default lengthening of each line at both ends (px); see `detect_lines`.
 DEFAULT_END_EXTENSION = 1.0
+
+#: Default RMS distance (px) of a region's pixels from its line from which
+#: the region is cut in two along the line (two parallel edges; see
+#: `hephaestos.vision.fit.split_two_band_regions`). One straight edge's ridge
+#: pixels scatter by about 0.3-0.5 px, those of two edges d px apart by about
+#: d / 2. On the generated scenes (16 of issue 2's, through `survey_image`)
+#: 0.6-1.0 gave the same median recall within 0.0015 (0.913 against 0.892
+#: without cutting), 1.2 gave 0.906; lower thresholds cut more single noisy
+#: edges (0.6: 808 lines per scene, 0.8: 783, 1.0: 763, none: 690).
+DEFAULT_SPLIT_RMS = 0.8
 
 
 @dataclass(frozen=True)
@@ -157,6 +170,7 @@ def detect_lines(
     bridge_factor: float = DEFAULT_BRIDGE_FACTOR,
     weighted_fit: bool = True,
     end_extension: float = DEFAULT_END_EXTENSION,
+    split_rms: float = DEFAULT_SPLIT_RMS,
     attributes: bool = True,
 ) -> Detection:
     """Find straight lines by line-support regions (seed 000, 6.5-6.6).
@@ -204,6 +218,12 @@ def detect_lines(
         the end pixels have an extent, and half a pixel for the blurred end
         of an edge, where the gradient falls below the floor or its
         orientation turns toward the edge that meets it.
+    split_rms : float
+        Cut a region whose pixels lie at least this far (RMS, px) from its
+        fitted line in two along the line, and fit both halves (default
+        0.8; 0 never cuts): two parallel edges of one polarity a few pixels
+        apart, blurred into one wandering ridge, then give two lines instead
+        of one between them that matches neither.
     attributes : bool
         Measure the attributes of seed 000, 6.7
         (`hephaestos.vision.attributes.measure_attributes`); False gives only
@@ -246,6 +266,7 @@ def detect_lines(
         bridge_factor=bridge_factor,
         weighted_fit=weighted_fit,
         end_extension=end_extension,
+        split_rms=split_rms,
     )
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
@@ -260,6 +281,10 @@ def detect_lines(
     fit = fit_region_pixels(
         pixels, pixel_labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"]
     )
+    if parameters["split_rms"] > 0:
+        pixels, pixel_labels, n_regions, weights, fit = _split_and_refit(
+            pixels, pixel_labels, n_regions, weights, fit, gradient, parameters
+        )
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
@@ -270,6 +295,25 @@ def detect_lines(
     return Detection(
         endpoints=fit.endpoints, attributes=columns, labels=labels, gradient=gradient, parameters=parameters
     )
+
+
+def _split_and_refit(
+    pixels: ActivePixels,
+    labels: np.ndarray,
+    n_regions: int,
+    weights: np.ndarray | None,
+    fit: LineFit,
+    gradient: Gradient,
+    parameters: dict[str, Any],
+) -> tuple[ActivePixels, np.ndarray, int, np.ndarray | None, LineFit]:
+    """Step 5b: cut regions that hold two parallel edges (`split_two_band_regions`) and fit again."""
+    keep, labels, n_regions = split_two_band_regions(
+        pixels, labels, n_regions, fit, min_rms=parameters["split_rms"], min_pixels=parameters["min_region_pixels"]
+    )
+    pixels = ActivePixels(index=pixels.index[keep], x=pixels.x[keep], y=pixels.y[keep], shape=pixels.shape)
+    weights = None if weights is None else weights[keep]
+    fit = fit_region_pixels(pixels, labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"])
+    return pixels, labels, n_regions, weights, fit
 
 
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:
@@ -298,6 +342,9 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     end_extension = _finite(parameters["end_extension"], "end_extension", "a number >= 0 (px)")
     if end_extension < 0:
         raise ValueError(f"end_extension must be a number >= 0 (px), got {end_extension!r}")
+    split_rms = _finite(parameters["split_rms"], "split_rms", "a number >= 0 (px; 0 = never split)")
+    if split_rms < 0:
+        raise ValueError(f"split_rms must be a number >= 0 (px; 0 = never split), got {split_rms!r}")
     return {
         "n_sectors": int(n_sectors),
         "rotation": rotation % 360.0,
@@ -310,6 +357,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "bridge_factor": bridge_factor,
         "weighted_fit": bool(parameters["weighted_fit"]),
         "end_extension": end_extension,
+        "split_rms": split_rms,
     }
 
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from hephaestos.vision.gradient import Gradient
-from hephaestos.vision.regions import ActivePixels
+from hephaestos.vision.regions import ActivePixels, drop_small_regions
 
-__all__ = ["LineFit", "fit_lines", "fit_region_pixels"]
+__all__ = ["LineFit", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
 
 
 @dataclass(frozen=True)
@@ -285,3 +285,68 @@ def _clip_to_image(endpoints: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
     t_enter = np.max(np.minimum(t_low, t_high), axis=1).clip(0.0, 1.0)
     t_leave = np.min(np.maximum(t_low, t_high), axis=1).clip(0.0, 1.0)
     return np.hstack([p + t_enter[:, None] * d, p + t_leave[:, None] * d])
+
+
+def split_two_band_regions(
+    pixels: ActivePixels,
+    labels: np.ndarray,
+    n_regions: int,
+    fit: LineFit,
+    *,
+    min_rms: float,
+    min_pixels: int,
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Cut each region that holds two parallel edges into two, along its fitted line.
+
+    Two edges of one polarity a few pixels apart (a seam beside a stiffener
+    edge, the two faces of a strut) are blurred into one gradient ridge that
+    wanders from one edge to the other, so their pixels form one region whose
+    line lies between the edges and matches neither. The pixels of one
+    straight edge scatter about its line by little more than their
+    quantisation (an RMS of about 0.3-0.5 px), those of two edges ``d`` px
+    apart by about ``d / 2``. A region with an RMS distance of at least
+    ``min_rms`` from its line is cut along that line: the pixels on its left
+    become a new region. Halves smaller than ``min_pixels`` are dropped.
+
+    Parameters
+    ----------
+    pixels : ActivePixels
+        The labelled pixels.
+    labels : (m,) ndarray of int
+        Their region numbers 1..n_regions.
+    n_regions : int
+        Number of regions.
+    fit : LineFit
+        The fit of those regions.
+    min_rms : float
+        Smallest ``fit.fit_rms`` (px) of a region that is cut.
+    min_pixels : int
+        Smallest region kept; only regions of at least twice this are cut.
+
+    Returns
+    -------
+    keep : (m,) ndarray of bool
+        The pixels that still belong to a region.
+    labels : (k,) ndarray of int32
+        Region numbers of the kept pixels: the regions in their old order
+        with the new halves after them, numbered 1..n without gaps.
+    n_regions : int
+        Number of regions now.
+
+    References
+    ----------
+    seed 000, 6.5 (the thesis's "first problem": close parallel edges) and
+    6.7 (regions that hold two lines).
+    """
+    cut = (fit.fit_rms >= min_rms) & (fit.n_pixels >= 2 * min_pixels)
+    row = np.asarray(labels, np.intp) - 1
+    x1, y1, x2, y2 = fit.endpoints.T
+    # Left normal (dy, -dx) of each line; its sign does not matter.
+    side = (pixels.x - np.take(x1, row)) * np.take(y2 - y1, row)
+    side -= (pixels.y - np.take(y1, row)) * np.take(x2 - x1, row)
+    moved = np.take(cut, row) & (side > 0)
+    new_number = n_regions + np.cumsum(cut)
+    relabelled = np.where(moved, np.take(new_number, row), labels)
+    relabelled, n = drop_small_regions(relabelled, n_regions + int(cut.sum()), min_pixels)
+    keep = relabelled > 0
+    return keep, relabelled[keep], n

@@ -61,3 +61,31 @@ def matches(line: np.ndarray, truth: np.ndarray, *, distance: float = 2.0, angle
         return 0.0
     a, b = sorted([float((l0 - t0) @ u), float((l1 - t0) @ u)])
     return max(0.0, min(b, length) - max(a, 0.0)) / length
+
+
+def two_steps(direction: float, gap: float, weak: float, strong: float, *, seed: int = 0, size: int = 128) -> np.ndarray:
+    """Two parallel step edges of one polarity ``gap`` px apart through the centre (like `step_edge`).
+
+    The edges lie at signed distance ``-gap / 2`` (contrast ``weak``) and
+    ``+gap / 2`` (contrast ``strong``) from the centre line along
+    ``direction``; blur 1.2 px, noise 4, then the 7x7 Gaussian.
+    """
+    y, x = np.mgrid[:size, :size].astype(np.float64)
+    t = math.radians(direction)
+    c = (size - 1) / 2.0
+    distance = -(x - c) * math.sin(t) + (y - c) * math.cos(t)
+    scale = 1.2 * math.sqrt(2.0)
+    image = 100.0 + weak * 0.5 * (1.0 + _erf((distance + gap / 2) / scale))
+    image += strong * 0.5 * (1.0 + _erf((distance - gap / 2) / scale))
+    image += np.random.default_rng(seed).normal(0.0, 4.0, image.shape)
+    return cv2.GaussianBlur(image.astype(np.float32), (7, 7), 0)
+
+
+def two_steps_truth(direction: float, gap: float, size: int = 128) -> np.ndarray:
+    """The two edges of `two_steps` (weak first), each 120 px long about the centre, (2, 4)."""
+    t = math.radians(direction)
+    c = (size - 1) / 2.0
+    along = 60.0 * np.array([math.cos(t), math.sin(t)])
+    normal = np.array([-math.sin(t), math.cos(t)])
+    rows = [np.r_[c + s * gap / 2 * normal - along, c + s * gap / 2 * normal + along] for s in (-1.0, 1.0)]
+    return np.array(rows)

@@ -11,7 +11,7 @@ from hephaestos.models import LineAttributes, LineDrawing
 from hephaestos.vision.detector import DETECTOR_NAME, detect_lines
 from hephaestos.vision.preprocess import preprocess
 from hephaestos.vision.synth import SceneSpec, make_scene
-from tests.vision._edges import edge_segment, matches, step_edge
+from tests.vision._edges import edge_segment, matches, step_edge, two_steps, two_steps_truth
 
 
 def _longest(endpoints: np.ndarray) -> np.ndarray:
@@ -36,6 +36,22 @@ def test_line_on_a_sector_border_is_whole_only_with_two_schemes(direction):
     truth = edge_segment(direction)
     assert matches(_longest(both.endpoints), truth) >= 0.9
     assert matches(_longest(single.endpoints), truth) < 0.5
+
+
+@pytest.mark.parametrize("direction", [0.0, 30.0])
+def test_two_parallel_edges_of_one_polarity_5_px_apart_give_two_lines(direction):
+    # Blurred together their ridge wanders from one edge to the other; the
+    # region is cut along its line (split_rms) and each half finds its edge.
+    truth = two_steps_truth(direction, 5.0)
+    weak_uncut = []
+    for seed in (0, 1, 2):
+        image = two_steps(direction, 5.0, 9.0, 13.0, seed=seed)
+        found = score_segments(detect_lines(image, attributes=False).endpoints, truth).truth_matched / 120.0
+        uncut = score_segments(detect_lines(image, attributes=False, split_rms=0.0).endpoints, truth).truth_matched
+        assert found.min() >= 0.9, (seed, found)
+        assert uncut[1] / 120.0 > 0.9  # without cutting: one line, on the stronger edge ...
+        weak_uncut.append(uncut[0] / 120.0)
+    assert np.mean(weak_uncut) < 0.5, weak_uncut  # ... and mostly none on the weaker one
 
 
 def test_labels_endpoints_and_columns_agree():
@@ -89,6 +105,7 @@ def test_floor_is_relative_to_the_image_unless_given():
         ({"floor_factor": float("nan")}, "floor_factor"),
         ({"bridge": -1}, "bridge"),
         ({"rotation": float("inf")}, "rotation"),
+        ({"split_rms": -0.5}, "split_rms"),
     ],
 )
 def test_bad_parameter_is_named(options, name):
@@ -127,14 +144,18 @@ def _lsd_segments(image: np.ndarray) -> np.ndarray:
 @pytest.mark.parametrize("rotation", [0.0, 30.0, 45.0])
 def test_recall_on_generated_scenes(rotation):
     # Issue 2's scenes: 512x512, contrast 6-25, noise 4, blur 1.2, through the
-    # default preprocessing. Measured (16 scenes, seeds 0-3, rotations 0, 17,
-    # 30, 45): median recall 0.86, lowest 0.84; LSD 0.63. The issue's target
-    # is 0.90: not reached yet, see the detector report.
+    # default preprocessing. Measured (16 scenes, seeds 0-3, rotations 0,
+    # 22.5, 30, 45; benchmarks/bench_detector.py): median recall 0.913, lowest
+    # 0.868 (seed 3 at 45 degrees); these six: 0.879-0.927. The issue's
+    # target is a median of 0.90.
+    recalls = []
     for seed in (0, 1):
         scene = make_scene(SceneSpec(seed=seed, rotation=rotation))
         image, _ = preprocess(scene.image)
         found = detect_lines(image, attributes=False)
         recall = score_segments(found.endpoints, scene.truth_segments).recall
         lsd = score_segments(_lsd_segments(image), scene.truth_segments).recall
-        assert recall >= 0.82, (seed, rotation, recall)
+        assert recall >= 0.87, (seed, rotation, recall)
         assert recall >= 1.2 * lsd, (seed, rotation, recall, lsd)
+        recalls.append(recall)
+    assert np.mean(recalls) >= 0.90, (rotation, recalls)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hephaestos.vision.fit import fit_lines, fit_region_pixels
+from hephaestos.vision.fit import fit_lines, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
 
@@ -160,3 +160,40 @@ def test_extension_lengthens_lines_but_not_past_the_image():
     assert plain.endpoints[0] == pytest.approx([0.0, 10.0, 24.0, 10.0])
     # Right end: 2 px further; left end: stopped at the image's outer edge.
     assert longer.endpoints[0] == pytest.approx([-0.5, 10.0, 26.0, 10.0])
+
+
+def test_split_cuts_a_region_of_two_parallel_rows_and_keeps_a_single_row():
+    # Region 1: rows 10 and 14 (two edges 4 px apart, RMS 2 px from the line
+    # between them); region 2: a single row (RMS 0): only region 1 is cut.
+    labels = np.zeros((30, 40), np.int32)
+    labels[10, 2:30] = labels[14, 5:33] = 1
+    labels[22, 0:40] = 2
+    gradient = _uniform_gradient(labels.shape, 270.0)
+    pixels = ActivePixels.of(labels)
+    lab = np.take(labels, pixels.index).astype(np.intp)
+    fit = fit_region_pixels(pixels, lab, 2, gradient)
+    assert fit.fit_rms[0] == pytest.approx(2.0, abs=0.05) and fit.fit_rms[1] < 1e-9
+    keep, new, n = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    assert keep.all() and n == 3
+    rows = pixels.y[keep]
+    # The old number keeps one row, the new half (numbered after the others) the other one.
+    assert {frozenset(rows[new == k].tolist()) for k in (1, 3)} == {frozenset({10.0}), frozenset({14.0})}
+    assert set(rows[new == 2].tolist()) == {22.0}
+    refit = fit_region_pixels(pixels, new, n, gradient)
+    assert sorted(refit.intercept[[0, 2]].tolist()) == pytest.approx([10.0, 14.0], abs=1e-9)
+
+
+def test_split_drops_halves_below_the_minimum_and_spares_small_regions():
+    labels = np.zeros((30, 40), np.int32)
+    labels[10, 0:30] = 1
+    labels[14, 12:18] = 1  # a 6-pixel spur beside its middle: its half is too small to keep
+    labels[20, 0:8] = labels[24, 0:8] = 2  # 16 pixels < 2 x 9: never cut
+    gradient = _uniform_gradient(labels.shape, 270.0)
+    pixels = ActivePixels.of(labels)
+    lab = np.take(labels, pixels.index).astype(np.intp)
+    fit = fit_region_pixels(pixels, lab, 2, gradient)
+    assert fit.fit_rms.min() > 0.8
+    keep, new, n = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    assert n == 2
+    assert set(pixels.y[keep][new == 1].tolist()) == {10.0}  # the spur is gone
+    assert (~keep).sum() == 6 and (new == 2).sum() == 16
