@@ -3,19 +3,21 @@
 Scenes come from :mod:`hephaestos.vision.synth` (ship parts seen from above,
 edge contrast 6-25 grey levels, noise sigma 4, blur sigma 1.2, rust texture,
 spots, illumination ramp) at several seeds and rotations, including 0, 30 and
-45 degrees. Our pipeline is the 7x7 Gaussian of
-:func:`hephaestos.vision.preprocess.gaussian_filter` followed by
+45 degrees. Ours is what users run: :func:`hephaestos.vision.pipeline.survey_image`
+with its defaults, i.e. :func:`hephaestos.vision.preprocess.preprocess`
+(check, automatic stretch, 7x7 Gaussian) followed by
 :func:`hephaestos.vision.detector.detect_lines` (detection and every
-attribute of seed 000, 6.7); the peer is ``cv2.createLineSegmentDetector()``
-with its defaults on the camera image itself (LSD smooths internally), and,
-for reference, on our filtered image. Both are scored by
-:func:`hephaestos.evaluation.score_segments` (length-weighted, 2 px, 7.5
-degrees, covering).
+attribute of seed 000, 6.7). The two halves are timed apart, and each scene
+checks that they give exactly the lines ``survey_image`` gives. The peer is
+``cv2.createLineSegmentDetector()`` with its defaults on the camera image
+itself (LSD smooths internally), and, for reference, on our preprocessed
+image. Both are scored by :func:`hephaestos.evaluation.score_segments`
+(length-weighted, 2 px, 7.5 degrees, covering).
 
 Times are medians over scenes of the median of ``--repeat`` runs, ours and
 LSD interleaved so that both see the same machine load. Peak memory is the
 maximum resident set size of a child process that runs one 2048x2048
-preprocessing and detection (``resource.getrusage(RUSAGE_CHILDREN)``; the
+``survey_image`` (``resource.getrusage(RUSAGE_CHILDREN)``; the
 child is started while this process is small, because Linux starts a
 child's ``ru_maxrss`` at its parent's).
 
@@ -39,7 +41,8 @@ import numpy as np
 
 from hephaestos.evaluation import score_segments
 from hephaestos.vision.detector import detect_lines
-from hephaestos.vision.preprocess import gaussian_filter
+from hephaestos.vision.pipeline import survey_image
+from hephaestos.vision.preprocess import preprocess
 from hephaestos.vision.synth import SceneSpec, make_scene
 
 FULL = dict(seeds=(0, 1, 2, 3), rotations=(0.0, 22.5, 30.0, 45.0), large=((0, 0.0), (1, 45.0)), repeat=5)
@@ -67,19 +70,21 @@ def _run_scene(spec: SceneSpec, lsd, repeat: int) -> dict:
     """Score and time ours and LSD on one scene."""
     scene = make_scene(spec)
     truth = scene.truth_segments
-    grey, t_filter = _timed(lambda: gaussian_filter(scene.image.astype(np.float32)), repeat)
+    (grey, report), t_filter = _timed(lambda: preprocess(scene.image), repeat)
     ours_times, lsd_times = [], []
     for _ in range(repeat):  # interleaved: both see the same load
         detection, t = _timed(lambda: detect_lines(grey), 1)
         ours_times.append(t)
         lsd_lines, t = _timed(lambda: _lsd_segments(lsd, scene.image), 1)
         lsd_times.append(t)
+    if not np.array_equal(survey_image(scene.image).detection.endpoints, detection.endpoints):
+        raise RuntimeError(f"seed {spec.seed}, rotation {spec.rotation}: timed halves differ from survey_image")
     filtered_u8 = np.clip(np.rint(grey), 0, 255).astype(np.uint8)
     ours = score_segments(detection.endpoints, truth)
     theirs = score_segments(lsd_lines, truth)
     theirs_filtered = score_segments(_lsd_segments(lsd, filtered_u8), truth)
     return dict(
-        seed=spec.seed, rotation=spec.rotation, size=spec.width, truth_lines=len(truth),
+        seed=spec.seed, rotation=spec.rotation, size=spec.width, truth_lines=len(truth), stretched=report.stretched,
         ours_lines=len(detection.endpoints), lsd_lines=len(lsd_lines),
         ours_recall=ours.recall, ours_precision=ours.precision,
         lsd_recall=theirs.recall, lsd_precision=theirs.precision,
@@ -89,10 +94,10 @@ def _run_scene(spec: SceneSpec, lsd, repeat: int) -> dict:
 
 
 def _child_memory() -> None:
-    """In the child: read a 2048x2048 uint8 image from stdin, preprocess and detect, report memory."""
+    """In the child: read a 2048x2048 uint8 image from stdin, run survey_image, report memory."""
     image = np.frombuffer(sys.stdin.buffer.read(), np.uint8).reshape(LARGE, LARGE)
     before = _high_water_kib()
-    detection = detect_lines(gaussian_filter(image.astype(np.float32)))
+    detection = survey_image(image).detection
     print(json.dumps({"lines": len(detection.endpoints), "before_kib": before, "after_kib": _high_water_kib()}))
 
 
@@ -130,6 +135,21 @@ def _median(rows: list[dict], key: str) -> float:
     return float(np.median([r[key] for r in rows]))
 
 
+def _lowest(rows: list[dict], key: str) -> float:
+    return float(np.min([r[key] for r in rows]))
+
+
+def _most(rows: list[dict], key: str) -> int:
+    return int(np.max([r[key] for r in rows]))
+
+
+def _stretch_summary(rows: list[dict]) -> str:
+    """How many scenes preprocessing stretched, e.g. '16 of 16 scenes (linear, unclipped)'."""
+    done = [r["stretched"] for r in rows if r["stretched"]]
+    kinds = ", ".join(sorted(set(done))) or "none"
+    return f"{len(done)} of {len(rows)} scenes ({kinds})"
+
+
 def _table(small: list[dict], large: list[dict], memory: dict, command: str) -> str:
     """The results as Markdown: quality, time, memory, and the targets of issue 2."""
     ratio_recall = _median(small, "ours_recall") / max(_median(small, "lsd_recall"), 1e-12)
@@ -145,22 +165,24 @@ def _table(small: list[dict], large: list[dict], memory: dict, command: str) -> 
         f"{', '.join(f'{r:g}' for r in rotations)} degrees; contrast 6-25, noise 4, blur 1.2, rust 4, 12 spots, "
         f"ramp 30); {len(large)} of {LARGE}x{LARGE} (same layout, zoomed). Medians over scenes.",
         "",
-        "| detector | recall | precision | lines per scene |",
-        "|---|---:|---:|---:|",
-        f"| ours: 7x7 Gaussian + detect_lines | {_median(small, 'ours_recall'):.3f} | "
-        f"{_median(small, 'ours_precision'):.3f} | {_median(small, 'ours_lines'):.0f} |",
-        f"| OpenCV LSD (defaults, camera image) | {_median(small, 'lsd_recall'):.3f} | "
-        f"{_median(small, 'lsd_precision'):.3f} | {_median(small, 'lsd_lines'):.0f} |",
-        f"| OpenCV LSD on our filtered image (reference) | {_median(small, 'lsdf_recall'):.3f} | "
-        f"{_median(small, 'lsdf_precision'):.3f} | |",
-        f"| truth | | | {_median(small, 'truth_lines'):.0f} |",
+        f"Preprocessing stretched {_stretch_summary(small)}.",
         "",
-        "| image | ours: detection + attributes (ms) | LSD (ms) | ratio ours / LSD | 7x7 Gaussian (ms, not in ratio) |",
+        "| detector | recall (median) | recall (lowest) | precision | lines per scene (median, most) |",
+        "|---|---:|---:|---:|---:|",
+        f"| ours: survey_image defaults | {_median(small, 'ours_recall'):.3f} | {_lowest(small, 'ours_recall'):.3f} | "
+        f"{_median(small, 'ours_precision'):.3f} | {_median(small, 'ours_lines'):.0f}, {_most(small, 'ours_lines')} |",
+        f"| OpenCV LSD (defaults, camera image) | {_median(small, 'lsd_recall'):.3f} | {_lowest(small, 'lsd_recall'):.3f} | "
+        f"{_median(small, 'lsd_precision'):.3f} | {_median(small, 'lsd_lines'):.0f}, {_most(small, 'lsd_lines')} |",
+        f"| OpenCV LSD on our preprocessed image (reference) | {_median(small, 'lsdf_recall'):.3f} | "
+        f"{_lowest(small, 'lsdf_recall'):.3f} | {_median(small, 'lsdf_precision'):.3f} | |",
+        f"| truth | | | | {_median(small, 'truth_lines'):.0f} |",
+        "",
+        "| image | ours: detection + attributes (ms) | LSD (ms) | ratio ours / LSD | preprocessing (ms, not in ratio) |",
         "|---|---:|---:|---:|---:|",
         f"| 512x512 | {ms(small, 't_ours')} | {ms(small, 't_lsd')} | {t512:.2f} | {ms(small, 't_filter')} |",
         f"| {LARGE}x{LARGE} | {ms(large, 't_ours')} | {ms(large, 't_lsd')} | {t2048:.2f} | {ms(large, 't_filter')} |",
         "",
-        f"Peak memory of a child process running one {LARGE}x{LARGE} preprocessing and detection: "
+        f"Peak memory of a child process running one {LARGE}x{LARGE} survey_image: "
         f"{memory['peak'] / 2**20:.0f} MiB (max RSS by getrusage; the child's own VmHWM: "
         f"{memory['own_peak'] / 2**20:.0f} MiB, of which {memory['baseline'] / 2**20:.0f} MiB before the detection: "
         "interpreter, numpy, OpenCV and the image).",
@@ -220,7 +242,7 @@ def main(argv: list[str] | None = None) -> None:
     plan = QUICK if args.quick else FULL
     child = _start_memory_child()
     lsd = cv2.createLineSegmentDetector()
-    detect_lines(gaussian_filter(make_scene(SceneSpec(width=64, height=64)).image.astype(np.float32)))  # warm up
+    survey_image(make_scene(SceneSpec(width=64, height=64)).image)  # warm up
     small_specs = [SceneSpec(seed=s, rotation=r) for s in plan["seeds"] for r in plan["rotations"]]
     small = [_run_scene(spec, lsd, plan["repeat"]) for spec in small_specs]
     large_specs = [SceneSpec(seed=s, rotation=r, width=LARGE, height=LARGE) for s, r in plan["large"]]
