@@ -26,6 +26,9 @@ __all__ = [
     "OutputLineSource",
     "StageReport",
     "EnhancementResult",
+    "HypothesisRule",
+    "ImageEllipse",
+    "Hypothesis",
 ]
 
 
@@ -229,6 +232,9 @@ class EnhancementResult(BaseModel):
     lines: list[LineDecision] = Field(default_factory=list, description="Every input line and every line a join made.")
     outputs: list[OutputLineSource] = Field(default_factory=list, description="Every output line and its sources.")
     stages: list[StageReport] = Field(default_factory=list)
+    hypotheses: list["Hypothesis"] = Field(
+        default_factory=list, description="Seam and pothole hypotheses of the rules (issue 4), in the order asserted."
+    )
 
     def decision(self, line_id: int) -> LineDecision:
         """The decision about line ``line_id``; KeyError when there is none."""
@@ -236,3 +242,63 @@ class EnhancementResult(BaseModel):
             if decision.id == line_id:
                 return decision
         raise KeyError(line_id)
+
+
+# ---------------------------------------------------------------- hypotheses (issue 4)
+class HypothesisRule(BaseModel):
+    """One rule that acted on a hypothesis: asserted (with a supporting line), confirmed or rejected it."""
+
+    stage: str
+    pass_number: int = Field(1, ge=1)
+    rule: str = Field(..., description="Id of the rule.")
+    action: str = Field(..., description="assert_hypothesis, confirm or reject.")
+    line: int | None = Field(None, description="assert_hypothesis from a line: the supporting line's id.")
+    value: float | None = Field(None, description="The confidence it gave.")
+    detail: str | None = Field(None, description="Reject reason.")
+
+
+class ImageEllipse(BaseModel):
+    """An ellipse in the image (px; angle of the major axis in degrees in [0, 180), from +x toward +y)."""
+
+    cx: float
+    cy: float
+    semi_major: float
+    semi_minor: float
+    angle: float
+
+
+class Hypothesis(BaseModel):
+    """What the rules say is in the scene: a weld seam of the model, or a pothole (issue 4).
+
+    A hypothesis is asserted by rules ``for: expected`` (one line near an expected
+    line supports it) or ``for: blob``; rules ``for: hypothesis`` confirm or reject
+    it. It is ``confirmed`` when a rule confirmed it and none rejected it, else
+    ``rejected`` with the reasons.
+    """
+
+    id: int = Field(..., ge=1, description="1, 2, ... in the order asserted.")
+    kind: str = Field(..., description="fillet, butt, corner (seam types) or pothole, as the rule named it.")
+    refers_to: str = Field(..., description="seam, edge (one expected line) or blob.")
+    workpiece: str | None = Field(None, description="Workpiece code in the domain database.")
+    seam: str | None = Field(None, description="Seam id in the workpiece model.")
+    seam_type: str | None = Field(None, description="The model's type of that seam.")
+    parts: list[str] = Field(default_factory=list, description="Part ids the seam joins (model).")
+    expected_line: int | None = Field(None, description="The expected line (1-based in the expected drawing) measured against.")
+    blob: int | None = Field(None, description="Index of the blob (pothole hypotheses).")
+    confidence: float = Field(..., description="Confidence in [0, 1].")
+    status: str = Field(..., description='"confirmed" or "rejected".')
+    reasons: list[str] = Field(default_factory=list, description="Why it was rejected.")
+    image_segment: list[float] | None = Field(None, description="[x1, y1, x2, y2] px of the measured seam.")
+    image_ellipse: ImageEllipse | None = Field(None, description="The blob's ellipse (pothole hypotheses).")
+    world_segment_mm: list[float] | None = Field(
+        None, description="[x1, y1, z1, x2, y2, z2] mm: image_segment back-projected onto the seam's plane."
+    )
+    world_point_mm: list[float] | None = Field(None, description="[x, y, z] mm: the pothole's centre on the ground.")
+    supporting_lines: list[int] = Field(default_factory=list, description="Ids of the lines that support it.")
+    measures: dict[str, float | None] = Field(
+        default_factory=dict, description="What the rules measured: n_lines, length_px, coverage, offset, width_px, ..."
+    )
+    rules: list[HypothesisRule] = Field(default_factory=list, description="The rules that decided, in order.")
+
+
+EnhancementResult.model_rebuild()

@@ -23,10 +23,14 @@ from typing import Any
 from hephaestos.engine.compiler import CompiledRuleBase, compile_rule_base
 from hephaestos.engine.language import CheckedRuleBase, load_checked, resolve_parameters
 from hephaestos.engine.runtime import Runtime
+from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
 __all__ = [
     "Engine",
+    "Survey",
+    "PotholeSurvey",
+    "SurveyResult",
     "default_rules_path",
     "resolve_rules",
     "RULES_DIR",
@@ -108,6 +112,8 @@ class Engine:
         *,
         scene: SceneContext | None = None,
         parameters: Mapping[str, Any] | None = None,
+        expected: Any = None,
+        blobs: Any = None,
     ) -> EnhancementResult:
         """Run the rule base on ``drawing``.
 
@@ -119,14 +125,19 @@ class Engine:
             What is known of the scene; default: only the drawing's image size.
         parameters : mapping, optional
             Overrides for this run, on top of the engine's.
+        expected : hephaestos.engine.hypotheses.ExpectedLines, optional
+            The scene's expected lines: the items of rules ``for: expected`` and what
+            ``expected_distance`` and ``expected_angle`` measure to (``Survey`` builds them).
+        blobs : hephaestos.engine.hypotheses.BlobTable, optional
+            Bright blobs matched with the pothole model: the items of rules ``for: blob``.
 
         Returns
         -------
         EnhancementResult
-            The enhanced drawing and the explanation of every decision.
+            The enhanced drawing, the explanation of every decision and the hypotheses.
         """
         merged = {**self.parameters, **(parameters or {})}
-        return self._runtime.run(drawing, scene, merged or None)
+        return self._runtime.run(drawing, scene, merged or None, expected=expected, blobs=blobs)
 
     def enhance_image(
         self,

@@ -310,6 +310,48 @@ def enhance(source, out, rules, overrides, overlay) -> None:
 
 
 @main.command()
+@click.argument("source", metavar="IMAGE", type=click.Path(exists=True, dir_okay=False))
+@click.option("--workpiece", help="Workpiece code in the domain database (seam surveys).")
+@click.option("--camera", required=True, help="Camera name in the domain database.")
+@click.option("--pose", help="Camera pose name (default: the database's only pose).")
+@click.option("--lighting", help="Lighting condition name.")
+@_db_option
+@click.option("--rules", help="Hypothesis rule base, a file or a name in rules/ (default: seams, or potholes).")
+@click.option("--enhance-rules", default="default", show_default=True,
+              help="Line rule base run first on the detected lines (seam surveys); 'none': the lines as detected.")
+@click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a rule parameter (repeatable).")
+@click.option("--potholes", is_flag=True, help="Look for potholes (seed 001) instead of seams.")
+@click.option("--pothole-model", default="pothole-2ft", show_default=True, help="Pothole model name.")
+@click.option("--out", required=True, type=click.Path(dir_okay=False), help="The hypotheses as JSON (*.json).")
+@click.option("--overlay", type=click.Path(dir_okay=False), help="Also draw the hypotheses over the image (PNG).")
+@click.pass_context
+def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, enhance_rules, overrides, potholes,
+               pothole_model, out, overlay) -> None:
+    """Seam hypotheses of IMAGE (or a .json/.d2d drawing) of WORKPIECE, or with --potholes the pothole in view."""
+    from hephaestos.domain_db import RecordNotFound
+    from hephaestos.engine.language import RuleBaseError, parse_overrides
+    from hephaestos.engine.runtime import EngineError
+    from hephaestos.engine.survey import summary, survey_file
+
+    if not potholes and workpiece is None:
+        raise click.UsageError("give --workpiece CODE (or --potholes)")
+    try:
+        parameters = parse_overrides(overrides) or None
+        with _open_db(ctx, db_path) as ddb:
+            result = survey_file(
+                source, out, db=ddb, camera=camera, workpiece=workpiece, pose=pose, lighting=lighting,
+                potholes=potholes, pothole_model=pothole_model, rules=rules,
+                enhance_rules=None if enhance_rules == "none" else enhance_rules, parameters=parameters,
+                overlay=overlay,
+            )
+    except RuleBaseError as exc:
+        raise click.ClickException("\n".join(d.format() for d in exc.diagnostics)) from None
+    except (RecordNotFound, EngineError, ValueError, OSError) as exc:
+        raise click.ClickException(str(exc.args[0]) if isinstance(exc, KeyError) else str(exc)) from None
+    click.echo(f"{out}: {summary(result)}")
+
+
+@main.command()
 @click.option("--host", default="127.0.0.1", show_default=True, help="Interface to listen on.")
 @click.option("--port", default=8000, show_default=True, type=click.IntRange(0, 65535), help="TCP port.")
 @click.option("--rules", "rules", multiple=True, type=click.Path(exists=True),

@@ -63,7 +63,19 @@ from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 from hephaestos.engine.language import ast
-from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES
+from hephaestos.engine.language.names import (
+    BLOB_NAMES,
+    EXPECTED_NAMES,
+    EXPECTED_RELATION_NAMES,
+    HYPOTHESIS_NAMES,
+    LINE_NAMES,
+    RELATION_NAMES,
+)
+
+#: Bare names and dotted prefixes of the item targets (facts keyed by ``k``, their row in the run's table).
+ITEM_NAMES = {"expected": EXPECTED_RELATION_NAMES, "hypothesis": HYPOTHESIS_NAMES, "blob": BLOB_NAMES}
+ITEM_PREFIXES = {"expected": {"line": LINE_NAMES, "expected": EXPECTED_NAMES},
+                 "hypothesis": {"expected": EXPECTED_NAMES, "blob": BLOB_NAMES}, "blob": {}}
 
 __all__ = [
     "CompileError",
@@ -115,6 +127,12 @@ def fact_field(name: ast.Name, target: str) -> str | None:
     ``other.*`` (inside quantifiers) are no fact fields.
     """
     parts = name.parts
+    if target in ITEM_NAMES:
+        if len(parts) == 1 and parts[0] in ITEM_NAMES[target]:
+            return parts[0]
+        if len(parts) == 2 and parts[1] in ITEM_PREFIXES[target].get(parts[0], ()):
+            return f"{parts[0]}__{parts[1]}"
+        return None
     if target == "line" and len(parts) == 1 and parts[0] in LINE_NAMES:
         return "lid" if parts[0] == "id" else parts[0]
     if target == "pair":
@@ -129,6 +147,9 @@ def _is_bool_field(name: ast.Name, target: str) -> bool:
     """True when ``name`` is a boolean line attribute held in a fact field (``straight``, ``a.straight``)."""
     if fact_field(name, target) is None or (target == "pair" and len(name.parts) == 1):
         return False
+    if target in ITEM_NAMES:
+        spec = ITEM_NAMES[target].get(name.parts[0]) if len(name.parts) == 1 else ITEM_PREFIXES[target][name.parts[0]].get(name.parts[1])
+        return spec is not None and spec.type == "bool"
     spec = LINE_NAMES.get(name.parts[-1])
     return spec is not None and spec.type == "bool"
 
@@ -208,6 +229,8 @@ class PlannedStage:
     rules: tuple[PlannedRule, ...]
     line_fields: tuple[str, ...]
     pair_fields: tuple[str, ...]
+    #: Fields of the item targets (expected, hypothesis, blob) that their durable tests read.
+    item_fields: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
     @property
     def needs_pairs(self) -> bool:
@@ -419,14 +442,19 @@ def plan(normal: NormalBase) -> PlannedBase:
         planned = []
         line_fields: set[str] = set()
         pair_fields: set[str] = set()
+        item_fields: dict[str, set[str]] = {}
         for nrule in rules:
             planner = _Planner(nrule.rule, parameters)
             tests = tuple(planner.test(c) for c in nrule.conjuncts)
             key = f"r{nrule.rule.order}"
             planned.append(PlannedRule(nrule.rule, key, tests, tuple(planner.derived)))
             own = _fields_of(tests) - {d.name for d in planner.derived}
-            (line_fields if nrule.rule.target == "line" else pair_fields).update(own)
-        stages.append(PlannedStage(stage, tuple(planned), tuple(sorted(line_fields)), tuple(sorted(pair_fields))))
+            if nrule.rule.target in ITEM_NAMES:
+                item_fields.setdefault(nrule.rule.target, set()).update(own)
+            else:
+                (line_fields if nrule.rule.target == "line" else pair_fields).update(own)
+        items = {target: tuple(sorted(f)) for target, f in item_fields.items()}
+        stages.append(PlannedStage(stage, tuple(planned), tuple(sorted(line_fields)), tuple(sorted(pair_fields)), items))
     return PlannedBase(normal.rule_base, tuple(stages))
 
 
@@ -434,7 +462,7 @@ def plan(normal: NormalBase) -> PlannedBase:
 def _ruleset(stage: PlannedStage) -> dict:
     rules: dict[str, dict] = {}
     for prule in stage.rules:
-        kind = "line" if prule.rule.target == "line" else "pair"
+        kind = prule.rule.target
         pattern = [{"t": kind}] + [t.to_durable() for t in prule.tests]
         rules[prule.key] = {
             "all": [{"m": {"$and": pattern} if len(pattern) > 1 else pattern[0]}],

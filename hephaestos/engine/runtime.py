@@ -53,10 +53,19 @@ from hephaestos.engine import geometry
 from hephaestos.engine.compiler import (
     ACTION_PREFIX,
     END_ACTION,
+    ITEM_NAMES,
     SENTINEL_KIND,
     CompiledRuleBase,
     CompiledStage,
     PlannedRule,
+)
+from hephaestos.engine.hypotheses import (
+    BlobTable,
+    ExpectedLines,
+    HypothesisStore,
+    direction_error,
+    expected_relations,
+    nearest_expected,
 )
 from hephaestos.engine.language import CheckedRuleBase, RelationEnv, ast, evaluate, resolve_parameters
 from hephaestos.engine.language.names import LINE_NAMES, SCENE_NAMES
@@ -181,7 +190,10 @@ class RuleHost(durable_engine.Host):
             got = self._session(c).activations.setdefault(key, [])
             for match in matches:
                 fact = match._d
-                got.append(fact["lid"] if "lid" in fact else (fact["a_lid"], fact["b_lid"]))
+                if "k" in fact:  # an item: expected relation, hypothesis or blob (its row)
+                    got.append(fact["k"])
+                else:
+                    got.append(fact["lid"] if "lid" in fact else (fact["a_lid"], fact["b_lid"]))
         except BaseException as error:  # durable would swallow it: keep it for the caller
             self._sessions[c.s.sid].errors.append(error)
 
@@ -251,6 +263,8 @@ class _Lines:
         self.sources: list[tuple[int, ...]] = [(int(i),) for i in self.ids]
         self.n_input = n
         self.next_id = int(self.ids.max()) + 1 if n else 1
+        self.expected: ExpectedLines | None = None  # the scene's expected lines (expected_distance, ...)
+        self.directions: list[float] = []  # the scene's expected directions (direction_error)
         self.epoch = 0  # bumped whenever a segment moves or lines are added
         self.pair_cache: tuple | None = None  # (epoch, radius, pairs, relations) of the last full pairing
 
@@ -303,7 +317,17 @@ class _Lines:
                 env[name] = self.ids[rows].astype(np.float64)
             elif name in self.attrs:
                 env[name] = self.attrs[name][rows]
+            elif name in ("expected_distance", "expected_angle"):
+                distance, angle = nearest_expected(seg, self.expected)
+                env["expected_distance"], env["expected_angle"] = distance, angle
+            elif name == "direction_error":
+                direction = np.degrees(np.arctan2(seg[:, 3] - seg[:, 1], seg[:, 2] - seg[:, 0])) % 180.0
+                env[name] = direction_error(direction, self.directions)
         return env
+
+    def segments_by_id(self) -> dict[int, np.ndarray]:
+        """Every line's segment as it is now, by id (hypotheses are measured on them)."""
+        return dict(zip(self.ids.tolist(), self.seg))
 
 
 # ------------------------------------------------------------------ one pass
@@ -312,7 +336,7 @@ def _line_names(exprs: Sequence[ast.Expr]) -> set[str]:
     out = set()
     for expr in exprs:
         for node in _names(expr):
-            if node.parts[-1] in LINE_NAMES and (len(node.parts) == 1 or node.parts[0] in ("a", "b", "other")):
+            if node.parts[-1] in LINE_NAMES and (len(node.parts) == 1 or node.parts[0] in ("a", "b", "other", "line")):
                 out.add(node.parts[-1])
     return out
 
@@ -325,6 +349,7 @@ class _Pass:
     focus: np.ndarray  # bool over rows: facts of these lines are asserted
     pairs: np.ndarray | None  # (k, 2) rows into the line table
     relations: dict[str, np.ndarray] | None
+    items: dict = field(default_factory=dict)  # target -> _ItemPass of this pass
 
 
 class Runtime:
@@ -356,28 +381,75 @@ class Runtime:
 
     # ---------------------------------------------------------------- run
     def run(
-        self, drawing: LineDrawing, scene: SceneContext | None = None, parameters: Mapping[str, Any] | None = None
+        self,
+        drawing: LineDrawing,
+        scene: SceneContext | None = None,
+        parameters: Mapping[str, Any] | None = None,
+        *,
+        expected: ExpectedLines | None = None,
+        blobs: BlobTable | None = None,
     ) -> EnhancementResult:
-        """Run every stage on ``drawing``; the enhanced drawing and the explanation."""
+        """Run every stage on ``drawing``; the enhanced drawing, the explanation and the hypotheses.
+
+        ``expected`` (the scene's expected lines) and ``blobs`` (bright blobs matched with
+        the pothole model) are the items of rules for: expected and for: blob; without
+        them those rules match nothing.
+        """
         rb = self.compiled.rule_base
         scene = scene or SceneContext(width=drawing.width, height=drawing.height)
         values = resolve_parameters(self.checked, scene, parameters)
         env_run = {**_scene_env(scene), **values}
         radius = float(_evaluate(rb.relations_radius, env_run)) if rb.relations_radius is not None else None
         table = _Lines(drawing, self._needed)
+        table.expected, table.directions = expected, list(scene.expected_directions)
+        items = _Items(HypothesisStore(expected, blobs), expected, blobs, _radius(rb.expected_radius, env_run))
         log: list[tuple] = []
         reports = []
         for stage in self.compiled.stages:
-            reports.append(_StageRun(self, stage, table, env_run, radius, log).run())
-        return _result(rb, values, drawing, table, log, reports)
+            reports.append(_StageRun(self, stage, table, env_run, radius, log, items).run())
+        result = _result(rb, values, drawing, table, log, reports)
+        result.hypotheses = items.store.results(table.segments_by_id())
+        return result
+
+
+def _radius(expr: ast.Expr | None, env_run: Mapping[str, Any]) -> float | None:
+    if expr is None:
+        return None
+    value = float(_evaluate(expr, env_run))
+    if not np.isfinite(value) or value < 0:
+        raise EngineError(f"{expr.loc}: relations.expected_radius is {value}, not a distance >= 0 px")
+    return value
+
+
+@dataclass
+class _Items:
+    """The run's items besides lines: expected lines, blobs, and the hypotheses asserted so far."""
+
+    store: HypothesisStore
+    expected: ExpectedLines | None
+    blobs: BlobTable | None
+    expected_radius: float | None
+
+
+@dataclass
+class _ItemPass:
+    """The items of one target in one stage pass: their columns (``env``) and identities."""
+
+    n: int
+    env: dict[str, Any]
+    identity: list[tuple]
+    rows: np.ndarray | None = None  # expected: line rows; blob: blob rows
+    pieces: np.ndarray | None = None  # expected: expected rows
+    records: list | None = None  # hypothesis: the hypothesis records
 
 
 class _StageRun:
     """One stage over its passes."""
 
-    def __init__(self, runtime: Runtime, stage: CompiledStage, table: _Lines, env_run, radius, log):
+    def __init__(self, runtime: Runtime, stage: CompiledStage, table: _Lines, env_run, radius, log, items: _Items):
         self.runtime, self.stage, self.table = runtime, stage, table
         self.env_run, self.radius, self.log = env_run, radius, log
+        self.items = items
         self.set_in_stage: set[int] = set()  # rows whose prior this stage set
         self.fired: set[tuple] = set()  # (rule key, ids and geometry) fired in this stage
         self.facts = 0
@@ -507,6 +579,67 @@ class _StageRun:
             columns[name] = values
         return _rows_as_facts(kind, columns, np.flatnonzero(keep))
 
+    # ------------------------------------------------------------ items
+    def _item_names(self, kind: str) -> set[str]:
+        """Names (as written) that the stage's rules for ``kind`` read: tests, derived fields, action values."""
+        names: set[str] = set()
+        for prule in self.stage.plan.rules:
+            if prule.rule.target != kind:
+                continue
+            exprs = [d.expr for d in prule.derived]
+            for action in prule.rule.then:
+                arg = action.argument
+                exprs.append(arg.confidence if isinstance(arg, ast.HypothesisArgument) else arg)
+            for expr in exprs:
+                if isinstance(expr, ast.Expr.__args__):
+                    names |= {n.dotted for n in _names(expr) if n.parts[0] != "scene"}
+        names |= {f.replace("__", ".") for f in self.stage.plan.item_fields.get(kind, ())}
+        return names
+
+    def _item_pass(self, kind: str) -> _ItemPass:
+        """The items of ``kind`` for this pass, with the columns their rules read."""
+        names = self._item_names(kind)
+        t, it = self.table, self.items
+        if kind == "expected":
+            rows = np.flatnonzero(t.status == KEPT)
+            if it.expected is None or it.expected_radius is None:
+                return _ItemPass(0, {}, [])
+            li, pj, env = expected_relations(t.seg[rows], it.expected, it.expected_radius)
+            line_rows = rows[li]
+            line_names = {n.split(".", 1)[1] for n in names if n.startswith("line.")}
+            env = dict(env)
+            env.update({f"line.{k}": v for k, v in t.line_env(line_rows, line_names).items()})
+            env.update(it.expected.env(pj, {n.split(".", 1)[1] for n in names if n.startswith("expected.")}))
+            identity = list(zip(t.ids[line_rows].tolist(), pj.tolist(), _geometry_keys(t.seg[line_rows])))
+            return _ItemPass(len(li), env, identity, rows=line_rows, pieces=pj)
+        if kind == "blob":
+            if it.blobs is None:
+                return _ItemPass(0, {}, [])
+            rows = np.arange(len(it.blobs))
+            return _ItemPass(len(rows), it.blobs.env(rows, names), [(int(r),) for r in rows], rows=rows)
+        records, env = it.store.table(t.segments_by_id(), names)
+        return _ItemPass(len(records), env, [(r.id,) for r in records], records=records)
+
+    def _item_facts(self, kind: str, rules: list[PlannedRule], items: _ItemPass) -> list[dict]:
+        """Facts of the items of ``kind`` (``k``: the item's row), gated like line facts."""
+        env = {**self.env_run, **items.env}
+        columns: dict[str, Any] = {"k": np.arange(items.n)}
+        for f in self.stage.plan.item_fields.get(kind, ()):
+            columns[f] = np.broadcast_to(np.asarray(env[f.replace("__", ".")]), (items.n,))
+        gate = np.zeros(items.n, bool)
+        for prule in rules:
+            ok = np.ones(items.n, bool)
+            for d in prule.derived:
+                try:
+                    value = np.broadcast_to(np.asarray(_evaluate(d.expr, env)), (items.n,))
+                except Exception as error:
+                    raise EngineError(f"{_where(prule.rule)}: cannot evaluate its condition: {error}") from error
+                columns[d.name] = value.astype(bool) if d.kind == "bool" else value.astype(np.float64)
+            for g in prule.gates:
+                ok &= columns[g]
+            gate |= ok
+        return _rows_as_facts(kind, columns, np.flatnonzero(gate))
+
     # ------------------------------------------------------------ pass
     def _pass(self, number: int, focus_rows: np.ndarray | None) -> np.ndarray:
         p = self._prepare(focus_rows)
@@ -519,6 +652,13 @@ class _StageRun:
             for prule in rules:
                 derived.update(self._derived_columns(p, prule))
             facts += self._facts(p, kind, derived, rules)
+        p.items = {}
+        for kind in ITEM_NAMES:
+            rules = [r for r in self.stage.plan.rules if r.rule.target == kind]
+            if rules:
+                p.items[kind] = self._item_pass(kind)
+                if p.items[kind].n:
+                    facts += self._item_facts(kind, rules, p.items[kind])
         self.facts += len(facts)
         got = self.runtime.host.run_session(self.stage.ruleset_name, facts) if facts else {}
         self.activations += sum(len(v) for v in got.values())
@@ -546,13 +686,16 @@ def _rows_as_facts(kind: str, columns: dict[str, np.ndarray], rows: np.ndarray) 
         cols.append(values.tolist())
     # Our own unique "id" is the fact's identity in durable_rules: without one durable hashes the
     # content, and at 30,000 facts two hashes collided and one fact was silently dropped (measured).
-    tag = "l" if kind == "line" else "p"
+    tag = {"line": "l", "pair": "p", "expected": "e", "hypothesis": "h", "blob": "o"}[kind]
     ident = [f"{tag}{i}" for i in rows.tolist()]
     facts = [dict(zip(keys, vals), t=kind, id=i) for vals, i in zip(zip(*cols), ident)]
     for key, col in zip(keys, cols):
         arr = np.asarray(columns[key])[rows]
         if arr.dtype.kind == "f":
             for i in np.flatnonzero(np.isnan(arr)):
+                del facts[i][key]
+        elif arr.dtype == object:  # a missing string (a pothole hypothesis has no seam): absent, as NaN
+            for i in np.flatnonzero(np.equal(arr, None)):
                 del facts[i][key]
     return facts
 
@@ -580,6 +723,9 @@ class _Apply:
 
     def _rule(self, prule: PlannedRule) -> None:
         t = self.t
+        if prule.rule.target in ITEM_NAMES:
+            self._item_rule(prule)
+            return
         if prule.rule.target == "line":
             lids = np.unique(np.array(self.got[prule.key], dtype=np.int64))
             a, b = t.rows_of(lids), None
@@ -607,6 +753,49 @@ class _Apply:
                 self._line_action(prule, action, a[done], None if b is None else b[done])
             # Applied activations do not fire again in this stage; skipped ones are retried next pass.
             self.s.fired.update(k for k, d in zip(keys, done) if d)
+
+    def _item_rule(self, prule: PlannedRule) -> None:
+        """assert_hypothesis, confirm and reject on the items a rule for: expected, blob or hypothesis matched."""
+        kind = prule.rule.target
+        items = self.p.items[kind]
+        ks = np.unique(np.array(self.got[prule.key], dtype=np.int64))
+        fresh = np.array([(prule.key, *items.identity[k]) not in self.s.fired for k in ks.tolist()], dtype=bool)
+        ks = ks[fresh]
+        if not len(ks):
+            return
+        env = {**self.s.env_run}
+        for name, col in items.env.items():
+            env[name] = col[ks] if isinstance(col, np.ndarray) and col.shape[:1] == (items.n,) else col
+        store = self.s.items.store
+        rule = {"stage": self.s.stage.plan.stage.name, "pass_number": self.number, "rule": prule.rule.id}
+        for action in prule.rule.then:
+            arg = action.argument
+            if action.kind == "assert_hypothesis":
+                values = self._checked(prule, "assert_hypothesis", self._item_value(prule, arg.confidence, env, len(ks)))
+                if kind == "expected":
+                    lines = self.t.ids[items.rows[ks]]
+                    store.assert_(arg.kind, arg.refers_to or "seam", items.pieces[ks], np.full(len(ks), -1), lines, values, rule)
+                else:
+                    store.assert_(arg.kind, "blob", np.full(len(ks), -1), items.rows[ks], None, values, rule)
+            elif action.kind == "confirm":
+                values = None if arg is None else self._checked(prule, "confirm", self._item_value(prule, arg, env, len(ks)))
+                store.confirm([items.records[k] for k in ks.tolist()], values, rule)
+            elif action.kind == "reject":
+                store.reject([items.records[k] for k in ks.tolist()], arg if isinstance(arg, str) else None, rule)
+        self.s.fired.update((prule.key, *items.identity[k]) for k in ks.tolist())
+
+    def _item_value(self, prule: PlannedRule, expr: ast.Expr, env: Mapping[str, Any], n: int) -> np.ndarray:
+        try:
+            return np.broadcast_to(np.asarray(_evaluate(expr, env), dtype=np.float64), (n,)).copy()
+        except Exception as error:
+            raise EngineError(f"{_where(prule.rule)}: cannot evaluate its action: {error}") from error
+
+    def _checked(self, prule: PlannedRule, what: str, values: np.ndarray) -> np.ndarray:
+        """A confidence in [0, 1], else EngineError naming the rule."""
+        bad = (values < 0) | (values > 1) | np.isnan(values)
+        if bad.any():
+            raise EngineError(f"{_where(prule.rule)}: {what} gave the confidence {values[bad][0]}, outside [0, 1]")
+        return values
 
     def _value(self, prule: PlannedRule, expr: ast.Expr, a: np.ndarray, b: np.ndarray | None) -> np.ndarray:
         names = _line_names([expr])

@@ -213,4 +213,4 @@ def test_cli_lint_a_directory_lints_its_yaml_files(tmp_path):
     write(tmp_path, "not: [yaml", "notes.txt")
     result = CliRunner().invoke(main, ["lint", str(tmp_path)])
     assert result.exit_code == 1
-    assert result.output == f"{bad}:24:14: E112 'for' of the rule: expected one of 'line' or 'pair', found the string 'pairs' [rule glue]\n"
+    assert result.output == f"{bad}:24:14: E112 'for' of the rule: expected one of 'line', 'pair', 'expected', 'hypothesis' or 'blob', found the string 'pairs' [rule glue]\n"

@@ -96,7 +96,7 @@ def _enhance(client, drawing: LineDrawing, **fields):
 def test_health_lists_the_rule_bases_and_the_database(client, db_path):
     body = client.get("/health").json()
     assert body["status"] == "ok" and body["version"]
-    assert body["rule_bases"] == ["default", "linesel-1992"]
+    assert body["rule_bases"] == ["default", "linesel-1992", "potholes", "seams"]
     assert body["database"] == str(db_path)
 
 
@@ -112,7 +112,7 @@ def test_rules_give_parameters_with_defaults_units_and_docs(client):
         "doc": "Lines longer than this are certainly real (PI = 1.0).",
     }
     assert params["PIFILTER"]["unit"] is None and params["PIFILTER"]["value"] == 0.5
-    assert [b["name"] for b in bases.values()] == ["default", "linesel-1992"]
+    assert [b["name"] for b in bases.values()] == ["default", "linesel-1992", "potholes", "seams"]
 
 
 def test_an_expression_default_is_given_as_written_with_its_value_without_a_scene(tmp_path):

@@ -48,6 +48,10 @@ __all__ = [
     "QUANTIFIERS",
     "ACTION_KINDS",
     "PAIR_ACTIONS",
+    "TARGETS",
+    "TARGET_ACTIONS",
+    "HYPOTHESIS_REFERENCES",
+    "HypothesisArgument",
 ]
 
 #: Units a number may carry: pixels, degrees, millimetres (converted to px
@@ -61,9 +65,22 @@ UNARY_OPS: tuple[str, ...] = ("-", "not")
 FUNCTIONS: tuple[str, ...] = ("min", "max", "abs", "sqrt")
 #: Relation quantifiers of line rules: one boolean argument.
 QUANTIFIERS: tuple[str, ...] = ("any", "none", "count")
-ACTION_KINDS: tuple[str, ...] = ("set_probability", "add_evidence", "reject", "join", "connect")
+ACTION_KINDS: tuple[str, ...] = ("set_probability", "add_evidence", "reject", "join", "connect", "assert_hypothesis", "confirm")
 #: Actions that need ``for: pair``.
 PAIR_ACTIONS: tuple[str, ...] = ("join", "connect")
+#: What a rule may be ``for``: a line, an ordered pair of related lines, a line against an expected line,
+#: a hypothesis, a bright blob.
+TARGETS: tuple[str, ...] = ("line", "pair", "expected", "hypothesis", "blob")
+#: The actions each target allows.
+TARGET_ACTIONS: dict[str, tuple[str, ...]] = {
+    "line": ("set_probability", "add_evidence", "reject"),
+    "pair": PAIR_ACTIONS,
+    "expected": ("assert_hypothesis",),
+    "blob": ("assert_hypothesis",),
+    "hypothesis": ("confirm", "reject"),
+}
+#: What an asserted hypothesis is about: the seam of the expected line, the expected line itself, the blob.
+HYPOTHESIS_REFERENCES: tuple[str, ...] = ("seam", "edge", "blob")
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,12 +219,25 @@ class Action:
     """One action of a rule's ``then`` list.
 
     ``kind`` is one of :data:`ACTION_KINDS`; ``argument`` is the expression of
-    ``set_probability``/``add_evidence``, the reason text of ``reject`` (or
-    None), and None for ``join``/``connect``.
+    ``set_probability``/``add_evidence`` (and of ``confirm``, or None), the reason
+    text of ``reject`` (or None), a :class:`HypothesisArgument` for
+    ``assert_hypothesis``, and None for ``join``/``connect``.
     """
 
     kind: str
-    argument: Expr | str | None = None
+    argument: "Expr | str | HypothesisArgument | None" = None
+    loc: Location = _loc()
+
+
+@dataclass(frozen=True, slots=True)
+class HypothesisArgument:
+    """The arguments of ``assert_hypothesis``: the hypothesis ``kind`` (a word: fillet, butt,
+    corner, pothole, ...), its ``confidence`` (an expression in [0, 1]) and what it ``refers_to``
+    (one of :data:`HYPOTHESIS_REFERENCES`)."""
+
+    kind: str
+    confidence: Expr
+    refers_to: str
     loc: Location = _loc()
 
 
@@ -224,7 +254,7 @@ class Rule:
     description: str
     salience: int
     order: int
-    target: Literal["line", "pair"]
+    target: Literal["line", "pair", "expected", "hypothesis", "blob"]
     when: Expr | None
     then: tuple[Action, ...]
     loc: Location = _loc()
@@ -247,6 +277,8 @@ class RuleBase:
 
     ``parameters`` keep file order; ``relations_radius`` bounds the segment
     distance of candidate pairs (None: the rule base uses no relations);
+    ``expected_radius`` bounds the distance of a detected line from the
+    expected lines it is related to (rules ``for: expected``);
     ``source`` is the path the rule base was read from.
     """
 
@@ -257,6 +289,7 @@ class RuleBase:
     relations_radius: Expr | None
     stages: tuple[Stage, ...]
     source: str
+    expected_radius: Expr | None = None
     loc: Location = _loc()
 
     def parameter(self, name: str) -> Parameter:

@@ -24,6 +24,8 @@ from typing import Literal
 
 from hephaestos.engine.language.ast import (
     ARITHMETIC_OPS,
+    TARGET_ACTIONS,
+    HypothesisArgument,
     FUNCTIONS,
     PAIR_ACTIONS,
     QUANTIFIERS,
@@ -46,6 +48,11 @@ from hephaestos.engine.language.ast import (
 from hephaestos.engine.language.errors import Diagnostic, RuleBaseError, did_you_mean
 from hephaestos.engine.language.expressions import KEYWORDS
 from hephaestos.engine.language.names import (
+    BLOB_NAMES,
+    EXPECTED_NAMES,
+    EXPECTED_RELATION_NAMES,
+    HYPOTHESIS_NAMES,
+    TARGET_PREFIXES,
     LINE_NAMES,
     LINE_PREFIXES,
     LIST_FIELDS,
@@ -57,7 +64,14 @@ from hephaestos.engine.language.units import DIMENSIONLESS, PX, Unit, unit_name,
 
 __all__ = ["Type", "NameInfo", "RuleInfo", "CheckedRuleBase", "check", "check_diagnostics", "parameter_dependencies"]
 
-ScopeKind = Literal["parameter", "line", "quantifier", "pair"]
+ScopeKind = Literal["parameter", "line", "quantifier", "pair", "expected", "hypothesis", "blob"]
+#: The bare names of the scopes of the targets expected, hypothesis and blob.
+_TARGET_NAMES: dict[str, dict[str, NameSpec]] = {
+    "expected": EXPECTED_RELATION_NAMES,
+    "hypothesis": HYPOTHESIS_NAMES,
+    "blob": BLOB_NAMES,
+}
+_PREFIX_NAMES: dict[str, dict[str, NameSpec]] = {"line": LINE_NAMES, "expected": EXPECTED_NAMES, "blob": BLOB_NAMES}
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,7 +103,7 @@ class NameInfo:
     """
 
     name: str
-    scope: Literal["line", "relation", "other", "a", "b", "scene", "parameter"]
+    scope: Literal["line", "relation", "other", "a", "b", "scene", "parameter", "expected", "hypothesis", "blob"]
     field: str
     type: Type
     spec: NameSpec | None = None
@@ -183,7 +197,8 @@ class _Checker:
     # ------------------------------------------------------------ parameters
     def check_parameters(self) -> list[str]:
         reserved = set(LINE_NAMES) | set(RELATION_NAMES) | set(LINE_PREFIXES) | {"scene"} | set(KEYWORDS)
-        reserved |= set(FUNCTIONS) | set(QUANTIFIERS)
+        reserved |= set(FUNCTIONS) | set(QUANTIFIERS) | set(TARGET_PREFIXES)
+        reserved |= {name for names in _TARGET_NAMES.values() for name in names}
         for p in self.rb.parameters:
             if p.name in reserved:
                 self.error(p.loc, "E503", f"parameter name '{p.name}' is taken by a built-in name: choose another", len(p.name))
@@ -215,14 +230,14 @@ class _Checker:
         return Type("number", declared if declared is not None else got.unit)
 
     def check_radius(self) -> None:
-        radius = self.rb.relations_radius
-        if radius is None:
-            return
-        got = self.expr(radius, "parameter")
-        if got is not None and got.kind != "number":
-            self.error(start(radius), "E400", f"relations.radius must be a number (px), found {got}")
-        elif got is not None and got.unit not in (None, PX):
-            self.error(start(radius), "E401", f"relations.radius is a distance in px, found {unit_name(got.unit)}")
+        for key, radius in (("radius", self.rb.relations_radius), ("expected_radius", self.rb.expected_radius)):
+            if radius is None:
+                continue
+            got = self.expr(radius, "parameter")
+            if got is not None and got.kind != "number":
+                self.error(start(radius), "E400", f"relations.{key} must be a number (px), found {got}")
+            elif got is not None and got.unit not in (None, PX):
+                self.error(start(radius), "E401", f"relations.{key} is a distance in px, found {unit_name(got.unit)}")
 
     # ------------------------------------------------------------ rules
     def check_rules(self) -> dict[str, RuleInfo]:
@@ -248,7 +263,7 @@ class _Checker:
 
     def check_rule(self, rule: Rule, stage: str) -> RuleInfo:
         self.used, self.quantifiers = [], []
-        scope: ScopeKind = "pair" if rule.target == "pair" else "line"
+        scope: ScopeKind = rule.target
         if rule.when is not None:
             got = self.expr(rule.when, scope)
             if got is not None and got.kind != "bool":
@@ -258,10 +273,15 @@ class _Checker:
         if (rule.target == "pair" or self.quantifiers) and self.rb.relations_radius is None:
             what = "a pair rule" if rule.target == "pair" else f"{self.quantifiers[0].func}(...)"
             self.error(rule.loc, "E110", f"{what} needs related lines: add 'relations: {{radius: ...}}' to the rule base")
+        if rule.target == "expected" and self.rb.expected_radius is None:
+            self.error(rule.loc, "E110", "a rule for: expected needs expected lines near the line: add 'relations: {expected_radius: ...}' to the rule base")
         names = tuple({info.name: info for info in self.used}.values())
         return RuleInfo(rule, stage, names, tuple(self.quantifiers))
 
     def check_action(self, action: Action, rule: Rule) -> None:
+        if rule.target not in ("line", "pair") or action.kind in ("assert_hypothesis", "confirm"):
+            self.check_target_action(action, rule)
+            return
         if action.kind in PAIR_ACTIONS and rule.target != "pair":
             self.error(action.loc, "E312", f"'{action.kind}' needs a pair rule: add 'for: pair' to the rule")
             return
@@ -275,18 +295,49 @@ class _Checker:
             return
         if not isinstance(action.argument, (Number, Bool, String, Name, Unary, Binary, Compare, Call)):
             return
+        self.check_value(action.kind, action.argument, "line")
+
+    def check_target_action(self, action: Action, rule: Rule) -> None:
+        """Actions of rules for: expected, hypothesis, blob (and the hypothesis actions anywhere)."""
+        allowed = TARGET_ACTIONS[rule.target]
+        if action.kind not in allowed:
+            users = [t for t, kinds in TARGET_ACTIONS.items() if action.kind in kinds]
+            self.error(
+                action.loc,
+                "E312",
+                f"'{action.kind}' is for rules for: {' or '.join(users)}; a rule for: {rule.target} may only "
+                + ", ".join(allowed),
+            )
+            return
+        argument = action.argument
+        if isinstance(argument, HypothesisArgument):
+            wanted = "blob" if rule.target == "blob" else ("seam", "edge")
+            if argument.refers_to and argument.refers_to not in wanted:
+                self.error(argument.loc, "E112", f"assert_hypothesis in a rule for: {rule.target} refers_to "
+                           f"{' or '.join(wanted) if isinstance(wanted, tuple) else wanted}, found '{argument.refers_to}'")
+            self.check_value("assert_hypothesis", argument.confidence, rule.target, "confidence")
+        elif argument is not None and not isinstance(argument, str):
+            self.check_value(action.kind, argument, rule.target)
+
+    def check_value(self, kind: str, argument: Expr, scope: ScopeKind, what: str | None = None) -> None:
+        """An action's value: a dimensionless number (a probability or confidence in [0, 1] when constant)."""
+        label = kind if what is None else f"{kind} {what}"
         self.in_action = True  # the runtime evaluates action values without relations
-        got = self.expr(action.argument, "line")
+        got = self.expr(argument, scope)
         self.in_action = False
         if got is None:
             return
+        action = _Named(label, argument)
+        self.value_type(action, got)
+
+    def value_type(self, action: "_Named", got: Type) -> None:
         if got.kind != "number":
             self.error(start(action.argument), "E400", f"'{action.kind}' needs a number, found {got}")
         elif got.unit not in (None, DIMENSIONLESS):
             self.error(start(action.argument), "E401", f"'{action.kind}' needs a dimensionless number, found {unit_name(got.unit)}")
         constant = _constant(action.argument)
-        if action.kind == "set_probability" and constant is not None and not 0.0 <= constant <= 1.0:
-            self.error(action.argument.loc, "E112", f"set_probability must be in [0, 1], found {constant:g}")
+        if action.kind != "add_evidence" and constant is not None and not 0.0 <= constant <= 1.0:
+            self.error(action.argument.loc, "E112", f"{action.kind} must be in [0, 1], found {constant:g}")
 
     # ------------------------------------------------------------ expressions
     def expr(self, e: Expr, scope: ScopeKind) -> Type | None:
@@ -420,6 +471,9 @@ class _Checker:
                 "pair": "a pair rule (it already matches one pair; write the condition directly)",
                 "quantifier": "another quantifier (they do not nest)",
                 "parameter": "a parameter expression",
+                "expected": "a rule for: expected (it already matches one line and one expected line)",
+                "hypothesis": "a rule for: hypothesis",
+                "blob": "a rule for: blob",
             }[scope]
             self.error(e.loc, "E311", f"'{e.func}(...)' is for line rules and cannot stand in {where}", len(e.func))
             return None
@@ -449,6 +503,8 @@ class _Checker:
             return NameInfo(word, "parameter", word, self.params[word])
         if word in self.known_parameters():
             return NameInfo(word, "parameter", word, NUMBER)  # in a cycle or not yet typed
+        if scope in _TARGET_NAMES:
+            return self.resolve_target_bare(name, scope)
         if word in LINE_NAMES and scope in ("line", "quantifier"):
             return NameInfo(word, "line", word, _spec_type(LINE_NAMES[word]), LINE_NAMES[word])
         if word in RELATION_NAMES and scope in ("pair", "quantifier"):
@@ -465,6 +521,40 @@ class _Checker:
             self.error(loc, "E310", f"'{word}' alone is not a value: write {word}.<name>", n)
         else:
             self.unknown_bare(name, scope)
+        return None
+
+    def resolve_target_bare(self, name: Name, scope: ScopeKind) -> NameInfo | None:
+        """A bare name in a rule for: expected, hypothesis or blob."""
+        word, n = name.parts[0], len(name.parts[0])
+        names = _TARGET_NAMES[scope]
+        if word in names:
+            source = "relation" if scope == "expected" else scope
+            return NameInfo(word, source, word, _spec_type(names[word]), names[word])  # type: ignore[arg-type]
+        if scope == "expected" and word in LINE_NAMES:
+            self.error(name.loc, "E310", f"'{word}' is ambiguous in a rule for: expected: write line.{word} (the detected line) or a field of expected.<name>", n)
+        elif word in TARGET_PREFIXES or word in LINE_PREFIXES or word == "scene":
+            self.error(name.loc, "E310", f"'{word}' alone is not a value: write {word}.<name>", n)
+        else:
+            params = [p for p in self.known_parameters() if p != self.current]
+            hint = did_you_mean(word, params + list(names) + ["true", "false"])
+            self.error(name.loc, "E300", f"unknown name '{word}': not a field of a rule for: {scope} ({', '.join(names)}) or a parameter{hint}", n)
+        return None
+
+    def resolve_target_dotted(self, name: Name, scope: ScopeKind) -> NameInfo | None:
+        """``line.<x>``, ``expected.<x>``, ``blob.<x>`` where their targets allow them."""
+        prefix, word = name.parts
+        loc, n = name.loc, len(name.dotted)
+        if scope not in TARGET_PREFIXES[prefix]:
+            places = " or ".join(f"for: {t}" for t in TARGET_PREFIXES[prefix])
+            self.error(loc, "E310", f"'{name.dotted}' is only visible in rules {places}", n)
+            return None
+        names = _PREFIX_NAMES[prefix]
+        if word in names:
+            return NameInfo(name.dotted, prefix if prefix != "line" else "line", word, _spec_type(names[word]), names[word])  # type: ignore[arg-type]
+        if prefix == "line" and word in LIST_FIELDS["line"]:
+            self.error(loc, "E313", f"'{name.dotted}' is a list; an expression reads numbers, conditions and strings", n)
+        else:
+            self.error(loc, "E300", f"unknown field '{word}' in '{name.dotted}'{did_you_mean(word, names) or ': expected one of ' + ', '.join(names)}", n)
         return None
 
     def unknown_bare(self, name: Name, scope: ScopeKind) -> None:
@@ -491,11 +581,16 @@ class _Checker:
                 hint = did_you_mean(word, SCENE_NAMES) or " (docs/rules.md lists the scene fields)"
                 self.error(loc, "E300", f"unknown scene field '{word}'{hint}", n)
             return None
+        if prefix in TARGET_PREFIXES:
+            return self.resolve_target_dotted(name, scope)
         if prefix not in LINE_PREFIXES:
             hint = did_you_mean(prefix, LINE_PREFIXES + ("scene",))
             self.error(loc, "E300", f"unknown name '{name.dotted}': a dotted name starts with scene, a, b or other{hint}", n)
             return None
         allowed = {"a": ("pair",), "b": ("pair",), "other": ("quantifier",)}[prefix]
+        if scope in _TARGET_NAMES:
+            self.error(loc, "E310", f"'{name.dotted}' is for pair rules and quantifiers; a rule for: {scope} reads its own names", n)
+            return None
         if scope not in allowed:
             self.error(loc, "E310", _prefix_advice(prefix, word, scope), n)
             return None
@@ -509,6 +604,14 @@ class _Checker:
 
     def known_parameters(self) -> list[str]:
         return [p.name for p in self.rb.parameters]
+
+
+@dataclass(frozen=True, slots=True)
+class _Named:
+    """An action's kind (as messages name it) and its value expression."""
+
+    kind: str
+    argument: Expr
 
 
 def start(e: Expr) -> Location:

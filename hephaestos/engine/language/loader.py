@@ -27,6 +27,7 @@ from hephaestos.engine.language.ast import (
     Action,
     Bool,
     Expr,
+    HypothesisArgument,
     Location,
     Number,
     Parameter,
@@ -39,6 +40,8 @@ from hephaestos.engine.language.expressions import ExpressionSyntaxError, parse_
 from hephaestos.engine.language.spec import (
     ActionSpec,
     AddEvidenceSpec,
+    AssertHypothesisSpec,
+    ConfirmSpec,
     ParameterSpec,
     RejectSpec,
     RelationsSpec,
@@ -50,7 +53,7 @@ from hephaestos.engine.language.spec import (
 
 __all__ = ["read_rule_base", "parse_rule_base", "attach_sources"]
 
-_ACTION_WORDS = ("reject", "join", "connect")
+_ACTION_WORDS = ("reject", "join", "connect", "confirm")
 _RULE_KEYS = tuple(info.alias or name for name, info in RuleSpec.model_fields.items())
 _ACTION = TypeAdapter(ActionSpec)
 
@@ -61,7 +64,9 @@ def _action_ok(item: Any) -> bool:
     except ValidationError:
         return False
     return True
-_ACTION_KEYS = ("set_probability", "add_evidence", "reject")
+_ACTION_KEYS = ("set_probability", "add_evidence", "reject", "assert_hypothesis", "confirm")
+#: What the value of each action key must be, for messages.
+_ACTION_VALUES = {"reject": "a reason string", "assert_hypothesis": "a mapping {kind, confidence, refers_to}"}
 
 
 class _Source:
@@ -233,14 +238,14 @@ def _action_problem(item: Any) -> tuple[str, str, bool]:
     words = ", ".join(_ACTION_WORDS)
     keys = ", ".join(f"{{{k}: ...}}" for k in _ACTION_KEYS)
     if isinstance(item, str):
-        if item in _ACTION_KEYS:
+        if item in _ACTION_KEYS and item not in _ACTION_WORDS:
             return "E112", f"action '{item}' needs a value: write {{{item}: ...}}", False
         return "E303", f"unknown action '{item}': expected {words} or {keys}{did_you_mean(item, _ACTION_WORDS + _ACTION_KEYS)}", False
     if isinstance(item, dict) and len(item) == 1:
         key, value = next(iter(item.items()))
         if key not in _ACTION_KEYS:
             return "E303", f"unknown action '{key}': expected {words} or {keys}{did_you_mean(str(key), _ACTION_KEYS + _ACTION_WORDS)}", True
-        wanted = "a reason string" if key == "reject" else "a number or an expression string"
+        wanted = _ACTION_VALUES.get(key, "a number or an expression string")
         return "E112", f"action '{key}' expects {wanted}, found {_describe_value(value)}", False
     if isinstance(item, dict):
         return "E112", "an action is one key (one action per list item), found " + ", ".join(map(str, item)), False
@@ -296,7 +301,7 @@ def _group_diagnostic(group: tuple, errs: list[dict], doc: Any, data: Any, sourc
         return Diagnostic.at(source.at(_pos(doc, path, True)), "E112", message, length=len(str(path[-1])))
     what, _, rule_id = _context(data, path[:-1])
     expected = " or ".join(dict.fromkeys(_expected(e) for e in errs))
-    if path[-1] in ("default", "radius"):
+    if path[-1] in ("default", "radius", "expected_radius", "confidence", "confirm"):
         expected = expected.replace("a string", "an expression string")
     value = _child_path(data, path)
     message = f"'{path[-1]}' of {what}: expected {expected}, found {_describe_value(value)}"
@@ -370,6 +375,16 @@ class _Builder:
         except ValidationError:
             return None
         return self.expr(raw, "radius", "px")
+
+    def expected_radius(self) -> Expr | None:
+        raw = self.doc.get("relations")
+        if not isinstance(raw, CommentedMap) or "expected_radius" not in raw:
+            return None
+        try:
+            RelationsSpec.model_validate(_plain(raw))
+        except ValidationError:
+            return None
+        return self.expr(raw, "expected_radius", "px")
 
     def stages(self) -> tuple[Stage, ...]:
         raw = self.doc.get("stages")
@@ -458,6 +473,14 @@ class _Builder:
             return Action(item, None, loc=loc)
         if isinstance(item, RejectSpec):
             return Action("reject", item.reject, loc=loc)
+        if isinstance(item, AssertHypothesisSpec):
+            node = seq[k]["assert_hypothesis"]
+            spec = item.assert_hypothesis
+            confidence = self.expr(node, "confidence", rule_id=rule_id)
+            argument = HypothesisArgument(spec.kind, confidence, spec.refers_to or "", loc=loc)
+            return Action("assert_hypothesis", argument, loc=loc)
+        if isinstance(item, ConfirmSpec):
+            return Action("confirm", self.expr(seq[k], "confirm", rule_id=rule_id), loc=loc)
         kind = "set_probability" if isinstance(item, SetProbabilitySpec) else "add_evidence"
         assert isinstance(item, (SetProbabilitySpec, AddEvidenceSpec))
         return Action(kind, self.expr(seq[k], kind, rule_id=rule_id), loc=loc)
@@ -512,6 +535,7 @@ def parse_rule_base(text: str, file: str) -> tuple[RuleBase | None, list[Diagnos
         builder.radius(),
         builder.stages(),
         file,
+        expected_radius=builder.expected_radius(),
         loc=Location(file, 1, 1),
     )
     return tree, diags + builder.diags

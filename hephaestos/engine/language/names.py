@@ -29,6 +29,13 @@ __all__ = [
     "LIST_FIELDS",
     "STATUS_VALUES",
     "LINE_PREFIXES",
+    "EXPECTED_RELATION_NAMES",
+    "EXPECTED_NAMES",
+    "HYPOTHESIS_NAMES",
+    "BLOB_NAMES",
+    "SEAM_TYPES",
+    "HYPOTHESIS_STATUS",
+    "TARGET_PREFIXES",
 ]
 
 Kind = Literal["number", "bool", "string"]
@@ -45,7 +52,7 @@ class NameSpec:
     type: Kind
     unit: Unit | None
     description: str
-    source: Literal["attribute", "engine", "relation", "scene"]
+    source: Literal["attribute", "engine", "expected", "relation", "scene", "hypothesis", "blob"]
     values: tuple[str, ...] = ()
 
 
@@ -93,6 +100,9 @@ _ENGINE_NAMES = (
     NameSpec("status", "string", None, 'Status as the earlier stages left it: "kept", "rejected" or "merged".', "engine", STATUS_VALUES),
     NameSpec("evidence", "number", None, "Summed log-odds evidence added by earlier stages (add_evidence).", "engine"),
     NameSpec("id", "number", None, "The line's integer id.", "engine"),
+    NameSpec("expected_distance", "number", PX, "Largest distance of the line's points from the nearest expected line (px); unknown without an expected drawing.", "expected"),
+    NameSpec("expected_angle", "number", DEG, "Angle between the line and that nearest expected line, degrees in [0, 90]; unknown without an expected drawing.", "expected"),
+    NameSpec("direction_error", "number", DEG, "Angle to the nearest of scene.expected_directions, degrees in [0, 90]; unknown when the scene gives none.", "expected"),
 )
 
 _attribute_names, _attribute_lists = _model_names(LineAttributes, "attribute")
@@ -113,3 +123,86 @@ _scene_names, _scene_lists = _model_names(SceneContext, "scene")
 SCENE_NAMES: dict[str, NameSpec] = _scene_names
 #: List-valued fields, by where they live: ``line`` or ``scene``.
 LIST_FIELDS: dict[str, frozenset[str]] = {"line": frozenset(_attribute_lists), "scene": frozenset(_scene_lists)}
+
+#: Seam types of the domain database (``none``: an expected line on no seam).
+SEAM_TYPES: tuple[str, ...] = ("fillet", "butt", "corner", "none")
+#: What a hypothesis becomes: confirmed by a rule and rejected by none, else rejected.
+HYPOTHESIS_STATUS: tuple[str, ...] = ("proposed", "confirmed", "rejected")
+#: Dotted prefixes of the rule targets ``expected``, ``hypothesis`` and ``blob``, and where each may stand.
+TARGET_PREFIXES: dict[str, tuple[str, ...]] = {"line": ("expected",), "expected": ("expected", "hypothesis"), "blob": ("hypothesis",)}
+
+
+def _specs(source: str, *rows: tuple) -> dict[str, NameSpec]:
+    return {row[0]: NameSpec(row[0], row[1], row[2], row[3], source, *row[4:]) for row in rows}  # type: ignore[arg-type]
+
+
+#: Bare names of a rule ``for: expected``: one detected line against one expected line (piece of a model edge).
+EXPECTED_RELATION_NAMES: dict[str, NameSpec] = _specs(
+    "relation",
+    ("distance", "number", PX, "Minimum distance between the detected segment and the expected one (px); 0 where they cross."),
+    ("offset", "number", PX, "Signed distance of the detected line's midpoint from the expected line (px): the two edges of a thin line have opposite signs."),
+    ("max_offset", "number", PX, "Largest distance of the detected line's endpoints from the expected line's infinite line (px)."),
+    ("angle", "number", DEG, "Acute angle between the detected and the expected line, degrees in [0, 90]."),
+    ("overlap", "number", PX, "Length of the detected line's projection onto the expected line that falls within it (px)."),
+    ("coverage", "number", None, "overlap / the expected line's length: how much of it this line covers, in [0, 1]."),
+)
+
+#: ``expected.<name>``: the expected line (rules for: expected) or the expected seam (rules for: hypothesis).
+EXPECTED_NAMES: dict[str, NameSpec] = _specs(
+    "expected",
+    ("id", "number", None, "Index of the expected line in the expected drawing (1-based)."),
+    ("parts", "string", None, "Codes of the model parts the expected line belongs to, joined by commas (\"S1,G1\")."),
+    ("part_kind", "string", None, "Kind of the part that is not the groundplate (stiffener, l_strut, ...), else groundplate."),
+    ("seam", "string", None, "Code of the seam the expected line lies along; \"\" when none."),
+    ("seam_type", "string", None, "Type of that seam: fillet, butt or corner; none when the line is on no seam.", SEAM_TYPES),
+    ("on_seam", "bool", None, "Whether the expected line lies along a seam of the model."),
+    ("length_px", "number", PX, "Image length of the expected line; for a hypothesis, of its whole seam (px)."),
+    ("width_px", "number", PX, "Apparent width of the seam's bead in the image (px); unknown on no seam."),
+    ("direction", "number", DEG, "Direction of the expected line in the image, degrees in [0, 180)."),
+)
+
+#: Bare names of a rule ``for: hypothesis``: the hypothesis as measured from its supporting lines (or blob).
+HYPOTHESIS_NAMES: dict[str, NameSpec] = _specs(
+    "hypothesis",
+    ("kind", "string", None, "What the hypothesis says is there: a seam type (fillet, butt, corner) or pothole."),
+    ("confidence", "number", None, "Confidence in [0, 1]: the largest that an assert_hypothesis gave it."),
+    ("status", "string", None, "proposed, confirmed or rejected, as the earlier stages left it.", HYPOTHESIS_STATUS),
+    ("n_lines", "number", None, "Number of supporting lines."),
+    ("length_px", "number", PX, "Length of the expected seam that the supporting lines cover (union of their projections, px)."),
+    ("coverage", "number", None, "length_px / expected.length_px, in [0, 1]."),
+    ("offset", "number", PX, "Signed distance of the measured seam from the expected seam line (px): the middle of the two sides of a thin line, else the mean offset of the lines."),
+    ("width_px", "number", PX, "Measured width: distance between the supporting lines on the two sides of the seam line (px); unknown unless there are lines on both sides."),
+    ("angle", "number", DEG, "Length-weighted mean angle of the supporting lines to the expected seam (degrees)."),
+)
+
+#: Bare names of a rule ``for: blob`` (and ``blob.<name>`` in hypothesis rules): a bright blob and its match
+#: with the pothole model (hephaestos.vision.blobs and hephaestos.domain_db.potholes, seed 001, 3.4.3).
+BLOB_NAMES: dict[str, NameSpec] = _specs(
+    "blob",
+    ("area", "number", None, "Pixels of the blob."),
+    ("centroid_x", "number", PX, "Centre of mass, x (px)."),
+    ("centroid_y", "number", PX, "Centre of mass, y (px)."),
+    ("semi_major", "number", PX, "Semi-major axis of the blob's moment ellipse (px)."),
+    ("semi_minor", "number", PX, "Semi-minor axis (px)."),
+    ("angle", "number", DEG, "Direction of the major axis, degrees in [0, 180)."),
+    ("fill_ratio", "number", None, "area / (pi a b): 1 for a filled ellipse."),
+    ("elongation", "number", None, "semi_major / semi_minor (>= 1)."),
+    ("touches_border", "bool", None, "The blob reaches the image edge: it may be cut off."),
+    ("split", "bool", None, "The blob was cut out of a larger elongated or ragged one."),
+    ("located", "bool", None, "The blob centre's ray meets the model's plane in front of the camera."),
+    ("world_x_mm", "number", None, "World x of the located circle centre (mm)."),
+    ("world_y_mm", "number", None, "World y of the located circle centre (mm)."),
+    ("distance_mm", "number", None, "Horizontal distance of the circle centre from the point below the camera (mm)."),
+    ("ahead_mm", "number", None, "Its component along the camera's heading (mm)."),
+    ("expected_major_px", "number", PX, "Semi-major axis of the model circle's exact image ellipse there (px)."),
+    ("expected_minor_px", "number", PX, "Its semi-minor axis (px)."),
+    ("expected_aspect", "number", None, "Expected minor / major (1: seen from straight above)."),
+    ("major_ratio", "number", None, "semi_major / expected_major_px."),
+    ("minor_ratio", "number", None, "semi_minor / expected_minor_px."),
+    ("area_ratio", "number", None, "area / the expected ellipse's area."),
+    ("aspect_ratio", "number", None, "The blob's aspect / the expected aspect."),
+    ("angle_error", "number", DEG, "Angle between the blob's and the expected major axis, degrees in [0, 90]."),
+    ("centre_offset_px", "number", PX, "Distance between the circle centre's image and the ellipse centre (px)."),
+    ("expected_inside", "bool", None, "The expected ellipse lies wholly inside the image."),
+    ("size_tolerance", "number", None, "The pothole model's size tolerance (largest |axis ratio - 1|)."),
+)

@@ -20,6 +20,9 @@ __all__ = [
     "SetProbabilitySpec",
     "AddEvidenceSpec",
     "RejectSpec",
+    "HypothesisSpec",
+    "AssertHypothesisSpec",
+    "ConfirmSpec",
     "ActionSpec",
     "RuleSpec",
     "StageSpec",
@@ -60,15 +63,20 @@ class ParameterSpec(_Spec):
 
 
 class RelationsSpec(_Spec):
-    """How candidate pairs of lines are found for pair rules and quantifiers."""
+    """How candidate pairs of lines are found for pair rules and quantifiers, and lines near expected lines."""
 
-    radius: NumberOrExpression = Field(
-        ...,
+    radius: NumberOrExpression | None = Field(
+        None,
         description="Pairs of lines whose segment distance is at most this (px) are related, "
         "e.g. 'max(DISTANCE1, CDISTANCE1)'.",
     )
+    expected_radius: NumberOrExpression | None = Field(
+        None,
+        description="Rules for: expected relate a detected line to the expected lines whose segments are at most "
+        "this far from it (px), e.g. '3 * POSITION_TOL'.",
+    )
 
-    _no_bool = field_validator("radius", mode="before")(_reject_bool)
+    _no_bool = field_validator("radius", "expected_radius", mode="before")(_reject_bool)
 
 
 class SetProbabilitySpec(_Spec):
@@ -93,11 +101,43 @@ class RejectSpec(_Spec):
     reject: str = Field(..., description="Reject the line, giving a reason.")
 
 
+class HypothesisSpec(_Spec):
+    """What assert_hypothesis asserts."""
+
+    kind: Annotated[str, StringConstraints(pattern=IDENTIFIER)] = Field(
+        ..., description="What is there: a seam type (fillet, butt, corner) or pothole."
+    )
+    confidence: NumberOrExpression = Field(..., description="Confidence in [0, 1], an expression over the rule's names.")
+    refers_to: Literal["seam", "edge", "blob"] | None = Field(
+        None,
+        description="seam: one hypothesis per seam of the expected line (default for: expected); edge: per expected "
+        "line; blob: per blob (for: blob).",
+    )
+
+    _no_bool = field_validator("confidence", mode="before")(_reject_bool)
+
+
+class AssertHypothesisSpec(_Spec):
+    """Assert (or support) a hypothesis: rules for: expected (with the line as support) and for: blob."""
+
+    assert_hypothesis: HypothesisSpec
+
+
+class ConfirmSpec(_Spec):
+    """Confirm the hypothesis (rules for: hypothesis), setting its confidence."""
+
+    confirm: NumberOrExpression = Field(..., description="The hypothesis's confidence, in [0, 1].")
+
+    _no_bool = field_validator("confirm", mode="before")(_reject_bool)
+
+
 ActionSpec = Union[
-    Literal["reject", "join", "connect"],
+    Literal["reject", "join", "connect", "confirm"],
     SetProbabilitySpec,
     AddEvidenceSpec,
     RejectSpec,
+    AssertHypothesisSpec,
+    ConfirmSpec,
 ]
 
 
@@ -107,16 +147,18 @@ class RuleSpec(_Spec):
     id: str = Field(..., min_length=1, description="Unique id of the rule in the rule base.")
     description: str = Field("", description="What the rule says, in a sentence.")
     salience: int = Field(0, description="Higher salience applies first within a stage; then file order.")
-    target: Literal["line", "pair"] = Field(
+    target: Literal["line", "pair", "expected", "hypothesis", "blob"] = Field(
         "line",
         alias="for",
-        description="line: the rule matches single lines; pair: ordered pairs (a, b) of related lines.",
+        description="line: the rule matches single lines; pair: ordered pairs (a, b) of related lines; expected: a "
+        "detected line and an expected line near it; hypothesis: the hypotheses asserted so far; blob: bright blobs.",
     )
     when: str | bool | None = Field(None, description="The condition (an expression); absent: always.")
     then: list[ActionSpec] = Field(  # type: ignore[valid-type]
         ...,
         min_length=1,
-        description="Actions, in order: set_probability, add_evidence, reject, join, connect (join and connect: pair rules).",
+        description="Actions, in order: set_probability, add_evidence, reject (line rules); join, connect (pair rules); "
+        "assert_hypothesis (for: expected, for: blob); confirm, reject (for: hypothesis).",
     )
 
 

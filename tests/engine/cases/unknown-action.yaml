@@ -9,5 +9,5 @@ rules: |
           when: length < 10
           then: [rejekt, {set_probabilty: 0.5}]
 want_error:
-  - "rules.yaml:8:16: E303 unknown action 'rejekt': expected reject, join, connect or {set_probability: ...}, {add_evidence: ...}, {reject: ...}; did you mean 'reject'? [rule r]"
-  - "rules.yaml:8:25: E303 unknown action 'set_probabilty': expected reject, join, connect or {set_probability: ...}, {add_evidence: ...}, {reject: ...}; did you mean 'set_probability'? [rule r]"
+  - "rules.yaml:8:16: E303 unknown action 'rejekt': expected reject, join, connect, confirm or {set_probability: ...}, {add_evidence: ...}, {reject: ...}, {assert_hypothesis: ...}, {confirm: ...}; did you mean 'reject'? [rule r]"
+  - "rules.yaml:8:25: E303 unknown action 'set_probabilty': expected reject, join, connect, confirm or {set_probability: ...}, {add_evidence: ...}, {reject: ...}, {assert_hypothesis: ...}, {confirm: ...}; did you mean 'set_probability'? [rule r]"

@@ -1,0 +1,328 @@
+"""Surveys: seam and pothole hypotheses of an image, from the domain database and two rule bases (issue 4, item 6).
+
+A :class:`Survey` is a workpiece seen by a camera from a pose: the scene
+context that rule parameters read as ``scene.<field>`` and the expected lines
+that rules ``for: expected`` relate detected lines to, both built once from the
+domain database (``hephaestos.domain_db.expected``, seed 000, 7.1). Its
+:meth:`Survey.hypotheses` detects the lines of an image (or takes a drawing),
+enhances them with a line rule base (``rules/default.yaml``) and gives the
+enhanced lines to the hypothesis rule base (``rules/seams.yaml``), whose
+result carries the seam hypotheses.
+
+A :class:`PotholeSurvey` is a camera and pose and a pothole model: its
+:meth:`PotholeSurvey.run` finds the bright blobs of a frame
+(``hephaestos.vision.blobs``), matches each with the exact image of the model
+circle where it lies (``hephaestos.domain_db.potholes``, seed 001, 3.4.3) and
+lets ``rules/potholes.yaml`` decide; the answer is seed 001's PotResult.
+
+Examples
+--------
+>>> from hephaestos.domain_db import bundled_fixture
+>>> from hephaestos.engine.survey import Survey
+>>> f = bundled_fixture()
+>>> pick = lambda records, key: next(r for r in records if (getattr(r, "code", None) or r.name) == key)
+>>> survey = Survey.from_records(pick(f.workpieces, "WP-STIFF"), pick(f.cameras, "thesis-mx"),
+...                              pick(f.poses, "top-down-1m"))
+>>> result = survey.hypotheses(survey.expected_drawing(), enhance_rules=None)
+>>> [(h.kind, h.seam, h.parts, h.status) for h in result.hypotheses]
+[('fillet', 'F1', ['S1', 'G1'], 'confirmed')]
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, Field
+
+from hephaestos.engine.hypotheses import BlobTable, ExpectedLines
+from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, SceneContext
+
+__all__ = ["Survey", "PotholeSurvey", "SurveyResult", "survey_file", "save_survey_overlay", "pick_pose"]
+
+_ENGINES: dict[tuple[str, tuple], Any] = {}
+_ENGINES_LOCK = threading.Lock()
+
+
+def _engine(rules: str | Path | None, default: str):
+    """The engine of a rule base (a file or a name in rules/), loaded once per process."""
+    from hephaestos.engine.api import Engine, resolve_rules
+
+    path = resolve_rules(rules if rules is not None else default)
+    key = (str(Path(path).resolve()), ())
+    with _ENGINES_LOCK:
+        if key not in _ENGINES:
+            _ENGINES[key] = Engine.load(path)
+        return _ENGINES[key]
+
+
+class SurveyResult(BaseModel):
+    """What a survey found: the hypotheses, and how the rule bases got there."""
+
+    kind: Literal["seams", "potholes"]
+    scene: SceneContext = Field(..., description="The scene context the rules read (scene.<field>).")
+    hypotheses: list[Hypothesis] = Field(default_factory=list, description="Every hypothesis, confirmed or rejected.")
+    pothole: dict[str, Any] | None = Field(
+        None, description="Pothole surveys: seed 001's PotResult (is_present, distance_ft, distance_m, world_x_mm, ...)."
+    )
+    result: EnhancementResult = Field(..., description="The hypothesis rule base's result (its lines, explanation, hypotheses).")
+    enhancement: EnhancementResult | None = Field(None, description="The line rule base's result, when lines were enhanced first.")
+
+    @property
+    def confirmed(self) -> list[Hypothesis]:
+        """The confirmed hypotheses."""
+        return [h for h in self.hypotheses if h.status == "confirmed"]
+
+
+def pick_pose(db, pose: str | None) -> str:
+    """``pose``, or the only pose of ``db``; ValueError naming the poses when there is no single one."""
+    if pose is not None:
+        return pose
+    names = [name for name, _ in db.names("poses")]
+    if len(names) == 1:
+        return names[0]
+    raise ValueError(f"{db.path}: give a pose (--pose): the database has {len(names)} ({', '.join(names) or 'none'})")
+
+
+# ------------------------------------------------------------------ seams
+class Survey:
+    """A workpiece seen by a camera from a pose, ready to find its weld seams in images.
+
+    Parameters
+    ----------
+    scene : SceneContext
+        What the rules read as ``scene.<field>``.
+    expected : ExpectedLines
+        The expected lines (visible model edges, labelled with parts and seams).
+    """
+
+    def __init__(self, scene: SceneContext, expected: ExpectedLines):
+        self.scene = scene
+        self.expected = expected
+
+    @classmethod
+    def from_records(cls, workpiece, camera, pose, lighting=None) -> "Survey":
+        """From domain-database records (``Workpiece``, ``Camera``, ``Pose``, optional ``Lighting``)."""
+        from hephaestos.domain_db import PinholeCamera
+        from hephaestos.domain_db.expected import expected_scene
+
+        scene, drawing = expected_scene(None, workpiece, camera, pose, lighting)
+        return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, PinholeCamera.from_records(camera, pose)))
+
+    @classmethod
+    def from_db(cls, db, workpiece: str, camera: str, pose: str | None = None, lighting: str | None = None) -> "Survey":
+        """Look the records up in ``db`` (a ``DomainDB``); ``RecordNotFound`` names a code or name it lacks."""
+        pose = pick_pose(db, pose)
+        return cls.from_records(db.workpiece(workpiece), db.camera(camera), db.pose(pose),
+                                db.lighting(lighting) if lighting else None)
+
+    def expected_drawing(self) -> LineDrawing:
+        """The expected lines as a drawing (ids 1..M in the order of the expected drawing)."""
+        seg = self.expected.segments
+        lines = [Line(id=i + 1, x1=s[0], y1=s[1], x2=s[2], y2=s[3]) for i, s in enumerate(seg.tolist())]
+        return LineDrawing(width=self.scene.width, height=self.scene.height, lines=lines)
+
+    def hypotheses(
+        self,
+        source: LineDrawing | Any,
+        *,
+        rules: str | Path | None = None,
+        enhance_rules: str | Path | None = "default",
+        parameters: Mapping[str, Any] | None = None,
+        enhance_parameters: Mapping[str, Any] | None = None,
+    ) -> SurveyResult:
+        """The seam hypotheses of a drawing or an image.
+
+        Parameters
+        ----------
+        source : LineDrawing, path-like or (H, W) ndarray
+            A line drawing, or an image whose lines are detected first
+            (``hephaestos.vision.pipeline.survey_image``).
+        rules : path or name, optional
+            The hypothesis rule base (default ``rules/seams.yaml``).
+        enhance_rules : path or name, optional
+            The line rule base run first (default ``rules/default.yaml``); None: the lines as given.
+        parameters, enhance_parameters : mapping, optional
+            Parameter overrides of the two rule bases.
+        """
+        drawing = source if isinstance(source, LineDrawing) else _detect(source)
+        enhancement = None
+        if enhance_rules is not None:
+            enhancement = _engine(enhance_rules, "default").enhance(drawing, scene=self.scene, parameters=enhance_parameters)
+            drawing = enhancement.drawing
+        result = _engine(rules, "seams").enhance(drawing, scene=self.scene, parameters=parameters, expected=self.expected)
+        return SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
+                            enhancement=enhancement)
+
+
+def _detect(image) -> LineDrawing:
+    from hephaestos.vision.pipeline import survey_image
+
+    return survey_image(image if isinstance(image, (list, tuple)) else [image]).to_drawing()
+
+
+# ------------------------------------------------------------------ potholes
+class PotholeSurvey:
+    """A camera in a pose looking for the pothole model (seed 001).
+
+    Parameters
+    ----------
+    camera : hephaestos.domain_db.PinholeCamera
+        The camera and its pose.
+    model : hephaestos.domain_db.PotholeModel
+        The circle on the ground.
+    scene : SceneContext
+        What the rules read as ``scene.<field>`` (image size, scale, names).
+    """
+
+    def __init__(self, camera, model, scene: SceneContext):
+        self.camera, self.model, self.scene = camera, model, scene
+
+    @classmethod
+    def from_records(cls, camera, pose, model) -> "PotholeSurvey":
+        """From ``Camera``, ``Pose`` and ``PotholeModel`` records."""
+        from hephaestos.domain_db import PinholeCamera
+
+        cam = PinholeCamera.from_records(camera, pose)
+        ground = cam.principal_ground_point(model.plane_z_mm)
+        scale = cam.px_per_mm(ground) if np.isfinite(ground).all() else None
+        scene = SceneContext(width=cam.width, height=cam.height, camera=camera.name, pose=pose.name,
+                             px_per_mm=scale if scale is not None and np.isfinite(scale) and scale > 0 else None)
+        return cls(cam, model, scene)
+
+    @classmethod
+    def from_db(cls, db, camera: str, pose: str | None = None, model: str = "pothole-2ft") -> "PotholeSurvey":
+        """Look the records up in ``db``; ``RecordNotFound`` names a name it lacks."""
+        pose = pick_pose(db, pose)
+        return cls.from_records(db.camera(camera), db.pose(pose), db.pothole_model(model))
+
+    def run(self, grey: np.ndarray, *, rules: str | Path | None = None, parameters: Mapping[str, Any] | None = None,
+            **blob_options: Any) -> SurveyResult:
+        """Blobs of ``grey``, matched with the model and judged by ``rules`` (default ``rules/potholes.yaml``).
+
+        The PotResult (seed 001, 4.2) reports the nearest confirmed pothole: present or
+        not, its distance in feet and metres and its world position.
+        """
+        from hephaestos.domain_db.potholes import match_potholes, pot_result
+        from hephaestos.vision.blobs import find_bright_blobs
+
+        blobs = find_bright_blobs(np.asarray(grey), **blob_options)
+        match = match_potholes(blobs, self.camera, self.model)
+        table = BlobTable.from_match(blobs, match, self.model)
+        empty = LineDrawing(width=self.scene.width, height=self.scene.height)
+        result = _engine(rules, "potholes").enhance(empty, scene=self.scene, parameters=parameters, blobs=table)
+        confirmed = np.zeros(len(blobs), bool)
+        for h in result.hypotheses:
+            if h.status == "confirmed" and h.kind == "pothole" and h.blob is not None:
+                confirmed[h.blob] = True
+        decided = pot_result(blobs, dataclasses.replace(match, is_pothole=confirmed))
+        return SurveyResult(kind="potholes", scene=self.scene, hypotheses=result.hypotheses, result=result,
+                            pothole=decided.model_dump(mode="json", by_alias=True))
+
+
+# ------------------------------------------------------------------ files (the `hypotheses` command)
+_RED, _GREEN, _GREY = (40, 40, 230), (40, 200, 40), (160, 160, 160)
+
+
+def _ellipse_segments(e, n: int = 48) -> np.ndarray:
+    """An ellipse as ``n`` chords (x1, y1, x2, y2)."""
+    t = np.linspace(0.0, 2 * np.pi, n + 1)
+    th = np.radians(e.angle)
+    x = e.cx + e.semi_major * np.cos(t) * np.cos(th) - e.semi_minor * np.sin(t) * np.sin(th)
+    y = e.cy + e.semi_major * np.cos(t) * np.sin(th) + e.semi_minor * np.sin(t) * np.cos(th)
+    return np.stack([x[:-1], y[:-1], x[1:], y[1:]], axis=1)
+
+
+def save_survey_overlay(path: str | Path, survey: SurveyResult, grey: np.ndarray | None = None) -> None:
+    """PNG of the hypotheses over ``grey``: confirmed in green, rejected in red, the judged lines in grey."""
+    from hephaestos.formats.overlay import save_overlay
+
+    segs, colours = [], []
+    for line in survey.result.drawing.lines:
+        segs.append([line.x1, line.y1, line.x2, line.y2])
+        colours.append(_GREY)
+    for h in survey.hypotheses:
+        colour = _GREEN if h.status == "confirmed" else _RED
+        pieces = [h.image_segment] if h.image_segment else []
+        if h.image_ellipse is not None:
+            pieces = _ellipse_segments(h.image_ellipse).tolist()
+        segs += pieces
+        colours += [colour] * len(pieces)
+    if grey is None:
+        grey = np.full((max(survey.scene.height, 1), max(survey.scene.width, 1)), 128, np.uint8)
+    save_overlay(path, grey, np.array(segs, float).reshape(-1, 4), np.array(colours, np.uint8).reshape(-1, 3),
+                 thickness=2)
+
+
+def survey_file(
+    source: str | Path,
+    out: str | Path,
+    *,
+    db,
+    camera: str,
+    workpiece: str | None = None,
+    pose: str | None = None,
+    lighting: str | None = None,
+    potholes: bool = False,
+    pothole_model: str = "pothole-2ft",
+    rules: str | Path | None = None,
+    enhance_rules: str | Path | None = "default",
+    parameters: Mapping[str, Any] | None = None,
+    overlay: str | Path | None = None,
+) -> SurveyResult:
+    """What ``hephaestos hypotheses`` runs: build the survey, run it on ``source``, write ``out`` (and an overlay).
+
+    ``source`` is an image (or, for seams, a ``.json``/``.d2d`` drawing). ``out`` is the
+    :class:`SurveyResult` as JSON, written whole or not at all; so is the overlay.
+    """
+    from hephaestos.engine.api import IMAGE_SUFFIXES
+    from hephaestos.formats.atomic import write_atomic
+
+    if Path(out).suffix.lower() != ".json":
+        raise ValueError(f"{out}: the hypotheses are written as JSON; name it *.json")
+    if overlay is not None and Path(overlay).suffix.lower() != ".png":
+        raise ValueError(f"{overlay}: the overlay is written as PNG; name it *.png")
+    is_image = Path(source).suffix.lower() in IMAGE_SUFFIXES
+    grey = None
+    if potholes:
+        if not is_image:
+            raise ValueError(f"{source}: a pothole survey reads an image ({', '.join(IMAGE_SUFFIXES)})")
+        from hephaestos.vision.imageio import load_image
+
+        grey = load_image(source)
+        result = PotholeSurvey.from_db(db, camera, pose, pothole_model).run(grey, rules=rules, parameters=parameters)
+    else:
+        if workpiece is None:
+            raise ValueError("a seam survey needs a workpiece (--workpiece CODE)")
+        survey = Survey.from_db(db, workpiece, camera, pose, lighting)
+        if is_image:
+            from hephaestos.vision.pipeline import survey_image
+
+            detected = survey_image([source])
+            drawing, grey = detected.to_drawing(), detected.raw
+        else:
+            from hephaestos.formats.drawing import load_drawing
+
+            drawing = load_drawing(source)
+        result = survey.hypotheses(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters)
+    write_atomic(out, result.model_dump_json(indent=1) + "\n")
+    if overlay is not None:
+        save_survey_overlay(overlay, result, grey)
+    return result
+
+
+def summary(result: SurveyResult) -> str:
+    """One line about a survey: hypotheses confirmed and rejected, and the pothole answer."""
+    confirmed = result.confirmed
+    text = f"{len(confirmed)} of {len(result.hypotheses)} hypotheses confirmed"
+    if confirmed and result.kind == "seams":
+        text += " (" + ", ".join(f"{h.kind} {h.seam or h.expected_line}" for h in confirmed) + ")"
+    if result.pothole is not None:
+        p = result.pothole
+        text += (f"; pothole at {p['distance_ft']:.2f} ft ({p['distance_m']:.2f} m)" if p["is_present"]
+                 else "; no pothole")
+    return text

@@ -1,0 +1,88 @@
+# yaml-language-server: $schema=../docs/rulebase.schema.json
+name: seams
+version: "1.0"
+description: >-
+  Weld seam hypotheses (issue 4, item 4): butt seams between adjacent groundplates, fillet seams
+  along the feet of stiffeners, corner seams of L-struts. The enhanced lines near an expected
+  seam line of the workpiece model support a hypothesis of that seam; each hypothesis is then
+  checked against the model (covered length, position, direction and, for a butt seam, the width
+  between its two edges), with tolerances derived from the scene's scale.
+parameters:
+  POSITION_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest distance of a seam from where the model puts it.}
+  ANGLE_TOL: {default: 5, unit: deg, doc: Largest angle between a supporting line and the seam (seed 000 joins at 5 degrees).}
+  WIDTH_TOL: {default: "max(1.5 px, 1 mm)", unit: px, doc: Largest difference between a butt seam's measured and model width.}
+  MIN_COVERAGE: {default: 0.6, doc: Smallest fraction of the seam's visible length that its lines must cover.}
+  SEARCH: {default: "3 * POSITION_TOL", unit: px, doc: Lines this close to an expected seam line are measured against it.}
+relations:
+  expected_radius: SEARCH
+stages:
+  - name: support
+    description: Lines along an expected seam line support a hypothesis of that seam.
+    rules:
+      - id: butt-edge
+        description: >-
+          A butt seam is a thin line: each of its two edges runs parallel to the seam line, about
+          half the bead's width to one side of it.
+        for: expected
+        when: expected.seam_type == "butt" and angle < ANGLE_TOL and max_offset <= 0.5 * expected.width_px + SEARCH
+        then:
+          - assert_hypothesis: {kind: butt, confidence: "min(1, coverage + 0.5)"}
+      - id: fillet-foot
+        description: A fillet seam runs along a foot of a stiffener, strut, bracket or wall.
+        for: expected
+        when: expected.seam_type == "fillet" and angle < ANGLE_TOL
+        then:
+          - assert_hypothesis: {kind: fillet, confidence: "min(1, coverage + 0.5)"}
+      - id: corner-edge
+        description: A corner seam runs in the inside corner of an L-strut and the plate it closes.
+        for: expected
+        when: expected.seam_type == "corner" and angle < ANGLE_TOL
+        then:
+          - assert_hypothesis: {kind: corner, confidence: "min(1, coverage + 0.5)"}
+  - name: check
+    description: Each hypothesis against the model; confirmed when every check passes, a failed check rejects it.
+    rules:
+      - id: butt-fits
+        for: hypothesis
+        when: >-
+          kind == "butt" and coverage >= MIN_COVERAGE and abs(offset) <= POSITION_TOL and angle < ANGLE_TOL
+          and abs(width_px - expected.width_px) <= WIDTH_TOL
+        then:
+          - confirm: "min(1, coverage) * (1 - 0.5 * abs(offset) / POSITION_TOL)"
+      - id: seam-line-fits
+        description: Fillet and corner seams are one line along the model's seam line.
+        for: hypothesis
+        when: >-
+          (kind == "fillet" or kind == "corner") and coverage >= MIN_COVERAGE and abs(offset) <= POSITION_TOL
+          and angle < ANGLE_TOL
+        then:
+          - confirm: "min(1, coverage) * (1 - 0.5 * abs(offset) / POSITION_TOL)"
+      - id: off-position
+        description: >-
+          The seam is not where the model puts it: the part is misplaced, or of another size (a
+          stiffener whose feet are not at the model's width).
+        for: hypothesis
+        when: abs(offset) > POSITION_TOL
+        then:
+          - reject: the seam line is farther than POSITION_TOL from the model's (a part misplaced or of another size)
+      - id: too-short
+        for: hypothesis
+        when: coverage < MIN_COVERAGE
+        then:
+          - reject: its lines cover less than MIN_COVERAGE of the seam's visible length
+      - id: wrong-direction
+        for: hypothesis
+        when: angle >= ANGLE_TOL
+        then:
+          - reject: its lines are not parallel to the model's seam
+      - id: butt-width
+        for: hypothesis
+        when: kind == "butt" and abs(width_px - expected.width_px) > WIDTH_TOL
+        then:
+          - reject: the two edges are not the model's bead width apart
+      - id: butt-one-edge
+        description: A single edge along a butt seam is a plate edge, not the thin line of a seam.
+        for: hypothesis
+        when: kind == "butt" and n_lines < 2
+        then:
+          - reject: a butt seam needs both edges of its thin line
