@@ -1,0 +1,336 @@
+"""Seam hypotheses and scene-derived rule parameters on scenes rendered from the domain database (issue 4).
+
+Every scene is a bundled workpiece rendered by ``hephaestos.domain_db.render``
+through the thesis camera (``thesis-mx``, 512 x 512) in a known pose, with
+the vision noise model of issue 2 (contrast 6-25, rust 4, 12 spots, ramp 30,
+blur 1.2, noise 4), so the truth is exact: the visible model edges and the
+visible pieces of the seams.
+
+Poses, at two camera distances D (1 m and 1.5 m, the distances of the
+bundled ``top-down-1m`` and ``top-down-1m5`` poses), all looking at the centre
+of the workpiece's seams on the groundplate: straight down with the image
+turned by 0, 30 and 60 degrees, and two oblique views from 0.35 D to the
+side (from -y and from +x), from which feet that a top-down view hides show.
+
+1. Line selection with scene-derived parameters against the thesis's fixed
+   pixel thresholds, on the same detected lines (``survey_image`` defaults):
+   ``linesel-1992`` with the parameter set ``linesel-1992`` (fixed) and with
+   ``linesel-scene`` (MAXLINELENGTH = half the longest expected line), and
+   ``default.yaml`` with the scene context (MAXLINELENGTH = max(50, half the
+   longest expected line)) and without it (50 px). Lines of probability >= 0.5
+   scored against the truth lines with ``hephaestos.evaluation.score_segments``
+   (length-weighted, 2 px, 7.5 degrees).
+2. Seam hypotheses of ``rules/seams.yaml`` through the engine's hypotheses
+   API, when it is there: a confirmed hypothesis is a true one when its seam
+   is visible (at least ``MIN_SEAM_PX`` of it) and its image segment lies
+   within 2 px of the truth seam; recall over visible seams, precision over
+   confirmed hypotheses, the placement error (largest distance of the
+   hypothesis's endpoints from the truth seam's line) as median and max.
+   Scenes with the stiffener of WP-STIFF or the T-strut of WP-TSTRUT twice as
+   thick as the database says (feet 5 mm out) count how many of their seams
+   are (wrongly) confirmed.
+
+Run: ``python benchmarks/bench_seams.py`` (``--quick``: 1 m and 1.5 m, two
+workpieces, two poses).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import platform
+import statistics
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from hephaestos.domain_db import Pose, bundled_fixture, scene_context
+from hephaestos.domain_db.render import RenderedScene, render_workpiece
+from hephaestos.engine.api import Engine, default_rules_path
+from hephaestos.evaluation import score_segments, segments_of
+from hephaestos.models import LineDrawing, SceneContext
+from hephaestos.vision.pipeline import survey_image
+from hephaestos.vision.synth import SceneSpec
+
+DISTANCES_MM = (1000.0, 1500.0)
+TOP_ROTATIONS_DEG = (0.0, 30.0, 60.0)
+OBLIQUE_OFFSET = 0.35  # of the distance, to the side
+MIN_SEAM_PX = 20.0  # a seam counts as visible when this much of it is in view and unhidden
+SEAM_TOL_PX = 2.0
+CAMERA = "thesis-mx"
+LIGHTING = "diffuse"
+# Twice as thick (across y) as the database says: the feet, and so the fillet seams, move 5 mm out.
+WRONG_SIZE = {"WP-STIFF": {"S1": (1.0, 2.0, 1.0)}, "WP-TSTRUT": {"T1": (1.0, 2.0, 1.0)}}
+
+
+@dataclass(frozen=True)
+class Case:
+    """One rendered scene of the benchmark, its detected lines and the database records it was made from."""
+
+    label: str
+    distance: float
+    scene: RenderedScene
+    context: SceneContext
+    drawing: LineDrawing
+    records: tuple  # (Workpiece as the database has it, Camera, Pose, Lighting)
+
+
+def poses(centre: np.ndarray, distance: float, quick: bool) -> list[Pose]:
+    """The benchmark's poses at ``distance`` mm above (or beside) ``centre`` on the groundplate."""
+    out = []
+    rotations = TOP_ROTATIONS_DEG[:1] if quick else TOP_ROTATIONS_DEG
+    for r in rotations:
+        up = (-np.sin(np.radians(r)), np.cos(np.radians(r)), 0.0)
+        out.append(Pose(name=f"top-{distance:.0f}-r{r:.0f}", position=tuple(centre + [0, 0, distance]),
+                        look_at=tuple(centre), up=up))
+    sides = {"oblique-y": (0.0, -1.0), "oblique-x": (1.0, 0.0)}
+    for name, (dx, dy) in list(sides.items())[: 1 if quick else 2]:
+        offset = OBLIQUE_OFFSET * distance * np.array([dx, dy, 0.0])
+        out.append(Pose(name=f"{name}-{distance:.0f}", position=tuple(centre + offset + [0, 0, distance]),
+                        look_at=tuple(centre)))
+    return out
+
+
+def view_centre(wp) -> np.ndarray:
+    """Where the poses look: halfway between the centre of the seam paths and of the groundplates, at z = 0."""
+    pts = np.concatenate([np.asarray(s.path, float) for s in wp.seams])
+    plates = np.array([[b.min, b.max] for p in wp.parts if p.kind.value == "groundplate" for b in p.boxes])
+    plate = 0.5 * (plates[:, 0].min(axis=0) + plates[:, 1].max(axis=0))
+    return np.array([0.5 * (pts[:, 0].mean() + plate[0]), 0.5 * (pts[:, 1].mean() + plate[1]), 0.0])
+
+
+def build_cases(quick: bool, wrong_size: bool = False) -> list[Case]:
+    """Render every scene (and its scene context from the domain database records)."""
+    fx = bundled_fixture()
+    cam = next(c for c in fx.cameras if c.name == CAMERA)
+    light = next(lt for lt in fx.lighting if lt.name == LIGHTING)
+    wps = [w for w in fx.workpieces if not wrong_size or w.code in WRONG_SIZE]
+    if quick:
+        wps = wps[:2]
+    cases, seed = [], 100 if wrong_size else 0
+    for wp in wps:
+        for distance in DISTANCES_MM:
+            for pose in poses(view_centre(wp), distance, quick):
+                seed += 1
+                scene = render_workpiece(wp, cam, pose, lighting=light, noise=SceneSpec(), seed=seed,
+                                         scale=WRONG_SIZE.get(wp.code) if wrong_size else None)
+                # The context is the database's: the model as recorded, not as rendered.
+                context = scene_context(None, wp, cam, pose, light)
+                drawing = survey_image(scene.image).to_drawing()
+                cases.append(Case(f"{wp.code} {pose.name}", distance, scene, context, drawing, (wp, cam, pose, light)))
+    return cases
+
+
+# ------------------------------------------------------------------ 1. parameters
+def parameter_sets() -> dict[str, dict]:
+    """The rule parameter sets of the bundled database, by name."""
+    return {s.name: s.values() for s in bundled_fixture().rule_parameter_sets}
+
+
+def selection_configs():
+    """(name, engine, parameters, uses the scene context) of each line selection compared.
+
+    Parameter sets go with each run, not with the engine: an engine's own
+    overrides are checked without a scene, and ``linesel-scene`` reads it.
+    """
+    sets = parameter_sets()
+    linesel = Engine.load(default_rules_path("linesel-1992"))
+    default = Engine.load(default_rules_path("default"))
+    return [
+        ("linesel-1992, fixed px (set linesel-1992)", linesel, sets["linesel-1992"], True),
+        ("linesel-1992, scene-derived (set linesel-scene)", linesel, sets["linesel-scene"], True),
+        ("default, fixed px (no scene: MAXLINELENGTH 50)", default, None, False),
+        ("default, scene-derived MAXLINELENGTH", default, None, True),
+    ]
+
+
+def selection_scores(cases: list[Case]):
+    """Scores[config][distance] -> list of Score, and the raw detector's, on the same detected lines."""
+    configs = selection_configs()
+    scores = {name: {d: [] for d in DISTANCES_MM} for name, *_ in configs}
+    scores["raw detector"] = {d: [] for d in DISTANCES_MM}
+    params: dict[str, dict[float, list[float]]] = {name: {d: [] for d in DISTANCES_MM} for name, *_ in configs}
+    for case in cases:
+        drawing = case.drawing
+        truth = segments_of(case.scene.truth_lines)
+        scores["raw detector"][case.distance].append(score_segments(segments_of(drawing), truth))
+        bare = SceneContext(width=drawing.width, height=drawing.height)
+        for name, engine, values, with_scene in configs:
+            result = engine.enhance(drawing, scene=case.context if with_scene else bare, parameters=values)
+            kept = [ln for ln in result.drawing.lines if ln.attributes.probability >= 0.5]
+            seg = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in kept], float).reshape(-1, 4)
+            scores[name][case.distance].append(score_segments(seg, truth))
+            params[name][case.distance].append(result.parameters.get("MAXLINELENGTH", float("nan")))
+    return scores, params
+
+
+def print_selection(scores, params, n_per_distance: dict[float, int]) -> None:
+    print("\n### Line selection: scene-derived parameters vs the thesis's fixed pixel thresholds\n")
+    print("| lines judged by | distance | scenes | MAXLINELENGTH (median px) | precision | recall | F1 |")
+    print("|:---|---:|---:|---:|---:|---:|---:|")
+    for name, by_d in scores.items():
+        for d in DISTANCES_MM:
+            s = by_d[d]
+            med = lambda a: statistics.median(getattr(x, a) for x in s)  # noqa: E731
+            mll = f"{statistics.median(params[name][d]):.0f}" if name in params else ""
+            print(f"| {name} | {d / 1000:.1f} m | {n_per_distance[d]} | {mll} | {med('precision'):.3f} | "
+                  f"{med('recall'):.3f} | {med('f1'):.3f} |")
+    print("\nMedians over scenes. Scene-derived against fixed on the same scenes: ratios of the medians, the median "
+          "of the per-scene F1 ratios and the scenes where the scene-derived F1 is at least the fixed one:\n")
+    print("| rule base | distance | precision ratio | recall ratio | F1 ratio | per-scene F1 ratio (median) | "
+          "scenes F1 >= fixed | at least as good (median F1) |")
+    print("|:---|---:|---:|---:|---:|---:|---:|:---:|")
+    names = [n for n in scores if n != "raw detector"]
+    for base, fixed, derived in (("linesel-1992", names[0], names[1]), ("default", names[2], names[3])):
+        for d in DISTANCES_MM:
+            ratio = {a: statistics.median(getattr(x, a) for x in scores[derived][d])
+                     / max(statistics.median(getattr(x, a) for x in scores[fixed][d]), 1e-12)
+                     for a in ("precision", "recall", "f1")}
+            pairs = [(b.f1, a.f1) for a, b in zip(scores[fixed][d], scores[derived][d])]
+            per_scene = statistics.median(x / max(y, 1e-12) for x, y in pairs)
+            wins = sum(x >= y for x, y in pairs)
+            print(f"| {base} | {d / 1000:.1f} m | {ratio['precision']:.3f} | {ratio['recall']:.3f} | "
+                  f"{ratio['f1']:.3f} | {per_scene:.3f} | {wins} of {len(pairs)} | "
+                  f"{'yes' if ratio['f1'] >= 1.0 else 'no'} |")
+
+
+# ------------------------------------------------------------------ 2. seams
+def hypotheses_api():
+    """The engine's seam survey (``hephaestos.engine.survey.Survey``), or None when it is not there yet."""
+    try:
+        survey = importlib.import_module("hephaestos.engine.survey")
+    except ImportError:
+        return None
+    return getattr(survey, "Survey", None)
+
+
+def run_hypotheses(survey_cls, case: Case):
+    """The seam hypotheses of one scene's detected lines, the survey built from the database's records.
+
+    The lines are enhanced by ``rules/default.yaml`` with the scene context, then judged by
+    ``rules/seams.yaml`` (the survey's defaults).
+    """
+    return survey_cls.from_records(*case.records).hypotheses(case.drawing).hypotheses
+
+
+def seam_error_px(segment: np.ndarray, truth: np.ndarray) -> float:
+    """Largest distance (px) of ``segment``'s endpoints from the infinite line of ``truth`` (2, 2)."""
+    a, b = truth
+    u = (b - a) / np.linalg.norm(b - a)
+    rel = np.asarray(segment, float).reshape(2, 2) - a
+    return float(np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0]).max())
+
+
+def visible_seams(scene: RenderedScene) -> dict[str, list[np.ndarray]]:
+    """Visible pieces per seam code, for the seams with at least MIN_SEAM_PX in view."""
+    pieces: dict[str, list[np.ndarray]] = {}
+    for s in scene.truth_seams:
+        pieces.setdefault(s.seam, []).append(s.segment)
+    return {k: v for k, v in pieces.items()
+            if sum(float(np.linalg.norm(p[1] - p[0])) for p in v) >= MIN_SEAM_PX}
+
+
+def score_seams(case: Case, found) -> dict:
+    """True and false confirmed hypotheses of one scene, the seams found and the placement errors."""
+    truth = visible_seams(case.scene)
+    confirmed = [h for h in found if h.status == "confirmed" and h.seam is not None]
+    errors, true, hit = [], 0, set()
+    for h in confirmed:
+        if h.seam not in truth or h.image_segment is None:
+            continue
+        err = min(seam_error_px(np.asarray(h.image_segment), piece) for piece in truth[h.seam])
+        errors.append(err)
+        if err <= SEAM_TOL_PX:
+            true += 1
+            hit.add(h.seam)
+    return {"visible": len(truth), "found": len(hit), "confirmed": len(confirmed), "true": true,
+            "errors": errors}
+
+
+def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = False) -> None:
+    rows = {d: [] for d in DISTANCES_MM}
+    found = {id(case): run(case) for case in cases + wrong}
+    for case in cases:
+        rows[case.distance].append(score_seams(case, found[id(case)]))
+    if per_scene:
+        _print_per_scene(cases, wrong, found)
+    print("\n### Seam hypotheses (rules/seams.yaml) against the truth seams\n")
+    print("| distance | scenes | visible seams | found | confirmed | true | recall | precision | "
+          "error median (px) | error max (px) |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    everything = []
+    for d in DISTANCES_MM + (None,):
+        r = [x for x in (rows[d] if d is not None else sum(rows.values(), []))]
+        everything = r if d is None else everything
+        vis, fnd = sum(x["visible"] for x in r), sum(x["found"] for x in r)
+        conf, tru = sum(x["confirmed"] for x in r), sum(x["true"] for x in r)
+        err = [e for x in r for e in x["errors"]]
+        label = f"{d / 1000:.1f} m" if d is not None else "all"
+        print(f"| {label} | {len(r)} | {vis} | {fnd} | {conf} | {tru} | {fnd / max(vis, 1):.3f} | "
+              f"{tru / max(conf, 1):.3f} | {statistics.median(err) if err else float('nan'):.2f} | "
+              f"{max(err) if err else float('nan'):.2f} |")
+    wrong_rows = [score_seams(c, found[id(c)]) for c in wrong]
+    print(f"\nStiffener and T-strut twice as thick as the database says ({len(wrong)} scenes of WP-STIFF and WP-TSTRUT): "
+          f"{sum(x['visible'] for x in wrong_rows)} seams visible, "
+          f"{sum(x['confirmed'] for x in wrong_rows)} hypotheses confirmed (should be 0).")
+    vis = sum(x["visible"] for x in everything)
+    fnd = sum(x["found"] for x in everything)
+    conf = sum(x["confirmed"] for x in everything)
+    tru = sum(x["true"] for x in everything)
+    print("\n| target (issue 4) | measured | met |\n|---|---:|:---:|")
+    print(f"| seam recall >= 0.90 | {fnd / max(vis, 1):.3f} | {'yes' if fnd / max(vis, 1) >= 0.9 else 'no'} |")
+    print(f"| seam precision >= 0.90 | {tru / max(conf, 1):.3f} | {'yes' if tru / max(conf, 1) >= 0.9 else 'no'} |")
+
+
+def _print_per_scene(cases: list[Case], wrong: list[Case], found: dict) -> None:
+    print("\n| scene | visible seams | hypotheses: seam status (error px) |\n|:---|:---|:---|")
+    for case, tag in [(c, "") for c in cases] + [(c, " (wrong size)") for c in wrong]:
+        truth = visible_seams(case.scene)
+        shown = []
+        for h in found[id(case)]:
+            err = (min(seam_error_px(np.asarray(h.image_segment), piece) for piece in truth[h.seam])
+                   if h.seam in truth and h.image_segment is not None else None)
+            reason = f" [{h.reasons[0]}]" if h.reasons else ""
+            shown.append(f"{h.seam} {h.status}" + (f" ({err:.2f})" if err is not None else "") + reason)
+        print(f"| {case.label}{tag} | {', '.join(sorted(truth)) or '-'} | {'; '.join(shown) or '-'} |")
+
+
+# ------------------------------------------------------------------ main
+def _commit() -> str:
+    try:
+        rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True)
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "hephaestos", "rules"], capture_output=True,
+                               text=True, check=True).stdout.strip()
+        return rev.stdout.strip() + (" (with uncommitted changes in hephaestos/ or rules/)" if dirty else "")
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="two workpieces, two poses per distance")
+    parser.add_argument("--per-scene", action="store_true", help="also list every scene's seams and hypotheses")
+    args = parser.parse_args()
+    t0 = time.perf_counter()
+    cases = build_cases(args.quick)
+    n = {d: sum(c.distance == d for c in cases) for d in DISTANCES_MM}
+    print(f"{len(cases)} scenes rendered from {len({c.label.split()[0] for c in cases})} database workpieces "
+          f"through {CAMERA} ({LIGHTING} light; contrast 6-25, noise 4, blur 1.2, rust 4, 12 spots, ramp 30) "
+          f"in {time.perf_counter() - t0:.1f} s")
+    scores, params = selection_scores(cases)
+    print_selection(scores, params, n)
+    survey_cls = hypotheses_api()
+    if survey_cls is None:
+        print("\n### Seam hypotheses\n\nnot measured: there is no hephaestos.engine.survey.Survey yet.")
+    else:
+        wrong = build_cases(args.quick, wrong_size=True)
+        print_seams(lambda case: run_hypotheses(survey_cls, case), cases, wrong, args.per_scene)
+    print(f"\nMachine: {platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}. "
+          f"Code: commit {_commit()}. Total {time.perf_counter() - t0:.0f} s.")
+
+
+if __name__ == "__main__":
+    sys.exit(main())
