@@ -10,7 +10,7 @@ description: >-
 parameters:
   POSITION_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest distance of a seam from where the model puts it.}
   ANGLE_TOL: {default: 5, unit: deg, doc: Largest angle between a supporting line and the seam (seed 000 joins at 5 degrees).}
-  WIDTH_TOL: {default: "max(1.5 px, 1 mm)", unit: px, doc: Largest difference between a butt seam's measured and model width.}
+  WIDTH_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest difference between a butt seam's measured and model width.}
   MIN_COVERAGE: {default: 0.6, doc: Smallest fraction of the seam's visible length that its lines must cover.}
   SEARCH: {default: "3 * POSITION_TOL", unit: px, doc: Lines this close to an expected seam line are measured against it.}
 relations:
@@ -24,19 +24,21 @@ stages:
           A butt seam is a thin line: each of its two edges runs parallel to the seam line, about
           half the bead's width to one side of it.
         for: expected
-        when: expected.seam_type == "butt" and angle < ANGLE_TOL and max_offset <= 0.5 * expected.width_px + SEARCH
+        when: expected.seam_type == "butt" and nearest and angle < ANGLE_TOL and max_offset <= 0.5 * expected.width_px + SEARCH
         then:
           - assert_hypothesis: {kind: butt, confidence: "min(1, coverage + 0.5)"}
       - id: fillet-foot
-        description: A fillet seam runs along a foot of a stiffener, strut, bracket or wall.
+        description: >-
+          A fillet seam runs along a foot of a stiffener, strut, bracket or wall; a line supports it
+          when the seam line is the expected line it lies closest to (not a top edge nearby).
         for: expected
-        when: expected.seam_type == "fillet" and angle < ANGLE_TOL
+        when: expected.seam_type == "fillet" and nearest and angle < ANGLE_TOL
         then:
           - assert_hypothesis: {kind: fillet, confidence: "min(1, coverage + 0.5)"}
       - id: corner-edge
         description: A corner seam runs in the inside corner of an L-strut and the plate it closes.
         for: expected
-        when: expected.seam_type == "corner" and angle < ANGLE_TOL
+        when: expected.seam_type == "corner" and nearest and angle < ANGLE_TOL
         then:
           - assert_hypothesis: {kind: corner, confidence: "min(1, coverage + 0.5)"}
   - name: check

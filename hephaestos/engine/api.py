@@ -23,7 +23,7 @@ from typing import Any
 from hephaestos.engine.compiler import CompiledRuleBase, compile_rule_base
 from hephaestos.engine.language import CheckedRuleBase, load_checked, resolve_parameters
 from hephaestos.engine.runtime import Runtime
-from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult
+from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult, hypotheses
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
 __all__ = [
@@ -31,6 +31,7 @@ __all__ = [
     "Survey",
     "PotholeSurvey",
     "SurveyResult",
+    "hypotheses",
     "default_rules_path",
     "resolve_rules",
     "RULES_DIR",

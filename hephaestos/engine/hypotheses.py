@@ -213,7 +213,8 @@ def expected_relations(lines: np.ndarray, expected: ExpectedLines, radius: float
     line_index, expected_index : (K,) ndarray of int
         The related pairs, ordered by line then expected line.
     relations : dict of str to (K,) ndarray
-        ``distance``, ``offset``, ``max_offset``, ``angle``, ``overlap``, ``coverage``.
+        ``distance``, ``offset``, ``max_offset``, ``angle``, ``overlap``, ``coverage`` and
+        ``nearest`` (this is the line's related expected line whose points it lies closest to).
 
     Notes
     -----
@@ -227,7 +228,8 @@ def expected_relations(lines: np.ndarray, expected: ExpectedLines, radius: float
     n, m = len(lines), len(expected)
     if not n or not m:
         empty = np.zeros(0, dtype=np.int64)
-        return empty, empty, {k: np.zeros(0) for k in ("distance", "offset", "max_offset", "angle", "overlap", "coverage")}
+        relations = {k: np.zeros(0) for k in ("distance", "offset", "max_offset", "angle", "overlap", "coverage")}
+        return empty, empty, {**relations, "nearest": np.zeros(0, bool)}
     step = max(1, _CHUNK // m)
     li, pj = [], []
     for start in range(0, n, step):  # blocks of lines: bounded temporaries
@@ -237,7 +239,28 @@ def expected_relations(lines: np.ndarray, expected: ExpectedLines, radius: float
         li.append(i[near])
         pj.append(j[near])
     i, j = np.concatenate(li), np.concatenate(pj)
-    return i, j, _measure(lines[i], expected.segments[j])
+    relations = _measure(lines[i], expected.segments[j])
+    relations["nearest"] = _nearest_flags(i, _hausdorff(lines[i], expected.segments[j]))
+    return i, j, relations
+
+
+def _hausdorff(lines: np.ndarray, pieces: np.ndarray) -> np.ndarray:
+    """Largest distance of a line's points from the piece segment (row-aligned; attained at an endpoint)."""
+    a, ab = pieces[:, :2], pieces[:, 2:] - pieces[:, :2]
+    ab2 = np.maximum((ab * ab).sum(-1), 1e-30)
+    rel = lines.reshape(-1, 2, 2) - a[:, None, :]
+    t = np.clip((rel * ab[:, None, :]).sum(-1) / ab2[:, None], 0.0, 1.0)
+    return np.linalg.norm(rel - t[..., None] * ab[:, None, :], axis=-1).max(axis=1)
+
+
+def _nearest_flags(line_index: np.ndarray, distance: np.ndarray) -> np.ndarray:
+    """True on each line's related expected line of least ``distance`` (the first of ties)."""
+    flags = np.zeros(len(line_index), bool)
+    if len(line_index):
+        order = np.lexsort((np.arange(len(line_index)), distance, line_index))
+        first = np.concatenate([[True], line_index[order][1:] != line_index[order][:-1]])
+        flags[order[first]] = True
+    return flags
 
 
 def nearest_expected(lines: np.ndarray, expected: ExpectedLines | None) -> tuple[np.ndarray, np.ndarray]:

@@ -42,7 +42,7 @@ from pydantic import BaseModel, Field
 from hephaestos.engine.hypotheses import BlobTable, ExpectedLines
 from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, SceneContext
 
-__all__ = ["Survey", "PotholeSurvey", "SurveyResult", "survey_file", "save_survey_overlay", "pick_pose"]
+__all__ = ["Survey", "PotholeSurvey", "SurveyResult", "hypotheses", "survey_file", "save_survey_overlay", "pick_pose"]
 
 _ENGINES: dict[tuple[str, tuple], Any] = {}
 _ENGINES_LOCK = threading.Lock()
@@ -114,11 +114,25 @@ class Survey:
         return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, PinholeCamera.from_records(camera, pose)))
 
     @classmethod
-    def from_db(cls, db, workpiece: str, camera: str, pose: str | None = None, lighting: str | None = None) -> "Survey":
-        """Look the records up in ``db`` (a ``DomainDB``); ``RecordNotFound`` names a code or name it lacks."""
-        pose = pick_pose(db, pose)
-        return cls.from_records(db.workpiece(workpiece), db.camera(camera), db.pose(pose),
-                                db.lighting(lighting) if lighting else None)
+    def from_db(cls, db, workpiece, camera, pose=None, lighting=None) -> "Survey":
+        """Look the records named by strings up in ``db`` (a ``DomainDB``; records are taken as they are).
+
+        ``RecordNotFound`` names a code or name that ``db`` lacks; a name without a
+        database is a ValueError naming it.
+        """
+        def get(kind: str, value):
+            if not isinstance(value, str):
+                return value
+            if db is None:
+                raise ValueError(f"{kind} {value!r}: a name needs a domain database (db=...), or give the record")
+            return getattr(db, kind)(value)
+
+        if pose is None and db is not None:
+            pose = pick_pose(db, pose)
+        if pose is None:
+            raise ValueError("a seam survey needs a camera pose")
+        return cls.from_records(get("workpiece", workpiece), get("camera", camera), get("pose", pose),
+                                get("lighting", lighting) if lighting is not None else None)
 
     def expected_drawing(self) -> LineDrawing:
         """The expected lines as a drawing (ids 1..M in the order of the expected drawing)."""
@@ -157,6 +171,28 @@ class Survey:
         result = _engine(rules, "seams").enhance(drawing, scene=self.scene, parameters=parameters, expected=self.expected)
         return SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
                             enhancement=enhancement)
+
+
+def hypotheses(
+    source: LineDrawing | Any,
+    *,
+    workpiece,
+    camera,
+    pose=None,
+    lighting=None,
+    db=None,
+    rules: str | Path | None = None,
+    enhance_rules: str | Path | None = "default",
+    parameters: Mapping[str, Any] | None = None,
+) -> SurveyResult:
+    """The seam hypotheses of one drawing or image: ``Survey.from_db(...).hypotheses(...)`` in one call.
+
+    ``workpiece``, ``camera``, ``pose`` and ``lighting`` are records of the domain
+    database, or their codes and names in ``db``. For many images of one scene,
+    make the :class:`Survey` once.
+    """
+    survey = Survey.from_db(db, workpiece, camera, pose, lighting)
+    return survey.hypotheses(source, rules=rules, enhance_rules=enhance_rules, parameters=parameters)
 
 
 def _detect(image) -> LineDrawing:

@@ -145,6 +145,7 @@ EXPECTED_RELATION_NAMES: dict[str, NameSpec] = _specs(
     ("angle", "number", DEG, "Acute angle between the detected and the expected line, degrees in [0, 90]."),
     ("overlap", "number", PX, "Length of the detected line's projection onto the expected line that falls within it (px)."),
     ("coverage", "number", None, "overlap / the expected line's length: how much of it this line covers, in [0, 1]."),
+    ("nearest", "bool", None, "Of the expected lines related to the detected line, this is the one it lies closest to (largest distance of its points)."),
 )
 
 #: ``expected.<name>``: the expected line (rules for: expected) or the expected seam (rules for: hypothesis).
