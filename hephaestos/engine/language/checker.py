@@ -530,7 +530,10 @@ class _Checker:
         if word in names:
             source = "relation" if scope == "expected" else scope
             return NameInfo(word, source, word, _spec_type(names[word]), names[word])  # type: ignore[arg-type]
-        if scope == "expected" and word in LINE_NAMES:
+        elsewhere = {"hypothesis": ("blob", BLOB_NAMES), "expected": ("expected", EXPECTED_NAMES)}.get(scope)
+        if elsewhere is not None and word in elsewhere[1] and word not in LINE_NAMES:
+            self.error(name.loc, "E310", f"'{word}' is a field of {elsewhere[0]}.<name> in a rule for: {scope}: write {elsewhere[0]}.{word}", n)
+        elif scope == "expected" and word in LINE_NAMES:
             self.error(name.loc, "E310", f"'{word}' is ambiguous in a rule for: expected: write line.{word} (the detected line) or a field of expected.<name>", n)
         elif word in TARGET_PREFIXES or word in LINE_PREFIXES or word == "scene":
             self.error(name.loc, "E310", f"'{word}' alone is not a value: write {word}.<name>", n)

@@ -16,7 +16,16 @@ import tempfile
 from pathlib import Path
 
 from hephaestos.engine.language.errors import CODES
-from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES, SCENE_NAMES, NameSpec
+from hephaestos.engine.language.names import (
+    BLOB_NAMES,
+    EXPECTED_NAMES,
+    EXPECTED_RELATION_NAMES,
+    HYPOTHESIS_NAMES,
+    LINE_NAMES,
+    RELATION_NAMES,
+    SCENE_NAMES,
+    NameSpec,
+)
 from hephaestos.engine.language.units import unit_name
 
 __all__ = ["names_tables", "codes_table", "update_doc"]
@@ -32,7 +41,7 @@ def _rows(specs: dict[str, NameSpec], prefix: str = "") -> list[str]:
 
 
 def names_tables() -> str:
-    """Markdown tables of the line, relation and scene names."""
+    """Markdown tables of the line, relation and scene names, and of the names of the hypothesis targets."""
     parts = [
         "#### Line names",
         "",
@@ -45,6 +54,26 @@ def names_tables() -> str:
         "#### Scene names",
         "",
         *_rows(SCENE_NAMES, "scene."),
+        "",
+        "#### Names of rules for: expected (a detected line and an expected line)",
+        "",
+        "Bare: the relation; `line.<line name>`: the detected line; `expected.<name>`: the expected line (next table).",
+        "",
+        *_rows(EXPECTED_RELATION_NAMES),
+        "",
+        "#### Expected names (`expected.<name>`, rules for: expected and for: hypothesis)",
+        "",
+        *_rows(EXPECTED_NAMES, "expected."),
+        "",
+        "#### Names of rules for: hypothesis",
+        "",
+        "Bare: the hypothesis; `expected.<name>`: its seam (unknown for a pothole); `blob.<name>`: its blob (unknown for a seam).",
+        "",
+        *_rows(HYPOTHESIS_NAMES),
+        "",
+        "#### Blob names (bare in rules for: blob; `blob.<name>` in rules for: hypothesis)",
+        "",
+        *_rows(BLOB_NAMES),
     ]
     return "\n".join(parts) + "\n"
 

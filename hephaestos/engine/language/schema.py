@@ -17,7 +17,15 @@ from pathlib import Path
 from typing import Any
 
 from hephaestos.engine.language.ast import FUNCTIONS, QUANTIFIERS
-from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES, SCENE_NAMES
+from hephaestos.engine.language.names import (
+    BLOB_NAMES,
+    EXPECTED_NAMES,
+    EXPECTED_RELATION_NAMES,
+    HYPOTHESIS_NAMES,
+    LINE_NAMES,
+    RELATION_NAMES,
+    SCENE_NAMES,
+)
 from hephaestos.engine.language.spec import RuleBaseSpec
 
 __all__ = ["rulebase_schema", "schema_text", "write_schema"]
@@ -27,7 +35,10 @@ def _when_description() -> str:
         "The condition, an expression (docs/rules.md), e.g. '20 <= length <= MAXLINELENGTH and straight'. "
         f"Line rules read: {', '.join(LINE_NAMES)}; inside {', '.join(q + '(...)' for q in QUANTIFIERS)} also "
         f"{', '.join(RELATION_NAMES)} and other.<line name>. Pair rules read {', '.join(RELATION_NAMES)}, "
-        f"a.<line name>, b.<line name>. Both read parameters and scene.<field> ({', '.join(SCENE_NAMES)}). "
+        f"a.<line name>, b.<line name>. Rules for: expected read {', '.join(EXPECTED_RELATION_NAMES)}, "
+        f"line.<line name> and expected.<name> ({', '.join(EXPECTED_NAMES)}); rules for: hypothesis read "
+        f"{', '.join(HYPOTHESIS_NAMES)}, expected.<name> and blob.<name>; rules for: blob read {', '.join(BLOB_NAMES)}. "
+        f"All read parameters and scene.<field> ({', '.join(SCENE_NAMES)}). "
         f"Functions: {', '.join(FUNCTIONS)}."
     )
 
