@@ -23,7 +23,7 @@ never over pixels, and over supporting lines only inside numpy calls.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -342,6 +342,10 @@ class BlobTable:
 
 
 # ------------------------------------------------------------------ hypotheses
+#: The segments (k, 4) of line ids (k,) as they are now: hypotheses are measured on them.
+Segments = Callable[[np.ndarray], np.ndarray]
+
+
 @dataclass
 class _Record:
     """One hypothesis while the rules run."""
@@ -431,7 +435,7 @@ class HypothesisStore:
             rec.rules.append(HypothesisRule(**rule, action="reject", detail=reason))
 
     # -------------------------------------------------------------- measuring
-    def measure(self, rec: _Record, seg_of: Mapping[int, np.ndarray]) -> dict[str, float]:
+    def measure(self, rec: _Record, seg_of: "Segments") -> dict[str, float]:
         """The hypothesis fields of a seam or edge hypothesis, from its supporting lines as they are now."""
         nan = float("nan")
         out = {"n_lines": float(len(rec.support)), "length_px": nan, "coverage": nan, "offset": nan,
@@ -440,7 +444,7 @@ class HypothesisStore:
             return out
         ex = self.expected
         primary = int(rec.pieces[np.argmax(ex.length_px[rec.pieces])])
-        lines = np.array([seg_of[i] for i in rec.support], float).reshape(-1, 4)
+        lines = np.asarray(seg_of(np.array(rec.support, dtype=np.int64)), float).reshape(-1, 4)
         piece = np.broadcast_to(ex.segments[primary], lines.shape)
         origin, u, n = _frame(piece[:1])
         ends = lines.reshape(-1, 2, 2) - origin[0]
@@ -463,7 +467,7 @@ class HypothesisStore:
         out["_t0"], out["_t1"], out["_primary"] = float(t.min()), float(t.max()), float(primary)
         return out
 
-    def table(self, seg_of: Mapping[int, np.ndarray], names: set[str]) -> tuple[list[_Record], dict[str, Any]]:
+    def table(self, seg_of: "Segments", names: set[str]) -> tuple[list[_Record], dict[str, Any]]:
         """The active hypotheses and the columns of ``for: hypothesis`` that ``names`` asks for."""
         recs = self.active()
         measures = [self.measure(r, seg_of) for r in recs]
@@ -497,7 +501,7 @@ class HypothesisStore:
         return env
 
     # -------------------------------------------------------------- the result
-    def results(self, seg_of: Mapping[int, np.ndarray]) -> list[Hypothesis]:
+    def results(self, seg_of: "Segments") -> list[Hypothesis]:
         """Every hypothesis as a :class:`~hephaestos.models.Hypothesis`, with its final status."""
         out = []
         for rec in self.records:

@@ -325,9 +325,9 @@ class _Lines:
                 env[name] = direction_error(direction, self.directions)
         return env
 
-    def segments_by_id(self) -> dict[int, np.ndarray]:
-        """Every line's segment as it is now, by id (hypotheses are measured on them)."""
-        return dict(zip(self.ids.tolist(), self.seg))
+    def segments_of(self, lids: np.ndarray) -> np.ndarray:
+        """The segments of line ids ``lids`` as they are now (hypotheses are measured on them)."""
+        return self.seg[self.rows_of(lids)] if len(lids) else np.zeros((0, 4))
 
 
 # ------------------------------------------------------------------ one pass
@@ -408,7 +408,7 @@ class Runtime:
         for stage in self.compiled.stages:
             reports.append(_StageRun(self, stage, table, env_run, radius, log, items).run())
         result = _result(rb, values, drawing, table, log, reports)
-        result.hypotheses = items.store.results(table.segments_by_id())
+        result.hypotheses = items.store.results(table.segments_of)
         return result
 
 
@@ -617,7 +617,7 @@ class _StageRun:
                 return _ItemPass(0, {}, [])
             rows = np.arange(len(it.blobs))
             return _ItemPass(len(rows), it.blobs.env(rows, names), [(int(r),) for r in rows], rows=rows)
-        records, env = it.store.table(t.segments_by_id(), names)
+        records, env = it.store.table(t.segments_of, names)
         return _ItemPass(len(records), env, [(r.id,) for r in records], records=records)
 
     def _item_facts(self, kind: str, rules: list[PlannedRule], items: _ItemPass) -> list[dict]:

@@ -39,6 +39,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, Field
 
+from hephaestos.domain_db.potholes import PotResult
 from hephaestos.engine.hypotheses import BlobTable, ExpectedLines
 from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, SceneContext
 
@@ -66,7 +67,7 @@ class SurveyResult(BaseModel):
     kind: Literal["seams", "potholes"]
     scene: SceneContext = Field(..., description="The scene context the rules read (scene.<field>).")
     hypotheses: list[Hypothesis] = Field(default_factory=list, description="Every hypothesis, confirmed or rejected.")
-    pothole: dict[str, Any] | None = Field(
+    pothole: PotResult | None = Field(
         None, description="Pothole surveys: seed 001's PotResult (is_present, distance_ft, distance_m, world_x_mm, ...)."
     )
     result: EnhancementResult = Field(..., description="The hypothesis rule base's result (its lines, explanation, hypotheses).")
@@ -257,7 +258,7 @@ class PotholeSurvey:
                 confirmed[h.blob] = True
         decided = pot_result(blobs, dataclasses.replace(match, is_pothole=confirmed))
         return SurveyResult(kind="potholes", scene=self.scene, hypotheses=result.hypotheses, result=result,
-                            pothole=decided.model_dump(mode="json", by_alias=True))
+                            pothole=decided)
 
 
 # ------------------------------------------------------------------ files (the `hypotheses` command)
@@ -345,7 +346,7 @@ def survey_file(
 
             drawing = load_drawing(source)
         result = survey.hypotheses(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters)
-    write_atomic(out, result.model_dump_json(indent=1) + "\n")
+    write_atomic(out, result.model_dump_json(indent=1, by_alias=True) + "\n")  # PotResult's is_present
     if overlay is not None:
         save_survey_overlay(overlay, result, grey)
     return result
@@ -359,6 +360,5 @@ def summary(result: SurveyResult) -> str:
         text += " (" + ", ".join(f"{h.kind} {h.seam or h.expected_line}" for h in confirmed) + ")"
     if result.pothole is not None:
         p = result.pothole
-        text += (f"; pothole at {p['distance_ft']:.2f} ft ({p['distance_m']:.2f} m)" if p["is_present"]
-                 else "; no pothole")
+        text += f"; pothole at {p.distance_ft:.2f} ft ({p.distance_m:.2f} m)" if p.is_present() else "; no pothole"
     return text

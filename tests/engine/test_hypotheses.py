@@ -229,13 +229,14 @@ def test_pothole_found_at_6_and_12_ft_through_the_rule_file(potholes, ahead_ft, 
     x, y = side_ft * FT, ahead_ft * FT
     result = potholes.run(frame(potholes, texture="asphalt", potholes=[(x, y, FT)], seed=int(ahead_ft)))
     p = result.pothole
-    assert p["is_present"] and p["n_potholes"] == 1
-    assert p["distance_ft"] == pytest.approx(np.hypot(x, y) / FT, rel=0.05)
-    assert p["distance_m"] == pytest.approx(p["distance_ft"] * 0.3048)
-    assert np.hypot(p["world_x_mm"] - x, p["world_y_mm"] - y) < 0.05 * np.hypot(x, y)
+    assert p.is_present() and p.n_potholes == 1
+    assert p.get_distance() == pytest.approx(np.hypot(x, y) / FT, rel=0.05)
+    assert p.distance_m == pytest.approx(p.distance_ft * 0.3048)
+    wx, wy = p.get_result()
+    assert np.hypot(wx - x, wy - y) < 0.05 * np.hypot(x, y)
     (h,) = result.confirmed
     assert h.kind == "pothole" and [r.rule for r in h.rules] == ["located-blob", "matches-model"]
-    assert h.world_point_mm[:2] == pytest.approx([p["world_x_mm"], p["world_y_mm"]])
+    assert h.world_point_mm[:2] == pytest.approx([wx, wy])
     assert h.image_ellipse.semi_major > h.image_ellipse.semi_minor > 0
 
 
@@ -243,7 +244,7 @@ def test_lane_lines_and_small_white_spots_rejected_through_the_rule_file(pothole
     spots = [(-1 * FT, 5.5 * FT, 40.0), (1.5 * FT, 7 * FT, 75.0), (0.0, 10 * FT, 100.0)]
     dash = [((2 * FT, 5 * FT), (3.5 * FT, 6 * FT))]
     result = potholes.run(frame(potholes, texture="grass", spots=spots, lane_lines=LANES + dash, seed=3))
-    assert not result.pothole["is_present"] and result.pothole["n_potholes"] == 0
+    assert not result.pothole.is_present() and result.pothole.n_potholes == 0 and result.pothole.get_result() is None
     assert result.hypotheses and all(h.status == "rejected" for h in result.hypotheses)
     assert all("smaller than the model's image at that place (a white spot)" in h.reasons for h in result.hypotheses)
 
