@@ -22,7 +22,8 @@ child is started while this process is small, because Linux starts a
 child's ``ru_maxrss`` at its parent's).
 
 Run: ``python benchmarks/bench_detector.py`` (about two minutes) or with
-``--quick``. Prints a Markdown table and writes nothing else.
+``--quick``; ``--stages`` times each step of the detector instead. Prints
+Markdown tables and writes nothing else.
 """
 
 from __future__ import annotations
@@ -230,16 +231,78 @@ def _per_scene(rows: list[dict]) -> str:
     return "\n".join([head, *body])
 
 
+def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
+    """Seconds (median of ``repeat``) of each step of ``detect_lines`` with its defaults, and of LSD.
+
+    The steps are called as ``detect_lines`` calls them; the sum is a little
+    below its time (argument checks, the label image, the result record).
+    """
+    from hephaestos.vision import fit, regions
+    from hephaestos.vision.attributes import measure_attributes
+    from hephaestos.vision.detector import DEFAULT_BRIDGE_FACTOR, DEFAULT_FLOOR_FACTOR, DEFAULT_SPLIT_RMS
+    from hephaestos.vision.gradient import compute_gradient
+
+    grey, _ = preprocess(make_scene(spec).image)
+    camera = make_scene(spec).image
+    times: dict[str, list[float]] = {}
+
+    def step(name, function):
+        began = time.perf_counter()
+        result = function()
+        times.setdefault(name, []).append(time.perf_counter() - began)
+        return result
+
+    for _ in range(repeat):
+        g = step("gradient (Sobel, magnitude, orientation)", lambda: compute_gradient(grey))
+        floor = step("floor (median of the magnitude)", lambda: regions.gradient_floor(g, DEFAULT_FLOOR_FACTOR))
+        pixels, labels, n = step(
+            "regions (ridges, sectors, labelling, resolution)",
+            lambda: regions.region_pixels(g, min_gradient=floor, bridge_gradient=DEFAULT_BRIDGE_FACTOR * floor),
+        )
+        weights = np.square(np.take(g.magnitude, pixels.index), dtype=np.float64)
+        lines = step("fit", lambda: fit.fit_region_pixels(pixels, labels, n, g, weights=weights, extend=1.0))
+
+        def split_and_refit():
+            keep, cut, m = fit.split_two_band_regions(pixels, labels, n, lines, min_rms=DEFAULT_SPLIT_RMS, min_pixels=9)
+            kept = regions.ActivePixels(index=pixels.index[keep], x=pixels.x[keep], y=pixels.y[keep], shape=pixels.shape)
+            return kept, cut, fit.fit_region_pixels(kept, cut, m, g, weights=weights[keep], extend=1.0)
+
+        kept, cut, lines = step("split two-edge regions and fit again", split_and_refit)
+        image = kept.image(cut)
+        step("attributes (seed 000, 6.7)", lambda: measure_attributes(grey, g, image, lines.endpoints))
+        step("OpenCV LSD on the camera image", lambda: _lsd_segments(lsd, camera))
+    return {name: float(np.median(values)) for name, values in times.items()}
+
+
+def _stages_table(rows: list[dict[str, float]]) -> str:
+    """Median over scenes of each step's time, and its share of our total."""
+    names = list(rows[0])
+    medians = {name: float(np.median([r[name] for r in rows])) for name in names}
+    ours = sum(v for k, v in medians.items() if not k.startswith("OpenCV"))
+    out = ["| step | ms | share of ours |", "|---|---:|---:|"]
+    out += [f"| {k} | {1000 * v:.2f} | {'' if k.startswith('OpenCV') else f'{v / ours:.0%}'} |" for k, v in medians.items()]
+    out.append(f"| sum of our steps | {1000 * ours:.2f} | |")
+    return "\n".join(out)
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="3 scenes at 512x512, 1 at 2048x2048, 2 repeats.")
     parser.add_argument("--per-scene", action="store_true", help="Also print one row per scene.")
+    parser.add_argument("--stages", action="store_true", help="Only time each step of detect_lines at 512x512.")
     parser.add_argument("--child-memory", action="store_true", help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
     if args.child_memory:
         _child_memory()
         return
     plan = QUICK if args.quick else FULL
+    if args.stages:
+        lsd = cv2.createLineSegmentDetector()
+        survey_image(make_scene(SceneSpec(width=64, height=64)).image)  # warm up
+        specs = [SceneSpec(seed=s, rotation=r) for s in plan["seeds"] for r in plan["rotations"]]
+        print(f"Command: `python benchmarks/bench_detector.py --stages{' --quick' if args.quick else ''}`\n")
+        print(_stages_table([_stage_times(spec, lsd, plan["repeat"]) for spec in specs]))
+        return
     child = _start_memory_child()
     lsd = cv2.createLineSegmentDetector()
     survey_image(make_scene(SceneSpec(width=64, height=64)).image)  # warm up
