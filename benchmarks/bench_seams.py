@@ -20,12 +20,14 @@ side (from -y and from +x), from which feet that a top-down view hides show.
    longest expected line)) and without it (50 px). Lines of probability >= 0.5
    scored against the truth lines with ``hephaestos.evaluation.score_segments``
    (length-weighted, 2 px, 7.5 degrees).
-2. Seam hypotheses of ``rules/seams.yaml`` through the engine's hypotheses
-   API, when it is there: a confirmed hypothesis is a true one when its seam
-   is visible (at least ``MIN_SEAM_PX`` of it) and its image segment lies
-   within 2 px of the truth seam; recall over visible seams, precision over
-   confirmed hypotheses, the placement error (largest distance of the
-   hypothesis's endpoints from the truth seam's line) as median and max.
+2. Seam hypotheses of ``rules/seams.yaml`` through the engine's survey API
+   (``hephaestos.engine.survey.Survey``, built from the database's records;
+   the detected lines enhanced by ``default.yaml`` first): a confirmed
+   hypothesis is a true one when its seam is visible and its image segment
+   lies within 2 px of the truth seam; recall over the seams of which at
+   least ``MIN_SEAM_PX`` is visible, precision over confirmed hypotheses, the
+   placement error (largest distance of the hypothesis's endpoints from the
+   truth seam's line) as median and max.
    Scenes with the stiffener of WP-STIFF or the T-strut of WP-TSTRUT twice as
    thick as the database says (feet 5 mm out) count how many of their seams
    are (wrongly) confirmed.
@@ -122,6 +124,75 @@ def build_cases(quick: bool, wrong_size: bool = False) -> list[Case]:
                 drawing = survey_image(scene.image).to_drawing()
                 cases.append(Case(f"{wp.code} {pose.name}", distance, scene, context, drawing, (wp, cam, pose, light)))
     return cases
+
+
+# ------------------------------------------------------------------ 0. the renderer's truth
+def _segment_distance(points: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Distance (px) of ``points`` (N, 2) from the segment ``seg`` [x1, y1, x2, y2]."""
+    a, b = seg[:2], seg[2:]
+    t = np.clip(((points - a) @ (b - a)) / max(float((b - a) @ (b - a)), 1e-12), 0.0, 1.0)
+    return np.linalg.norm(points - (a + t[:, None] * (b - a)), axis=1)
+
+
+def step_offsets(image: np.ndarray, segs: np.ndarray, k: int, reach: float = 3.0) -> np.ndarray:
+    """Signed distance (px) from truth line ``k`` to where the clean image crosses halfway between its two sides.
+
+    Profiles every 2 px along the line (4 px from its ends), 121 samples over
+    +-``reach`` px across it, bilinear; points with another truth line within
+    ``reach`` + 1 px are left out (their profile holds two steps).
+    """
+    import cv2
+
+    seg = segs[k]
+    p, q = seg[:2], seg[2:]
+    length = float(np.hypot(*(q - p)))
+    u = (q - p) / length
+    n = np.array([-u[1], u[0]])
+    t = np.arange(4.0, length - 4.0, 2.0)
+    centre = p + t[:, None] * u
+    others = [_segment_distance(centre, o) for j, o in enumerate(segs) if j != k]
+    alone = np.min(others, axis=0) > reach + 1 if others else np.ones(len(t), bool)
+    s = np.linspace(-reach, reach, 121)
+    pts = centre[alone][:, None, :] + s[None, :, None] * n
+    if len(pts) == 0:
+        return np.zeros(0)
+    prof = cv2.remap(image.astype(np.float32), pts[..., 0].astype(np.float32), pts[..., 1].astype(np.float32),
+                     cv2.INTER_LINEAR)
+    a, b = prof[:, :10].mean(axis=1), prof[:, -10:].mean(axis=1)
+    keep = np.abs(b - a) > 3
+    prof, a, b = prof[keep], a[keep], b[keep]
+    mid = 0.5 * (a + b)
+    above = (prof - mid[:, None]) * np.sign(b - a)[:, None] > 0
+    j = np.clip(np.argmax(above, axis=1), 1, len(s) - 1)
+    r = np.arange(len(prof))
+    y0, y1 = prof[r, j - 1] - mid, prof[r, j] - mid
+    with np.errstate(invalid="ignore", divide="ignore"):
+        off = s[j - 1] + y0 / (y0 - y1) * (s[1] - s[0])
+    return off[np.isfinite(off)]
+
+
+def render_accuracy() -> None:
+    """How far the clean images' steps lie from the truth lines, per workpiece (oblique view from 1 m)."""
+    fx = bundled_fixture()
+    cam = next(c for c in fx.cameras if c.name == CAMERA)
+    clean = SceneSpec(noise=0, blur=0, rust=0, spots=0, ramp=0)
+    print("\n### The renderer: truth lines against the clean image\n")
+    print("| workpiece | truth lines | profiles | median offset (px) | p95 (px) | max (px) |")
+    print("|:---|---:|---:|---:|---:|---:|")
+    every = []
+    for wp in fx.workpieces:
+        pose = poses(view_centre(wp), 1000.0, False)[3]  # oblique-y: top and side faces in view
+        scene = render_workpiece(wp, cam, pose, noise=clean, seed=1)
+        segs = segments_of(scene.truth_lines)
+        long = np.flatnonzero(np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1]) > 12)
+        off = np.abs(np.concatenate([step_offsets(scene.image, segs, k) for k in long] or [np.zeros(0)]))
+        every.append(off)
+        print(f"| {wp.code} | {len(segs)} | {len(off)} | {np.median(off):.3f} | {np.percentile(off, 95):.3f} | "
+              f"{off.max():.3f} |")
+    off = np.concatenate(every)
+    print(f"| all | | {len(off)} | {np.median(off):.3f} | {np.percentile(off, 95):.3f} | {off.max():.3f} |")
+    print("\n(Profiles across a butt seam's truth line, its centre, have the plate's grey on both sides and are "
+          "left out; tests/domain_db/test_render.py checks the band's width and centre.)")
 
 
 # ------------------------------------------------------------------ 1. parameters
@@ -224,30 +295,36 @@ def seam_error_px(segment: np.ndarray, truth: np.ndarray) -> float:
     return float(np.abs(rel[:, 0] * u[1] - rel[:, 1] * u[0]).max())
 
 
-def visible_seams(scene: RenderedScene) -> dict[str, list[np.ndarray]]:
-    """Visible pieces per seam code, for the seams with at least MIN_SEAM_PX in view."""
+def visible_seams(scene: RenderedScene, min_px: float = 0.0) -> dict[str, list[np.ndarray]]:
+    """Visible pieces per seam code, for the seams with at least ``min_px`` of them in view and unhidden."""
     pieces: dict[str, list[np.ndarray]] = {}
     for s in scene.truth_seams:
         pieces.setdefault(s.seam, []).append(s.segment)
     return {k: v for k, v in pieces.items()
-            if sum(float(np.linalg.norm(p[1] - p[0])) for p in v) >= MIN_SEAM_PX}
+            if sum(float(np.linalg.norm(p[1] - p[0])) for p in v) >= max(min_px, 1e-9)}
 
 
 def score_seams(case: Case, found) -> dict:
-    """True and false confirmed hypotheses of one scene, the seams found and the placement errors."""
-    truth = visible_seams(case.scene)
+    """True and false confirmed hypotheses of one scene, the seams found and the placement errors.
+
+    A seam must be found when at least MIN_SEAM_PX of it is visible; a confirmed hypothesis of a
+    seam of which less is visible is true when it is within SEAM_TOL_PX of what is, and is not
+    counted in the recall.
+    """
+    shown = visible_seams(case.scene)
+    required = visible_seams(case.scene, MIN_SEAM_PX)
     confirmed = [h for h in found if h.status == "confirmed" and h.seam is not None]
     errors, true, hit = [], 0, set()
     for h in confirmed:
-        if h.seam not in truth or h.image_segment is None:
+        if h.seam not in shown or h.image_segment is None:
             continue
-        err = min(seam_error_px(np.asarray(h.image_segment), piece) for piece in truth[h.seam])
+        err = min(seam_error_px(np.asarray(h.image_segment), piece) for piece in shown[h.seam])
         errors.append(err)
         if err <= SEAM_TOL_PX:
             true += 1
             hit.add(h.seam)
-    return {"visible": len(truth), "found": len(hit), "confirmed": len(confirmed), "true": true,
-            "errors": errors}
+    return {"visible": len(required), "found": len(hit & set(required)), "confirmed": len(confirmed),
+            "true": true, "errors": errors}
 
 
 def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = False) -> None:
@@ -286,16 +363,19 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
 
 
 def _print_per_scene(cases: list[Case], wrong: list[Case], found: dict) -> None:
-    print("\n| scene | visible seams | hypotheses: seam status (error px) |\n|:---|:---|:---|")
+    print(f"\n| scene | visible seams (in brackets: less than {MIN_SEAM_PX:.0f} px visible) | "
+          "hypotheses: seam status (error px) [first reason] |\n|:---|:---|:---|")
     for case, tag in [(c, "") for c in cases] + [(c, " (wrong size)") for c in wrong]:
         truth = visible_seams(case.scene)
+        required = visible_seams(case.scene, MIN_SEAM_PX)
         shown = []
         for h in found[id(case)]:
             err = (min(seam_error_px(np.asarray(h.image_segment), piece) for piece in truth[h.seam])
                    if h.seam in truth and h.image_segment is not None else None)
             reason = f" [{h.reasons[0]}]" if h.reasons else ""
             shown.append(f"{h.seam} {h.status}" + (f" ({err:.2f})" if err is not None else "") + reason)
-        print(f"| {case.label}{tag} | {', '.join(sorted(truth)) or '-'} | {'; '.join(shown) or '-'} |")
+        seams = [k if k in required else f"({k})" for k in sorted(truth)]
+        print(f"| {case.label}{tag} | {', '.join(seams) or '-'} | {'; '.join(shown) or '-'} |")
 
 
 # ------------------------------------------------------------------ main
@@ -320,6 +400,7 @@ def main() -> None:
     print(f"{len(cases)} scenes rendered from {len({c.label.split()[0] for c in cases})} database workpieces "
           f"through {CAMERA} ({LIGHTING} light; contrast 6-25, noise 4, blur 1.2, rust 4, 12 spots, ramp 30) "
           f"in {time.perf_counter() - t0:.1f} s")
+    render_accuracy()
     scores, params = selection_scores(cases)
     print_selection(scores, params, n)
     survey_cls = hypotheses_api()
