@@ -33,6 +33,15 @@ to the caller after the session. durable's native calls (sessions, ruleset
 registration) are serialised by one process-wide lock: its engine keeps
 process-wide tables and is not documented as thread-safe; the numpy work of
 concurrent calls runs outside the lock.
+
+Items besides lines (issue 4, ``docs/rules.md`` "Hypotheses"): rules for: expected,
+for: blob and for: hypothesis match facts keyed ``k`` (the item's row in this
+pass), built like line facts from columns: the (line, expected line) relations of
+:func:`hephaestos.engine.hypotheses.expected_relations` over the kept lines, the
+blob table, and the hypotheses asserted so far measured again from their
+supporting lines (:class:`hephaestos.engine.hypotheses.HypothesisStore`). Their
+actions (assert_hypothesis, confirm, reject) are applied in the same fixed order
+as the line actions, and fire once per stage per item.
 """
 
 from __future__ import annotations
@@ -373,6 +382,7 @@ class Runtime:
             for prule in stage.plan.rules:
                 exprs += [d.expr for d in prule.derived]
                 exprs += [a.argument for a in prule.rule.then if isinstance(a.argument, ast.Expr.__args__)]
+                exprs += [a.argument.confidence for a in prule.rule.then if isinstance(a.argument, ast.HypothesisArgument)]
         self._needed = _line_names(exprs) | {
             f.split("_", 1)[1] if f[:2] in ("a_", "b_") else f
             for s in compiled.stages
@@ -616,7 +626,8 @@ class _StageRun:
             if it.blobs is None:
                 return _ItemPass(0, {}, [])
             rows = np.arange(len(it.blobs))
-            return _ItemPass(len(rows), it.blobs.env(rows, names), [(int(r),) for r in rows], rows=rows)
+            env = it.blobs.env(rows, names & set(ITEM_NAMES["blob"]))  # not the parameters it reads
+            return _ItemPass(len(rows), env, [(int(r),) for r in rows], rows=rows)
         records, env = it.store.table(t.segments_of, names)
         return _ItemPass(len(records), env, [(r.id,) for r in records], records=records)
 

@@ -318,3 +318,37 @@ def test_tolerances_in_mm_need_the_scene_scale():
     bare = Survey(SceneContext(width=512, height=512), survey.expected)
     with pytest.raises(RuleBaseError, match=r"seams.yaml:11:38: E700 1.5 mm needs scene.px_per_mm"):
         bare.hypotheses(model_drawing(survey), enhance_rules=None)
+
+
+def test_blob_rules_read_parameters_and_overrides(tmp_path, potholes):
+    rules = tmp_path / "big.yaml"
+    rules.write_text(
+        'name: big\nversion: "1"\nparameters:\n  MIN_AREA: {default: 100, doc: Smallest blob.}\nstages:\n'
+        "  - name: s\n    rules:\n      - id: big\n        for: blob\n        when: area >= MIN_AREA\n"
+        "        then: [{assert_hypothesis: {kind: pothole, confidence: 'min(1, area / (10 * MIN_AREA))'}}]\n"
+        "  - name: t\n    rules:\n      - id: all\n        for: hypothesis\n        then: [confirm]\n",
+        encoding="utf-8",
+    )
+    image = frame(potholes, texture="asphalt", potholes=[(0.0, 12 * FT, FT)], seed=12)
+    found = potholes.run(image, rules=rules)
+    (h,) = found.hypotheses
+    assert h.status == "confirmed" and h.confidence == pytest.approx(min(1.0, h.measures["area"] / 1000))
+    assert potholes.run(image, rules=rules, parameters={"MIN_AREA": 10 ** 6}).hypotheses == []
+
+
+def test_a_confidence_may_read_line_attributes(tmp_path):
+    rules = tmp_path / "contrast.yaml"
+    rules.write_text(
+        'name: contrast\nversion: "1"\nrelations: {expected_radius: 2}\nstages:\n  - name: s\n    rules:\n'
+        "      - id: by-contrast\n        for: expected\n        when: expected.on_seam\n"
+        "        then: [{assert_hypothesis: {kind: fillet, confidence: 'line.contrast / 100'}}]\n",
+        encoding="utf-8",
+    )
+    survey = survey_of("WP-STIFF")
+    drawing = model_drawing(survey)
+    lines = [ln.model_copy(update={"attributes": ln.attributes.model_copy(update={"contrast": 10.0 * ln.id})})
+             for ln in drawing.lines]
+    result = Engine.load(rules).enhance(drawing.model_copy(update={"lines": lines}), scene=survey.scene,
+                                        expected=survey.expected)
+    (h,) = result.hypotheses
+    assert h.supporting_lines == [3] and h.confidence == pytest.approx(0.3)
