@@ -255,10 +255,7 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
     for _ in range(repeat):
         g = step("gradient (Sobel, magnitude, orientation)", lambda: compute_gradient(grey))
         floor = step("floor (median of the magnitude)", lambda: regions.gradient_floor(g, DEFAULT_FLOOR_FACTOR))
-        pixels, labels, n = step(
-            "regions (ridges, sectors, labelling, resolution)",
-            lambda: regions.region_pixels(g, min_gradient=floor, bridge_gradient=DEFAULT_BRIDGE_FACTOR * floor),
-        )
+        pixels, labels, n = _timed_regions(step, g, floor, DEFAULT_BRIDGE_FACTOR * floor)
         weights = np.square(np.take(g.magnitude, pixels.index), dtype=np.float64)
         lines = step("fit", lambda: fit.fit_region_pixels(pixels, labels, n, g, weights=weights, extend=1.0))
 
@@ -272,6 +269,29 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
         step("attributes (seed 000, 6.7)", lambda: measure_attributes(grey, g, image, lines.endpoints))
         step("OpenCV LSD on the camera image", lambda: _lsd_segments(lsd, camera))
     return {name: float(np.median(values)) for name, values in times.items()}
+
+
+def _timed_regions(step, g, floor: float, bridge_floor: float):
+    """`region_pixels` with its defaults, step by step (the same calls in the same order)."""
+    import cv2 as _cv2
+
+    from hephaestos.vision import regions
+
+    sectors = step("regions: ridges and sector images", lambda: regions._sector_images(
+        g, 8, 0.0, floor, regions.ridge_mask(g)))
+    seeds = _cv2.compare(g.magnitude, bridge_floor, _cv2.CMP_GT)
+    pixels = regions.ActivePixels.of(sectors[0])
+    first, second = step("regions: labelling both schemes (bridges, connected components)", lambda: regions._label_schemes(
+        list(sectors), [0.0, 22.5], 8, 8, 4, True, pixels, seeds))
+
+    def resolve():
+        lab, n = regions.resolve_schemes(first, second)
+        lab, n = regions.drop_small_regions(lab, n, 9)
+        kept = lab > 0
+        return regions.ActivePixels(index=pixels.index[kept], x=pixels.x[kept], y=pixels.y[kept],
+                                    shape=pixels.shape), lab[kept], n
+
+    return step("regions: resolution of the schemes, small regions", resolve)
 
 
 def _stages_table(rows: list[dict[str, float]]) -> str:
