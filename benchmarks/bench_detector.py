@@ -240,6 +240,7 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
     from hephaestos.vision import fit, regions
     from hephaestos.vision.attributes import measure_attributes
     from hephaestos.vision.detector import DEFAULT_BRIDGE_FACTOR, DEFAULT_FLOOR_FACTOR, DEFAULT_SPLIT_RMS
+    from hephaestos.vision.detector import _split_and_refit
     from hephaestos.vision.gradient import compute_gradient
 
     grey, _ = preprocess(make_scene(spec).image)
@@ -259,12 +260,11 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
         weights = np.square(np.take(g.magnitude, pixels.index), dtype=np.float64)
         lines = step("fit", lambda: fit.fit_region_pixels(pixels, labels, n, g, weights=weights, extend=1.0))
 
-        def split_and_refit():
-            keep, cut, m = fit.split_two_band_regions(pixels, labels, n, lines, min_rms=DEFAULT_SPLIT_RMS, min_pixels=9)
-            kept = regions.ActivePixels(index=pixels.index[keep], x=pixels.x[keep], y=pixels.y[keep], shape=pixels.shape)
-            return kept, cut, fit.fit_region_pixels(kept, cut, m, g, weights=weights[keep], extend=1.0)
-
-        kept, cut, lines = step("split two-edge regions and fit again", split_and_refit)
+        parameters = {"split_rms": DEFAULT_SPLIT_RMS, "min_region_pixels": 9, "end_extension": 1.0}
+        kept, cut, _, _, lines = step(
+            "split two-edge regions and fit the halves",
+            lambda: _split_and_refit(pixels, labels, n, weights, lines, g, parameters),
+        )
         image = kept.image(cut)
         step("attributes (seed 000, 6.7)", lambda: measure_attributes(grey, g, image, lines.endpoints))
         step("OpenCV LSD on the camera image", lambda: _lsd_segments(lsd, camera))

@@ -29,6 +29,7 @@ The steps (defaults in brackets):
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -306,14 +307,40 @@ def _split_and_refit(
     gradient: Gradient,
     parameters: dict[str, Any],
 ) -> tuple[ActivePixels, np.ndarray, int, np.ndarray | None, LineFit]:
-    """Step 5b: cut regions that hold two parallel edges (`split_two_band_regions`) and fit again."""
-    keep, labels, n_regions = split_two_band_regions(
+    """Step 5b: cut regions that hold two parallel edges (`split_two_band_regions`) and fit the halves.
+
+    The regions that were not cut keep their pixels and so their fit; only
+    the halves (a few percent of the pixels) are fitted again, and the two
+    fits are merged row by row (the same values a fit of all regions gives:
+    each region's sums run over its own pixels in the same order).
+    """
+    old = labels
+    keep, labels, n_regions, half = split_two_band_regions(
         pixels, labels, n_regions, fit, min_rms=parameters["split_rms"], min_pixels=parameters["min_region_pixels"]
     )
     pixels = ActivePixels(index=pixels.index[keep], x=pixels.x[keep], y=pixels.y[keep], shape=pixels.shape)
     weights = None if weights is None else weights[keep]
-    fit = fit_region_pixels(pixels, labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"])
-    return pixels, labels, n_regions, weights, fit
+    if not half.any():
+        return pixels, labels, n_regions, weights, fit
+    # Old row of every new region that was not cut, and new fit of the halves.
+    origin = np.zeros(n_regions, np.intp)
+    origin[labels - 1] = old[keep] - 1
+    in_half = np.take(half, labels - 1)
+    half_rank = np.cumsum(half)  # 1-based number of each half among the halves
+    refit = fit_region_pixels(
+        ActivePixels(index=pixels.index[in_half], x=pixels.x[in_half], y=pixels.y[in_half], shape=pixels.shape),
+        np.take(half_rank, labels[in_half] - 1),
+        int(half.sum()),
+        gradient,
+        weights=None if weights is None else weights[in_half],
+        extend=parameters["end_extension"],
+    )
+    merged = {}
+    for column in dataclasses.fields(LineFit):
+        values = np.take(getattr(fit, column.name), origin, axis=0)
+        values[half] = getattr(refit, column.name)
+        merged[column.name] = values
+    return pixels, labels, n_regions, weights, LineFit(**merged)
 
 
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:

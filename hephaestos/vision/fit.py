@@ -295,7 +295,7 @@ def split_two_band_regions(
     *,
     min_rms: float,
     min_pixels: int,
-) -> tuple[np.ndarray, np.ndarray, int]:
+) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
     """Cut each region that holds two parallel edges into two, along its fitted line.
 
     Two edges of one polarity a few pixels apart (a seam beside a stiffener
@@ -332,6 +332,9 @@ def split_two_band_regions(
         with the new halves after them, numbered 1..n without gaps.
     n_regions : int
         Number of regions now.
+    cut : (n,) ndarray of bool
+        True for the regions that are half of a cut region (they need a new
+        fit); the others are old regions with all their pixels.
 
     References
     ----------
@@ -349,4 +352,8 @@ def split_two_band_regions(
     relabelled = np.where(moved, np.take(new_number, row), labels)
     relabelled, n = drop_small_regions(relabelled, n_regions + int(cut.sum()), min_pixels)
     keep = relabelled > 0
-    return keep, relabelled[keep], n
+    kept = relabelled[keep]
+    # Every new region's pixels come from one old region: it is a half when that one was cut.
+    half = np.zeros(n + 1, bool)
+    half[kept] = np.take(cut, row[keep])
+    return keep, kept, n, half[1:]

@@ -9,7 +9,9 @@ import pytest
 from hephaestos.evaluation import score_segments
 from hephaestos.models import LineAttributes, LineDrawing
 from hephaestos.vision.detector import DETECTOR_NAME, detect_lines
+from hephaestos.vision.fit import fit_region_pixels
 from hephaestos.vision.preprocess import preprocess
+from hephaestos.vision.regions import ActivePixels
 from hephaestos.vision.synth import SceneSpec, make_scene
 from tests.vision._edges import edge_segment, matches, step_edge, two_steps, two_steps_truth
 
@@ -52,6 +54,22 @@ def test_two_parallel_edges_of_one_polarity_5_px_apart_give_two_lines(direction)
         assert uncut[1] / 120.0 > 0.9  # without cutting: one line, on the stronger edge ...
         weak_uncut.append(uncut[0] / 120.0)
     assert np.mean(weak_uncut) < 0.5, weak_uncut  # ... and mostly none on the weaker one
+
+
+def test_fit_after_cutting_equals_a_fit_of_all_final_regions():
+    # Only the halves of cut regions are fitted again; the merged result must
+    # be what fitting every final region gives, to the bit.
+    scene = make_scene(SceneSpec(seed=3, rotation=45.0, width=256, height=256))
+    image, _ = preprocess(scene.image)
+    found = detect_lines(image, attributes=False)
+    assert len(found) > len(detect_lines(image, attributes=False, split_rms=0.0))  # something was cut
+    pixels = ActivePixels.of(found.labels)
+    labels = np.take(found.labels, pixels.index).astype(np.intp)
+    weights = np.square(np.take(found.gradient.magnitude, pixels.index), dtype=np.float64)
+    fit = fit_region_pixels(pixels, labels, len(found), found.gradient, weights=weights, extend=1.0)
+    np.testing.assert_array_equal(found.endpoints, fit.endpoints)
+    for name in ("sigma_slope", "sigma_intercept", "fit_rms", "n_pixels"):
+        np.testing.assert_array_equal(found.attributes[name], getattr(fit, name))
 
 
 def test_labels_endpoints_and_columns_agree():

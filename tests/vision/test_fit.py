@@ -173,8 +173,9 @@ def test_split_cuts_a_region_of_two_parallel_rows_and_keeps_a_single_row():
     lab = np.take(labels, pixels.index).astype(np.intp)
     fit = fit_region_pixels(pixels, lab, 2, gradient)
     assert fit.fit_rms[0] == pytest.approx(2.0, abs=0.05) and fit.fit_rms[1] < 1e-9
-    keep, new, n = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    keep, new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
     assert keep.all() and n == 3
+    assert half.tolist() == [True, False, True]
     rows = pixels.y[keep]
     # The old number keeps one row, the new half (numbered after the others) the other one.
     assert {frozenset(rows[new == k].tolist()) for k in (1, 3)} == {frozenset({10.0}), frozenset({14.0})}
@@ -193,7 +194,7 @@ def test_split_drops_halves_below_the_minimum_and_spares_small_regions():
     lab = np.take(labels, pixels.index).astype(np.intp)
     fit = fit_region_pixels(pixels, lab, 2, gradient)
     assert fit.fit_rms.min() > 0.8
-    keep, new, n = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
-    assert n == 2
+    keep, new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    assert n == 2 and half.tolist() == [True, False]
     assert set(pixels.y[keep][new == 1].tolist()) == {10.0}  # the spur is gone
     assert (~keep).sum() == 6 and (new == 2).sum() == 16
