@@ -350,7 +350,8 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
               f"{tru / max(conf, 1):.3f} | {statistics.median(err) if err else float('nan'):.2f} | "
               f"{max(err) if err else float('nan'):.2f} |")
     wrong_rows = [score_seams(c, found[id(c)]) for c in wrong]
-    print(f"\nStiffener and T-strut twice as thick as the database says ({len(wrong)} scenes of WP-STIFF and WP-TSTRUT): "
+    print(f"\nStiffener and T-strut twice as thick as the database says ({len(wrong)} scenes of WP-STIFF and "
+          "WP-TSTRUT): "
           f"{sum(x['visible'] for x in wrong_rows)} seams visible, "
           f"{sum(x['confirmed'] for x in wrong_rows)} hypotheses confirmed (should be 0).")
     vis = sum(x["visible"] for x in everything)

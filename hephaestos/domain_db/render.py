@@ -559,30 +559,52 @@ def _zbuffer(planes: _Planes, U, V, label, depth, distorted: bool) -> None:
     """Paint each face where it is inside and nearer than what is there; the face loop is short."""
     v_lo, v_hi = float(np.min(V)), float(np.max(V))
     u_lo, u_hi = float(np.min(U)), float(np.max(U))
-    u1d = None if distorted else U[0]
-    v1d = None if distorted else V[:, 0]
     for k in np.flatnonzero(planes.keep):
         if planes.hi[k, 1] < v_lo or planes.lo[k, 1] > v_hi or planes.hi[k, 0] < u_lo or planes.lo[k, 0] > u_hi:
             continue
         if distorted:
-            rs, cs = slice(None), slice(None)
-            u, v = U, V
-        else:  # only the face's bounding box of sub-samples
+            rs, cs, u, v = slice(None), slice(None), U, V
+            inside = _inside(planes.half[k], u, v)
+        else:  # the face's bounding box of sub-samples only
+            u1d, v1d = U[0], V[:, 0]
             r0, r1 = np.searchsorted(v1d, planes.lo[k, 1]), np.searchsorted(v1d, planes.hi[k, 1], side="right")
             c0, c1 = np.searchsorted(u1d, planes.lo[k, 0]), np.searchsorted(u1d, planes.hi[k, 0], side="right")
             if r1 <= r0 or c1 <= c0:
                 continue
-            rs, cs = slice(r0, r1), slice(c0, c1)
-            u, v = u1d[None, c0:c1], v1d[r0:r1, None]
-        inside = np.ones(np.broadcast_shapes(np.shape(u), np.shape(v)), bool)
-        for a, b, c in planes.half[k]:
-            if a or b:
-                inside &= a * u + b * v <= c
+            rs, cs, u, v = slice(r0, r1), slice(c0, c1), u1d[None, c0:c1], v1d[r0:r1, None]
+            lo, hi = _row_spans(planes.half[k], v[:, 0])
+            inside = (u >= lo[:, None]) & (u <= hi[:, None])
         p, q, r = planes.zinv[k]
         z = p * u + q * v + r
         win = inside & (z > depth[rs, cs])
-        depth[rs, cs] = np.where(win, z, depth[rs, cs])
-        label[rs, cs] = np.where(win, k, label[rs, cs])
+        np.copyto(depth[rs, cs], np.broadcast_to(z, win.shape), where=win)
+        label[rs, cs][win] = k
+
+
+def _inside(half: np.ndarray, u: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Sub-samples (u, v) inside the convex polygon of half-planes ``a u + b v <= c``."""
+    inside = np.ones(np.broadcast_shapes(np.shape(u), np.shape(v)), bool)
+    for a, b, c in half:
+        if a or b:
+            inside &= a * u + b * v <= c
+    return inside
+
+
+def _row_spans(half: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """For each sub-sample row ``v``, the interval [lo, hi] of u inside the polygon (empty: lo > hi).
+
+    The same half-plane tests as :func:`_inside`, solved for u once per row:
+    a side with ``a > 0`` bounds u from above, ``a < 0`` from below, ``a = 0``
+    keeps or drops the whole row.
+    """
+    a, b, c = half[:, 0], half[:, 1], half[:, 2]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = (c[None, :] - b[None, :] * v[:, None]) / a[None, :]  # (R, V)
+    lo = np.where(a < 0, bound, -np.inf).max(axis=1)
+    hi = np.where(a > 0, bound, np.inf).min(axis=1)
+    flat = (a == 0) & (b != 0)
+    dropped = (flat[None, :] & (b[None, :] * v[:, None] > c[None, :])).any(axis=1)
+    return np.where(dropped, np.inf, lo), hi
 
 
 # ---------------------------------------------------------------- truth
