@@ -82,12 +82,15 @@ def _run_scene(spec: SceneSpec, lsd, repeat: int) -> dict:
         raise RuntimeError(f"seed {spec.seed}, rotation {spec.rotation}: timed halves differ from survey_image")
     filtered_u8 = np.clip(np.rint(grey), 0, 255).astype(np.uint8)
     ours = score_segments(detection.endpoints, truth)
+    uncut = score_segments(detect_lines(grey, split_rms=0.0, attributes=False).endpoints, truth)
     theirs = score_segments(lsd_lines, truth)
     theirs_filtered = score_segments(_lsd_segments(lsd, filtered_u8), truth)
     return dict(
         seed=spec.seed, rotation=spec.rotation, size=spec.width, truth_lines=len(truth), stretched=report.stretched,
+        grey_range=report.grey_range,
         ours_lines=len(detection.endpoints), lsd_lines=len(lsd_lines),
         ours_recall=ours.recall, ours_precision=ours.precision,
+        uncut_recall=uncut.recall, uncut_precision=uncut.precision,
         lsd_recall=theirs.recall, lsd_precision=theirs.precision,
         lsdf_recall=theirs_filtered.recall, lsdf_precision=theirs_filtered.precision,
         t_filter=t_filter, t_ours=float(np.median(ours_times)), t_lsd=float(np.median(lsd_times)),
@@ -145,10 +148,11 @@ def _most(rows: list[dict], key: str) -> int:
 
 
 def _stretch_summary(rows: list[dict]) -> str:
-    """How many scenes preprocessing stretched, e.g. '16 of 16 scenes (linear, unclipped)'."""
+    """How many scenes preprocessing stretched and how narrow their grey range was."""
     done = [r["stretched"] for r in rows if r["stretched"]]
     kinds = ", ".join(sorted(set(done))) or "none"
-    return f"{len(done)} of {len(rows)} scenes ({kinds})"
+    used = _median(rows, "grey_range")
+    return f"{len(done)} of {len(rows)} scenes ({kinds}); median grey range used (percentiles 1-99): {used:.0f} levels"
 
 
 def _table(small: list[dict], large: list[dict], memory: dict, command: str) -> str:
@@ -172,6 +176,8 @@ def _table(small: list[dict], large: list[dict], memory: dict, command: str) -> 
         "|---|---:|---:|---:|---:|",
         f"| ours: survey_image defaults | {_median(small, 'ours_recall'):.3f} | {_lowest(small, 'ours_recall'):.3f} | "
         f"{_median(small, 'ours_precision'):.3f} | {_median(small, 'ours_lines'):.0f}, {_most(small, 'ours_lines')} |",
+        f"| ours without cutting two-edge regions (split_rms=0, reference) | {_median(small, 'uncut_recall'):.3f} | "
+        f"{_lowest(small, 'uncut_recall'):.3f} | {_median(small, 'uncut_precision'):.3f} | |",
         f"| OpenCV LSD (defaults, camera image) | {_median(small, 'lsd_recall'):.3f} | {_lowest(small, 'lsd_recall'):.3f} | "
         f"{_median(small, 'lsd_precision'):.3f} | {_median(small, 'lsd_lines'):.0f}, {_most(small, 'lsd_lines')} |",
         f"| OpenCV LSD on our preprocessed image (reference) | {_median(small, 'lsdf_recall'):.3f} | "
