@@ -197,3 +197,12 @@ def test_render_errors_name_what_is_wrong(fx):
         render_workpiece(wp, "thesis-mx", "top-down-1m")
     with pytest.raises(ValueError, match="must be positive"):
         scaled_workpiece(wp, {"S1": (1.0, 0.0, 1.0)})
+
+
+def test_module_examples_run():
+    import doctest
+
+    import hephaestos.domain_db.render as render
+
+    result = doctest.testmod(render)
+    assert result.attempted > 0 and result.failed == 0
