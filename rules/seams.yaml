@@ -52,10 +52,12 @@ stages:
         then:
           - confirm: "min(1, coverage) * (1 - 0.5 * abs(offset) / POSITION_TOL)"
       - id: seam-line-fits
-        description: Fillet and corner seams are one line along the model's seam line.
+        description: >-
+          Fillet and corner seams are one line along the model's seam line: the lines that support
+          one lie on it (length-weighted RMS offset within POSITION_TOL).
         for: hypothesis
         when: >-
-          (kind == "fillet" or kind == "corner") and coverage >= MIN_COVERAGE and abs(offset) <= POSITION_TOL
+          (kind == "fillet" or kind == "corner") and coverage >= MIN_COVERAGE and rms_offset <= POSITION_TOL
           and angle < ANGLE_TOL
         then:
           - confirm: "min(1, coverage) * (1 - 0.5 * abs(offset) / POSITION_TOL)"
@@ -64,7 +66,7 @@ stages:
           The seam is not where the model puts it: the part is misplaced, or of another size (a
           stiffener whose feet are not at the model's width).
         for: hypothesis
-        when: abs(offset) > POSITION_TOL
+        when: abs(offset) > POSITION_TOL or ((kind == "fillet" or kind == "corner") and rms_offset > POSITION_TOL)
         then:
           - reject: the seam line is farther than POSITION_TOL from the model's (a part misplaced or of another size)
       - id: too-short

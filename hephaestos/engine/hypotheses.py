@@ -240,8 +240,34 @@ def expected_relations(lines: np.ndarray, expected: ExpectedLines, radius: float
         pj.append(j[near])
     i, j = np.concatenate(li), np.concatenate(pj)
     relations = _measure(lines[i], expected.segments[j])
-    relations["nearest"] = _nearest_flags(i, _hausdorff(lines[i], expected.segments[j]))
+    relations["nearest"] = _nearest_flags(i, _near_distance(lines[i], expected.segments[j]))
     return i, j, relations
+
+
+def _near_distance(lines: np.ndarray, pieces: np.ndarray) -> np.ndarray:
+    """How far a line lies from a piece, for choosing its nearest expected line (row-aligned).
+
+    The largest distance from the piece's line of the part of the line that lies
+    alongside the piece, where at least half of the line's length does (so that a line
+    running on past the end of a seam, as a foot line does past a stiffener's
+    end, is still nearest to the seam); else the Hausdorff distance (a line that
+    only touches a short corner piece with its end is not nearest to that piece).
+    """
+    origin, u, n = _frame(pieces)
+    piece_len = np.hypot(*(pieces[:, 2:] - pieces[:, :2]).T)
+    ends = lines.reshape(-1, 2, 2) - origin[:, None, :]
+    t = (ends * u[:, None, :]).sum(-1)
+    s = (ends * n[:, None, :]).sum(-1)
+    lo, hi = np.maximum(t.min(axis=1), 0.0), np.minimum(t.max(axis=1), piece_len)
+    span = t[:, 1] - t[:, 0]
+    safe = np.where(np.abs(span) > 1e-12, span, 1.0)
+    # offsets of the line where it enters and leaves the piece's extent (linear along the line)
+    at = lambda x: s[:, 0] + (s[:, 1] - s[:, 0]) * np.clip((x - t[:, 0]) / safe, 0.0, 1.0)
+    alongside = np.maximum(np.abs(at(lo)), np.abs(at(hi)))
+    # the part alongside, as a fraction of the line's length: ~0 for a line across the piece
+    length = np.hypot(*(lines[:, 2:] - lines[:, :2]).T)
+    fraction = np.clip(hi - lo, 0.0, None) / np.where(length > 0, length, 1.0)
+    return np.where(fraction >= 0.5, alongside, _hausdorff(lines, pieces))
 
 
 def _hausdorff(lines: np.ndarray, pieces: np.ndarray) -> np.ndarray:
@@ -439,7 +465,7 @@ class HypothesisStore:
         """The hypothesis fields of a seam or edge hypothesis, from its supporting lines as they are now."""
         nan = float("nan")
         out = {"n_lines": float(len(rec.support)), "length_px": nan, "coverage": nan, "offset": nan,
-               "width_px": nan, "angle": nan}
+               "rms_offset": nan, "width_px": nan, "angle": nan}
         if rec.blob >= 0 or not len(rec.pieces) or not rec.support:
             return out
         ex = self.expected
@@ -461,6 +487,7 @@ class HypothesisStore:
             out["width_px"], out["offset"] = float(up - down), float(0.5 * (up + down))
         else:
             out["offset"] = float(np.average(s, weights=weight))
+        out["rms_offset"] = float(np.sqrt(np.average(s * s, weights=weight)))
         out["length_px"] = covered
         out["coverage"] = covered / total if total > 0 else nan
         out["angle"] = float(np.average(_measure(lines, piece)["angle"], weights=weight))
@@ -476,7 +503,7 @@ class HypothesisStore:
             "confidence": np.array([r.confidence for r in recs], float),
             "status": np.array([r.status for r in recs], dtype=object),
         }
-        for name in ("n_lines", "length_px", "coverage", "offset", "width_px", "angle"):
+        for name in ("n_lines", "length_px", "coverage", "offset", "rms_offset", "width_px", "angle"):
             env[name] = np.array([m[name] for m in measures], float)
         primary = np.array([int(m.get("_primary", -1)) for m in measures], dtype=np.int64)
         expected_names = {n.split(".", 1)[1] for n in names if n.startswith("expected.")}

@@ -352,3 +352,16 @@ def test_a_confidence_may_read_line_attributes(tmp_path):
                                         expected=survey.expected)
     (h,) = result.hypotheses
     assert h.supporting_lines == [3] and h.confidence == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize(
+    "code, line, seam",
+    [
+        ("WP-STIFF", [451.0, 175.8, 59.0, 175.9], "F1"),  # runs 6 px past the end of the stiffener's foot
+        ("WP-LSTRUT", [445.0, 87.5, 66.3, 87.3], "C1"),  # its end touches the short piece at the strut's corner
+    ],
+)
+def test_nearest_is_the_expected_line_a_line_runs_along(code, line, seam):
+    ex = survey_of(code, "top-down-1m5").expected
+    li, pj, rel = expected_relations(np.array([line]), ex, 6.0)
+    assert [ex.seam[j] for j in pj[rel["nearest"]]] == [seam]
