@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -365,3 +366,12 @@ def test_nearest_is_the_expected_line_a_line_runs_along(code, line, seam):
     ex = survey_of(code, "top-down-1m5").expected
     li, pj, rel = expected_relations(np.array([line]), ex, 6.0)
     assert [ex.seam[j] for j in pj[rel["nearest"]]] == [seam]
+
+
+def test_the_shipped_hypothesis_rule_bases_lint_clean():
+    rules = Path(__file__).resolve().parents[2] / "rules"
+    run = CliRunner().invoke(main, ["lint", str(rules / "seams.yaml"), str(rules / "potholes.yaml")])
+    assert run.exit_code == 0 and run.output == ""
+    for name in ("seams", "potholes"):
+        text = (rules / f"{name}.yaml").read_text(encoding="utf-8")
+        assert text.startswith("# yaml-language-server: $schema=../docs/rulebase.schema.json\n")
