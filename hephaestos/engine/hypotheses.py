@@ -216,6 +216,14 @@ def expected_relations(lines: np.ndarray, expected: ExpectedLines, radius: float
         ``distance``, ``offset``, ``max_offset``, ``angle``, ``overlap``, ``coverage`` and
         ``nearest`` (this is the line's related expected line whose points it lies closest to).
 
+    Examples
+    --------
+    >>> ex = ExpectedLines(np.array([[0.0, 0.0, 100.0, 0.0]]), ["G1,G2"], ["groundplate"], ["B1"], ["butt"],
+    ...                    [("G1", "G2")], np.array([4.0]), np.array([100.0]), np.array([0.0]))
+    >>> i, j, rel = expected_relations(np.array([[10.0, 2.0, 60.0, 2.0], [0.0, 30.0, 50.0, 30.0]]), ex, 5.0)
+    >>> i.tolist(), j.tolist(), rel["offset"].tolist(), rel["coverage"].tolist(), rel["nearest"].tolist()
+    ([0], [0], [2.0], [0.5], [True])
+
     Notes
     -----
     An expected drawing has tens of lines, so every detected line is measured

@@ -375,3 +375,15 @@ def test_the_shipped_hypothesis_rule_bases_lint_clean():
     for name in ("seams", "potholes"):
         text = (rules / f"{name}.yaml").read_text(encoding="utf-8")
         assert text.startswith("# yaml-language-server: $schema=../docs/rulebase.schema.json\n")
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    import hephaestos.engine.hypotheses as module_hypotheses
+    import hephaestos.engine.survey as module_survey
+
+    for module in (module_survey, module_hypotheses):
+        failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+        assert failed == 0
+    assert doctest.testmod(module_survey)[1] > 0
