@@ -45,7 +45,7 @@ from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, 
 
 __all__ = ["Survey", "PotholeSurvey", "SurveyResult", "hypotheses", "survey_file", "save_survey_overlay", "pick_pose"]
 
-_ENGINES: dict[str, Any] = {}  # rule base file -> Engine: loaded and compiled once per process
+_ENGINES: dict[tuple[str, int], Any] = {}  # (rule base file, its mtime) -> Engine: compiled once per process
 _ENGINES_LOCK = threading.Lock()
 
 
@@ -54,7 +54,7 @@ def _engine(rules: str | Path | None, default: str):
     from hephaestos.engine.api import Engine, resolve_rules
 
     path = resolve_rules(rules if rules is not None else default)
-    key = str(Path(path).resolve())
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns)  # an edited file is loaded again
     with _ENGINES_LOCK:
         if key not in _ENGINES:
             _ENGINES[key] = Engine.load(path)
