@@ -28,9 +28,9 @@ side (from -y and from +x), from which feet that a top-down view hides show.
    least ``MIN_SEAM_PX`` is visible, precision over confirmed hypotheses, the
    placement error (largest distance of the hypothesis's endpoints from the
    truth seam's line) as median and max.
-   Scenes with the stiffener of WP-STIFF or the T-strut of WP-TSTRUT twice as
-   thick as the database says (feet 5 mm out) count how many of their seams
-   are (wrongly) confirmed.
+   Scenes with the stiffener of WP-STIFF or the bracket of WP-BRACKET twice
+   as thick as the database says (feet 5 mm out) count how many of the seams
+   of the resized part are (wrongly) confirmed.
 
 Run: ``python benchmarks/bench_seams.py`` (``--quick``: 1 m and 1.5 m, two
 workpieces, two poses).
@@ -65,7 +65,7 @@ SEAM_TOL_PX = 2.0
 CAMERA = "thesis-mx"
 LIGHTING = "diffuse"
 # Twice as thick (across y) as the database says: the feet, and so the fillet seams, move 5 mm out.
-WRONG_SIZE = {"WP-STIFF": {"S1": (1.0, 2.0, 1.0)}, "WP-TSTRUT": {"T1": (1.0, 2.0, 1.0)}}
+WRONG_SIZE = {"WP-STIFF": {"S1": (1.0, 2.0, 1.0)}, "WP-BRACKET": {"K1": (1.0, 2.0, 1.0)}}
 
 
 @dataclass(frozen=True)
@@ -304,7 +304,7 @@ def visible_seams(scene: RenderedScene, min_px: float = 0.0) -> dict[str, list[n
             if sum(float(np.linalg.norm(p[1] - p[0])) for p in v) >= max(min_px, 1e-9)}
 
 
-def score_seams(case: Case, found) -> dict:
+def score_seams(case: Case, found, resized_only: bool = False) -> dict:
     """True and false confirmed hypotheses of one scene, the seams found and the placement errors.
 
     A seam must be found when at least MIN_SEAM_PX of it is visible; a confirmed hypothesis of a
@@ -314,6 +314,11 @@ def score_seams(case: Case, found) -> dict:
     shown = visible_seams(case.scene)
     required = visible_seams(case.scene, MIN_SEAM_PX)
     confirmed = [h for h in found if h.status == "confirmed" and h.seam is not None]
+    if resized_only:  # only the seams of the part rendered at another size than the model's
+        resized = set(WRONG_SIZE.get(case.records[0].code, {}))
+        of_resized = {s.code for s in case.records[0].seams if resized & set(s.parts)}
+        required = {k: v for k, v in required.items() if k in of_resized}
+        confirmed = [h for h in confirmed if h.seam in of_resized]
     errors, true, hit = [], 0, set()
     for h in confirmed:
         if h.seam not in shown or h.image_segment is None:
@@ -349,11 +354,13 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
         print(f"| {label} | {len(r)} | {vis} | {fnd} | {conf} | {tru} | {fnd / max(vis, 1):.3f} | "
               f"{tru / max(conf, 1):.3f} | {statistics.median(err) if err else float('nan'):.2f} | "
               f"{max(err) if err else float('nan'):.2f} |")
-    wrong_rows = [score_seams(c, found[id(c)]) for c in wrong]
-    print(f"\nStiffener and T-strut twice as thick as the database says ({len(wrong)} scenes of WP-STIFF and "
-          "WP-TSTRUT): "
-          f"{sum(x['visible'] for x in wrong_rows)} seams visible, "
-          f"{sum(x['confirmed'] for x in wrong_rows)} hypotheses confirmed (should be 0).")
+    wrong_rows = [score_seams(c, found[id(c)], resized_only=True) for c in wrong]
+    others = [score_seams(c, found[id(c)], resized_only=False) for c in wrong]
+    print(f"\nStiffener (WP-STIFF) and bracket (WP-BRACKET) twice as thick as the database says ({len(wrong)} scenes): "
+          f"{sum(x['visible'] for x in wrong_rows)} seams of the resized part visible, "
+          f"{sum(x['confirmed'] for x in wrong_rows)} of their hypotheses confirmed (should be 0); the other seams "
+          f"of those scenes: {sum(x['found'] for x in others) - sum(x['found'] for x in wrong_rows)} of "
+          f"{sum(x['visible'] for x in others) - sum(x['visible'] for x in wrong_rows)} found.")
     vis = sum(x["visible"] for x in everything)
     fnd = sum(x["found"] for x in everything)
     conf = sum(x["confirmed"] for x in everything)
