@@ -59,6 +59,7 @@ _SEAM_RAISE_MM = 0.1  # a seam band lies this far in front of the surface it is 
 _SEAM_PX = (2.0, 3.0)  # apparent width of a butt seam (px): thin dark lines, as on the real plates
 _CANDIDATES = 400  # draws of a part's grey offset and light gain, of which the first that fits is taken
 _EDGE_ON = 1e-9  # faces whose plane passes this close to the centre of projection are lines: skipped
+_NEAR_MM = 1.0  # faces are clipped to this far in front of the centre of projection
 
 
 @dataclass(frozen=True)
@@ -165,8 +166,8 @@ def render_workpiece(source, camera: str | Camera | PinholeCamera, pose: str | P
     Raises
     ------
     ValueError
-        When a face is partly behind the camera, ``scale`` names an unknown
-        part, or the arguments do not say which records to use.
+        When ``scale`` names an unknown part or the arguments do not say
+        which records to use.
 
     References
     ----------
@@ -184,15 +185,13 @@ def render_workpiece(source, camera: str | Camera | PinholeCamera, pose: str | P
     grey_rng, texture_rng, noise_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
     mesh = workpiece_mesh(wp)
     faces, counts = _unpadded(mesh.faces)
-    _check_in_front(cam, faces, counts, mesh, wp)
     normals = _outward_normals(wp, faces, counts, cam)
-    greys, background = _face_greys(normals, mesh.face_part, faces, counts, cam, _light_vector(light), spec,
+    front = [_clip_near(f, cam) for f in faces]
+    greys, background = _face_greys(normals, mesh.face_part, front, cam, _light_vector(light), spec,
                                     grey_rng, [p.kind.value for p in wp.parts])
     bands, band_greys = _seam_bands(wp, cam, faces, normals, mesh.face_part, mesh.part_codes, spec, grey_rng)
-    all_faces = faces + bands
-    all_counts = np.concatenate([counts, np.full(len(bands), 4)]).astype(int)
     lut = np.concatenate([greys, band_greys, [background]]).astype(np.float32)
-    clean = _rasterise(all_faces, all_counts, cam, lut, supersample)
+    clean = _rasterise(front + [_clip_near(b, cam) for b in bands], cam, lut, supersample)
     image = apply_noise_model(clean, spec, texture_rng=texture_rng, noise_rng=noise_rng)
     drawing = expected_drawing(wp, cam, names=(cam_name, pose_rec.name if pose_rec else ""))
     return RenderedScene(image, drawing.to_line_drawing(), truth_seams(drawing, wp), cam, pose_rec, wp, drawing,
@@ -304,16 +303,25 @@ def _unpadded(padded: np.ndarray) -> tuple[list[np.ndarray], np.ndarray]:
     return [f[:n] for f, n in zip(padded, counts)], counts
 
 
-def _check_in_front(cam: PinholeCamera, faces, counts, mesh, wp: Workpiece) -> None:
-    if not faces:
-        return
-    depth = cam.world_to_camera(np.concatenate(faces))[:, 2]
-    owner = np.repeat(np.arange(len(faces)), counts)
-    bad = np.unique(owner[depth <= 1.0])
-    if len(bad):
-        part = mesh.part_codes[mesh.face_part[bad[0]]]
-        raise ValueError(f"render_workpiece: part {part!r} of workpiece {wp.code!r} is partly behind the camera "
-                         f"(at {cam.C.tolist()}); the renderer needs every face in front of it")
+def _clip_near(face: np.ndarray, cam: PinholeCamera) -> np.ndarray:
+    """The part of the convex ``face`` (V, 3) at least ``_NEAR_MM`` in front of the camera; (0, 3) when none.
+
+    One Sutherland-Hodgman step against the near plane, so a groundplate that
+    reaches behind a low, tilted camera is drawn up to where it leaves the view.
+    """
+    d = cam.world_to_camera(face)[:, 2] - _NEAR_MM
+    if (d >= 0).all():
+        return face
+    if (d < 0).all():
+        return np.zeros((0, 3))
+    nxt = np.roll(np.arange(len(face)), -1)
+    out = []
+    for i, j in zip(range(len(face)), nxt):  # at most a few vertices
+        if d[i] >= 0:
+            out.append(face[i])
+        if d[i] * d[j] < 0:
+            out.append(face[i] + d[i] / (d[i] - d[j]) * (face[j] - face[i]))
+    return np.asarray(out)
 
 
 def _outward_normals(wp: Workpiece, faces, counts, cam: PinholeCamera) -> np.ndarray:
@@ -354,7 +362,7 @@ def _light_vector(light: Lighting | None) -> np.ndarray:
     return np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
 
 
-def _face_greys(normals, face_part, faces, counts, cam, light, spec, rng, kinds):
+def _face_greys(normals, face_part, front, cam, light, spec, rng, kinds):
     """Nominal grey of every face, and of the background beyond the workpiece.
 
     A face's grey is ``base + offset(part) + gain(part) * (n . l - l_z)``: the
@@ -367,7 +375,7 @@ def _face_greys(normals, face_part, faces, counts, cam, light, spec, rng, kinds)
     """
     base, lo, hi = spec.base_grey, spec.contrast_min, spec.contrast_max
     shade = normals @ light - light[2]  # 0 for a face that looks straight up
-    seen = _seen_faces(faces, counts, cam, normals)
+    seen = _seen_faces(front, cam, normals)
     greys = np.full(len(normals), base, float)
     plates = np.isin(face_part, [i for i, k in enumerate(kinds) if k == "groundplate"])
     plate_gain = rng.uniform(lo, hi) / max(float(np.abs(shade[plates]).max(initial=0.0)), 1e-3)
@@ -407,21 +415,18 @@ def _pick(cand, normals, seen, base, lo, hi, taken) -> int:
     return int(np.argmax(worst))
 
 
-def _seen_faces(faces, counts, cam: PinholeCamera, normals) -> np.ndarray:
-    """Faces turned toward the camera and projecting inside the image (candidates for being seen)."""
-    if not faces:
-        return np.zeros(0, bool)
-    owner = np.repeat(np.arange(len(faces)), counts)
-    uv = cam.project(np.concatenate(faces), distort=False)
-    lo = np.full((len(faces), 2), np.inf)
-    hi = np.full((len(faces), 2), -np.inf)
-    np.minimum.at(lo, owner, uv)
-    np.maximum.at(hi, owner, uv)
-    inside = (hi[:, 0] > -0.5) & (lo[:, 0] < cam.width - 0.5) & (hi[:, 1] > -0.5) & (lo[:, 1] < cam.height - 0.5)
-    centre = np.stack([f.mean(axis=0) for f in faces])
-    view = cam.C - centre
-    facing = (view * normals).sum(axis=1) > 1e-6 * np.linalg.norm(view, axis=1)
-    return inside & facing
+def _seen_faces(front, cam: PinholeCamera, normals) -> np.ndarray:
+    """Faces turned toward the camera whose part in front of it projects into the image (may be seen)."""
+    seen = np.zeros(len(front), bool)
+    for k, f in enumerate(front):  # per-face bounding boxes: a few dozen faces
+        if len(f) < 3:
+            continue
+        uv = cam.project(f, distort=False)
+        lo, hi = uv.min(axis=0), uv.max(axis=0)
+        inside = hi[0] > -0.5 and lo[0] < cam.width - 0.5 and hi[1] > -0.5 and lo[1] < cam.height - 0.5
+        view = cam.C - f.mean(axis=0)
+        seen[k] = inside and float(view @ normals[k]) > 1e-6 * float(np.linalg.norm(view))
+    return seen
 
 
 def _seam_bands(wp: Workpiece, cam: PinholeCamera, faces, normals, face_part, part_codes, spec,
@@ -448,6 +453,8 @@ def _seam_bands(wp: Workpiece, cam: PinholeCamera, faces, normals, face_part, pa
             mid = 0.5 * (a + b)
             ends = cam.project(np.stack([mid - 0.5 * across, mid + 0.5 * across]))
             px_per_mm = float(np.linalg.norm(ends[1] - ends[0]))
+            if not px_per_mm > 0:  # behind the camera: nothing to draw
+                continue
             nominal_px = (seam.width_mm or 2.5 / px_per_mm) * px_per_mm
             width_mm = float(np.clip(nominal_px, *_SEAM_PX)) / px_per_mm
             h = 0.5 * width_mm * across
@@ -484,8 +491,8 @@ class _Planes:
     keep: np.ndarray  # (F,) faces that are not edge-on
 
 
-def _planes(faces, counts, cam: PinholeCamera) -> _Planes:
-    vmax = int(counts.max())
+def _planes(faces, cam: PinholeCamera) -> _Planes:
+    vmax = max(len(f) for f in faces)
     half = np.zeros((len(faces), vmax, 3))
     half[:, :, 2] = 1.0  # 0 u + 0 v <= 1: always true
     zinv = np.zeros((len(faces), 3))
@@ -493,6 +500,8 @@ def _planes(faces, counts, cam: PinholeCamera) -> _Planes:
     keep = np.zeros(len(faces), bool)
     Kinv = np.linalg.inv(cam.K)
     for k, f in enumerate(faces):  # a few dozen faces: per-face setup, the pixels are vectorised
+        if len(f) < 3:  # wholly behind the camera
+            continue
         uv = cam.project(f, distort=False)
         poly = uv if _signed_area(uv) > 0 else uv[::-1]
         side = np.roll(poly, -1, axis=0) - poly
@@ -520,7 +529,7 @@ def _signed_area(uv: np.ndarray) -> float:
     return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(y, np.roll(x, -1)))
 
 
-def _rasterise(faces, counts, cam: PinholeCamera, lut: np.ndarray, f: int) -> np.ndarray:
+def _rasterise(faces, cam: PinholeCamera, lut: np.ndarray, f: int) -> np.ndarray:
     """Area-averaged grey of the nearest face at ``f`` x ``f`` sub-samples per pixel (z-buffer); float32.
 
     The last entry of ``lut`` is the background grey. With lens distortion,
@@ -528,7 +537,7 @@ def _rasterise(faces, counts, cam: PinholeCamera, lut: np.ndarray, f: int) -> np
     (undistorted) position of its image position.
     """
     w, h = cam.width, cam.height
-    planes = _planes(faces, counts, cam) if faces else None
+    planes = _planes(faces, cam) if faces else None
     out = np.empty((h, w), np.float32)
     sub = (np.arange(w * f) + 0.5) / f - 0.5  # sub-sample centres, pixel coordinates
     distorted = bool(np.any(cam.distortion))

@@ -186,13 +186,22 @@ def test_lens_distortion_moves_the_image_as_the_camera_model_says(fx):
         assert inside.sum() >= 5 and np.ptp(greys) <= 1
 
 
+def test_faces_reaching_behind_the_camera_are_drawn_up_to_the_view(fx):
+    # A low camera over the groundplate looking along it: most of the plate is behind the camera.
+    low = Pose(name="low", position=(300.0, 100.0, 120.0), look_at=(300.0, 350.0, 0.0))
+    scene = render_workpiece(fx["wp"]["WP-STIFF"], fx["cam"]["thesis-mx"], low, seed=2, noise=CLEAN)
+    assert scene.camera.world_to_camera([[300.0, 0.0, 0.0]])[0, 2] < 0  # the plate's near end is behind it
+    # In view: the plate up to the stiffener's foot F1 (bottom of the image), then its side face.
+    (foot,) = segments_of(scene.truth_lines)
+    assert [s.seam for s in scene.truth_seams] == ["F1"]
+    assert np.median(np.abs(_step_offsets(scene.image, foot))) < 0.1
+    assert np.all(scene.image[int(foot[1]) + 5:] == 110)  # the groundplate's grey, clipped face and all
+
+
 def test_render_errors_name_what_is_wrong(fx):
     wp, cam = fx["wp"]["WP-STIFF"], fx["cam"]["thesis-mx"]
     with pytest.raises(ValueError, match=r"no part\(s\) \['S9'\]"):
         render_workpiece(wp, cam, fx["pose"]["top-down-1m"], scale={"S9": 2.0})
-    behind = Pose(name="low", position=(300.0, 200.0, 40.0), look_at=(300.0, 600.0, 40.0))
-    with pytest.raises(ValueError, match="partly behind the camera"):
-        render_workpiece(wp, cam, behind)
     with pytest.raises(ValueError, match="no database"):
         render_workpiece(wp, "thesis-mx", "top-down-1m")
     with pytest.raises(ValueError, match="must be positive"):
