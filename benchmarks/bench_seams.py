@@ -62,6 +62,7 @@ TOP_ROTATIONS_DEG = (0.0, 30.0, 60.0)
 OBLIQUE_OFFSET = 0.35  # of the distance, to the side
 MIN_SEAM_PX = 20.0  # a seam counts as visible when this much of it is in view and unhidden
 SEAM_TOL_PX = 2.0
+SEAM_TYPES = ("butt", "fillet", "corner")
 CAMERA = "thesis-mx"
 LIGHTING = "diffuse"
 # Twice as thick (across y) as the database says: the feet, and so the fillet seams, move 5 mm out.
@@ -319,17 +320,21 @@ def score_seams(case: Case, found, resized_only: bool = False) -> dict:
         of_resized = {s.code for s in case.records[0].seams if resized & set(s.parts)}
         required = {k: v for k, v in required.items() if k in of_resized}
         confirmed = [h for h in confirmed if h.seam in of_resized]
-    errors, true, hit = [], 0, set()
+    errors, true, hit = [], [], set()
     for h in confirmed:
         if h.seam not in shown or h.image_segment is None:
             continue
         err = min(seam_error_px(np.asarray(h.image_segment), piece) for piece in shown[h.seam])
         errors.append(err)
         if err <= SEAM_TOL_PX:
-            true += 1
+            true.append(h.seam)
             hit.add(h.seam)
+    kind = {s.code: s.type.value for s in case.records[0].seams}
+    by_type = {t: [sum(kind[k] == t for k in required), sum(kind[k] == t for k in hit & set(required)),
+                   sum(kind.get(h.seam) == t for h in confirmed), sum(kind[k] == t for k in true)]
+               for t in SEAM_TYPES}
     return {"visible": len(required), "found": len(hit & set(required)), "confirmed": len(confirmed),
-            "true": true, "errors": errors}
+            "true": len(true), "errors": errors, "by_type": by_type}
 
 
 def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = False) -> None:
@@ -354,6 +359,11 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
         print(f"| {label} | {len(r)} | {vis} | {fnd} | {conf} | {tru} | {fnd / max(vis, 1):.3f} | "
               f"{tru / max(conf, 1):.3f} | {statistics.median(err) if err else float('nan'):.2f} | "
               f"{max(err) if err else float('nan'):.2f} |")
+    print("\n| seam type | visible seams | found | confirmed | true | recall | precision |")
+    print("|:---|---:|---:|---:|---:|---:|---:|")
+    for t in SEAM_TYPES:
+        v, f, c, tr = (sum(x["by_type"][t][i] for x in everything) for i in range(4))
+        print(f"| {t} | {v} | {f} | {c} | {tr} | {f / max(v, 1):.3f} | {tr / max(c, 1):.3f} |")
     wrong_rows = [score_seams(c, found[id(c)], resized_only=True) for c in wrong]
     others = [score_seams(c, found[id(c)], resized_only=False) for c in wrong]
     print(f"\nStiffener (WP-STIFF) and bracket (WP-BRACKET) twice as thick as the database says ({len(wrong)} scenes): "
