@@ -42,6 +42,8 @@ __all__ = [
 
 # Supporting lines closer than this to the seam line (px) count as on it, not on one side of it.
 _SIDE_EPS_PX = 0.25
+# Expected lines this much farther from a line than its nearest are as near (they coincide in the image).
+_TIE_PX = 0.5
 # Line-piece pairs measured at once by expected_relations (bounds the temporaries).
 _CHUNK = 1 << 15
 
@@ -248,7 +250,8 @@ def expected_relations(lines: np.ndarray, expected: ExpectedLines, radius: float
         pj.append(j[near])
     i, j = np.concatenate(li), np.concatenate(pj)
     relations = _measure(lines[i], expected.segments[j])
-    relations["nearest"] = _nearest_flags(i, _near_distance(lines[i], expected.segments[j]))
+    on_seam = np.array([code != "" for code in expected.seam], bool)
+    relations["nearest"] = _nearest_flags(i, _near_distance(lines[i], expected.segments[j]), ~on_seam[j])
     return i, j, relations
 
 
@@ -287,13 +290,24 @@ def _hausdorff(lines: np.ndarray, pieces: np.ndarray) -> np.ndarray:
     return np.linalg.norm(rel - t[..., None] * ab[:, None, :], axis=-1).max(axis=1)
 
 
-def _nearest_flags(line_index: np.ndarray, distance: np.ndarray) -> np.ndarray:
-    """True on each line's related expected line of least ``distance`` (the first of ties)."""
+def _nearest_flags(line_index: np.ndarray, distance: np.ndarray, later: np.ndarray) -> np.ndarray:
+    """True on each line's related expected line of least ``distance``.
+
+    Expected lines within ``_TIE_PX`` of the least distance tie: they coincide in
+    the image (the two edges of a face seen edge-on, as a joint face is from a
+    camera in the plane of its seam, are one image line). Of tied ones the first
+    where ``later`` is False wins (a seam's line before a plain edge), then the
+    nearest, then the first.
+    """
     flags = np.zeros(len(line_index), bool)
-    if len(line_index):
-        order = np.lexsort((np.arange(len(line_index)), distance, line_index))
-        first = np.concatenate([[True], line_index[order][1:] != line_index[order][:-1]])
-        flags[order[first]] = True
+    if not len(line_index):
+        return flags
+    least = np.full(int(line_index.max()) + 1, np.inf)
+    np.minimum.at(least, line_index, distance)
+    tied = distance <= least[line_index] + _TIE_PX
+    order = np.lexsort((np.arange(len(line_index)), distance, later, ~tied, line_index))
+    first = np.concatenate([[True], line_index[order][1:] != line_index[order][:-1]])
+    flags[order[first]] = True
     return flags
 
 

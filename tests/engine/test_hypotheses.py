@@ -387,3 +387,19 @@ def test_docstring_examples_run():
         failed, attempted = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
         assert failed == 0
     assert doctest.testmod(module_survey)[1] > 0
+
+
+def test_coincident_expected_lines_prefer_the_seam():
+    """From a camera in the plane of the butt joint, the joint face is edge-on: its top edge (the seam B1)
+    and its bottom edge are one image line; a line along it supports the seam."""
+    from hephaestos.domain_db import Pose
+
+    pose = Pose(name="in-the-joint-plane", position=(400.0, -200.0, 1000.0), look_at=(400.0, 150.0, 0.0), up=(1.0, 0.0, 0.0))
+    survey = Survey.from_records(record(FIXTURE.workpieces, "WP-BUTT"), record(FIXTURE.cameras, CAMERA), pose)
+    ex = survey.expected
+    b1 = ex.segments[ex.seam.index("B1")]
+    twins = [j for j in range(len(ex)) if ex.seam[j] == "" and point_line_distance(ex.segments[j].reshape(2, 2), b1[:2], b1[2:]).max() < 0.5]
+    assert twins  # the degenerate view this test is about
+    line = b1 + np.array([0.0, 1.0, 0.0, 1.0]) * 0.7
+    li, pj, rel = expected_relations(line[None], ex, 6.0)
+    assert [ex.seam[j] for j in pj[rel["nearest"]]] == ["B1"]
