@@ -49,10 +49,12 @@ _ENGINES: dict[tuple[str, int], Any] = {}  # (rule base file, its mtime) -> Engi
 _ENGINES_LOCK = threading.Lock()
 
 
-def _engine(rules: str | Path | None, default: str):
-    """The engine of a rule base (a file or a name in rules/), loaded once per process."""
+def _engine(rules, default: str):
+    """The engine of a rule base (an ``Engine``, or a file or a name in rules/, loaded once per process)."""
     from hephaestos.engine.api import Engine, resolve_rules
 
+    if isinstance(rules, Engine):
+        return rules
     path = resolve_rules(rules if rules is not None else default)
     key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns)  # an edited file is loaded again
     with _ENGINES_LOCK:
@@ -157,9 +159,9 @@ class Survey:
         source : LineDrawing, path-like or (H, W) ndarray
             A line drawing, or an image whose lines are detected first
             (``hephaestos.vision.pipeline.survey_image``).
-        rules : path or name, optional
+        rules : Engine, path or name, optional
             The hypothesis rule base (default ``rules/seams.yaml``).
-        enhance_rules : path or name, optional
+        enhance_rules : Engine, path or name, optional
             The line rule base run first (default ``rules/default.yaml``); None: the lines as given.
         parameters, enhance_parameters : mapping, optional
             Parameter overrides of the two rule bases.

@@ -11,7 +11,7 @@ from fastapi import APIRouter, Depends, FastAPI, Request
 from fastapi.responses import JSONResponse
 
 from hephaestos.engine.api import RULES_DIR
-from hephaestos.engine.service import detect, enhance, rules
+from hephaestos.engine.service import detect, enhance, hypotheses, rules
 from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path
 from hephaestos.engine.service import images
@@ -71,7 +71,7 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     -------
     FastAPI
         Routes ``/health``, ``/rules``, ``/rules/{name}``, ``/rules/lint``, ``/detect``,
-        ``/enhance`` and ``/enhance/image``.
+        ``/enhance``, ``/enhance/image``, ``/hypotheses`` and ``/hypotheses/image``.
 
     Raises
     ------
@@ -85,6 +85,6 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     app.state.db_path = Path(db_path) if db_path is not None else default_db_path()
     install_handlers(app)
     app.middleware("http")(_refuse_large_bodies)
-    for router in (health_router, rules.router, detect.router, enhance.router):
+    for router in (health_router, rules.router, detect.router, enhance.router, hypotheses.router):
         app.include_router(router)
     return app

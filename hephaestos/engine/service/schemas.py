@@ -36,6 +36,7 @@ SERVICE_CODES: dict[str, str] = {
     "S102": "unknown rule-parameter set, or one for another rule base",
     "S103": "no domain database",
     "S104": "request body too large",
+    "S105": "unknown record of the domain database (workpiece, camera, pose, lighting, pothole model)",
     "S200": "unreadable image",
     "S201": "image refused (too dark, too bright or too flat to survey)",
     "S202": "bad detector option",
