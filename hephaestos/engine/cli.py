@@ -358,7 +358,8 @@ def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, e
               help="Rule base file, or folder of *.yaml (repeatable; default: the repository's rules/).")
 @_db_option
 def serve(host, port, rules, db_path) -> None:
-    """Run the HTTP service (GET /health, /rules; POST /rules/lint, /detect, /enhance, /enhance/image, /hypotheses, /hypotheses/image)."""
+    """Run the HTTP service (GET /health, /rules; POST /rules/lint, /detect, /enhance, /enhance/image,
+    /hypotheses, /hypotheses/image)."""
     import uvicorn
 
     from hephaestos.engine.api import RULES_DIR
