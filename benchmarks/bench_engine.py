@@ -208,47 +208,91 @@ def speed(repeat: int, sizes: list[int], naive_sizes: list[int]) -> None:
 
 
 # ------------------------------------------------------------------ quality
-def quality(scenes: list[tuple[int, float]]) -> None:
+def _pieces(seg: np.ndarray, step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
+    """Cut segments into pieces of at most ``step`` px: the (p, 4) pieces and the index of the segment of each."""
+    length = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
+    count = np.maximum(np.ceil(length / step), 1).astype(np.int64)
+    owner = np.repeat(np.arange(len(seg)), count)
+    first = np.cumsum(count) - count
+    k = np.arange(owner.size) - first[owner]
+    t0, t1 = k / count[owner], (k + 1) / count[owner]
+    a, d = seg[owner, :2], seg[owner, 2:] - seg[owner, :2]
+    return np.hstack([a + t0[:, None] * d, a + t1[:, None] * d]), owner
+
+
+def judge(engine: Engine, d: LineDrawing, truth: np.ndarray) -> dict:
+    """Score one rule base on one detected drawing against the truth (see "Quality" in the docstring).
+
+    Returns the raw and the judged :class:`~hephaestos.evaluation.Score`, the ids of the input lines
+    lost (mistake II) and of the redundant true lines rejected, the truth edges lost and the truth
+    length lost, and the engine's result.
+    """
     from hephaestos.evaluation import score_segments, segments_of
+
+    seg = segments_of(d)
+    raw = score_segments(seg, truth)
+    result = engine.enhance(d)
+    kept = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in result.drawing.lines
+                     if ln.attributes.probability >= 0.5], dtype=np.float64).reshape(-1, 4)
+    score = score_segments(kept, truth)
+    length = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
+    true_line = raw.detected_matched >= 0.5 * np.maximum(length, 1e-9)
+    position = {ln.id: k for k, ln in enumerate(d.lines)}
+    rejected = np.array([position[x.id] for x in result.lines if x.status == "rejected" and x.origin == "input"],
+                        dtype=np.int64)
+    rejected = rejected[true_line[rejected]]
+    lost_ids, redundant_ids = [], []
+    if rejected.size:
+        # Each 1 px piece of a rejected true line: on the truth, and covered by a kept line there?
+        pieces, owner = _pieces(seg[rejected])
+        on_truth = score_segments(pieces, truth).detected_matched > 0
+        covered = score_segments(pieces, kept).detected_matched > 0
+        piece_length = np.hypot(pieces[:, 2] - pieces[:, 0], pieces[:, 3] - pieces[:, 1])
+        true_part = np.bincount(owner, piece_length * on_truth, minlength=rejected.size)
+        uncovered = np.bincount(owner, piece_length * (on_truth & ~covered), minlength=rejected.size)
+        lost = uncovered > 0.5 * true_part
+        ids = np.array([ln.id for ln in d.lines], dtype=np.int64)
+        lost_ids, redundant_ids = ids[rejected[lost]].tolist(), ids[rejected[~lost]].tolist()
+    truth_length = np.hypot(truth[:, 2] - truth[:, 0], truth[:, 3] - truth[:, 1])
+    found = raw.truth_matched >= 0.5 * truth_length
+    return {
+        "raw": raw, "score": score, "result": result, "lost": lost_ids, "redundant": redundant_ids,
+        "edges_lost": int((found & (score.truth_matched < 0.5 * truth_length)).sum()),
+        "length_lost": float(np.clip(raw.truth_matched - score.truth_matched, 0, None).sum()),
+    }
+
+
+def quality(scenes: list[tuple[int, float]]) -> None:
     from hephaestos.vision.pipeline import survey_image
     from hephaestos.vision.synth import make_scene
 
     engines = {name: Engine.load(default_rules_path(name)) for name in ("linesel-1992", "default")}
     rows: dict[str, list] = {"raw detector": [], **{name: [] for name in engines}}
-    detected: list[int] = []
-    lost: dict[str, list] = {name: [] for name in engines}
-    gone: dict[str, list] = {name: [] for name in engines}
+    detected, truth_edges = 0, 0
     for seed, rotation in scenes:
         scene = make_scene(seed=seed, rotation=rotation)
         d = survey_image(scene.image).to_drawing()
-        seg = segments_of(d)
-        raw = score_segments(seg, scene.truth_segments)
-        rows["raw detector"].append(raw)
-        detected.append(len(d.lines))
-        length = np.hypot(seg[:, 2] - seg[:, 0], seg[:, 3] - seg[:, 1])
-        true_line = raw.detected_matched >= 0.5 * np.maximum(length, 1e-9)
-        position = {ln.id: k for k, ln in enumerate(d.lines)}
+        detected += len(d.lines)
+        truth_edges += len(scene.truth_segments)
         for name, engine in engines.items():
-            result = engine.enhance(d)
-            kept = [ln for ln in result.drawing.lines if ln.attributes.probability >= 0.5]
-            kept_seg = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in kept], dtype=np.float64).reshape(-1, 4)
-            score = score_segments(kept_seg, scene.truth_segments)
-            rows[name].append(score)
-            truth_length = np.hypot(*(scene.truth_segments[:, 2:] - scene.truth_segments[:, :2]).T)
-            found = raw.truth_matched >= 0.5 * truth_length
-            gone[name].append(int((found & (score.truth_matched < 0.5 * truth_length)).sum()))
-            rejected = [position[x.id] for x in result.lines if x.status == "rejected" and x.origin == "input"]
-            lost[name].append(int(true_line[rejected].sum()))
+            j = judge(engine, d, scene.truth_segments)
+            rows[name].append(j)
+        rows["raw detector"].append({"score": j["raw"]})
     print(f"\nquality on {len(scenes)} synthetic scenes (seed, rotation): {scenes}")
-    print("| lines judged by | precision (median) | recall (median) | F1 (median) | true lines rejected (total) | truth edges lost (total) |")
-    print("|:---|---:|---:|---:|---:|---:|")
-    for name, scores in rows.items():
-        med = lambda attr: statistics.median(getattr(s, attr) for s in scores)  # noqa: E731
-        rejected = str(sum(lost[name])) if name in lost else "-"
-        edges = str(sum(gone[name])) if name in gone else "-"
-        print(f"| {name} | {med('precision'):.3f} | {med('recall'):.3f} | {med('f1'):.3f} | {rejected} | {edges} |")
-    truth_edges = sum(len(make_scene(seed=s, rotation=r).truth.lines) for s, r in scenes)
-    print(f"(truth edges in all scenes: {truth_edges}; detected lines: {sum(detected)})")
+    print("| lines judged by | precision (median) | recall (median) | F1 (median) "
+          "| true lines lost (mistake II, total) | truth edges lost (total) | truth length lost (px, total) "
+          "| redundant true fragments rejected (total) |")
+    print("|:---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, js in rows.items():
+        med = lambda attr: statistics.median(getattr(j["score"], attr) for j in js)  # noqa: E731
+        if name in engines:
+            total = {key: sum(len(j[key]) for j in js) for key in ("lost", "redundant")}
+            cells = (f"{total['lost']} | {sum(j['edges_lost'] for j in js)} "
+                     f"| {sum(j['length_lost'] for j in js):.0f} | {total['redundant']}")
+        else:
+            cells = "- | - | - | -"
+        print(f"| {name} | {med('precision'):.3f} | {med('recall'):.3f} | {med('f1'):.3f} | {cells} |")
+    print(f"(truth edges in all scenes: {truth_edges}; detected lines: {detected})")
 
 
 def main() -> None:

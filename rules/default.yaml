@@ -13,25 +13,35 @@ parameters:
   MAXLINELENGTH:
     default: "max(50, 0.5 * scene.longest_expected_line_px)"
     unit: px
-    doc: Lines longer than this are strong evidence of a real edge (seed 000, 7.1; 50 px without a scene).
-  MINLINELENGTH: {default: 20, unit: px, doc: Lines shorter than this are evidence against (noise makes short lines).}
-  STEEP: {default: 7, doc: Mean gradient across the line (grey levels per px) at or above which the edge counts as real.}
-  FLAT: {default: 6, doc: Mean gradient below which the line is most likely noise or texture.}
-  CONTRAST: {default: 25, doc: Grey-level contrast across the line at or above which it counts for the line.}
-  WAVY: {default: 12, unit: deg, doc: Measurement of straightness (mos) above which the line is not one straight edge.}
-  W_STEEP: {default: 2, doc: Log-odds of a steep edge.}
-  W_FLAT: {default: 2.5, doc: Log-odds against a flat edge.}
-  W_LONG: {default: 3, doc: Log-odds of a long line.}
-  W_SHORT: {default: 1, doc: Log-odds against a short line.}
-  W_CONTRAST: {default: 0.5, doc: Log-odds of a contrasted line.}
-  W_WAVY: {default: 1, doc: Log-odds against a line that is not straight.}
+    doc: Lines longer than this are certain enough to support others (seed 000, 7.1; 50 px without a scene).
+  MINLINELENGTH: {default: 20, unit: px, doc: "Lines shorter than this are short (the crowd of noise, seed 000, 7.1)."}
+  STEEP: {default: 6, doc: Mean gradient across the line (grey levels per px) at which steepness is neutral evidence.}
+  STEEP_CAP: {default: 15, doc: Steepness above this adds no more (a high-contrast edge is not more real than a clear one).}
+  W_STEEP: {default: 0.42, doc: Log-odds per grey level per px of steepness.}
+  FILL: {default: 0.7, doc: "Region pixels per px of line length at which the fill is neutral evidence (a real edge's region is about one pixel per px: a gradient band, 2-4 px wide, thinned by the region's angle bucket)."}
+  FILL_CAP: {default: 1.2, doc: Fill above this adds no more.}
+  W_FILL: {default: 4.2, doc: Log-odds per unit of fill.}
+  RMS: {default: 0.6, unit: px, doc: RMS distance of the region's pixels from the fitted line at which the fit is neutral evidence.}
+  RMS_CAP: {default: 2, unit: px, doc: Scatter above this subtracts no more.}
+  W_RMS: {default: 2.9, doc: Log-odds against per px of scatter.}
+  LENGTH: {default: 45, unit: px, doc: Length at which length is neutral evidence.}
+  LENGTH_CAP: {default: 100, unit: px, doc: Length above this adds no more.}
+  W_LENGTH: {default: 0.1, doc: Log-odds per px of length.}
+  MOS: {default: 10, unit: deg, doc: Measurement of straightness at which it is neutral evidence.}
+  MOS_CAP: {default: 25, unit: deg, doc: Wandering above this subtracts no more.}
+  W_MOS: {default: 0.083, doc: Log-odds against per degree of mos.}
+  SIGB: {default: 5, unit: px, doc: Uncertainty of the fitted intercept at which it is neutral evidence.}
+  SIGB_CAP: {default: 30, unit: px, doc: Uncertainty above this subtracts no more.}
+  W_SIGB: {default: 0.064, doc: Log-odds against per px of intercept uncertainty.}
   CROWD: {default: 4, doc: "Short lines within 5 px that make a line part of a cluster of noise (seed 000, 7.1: the number of lines within a certain distance)."}
   W_CROWD: {default: 1, doc: Log-odds against a line in a cluster of short lines.}
-  W_SUPPORT: {default: 1, doc: Log-odds of a line supported by a strong line parallel or square to it.}
-  RAGGED: {default: 0.6, unit: px, doc: RMS distance of the region's pixels from the fitted line above which the line is ragged.}
-  W_RAGGED: {default: 2.5, doc: Log-odds against a ragged line.}
-  RAGGED_LONG: {default: 1.2, unit: px, doc: The same for lines longer than MAXLINELENGTH (true long edges stay below about 1 px).}
-  W_RAGGED_LONG: {default: 5, doc: Log-odds against a ragged long line.}
+  W_SUPPORT: {default: 2, doc: Log-odds of a line supported by a strong line parallel or square to it.}
+  MEET: {default: 3, unit: px, doc: "Distance within which a line ends on a strong line square to it."}
+  W_MEET: {default: 3, doc: Log-odds of a line that ends on a strong line square to it.}
+  COLLINEAR: {default: 3, unit: deg, doc: Angle below which a line continues a strong line.}
+  COLLINEAR_OFFSET: {default: 3, unit: px, doc: "Continuation: the strong line's midpoint this close to the line's infinite line, and at most this much of it alongside the line."}
+  CONTINUE: {default: 15, unit: px, doc: "Continuation: endpoint distance below this."}
+  W_CONTINUE: {default: 3, doc: Log-odds of a line that continues a strong line.}
   SUPPORT: {default: 15, unit: px, doc: Distance within which a strong line supports a line parallel or square to it.}
   SQUARE: {default: 4, unit: deg, doc: Tolerance of "parallel" (angle below) and "perpendicular" (angle above 90 - SQUARE).}
   CDISTANCE1: {default: 5, unit: px, doc: "Join: endpoint distance below this (gaps of broken lines)."}
@@ -43,54 +53,69 @@ parameters:
       corner cost no truth edge up to 6 px on the tuning scenes (10 px: one).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
 relations:
-  radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2)"
+  radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2, CONTINUE)"
 stages:
   - name: evidence
-    description: Evidence from each line's own attributes, added as log-odds to a prior of 0.5.
+    description: >-
+      Evidence from each line's own attributes, added as log-odds to a prior of 0.5. Each rule adds
+      a weight times how far its attribute lies from a neutral value (capped), so that a line is
+      judged by all its measurements together: a flat but long, well-filled line can stay, a steep
+      but sparse, scattered one can go. Weights and neutral values from a length-weighted logistic
+      fit on the tuning scenes (seeds 10-17), rounded.
     rules:
-      - id: steep-edge
-        description: A steep grey-level change across the line is a real edge.
-        when: steepness >= STEEP
-        then: [{add_evidence: W_STEEP}]
-      - id: flat-edge
-        description: A flat change is what noise and rust texture give.
-        when: steepness < FLAT
-        then: [{add_evidence: -W_FLAT}]
-      - id: long-line
-        description: Noise does not make long lines (seed 000, 7.2).
-        when: length > MAXLINELENGTH
-        then: [{add_evidence: W_LONG}]
-      - id: short-line
-        description: Short lines are mostly noise (seed 000, 7.1).
-        when: length < MINLINELENGTH
-        then: [{add_evidence: -W_SHORT}]
-      - id: contrasted
-        description: Contrast across the line adds a little.
-        when: contrast >= CONTRAST
-        then: [{add_evidence: W_CONTRAST}]
-      - id: wavy
-        description: A line-support region whose orientation wanders holds no single straight edge (seed 000, 6.7).
-        when: mos > WAVY
-        then: [{add_evidence: -W_WAVY}]
-      - id: ragged
-        description: The pixels of a short line's region scatter about the fitted line (seed 000, 6.6), as noise regions do; long edges may (blur, a slight bend).
-        when: fit_rms > RAGGED and length <= MAXLINELENGTH
-        then: [{add_evidence: -W_RAGGED}]
-      - id: ragged-long
-        description: A long line whose pixels scatter more than a real edge's do is a streak of texture.
-        when: fit_rms > RAGGED_LONG and length > MAXLINELENGTH
-        then: [{add_evidence: -W_RAGGED_LONG}]
+      - id: edge-steepness
+        description: A steep grey-level change across the line is a real edge; noise and rust texture give flat ones (seed 000, 7.1).
+        when: steepness >= 0
+        then: [{add_evidence: "W_STEEP * (min(steepness, STEEP_CAP) - STEEP)"}]
+      - id: region-fill
+        description: >-
+          A real edge fills its line-support region along its whole length; a line fitted through a
+          few scattered noise pixels of one gradient direction has a sparse region (seed 000, 6.5).
+        when: n_pixels >= 0 and length > 0
+        then: [{add_evidence: "W_FILL * (min(n_pixels / (length / 1 px), FILL_CAP) - FILL)"}]
+      - id: fit-scatter
+        description: The pixels of a noise region scatter about the fitted line (seed 000, 6.6); an edge's lie close to it.
+        when: fit_rms >= 0
+        then: [{add_evidence: "-W_RMS * (min(fit_rms, RMS_CAP) - RMS) / 1 px"}]
+      - id: line-length
+        description: Noise does not make long lines, and short lines are mostly noise (seed 000, 7.1 and 7.2).
+        when: length >= 0
+        then: [{add_evidence: "W_LENGTH * (min(length, LENGTH_CAP) - LENGTH) / 1 px"}]
+      - id: straightness
+        description: A line-support region whose gradient orientation wanders holds no single straight edge (seed 000, 6.7).
+        when: mos >= 0
+        then: [{add_evidence: "-W_MOS * (min(mos, MOS_CAP) - MOS) / 1 deg"}]
+      - id: intercept-uncertainty
+        description: A line whose fitted position is uncertain (seed 000, eq. 6.12) was fitted through pixels that do not line up.
+        when: sigma_intercept >= 0
+        then: [{add_evidence: "-W_SIGB * (min(sigma_intercept, SIGB_CAP) - SIGB) / 1 px"}]
       - id: crowded
         description: Noise and rust spots leave clusters of short lines; real edges stand alone or meet at corners.
         when: count(distance < 5 and other.length < MINLINELENGTH) >= CROWD
         then: [{add_evidence: -W_CROWD}]
   - name: context
-    description: A line parallel or square to a strong line close by agrees with the scene's directions.
+    description: >-
+      Evidence from the strong lines around a line (probability 0.9 or more after the evidence
+      stage): seed 000, 7.1's "agreement with the strong lines around it".
     rules:
       - id: square-to-strong
         description: Strong lines nearby, parallel or perpendicular to this one (the scene's dominant directions).
         when: probability < 0.9 and any(distance < SUPPORT and other.probability >= 0.9 and (angle < SQUARE or angle > 90 - SQUARE))
         then: [{add_evidence: W_SUPPORT}]
+      - id: meets-strong
+        description: >-
+          A line that ends on a strong line square to it is an edge meeting that edge at a corner
+          or a T (a stiffener on a plate): noise lines rarely both end on an edge and stand square to it.
+        when: probability < 0.9 and any(distance < MEET and other.probability >= 0.9 and angle > 90 - SQUARE)
+        then: [{add_evidence: W_MEET}]
+      - id: continues-strong
+        description: >-
+          A short piece collinear with a strong line and just past its end is the rest of that
+          edge, broken where its contrast fell (seed 000, 7.2's joining presumes such pieces).
+        when: >-
+          probability < 0.9 and any(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET
+          and endpoint_distance < CONTINUE and overlap < COLLINEAR_OFFSET and other.probability >= 0.9)
+        then: [{add_evidence: W_CONTINUE}]
   - name: filtering
     description: Lines below a probability of 0.5 are filtered out.
     rules:
