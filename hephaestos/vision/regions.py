@@ -370,6 +370,28 @@ def _connected_regions(
             cv2.dilate(mask, _line_kernel(direction, bridge), dst=rows)
         else:
             rows[...] = mask
+    return _components(stacked, connectivity)
+
+
+# Stacks of up to this many pixels are first labelled with 16-bit labels.
+_SMALL_STACK = 1 << 24
+
+
+def _components(stacked: np.ndarray, connectivity: int) -> tuple[np.ndarray, int]:
+    """OpenCV's connected components of ``stacked``: flattened labels and their number.
+
+    16-bit labels take about a third less time than 32-bit ones (half the
+    memory written and gathered from), and OpenCV raises instead of wrapping
+    when they overflow, so a small stack tries them first and falls back to
+    32 bits; the numbers are the same either way. A large stack (2048x2048
+    images) would overflow anyway and goes to 32 bits directly.
+    """
+    if stacked.size <= _SMALL_STACK:
+        try:
+            count, labels = cv2.connectedComponents(stacked, connectivity=connectivity, ltype=cv2.CV_16U)
+            return labels.ravel(), count - 1
+        except cv2.error:
+            pass  # more than 65534 provisional labels
     count, labels = cv2.connectedComponents(stacked, connectivity=connectivity, ltype=cv2.CV_32S)
     return labels.ravel(), count - 1
 
