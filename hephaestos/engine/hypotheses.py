@@ -499,9 +499,11 @@ class HypothesisStore:
         t = ends @ u[0]
         s = (ends @ n[0]).mean(axis=1)
         weight = np.hypot(*(lines[:, 2:] - lines[:, :2]).T)
-        # the seam's extent on the primary piece's line: its pieces are collinear pieces of one path
+        # the seam's visible pieces on the primary piece's line: they are collinear pieces of one path
         pe = (ex.segments[rec.pieces].reshape(-1, 2, 2) - origin[0]) @ u[0]
-        covered = _union_length(np.clip(t.min(axis=1), pe.min(), pe.max()), np.clip(t.max(axis=1), pe.min(), pe.max()))
+        lo, hi = np.sort(pe, axis=1).T[:, :, None]  # each visible piece's extent, against every line
+        # the lines' extents clipped to each visible piece: a gap where the seam is hidden counts for nothing
+        covered = _union_length(np.clip(t.min(axis=1), lo, hi).ravel(), np.clip(t.max(axis=1), lo, hi).ravel())
         total = float(ex.seam_length_px[primary]) if rec.refers_to == "seam" else float(ex.length_px[primary])
         pos, neg = s > _SIDE_EPS_PX, s < -_SIDE_EPS_PX
         if pos.any() and neg.any():

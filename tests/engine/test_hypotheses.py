@@ -403,3 +403,18 @@ def test_coincident_expected_lines_prefer_the_seam():
     line = b1 + np.array([0.0, 1.0, 0.0, 1.0]) * 0.7
     li, pj, rel = expected_relations(line[None], ex, 6.0)
     assert [ex.seam[j] for j in pj[rel["nearest"]]] == ["B1"]
+
+
+def test_coverage_counts_only_the_visible_pieces_of_a_seam():
+    """FW1 of WP-BRACKET is cut in two by the bracket in front of it: a line across the gap covers only the pieces."""
+    survey = survey_of("WP-BRACKET", "top-down-1m5")
+    ex = survey.expected
+    pieces = [j for j in range(len(ex)) if ex.seam[j] == "FW1"]
+    assert len(pieces) == 2
+    ends = ex.segments[pieces].reshape(-1, 2)
+    top, bottom = ends[np.argmin(ends[:, 1])], ends[np.argmax(ends[:, 1])]
+    drawing = LineDrawing(width=512, height=512, lines=[Line(id=1, x1=top[0], y1=top[1], x2=bottom[0], y2=bottom[1])])
+    (h,) = survey.hypotheses(drawing, enhance_rules=None).hypotheses
+    assert h.seam == "FW1" and h.measures["coverage"] == pytest.approx(1.0)
+    assert h.measures["length_px"] == pytest.approx(ex.length_px[pieces].sum())
+    assert h.measures["length_px"] < np.linalg.norm(bottom - top) - 10
