@@ -236,7 +236,7 @@ def measure_attributes(
         "mos": mos,
         "straight": excess <= max_mos,
         "moments": _moments(px),
-        "neighbours": _neighbours(labels, n),
+        "neighbours": _neighbours(labels, n, px),
     }
 
 
@@ -296,6 +296,7 @@ class _Pixels:
 
     starts: np.ndarray
     counts: np.ndarray
+    index: np.ndarray  # flat index into the (H, W) image
     x: np.ndarray
     y: np.ndarray
     grey: np.ndarray
@@ -333,6 +334,7 @@ def _gather_pixels(grey: np.ndarray, gradient: Gradient, labels: np.ndarray, n: 
     return _Pixels(
         starts=np.cumsum(counts) - counts,
         counts=counts,
+        index=idx,
         x=xi.astype(np.float32),
         y=yi.astype(np.float32),
         grey=_take(grey, idx),
@@ -564,32 +566,33 @@ def _moments(px: _Pixels) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
-def _neighbours(labels: np.ndarray, n: int) -> list[np.ndarray]:
+def _neighbours(labels: np.ndarray, n: int, px: _Pixels) -> list[np.ndarray]:
     """Sorted ids of the regions 8-adjacent to each region.
 
-    Compares every pixel with its right, lower, lower-right and lower-left
-    neighbour (the other four directions are the same pairs seen from the
-    other end), keeps the pairs of two different regions and makes them
-    symmetric. The image is padded with a zero column on both sides and a
-    zero row below, so that in the flattened image a neighbour is a fixed
-    offset and a row's end never pairs with the next row's start.
+    Compares every labelled pixel with its right, lower, lower-right and
+    lower-left neighbour (the other four directions are the same pairs seen
+    from the other end), keeps the pairs of two different regions and makes
+    them symmetric. Only the labelled pixels are visited (a tenth of the
+    image or less), each neighbour read from the label image padded with a
+    zero column on both sides and a zero row below, so that in the
+    flattened image a neighbour is a fixed offset and a row's end never
+    pairs with the next row's start.
     """
     h, w = labels.shape
-    # 16-bit labels when they fit: half the memory traffic in the comparisons.
+    # 16-bit labels when they fit: half the memory traffic of the reads.
     padded = np.zeros((h + 1, w + 2), np.int16 if n < 1 << 15 else np.int32)
     padded[:h, 1 : w + 1] = labels
     flat = padded.ravel()
-    labelled = flat != 0
     wp = w + 2
+    # Index in the padded image of each labelled pixel (row y moves by 2 more per row), and its id.
+    at = px.index + 2 * px.y.astype(np.intp) + 1
+    own = np.repeat(np.arange(1, n + 1, dtype=np.int64), px.counts)
     codes = []
     for offset in (1, wp, wp + 1, wp - 1):  # four directions, not a loop over pixels
-        a, b = flat[:-offset], flat[offset:]
-        touch = a != b
-        touch &= labelled[:-offset]
-        touch &= labelled[offset:]
-        where = np.flatnonzero(touch)
-        pa, pb = a.take(where), b.take(where)
-        code = np.minimum(pa, pb).astype(np.int64)
+        other = flat.take(at + offset)
+        where = np.flatnonzero((other != 0) & (other != own))
+        pa, pb = own.take(where), other.take(where).astype(np.int64)
+        code = np.minimum(pa, pb)
         code *= n + 1
         code += np.maximum(pa, pb)
         codes.append(code)
