@@ -2,13 +2,15 @@
 name: default
 version: "1.0"
 description: >-
-  The default line selection: the evidence of seed 000, 7.1's "extra line
-  properties" (steepness and contrast of the edge, length, straightness,
-  agreement with the strong lines around it) added as log-odds, then filtering
-  below 0.5, joining of broken lines and corner connection as in linesel-1992.
-  Thresholds tuned on synthetic scenes of hephaestos.vision.synth of seeds 10-17 (the
-  benchmark, benchmarks/bench_engine.py, scores other seeds). Lines without measured
-  attributes (a D2D file from elsewhere) are judged by length and context only.
+  The default line selection: the evidence of seed 000, 7.1's "extra line properties"
+  (steepness of the edge, how densely its pixels fill the line-support region, how closely
+  they fit the line, length, straightness, the uncertainty of the fitted position) added as
+  graded log-odds, then agreement with the strong lines around a line (parallel or square to
+  one, ending on one, continuing one), then filtering below 0.5, joining of broken lines and
+  corner connection as in linesel-1992. Weights tuned on synthetic scenes of
+  hephaestos.vision.synth of seeds 10-17 (the benchmark, benchmarks/bench_engine.py, scores
+  seeds 0-3). Lines without measured attributes (a D2D file from elsewhere) are judged by
+  length and context only.
 parameters:
   MAXLINELENGTH:
     default: "max(50, 0.5 * scene.longest_expected_line_px)"
@@ -36,6 +38,7 @@ parameters:
   CROWD: {default: 4, doc: "Short lines within 5 px that make a line part of a cluster of noise (seed 000, 7.1: the number of lines within a certain distance)."}
   W_CROWD: {default: 1, doc: Log-odds against a line in a cluster of short lines.}
   W_SUPPORT: {default: 2, doc: Log-odds of a line supported by a strong line parallel or square to it.}
+  STRONG: {default: 0.9, doc: "Probability after the evidence stage from which a line is strong: it supports the lines around it."}
   MEET: {default: 3, unit: px, doc: "Distance within which a line ends on a strong line square to it."}
   W_MEET: {default: 3, doc: Log-odds of a line that ends on a strong line square to it.}
   COLLINEAR: {default: 3, unit: deg, doc: Angle below which a line continues a strong line.}
@@ -95,31 +98,32 @@ stages:
         then: [{add_evidence: -W_CROWD}]
   - name: context
     description: >-
-      Evidence from the strong lines around a line (probability 0.9 or more after the evidence
+      Evidence from the strong lines around a line (probability STRONG or more after the evidence
       stage): seed 000, 7.1's "agreement with the strong lines around it".
     rules:
       - id: square-to-strong
         description: Strong lines nearby, parallel or perpendicular to this one (the scene's dominant directions).
-        when: probability < 0.9 and any(distance < SUPPORT and other.probability >= 0.9 and (angle < SQUARE or angle > 90 - SQUARE))
+        when: probability < STRONG and any(distance < SUPPORT and other.probability >= STRONG and (angle < SQUARE or angle > 90 - SQUARE))
         then: [{add_evidence: W_SUPPORT}]
       - id: meets-strong
         description: >-
           A line that ends on a strong line square to it is an edge meeting that edge at a corner
           or a T (a stiffener on a plate): noise lines rarely both end on an edge and stand square to it.
-        when: probability < 0.9 and any(distance < MEET and other.probability >= 0.9 and angle > 90 - SQUARE)
+        when: probability < STRONG and any(distance < MEET and other.probability >= STRONG and angle > 90 - SQUARE)
         then: [{add_evidence: W_MEET}]
       - id: continues-strong
         description: >-
           A short piece collinear with a strong line and just past its end is the rest of that
           edge, broken where its contrast fell (seed 000, 7.2's joining presumes such pieces).
         when: >-
-          probability < 0.9 and any(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET
-          and endpoint_distance < CONTINUE and overlap < COLLINEAR_OFFSET and other.probability >= 0.9)
+          probability < STRONG and any(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET
+          and endpoint_distance < CONTINUE and overlap < COLLINEAR_OFFSET and other.probability >= STRONG)
         then: [{add_evidence: W_CONTINUE}]
   - name: filtering
     description: Lines below a probability of 0.5 are filtered out.
     rules:
       - id: drop-unlikely
+        description: A line more likely noise than edge is not passed on (seed 000, 7.2's filtering).
         when: probability < 0.5
         then: [{reject: "probability below 0.5"}]
   - name: joining
@@ -127,6 +131,9 @@ stages:
     repeat: 10
     rules:
       - id: join-collinear
+        description: >-
+          Two pieces of one edge broken by a gap (seed 000, 7.2): nearly collinear, ends close, and
+          the other line's midpoint on this line, so close parallel edges never merge (figure 7.4).
         for: pair
         when: angle < 5 and endpoint_distance < CDISTANCE1 and parallel_offset <= JOINOFFSET and b.probability >= 0.9
         then: [join]
