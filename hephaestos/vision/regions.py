@@ -180,26 +180,27 @@ def ridge_mask(gradient: Gradient) -> np.ndarray:
     edge out of its region, where they would pull the fit.
     """
     magnitude = gradient.magnitude
+    height, width = magnitude.shape
     # Axis 0..3 of the gradient: orientation / 45 rounded, modulo 4.
     axis = cv2.convertScaleAbs(gradient.orientation, alpha=1.0 / 45.0)  # rounds to nearest
     axis = cv2.bitwise_and(axis, 3)
+    # The two neighbours along an axis are views of the replicated-border
+    # image shifted by +-(dy, dx): their maximum is the dilation by the
+    # axis's two-point kernel, without a general kernel's cost.
+    border = cv2.copyMakeBorder(magnitude, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
     ridge = np.zeros(magnitude.shape, np.uint8)
-    for k, kernel in enumerate(_NEIGHBOUR_KERNELS):
-        neighbours = cv2.dilate(magnitude, kernel, borderType=cv2.BORDER_REPLICATE)
-        on_axis = cv2.compare(axis, k, cv2.CMP_EQ)
-        is_max = cv2.compare(magnitude, neighbours, cv2.CMP_GE)
-        ridge = cv2.bitwise_or(ridge, cv2.bitwise_and(on_axis, is_max))
+    for k, (dy, dx) in enumerate(_AXIS_STEPS):
+        ahead = border[1 + dy : 1 + dy + height, 1 + dx : 1 + dx + width]
+        behind = border[1 - dy : 1 - dy + height, 1 - dx : 1 - dx + width]
+        is_max = cv2.compare(magnitude, cv2.max(ahead, behind), cv2.CMP_GE)
+        ridge = cv2.bitwise_or(ridge, cv2.bitwise_and(cv2.compare(axis, k, cv2.CMP_EQ), is_max))
     return ridge
 
 
-# The two neighbours across an edge whose gradient lies along axis k
-# (0, 45, 90, 135 degrees; y down), as dilation kernels without the centre.
-_NEIGHBOUR_KERNELS = (
-    np.array([[0, 0, 0], [1, 0, 1], [0, 0, 0]], np.uint8),
-    np.array([[1, 0, 0], [0, 0, 0], [0, 0, 1]], np.uint8),
-    np.array([[0, 1, 0], [0, 0, 0], [0, 1, 0]], np.uint8),
-    np.array([[0, 0, 1], [0, 0, 0], [1, 0, 0]], np.uint8),
-)
+# One of the two neighbours (row step, column step) across an edge whose
+# gradient lies along axis k (0, 45, 90, 135 degrees; y down); the other is
+# the opposite step.
+_AXIS_STEPS = ((0, 1), (1, 1), (1, 0), (1, -1))
 
 
 def _sector_images(
