@@ -294,8 +294,7 @@ def _timed_regions(step, g, floor: float, bridge_floor: float):
         lab, n = regions.resolve_schemes(first, second)
         lab, n = regions.drop_small_regions(lab, n, 9)
         kept = lab > 0
-        return regions.ActivePixels(index=pixels.index[kept], x=pixels.x[kept], y=pixels.y[kept],
-                                    shape=pixels.shape), lab[kept], n
+        return pixels.subset(kept), lab[kept], n
 
     return step("regions: resolution of the schemes, small regions", resolve)
 

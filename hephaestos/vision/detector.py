@@ -318,7 +318,7 @@ def _split_and_refit(
     keep, labels, n_regions, half = split_two_band_regions(
         pixels, labels, n_regions, fit, min_rms=parameters["split_rms"], min_pixels=parameters["min_region_pixels"]
     )
-    pixels = ActivePixels(index=pixels.index[keep], x=pixels.x[keep], y=pixels.y[keep], shape=pixels.shape)
+    pixels = pixels.subset(keep)
     weights = None if weights is None else weights[keep]
     if not half.any():
         return pixels, labels, n_regions, weights, fit
@@ -328,7 +328,7 @@ def _split_and_refit(
     in_half = np.take(half, labels - 1)
     half_rank = np.cumsum(half)  # 1-based number of each half among the halves
     refit = fit_region_pixels(
-        ActivePixels(index=pixels.index[in_half], x=pixels.x[in_half], y=pixels.y[in_half], shape=pixels.shape),
+        pixels.subset(in_half),
         np.take(half_rank, labels[in_half] - 1),
         int(half.sum()),
         gradient,

@@ -77,6 +77,14 @@ class ActivePixels:
         col = index - row * mask.shape[1]
         return cls(index=index, x=col.astype(np.float64), y=row.astype(np.float64), shape=mask.shape)
 
+    def subset(self, keep: np.ndarray) -> "ActivePixels":
+        """The pixels where the boolean ``keep`` (m,) is True, in the same order.
+
+        One index list taken from every column: faster than masking each.
+        """
+        at = np.flatnonzero(keep)
+        return ActivePixels(index=self.index.take(at), x=self.x.take(at), y=self.y.take(at), shape=self.shape)
+
     def image(self, values: np.ndarray, dtype=np.int32) -> np.ndarray:
         """An (H, W) image holding ``values`` at these pixels and 0 elsewhere."""
         out = np.zeros(self.shape[0] * self.shape[1], dtype)
@@ -577,8 +585,7 @@ def region_pixels(
         lab, n_regions = first.labels, first.n_regions
     lab, n_regions = drop_small_regions(lab, n_regions, min_region_pixels)
     kept = lab > 0
-    labelled = ActivePixels(index=pixels.index[kept], x=pixels.x[kept], y=pixels.y[kept], shape=pixels.shape)
-    return labelled, lab[kept], n_regions
+    return pixels.subset(kept), lab[kept], n_regions
 
 
 def _check_sectors(n_sectors: int) -> None:
