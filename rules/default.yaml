@@ -15,7 +15,7 @@ parameters:
   MAXLINELENGTH:
     default: "max(50, 0.5 * scene.longest_expected_line_px)"
     unit: px
-    doc: Lines longer than this are certain enough to support others (seed 000, 7.1; 50 px without a scene).
+    doc: Lines longer than this are long for the scene (seed 000, 7.1; 50 px without a scene).
   MINLINELENGTH: {default: 20, unit: px, doc: "Lines shorter than this are short (the crowd of noise, seed 000, 7.1)."}
   STEEP: {default: 6, doc: Mean gradient across the line (grey levels per px) at which steepness is neutral evidence.}
   STEEP_CAP: {default: 15, doc: Steepness above this adds no more (a high-contrast edge is not more real than a clear one).}
@@ -27,7 +27,8 @@ parameters:
   RMS_CAP: {default: 2, unit: px, doc: Scatter above this subtracts no more.}
   W_RMS: {default: 2.9, doc: Log-odds against per px of scatter.}
   LENGTH: {default: 45, unit: px, doc: Length at which length is neutral evidence.}
-  LENGTH_CAP: {default: 100, unit: px, doc: Length above this adds no more.}
+  LENGTH_CAP: {default: 50, unit: px, doc: "Length above this adds no more through line-length (long-line takes over from MAXLINELENGTH)."}
+  W_LONG: {default: 2, doc: Log-odds of a line longer than MAXLINELENGTH.}
   W_LENGTH: {default: 0.1, doc: Log-odds per px of length.}
   MOS: {default: 10, unit: deg, doc: Measurement of straightness at which it is neutral evidence.}
   MOS_CAP: {default: 25, unit: deg, doc: Wandering above this subtracts no more.}
@@ -84,6 +85,13 @@ stages:
         description: Noise does not make long lines, and short lines are mostly noise (seed 000, 7.1 and 7.2).
         when: length >= 0
         then: [{add_evidence: "W_LENGTH * (min(length, LENGTH_CAP) - LENGTH) / 1 px"}]
+      - id: long-line
+        description: >-
+          Noise does not make lines as long as the scene's edges (seed 000, 7.2). With a scene,
+          MAXLINELENGTH is half its longest expected edge, so that texture streaks longer than
+          50 px do not count as long there.
+        when: length > MAXLINELENGTH
+        then: [{add_evidence: W_LONG}]
       - id: straightness
         description: A line-support region whose gradient orientation wanders holds no single straight edge (seed 000, 6.7).
         when: mos >= 0

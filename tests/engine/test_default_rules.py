@@ -57,7 +57,7 @@ def test_default_rules_document_every_rule():
 
 
 def test_default_meets_the_quality_targets_on_a_generated_scene(scene_judged):
-    # Measured at commit time: precision 0.974, recall 0.913 (raw 0.926), F1 0.942 (linesel 0.690).
+    # Measured at commit time: precision 0.966, recall 0.913 (raw 0.926), F1 0.939 (linesel 0.690).
     j = scene_judged["default"]
     assert j["score"].precision >= 0.90
     assert j["score"].recall >= j["raw"].recall - 0.05
