@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from hephaestos.engine.compiler import CompiledRuleBase, compile_rule_base
-from hephaestos.engine.language import CheckedRuleBase, load_checked, resolve_parameters
+from hephaestos.engine.language import CheckedRuleBase, check_overrides, load_checked
 from hephaestos.engine.runtime import Runtime
 from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult, hypotheses
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
@@ -82,8 +82,10 @@ class Engine:
         self.checked = checked
         self.rule_base = checked.rule_base
         self.parameters = dict(parameters or {})
-        if self.parameters:  # check the engine-wide overrides now, not at the first drawing
-            resolve_parameters(checked, SceneContext(), self.parameters)
+        if self.parameters:
+            # Check the engine-wide overrides now (names, syntax, units), not at the first drawing;
+            # their values are resolved per run, with that run's scene (they may read it).
+            check_overrides(checked, self.parameters)
         slug = re.sub(r"[^A-Za-z0-9_-]+", "-", self.rule_base.name) or "rules"
         # durable_rules has one namespace of ruleset names per Host; unique names also keep logs apart.
         self.compiled: CompiledRuleBase = compile_rule_base(self.rule_base, prefix=f"heph{next(_engines)}-{slug}")

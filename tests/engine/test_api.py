@@ -40,6 +40,26 @@ def test_bad_engine_wide_parameters_fail_at_load():
         Engine.load(default_rules_path("linesel-1992"), parameters={"MAXLENGTH": 30})
 
 
+def test_engine_wide_overrides_that_read_the_scene_load_and_resolve_per_run():
+    # the linesel-scene set: MAXLINELENGTH from the scene, which Engine.load does not have
+    engine = Engine.load(default_rules_path("linesel-1992"),
+                         parameters={"MAXLINELENGTH": "0.5 * scene.longest_expected_line_px"})
+    d = LineDrawing(width=200, height=200, lines=[Line(id=1, x1=0, y1=0, x2=40, y2=0)])
+    short = SceneContext(width=200, height=200, longest_expected_line_px=60.0)  # MAXLINELENGTH 30
+    long = SceneContext(width=200, height=200, longest_expected_line_px=200.0)  # MAXLINELENGTH 100
+    first = engine.enhance(d, scene=short)
+    assert first.parameters["MAXLINELENGTH"] == 30.0 and first.lines[0].probability == 1.0
+    second = engine.enhance(d, scene=long)
+    assert second.parameters["MAXLINELENGTH"] == 100.0 and second.lines[0].probability == 0.5
+    with pytest.raises(RuleBaseError, match="E700"):  # a run without that scene field still says so
+        engine.enhance(d)
+
+
+def test_engine_wide_override_reading_an_unknown_scene_field_fails_at_load():
+    with pytest.raises(RuleBaseError, match="E600"):
+        Engine.load(default_rules_path("linesel-1992"), parameters={"MAXLINELENGTH": "0.5 * scene.no_such_field"})
+
+
 def test_empty_drawing():
     result = Engine.load(default_rules_path("linesel-1992")).enhance(LineDrawing(width=10, height=10))
     assert result.lines == [] and result.drawing.lines == [] and len(result.stages) == 5
