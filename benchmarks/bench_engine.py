@@ -22,10 +22,15 @@ Quality
     Scenes of ``hephaestos.vision.synth`` (several seeds and rotations), lines detected by
     ``hephaestos.vision.pipeline.survey_image``, then each rule base; lines of probability
     >= 0.5 kept. Scored with ``hephaestos.evaluation.score_segments`` (length-weighted, 2 px,
-    7.5 degrees). "true lines rejected" counts detected lines at least half of whose length
-    matches the truth and that a rule rejected (the thesis's mistake II); "truth edges lost"
-    counts truth edges at least half covered by the raw detection and less than half after
-    the rule base (rejections, and joins or connects that moved a line off its edge).
+    7.5 degrees). The thesis's two kinds of mistakes (seed 000, 7.1) are counted apart by
+    :func:`judge`. A true line is a detected line at least half of whose length matches the
+    truth. Each rejected true line is cut into 1 px pieces; "true lines lost" (mistake II,
+    information lost) counts those of which more than half the on-truth pieces are matched by
+    no kept line; "redundant true fragments" counts the other rejected true lines (a kept line
+    covers the same truth: not a loss). "truth edges lost" counts truth edges at least half
+    covered by the raw detection and less than half after the rule base (rejections, and joins
+    or connects that moved a line off its edge); "truth length lost" sums the drop of each
+    truth edge's matched length.
 
 Run: ``python benchmarks/bench_engine.py [--repeat 5] [--quick] [--no-quality] [--no-speed]``.
 """
@@ -221,11 +226,26 @@ def _pieces(seg: np.ndarray, step: float = 1.0) -> tuple[np.ndarray, np.ndarray]
 
 
 def judge(engine: Engine, d: LineDrawing, truth: np.ndarray) -> dict:
-    """Score one rule base on one detected drawing against the truth (see "Quality" in the docstring).
+    """Score one rule base on one detected drawing and count its mistakes (seed 000, 7.1).
 
-    Returns the raw and the judged :class:`~hephaestos.evaluation.Score`, the ids of the input lines
-    lost (mistake II) and of the redundant true lines rejected, the truth edges lost and the truth
-    length lost, and the engine's result.
+    Parameters
+    ----------
+    engine : Engine
+        The rule base.
+    d : LineDrawing
+        Detected lines.
+    truth : (m, 4) ndarray
+        True segments ``x1, y1, x2, y2`` (px).
+
+    Returns
+    -------
+    dict
+        ``raw`` and ``score``: :class:`~hephaestos.evaluation.Score` of the detection and of the
+        kept lines (probability >= 0.5); ``lost``: ids of the rejected true lines whose truth no
+        kept line covers (mistake II); ``redundant``: ids of the other rejected true lines;
+        ``edges_lost`` and ``length_lost`` (px): truth edges and truth length covered by the raw
+        detection and not after; ``result``: the engine's result. See "Quality" in the module
+        docstring.
     """
     from hephaestos.evaluation import score_segments, segments_of
 
