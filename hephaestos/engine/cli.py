@@ -324,17 +324,22 @@ def enhance(source, out, rules, overrides, overlay) -> None:
 @click.option("--pothole-model", default="pothole-2ft", show_default=True, help="Pothole model name.")
 @click.option("--out", required=True, type=click.Path(dir_okay=False), help="The hypotheses as JSON (*.json).")
 @click.option("--overlay", type=click.Path(dir_okay=False), help="Also draw the hypotheses over the image (PNG).")
+@click.option("--dxf", type=click.Path(dir_okay=False),
+              help="Also write the confirmed seams as 3-D lines in mm (DXF), for the robot program generator.")
 @click.pass_context
 def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, enhance_rules, overrides, potholes,
-               pothole_model, out, overlay) -> None:
+               pothole_model, out, overlay, dxf) -> None:
     """Seam hypotheses of IMAGE (or a .json/.d2d drawing) of WORKPIECE, or with --potholes the pothole in view."""
     from hephaestos.domain_db import RecordNotFound
     from hephaestos.engine.language import RuleBaseError, parse_overrides
     from hephaestos.engine.runtime import EngineError
     from hephaestos.engine.survey import summary, survey_file
+    from hephaestos.formats.dxf import DXFError, save_seams_dxf
 
     if not potholes and workpiece is None:
         raise click.UsageError("give --workpiece CODE (or --potholes)")
+    if dxf is not None and (potholes or not dxf.lower().endswith(".dxf")):
+        raise click.BadParameter(f"{dxf}: seams (not potholes) are written as DXF; name it *.dxf", param_hint="--dxf")
     try:
         parameters = parse_overrides(overrides) or None
         with _open_db(ctx, db_path) as ddb:
@@ -344,9 +349,12 @@ def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, e
                 enhance_rules=None if enhance_rules == "none" else enhance_rules, parameters=parameters,
                 overlay=overlay,
             )
+        if dxf is not None:
+            written = save_seams_dxf(dxf, result.hypotheses)
+            click.echo(f"{dxf}: {written} confirmed seams in 3-D (mm)")
     except RuleBaseError as exc:
         raise click.ClickException("\n".join(d.format() for d in exc.diagnostics)) from None
-    except (RecordNotFound, EngineError, ValueError, OSError) as exc:
+    except (RecordNotFound, EngineError, DXFError, ValueError, OSError) as exc:
         raise click.ClickException(str(exc.args[0]) if isinstance(exc, KeyError) else str(exc)) from None
     click.echo(f"{out}: {summary(result)}")
 

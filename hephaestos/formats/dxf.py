@@ -1,4 +1,15 @@
-"""2-D DXF output of line drawings, readable back (issue 3, item 9).
+"""DXF output, readable back: 2-D line drawings (issue 3, item 9) and 3-D seams.
+
+**Seams** (:func:`save_seams_dxf`, for the robot program generator): every
+confirmed seam hypothesis that has a world position becomes a 3-D ``LINE`` in
+millimetres of the workpiece frame (``$INSUNITS`` 4, z up from the
+groundplate), on the layer of its seam type (``SEAM-FILLET``, ``SEAM-BUTT``,
+``SEAM-CORNER``, ...), with XDATA of the application ``HEPHAESTOS``: the
+hypothesis id (1071), its confidence (1040), and strings (1000)
+``seam=<id>``, ``parts=<id,id>``, ``workpiece=<code>``. :func:`load_seams_dxf`
+reads them back.
+
+**Line drawings**:
 
 Each line becomes a DXF ``LINE`` entity in pixel units. CAD has y up, images
 have y down, so the writer flips y: a pixel point ``(x, y)`` is written as
@@ -28,9 +39,12 @@ import numpy as np
 
 from hephaestos.formats.atomic import write_atomic
 from hephaestos.formats.overlay import PROBABILITY_CLASSES, probability_class
-from hephaestos.models import LineDrawing
+from hephaestos.models import Hypothesis, LineDrawing
 
-__all__ = ["DXFError", "DxfLines", "APPID", "LAYER_COLOURS", "save_dxf", "save_drawing_dxf", "load_dxf"]
+__all__ = [
+    "DXFError", "DxfLines", "DxfSeam", "APPID", "LAYER_COLOURS",
+    "save_dxf", "save_drawing_dxf", "load_dxf", "save_seams_dxf", "load_seams_dxf",
+]
 
 #: XDATA application name of the ids and probabilities.
 APPID = "HEPHAESTOS"
@@ -158,6 +172,11 @@ def save_dxf(
     flipped[:, [1, 3]] = (image_height - 1) - ends[:, [1, 3]]
     _add_lines(doc.modelspace(), flipped.tolist(), id_array.tolist(), None if p is None else p.tolist(),
                [names[k] for k in layer_of])
+    _write_audited(doc, name)
+
+
+def _write_audited(doc, name: str) -> None:
+    """Run ezdxf's auditor, then write the document whole or not at all."""
     auditor = doc.audit()
     if auditor.has_errors:
         problems = "; ".join(str(e.message) for e in auditor.errors[:5])
@@ -212,15 +231,8 @@ def load_dxf(path: str | os.PathLike[str], *, image_height: int | None = None) -
         LINE without a HEPHAESTOS id (the message names the file and the
         entity's handle).
     """
-    import ezdxf
-
     name = os.fspath(path)
-    if not os.path.isfile(name):
-        raise DXFError(f"{name}: no such DXF file")
-    try:
-        doc = ezdxf.readfile(name)
-    except (OSError, ezdxf.DXFError) as exc:  # ezdxf raises IOError for a file that is not DXF
-        raise DXFError(f"{name}: not a valid DXF file: {exc}") from None
+    doc = _read(name)
     custom = dict(doc.header.custom_vars)
     height = image_height if image_height is not None else _int_var(name, custom, _HEIGHT_VAR)
     if height is None:
@@ -251,6 +263,18 @@ def load_dxf(path: str | os.PathLike[str], *, image_height: int | None = None) -
     )
 
 
+def _read(name: str):
+    """The ezdxf document of ``name``; DXFError naming the file when it is missing or not DXF."""
+    import ezdxf
+
+    if not os.path.isfile(name):
+        raise DXFError(f"{name}: no such DXF file")
+    try:
+        return ezdxf.readfile(name)
+    except (OSError, ezdxf.DXFError) as exc:  # ezdxf raises IOError for a file that is not DXF
+        raise DXFError(f"{name}: not a valid DXF file: {exc}") from None
+
+
 def _int_var(name: str, custom: dict[str, str], var: str) -> int | None:
     if var not in custom:
         return None
@@ -258,3 +282,78 @@ def _int_var(name: str, custom: dict[str, str], var: str) -> int | None:
         return int(custom[var])
     except ValueError:
         raise DXFError(f"{name}: header property {var} is {custom[var]!r}, not an integer") from None
+
+
+#: AutoCAD colour index of the seam layers by seam type (others: white).
+SEAM_COLOURS = {"fillet": 3, "butt": 5, "corner": 6}
+
+
+@dataclass(frozen=True)
+class DxfSeam:
+    """A seam read back from a file written by :func:`save_seams_dxf` (coordinates in mm)."""
+
+    id: int
+    kind: str
+    seam: str | None
+    parts: list[str]
+    workpiece: str | None
+    confidence: float
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+
+
+def save_seams_dxf(path: str | os.PathLike[str], hypotheses: list[Hypothesis]) -> int:
+    """Write the confirmed seam hypotheses as 3-D lines in millimetres; return how many were written.
+
+    Hypotheses that are rejected, or have no world segment (potholes), are
+    left out. The file is written whole or not at all, after ezdxf's audit.
+    """
+    import ezdxf
+
+    name = os.fspath(path)
+    seams = [h for h in hypotheses if h.status == "confirmed" and h.world_segment_mm is not None]
+    doc = ezdxf.new(_DXF_VERSION, setup=False)
+    doc.header["$INSUNITS"] = 4  # millimetres
+    doc.appids.add(APPID)
+    msp = doc.modelspace()
+    for h in seams:
+        layer = f"SEAM-{h.kind.upper()}"
+        if layer not in doc.layers:
+            doc.layers.add(layer, color=SEAM_COLOURS.get(h.kind, 7))
+        x1, y1, z1, x2, y2, z2 = h.world_segment_mm
+        entity = msp.add_line((x1, y1, z1), (x2, y2, z2), dxfattribs={"layer": layer})
+        entity.set_xdata(APPID, [
+            (1071, h.id), (1040, h.confidence), (1000, f"seam={h.seam or ''}"),
+            (1000, f"parts={','.join(h.parts)}"), (1000, f"workpiece={h.workpiece or ''}"),
+        ])
+    _write_audited(doc, name)
+    return len(seams)
+
+
+def load_seams_dxf(path: str | os.PathLike[str]) -> list[DxfSeam]:
+    """Read back the seams of a file written by :func:`save_seams_dxf`.
+
+    Raises
+    ------
+    DXFError
+        When the file is missing or not DXF, or a LINE lacks the HEPHAESTOS
+        seam data (the message names the file and the entity's handle).
+    """
+    name = os.fspath(path)
+    seams = []
+    for entity in _read(name).modelspace().query("LINE"):
+        if not entity.has_xdata(APPID):
+            raise DXFError(f"{name}: LINE #{entity.dxf.handle} on layer {entity.dxf.layer} has no {APPID} data")
+        tags = entity.get_xdata(APPID)
+        ints = [v for c, v in tags if c == 1071]
+        reals = [v for c, v in tags if c == 1040]
+        strings = dict(v.split("=", 1) for c, v in tags if c == 1000 and "=" in v)
+        if len(ints) != 1 or len(reals) != 1 or not {"seam", "parts", "workpiece"} <= strings.keys():
+            raise DXFError(f"{name}: LINE #{entity.dxf.handle}: incomplete {APPID} seam data")
+        layer = entity.dxf.layer
+        seams.append(DxfSeam(
+            id=int(ints[0]), kind=layer.removeprefix("SEAM-").lower(), seam=strings["seam"] or None,
+            parts=[p for p in strings["parts"].split(",") if p], workpiece=strings["workpiece"] or None,
+            confidence=float(reals[0]), start=tuple(entity.dxf.start), end=tuple(entity.dxf.end),
+        ))
+    return seams
