@@ -20,7 +20,8 @@ demo: $(BIN)/hephaestos
 	$(BIN)/hephaestos enhance out/scene.d2d --out out/scene.enhanced.dxf
 	$(BIN)/hephaestos db --db out/domain.sqlite init
 	$(BIN)/hephaestos hypotheses samples/workpiece-stiff.png --workpiece WP-STIFF --camera thesis-mx \
-		--pose top-down-1m --db out/domain.sqlite --out out/workpiece.hypotheses.json --overlay out/workpiece-hypotheses.png
+		--pose top-down-1m --db out/domain.sqlite --out out/workpiece.hypotheses.json --overlay out/workpiece-hypotheses.png \
+		--dxf out/workpiece.seams.dxf
 	$(BIN)/hephaestos hypotheses samples/pothole.png --potholes --camera bearcat-pothole --pose bearcat-4ft-12ft \
 		--db out/domain.sqlite --out out/pothole.json --overlay out/pothole.png
 	@echo "Written: $$(ls out | tr '\n' ' ')"
