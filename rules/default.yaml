@@ -20,7 +20,7 @@ parameters:
   STEEP: {default: 6, doc: Mean gradient across the line (grey levels per px) at which steepness is neutral evidence.}
   STEEP_CAP: {default: 15, doc: Steepness above this adds no more (a high-contrast edge is not more real than a clear one).}
   W_STEEP: {default: 0.42, doc: Log-odds per grey level per px of steepness.}
-  FILL: {default: 0.7, doc: "Region pixels per px of line length at which the fill is neutral evidence (a real edge's region is about one pixel per px: a gradient band, 2-4 px wide, thinned by the region's angle bucket)."}
+  FILL: {default: 0.7, doc: "Region pixels per px of line length at which the fill is neutral evidence (tuning scenes, lines of 20-50 px: median 0.80 for true lines, 0.55 for false ones)."}
   FILL_CAP: {default: 1.2, doc: Fill above this adds no more.}
   W_FILL: {default: 4.2, doc: Log-odds per unit of fill.}
   RMS: {default: 0.6, unit: px, doc: RMS distance of the region's pixels from the fitted line at which the fit is neutral evidence.}
