@@ -366,25 +366,16 @@ class _Builder:
             out.append(Parameter(str(name), self.expr(node, "default", spec.unit), spec.unit, spec.doc, loc=loc))
         return tuple(out)
 
-    def radius(self) -> Expr | None:
+    def relations_radius(self, key: str) -> Expr | None:
+        """The expression of ``relations.<key>`` (``radius`` or ``expected_radius``, px), if given and valid."""
         raw = self.doc.get("relations")
-        if not isinstance(raw, CommentedMap) or "radius" not in raw:
+        if not isinstance(raw, CommentedMap) or key not in raw:
             return None
         try:
             RelationsSpec.model_validate(_plain(raw))
         except ValidationError:
             return None
-        return self.expr(raw, "radius", "px")
-
-    def expected_radius(self) -> Expr | None:
-        raw = self.doc.get("relations")
-        if not isinstance(raw, CommentedMap) or "expected_radius" not in raw:
-            return None
-        try:
-            RelationsSpec.model_validate(_plain(raw))
-        except ValidationError:
-            return None
-        return self.expr(raw, "expected_radius", "px")
+        return self.expr(raw, key, "px")
 
     def stages(self) -> tuple[Stage, ...]:
         raw = self.doc.get("stages")
@@ -532,10 +523,10 @@ def parse_rule_base(text: str, file: str) -> tuple[RuleBase | None, list[Diagnos
         version,
         description,
         builder.parameters(),
-        builder.radius(),
+        builder.relations_radius("radius"),
         builder.stages(),
         file,
-        expected_radius=builder.expected_radius(),
+        expected_radius=builder.relations_radius("expected_radius"),
         loc=Location(file, 1, 1),
     )
     return tree, diags + builder.diags
