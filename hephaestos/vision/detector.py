@@ -356,22 +356,12 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         raise ValueError(f"bridge must be an integer from 0 to 32 (px), got {bridge!r}")
     min_gradient = parameters["min_gradient"]
     if min_gradient is not None:
-        min_gradient = _finite(min_gradient, "min_gradient", "a number >= 0 (grey levels per pixel) or None")
-        if min_gradient < 0:
-            raise ValueError(f"min_gradient must be a number >= 0 (grey levels per pixel) or None, got {min_gradient!r}")
-    floor_factor = _finite(parameters["floor_factor"], "floor_factor", "a number >= 0")
-    if floor_factor < 0:
-        raise ValueError(f"floor_factor must be a number >= 0, got {floor_factor!r}")
-    bridge_factor = _finite(parameters["bridge_factor"], "bridge_factor", "a number >= 0")
-    if bridge_factor < 0:
-        raise ValueError(f"bridge_factor must be a number >= 0, got {bridge_factor!r}")
+        min_gradient = _non_negative(min_gradient, "min_gradient", "a number >= 0 (grey levels per pixel) or None")
+    floor_factor = _non_negative(parameters["floor_factor"], "floor_factor", "a number >= 0")
+    bridge_factor = _non_negative(parameters["bridge_factor"], "bridge_factor", "a number >= 0")
     rotation = _finite(parameters["rotation"], "rotation", "a finite number of degrees")
-    end_extension = _finite(parameters["end_extension"], "end_extension", "a number >= 0 (px)")
-    if end_extension < 0:
-        raise ValueError(f"end_extension must be a number >= 0 (px), got {end_extension!r}")
-    split_rms = _finite(parameters["split_rms"], "split_rms", "a number >= 0 (px; 0 = never split)")
-    if split_rms < 0:
-        raise ValueError(f"split_rms must be a number >= 0 (px; 0 = never split), got {split_rms!r}")
+    end_extension = _non_negative(parameters["end_extension"], "end_extension", "a number >= 0 (px)")
+    split_rms = _non_negative(parameters["split_rms"], "split_rms", "a number >= 0 (px; 0 = never split)")
     return {
         "n_sectors": int(n_sectors),
         "rotation": rotation % 360.0,
@@ -399,6 +389,14 @@ def _finite(value: Any, name: str, what: str) -> float:
         raise ValueError(f"{name} must be {what}, got {value!r}") from None
     if not np.isfinite(number):
         raise ValueError(f"{name} must be {what}, got {value!r}")
+    return number
+
+
+def _non_negative(value: Any, name: str, what: str) -> float:
+    """`_finite`, and ValueError naming ``name`` when the number is negative."""
+    number = _finite(value, name, what)
+    if number < 0:
+        raise ValueError(f"{name} must be {what}, got {number!r}")
     return number
 
 
