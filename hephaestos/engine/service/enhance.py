@@ -12,11 +12,10 @@ from starlette.concurrency import run_in_threadpool
 
 from hephaestos.engine.api import Engine
 from hephaestos.engine.language import RuleBaseError, parse_overrides
-from hephaestos.engine.runtime import EngineError
 from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path, parameter_set_overrides
 from hephaestos.engine.service.detect import IMAGE_ERRORS
-from hephaestos.engine.service.errors import ServiceError, rule_base_error
+from hephaestos.engine.service.errors import ServiceError, engine_errors, rule_base_error, set_places
 from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes
 from hephaestos.engine.service.schemas import DetectOptions, EnhanceRequest, ErrorResponse
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
@@ -53,12 +52,8 @@ def _check_finite(drawing: LineDrawing) -> None:
 def run_engine(engine: Engine, drawing: LineDrawing, scene: SceneContext | None,
                overrides: dict[str, object], fields: dict[str, str]) -> EnhancementResult:
     """``engine.enhance`` with its errors as answers; ``fields[name]`` is where override ``name`` came from."""
-    try:
+    with engine_errors(_override_places(overrides, fields), "body.drawing"):
         return engine.enhance(drawing, scene=scene, parameters=overrides or None)
-    except RuleBaseError as exc:
-        raise rule_base_error(exc, _override_places(overrides, fields)) from None
-    except EngineError as exc:
-        raise ServiceError.at_field(422, "S300", str(exc), "body.drawing") from None
 
 
 def _override_places(overrides: dict[str, object], fields: dict[str, str]) -> dict[tuple[str, int], str]:
@@ -110,7 +105,7 @@ def _query_overrides(items: list[str]) -> dict[str, object]:
     try:
         return dict(parse_overrides(items))
     except RuleBaseError as exc:
-        raise rule_base_error(exc, {("--set", i): f"query.set.{i - 1}" for i in range(1, len(items) + 1)}) from None
+        raise rule_base_error(exc, set_places(len(items))) from None
 
 
 def _scene_field(image: ImageUpload) -> SceneContext | None:

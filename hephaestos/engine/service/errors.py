@@ -11,7 +11,8 @@ still an ``ErrorResponse``.
 from __future__ import annotations
 
 import logging
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from contextlib import contextmanager
 
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
@@ -20,9 +21,10 @@ from starlette.exceptions import HTTPException
 
 from hephaestos.engine.language import Diagnostic as LanguageDiagnostic
 from hephaestos.engine.language import RuleBaseError
+from hephaestos.engine.runtime import EngineError
 from hephaestos.engine.service.schemas import Diagnostic, ErrorResponse, ImageRefusal
 
-__all__ = ["ServiceError", "diagnostic_model", "rule_base_error", "install_handlers"]
+__all__ = ["ServiceError", "diagnostic_model", "rule_base_error", "engine_errors", "set_places", "install_handlers"]
 
 _log = logging.getLogger("hephaestos.service")
 
@@ -74,6 +76,23 @@ def rule_base_error(exc: RuleBaseError, fields: Mapping[tuple[str, int], str] | 
     if len(out) > 1:
         message += f" (and {len(out) - 1} more)"
     return ServiceError.of_diagnostics(422, message, out)
+
+
+def set_places(count: int) -> dict[tuple[str, int], str]:
+    """Where the diagnostics put each of ``count`` query items ``set=NAME=VALUE`` -> its request field."""
+    return {("--set", i): f"query.set.{i - 1}" for i in range(1, count + 1)}
+
+
+@contextmanager
+def engine_errors(places: Mapping[tuple[str, int], str], field: str) -> Iterator[None]:
+    """Rule base errors inside as 422 naming the request field of each override (``places``, as
+    :func:`rule_base_error`), an engine error as 422 S300 at ``field``."""
+    try:
+        yield
+    except RuleBaseError as exc:
+        raise rule_base_error(exc, places) from None
+    except EngineError as exc:
+        raise ServiceError.at_field(422, "S300", str(exc), field) from None
 
 
 def _field(loc: Iterable[object]) -> str:

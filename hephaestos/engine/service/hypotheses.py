@@ -19,12 +19,10 @@ from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
-from hephaestos.engine.language import RuleBaseError
-from hephaestos.engine.runtime import EngineError
 from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path
 from hephaestos.engine.service.detect import IMAGE_ERRORS
-from hephaestos.engine.service.errors import ServiceError, rule_base_error
+from hephaestos.engine.service.errors import ServiceError, engine_errors, set_places
 from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes
 from hephaestos.engine.service.schemas import DetectOptions, ErrorResponse
 from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult
@@ -89,16 +87,6 @@ def _lookup(call, field: str):
         raise ServiceError.at_field(422, "S100", str(exc), field.rsplit(".", 1)[0] + ".pose") from None
 
 
-def _run(call, places: dict[tuple[str, int], str]) -> SurveyResult:
-    """``call()``, with rule base errors as 422 naming the request field of the override (``places``)."""
-    try:
-        return call()
-    except RuleBaseError as exc:
-        raise rule_base_error(exc, places) from None
-    except EngineError as exc:
-        raise ServiceError.at_field(422, "S300", str(exc), "body") from None
-
-
 def _engines(catalogue: RuleCatalogue, scene: _Scene, where: str, default: str):
     rules = catalogue.engine(scene.rules or default, field=f"{where}.rules")
     enhance = None
@@ -124,8 +112,9 @@ def hypotheses(
         survey = _lookup(lambda: Survey.from_db(db, body.workpiece, body.camera, body.pose, body.lighting),
                          "body.workpiece")
     places = {("parameters", i): f"body.parameters.{name}" for i, name in enumerate(body.parameters, start=1)}
-    result = _run(lambda: survey.hypotheses(body.drawing, rules=rules, enhance_rules=enhance,
-                                            parameters=body.parameters or None), places)
+    with engine_errors(places, "body"):
+        result = survey.hypotheses(body.drawing, rules=rules, enhance_rules=enhance,
+                                   parameters=body.parameters or None)
     return _response(result)
 
 
@@ -155,13 +144,14 @@ def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: 
                                             "query.workpiece")
             survey = _lookup(lambda: Survey.from_db(db, options.workpiece, options.camera, options.pose,
                                                     options.lighting), "query.workpiece")
-    places = {("--set", i): f"query.set.{i - 1}" for i in range(1, len(options.set) + 1)}
+    places = set_places(len(options.set))
     if options.potholes:
         grey = _grey(image)
-        return _run(lambda: survey.run(grey, rules=rules, parameters=overrides or None), places)
+        with engine_errors(places, "body"):
+            return survey.run(grey, rules=rules, parameters=overrides or None)
     drawing = survey_bytes(image.data, image.name, options).to_drawing()
-    return _run(lambda: survey.hypotheses(drawing, rules=rules, enhance_rules=enhance, parameters=overrides or None),
-                places)
+    with engine_errors(places, "body"):
+        return survey.hypotheses(drawing, rules=rules, enhance_rules=enhance, parameters=overrides or None)
 
 
 @router.post("/image", response_model=SurveyResult, responses={**IMAGE_ERRORS, **_ERRORS}, openapi_extra=image_body())
