@@ -9,10 +9,8 @@
 
 from __future__ import annotations
 
-import os
 import re
 import sys
-import tempfile
 from pathlib import Path
 
 from hephaestos.engine.language.errors import CODES
@@ -95,12 +93,10 @@ def update_doc(text: str) -> str:
 
 
 def _main(path: str) -> None:
+    from hephaestos.formats.atomic import write_atomic
+
     target = Path(path)
-    new = update_doc(target.read_text(encoding="utf-8"))
-    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", dir=target.parent)
-    with os.fdopen(fd, "w", encoding="utf-8") as out:
-        out.write(new)
-    os.replace(tmp, target)
+    write_atomic(target, update_doc(target.read_text(encoding="utf-8")))
 
 
 if __name__ == "__main__":

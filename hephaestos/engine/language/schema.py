@@ -11,8 +11,6 @@ description of ``when``.
 from __future__ import annotations
 
 import json
-import os
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -57,14 +55,9 @@ def schema_text() -> str:
 
 def write_schema(path: str | Path) -> Path:
     """Write the schema to ``path`` whole or not at all (temp file in the same folder, then replace)."""
+    from hephaestos.formats.atomic import write_atomic
+
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as out:
-            out.write(schema_text())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, schema_text())
     return path
