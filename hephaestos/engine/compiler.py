@@ -64,18 +64,17 @@ from typing import Any, Literal
 
 from hephaestos.engine.language import ast
 from hephaestos.engine.language.names import (
-    BLOB_NAMES,
-    EXPECTED_NAMES,
-    EXPECTED_RELATION_NAMES,
-    HYPOTHESIS_NAMES,
     LINE_NAMES,
+    PREFIX_NAMES,
     RELATION_NAMES,
+    TARGET_NAMES,
+    TARGET_PREFIXES,
 )
 
 #: Bare names and dotted prefixes of the item targets (facts keyed by ``k``, their row in the run's table).
-ITEM_NAMES = {"expected": EXPECTED_RELATION_NAMES, "hypothesis": HYPOTHESIS_NAMES, "blob": BLOB_NAMES}
-ITEM_PREFIXES = {"expected": {"line": LINE_NAMES, "expected": EXPECTED_NAMES},
-                 "hypothesis": {"expected": EXPECTED_NAMES, "blob": BLOB_NAMES}, "blob": {}}
+ITEM_NAMES = TARGET_NAMES
+ITEM_PREFIXES = {target: {prefix: PREFIX_NAMES[prefix] for prefix, targets in TARGET_PREFIXES.items() if target in targets}
+                 for target in TARGET_NAMES}
 
 __all__ = [
     "CompileError",

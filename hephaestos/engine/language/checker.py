@@ -50,8 +50,8 @@ from hephaestos.engine.language.expressions import KEYWORDS
 from hephaestos.engine.language.names import (
     BLOB_NAMES,
     EXPECTED_NAMES,
-    EXPECTED_RELATION_NAMES,
-    HYPOTHESIS_NAMES,
+    PREFIX_NAMES,
+    TARGET_NAMES,
     TARGET_PREFIXES,
     LINE_NAMES,
     LINE_PREFIXES,
@@ -65,13 +65,6 @@ from hephaestos.engine.language.units import DIMENSIONLESS, PX, Unit, unit_name,
 __all__ = ["Type", "NameInfo", "RuleInfo", "CheckedRuleBase", "check", "check_diagnostics", "parameter_dependencies"]
 
 ScopeKind = Literal["parameter", "line", "quantifier", "pair", "expected", "hypothesis", "blob"]
-#: The bare names of the scopes of the targets expected, hypothesis and blob.
-_TARGET_NAMES: dict[str, dict[str, NameSpec]] = {
-    "expected": EXPECTED_RELATION_NAMES,
-    "hypothesis": HYPOTHESIS_NAMES,
-    "blob": BLOB_NAMES,
-}
-_PREFIX_NAMES: dict[str, dict[str, NameSpec]] = {"line": LINE_NAMES, "expected": EXPECTED_NAMES, "blob": BLOB_NAMES}
 
 
 @dataclass(frozen=True, slots=True)
@@ -198,7 +191,7 @@ class _Checker:
     def check_parameters(self) -> list[str]:
         reserved = set(LINE_NAMES) | set(RELATION_NAMES) | set(LINE_PREFIXES) | {"scene"} | set(KEYWORDS)
         reserved |= set(FUNCTIONS) | set(QUANTIFIERS) | set(TARGET_PREFIXES)
-        reserved |= {name for names in _TARGET_NAMES.values() for name in names}
+        reserved |= {name for names in TARGET_NAMES.values() for name in names}
         for p in self.rb.parameters:
             if p.name in reserved:
                 self.error(p.loc, "E503", f"parameter name '{p.name}' is taken by a built-in name: choose another", len(p.name))
@@ -503,7 +496,7 @@ class _Checker:
             return NameInfo(word, "parameter", word, self.params[word])
         if word in self.known_parameters():
             return NameInfo(word, "parameter", word, NUMBER)  # in a cycle or not yet typed
-        if scope in _TARGET_NAMES:
+        if scope in TARGET_NAMES:
             return self.resolve_target_bare(name, scope)
         if word in LINE_NAMES and scope in ("line", "quantifier"):
             return NameInfo(word, "line", word, _spec_type(LINE_NAMES[word]), LINE_NAMES[word])
@@ -526,7 +519,7 @@ class _Checker:
     def resolve_target_bare(self, name: Name, scope: ScopeKind) -> NameInfo | None:
         """A bare name in a rule for: expected, hypothesis or blob."""
         word, n = name.parts[0], len(name.parts[0])
-        names = _TARGET_NAMES[scope]
+        names = TARGET_NAMES[scope]
         if word in names:
             source = "relation" if scope == "expected" else scope
             return NameInfo(word, source, word, _spec_type(names[word]), names[word])  # type: ignore[arg-type]
@@ -551,7 +544,7 @@ class _Checker:
             places = " or ".join(f"for: {t}" for t in TARGET_PREFIXES[prefix])
             self.error(loc, "E310", f"'{name.dotted}' is only visible in rules {places}", n)
             return None
-        names = _PREFIX_NAMES[prefix]
+        names = PREFIX_NAMES[prefix]
         if word in names:
             return NameInfo(name.dotted, prefix if prefix != "line" else "line", word, _spec_type(names[word]), names[word])  # type: ignore[arg-type]
         if prefix == "line" and word in LIST_FIELDS["line"]:
@@ -591,7 +584,7 @@ class _Checker:
             self.error(loc, "E300", f"unknown name '{name.dotted}': a dotted name starts with scene, a, b or other{hint}", n)
             return None
         allowed = {"a": ("pair",), "b": ("pair",), "other": ("quantifier",)}[prefix]
-        if scope in _TARGET_NAMES:
+        if scope in TARGET_NAMES:
             self.error(loc, "E310", f"'{name.dotted}' is for pair rules and quantifiers; a rule for: {scope} reads its own names", n)
             return None
         if scope not in allowed:

@@ -36,6 +36,8 @@ __all__ = [
     "SEAM_TYPES",
     "HYPOTHESIS_STATUS",
     "TARGET_PREFIXES",
+    "TARGET_NAMES",
+    "PREFIX_NAMES",
 ]
 
 Kind = Literal["number", "bool", "string"]
@@ -208,3 +210,12 @@ BLOB_NAMES: dict[str, NameSpec] = _specs(
     ("expected_inside", "bool", None, "The expected ellipse lies wholly inside the image."),
     ("size_tolerance", "number", None, "The pothole model's size tolerance (largest |axis ratio - 1|)."),
 )
+
+#: Bare names of a rule ``for: expected``, ``for: hypothesis`` and ``for: blob``.
+TARGET_NAMES: dict[str, dict[str, NameSpec]] = {
+    "expected": EXPECTED_RELATION_NAMES,
+    "hypothesis": HYPOTHESIS_NAMES,
+    "blob": BLOB_NAMES,
+}
+#: The names behind each dotted prefix of :data:`TARGET_PREFIXES`.
+PREFIX_NAMES: dict[str, dict[str, NameSpec]] = {"line": LINE_NAMES, "expected": EXPECTED_NAMES, "blob": BLOB_NAMES}
