@@ -11,7 +11,13 @@ parameters:
   POSITION_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest distance of a seam from where the model puts it.}
   ANGLE_TOL: {default: 5, unit: deg, doc: Largest angle between a supporting line and the seam (seed 000 joins at 5 degrees).}
   WIDTH_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest difference between a butt seam's measured and model width.}
-  MIN_COVERAGE: {default: 0.6, doc: Smallest fraction of the seam's visible length that its lines must cover.}
+  MIN_COVERAGE:
+    default: 0.4
+    doc: >-
+      Smallest fraction of the seam's visible length that its lines must cover. A foot beside a
+      side face seen nearly edge-on is found in pieces (0.5 of a 350 px wall foot in an oblique
+      view); the lines must also lie along the seam (rms_offset, over each line's run along it)
+      and be parallel to it, so a stray line does not pass with a shorter run.
   SEARCH: {default: "3 * POSITION_TOL", unit: px, doc: Lines this close to an expected seam line are measured against it.}
 relations:
   expected_radius: SEARCH

@@ -497,7 +497,8 @@ class HypothesisStore:
         origin, u, n = _frame(piece[:1])
         ends = lines.reshape(-1, 2, 2) - origin[0]
         t = ends @ u[0]
-        s = (ends @ n[0]).mean(axis=1)
+        s_ends = ends @ n[0]
+        s = s_ends.mean(axis=1)
         weight = np.hypot(*(lines[:, 2:] - lines[:, :2]).T)
         # the seam's visible pieces on the primary piece's line: they are collinear pieces of one path
         pe = (ex.segments[rec.pieces].reshape(-1, 2, 2) - origin[0]) @ u[0]
@@ -511,7 +512,7 @@ class HypothesisStore:
             out["width_px"], out["offset"] = float(up - down), float(0.5 * (up + down))
         else:
             out["offset"] = float(np.average(s, weights=weight))
-        out["rms_offset"] = float(np.sqrt(np.average(s * s, weights=weight)))
+        out["rms_offset"] = _rms_along(t, s_ends, lo, hi, weight)
         out["length_px"] = covered
         out["coverage"] = covered / total if total > 0 else nan
         out["angle"] = float(np.average(_measure(lines, piece)["angle"], weights=weight))
@@ -605,6 +606,44 @@ class HypothesisStore:
         measures = {k: (v if np.isfinite(v) else None) for k, v in c.items()}
         return Hypothesis(**common, blob=rec.blob, image_ellipse=ellipse,
                           world_point_mm=world if all(np.isfinite(world)) else None, measures=measures)
+
+
+def _rms_along(t: np.ndarray, s: np.ndarray, lo: np.ndarray, hi: np.ndarray, weight: np.ndarray) -> float:
+    """RMS distance (px) from the seam line of the supporting lines, over the parts of them that run along the seam.
+
+    Parameters
+    ----------
+    t, s : (k, 2) ndarray
+        Position along and signed distance from the seam line of each line's two ends.
+    lo, hi : (P, 1) ndarray
+        Extent of each visible piece of the seam along its line.
+    weight : (k,) ndarray
+        Line lengths: the fallback weights when no line runs along a visible piece.
+
+    Notes
+    -----
+    A line's distance from the seam varies linearly along it; between its ends
+    clipped to a visible piece, at distances ``a`` and ``b``, the mean square is
+    ``(a^2 + ab + b^2) / 3``, weighted by the clipped length (where the seam is
+    hidden a line counts for nothing, as in the coverage). Unlike the distance of
+    the midpoint, this sees a line that crosses the seam at a slant: a foot and
+    the sloping edge next to it merged into one line (a part of another size
+    than the model, seed 000, 7.1) lies on the seam on average but not along it.
+    """
+    t0, t1 = t[:, 0][None, :], t[:, 1][None, :]  # (1, k) against every piece (P, 1)
+    s0, s1 = s[:, 0][None, :], s[:, 1][None, :]
+    dt = t1 - t0
+    slant = np.abs(dt) > 1e-9
+    safe = np.where(slant, dt, 1.0)
+    c0, c1 = np.clip(t0, lo, hi), np.clip(t1, lo, hi)
+    # distances at the clipped ends (a line at right angles to the seam keeps its own)
+    a = np.where(slant, s0 + (s1 - s0) * (c0 - t0) / safe, s0)
+    b = np.where(slant, s0 + (s1 - s0) * (c1 - t0) / safe, s1)
+    w = np.abs(c1 - c0)
+    if not w.sum() > 0:
+        mid = s.mean(axis=1)
+        return float(np.sqrt(np.average(mid * mid, weights=weight)))
+    return float(np.sqrt(np.average((a * a + a * b + b * b) / 3.0, weights=w)))
 
 
 def _union_length(lo: np.ndarray, hi: np.ndarray) -> float:

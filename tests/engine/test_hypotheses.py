@@ -418,3 +418,41 @@ def test_coverage_counts_only_the_visible_pieces_of_a_seam():
     assert h.seam == "FW1" and h.measures["coverage"] == pytest.approx(1.0)
     assert h.measures["length_px"] == pytest.approx(ex.length_px[pieces].sum())
     assert h.measures["length_px"] < np.linalg.norm(bottom - top) - 10
+
+
+def _line_along(seg: np.ndarray, end_offsets: tuple[float, float]) -> LineDrawing:
+    """A line over the whole of ``seg``, its two ends moved across it by ``end_offsets`` px."""
+    d = seg[2:] - seg[:2]
+    normal = np.array([-d[1], d[0]]) / np.hypot(*d)
+    a, b = seg[:2] + end_offsets[0] * normal, seg[2:] + end_offsets[1] * normal
+    return LineDrawing(width=512, height=512, lines=[Line(id=1, x1=a[0], y1=a[1], x2=b[0], y2=b[1])])
+
+
+def test_a_line_crossing_a_fillet_seam_at_a_slant_is_not_along_it():
+    """Its midpoint lies on the seam, its ends 4 px to either side: off position (rms_offset), not confirmed."""
+    survey = survey_of("WP-STIFF")
+    seg = survey.expected.segments[survey.expected.seam.index("F1")]
+    (slant,) = survey.hypotheses(_line_along(seg, (-4.0, 4.0)), enhance_rules=None).hypotheses
+    assert abs(slant.measures["offset"]) < 0.01
+    assert slant.measures["rms_offset"] == pytest.approx(4.0 / np.sqrt(3.0), abs=0.01)  # sqrt of the mean of s^2
+    assert slant.status == "rejected" and slant.reasons[0].startswith("the seam line is farther than POSITION_TOL")
+    (along,) = survey.hypotheses(_line_along(seg, (0.5, 0.5)), enhance_rules=None).hypotheses
+    assert along.status == "confirmed" and along.measures["rms_offset"] == pytest.approx(0.5, abs=0.01)
+
+
+def test_a_rendered_bracket_of_the_wrong_size_is_not_confirmed():
+    """The bracket twice as thick (feet 5 mm, 5.5 px out at 1 m): its foot and sloping edge merge into a slanted line."""
+    from hephaestos.domain_db import Pose, render_workpiece
+
+    wp, camera = record(FIXTURE.workpieces, "WP-BRACKET"), record(FIXTURE.cameras, CAMERA)
+    # bench_seams.py's view of WP-BRACKET from 1 m, the image turned by 60 degrees
+    centre = np.array([145.0, 240.0, 0.0])
+    up = (-np.sin(np.radians(60.0)), np.cos(np.radians(60.0)), 0.0)
+    pose = Pose(name="top-1000-r60", position=tuple(centre + [0, 0, 1000.0]), look_at=tuple(centre), up=up)
+    scene = render_workpiece(wp, camera, pose, seed=113, scale={"K1": (1.0, 2.0, 1.0)})
+    found = {h.seam: h for h in hypotheses(scene.image, workpiece=wp, camera=camera, pose=pose).hypotheses}
+    assert found["FK1"].status == "rejected"
+    assert found["FK1"].measures["rms_offset"] > 2.0
+    right = render_workpiece(wp, camera, pose, seed=43)  # the size of the model: FK1 found
+    found = {h.seam: h for h in hypotheses(right.image, workpiece=wp, camera=camera, pose=pose).hypotheses}
+    assert found["FK1"].status == "confirmed"

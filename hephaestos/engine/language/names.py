@@ -174,7 +174,7 @@ HYPOTHESIS_NAMES: dict[str, NameSpec] = _specs(
     ("length_px", "number", PX, "Length of the expected seam that the supporting lines cover (union of their projections, px)."),
     ("coverage", "number", None, "length_px / expected.length_px, in [0, 1]."),
     ("offset", "number", PX, "Signed distance of the measured seam from the expected seam line (px): the middle of the two sides of a thin line, else the mean offset of the lines."),
-    ("rms_offset", "number", PX, "Length-weighted RMS distance of the supporting lines' midpoints from the expected seam line (px): small when the lines of a one-line seam (fillet, corner) lie on it, a short stray line aside counting little."),
+    ("rms_offset", "number", PX, "RMS distance of the supporting lines from the expected seam line along the visible pieces of the seam (px; each line over its run along them, weighted by that run): small when the lines of a one-line seam (fillet, corner) lie on it, large for a line that crosses it at a slant; a short stray line aside counts little."),
     ("width_px", "number", PX, "Measured width: distance between the supporting lines on the two sides of the seam line (px); unknown unless there are lines on both sides."),
     ("angle", "number", DEG, "Length-weighted mean angle of the supporting lines to the expected seam (degrees)."),
 )
