@@ -10,7 +10,6 @@ image is searched for the pothole model instead (seed 001).
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -23,7 +22,7 @@ from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path
 from hephaestos.engine.service.detect import IMAGE_ERRORS
 from hephaestos.engine.service.errors import ServiceError, engine_errors, set_places
-from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes
+from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes, upload_path
 from hephaestos.engine.service.schemas import DetectOptions, ErrorResponse
 from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult
 from hephaestos.models import LineDrawing
@@ -122,9 +121,7 @@ def _grey(image: ImageUpload):
     """The grey image of an upload (for the pothole survey), S200 when it cannot be read."""
     from hephaestos.vision.imageio import ImageError, load_image
 
-    with tempfile.TemporaryDirectory(prefix="hephaestos-upload-") as folder:
-        path = Path(folder) / (Path(image.name).name.lstrip(".") or "upload")
-        path.write_bytes(image.data)
+    with upload_path(image.data, image.name) as path:
         try:
             return load_image(path)
         except ImageError as exc:

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import re
 import tempfile
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,7 +25,7 @@ from hephaestos.vision.pipeline import ImageSurvey, survey_image
 
 __all__ = [
     "MAX_BODY_BYTES", "too_large", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes",
-    "survey_arguments",
+    "survey_arguments", "upload_path",
 ]
 
 #: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
@@ -139,6 +141,16 @@ def _option_error(message: str) -> ServiceError:
     return ServiceError.at_field(422, "S202", message, f"query.{named[0]}" if named else "query")
 
 
+@contextmanager
+def upload_path(data: bytes, name: str) -> Iterator[Path]:
+    """``data`` in a temporary file named like the upload ``name`` (its unsafe characters replaced), removed after."""
+    safe = _UNSAFE.sub("_", Path(name).name).lstrip(".") or "upload"
+    with tempfile.TemporaryDirectory(prefix="hephaestos-upload-") as folder:
+        path = Path(folder) / safe
+        path.write_bytes(data)
+        yield path
+
+
 def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
     """Detect the lines of the image in ``data`` (seed 000, 6.4-6.7, through ``survey_image``).
 
@@ -150,10 +162,7 @@ def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
     from hephaestos.vision.imageio import ImageError
     from hephaestos.vision.preprocess import ImageRefused
 
-    safe = _UNSAFE.sub("_", Path(name).name).lstrip(".") or "upload"
-    with tempfile.TemporaryDirectory(prefix="hephaestos-upload-") as folder:
-        path = Path(folder) / safe
-        path.write_bytes(data)
+    with upload_path(data, name) as path:
         try:
             return survey_image([path], source=name, **survey_arguments(options))
         except ImageRefused as exc:
