@@ -13,7 +13,7 @@ from fastapi import Request
 from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.errors import ServiceError
 
-__all__ = ["get_catalogue", "get_database_path", "parameter_set_overrides"]
+__all__ = ["get_catalogue", "get_database_path", "open_database", "parameter_set_overrides"]
 
 
 def get_catalogue(request: Request) -> RuleCatalogue:
@@ -24,6 +24,17 @@ def get_catalogue(request: Request) -> RuleCatalogue:
 def get_database_path(request: Request) -> Path | None:
     """The domain database file the app was given (None: it has none)."""
     return request.app.state.db_path
+
+
+def open_database(db_path: Path | None, field: str):
+    """The domain database at ``db_path``, opened; S103 naming ``field`` when the service has none."""
+    from hephaestos.domain_db import DomainDB
+
+    if db_path is None or not db_path.is_file():
+        where = f" at {db_path}" if db_path is not None else ""
+        message = f"the service has no domain database{where}; create it with `hephaestos db init` and restart"
+        raise ServiceError.at_field(422, "S103", message, field)
+    return DomainDB(db_path)
 
 
 def parameter_set_overrides(db_path: Path | None, name: str, rule_base: str, *, field: str) -> dict[str, object]:
@@ -37,13 +48,9 @@ def parameter_set_overrides(db_path: Path | None, name: str, rule_base: str, *, 
     ServiceError
         S103 (no database file), S102 (no such set: 404; a set for another rule base: 422).
     """
-    from hephaestos.domain_db import DomainDB, RecordNotFound
+    from hephaestos.domain_db import RecordNotFound
 
-    if db_path is None or not db_path.is_file():
-        where = f" at {db_path}" if db_path is not None else ""
-        message = f"the service has no domain database{where}; create it with `hephaestos db init` and restart"
-        raise ServiceError.at_field(422, "S103", message, field)
-    with DomainDB(db_path) as db:
+    with open_database(db_path, field) as db:
         try:
             record = db.rule_parameter_set(name)
         except RecordNotFound as exc:

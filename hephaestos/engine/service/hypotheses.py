@@ -19,7 +19,7 @@ from pydantic import BaseModel, Field
 from starlette.concurrency import run_in_threadpool
 
 from hephaestos.engine.service.catalogue import RuleCatalogue
-from hephaestos.engine.service.deps import get_catalogue, get_database_path
+from hephaestos.engine.service.deps import get_catalogue, get_database_path, open_database
 from hephaestos.engine.service.detect import IMAGE_ERRORS
 from hephaestos.engine.service.errors import ServiceError, engine_errors, set_places
 from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes, upload_path
@@ -64,16 +64,6 @@ class HypothesesImageOptions(DetectOptions, _Scene):
     set: list[str] = Field(default_factory=list, description="Overrides NAME=VALUE of the hypothesis rule base.")
 
 
-def _database(db_path: Path | None, field: str):
-    from hephaestos.domain_db import DomainDB
-
-    if db_path is None or not db_path.is_file():
-        where = f" at {db_path}" if db_path is not None else ""
-        message = f"the service has no domain database{where}; create it with `hephaestos db init` and restart"
-        raise ServiceError.at_field(422, "S103", message, field)
-    return DomainDB(db_path)
-
-
 def _lookup(call, field: str):
     """``call()``, with a record the database lacks as 404 S105 naming ``field``."""
     from hephaestos.domain_db import RecordNotFound
@@ -107,7 +97,7 @@ def hypotheses(
 ):
     """The seam hypotheses of a drawing of a workpiece seen by a camera from a pose (rules/seams.yaml)."""
     rules, enhance = _engines(catalogue, body, "body", "seams")
-    with _database(db_path, "body.workpiece") as db:
+    with open_database(db_path, "body.workpiece") as db:
         survey = _lookup(lambda: Survey.from_db(db, body.workpiece, body.camera, body.pose, body.lighting),
                          "body.workpiece")
     places = {("parameters", i): f"body.parameters.{name}" for i, name in enumerate(body.parameters, start=1)}
@@ -131,7 +121,7 @@ def _grey(image: ImageUpload):
 def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: Path | None, rules, enhance,
                   overrides) -> SurveyResult:
     where = "query.camera"
-    with _database(db_path, where) as db:
+    with open_database(db_path, where) as db:
         if options.potholes:
             survey = _lookup(lambda: PotholeSurvey.from_db(db, options.camera, options.pose, options.pothole_model),
                              where)
