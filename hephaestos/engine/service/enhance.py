@@ -20,7 +20,7 @@ from hephaestos.engine.service.images import ImageUpload, image_body, read_image
 from hephaestos.engine.service.schemas import DetectOptions, EnhanceRequest, ErrorResponse
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
-__all__ = ["router", "EnhanceImageOptions", "run_engine"]
+__all__ = ["router", "EnhanceImageOptions", "run_engine", "query_overrides"]
 
 router = APIRouter(prefix="/enhance", tags=["enhance"])
 
@@ -100,7 +100,7 @@ def enhance(
     return run_engine(engine, body.drawing, body.scene, overrides, fields)
 
 
-def _query_overrides(items: list[str]) -> dict[str, object]:
+def query_overrides(items: list[str]) -> dict[str, object]:
     """``set=NAME=VALUE`` items parsed as the command's ``--set`` (located by position)."""
     try:
         return dict(parse_overrides(items))
@@ -144,7 +144,7 @@ async def enhance_image(
     A multipart upload may carry a ``scene`` field besides ``file``; overrides are ``set=NAME=VALUE``.
     """
     engine = catalogue.engine(options.rules, field="query.rules")
-    named = _query_overrides(options.set)
+    named = query_overrides(options.set)
     fields = {name: f"query.set.{where.line - 1}" for name, (_, where) in named.items()}
     merged, fields = _overrides(db_path, options.parameter_set, options.rules, named, fields, "query.parameter_set")
     image = await read_image(request, options.filename, text_fields=("scene",))

@@ -21,6 +21,7 @@ from starlette.concurrency import run_in_threadpool
 from hephaestos.engine.service.catalogue import RuleCatalogue
 from hephaestos.engine.service.deps import get_catalogue, get_database_path, open_database
 from hephaestos.engine.service.detect import IMAGE_ERRORS
+from hephaestos.engine.service.enhance import query_overrides
 from hephaestos.engine.service.errors import ServiceError, engine_errors, set_places
 from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes, upload_path
 from hephaestos.engine.service.schemas import DetectOptions, ErrorResponse
@@ -149,10 +150,8 @@ async def hypotheses_image(
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ):
     """Detect the lines of an image and find the workpiece's seams, or (``potholes=true``) the pothole in view."""
-    from hephaestos.engine.service.enhance import _query_overrides
-
     rules, enhance = _engines(catalogue, options, "query", "potholes" if options.potholes else "seams")
-    overrides = _query_overrides(options.set)
+    overrides = query_overrides(options.set)
     image = await read_image(request, options.filename)
     result = await run_in_threadpool(_survey_image, image, options, db_path, rules, enhance, overrides)
     return _response(result)
