@@ -36,6 +36,10 @@ Methods, run on the same frames, interleaved for time:
   ground as if it were the circle's centre, accepted when its area is within
   25 % of the model's expected area there and it does not touch the border
   (seed 001 kept only the largest blob; all are kept here, in its favour).
+* **ours through rules/potholes.yaml**: what ``hephaestos hypotheses
+  --potholes`` runs, :class:`hephaestos.engine.survey.PotholeSurvey`: the same
+  blobs and match columns, decided by the rule base instead of the match's
+  built-in criteria (the confirmed pothole hypotheses' world points).
 * **ours, centroid as centre** (ablation): our blobs and match, but the
   distance from the back-projected centroid, to show what the conic adds.
 
@@ -69,7 +73,7 @@ LANE_WIDTH = 76.2
 NAIVE_THRESHOLD = 200
 HIT_RADIUS = 1 * FT
 MAX_RANGE = 12 * FT
-METHODS = ("ours", "naive", "ours_centroid")
+METHODS = ("ours", "rules", "naive", "ours_centroid")
 # The drawn ranges of a frame: the benchmark's (the targets of issue 4) and a
 # harder stress setting beyond them (--stress).
 NORMAL = dict(gain=(0.55, 1.3), ramp=(0.0, 0.5), offset=(-10, 10), noise=(2, 6), blur=(0.3, 1.0),
@@ -153,6 +157,20 @@ def _ours(image, cam, model):
     return ours, naive_centre
 
 
+def _rules(image, survey):
+    hyps = survey.run(image).confirmed
+    return np.array([h.world_point_mm[:2] for h in hyps if h.kind == "pothole"]).reshape(-1, 2)
+
+
+def _survey():
+    from hephaestos.engine.survey import PotholeSurvey
+
+    f = bundled_fixture()
+    pick = lambda records, name: next(r for r in records if r.name == name)  # noqa: E731
+    return PotholeSurvey.from_records(pick(f.cameras, "bearcat-pothole"), pick(f.poses, "bearcat-4ft-12ft"),
+                                      pick(f.pothole_models, "pothole-2ft"))
+
+
 def _naive(image, cam, model):
     # No split opening: it is ours, and on bright sand it cuts the naive
     # threshold's large false regions into pothole-sized pieces (measured:
@@ -203,6 +221,7 @@ def _timed(function, *args):
 def run(frames_per_texture: int, seed: int, cfg: dict = NORMAL) -> tuple[dict, dict, int]:
     cam, model = _camera()
     H = ground_homography(cam, model.plane_z_mm)
+    survey = _survey()
     rng = np.random.default_rng(seed)
     scores = {(m, t): Score() for m in METHODS for t in (*TEXTURES, "all")}
     n_frames = {t: 0 for t in (*TEXTURES, "all")}
@@ -214,9 +233,10 @@ def run(frames_per_texture: int, seed: int, cfg: dict = NORMAL) -> tuple[dict, d
             # Interleave the methods so both see the same machine load.
             (ours, centroid), t_ours = _timed(_ours, frame.image, cam, model)
             naive, t_naive = _timed(_naive, frame.image, cam, model)
+            rules, t_rules = _timed(_rules, frame.image, survey)
             for key in (texture, "all"):
                 n_frames[key] += 1
-                for method, found, t in (("ours", ours, t_ours), ("naive", naive, t_naive),
+                for method, found, t in (("ours", ours, t_ours), ("rules", rules, t_rules), ("naive", naive, t_naive),
                                          ("ours_centroid", centroid, t_ours)):
                     _score(scores[method, key], found, frame.truth, cam)
                     scores[method, key].times.append(t)
@@ -239,7 +259,8 @@ def report(scores, n_frames, n_empty, args) -> str:
     out.append("| method | ground | potholes in view <= 12 ft | detected | detection rate | false per 100 frames "
                "| distance error median | p95 | max | within 5 % | on cut-off potholes |")
     out.append("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    names = {"ours": "ours", "naive": "naive (seed 001)", "ours_centroid": "ours, centroid as centre"}
+    names = {"ours": "ours", "rules": "ours through rules/potholes.yaml", "naive": "naive (seed 001)",
+             "ours_centroid": "ours, centroid as centre"}
     for method in METHODS:
         for key in (*TEXTURES, "all"):
             s = scores[method, key]
@@ -259,7 +280,7 @@ def report(scores, n_frames, n_empty, args) -> str:
     labels = ["up to 7.0 ft"] + [f"{edges[i] / FT:.1f}-{edges[i + 1] / FT:.1f} ft" for i in range(1, len(edges) - 1)]
     out.append("| method | " + " | ".join(labels) + " |")
     out.append("|---|" + "---:|" * (len(edges) - 1))
-    for method in ("ours", "naive"):
+    for method in ("ours", "rules", "naive"):
         s = scores[method, "all"]
         t = np.histogram(s.target_ranges, edges)[0]
         h = np.histogram(s.hit_ranges, edges)[0]
@@ -294,6 +315,13 @@ def report(scores, n_frames, n_empty, args) -> str:
     out.append(f"| at most 1 false pothole per 100 frames | {fo:.2f} | {'yes' if fo <= 1 else 'no'} |")
     out.append(f"| distance error within 5 % | {within:.3f} of hits within, max {100 * eo.max():.2f} % | "
                f"{'yes' if len(eo) and eo.max() <= 0.05 else 'no'} |" if len(eo) else "| distance error | | |")
+    r = scores["rules", "all"]
+    er = np.array(r.rel_errors)
+    rate_r, fr = r.hits / max(r.targets, 1), 100 * r.false / total
+    out.append(f"| the same through rules/potholes.yaml: detection, false per 100, max distance error | "
+               f"{rate_r:.3f}, {fr:.2f}, {100 * er.max() if len(er) else float('nan'):.2f} % | "
+               f"{'yes' if rate_r >= 0.95 and fr <= 1 and len(er) and er.max() <= 0.05 else 'no'} |")
+    out.append(f"| (time per frame through the rule base: {1000 * np.median(r.times):.2f} ms median) | | |")
     out.append("")
     out.append(f"Machine: {platform.machine()}, {platform.python_implementation()} {platform.python_version()}, "
                f"numpy {np.__version__}, OpenCV {cv2.__version__} ({cv2.getNumThreads()} threads). "
