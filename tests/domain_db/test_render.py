@@ -215,3 +215,11 @@ def test_module_examples_run():
 
     result = doctest.testmod(render)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_the_package_exports_the_renderer():
+    import hephaestos.domain_db as ddb
+    from hephaestos.domain_db import render
+
+    for name in ("render_workpiece", "scaled_workpiece", "RenderedScene", "TruthSeam"):
+        assert name in ddb.__all__ and getattr(ddb, name) is getattr(render, name)
