@@ -18,7 +18,14 @@ parameters:
       side face seen nearly edge-on is found in pieces (0.5 of a 350 px wall foot in an oblique
       view); the lines must also lie along the seam (rms_offset, over each line's run along it)
       and be parallel to it, so a stray line does not pass with a shorter run.
-  SEARCH: {default: "3 * POSITION_TOL", unit: px, doc: Lines this close to an expected seam line are measured against it.}
+  SEARCH:
+    default: "4 * POSITION_TOL"
+    unit: px
+    doc: >-
+      Lines this close to an expected seam line are measured against it. Wide enough that the
+      foot of a part of another size, well beyond POSITION_TOL, still joins the hypothesis and
+      shows it off position (a stiffener 10 mm too thick seen from 1 m: its foot 6.3 px out,
+      its top edge 1.4 px from the model's foot).
 relations:
   expected_radius: SEARCH
 stages:
@@ -28,9 +35,10 @@ stages:
       - id: butt-edge
         description: >-
           A butt seam is a thin line: each of its two edges runs parallel to the seam line, about
-          half the bead's width to one side of it.
+          half the bead's width to one side of it (within 3 POSITION_TOL more: a plate edge farther
+          out is not one of them).
         for: expected
-        when: expected.seam_type == "butt" and nearest and angle < ANGLE_TOL and max_offset <= 0.5 * expected.width_px + SEARCH
+        when: expected.seam_type == "butt" and nearest and angle < ANGLE_TOL and max_offset <= 0.5 * expected.width_px + 3 * POSITION_TOL
         then:
           - assert_hypothesis: {kind: butt, confidence: "min(1, coverage + 0.5)"}
       - id: fillet-foot

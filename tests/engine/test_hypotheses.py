@@ -111,8 +111,9 @@ def test_a_stiffener_of_the_wrong_size_is_rejected():
     (h,) = survey.hypotheses(drawing, enhance_rules=None).hypotheses
     assert (h.kind, h.seam, h.status) == ("fillet", "F1", "rejected")
     assert h.reasons == ["the seam line is farther than POSITION_TOL from the model's (a part misplaced or of another size)"]
-    assert abs(h.measures["offset"]) > 2.0
-    assert [r.rule for r in h.rules] == ["fillet-foot", "off-position"]
+    # the real foot (6.3 px out) and the real top edge (3.6 px to the other side) both support it
+    assert h.measures["n_lines"] == 2 and h.measures["rms_offset"] > 2.0
+    assert [r.rule for r in h.rules] == ["fillet-foot", "fillet-foot", "off-position"]
     # the same lines with a looser tolerance: the check is the parameter's
     (loose,) = survey.hypotheses(drawing, enhance_rules=None, parameters={"POSITION_TOL": 8}).hypotheses
     assert loose.status == "confirmed"
