@@ -282,11 +282,12 @@ def judge(engine: Engine, d: LineDrawing, truth: np.ndarray) -> dict:
     }
 
 
-def quality(scenes: list[tuple[int, float]]) -> None:
+def quality(scenes: list[tuple[int, float]], extra_rules: list[str] = ()) -> None:
     from hephaestos.vision.pipeline import survey_image
     from hephaestos.vision.synth import make_scene
 
     engines = {name: Engine.load(default_rules_path(name)) for name in ("linesel-1992", "default")}
+    engines.update({path: Engine.load(path) for path in extra_rules})
     rows: dict[str, list] = {"raw detector": [], **{name: [] for name in engines}}
     detected, truth_edges = 0, 0
     for seed, rotation in scenes:
@@ -321,14 +322,21 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="300 and 3,000 lines, two scenes")
     parser.add_argument("--no-quality", action="store_true")
     parser.add_argument("--no-speed", action="store_true")
+    parser.add_argument("--seeds", help="Quality scenes' seeds, e.g. 10-17 (the tuning scenes of default.yaml); "
+                                        "default 0-3, the benchmark's.")
+    parser.add_argument("--rules", nargs="*", default=[], metavar="FILE",
+                        help="More rule bases to judge beside linesel-1992 and default (e.g. an older default.yaml "
+                             "from `git show REV:rules/default.yaml`).")
     args = parser.parse_args()
     if not args.no_speed:
         sizes = [300, 3000] if args.quick else [300, 3000, 10000, 30000]
         speed(args.repeat, sizes, [300, 3000] if args.quick else [300, 3000, 10000])
     if not args.no_quality:
         # default.yaml was tuned on seeds 10-17: these are other scenes.
-        scenes = [(1, 0.0), (2, 30.0)] if args.quick else [(s, r) for s in (0, 1, 2, 3) for r in (0.0, 22.5, 30.0, 45.0)]
-        quality(scenes)
+        first, last = map(int, (args.seeds or "0-3").split("-"))
+        seeds = range(first, last + 1)
+        scenes = [(1, 0.0), (2, 30.0)] if args.quick else [(s, r) for s in seeds for r in (0.0, 22.5, 30.0, 45.0)]
+        quality(scenes, args.rules)
 
 
 if __name__ == "__main__":
