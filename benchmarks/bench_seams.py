@@ -22,7 +22,8 @@ side (from -y and from +x), from which feet that a top-down view hides show.
    (length-weighted, 2 px, 7.5 degrees).
 2. Seam hypotheses of ``rules/seams.yaml`` through the engine's survey API
    (``hephaestos.engine.survey.Survey``, built from the database's records;
-   the detected lines enhanced by ``default.yaml`` first): a confirmed
+   the survey detects the lines with its own options, ``SEAM_DETECTOR_OPTIONS``,
+   and enhances them by ``default.yaml`` first): a confirmed
    hypothesis is a true one when its seam is visible and its image segment
    lies within 2 px of the truth seam; recall over the seams of which at
    least ``MIN_SEAM_PX`` is visible, precision over confirmed hypotheses, the
@@ -282,10 +283,11 @@ def hypotheses_api():
 def run_hypotheses(survey_cls, case: Case):
     """The seam hypotheses of one scene's detected lines, the survey built from the database's records.
 
-    The lines are enhanced by ``rules/default.yaml`` with the scene context, then judged by
-    ``rules/seams.yaml`` (the survey's defaults).
+    The survey detects the image's lines with its own detector options
+    (``hephaestos.engine.survey.SEAM_DETECTOR_OPTIONS``), enhances them by ``rules/default.yaml``
+    with the scene context, then judges them by ``rules/seams.yaml`` (the survey's defaults).
     """
-    return survey_cls.from_records(*case.records).hypotheses(case.drawing).hypotheses
+    return survey_cls.from_records(*case.records).hypotheses(case.scene.image).hypotheses
 
 
 def seam_error_px(segment: np.ndarray, truth: np.ndarray) -> float:

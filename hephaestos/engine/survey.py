@@ -43,7 +43,14 @@ from hephaestos.domain_db.potholes import PotResult
 from hephaestos.engine.hypotheses import BlobTable, ExpectedLines
 from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, SceneContext
 
-__all__ = ["Survey", "PotholeSurvey", "SurveyResult", "hypotheses", "survey_file", "save_survey_overlay", "pick_pose"]
+__all__ = ["SEAM_DETECTOR_OPTIONS", "Survey", "PotholeSurvey", "SurveyResult", "hypotheses", "survey_file", "save_survey_overlay", "pick_pose"]
+
+# The seam survey's own detector options (issue 4): 10 orientation sectors instead of the detector's 8
+# part the bracket's sliver face from the faces beside it (its short side FK3, its foot FK1) in more
+# views, and on the benchmark's and a second set of renders confirm no more wrong-sized seams;
+# 12 and 16 sectors find more but also confirm the short joint FK3 of a bracket twice as thick
+# (docs/benchmarks.md, seams). The plain ``detect`` defaults stay as they are.
+SEAM_DETECTOR_OPTIONS: dict[str, Any] = {"n_sectors": 10}
 
 _ENGINES: dict[tuple[str, int], Any] = {}  # (rule base file, its mtime) -> Engine: compiled once per process
 _ENGINES_LOCK = threading.Lock()
@@ -151,6 +158,7 @@ class Survey:
         enhance_rules: str | Path | None = "default",
         parameters: Mapping[str, Any] | None = None,
         enhance_parameters: Mapping[str, Any] | None = None,
+        detector_options: Mapping[str, Any] | None = None,
     ) -> SurveyResult:
         """The seam hypotheses of a drawing or an image.
 
@@ -158,15 +166,18 @@ class Survey:
         ----------
         source : LineDrawing, path-like or (H, W) ndarray
             A line drawing, or an image whose lines are detected first
-            (``hephaestos.vision.pipeline.survey_image``).
+            (``hephaestos.vision.pipeline.survey_image``, seed 000, 6.5).
         rules : Engine, path or name, optional
             The hypothesis rule base (default ``rules/seams.yaml``).
         enhance_rules : Engine, path or name, optional
             The line rule base run first (default ``rules/default.yaml``); None: the lines as given.
         parameters, enhance_parameters : mapping, optional
             Parameter overrides of the two rule bases.
+        detector_options : mapping, optional
+            Keywords of ``detect_lines`` for an image (default :data:`SEAM_DETECTOR_OPTIONS`);
+            the drawing's provenance records them. Ignored for a drawing.
         """
-        drawing = source if isinstance(source, LineDrawing) else _detect(source)
+        drawing = source if isinstance(source, LineDrawing) else _detect(source, detector_options).to_drawing()
         enhancement = None
         if enhance_rules is not None:
             enhancement = _engine(enhance_rules, "default").enhance(drawing, scene=self.scene, parameters=enhance_parameters)
@@ -187,6 +198,7 @@ def hypotheses(
     rules: str | Path | None = None,
     enhance_rules: str | Path | None = "default",
     parameters: Mapping[str, Any] | None = None,
+    detector_options: Mapping[str, Any] | None = None,
 ) -> SurveyResult:
     """The seam hypotheses of one drawing or image: ``Survey.from_db(...).hypotheses(...)`` in one call.
 
@@ -195,13 +207,16 @@ def hypotheses(
     make the :class:`Survey` once.
     """
     survey = Survey.from_db(db, workpiece, camera, pose, lighting)
-    return survey.hypotheses(source, rules=rules, enhance_rules=enhance_rules, parameters=parameters)
+    return survey.hypotheses(source, rules=rules, enhance_rules=enhance_rules, parameters=parameters,
+                             detector_options=detector_options)
 
 
-def _detect(image) -> LineDrawing:
+def _detect(image, options: Mapping[str, Any] | None = None):
+    """The detected lines of an image (or frames) with the seam survey's detector options."""
     from hephaestos.vision.pipeline import survey_image
 
-    return survey_image(image if isinstance(image, (list, tuple)) else [image]).to_drawing()
+    frames = image if isinstance(image, (list, tuple)) else [image]
+    return survey_image(frames, **dict(SEAM_DETECTOR_OPTIONS if options is None else options))
 
 
 # ------------------------------------------------------------------ potholes
@@ -312,11 +327,14 @@ def survey_file(
     enhance_rules: str | Path | None = "default",
     parameters: Mapping[str, Any] | None = None,
     overlay: str | Path | None = None,
+    detector_options: Mapping[str, Any] | None = None,
 ) -> SurveyResult:
     """What ``hephaestos hypotheses`` runs: build the survey, run it on ``source``, write ``out`` (and an overlay).
 
     ``source`` is an image (or, for seams, a ``.json``/``.d2d`` drawing). ``out`` is the
-    :class:`SurveyResult` as JSON, written whole or not at all; so is the overlay.
+    :class:`SurveyResult` as JSON, written whole or not at all; so is the overlay. A seam
+    survey of an image detects its lines with ``detector_options`` (default
+    :data:`SEAM_DETECTOR_OPTIONS`).
     """
     from hephaestos.engine.api import IMAGE_SUFFIXES
     from hephaestos.formats.atomic import write_atomic
@@ -339,9 +357,7 @@ def survey_file(
             raise ValueError("a seam survey needs a workpiece (--workpiece CODE)")
         survey = Survey.from_db(db, workpiece, camera, pose, lighting)
         if is_image:
-            from hephaestos.vision.pipeline import survey_image
-
-            detected = survey_image([source])
+            detected = _detect([source], detector_options)
             drawing, grey = detected.to_drawing(), detected.raw
         else:
             from hephaestos.formats.drawing import load_drawing
