@@ -110,3 +110,20 @@ def test_seams_of_an_image_and_the_openapi_schema(client):
     route = schema["paths"]["/hypotheses"]["post"]
     assert route["responses"]["200"]["content"]["application/json"]["schema"]["$ref"].endswith("/SurveyResult")
     assert {"Hypothesis", "SurveyResult", "HypothesesRequest"} <= set(schema["components"]["schemas"])
+
+
+def test_seams_of_an_image_are_those_of_the_library(client):
+    """The route detects as the library and CLI do (SEAM_DETECTOR_OPTIONS), so the answers agree."""
+    from pathlib import Path
+
+    sample = Path(__file__).resolve().parents[2] / "samples" / "workpiece-stiff.png"
+    survey = Survey.from_records(record(FIXTURE.workpieces, "WP-STIFF"), record(FIXTURE.cameras, "thesis-mx"),
+                                 record(FIXTURE.poses, "top-down-1m"))
+    want = survey.hypotheses(cv2.imread(str(sample), cv2.IMREAD_GRAYSCALE))
+    res = client.post("/hypotheses/image", params={"workpiece": "WP-STIFF", "camera": "thesis-mx", "pose": "top-down-1m"},
+                      content=sample.read_bytes(), headers={"content-type": "application/octet-stream"})
+    assert res.status_code == 200, res.text
+    got = res.json()
+    assert got["enhancement"]["drawing"]["provenance"]["parameters"]["n_sectors"] == 10
+    assert [(h["seam"], h["status"], h["supporting_lines"]) for h in got["hypotheses"]] == \
+        [(h.seam, h.status, h.supporting_lines) for h in want.hypotheses]

@@ -25,7 +25,7 @@ from hephaestos.engine.service.enhance import query_overrides
 from hephaestos.engine.service.errors import ServiceError, engine_errors, set_places
 from hephaestos.engine.service.images import ImageUpload, image_body, read_image, survey_bytes, upload_path
 from hephaestos.engine.service.schemas import DetectOptions, ErrorResponse
-from hephaestos.engine.survey import PotholeSurvey, Survey, SurveyResult
+from hephaestos.engine.survey import SEAM_DETECTOR_OPTIONS, PotholeSurvey, Survey, SurveyResult
 from hephaestos.models import LineDrawing
 
 __all__ = ["router", "HypothesesRequest", "HypothesesImageOptions"]
@@ -137,7 +137,7 @@ def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: 
         grey = _grey(image)
         with engine_errors(places, "body"):
             return survey.run(grey, rules=rules, parameters=overrides or None)
-    drawing = survey_bytes(image.data, image.name, options).to_drawing()
+    drawing = survey_bytes(image.data, image.name, options, defaults=SEAM_DETECTOR_OPTIONS).to_drawing()
     with engine_errors(places, "body"):
         return survey.hypotheses(drawing, rules=rules, enhance_rules=enhance, parameters=overrides or None)
 

@@ -151,8 +151,11 @@ def upload_path(data: bytes, name: str) -> Iterator[Path]:
         yield path
 
 
-def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
+def survey_bytes(data: bytes, name: str, options: DetectOptions, defaults: dict | None = None) -> ImageSurvey:
     """Detect the lines of the image in ``data`` (seed 000, 6.4-6.7, through ``survey_image``).
+
+    ``defaults`` are detector keywords used where the query gives none (a seam
+    survey detects with ``SEAM_DETECTOR_OPTIONS``, as the library and CLI do).
 
     Raises
     ------
@@ -164,7 +167,7 @@ def survey_bytes(data: bytes, name: str, options: DetectOptions) -> ImageSurvey:
 
     with upload_path(data, name) as path:
         try:
-            return survey_image([path], source=name, **survey_arguments(options))
+            return survey_image([path], source=name, **{**(defaults or {}), **survey_arguments(options)})
         except ImageRefused as exc:
             raise ServiceError.refused(exc) from None
         except ImageError as exc:  # the message names the temporary file: name the upload instead
