@@ -327,10 +327,6 @@ def normalise(rule_base: ast.RuleBase) -> NormalBase:
 
 
 # -------------------------------------------------------------------- plan
-def _names(expr: ast.Expr) -> list[ast.Name]:
-    return [node for node in ast.walk(expr) if isinstance(node, ast.Name)]
-
-
 def _constant(expr: ast.Expr) -> tuple[bool, Any]:
     """``(True, value)`` when ``expr`` is a literal durable can hold (a number without mm, a bool, a string)."""
     if isinstance(expr, ast.Number) and expr.unit != "mm":

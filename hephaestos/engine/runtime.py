@@ -141,10 +141,6 @@ def _scene_env(scene: SceneContext) -> dict[str, Any]:
     return {f"scene.{name}": getattr(scene, name) for name in SCENE_NAMES}
 
 
-def _names(expr: ast.Expr) -> list[ast.Name]:
-    return [node for node in ast.walk(expr) if isinstance(node, ast.Name)]
-
-
 # ------------------------------------------------------------------ durable host
 @dataclass
 class _Session:
@@ -344,7 +340,7 @@ def _line_names(exprs: Sequence[ast.Expr]) -> set[str]:
     """Line names read by ``exprs`` (bare, ``a.``/``b.``/``other.`` stripped)."""
     out = set()
     for expr in exprs:
-        for node in _names(expr):
+        for node in ast.names(expr):
             if node.parts[-1] in LINE_NAMES and (len(node.parts) == 1 or node.parts[0] in ("a", "b", "other", "line")):
                 out.add(node.parts[-1])
     return out
@@ -602,7 +598,7 @@ class _StageRun:
                 exprs.append(arg.confidence if isinstance(arg, ast.HypothesisArgument) else arg)
             for expr in exprs:
                 if isinstance(expr, ast.Expr.__args__):
-                    names |= {n.dotted for n in _names(expr) if n.parts[0] != "scene"}
+                    names |= {n.dotted for n in ast.names(expr) if n.parts[0] != "scene"}
         names |= {f.replace("__", ".") for f in self.stage.plan.item_fields.get(kind, ())}
         return names
 

@@ -22,6 +22,7 @@ from dataclasses import dataclass, field
 from typing import Literal, Union
 
 __all__ = [
+    "names",
     "Location",
     "UNKNOWN_LOCATION",
     "Number",
@@ -200,6 +201,11 @@ def walk(expr: Expr) -> Iterator[Expr]:
     elif isinstance(expr, Call):
         for arg in expr.args:
             yield from walk(arg)
+
+
+def names(expr: Expr) -> list[Name]:
+    """Every :class:`Name` in ``expr``, in :func:`walk` order."""
+    return [node for node in walk(expr) if isinstance(node, Name)]
 
 
 # ----------------------------------------------------------------- structure
