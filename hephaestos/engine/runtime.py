@@ -854,7 +854,6 @@ class _Apply:
 
     def _log(self, prule, kind, rows, other, values, overridden=None, detail=None) -> None:
         """Record the activation on each of ``rows`` for the explanation."""
-        t = self.t
         for i, row in enumerate(rows.tolist()):
             self.s.log.append(
                 (

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from hephaestos.domain_db import DomainDB, PinholeCamera, bundled_fixture
+from hephaestos.domain_db import DomainDB, bundled_fixture
 from hephaestos.domain_db.expected import expected_scene
 from hephaestos.domain_db.files import init_db
 from hephaestos.domain_db.potholes import MM_PER_FT as FT
 from hephaestos.engine.api import Engine, PotholeSurvey, Survey, hypotheses
 from hephaestos.engine.cli import main
-from hephaestos.engine.hypotheses import ExpectedLines, expected_relations
+from hephaestos.engine.hypotheses import expected_relations
 from hephaestos.engine.runtime import EngineError
 from hephaestos.formats.drawing import write_drawing
 from hephaestos.models import Line, LineDrawing, SceneContext
