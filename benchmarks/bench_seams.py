@@ -53,7 +53,7 @@ import numpy as np
 from hephaestos.domain_db import Pose, bundled_fixture, scene_context
 from hephaestos.domain_db.render import RenderedScene, render_workpiece
 from hephaestos.engine.api import Engine, default_rules_path
-from hephaestos.evaluation import score_segments, segments_of
+from hephaestos.evaluation import score_segments, segments_of, step_crossings
 from hephaestos.models import LineDrawing, SceneContext
 from hephaestos.vision.pipeline import survey_image
 from hephaestos.vision.synth import SceneSpec
@@ -160,16 +160,7 @@ def step_offsets(image: np.ndarray, segs: np.ndarray, k: int, reach: float = 3.0
         return np.zeros(0)
     prof = cv2.remap(image.astype(np.float32), pts[..., 0].astype(np.float32), pts[..., 1].astype(np.float32),
                      cv2.INTER_LINEAR)
-    a, b = prof[:, :10].mean(axis=1), prof[:, -10:].mean(axis=1)
-    keep = np.abs(b - a) > 3
-    prof, a, b = prof[keep], a[keep], b[keep]
-    mid = 0.5 * (a + b)
-    above = (prof - mid[:, None]) * np.sign(b - a)[:, None] > 0
-    j = np.clip(np.argmax(above, axis=1), 1, len(s) - 1)
-    r = np.arange(len(prof))
-    y0, y1 = prof[r, j - 1] - mid, prof[r, j] - mid
-    with np.errstate(invalid="ignore", divide="ignore"):
-        off = s[j - 1] + y0 / (y0 - y1) * (s[1] - s[0])
+    off = step_crossings(prof, s)
     return off[np.isfinite(off)]
 
 

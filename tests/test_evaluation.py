@@ -151,3 +151,16 @@ def test_evaluation_docstring_examples_run():
 
     result = doctest.testmod(hephaestos.evaluation)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_step_crossings_interpolates_the_halfway_point():
+    from hephaestos.evaluation import step_crossings
+
+    s = np.linspace(-3.0, 3.0, 121)  # 0.05 px apart
+    rising = np.where(s < 0.42, 100.0, 120.0)  # a step between the samples at 0.40 and 0.45
+    ramp = 100.0 + 20.0 * np.clip((s + 0.5) / 1.0, 0, 1)  # linear from -0.5 to 0.5: halfway exactly at 0.0
+    flat = np.full_like(s, 100.0)  # no edge: left out
+    got = step_crossings(np.vstack([rising, ramp[::-1], flat]), s)
+    assert len(got) == 2
+    assert 0.40 <= got[0] <= 0.45
+    assert got[1] == pytest.approx(0.0, abs=1e-9)  # a falling profile crosses at the same place

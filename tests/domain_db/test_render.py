@@ -10,7 +10,7 @@ from hephaestos.domain_db import DomainDB, bundled_fixture
 from hephaestos.domain_db.camera import PinholeCamera
 from hephaestos.domain_db.models import Pose
 from hephaestos.domain_db.render import render_workpiece, scaled_workpiece
-from hephaestos.evaluation import score_segments, segments_of
+from hephaestos.evaluation import score_segments, segments_of, step_crossings
 from hephaestos.vision.synth import SceneSpec
 
 CLEAN = SceneSpec(noise=0, blur=0, rust=0, spots=0, ramp=0)
@@ -47,16 +47,7 @@ def _profiles(image: np.ndarray, seg: np.ndarray, offsets: np.ndarray, *, margin
 def _step_offsets(image: np.ndarray, seg: np.ndarray) -> np.ndarray:
     """Where the grey crosses halfway between its two sides, across ``seg`` (px from the segment)."""
     s = np.linspace(-3.0, 3.0, 121)
-    prof = _profiles(image, seg, s)
-    a, b = prof[:, :10].mean(axis=1), prof[:, -10:].mean(axis=1)
-    keep = np.abs(b - a) > 3
-    prof, a, b = prof[keep], a[keep], b[keep]
-    mid = 0.5 * (a + b)
-    above = (prof - mid[:, None]) * np.sign(b - a)[:, None] > 0
-    k = np.clip(np.argmax(above, axis=1), 1, len(s) - 1)
-    r = np.arange(len(prof))
-    y0, y1 = prof[r, k - 1] - mid, prof[r, k] - mid
-    return s[k - 1] + y0 / (y0 - y1) * (s[1] - s[0])
+    return step_crossings(_profiles(image, seg, s), s)
 
 
 def test_truth_lines_lie_where_the_clean_image_steps(stiff_clean):
