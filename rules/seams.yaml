@@ -26,6 +26,38 @@ parameters:
       foot of a part of another size, well beyond POSITION_TOL, still joins the hypothesis and
       shows it off position (a stiffener 10 mm too thick seen from 1 m: its foot 6.3 px out,
       its top edge 1.4 px from the model's foot).
+  GUIDED_SEARCH:
+    default: SEARCH
+    unit: px
+    doc: >-
+      Guided verification (seed 000, 7.1: look where the model says): for a seam left without a
+      confirmed hypothesis, the image is measured this far to either side of its expected line, and
+      the edge nearest it becomes a candidate line judged by these same rules
+      (hephaestos.engine.guided, hephaestos.vision.guided).
+  GUIDED_FLOOR:
+    default: 3
+    doc: >-
+      A guided edge response counts when it exceeds this many robust sigmas of the noise (the change of
+      the grey-level derivative along the expected line, averaged over 5 px).
+  GUIDED_INLIER:
+    default: "0.5 * POSITION_TOL"
+    unit: px
+    doc: Guided responses this close to the robust line through them are its inliers (the rest are noise or another edge).
+  GUIDED_MIN_RUN:
+    default: 5
+    unit: px
+    doc: Runs of consistent guided responses shorter than this make no candidate line.
+  PART_EDGE_MIN_PX:
+    default: 20
+    unit: px
+    doc: >-
+      Edges of a seam's parts (not on a seam) are measured along the model's edge in the image for
+      part_offset (a part of another size or misplaced shows in its other edges), leaving out
+      GUIDED_SEARCH at each end, where the band across the edge takes in the edges it meets; edges with
+      less than this length left are not measured.
+  PART_EDGE_FOUND:
+    default: 0.5
+    doc: An edge of a part counts as found when the guided measurement responds along this fraction of it.
 relations:
   expected_radius: SEARCH
 stages:
@@ -83,6 +115,15 @@ stages:
         when: abs(offset) > POSITION_TOL or ((kind == "fillet" or kind == "corner") and rms_offset > POSITION_TOL)
         then:
           - reject: the seam line is farther than POSITION_TOL from the model's (a part misplaced or of another size)
+      - id: part-off-model
+        description: >-
+          The seam's part is not as the model has it: an edge of the part, measured along the model's
+          edge in the image, lies farther than POSITION_TOL from it where the model puts no edge (a
+          part of another size, whose foot may still lie near the model's seam line).
+        for: hypothesis
+        when: part_offset > POSITION_TOL
+        then:
+          - reject: an edge of the seam's part lies farther than POSITION_TOL from where the model puts it (a part of another size or misplaced)
       - id: too-short
         for: hypothesis
         when: coverage < MIN_COVERAGE

@@ -40,6 +40,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from hephaestos.domain_db.potholes import PotResult
+from hephaestos.engine.guided import guided_lines, has_guided_parameters, part_offsets
 from hephaestos.engine.hypotheses import BlobTable, ExpectedLines
 from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, SceneContext
 
@@ -81,6 +82,13 @@ class SurveyResult(BaseModel):
     )
     result: EnhancementResult = Field(..., description="The hypothesis rule base's result (its lines, explanation, hypotheses).")
     enhancement: EnhancementResult | None = Field(None, description="The line rule base's result, when lines were enhanced first.")
+    guided: LineDrawing | None = Field(
+        None, description="Seam surveys of an image: the lines measured along the expected lines of the seams the "
+        "detected lines left without a confirmed hypothesis (guided verification; provenance hephaestos.guided)."
+    )
+    guided_result: EnhancementResult | None = Field(
+        None, description="The hypothesis rule base's result on the guided lines (its hypotheses are merged into hypotheses)."
+    )
 
     @property
     def confirmed(self) -> list[Hypothesis]:
@@ -159,6 +167,8 @@ class Survey:
         parameters: Mapping[str, Any] | None = None,
         enhance_parameters: Mapping[str, Any] | None = None,
         detector_options: Mapping[str, Any] | None = None,
+        image: np.ndarray | None = None,
+        guided: bool = True,
     ) -> SurveyResult:
         """The seam hypotheses of a drawing or an image.
 
@@ -176,15 +186,102 @@ class Survey:
         detector_options : mapping, optional
             Keywords of ``detect_lines`` for an image (default :data:`SEAM_DETECTOR_OPTIONS`);
             the drawing's provenance records them. Ignored for a drawing.
+        image : (H, W) ndarray, optional
+            With a drawing: the image it was detected from (as the detector saw it,
+            ``ImageSurvey.image``), for the guided verification. An image ``source`` brings its own.
+        guided : bool, optional
+            Guided verification (default True; needs an image and a rule base with the
+            ``GUIDED_*`` parameters): the edges of the seams' parts are measured for
+            ``part_offset``, and each seam left without a confirmed hypothesis is measured
+            along its expected line; the lines found are judged by the same rule base and
+            their hypotheses replace those of the detected lines (``hephaestos.engine.guided``).
+
+        Notes
+        -----
+        The guided lines are in ``SurveyResult.guided``; a hypothesis they decided names
+        them in ``supporting_lines``, counts them in ``measures["guided_lines"]``, and its
+        ``rules`` list the rules of the detected lines' run first, then those of the guided
+        run (stages ``guided support`` and ``guided check``).
         """
-        drawing = source if isinstance(source, LineDrawing) else _detect(source, detector_options).to_drawing()
+        if isinstance(source, LineDrawing):
+            drawing = source
+        else:
+            detected = _detect(source, detector_options)
+            drawing, image = detected.to_drawing(), detected.image
         enhancement = None
         if enhance_rules is not None:
             enhancement = _engine(enhance_rules, "default").enhance(drawing, scene=self.scene, parameters=enhance_parameters)
             drawing = enhancement.drawing
-        result = _engine(rules, "seams").enhance(drawing, scene=self.scene, parameters=parameters, expected=self.expected)
-        return SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
-                            enhancement=enhancement)
+        engine = _engine(rules, "seams")
+        values = self._guided_values(engine, parameters) if guided and image is not None else None
+        expected = self.expected
+        if values is not None:
+            expected = dataclasses.replace(expected, part_offset_px=part_offsets(np.asarray(image), expected, values))
+        result = engine.enhance(drawing, scene=self.scene, parameters=parameters, expected=expected)
+        survey = SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
+                              enhancement=enhancement)
+        if values is not None:
+            self._verify(survey, engine, np.asarray(image), expected, values, parameters, drawing)
+        return survey
+
+    def _guided_values(self, engine, parameters: Mapping[str, Any] | None) -> dict[str, float] | None:
+        """The hypothesis rule base's parameters for this scene, when it has the guided ones."""
+        from hephaestos.engine.language import resolve_parameters
+
+        values = resolve_parameters(engine.checked, self.scene, {**engine.parameters, **(parameters or {})} or None)
+        return values if has_guided_parameters(values) else None
+
+    def _verify(self, survey: SurveyResult, engine, image: np.ndarray, expected: ExpectedLines,
+                values: Mapping[str, float], parameters, drawing: LineDrawing) -> None:
+        """Guided verification of the seams without a confirmed hypothesis (seed 000, 7.1), in place."""
+        confirmed = {h.seam for h in survey.hypotheses if h.status == "confirmed" and h.seam}
+        todo = sorted({code for code in expected.seam if code} - confirmed)
+        if not todo:
+            return
+        first = max((line.id for line in drawing.lines), default=0) + 1
+        lines = guided_lines(image, expected, todo, values, first_id=first)
+        survey.guided = lines
+        if not lines.lines:
+            return
+        second = engine.enhance(lines, scene=self.scene, parameters=parameters, expected=expected)
+        survey.guided_result = second
+        merged = _merge(survey.hypotheses, second.hypotheses, lines)
+        survey.hypotheses = merged
+        survey.result = survey.result.model_copy(update={"hypotheses": merged})
+
+
+def _merge(first: list[Hypothesis], guided: list[Hypothesis], lines: LineDrawing) -> list[Hypothesis]:
+    """The hypotheses of the detected lines, each replaced by the guided run's of the same seam (ids 1..n).
+
+    A guided hypothesis keeps the first run's rules of its seam before its own, whose stages
+    are prefixed ``guided`` and whose asserting rules name the guided line they came from.
+    """
+    by_seam = {h.seam: h for h in guided if h.seam}
+    attrs = {line.id: line.attributes for line in lines.lines}
+    out, used = [], set()
+    for h in first:
+        g = by_seam.get(h.seam) if h.seam else None
+        if g is None:
+            out.append(h)
+            continue
+        out.append(_guided_hypothesis(g, attrs, h.rules))
+        used.add(h.seam)
+    out += [_guided_hypothesis(g, attrs, []) for g in guided if g.seam not in used]
+    return [h.model_copy(update={"id": k}) for k, h in enumerate(out, 1)]
+
+
+def _guided_hypothesis(h: Hypothesis, attrs: Mapping[int, Any], before: list) -> Hypothesis:
+    """``h`` of the guided run, its rules marked as guided after the first run's ``before``."""
+    rules = []
+    for r in h.rules:
+        detail = r.detail
+        if r.line is not None and r.line in attrs:
+            a = attrs[r.line]
+            detail = (f"guided line {r.line}: measured along expected line {a.guided_expected_line} "
+                      f"(offset {a.guided_offset:+.2f} px, fraction {a.guided_fraction:.2f}, rms {a.fit_rms:.2f} px)")
+        rules.append(r.model_copy(update={"stage": f"guided {r.stage}", "detail": detail}))
+    measures = {**h.measures, "guided_lines": float(sum(1 for i in h.supporting_lines if i in attrs))}
+    return h.model_copy(update={"rules": list(before) + rules, "measures": measures})
 
 
 def hypotheses(
@@ -356,14 +453,15 @@ def survey_file(
         if workpiece is None:
             raise ValueError("a seam survey needs a workpiece (--workpiece CODE)")
         survey = Survey.from_db(db, workpiece, camera, pose, lighting)
+        seen = None
         if is_image:
             detected = _detect([source], detector_options)
-            drawing, grey = detected.to_drawing(), detected.raw
+            drawing, grey, seen = detected.to_drawing(), detected.raw, detected.image
         else:
             from hephaestos.formats.drawing import load_drawing
 
             drawing = load_drawing(source)
-        result = survey.hypotheses(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters)
+        result = survey.hypotheses(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters, image=seen)
     write_atomic(out, result.model_dump_json(indent=1, by_alias=True) + "\n")  # PotResult's is_present
     if overlay is not None:
         save_survey_overlay(overlay, result, grey)

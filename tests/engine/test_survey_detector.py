@@ -34,8 +34,9 @@ def status(result, seam):
 def test_the_short_joint_of_the_bracket_is_found_with_the_survey_options_not_the_detector_defaults(bracket_view):
     survey, scene = bracket_view
     assert status(survey.hypotheses(scene.image), "FK3") == "confirmed"
-    # 8 sectors (detect_lines' default) merge the sliver face's short side into its long ones
-    assert status(survey.hypotheses(scene.image, detector_options={}), "FK3") != "confirmed"
+    # 8 sectors (detect_lines' default) merge the sliver face's short side into its long ones (the lines
+    # alone: guided verification finds FK3 there, tests/engine/test_guided.py)
+    assert status(survey.hypotheses(scene.image, detector_options={}, guided=False), "FK3") != "confirmed"
 
 
 def test_the_survey_options_are_recorded_in_the_drawing_provenance(bracket_view):

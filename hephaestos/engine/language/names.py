@@ -177,6 +177,7 @@ HYPOTHESIS_NAMES: dict[str, NameSpec] = _specs(
     ("rms_offset", "number", PX, "RMS distance of the supporting lines from the expected seam line along the visible pieces of the seam (px; each line over its run along them, weighted by that run): small when the lines of a one-line seam (fillet, corner) lie on it, large for a line that crosses it at a slant; a short stray line aside counts little."),
     ("width_px", "number", PX, "Measured width: distance between the supporting lines on the two sides of the seam line (px); unknown unless there are lines on both sides."),
     ("angle", "number", DEG, "Length-weighted mean angle of the supporting lines to the expected seam (degrees)."),
+    ("part_offset", "number", PX, "Largest distance of an edge of the seam's parts (not the groundplate), measured in the image along the model's edge, from where the model puts it, over the edges found where the model puts no edge (px); 0 when every edge found lies where the model puts one; unknown without an image or when none is found."),
 )
 
 #: Bare names of a rule ``for: blob`` (and ``blob.<name>`` in hypothesis rules): a bright blob and its match

@@ -137,9 +137,10 @@ def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: 
         grey = _grey(image)
         with engine_errors(places, "body"):
             return survey.run(grey, rules=rules, parameters=overrides or None)
-    drawing = survey_bytes(image.data, image.name, options, defaults=SEAM_DETECTOR_OPTIONS).to_drawing()
-    with engine_errors(places, "body"):
-        return survey.hypotheses(drawing, rules=rules, enhance_rules=enhance, parameters=overrides or None)
+    detected = survey_bytes(image.data, image.name, options, defaults=SEAM_DETECTOR_OPTIONS)
+    with engine_errors(places, "body"):  # the image too: guided verification measures it, as the library does
+        return survey.hypotheses(detected.to_drawing(), rules=rules, enhance_rules=enhance,
+                                 parameters=overrides or None, image=detected.image)
 
 
 @router.post("/image", response_model=SurveyResult, responses={**IMAGE_ERRORS, **_ERRORS}, openapi_extra=image_body())
