@@ -106,15 +106,19 @@ def view_centre(wp) -> np.ndarray:
     return np.array([0.5 * (pts[:, 0].mean() + plate[0]), 0.5 * (pts[:, 1].mean() + plate[1]), 0.0])
 
 
-def build_cases(quick: bool, wrong_size: bool = False) -> list[Case]:
-    """Render every scene (and its scene context from the domain database records)."""
+def build_cases(quick: bool, wrong_size: bool = False, seed_offset: int = 0) -> list[Case]:
+    """Render every scene (and its scene context from the domain database records).
+
+    ``seed_offset`` is added to every scene's seed: ``--seed-offset 1000`` renders the second
+    set of scenes that changes are checked on (the same views, other noise and greys).
+    """
     fx = bundled_fixture()
     cam = next(c for c in fx.cameras if c.name == CAMERA)
     light = next(lt for lt in fx.lighting if lt.name == LIGHTING)
     wps = [w for w in fx.workpieces if not wrong_size or w.code in WRONG_SIZE]
     if quick:
         wps = wps[:2]
-    cases, seed = [], 100 if wrong_size else 0
+    cases, seed = [], (100 if wrong_size else 0) + seed_offset
     for wp in wps:
         for distance in DISTANCES_MM:
             for pose in poses(view_centre(wp), distance, quick):
@@ -404,13 +408,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--quick", action="store_true", help="two workpieces, two poses per distance")
     parser.add_argument("--per-scene", action="store_true", help="also list every scene's seams and hypotheses")
+    parser.add_argument("--seed-offset", type=int, default=0, help="added to every scene's seed (1000: the second set)")
     args = parser.parse_args()
     t0 = time.perf_counter()
-    cases = build_cases(args.quick)
+    cases = build_cases(args.quick, seed_offset=args.seed_offset)
     n = {d: sum(c.distance == d for c in cases) for d in DISTANCES_MM}
     print(f"{len(cases)} scenes rendered from {len({c.label.split()[0] for c in cases})} database workpieces "
           f"through {CAMERA} ({LIGHTING} light; contrast 6-25, noise 4, blur 1.2, rust 4, 12 spots, ramp 30) "
-          f"in {time.perf_counter() - t0:.1f} s")
+          f"in {time.perf_counter() - t0:.1f} s" + (f" (seeds + {args.seed_offset})" if args.seed_offset else ""))
     render_accuracy()
     scores, params = selection_scores(cases)
     print_selection(scores, params, n)
@@ -418,7 +423,7 @@ def main() -> None:
     if survey_cls is None:
         print("\n### Seam hypotheses\n\nnot measured: there is no hephaestos.engine.survey.Survey yet.")
     else:
-        wrong = build_cases(args.quick, wrong_size=True)
+        wrong = build_cases(args.quick, wrong_size=True, seed_offset=args.seed_offset)
         print_seams(lambda case: run_hypotheses(survey_cls, case), cases, wrong, args.per_scene)
     print(f"\nMachine: {platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}. "
           f"Code: commit {_commit()}. Total {time.perf_counter() - t0:.0f} s.")
