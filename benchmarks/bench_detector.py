@@ -244,10 +244,10 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
     below its time (argument checks, the label image, the result record).
     """
     from hephaestos.vision import fit, regions
-    from hephaestos.vision.attributes import measure_attributes
+    from hephaestos.vision.attributes import measure_region_pixels
     from hephaestos.vision.detector import DEFAULT_BRIDGE_FACTOR, DEFAULT_FLOOR_FACTOR, DEFAULT_SPLIT_RMS
-    from hephaestos.vision.detector import _split_and_refit
-    from hephaestos.vision.gradient import compute_gradient
+    from hephaestos.vision.detector import _pixel_values, _split_and_refit
+    from hephaestos.vision.gradient import compute_gradient, magnitude_median
 
     grey, _ = preprocess(make_scene(spec).image)
     camera = make_scene(spec).image
@@ -261,18 +261,25 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
 
     for _ in range(repeat):
         g = step("gradient (Sobel, magnitude, orientation)", lambda: compute_gradient(grey))
-        floor = step("floor (median of the magnitude)", lambda: regions.gradient_floor(g, DEFAULT_FLOOR_FACTOR))
+        floor = step("floor (median of the magnitude)", lambda: DEFAULT_FLOOR_FACTOR * magnitude_median(g))
         pixels, labels, n = _timed_regions(step, g, floor, DEFAULT_BRIDGE_FACTOR * floor)
-        weights = np.square(np.take(g.magnitude, pixels.index), dtype=np.float64)
-        lines = step("fit", lambda: fit.fit_region_pixels(pixels, labels, n, g, weights=weights, extend=1.0))
+
+        def fit_step():
+            values = _pixel_values(grey, g, pixels)
+            weights = np.square(values[3], dtype=np.float64)
+            return values, weights, fit.fit_region_pixels(
+                pixels, labels, n, g, weights=weights, extend=1.0, pixel_gradient=values[1:3])
+
+        values, weights, lines = step("fit (with gathering the images at the region pixels)", fit_step)
 
         parameters = {"split_rms": DEFAULT_SPLIT_RMS, "min_region_pixels": 9, "end_extension": 1.0}
-        kept, cut, _, _, lines = step(
-            "split two-edge regions and fit the halves",
-            lambda: _split_and_refit(pixels, labels, n, weights, lines, g, parameters),
+        kept, cut, _, _, values, lines = step(
+            "split two-edge regions and fit again",
+            lambda: _split_and_refit(pixels, labels, n, weights, values, lines, g, parameters),
         )
         image = kept.image(cut)
-        step("attributes (seed 000, 6.7)", lambda: measure_attributes(grey, g, image, lines.endpoints))
+        step("attributes (seed 000, 6.7)",
+             lambda: measure_region_pixels(grey, g, kept, cut, image, lines.endpoints, pixel_values=values))
         step("OpenCV LSD on the camera image", lambda: _lsd_segments(lsd, camera))
     return {name: float(np.median(values)) for name, values in times.items()}
 

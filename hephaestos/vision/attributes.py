@@ -7,14 +7,17 @@ returns one column per attribute, named as the fields of
 :class:`hephaestos.models.LineAttributes`. Line length and the uncertainty of
 the fit (6.11-6.12) are measured by the line estimator, not here.
 
-Everything is vectorised over the labelled pixels. They are gathered once
-and sorted by region (a radix sort), so that every per-region sum, minimum
-and maximum is one ``ufunc.reduceat`` and every per-region value is spread
-back to the pixels with ``np.repeat``; the pieces of the orientation
-profile are summed with ``np.bincount``, and the samples beside each line
-are one flat ragged array. No Python loop runs over pixels, regions or
-lines, except the final split of the neighbour lists into one array per
-line.
+The attributes are measured by compiled kernels (numba) that walk the
+labelled pixels three times in their given (raster) order, adding into
+their region's row every sum the attributes need (as ``np.bincount``
+would): counts, grey, the gradient's resultant and the coordinate moments;
+then the projections onto the line (length, width, steepness, the
+deviations for the grey variance); then the pieces of the orientation
+profile. The samples beside each line and the neighbours are one pass each.
+The detector hands over the pixel list it already holds
+(:func:`measure_region_pixels`); :func:`measure_attributes` makes that list
+from a label image. No Python loop runs over pixels, regions or lines,
+except the final split of the neighbour lists into one array per line.
 
 Geometry conventions (``shared/DESIGN.md``): x to the right, y down, origin
 at the centre of the top-left pixel, angles in degrees measured from +x
@@ -27,14 +30,13 @@ screen (y down). Walking to the right (``d = (1, 0)``) the left side is up
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
-import cv2
 import numpy as np
+from numba import njit
 
 from hephaestos.vision.gradient import Gradient
+from hephaestos.vision.regions import ActivePixels
 
-__all__ = ["measure_attributes", "ATTRIBUTE_NAMES"]
+__all__ = ["ATTRIBUTE_NAMES", "measure_attributes", "measure_region_pixels"]
 
 #: The keys of the dictionary that :func:`measure_attributes` returns.
 ATTRIBUTE_NAMES = (
@@ -56,8 +58,7 @@ ATTRIBUTE_NAMES = (
 
 # A resultant (sum of weighted unit vectors) shorter than this is no direction.
 _TINY = 1e-9
-# Samples per row of the maps handed to cv2.remap (its limit is 32767).
-_REMAP_ROW = 4096
+_DEGREES = 180.0 / np.pi
 
 
 def measure_attributes(
@@ -212,31 +213,108 @@ def measure_attributes(
     n = endpoints.shape[0]
     if n == 0:
         return _no_lines()
-    px = _gather_pixels(grey, gradient, labels, n)
-    grey_mean, grey_variance = _grey_statistics(px)
-    orientation = _circular_mean(px.sum(px.wcos), px.sum(px.wsin))  # NaN where no gradient at all
-    line = _line_frames(endpoints, orientation)
-    t, s, across = _project(px, line)
-    t_lo, t_hi = np.minimum.reduceat(t, px.starts), np.maximum.reduceat(t, px.starts)
-    s_lo, s_hi = np.minimum.reduceat(s, px.starts), np.maximum.reduceat(s, px.starts)
-    grey_left, grey_right = _side_means(grey, line, s_lo, s_hi, side_offset)
-    orientation = _fill_orientation(orientation, line, grey_left, grey_right)
-    mos, excess = _straightness(px, t, t_lo, t_hi, orientation, mos_pieces, mos_min_piece_length, mos_confidence)
+    flat = labels.ravel()
+    index = np.flatnonzero(flat != 0)  # on a boolean image: several times faster than on int32
+    pixel_labels = flat.take(index).astype(np.int32)
+    _check_every_region_has_pixels(np.bincount(pixel_labels, minlength=n + 1))
+    # Integer division is several times faster in 32 bits.
+    small = index.astype(np.int32) if labels.size < 1 << 31 else index
+    row = small // labels.shape[1]
+    pixels = ActivePixels(
+        index=index, x=(small - row * labels.shape[1]).astype(np.float64), y=row.astype(np.float64), shape=labels.shape
+    )
+    options = dict(
+        max_mos=max_mos,
+        mos_pieces=mos_pieces,
+        mos_min_piece_length=mos_min_piece_length,
+        mos_confidence=mos_confidence,
+        side_offset=side_offset,
+    )
+    return measure_region_pixels(grey, gradient, pixels, pixel_labels, labels, endpoints, **options)
+
+
+def measure_region_pixels(
+    grey: np.ndarray,
+    gradient: Gradient,
+    pixels: ActivePixels,
+    pixel_labels: np.ndarray,
+    labels: np.ndarray,
+    endpoints: np.ndarray,
+    *,
+    pixel_values: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
+    max_mos: float = 7.5,
+    mos_pieces: int = 4,
+    mos_min_piece_length: float = 4.0,
+    mos_confidence: float = 2.0,
+    side_offset: float = 1.0,
+) -> dict[str, np.ndarray | list[np.ndarray]]:
+    """`measure_attributes` from the pixel list the detector already holds.
+
+    Parameters
+    ----------
+    grey, gradient, endpoints
+        As for `measure_attributes`.
+    pixels : ActivePixels
+        The labelled pixels (as `hephaestos.vision.regions.region_pixels`
+        gives them), in raster order (ascending ``index``).
+    pixel_labels : (m,) ndarray of int
+        Their line ids 1..n; every id owns a pixel (not checked here).
+    labels : (H, W) ndarray of int
+        The same ids as an image (``pixels.image(pixel_labels)``), for the
+        neighbours.
+    pixel_values : tuple of four (m,) ndarrays, optional
+        ``grey``, ``gradient.gx``, ``gradient.gy`` and
+        ``gradient.magnitude`` at the pixels (float32), when the caller has
+        gathered them already; default: taken from the images.
+    max_mos, mos_pieces, mos_min_piece_length, mos_confidence, side_offset
+        As for `measure_attributes`.
+
+    Returns
+    -------
+    dict
+        As `measure_attributes`.
+    """
+    endpoints = np.asarray(endpoints, np.float64)
+    n = endpoints.shape[0]
+    if n == 0:
+        return _no_lines()
+    grey = np.ascontiguousarray(grey, np.float32)
+    if pixel_values is None:
+        images = (grey, gradient.gx, gradient.gy, gradient.magnitude)
+        pixel_values = tuple(np.asarray(image, np.float32).ravel().take(pixels.index) for image in images)
+    columns = _measure(
+        grey,
+        np.ascontiguousarray(labels).astype(np.int32, copy=False),
+        *(np.asarray(values, np.float32) for values in pixel_values),
+        np.asarray(pixels.index).astype(np.int64, copy=False),
+        np.asarray(pixels.x, np.float64),
+        np.asarray(pixels.y, np.float64),
+        np.asarray(pixel_labels).astype(np.int32, copy=False),
+        np.ascontiguousarray(endpoints),
+        int(mos_pieces),
+        float(mos_min_piece_length),
+        float(mos_confidence),
+        float(side_offset),
+    )
+    (counts, grey_mean, grey_variance, orientation, left, right, steepness, length, width, mos, excess, moments,
+     starts, others) = columns
+    ends = starts[1:].tolist()
     return {
         "grey_mean": grey_mean,
         "grey_variance": grey_variance,
         "orientation": orientation,
-        "grey_left": grey_left,
-        "grey_right": grey_right,
-        "contrast": np.abs(grey_left - grey_right),
-        "steepness": px.sum(across) / px.counts,
-        "n_pixels": px.counts.copy(),
-        "region_length": (t_hi - t_lo + 1.0).astype(np.float64),
-        "region_width": (s_hi - s_lo + 1.0).astype(np.float64),
+        "grey_left": left,
+        "grey_right": right,
+        "contrast": np.abs(left - right),
+        "steepness": steepness,
+        "n_pixels": counts,
+        "region_length": length,
+        "region_width": width,
         "mos": mos,
         "straight": excess <= max_mos,
-        "moments": _moments(px),
-        "neighbours": _neighbours(labels, n, px),
+        "moments": moments,
+        # The one loop over lines: the result is a list of n arrays (views of one buffer).
+        "neighbours": [others[a:b] for a, b in zip([0] + ends[:-1], ends)],
     }
 
 
@@ -287,325 +365,345 @@ def _check_every_region_has_pixels(counts: np.ndarray) -> None:
         raise ValueError(f"labels: line ids {shown} have no pixels ({empty.size} of {counts.size - 1})")
 
 
-@dataclass(frozen=True)
-class _Pixels:
-    """The labelled pixels, gathered once and sorted by region (float32 columns).
 
-    Region k (row k - 1) holds pixels ``starts[k-1] : starts[k-1] + counts[k-1]``.
+# --------------------------------------------------------------------------- compiled kernels
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _measure(grey, label_image, grey_at, gx, gy, magnitude, index, x, y, labels, endpoints, pieces, min_piece,
+             confidence, offset):
+    """Every attribute column of n lines from the m labelled pixels (their values, index, column, row, id).
+
+    Returns counts, grey mean and variance, orientation, grey left and
+    right, steepness, region length and width, MOS, the excess deviation,
+    the moments, and the neighbours as CSR (starts (n + 1,), ids).
     """
-
-    starts: np.ndarray
-    counts: np.ndarray
-    index: np.ndarray  # flat index into the (H, W) image
-    x: np.ndarray
-    y: np.ndarray
-    grey: np.ndarray
-    gx: np.ndarray
-    gy: np.ndarray
-    weight: np.ndarray  # gradient magnitude
-    wcos: np.ndarray  # magnitude * cos(orientation) = -gx
-    wsin: np.ndarray  # magnitude * sin(orientation) = -gy
-
-    def sum(self, values: np.ndarray) -> np.ndarray:
-        """Per-region sums of a pixel column, accumulated in float64."""
-        return np.add.reduceat(values, self.starts, dtype=np.float64)
-
-    def spread(self, per_region: np.ndarray, dtype: type = np.float32) -> np.ndarray:
-        """A per-region column repeated onto the region's pixels."""
-        return np.repeat(per_region.astype(dtype, copy=False), self.counts)
-
-
-def _gather_pixels(grey: np.ndarray, gradient: Gradient, labels: np.ndarray, n: int) -> _Pixels:
-    """Collect the columns of every labelled pixel, sorted by region, with one index array."""
-    flat = labels.ravel()
-    idx = np.flatnonzero(flat != 0)  # on a boolean image: several times faster than on int32
-    lab = flat.take(idx)
-    counts = np.bincount(lab, minlength=n + 1)
-    _check_every_region_has_pixels(counts)
-    idx = idx.take(_region_order(lab, n))
-    # Integer division is several times faster in 32 bits.
-    small = idx.astype(np.int32) if labels.size < 1 << 31 else idx
-    yi = small // labels.shape[1]
-    xi = small - yi * labels.shape[1]
-    counts = counts[1:].astype(np.int64)
-    # Gradient's orientation is the direction of (-gx, -gy) and its magnitude
-    # their length, so magnitude * (cos, sin)(orientation) is (-gx, -gy).
-    gx, gy = _take(gradient.gx, idx), _take(gradient.gy, idx)
-    return _Pixels(
-        starts=np.cumsum(counts) - counts,
-        counts=counts,
-        index=idx,
-        x=xi.astype(np.float32),
-        y=yi.astype(np.float32),
-        grey=_take(grey, idx),
-        gx=gx,
-        gy=gy,
-        weight=_take(gradient.magnitude, idx),
-        wcos=-gx,
-        wsin=-gy,
-    )
+    n = endpoints.shape[0]
+    counts, sums, moments = _region_sums(grey_at, gx, gy, magnitude, x, y, labels, n)
+    grey_mean = sums[:, 0] / counts
+    orientation = np.empty(n)
+    for r in range(n):
+        orientation[r] = _circular_mean(sums[r, 1], sums[r, 2])  # NaN where no gradient at all
+    frames = _line_frames(endpoints, orientation)
+    extent, deviation, across = _projections(grey_at, gx, gy, x, y, labels, frames, grey_mean)
+    left, right = _side_means(grey, frames, extent, offset)
+    _fill_orientation(orientation, frames, left, right)
+    mos, excess = _straightness(gx, gy, x, y, labels, frames, extent, sums[:, 3], orientation, pieces, min_piece,
+                                confidence)
+    one = np.float32(1.0)
+    length = np.empty(n)
+    width = np.empty(n)
+    for r in range(n):
+        # In float32, as the projections themselves.
+        length[r] = np.float32(extent[r, 1] - extent[r, 0]) + one
+        width[r] = np.float32(extent[r, 3] - extent[r, 2]) + one
+    starts, others = _neighbours(label_image, index, x, labels, n)
+    return (counts, grey_mean, deviation / counts, orientation, left, right, across / counts, length, width,
+            mos, excess, moments, starts, others)
 
 
-def _region_order(lab: np.ndarray, n: int) -> np.ndarray:
-    """Stable order of the pixels by region id.
+@njit(cache=True, nogil=True, error_model="numpy")
+def _region_sums(grey, gx, gy, magnitude, x, y, labels, n):
+    """Per region: pixel count; sums of grey, of ``(-gx, -gy)``, of the magnitude; the moments.
 
-    numpy sorts 16-bit keys by radix (linear time); ids above 65535 are
-    sorted by their low 16 bits and then, stably, by their high bits.
+    Gradient's orientation is the direction of (-gx, -gy) and its magnitude
+    their length, so magnitude * (cos, sin)(orientation) is (-gx, -gy): their
+    sums are the resultant of the magnitude-weighted unit vectors. Moments
+    are ``[n, sx, sy, sxx, sxy, syy]`` of the pixel centres, exact in float64.
     """
-    if n < 1 << 16:
-        return np.argsort(lab.astype(np.uint16), kind="stable")
-    low = np.argsort((lab & 0xFFFF).astype(np.uint16), kind="stable")
-    high = np.argsort((lab.take(low) >> 16).astype(np.uint16), kind="stable")
-    return low.take(high)
+    counts = np.zeros(n, np.int64)
+    sums = np.zeros((n, 4))  # grey, -gx, -gy, magnitude
+    moments = np.zeros((n, 6))
+    for k in range(labels.size):
+        r = labels[k] - 1
+        counts[r] += 1
+        sums[r, 0] += grey[k]
+        sums[r, 1] += -np.float64(gx[k])
+        sums[r, 2] += -np.float64(gy[k])
+        sums[r, 3] += magnitude[k]
+        u, v = x[k], y[k]
+        moments[r, 1] += u
+        moments[r, 2] += v
+        moments[r, 3] += u * u
+        moments[r, 4] += u * v
+        moments[r, 5] += v * v
+    for r in range(n):
+        moments[r, 0] = counts[r]
+    return counts, sums, moments
 
 
-def _take(image: np.ndarray, idx: np.ndarray) -> np.ndarray:
-    """Pixels ``idx`` of the flattened ``image`` as float32."""
-    return np.asarray(image).ravel().take(idx).astype(np.float32, copy=False)
+@njit(cache=True, nogil=True, error_model="numpy")
+def _circular_mean(sum_c, sum_s):
+    """Angle (degrees, [0, 360)) of a resultant; NaN where it vanishes."""
+    if np.hypot(sum_c, sum_s) <= _TINY:
+        return np.nan
+    return (np.arctan2(sum_s, sum_c) * _DEGREES) % 360.0
 
 
-# --------------------------------------------------------------------------- grey and orientation
-
-
-def _grey_statistics(px: _Pixels) -> tuple[np.ndarray, np.ndarray]:
-    """Mean and population variance of grey per region."""
-    mean = px.sum(px.grey) / px.counts
-    # Second pass on the deviations: no cancellation of large squares.
-    dev = px.grey - px.spread(mean)
-    return mean, px.sum(dev * dev) / px.counts
-
-
-def _circular_mean(sum_c: np.ndarray, sum_s: np.ndarray) -> np.ndarray:
-    """Angle (degrees, [0, 360)) of resultants; NaN where a resultant vanishes."""
-    ang = np.degrees(np.arctan2(sum_s, sum_c)) % 360.0
-    ang[np.hypot(sum_c, sum_s) <= _TINY] = np.nan
-    return ang
-
-
-def _fill_orientation(
-    orientation: np.ndarray, line: "_Frames", grey_left: np.ndarray, grey_right: np.ndarray
-) -> np.ndarray:
-    """Give a region without gradient the line normal toward its darker side."""
-    missing = np.flatnonzero(np.isnan(orientation))
-    if missing.size:
-        sign = np.where(grey_left[missing] <= grey_right[missing], 1.0, -1.0)
-        orientation = orientation.copy()
-        orientation[missing] = np.degrees(np.arctan2(sign * line.ny[missing], sign * line.nx[missing])) % 360.0
-    return orientation
-
-
-# --------------------------------------------------------------------------- geometry
-
-
-@dataclass(frozen=True)
-class _Frames:
-    """Per-line frame (row k - 1 = line k): origin, unit direction, left normal, length."""
-
-    x1: np.ndarray
-    y1: np.ndarray
-    dx: np.ndarray
-    dy: np.ndarray
-    nx: np.ndarray
-    ny: np.ndarray
-    length: np.ndarray
-
-
-def _line_frames(endpoints: np.ndarray, orientation: np.ndarray) -> _Frames:
-    """Unit direction and left normal of each line.
+@njit(cache=True, nogil=True, error_model="numpy")
+def _line_frames(endpoints, orientation):
+    """Per line: ``x1, y1, dx, dy, nx, ny, length`` (unit direction, left normal ``(dy, -dx)``).
 
     A line of zero length takes the region's mean orientation turned by
     +90 degrees as its direction, so that its left normal is the mean
     orientation; a region without an orientation either takes the +x axis.
     """
-    x1, y1, x2, y2 = endpoints.T
-    vx, vy = x2 - x1, y2 - y1
-    length = np.hypot(vx, vy)
-    degenerate = length <= _TINY
-    theta = np.deg2rad(np.nan_to_num(orientation, nan=90.0))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        dx = np.where(degenerate, -np.sin(theta), vx / length)
-        dy = np.where(degenerate, np.cos(theta), vy / length)
-    return _Frames(x1, y1, dx, dy, dy, -dx, length)
+    n = endpoints.shape[0]
+    frames = np.empty((n, 7))
+    for r in range(n):
+        x1, y1, x2, y2 = endpoints[r, 0], endpoints[r, 1], endpoints[r, 2], endpoints[r, 3]
+        vx, vy = x2 - x1, y2 - y1
+        length = np.hypot(vx, vy)
+        if length <= _TINY:
+            theta = np.deg2rad(90.0 if np.isnan(orientation[r]) else orientation[r])
+            dx, dy = -np.sin(theta), np.cos(theta)
+        else:
+            dx, dy = vx / length, vy / length
+        frames[r] = (x1, y1, dx, dy, dy, -dx, length)
+    return frames
 
 
-def _project(px: _Pixels, line: _Frames) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Per pixel: coordinates along (t) and across (s, + on the left) its line, and ``|g . n|``."""
-    ox = px.x - px.spread(line.x1)
-    oy = px.y - px.spread(line.y1)
-    dx, dy = px.spread(line.dx), px.spread(line.dy)
-    t = ox * dx + oy * dy
-    s = ox * dy - oy * dx  # (ox, oy) . n_left with n_left = (dy, -dx)
-    across = np.abs(px.gx * dy - px.gy * dx)
-    return t, s, across
+@njit(cache=True, nogil=True, error_model="numpy")
+def _projections(grey, gx, gy, x, y, labels, frames, grey_mean):
+    """Per region: extent ``t_lo, t_hi, s_lo, s_hi`` along (t) and across (s, + on the left) its line,
+    the sum of squared grey deviations and the sum of ``|g . n|``.
+
+    The projections are computed in float32, as the pieces of the
+    orientation profile are cut from them (so a pixel on a piece's border
+    stays in its piece).
+    """
+    n = frames.shape[0]
+    extent = np.empty((n, 4), np.float32)
+    extent[:, 0] = extent[:, 2] = np.inf
+    extent[:, 1] = extent[:, 3] = -np.inf
+    deviation = np.zeros(n)
+    across = np.zeros(n)
+    for k in range(labels.size):
+        r = labels[k] - 1
+        f = frames[r]
+        dx, dy = np.float32(f[2]), np.float32(f[3])
+        ox = np.float32(x[k]) - np.float32(f[0])
+        oy = np.float32(y[k]) - np.float32(f[1])
+        t = ox * dx + oy * dy
+        s = ox * dy - oy * dx  # (ox, oy) . n_left with n_left = (dy, -dx)
+        e = extent[r]
+        e[0] = min(e[0], t)
+        e[1] = max(e[1], t)
+        e[2] = min(e[2], s)
+        e[3] = max(e[3], s)
+        d = grey[k] - grey_mean[r]
+        deviation[r] += d * d
+        across[r] += abs(gx[k] * dy - gy[k] * dx)
+    return extent, deviation, across
 
 
-# --------------------------------------------------------------------------- grey beside the line
-
-
-def _side_means(
-    grey: np.ndarray, line: _Frames, s_lo: np.ndarray, s_hi: np.ndarray, offset: float
-) -> tuple[np.ndarray, np.ndarray]:
+@njit(cache=True, nogil=True, error_model="numpy")
+def _side_means(grey, frames, extent, offset):
     """Mean grey just outside the region on the left and on the right of each line.
 
     Line k gets ``m = ceil(length) + 1`` points (at least 2) evenly spaced
     from endpoint 1 to endpoint 2 on each side, moved along the left normal
-    to ``s_hi + offset`` (left) and ``s_lo - offset`` (right). The sides are
-    groups ``0..n-1`` (left of lines 1..n) and ``n..2n-1`` (right); each
-    group is a start point and a step, expanded into one flat ragged array
-    of samples with ``np.repeat`` and sampled bilinearly by ``cv2.remap``.
+    to ``s_hi + offset`` (left) and ``s_lo - offset`` (right), and sampled
+    bilinearly. Samples outside the image are left out; a side with no
+    sample inside the image (a line along the border) takes its samples
+    clamped to the image instead. The sample points are computed in
+    float32, as they were when OpenCV's remap sampled them.
     """
-    n = line.length.size
-    m = np.tile(np.maximum(np.ceil(line.length).astype(np.intp) + 1, 2), 2)
-    side = np.concatenate([s_hi + offset, s_lo - offset])
-    x1, y1, dx, dy, nx, ny = (np.tile(v, 2) for v in (line.x1, line.y1, line.dx, line.dy, line.nx, line.ny))
-    step = np.tile(line.length, 2) / (m - 1)
-    j = (np.arange(m.sum()) - np.repeat(np.cumsum(m) - m, m)).astype(np.float32)  # sample number in its group
-    x = np.repeat((x1 + side * nx).astype(np.float32), m) + j * np.repeat((step * dx).astype(np.float32), m)
-    y = np.repeat((y1 + side * ny).astype(np.float32), m) + j * np.repeat((step * dy).astype(np.float32), m)
+    n = frames.shape[0]
     h, w = grey.shape
-    inside = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
-    values = _bilinear(grey, x, y)
-    # The samples are grouped in order, every group non-empty: sums are reduceat.
-    first = np.cumsum(m) - m
-    sum_all = np.add.reduceat(values, first, dtype=np.float64)
-    sum_in = np.add.reduceat(np.where(inside, values, 0.0), first, dtype=np.float64)
-    n_in = np.add.reduceat(inside, first, dtype=np.intp)
-    # A side with no sample inside the image (a line along the border) takes
-    # its samples clamped to the image instead.
-    means = np.where(n_in > 0, sum_in / np.maximum(n_in, 1), sum_all / m)
-    return means[:n], means[n:]
+    means = np.empty((2, n))
+    off = np.float32(offset)
+    for r in range(n):
+        length = frames[r, 6]
+        m = max(int(np.ceil(length)) + 1, 2)
+        step = length / (m - 1)
+        sx, sy = np.float32(step * frames[r, 2]), np.float32(step * frames[r, 3])
+        for side in range(2):
+            across = extent[r, 3] + off if side == 0 else extent[r, 2] - off
+            x0 = np.float32(frames[r, 0] + across * frames[r, 4])
+            y0 = np.float32(frames[r, 1] + across * frames[r, 5])
+            total, inside, n_in = 0.0, 0.0, 0
+            for j in range(m):
+                px = x0 + np.float32(j) * sx
+                py = y0 + np.float32(j) * sy
+                if px >= 0 and px <= w - 1 and py >= 0 and py <= h - 1:
+                    value = _bilinear(grey, px, py)
+                    inside += value
+                    n_in += 1
+                elif n_in == 0:
+                    total += _bilinear(grey, min(max(px, np.float32(0.0)), np.float32(w - 1)),
+                                       min(max(py, np.float32(0.0)), np.float32(h - 1)))
+            means[side, r] = inside / n_in if n_in > 0 else total / m
+    return means[0].copy(), means[1].copy()
 
 
-def _bilinear(image: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Bilinear samples of ``image`` at (x, y); points outside are clamped to the image.
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _bilinear(image, x, y):
+    """Bilinear sample of ``image`` at (x, y), ``0 <= x <= W - 1`` and ``0 <= y <= H - 1``.
 
-    ``cv2.remap`` needs 2-D maps shorter than 32767 in both directions, so the
-    points are laid out in rows of ``_REMAP_ROW``. Replicating the border
-    makes a point outside the image read the nearest border pixel, exactly as
-    clamping its coordinates would.
+    Clamping a point's coordinates to that rectangle gives what repeating
+    the border pixels outward would.
     """
-    size = x.size
-    rows = -(-size // _REMAP_ROW)
-    map_x = np.zeros(rows * _REMAP_ROW, np.float32)
-    map_y = np.zeros(rows * _REMAP_ROW, np.float32)
-    map_x[:size], map_y[:size] = x, y
-    shape = (rows, _REMAP_ROW)
-    image = np.ascontiguousarray(image, dtype=np.float32)
-    out = cv2.remap(
-        image, map_x.reshape(shape), map_y.reshape(shape), cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE
-    )
-    return out.ravel()[:size]
+    h, w = image.shape
+    j0 = min(int(x), w - 2) if w > 1 else 0
+    i0 = min(int(y), h - 2) if h > 1 else 0
+    fx, fy = np.float64(x) - j0, np.float64(y) - i0
+    j1, i1 = min(j0 + 1, w - 1), min(i0 + 1, h - 1)
+    top = image[i0, j0] * (1.0 - fx) + image[i0, j1] * fx
+    bottom = image[i1, j0] * (1.0 - fx) + image[i1, j1] * fx
+    return top * (1.0 - fy) + bottom * fy
 
 
-# --------------------------------------------------------------------------- straightness
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fill_orientation(orientation, frames, left, right):
+    """Give a region without gradient the line normal toward its darker side (in place)."""
+    for r in range(orientation.size):
+        if np.isnan(orientation[r]):
+            sign = 1.0 if left[r] <= right[r] else -1.0
+            orientation[r] = (np.arctan2(sign * frames[r, 5], sign * frames[r, 4]) * _DEGREES) % 360.0
 
 
-def _straightness(
-    px: _Pixels,
-    t: np.ndarray,
-    t_lo: np.ndarray,
-    t_hi: np.ndarray,
-    orientation: np.ndarray,
-    pieces: int,
-    min_piece_length: float,
-    confidence: float,
-) -> tuple[np.ndarray, np.ndarray]:
+@njit(cache=True, nogil=True, error_model="numpy")
+def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pieces, min_piece, confidence):
     """Orientation profile along each line: MOS and excess deviation (seed 000, 6.7, fig. 6.14).
 
     Region k's extent along its line, ``[t_lo, t_hi]``, is cut into
     ``nb = clip(floor((t_hi - t_lo + 1) / min_piece_length), 1, pieces)``
     equal pieces numbered from the beginning of the line; a pixel at ``t``
     is in piece ``floor((t - t_lo) nb / (t_hi - t_lo + 1))``, which is below
-    ``nb`` because of the ``+ 1``. The pieces are one (n, pieces) table;
-    unused cells stay empty. Per piece: the magnitude-weighted circular mean
-    orientation, its deviation ``dev`` from the region's mean, and the
+    ``nb`` because of the ``+ 1``. Per piece: the magnitude-weighted circular
+    mean orientation, its deviation ``dev`` from the region's mean, and the
     standard error ``se`` of that mean, ``s / sqrt(n_eff)`` with
     ``s = sqrt(-2 ln R)`` the circular standard deviation of the
     orientations *within* the region's pieces (pooled mean resultant length
-    R) and ``n_eff`` the piece's pixel count.
+    R: the summed resultants of the pieces over the summed magnitude) and
+    ``n_eff`` the piece's pixel count.
 
     Returns
     -------
     mos, excess : (n,) ndarray
-        ``max(dev)`` and ``max(dev - confidence * se)`` per region, degrees.
+        ``max(dev)`` and ``max(dev - confidence * se)`` per region, degrees
+        (unused or empty pieces count as 0).
     """
-    n = t_lo.size
-    span = t_hi.astype(np.float64) - t_lo + 1.0
-    nb = np.clip(np.floor(span / min_piece_length), 1, pieces)
-    local = ((t - px.spread(t_lo)) * px.spread(nb / span)).astype(np.intp)  # >= 0, so truncation is floor
-    np.minimum(local, pieces - 1, out=local)  # guard against rounding at the far end
-    cell = px.spread(np.arange(0, n * pieces, pieces), np.intp)
-    cell += local
-    c, s = (np.bincount(cell, v, minlength=n * pieces).reshape(n, pieces) for v in (px.wcos, px.wsin))
-    count = np.bincount(cell, minlength=n * pieces).reshape(n, pieces)
-    resultant = np.hypot(c, s)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        pooled = resultant.sum(axis=1) / px.sum(px.weight)
-        spread = np.degrees(np.sqrt(-2.0 * np.log(np.clip(pooled, _TINY, 1.0))))
-        se = np.where(count > 0, spread[:, None] / np.sqrt(np.maximum(count, 1)), 0.0)
-    diff = np.degrees(np.arctan2(s, c)) - orientation[:, None]
-    has_direction = resultant > _TINY
-    dev = np.where(has_direction, np.abs((diff + 180.0) % 360.0 - 180.0), 0.0)
-    excess = np.where(has_direction, dev - confidence * se, 0.0)
-    return dev.max(axis=1), excess.max(axis=1)
+    n = frames.shape[0]
+    scale = np.empty(n, np.float32)
+    for r in range(n):
+        span = np.float64(extent[r, 1]) - np.float64(extent[r, 0]) + 1.0
+        nb = min(max(np.floor(span / min_piece), 1.0), pieces)
+        scale[r] = np.float32(nb / span)
+    c = np.zeros((n, pieces))
+    s = np.zeros((n, pieces))
+    count = np.zeros((n, pieces), np.int64)
+    for k in range(labels.size):
+        r = labels[k] - 1
+        f = frames[r]
+        ox = np.float32(x[k]) - np.float32(f[0])
+        oy = np.float32(y[k]) - np.float32(f[1])
+        t = ox * np.float32(f[2]) + oy * np.float32(f[3])
+        piece = min(int((t - extent[r, 0]) * scale[r]), pieces - 1)  # >= 0, so truncation is floor
+        c[r, piece] += -np.float64(gx[k])
+        s[r, piece] += -np.float64(gy[k])
+        count[r, piece] += 1
+    mos = np.zeros(n)
+    excess = np.zeros(n)
+    resultant = np.empty(pieces)
+    for r in range(n):
+        pooled = 0.0
+        for q in range(pieces):
+            resultant[q] = np.hypot(c[r, q], s[r, q])
+            pooled += resultant[q]
+        pooled /= weight[r]
+        spread = np.sqrt(-2.0 * np.log(min(max(pooled, _TINY), 1.0))) * _DEGREES
+        worst, worst_excess = 0.0, 0.0
+        for q in range(pieces):
+            if resultant[q] > _TINY:  # a piece with no direction deviates by 0
+                diff = np.arctan2(s[r, q], c[r, q]) * _DEGREES - orientation[r]
+                dev = abs((diff + 180.0) % 360.0 - 180.0)
+                se = spread / np.sqrt(count[r, q]) if count[r, q] > 0 else 0.0
+                worst = max(worst, dev)
+                worst_excess = max(worst_excess, dev - confidence * se)
+        mos[r] = worst
+        excess[r] = worst_excess
+    return mos, excess
 
 
-# --------------------------------------------------------------------------- list of regions
+@njit(cache=True, nogil=True, error_model="numpy")
+def _neighbours(label_image, index, x, labels, n):
+    """Sorted ids of the regions 8-adjacent to each region, as CSR: ``starts`` (n + 1,) and ``ids``.
 
-
-def _moments(px: _Pixels) -> np.ndarray:
-    """``[n, sx, sy, sxx, sxy, syy]`` of each region's pixel centres, (n, 6), float64.
-
-    Products of coordinates below 4096 are integers below 2**24, exact in
-    float32; larger images multiply in float64. Sums accumulate in float64.
+    Every labelled pixel is compared with its right, lower-left, lower and
+    lower-right neighbour in the label image (the other four directions are
+    the same pairs seen from the other end). Every comparison writes its
+    pair and keeps it only when the neighbour is in another region: no
+    branch on the pixels' data, which a branch predictor cannot guess. The
+    pairs are then grouped by their smaller id, repeats dropped, and each
+    pair goes to both regions' lists.
     """
-    x, y = px.x, px.y
-    if x.size and max(float(x.max()), float(y.max())) >= 4096:
-        x, y = x.astype(np.float64), y.astype(np.float64)
-    cols = [px.counts.astype(np.float64)] + [px.sum(v) for v in (x, y, x * x, x * y, y * y)]
-    return np.stack(cols, axis=1)
+    width = label_image.shape[1]
+    flat = label_image.ravel()
+    size = flat.size
+    m = labels.size
+    low = np.empty(4 * m + 1, np.int64)
+    high = np.empty(4 * m + 1, np.int64)
+    pairs = 0
+    for k in range(m):
+        a, p, col = labels[k], index[k], int(x[k])
+        below = p + width < size
+        right, left = col + 1 < width, col > 0
+        for offset, inside in ((1, right), (width - 1, below & left), (width, below), (width + 1, below & right)):
+            b = flat[min(p + offset, size - 1)]
+            low[pairs], high[pairs] = min(a, b), max(a, b)
+            pairs += inside & (b != 0) & (b != a)
+    unique_low, unique_high = _unique_pairs(low[:pairs], high[:pairs], n)
+    # Each region's list: first the smaller ids (pairs where it is the larger
+    # one, in pair order), then the larger ones; both runs come out ascending.
+    starts = np.zeros(n + 1, np.int64)
+    for q in range(unique_low.size):
+        starts[unique_low[q]] += 1
+        starts[unique_high[q]] += 1
+    for r in range(1, n + 1):
+        starts[r] += starts[r - 1]
+    fill = np.empty(n + 1, np.int64)
+    fill[1:] = starts[:-1]
+    ids = np.empty(starts[n], np.int64)
+    for q in range(unique_low.size):
+        ids[fill[unique_high[q]]] = unique_low[q]
+        fill[unique_high[q]] += 1
+    for q in range(unique_low.size):
+        ids[fill[unique_low[q]]] = unique_high[q]
+        fill[unique_low[q]] += 1
+    return starts, ids
 
 
-def _neighbours(labels: np.ndarray, n: int, px: _Pixels) -> list[np.ndarray]:
-    """Sorted ids of the regions 8-adjacent to each region.
-
-    Compares every labelled pixel with its right, lower, lower-right and
-    lower-left neighbour (the other four directions are the same pairs seen
-    from the other end), keeps the pairs of two different regions and makes
-    them symmetric. Only the labelled pixels are visited (a tenth of the
-    image or less), each neighbour read from the label image padded with a
-    zero column on both sides and a zero row below, so that in the
-    flattened image a neighbour is a fixed offset and a row's end never
-    pairs with the next row's start.
-    """
-    h, w = labels.shape
-    # 16-bit labels when they fit: half the memory traffic of the reads.
-    padded = np.zeros((h + 1, w + 2), np.int16 if n < 1 << 15 else np.int32)
-    padded[:h, 1 : w + 1] = labels
-    flat = padded.ravel()
-    wp = w + 2
-    # Index in the padded image of each labelled pixel (row y moves by 2 more per row), and its id.
-    at = px.index + 2 * px.y.astype(np.intp) + 1
-    own = np.repeat(np.arange(1, n + 1, dtype=np.int64), px.counts)
-    codes = []
-    for offset in (1, wp, wp + 1, wp - 1):  # four directions, not a loop over pixels
-        other = flat.take(at + offset)
-        where = np.flatnonzero((other != 0) & (other != own))
-        pa, pb = own.take(where), other.take(where).astype(np.int64)
-        code = np.minimum(pa, pb)
-        code *= n + 1
-        code += np.maximum(pa, pb)
-        codes.append(code)
-    # Sorting and dropping repeats is much faster here than np.unique's hashing;
-    # // and - instead of np.divmod, which is several times slower.
-    k = n + 1
-    code = np.sort(np.concatenate(codes))
-    code = code[np.r_[True, code[1:] != code[:-1]]] if code.size else code
-    lo = code // k
-    # (lo, hi) pairs are unique with lo < hi, so both orders together are unique too: sort suffices.
-    both = np.sort(np.concatenate([code, (code - lo * k) * k + lo]))
-    owner = both // k
-    other = both - owner * k
-    ends = np.cumsum(np.bincount(owner, minlength=k)[1:]).tolist()
-    # The one loop over lines: the result is a list of n arrays (views of one buffer).
-    return [other[a:b] for a, b in zip([0] + ends[:-1], ends)]
+@njit(cache=True, nogil=True, error_model="numpy")
+def _unique_pairs(low, high, n):
+    """The distinct pairs (low < high), sorted by low, then high: a bucket per low id, no global sort."""
+    first = np.zeros(n + 2, np.int64)
+    for q in range(low.size):
+        first[low[q] + 1] += 1
+    for r in range(1, n + 2):
+        first[r] += first[r - 1]
+    bucket = np.empty(low.size, np.int64)
+    fill = first.copy()
+    for q in range(low.size):
+        bucket[fill[low[q]]] = high[q]
+        fill[low[q]] += 1
+    seen = np.zeros(n + 1, np.int64)  # seen[h] == l: pair (l, h) already kept
+    out_low = np.empty(low.size, np.int64)
+    out_high = np.empty(low.size, np.int64)
+    kept = 0
+    for lo in range(1, n + 1):
+        start = kept
+        for q in range(first[lo], first[lo + 1]):
+            h = bucket[q]
+            if seen[h] != lo:
+                seen[h] = lo
+                # Insertion into the sorted run of this low id (a few entries).
+                j = kept
+                while j > start and out_high[j - 1] > h:
+                    out_high[j] = out_high[j - 1]
+                    j -= 1
+                out_high[j] = h
+                out_low[kept] = lo
+                kept += 1
+    return out_low[:kept].copy(), out_high[:kept].copy()

@@ -29,7 +29,6 @@ The steps (defaults in brackets):
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -37,8 +36,8 @@ import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
-from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient
-from hephaestos.vision.regions import ActivePixels, gradient_floor, region_pixels
+from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, magnitude_median
+from hephaestos.vision.regions import ActivePixels, region_pixels
 
 __all__ = [
     "DEFAULT_BRIDGE_FACTOR",
@@ -190,7 +189,7 @@ def detect_lines(
     min_gradient : float, optional
         Gradient-magnitude floor in grey levels per pixel: weaker pixels
         belong to no region. Default: ``floor_factor`` times the image's
-        median gradient magnitude (see `gradient_floor`), which follows the
+        median gradient magnitude (see `magnitude_median`), which follows the
         image's noise and does not change when it is stretched.
     floor_factor : float
         Factor of the automatic floor (default 1.3).
@@ -272,30 +271,40 @@ def detect_lines(
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
     if parameters["min_gradient"] is None:
-        parameters["min_gradient"] = gradient_floor(gradient, parameters["floor_factor"])
+        parameters["min_gradient"] = parameters["floor_factor"] * magnitude_median(gradient)
     parameters["bridge_gradient"] = parameters["bridge_factor"] * parameters["min_gradient"]
     region_options = {key: parameters[key] for key in _REGION_PARAMETERS}
     pixels, pixel_labels, n_regions = region_pixels(gradient, **region_options)
-    weights = None
-    if parameters["weighted_fit"]:
-        weights = np.square(np.take(gradient.magnitude, pixels.index), dtype=np.float64)
+    values = _pixel_values(grey, gradient, pixels)
+    weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
     fit = fit_region_pixels(
-        pixels, pixel_labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"]
+        pixels, pixel_labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"],
+        pixel_gradient=values[1:3],
     )
     if parameters["split_rms"] > 0:
-        pixels, pixel_labels, n_regions, weights, fit = _split_and_refit(
-            pixels, pixel_labels, n_regions, weights, fit, gradient, parameters
+        pixels, pixel_labels, n_regions, weights, values, fit = _split_and_refit(
+            pixels, pixel_labels, n_regions, weights, values, fit, gradient, parameters
         )
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
-        from hephaestos.vision.attributes import measure_attributes
+        from hephaestos.vision.attributes import measure_region_pixels
 
-        columns.update(measure_attributes(grey, gradient, labels, fit.endpoints))
+        measured = measure_region_pixels(grey, gradient, pixels, pixel_labels, labels, fit.endpoints, pixel_values=values)
+        columns.update(measured)
     columns.update({name: getattr(fit, name) for name in _FIT_COLUMNS})
     return Detection(
         endpoints=fit.endpoints, attributes=columns, labels=labels, gradient=gradient, parameters=parameters
     )
+
+
+def _pixel_values(grey: np.ndarray, gradient: Gradient, pixels: ActivePixels) -> tuple[np.ndarray, ...]:
+    """``grey``, ``gx``, ``gy`` and ``magnitude`` at the region pixels, (m,) float32 each.
+
+    Gathered once for the fits and the attributes: reading four images at
+    scattered pixels, not the sums, is most of the cost of those steps.
+    """
+    return tuple(image.ravel().take(pixels.index) for image in (grey, gradient.gx, gradient.gy, gradient.magnitude))
 
 
 def _split_and_refit(
@@ -303,44 +312,31 @@ def _split_and_refit(
     labels: np.ndarray,
     n_regions: int,
     weights: np.ndarray | None,
+    values: tuple[np.ndarray, ...],
     fit: LineFit,
     gradient: Gradient,
     parameters: dict[str, Any],
-) -> tuple[ActivePixels, np.ndarray, int, np.ndarray | None, LineFit]:
-    """Step 5b: cut regions that hold two parallel edges (`split_two_band_regions`) and fit the halves.
+) -> tuple[ActivePixels, np.ndarray, int, np.ndarray | None, tuple[np.ndarray, ...], LineFit]:
+    """Step 5b: cut regions that hold two parallel edges (`split_two_band_regions`) and fit again.
 
-    The regions that were not cut keep their pixels and so their fit; only
-    the halves (a few percent of the pixels) are fitted again, and the two
-    fits are merged row by row (the same values a fit of all regions gives:
-    each region's sums run over its own pixels in the same order).
+    Every final region is fitted again (two compiled passes over the
+    pixels). The regions that were not cut keep their pixels in the same
+    order, so their sums and fits keep their bits.
     """
-    old = labels
     keep, labels, n_regions, half = split_two_band_regions(
         pixels, labels, n_regions, fit, min_rms=parameters["split_rms"], min_pixels=parameters["min_region_pixels"]
     )
+    if not half.any() and keep.all():
+        return pixels, labels, n_regions, weights, values, fit
+    at = np.flatnonzero(keep)
     pixels = pixels.subset(keep)
-    weights = None if weights is None else weights[keep]
-    if not half.any():
-        return pixels, labels, n_regions, weights, fit
-    # Old row of every new region that was not cut, and new fit of the halves.
-    origin = np.zeros(n_regions, np.intp)
-    origin[labels - 1] = old[keep] - 1
-    in_half = np.take(half, labels - 1)
-    half_rank = np.cumsum(half)  # 1-based number of each half among the halves
-    refit = fit_region_pixels(
-        pixels.subset(in_half),
-        np.take(half_rank, labels[in_half] - 1),
-        int(half.sum()),
-        gradient,
-        weights=None if weights is None else weights[in_half],
-        extend=parameters["end_extension"],
+    weights = None if weights is None else weights.take(at)
+    values = tuple(column.take(at) for column in values)
+    fit = fit_region_pixels(
+        pixels, labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"],
+        pixel_gradient=values[1:3],
     )
-    merged = {}
-    for column in dataclasses.fields(LineFit):
-        values = np.take(getattr(fit, column.name), origin, axis=0)
-        values[half] = getattr(refit, column.name)
-        merged[column.name] = values
-    return pixels, labels, n_regions, weights, LineFit(**merged)
+    return pixels, labels, n_regions, weights, values, fit
 
 
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:

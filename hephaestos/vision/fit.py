@@ -1,8 +1,11 @@
 """Least squares lines through line-support regions (seed 000, 6.6.1).
 
-All regions are fitted at once from per-region sums (``np.bincount`` over the
-labelled pixels), so the cost is a few passes over the pixels whatever the
-number of regions.
+All regions are fitted at once by one compiled kernel (numba) that walks
+the labelled pixels twice in their given order: once adding every sum a
+fit needs into its region's row (as ``np.bincount`` would, in the same
+order, so the sums have the same bits), once projecting the pixels onto
+their fitted lines for the endpoints. The cost is two passes over the
+pixels and one over the regions, whatever the number of regions.
 """
 
 from __future__ import annotations
@@ -10,9 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from hephaestos.vision.gradient import Gradient
-from hephaestos.vision.regions import ActivePixels, drop_small_regions
+from hephaestos.vision.regions import ActivePixels
 
 __all__ = ["LineFit", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
 
@@ -49,22 +53,6 @@ class LineFit:
     sigma_intercept: np.ndarray
     fit_rms: np.ndarray
     n_pixels: np.ndarray
-
-
-@dataclass(frozen=True)
-class _Sums:
-    """Per-region sums over the pixels, coordinates relative to ``centre``."""
-
-    n: np.ndarray
-    s: np.ndarray
-    sx: np.ndarray
-    sy: np.ndarray
-    sxx: np.ndarray
-    sxy: np.ndarray
-    syy: np.ndarray
-    gx: np.ndarray
-    gy: np.ndarray
-    centre: tuple[float, float]
 
 
 def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit:
@@ -115,6 +103,7 @@ def fit_region_pixels(
     *,
     weights: np.ndarray | None = None,
     extend: float = 0.0,
+    pixel_gradient: tuple[np.ndarray, np.ndarray] | None = None,
 ) -> LineFit:
     """`fit_lines` on a pixel list (as `hephaestos.vision.regions.region_pixels` gives it).
 
@@ -134,157 +123,150 @@ def fit_region_pixels(
         Lengthen each line by this much (px) at both ends, beyond the
         extreme projections of its pixel centres (default 0), but not past
         the image's outer pixel edges.
+    pixel_gradient : tuple of two (m,) ndarrays, optional
+        ``gradient.gx`` and ``gradient.gy`` at the pixels, when the caller
+        has gathered them already (the detector shares them with the
+        attributes); default: taken from ``gradient``.
     """
-    sums = _region_sums(pixels, labels, n_regions, gradient, weights)
-    steep = np.abs(sums.gx) > np.abs(sums.gy)
-    n = sums.n.astype(np.float64)
-    safe_s = np.maximum(sums.s, 1e-300)
-    mx, my = sums.sx / safe_s, sums.sy / safe_s
-    cxx = np.maximum(sums.sxx - sums.sx * mx, 0.0)
-    cyy = np.maximum(sums.syy - sums.sy * my, 0.0)
-    cxy = sums.sxy - sums.sx * my
-    # A region one pixel thick along the independent axis cannot be fitted
-    # in that form: use the other one.
-    steep = np.where(steep, cyy > 1e-9, cxx <= 1e-9)
-    suu = np.where(steep, cyy, cxx)
-    svv = np.where(steep, cxx, cyy)
-    slope = cxy / np.maximum(suu, 1e-12)
-    chi2 = np.maximum(svv - slope * cxy, 0.0)
-    mu = np.where(steep, my, mx) + np.where(steep, sums.centre[1], sums.centre[0])
-    mv = np.where(steep, mx, my) + np.where(steep, sums.centre[0], sums.centre[1])
-    intercept = mv - slope * mu
-    sigma_slope, sigma_intercept = _uncertainty(n, sums.s, suu, chi2, mu)
-    fit_rms = np.sqrt(chi2 / safe_s / (1.0 + slope**2))
-    direction = _direction(slope, steep, sums.gx, sums.gy)
-    endpoints = _endpoints(pixels, labels, (mx, my), direction, sums.centre, n_regions, extend)
-    if extend > 0:
-        endpoints = _clip_to_image(endpoints, pixels.shape)
-    return LineFit(
-        endpoints=endpoints,
-        steep=steep,
-        slope=slope,
-        intercept=intercept,
-        sigma_slope=sigma_slope,
-        sigma_intercept=sigma_intercept,
-        fit_rms=fit_rms,
-        n_pixels=sums.n,
-    )
-
-
-def _region_sums(
-    pixels: ActivePixels, lab: np.ndarray, n_regions: int, gradient: Gradient, weights: np.ndarray | None
-) -> _Sums:
-    """Pixel count, weighted coordinate moments and summed gradient of every region (row 0 dropped)."""
     height, width = pixels.shape
-    # Centred coordinates keep the squared sums small and their differences exact.
-    centre = ((width - 1) / 2.0, (height - 1) / 2.0)
-    x = pixels.x - centre[0]
-    y = pixels.y - centre[1]
-    index = pixels.index
-    size = n_regions + 1
-
-    def total(weights: np.ndarray | None) -> np.ndarray:
-        return np.bincount(lab, weights, minlength=size)[1:]
-
-    n = np.bincount(lab, minlength=size)[1:].astype(np.int64)
-    if weights is None:
-        wx, wy, s = x, y, n.astype(np.float64)
-    else:
-        weights = np.asarray(weights, np.float64)
-        wx, wy, s = weights * x, weights * y, total(weights)
-    return _Sums(
-        n=n,
-        s=s,
-        sx=total(wx),
-        sy=total(wy),
-        sxx=total(wx * x),
-        sxy=total(wx * y),
-        syy=total(wy * y),
-        gx=total(np.take(gradient.gx, index).astype(np.float64)),
-        gy=total(np.take(gradient.gy, index).astype(np.float64)),
-        centre=centre,
+    if pixel_gradient is None:
+        pixel_gradient = tuple(np.asarray(image).ravel().take(pixels.index) for image in (gradient.gx, gradient.gy))
+    x, y = np.asarray(pixels.x, np.float64), np.asarray(pixels.y, np.float64)
+    weights = np.ones(x.size) if weights is None else np.asarray(weights, np.float64)
+    columns = _fit_kernel(
+        x,
+        y,
+        np.asarray(labels).astype(np.int32, copy=False),
+        weights,
+        np.asarray(pixel_gradient[0], np.float32),
+        np.asarray(pixel_gradient[1], np.float32),
+        int(n_regions),
+        float(extend),
+        height,
+        width,
     )
+    return LineFit(*columns)
 
 
-def _uncertainty(
-    n: np.ndarray, s: np.ndarray, suu: np.ndarray, chi2: np.ndarray, mu: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """sigma of slope and intercept, eqs. 6.11-6.12 scaled by chi^2 / (N - 2).
+# A fit's per-region arithmetic, written out per region in the order the
+# vectorised numpy version computed it, so that results keep their bits.
+_TINY_S = 1e-300
+_TINY_SUU = 1e-12
+_FLAT = 1e-9
 
-    ``S`` is the sum of the weights (N for unit weights) and ``S_tt = suu``
-    the weighted centred sum of squares of the independent variable, so
-    ``sigma_a^2 = 1 / S_tt`` and ``sigma_b^2 = (1 + S_x^2 / (S S_tt)) / S =
-    1 / S + mean_u^2 / S_tt``; both are scaled by the estimated error
-    variance ``chi^2 / (N - 2)`` of a unit-weight pixel.
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fit_kernel(x, y, labels, weights, gx, gy, n_regions, extend, height, width):
+    """Every column of `LineFit` for regions 1..n_regions of the labelled pixels.
+
+    Coordinates are taken relative to the image centre: the squared sums
+    stay small and their differences exact. ``sigma_i = 1 / sqrt(weight)``
+    in eq. 6.6; unit weights give the unweighted fit.
     """
-    with np.errstate(divide="ignore", invalid="ignore"):
-        variance = np.where(n > 2, chi2 / (n - 2.0), np.nan)
-        inv_stt = 1.0 / np.maximum(suu, 1e-12)
-        sigma_slope = np.sqrt(variance * inv_stt)
-        sigma_intercept = np.sqrt(variance * (1.0 / np.maximum(s, 1e-300) + mu**2 * inv_stt))
-    return sigma_slope, sigma_intercept
-
-
-def _direction(slope: np.ndarray, steep: np.ndarray, gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Unit direction of each line, turned so the darker side is on its right.
-
-    The darker side is along ``-(gx, gy)``; the right-hand normal of a
-    direction ``(dx, dy)`` in y-down image axes is ``(-dy, dx)``.
-    """
-    norm = np.sqrt(1.0 + slope**2)
-    dx = np.where(steep, slope, 1.0) / norm
-    dy = np.where(steep, 1.0, slope) / norm
-    flip = dy * gx - dx * gy < 0.0
-    sign = np.where(flip, -1.0, 1.0)
-    return dx * sign, dy * sign
-
-
-def _endpoints(
-    pixels: ActivePixels,
-    labels: np.ndarray,
-    mean: tuple[np.ndarray, np.ndarray],
-    direction: tuple[np.ndarray, np.ndarray],
-    centre: tuple[float, float],
-    n_regions: int,
-    extend: float = 0.0,
-) -> np.ndarray:
-    """Endpoints from the extreme projections of each region's pixels (seed 000, 6.6)."""
-    lab = labels - 1
-    dx, dy = direction
-    # Projection onto the direction, measured from the centroid (all in
-    # coordinates relative to `centre`).
-    offset = (mean[0] + centre[0]) * dx + (mean[1] + centre[1]) * dy
-    t = pixels.x * np.take(dx, lab)
-    t += pixels.y * np.take(dy, lab)
-    t -= np.take(offset, lab)
+    cx, cy = (width - 1) / 2.0, (height - 1) / 2.0
+    n = np.zeros(n_regions, np.int64)
+    sums = np.zeros((n_regions, 8))  # s, sx, sy, sxx, sxy, syy, gx, gy
+    for k in range(x.size):
+        r = labels[k] - 1
+        u, v, w = x[k] - cx, y[k] - cy, weights[k]
+        wu, wv = w * u, w * v
+        n[r] += 1
+        sums[r, 0] += w
+        sums[r, 1] += wu
+        sums[r, 2] += wv
+        sums[r, 3] += wu * u
+        sums[r, 4] += wu * v
+        sums[r, 5] += wv * v
+        sums[r, 6] += np.float64(gx[k])
+        sums[r, 7] += np.float64(gy[k])
+    steep = np.zeros(n_regions, np.bool_)
+    out = np.empty((6, n_regions))  # slope, intercept, sigma_slope, sigma_intercept, fit_rms, -
+    frame = np.empty((n_regions, 5))  # x0, y0, dx, dy, offset
+    for r in range(n_regions):
+        steep[r] = _fit_region(sums[r], n[r], cx, cy, out[:, r], frame[r])
     t_min = np.full(n_regions, np.inf)
     t_max = np.full(n_regions, -np.inf)
-    np.minimum.at(t_min, lab, t)
-    np.maximum.at(t_max, lab, t)
-    t_min -= extend
-    t_max += extend
-    x0 = mean[0] + centre[0]
-    y0 = mean[1] + centre[1]
-    return np.column_stack([x0 + t_min * dx, y0 + t_min * dy, x0 + t_max * dx, y0 + t_max * dy])
+    for k in range(x.size):
+        r = labels[k] - 1
+        t = (x[k] * frame[r, 2] + y[k] * frame[r, 3]) - frame[r, 4]
+        t_min[r] = min(t_min[r], t)
+        t_max[r] = max(t_max[r], t)
+    endpoints = np.empty((n_regions, 4))
+    for r in range(n_regions):
+        x0, y0, dx, dy = frame[r, 0], frame[r, 1], frame[r, 2], frame[r, 3]
+        lo, hi = t_min[r] - extend, t_max[r] + extend
+        endpoints[r] = (x0 + lo * dx, y0 + lo * dy, x0 + hi * dx, y0 + hi * dy)
+        if extend > 0:
+            _clip_to_image(endpoints[r], height, width)
+    return endpoints, steep, out[0].copy(), out[1].copy(), out[2].copy(), out[3].copy(), out[4].copy(), n
 
 
-def _clip_to_image(endpoints: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
-    """Cut segments to the image rectangle ``[-0.5, W - 0.5] x [-0.5, H - 0.5]`` (Liang-Barsky).
+@njit(cache=True, nogil=True, error_model="numpy")
+def _fit_region(sums, count, cx, cy, out, frame):
+    """Fit one region from its sums; fill ``out`` (slope, intercept, sigmas, RMS) and ``frame``; return steep.
 
-    Every segment must have a point inside (its region's pixels are).
+    The line is ``y = a x + b`` when the summed gradient is nearer the y
+    axis, else ``x = a y + b``; a region one pixel thick along the
+    independent axis cannot be fitted in that form and uses the other one.
+    The uncertainties are eqs. 6.11-6.12: ``S`` is the sum of the weights
+    and ``S_tt = suu`` the weighted centred sum of squares of the
+    independent variable, so ``sigma_a^2 = 1 / S_tt`` and ``sigma_b^2 =
+    1 / S + mean_u^2 / S_tt``, both scaled by the estimated error variance
+    ``chi^2 / (N - 2)`` of a unit-weight pixel (NaN below 3 pixels).
     """
-    height, width = shape
-    p = endpoints[:, :2]
-    d = endpoints[:, 2:] - p
-    low = np.array([-0.5, -0.5])
-    high = np.array([width - 0.5, height - 0.5])
-    with np.errstate(divide="ignore", invalid="ignore"):
+    s, sx, sy, sxx, sxy, syy, gx, gy = sums[0], sums[1], sums[2], sums[3], sums[4], sums[5], sums[6], sums[7]
+    safe_s = max(s, _TINY_S)
+    mx, my = sx / safe_s, sy / safe_s
+    cxx = max(sxx - sx * mx, 0.0)
+    cyy = max(syy - sy * my, 0.0)
+    cxy = sxy - sx * my
+    steep = cyy > _FLAT if abs(gx) > abs(gy) else cxx <= _FLAT
+    suu, svv = (cyy, cxx) if steep else (cxx, cyy)
+    slope = cxy / max(suu, _TINY_SUU)
+    chi2 = max(svv - slope * cxy, 0.0)
+    mu = (my + cy) if steep else (mx + cx)
+    mv = (mx + cx) if steep else (my + cy)
+    variance = chi2 / (count - 2.0) if count > 2 else np.nan
+    inv_stt = 1.0 / max(suu, _TINY_SUU)
+    out[0] = slope
+    out[1] = mv - slope * mu
+    out[2] = np.sqrt(variance * inv_stt)
+    out[3] = np.sqrt(variance * (1.0 / safe_s + mu * mu * inv_stt))
+    out[4] = np.sqrt(chi2 / safe_s / (1.0 + slope * slope))
+    # Unit direction, turned so that the darker side, along -(gx, gy), is on
+    # its right: the right-hand normal of (dx, dy) in y-down axes is (-dy, dx).
+    norm = np.sqrt(1.0 + slope * slope)
+    dx = (slope if steep else 1.0) / norm
+    dy = (1.0 if steep else slope) / norm
+    if dy * gx - dx * gy < 0.0:
+        dx, dy = -dx, -dy
+    # Endpoints come from the extreme projections of the pixel centres onto
+    # the line through the centroid, measured from the centroid.
+    x0, y0 = mx + cx, my + cy
+    frame[0], frame[1], frame[2], frame[3] = x0, y0, dx, dy
+    frame[4] = x0 * dx + y0 * dy
+    return steep
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _clip_to_image(segment, height, width):
+    """Cut a segment to the image rectangle ``[-0.5, W - 0.5] x [-0.5, H - 0.5]`` (Liang-Barsky), in place.
+
+    The segment must have a point inside (its region's pixels are).
+    """
+    px, py = segment[0], segment[1]
+    dx, dy = segment[2] - px, segment[3] - py
+    enter, leave = -np.inf, np.inf
+    for p, d, high in ((px, dx, width - 0.5), (py, dy, height - 0.5)):
         # Parameters where the segment crosses each side; a zero d never crosses.
-        t_low = np.where(d != 0, (low - p) / d, -np.inf)
-        t_high = np.where(d != 0, (high - p) / d, np.inf)
-    t_enter = np.max(np.minimum(t_low, t_high), axis=1).clip(0.0, 1.0)
-    t_leave = np.min(np.maximum(t_low, t_high), axis=1).clip(0.0, 1.0)
-    return np.hstack([p + t_enter[:, None] * d, p + t_leave[:, None] * d])
+        t_low = (-0.5 - p) / d if d != 0 else -np.inf
+        t_high = (high - p) / d if d != 0 else np.inf
+        enter = max(enter, min(t_low, t_high))
+        leave = min(leave, max(t_low, t_high))
+    enter = min(max(enter, 0.0), 1.0)
+    leave = min(max(leave, 0.0), 1.0)
+    segment[0], segment[1] = px + enter * dx, py + enter * dy
+    segment[2], segment[3] = px + leave * dx, py + leave * dy
 
 
 def split_two_band_regions(
@@ -342,18 +324,57 @@ def split_two_band_regions(
     6.7 (regions that hold two lines).
     """
     cut = (fit.fit_rms >= min_rms) & (fit.n_pixels >= 2 * min_pixels)
-    row = np.asarray(labels, np.intp) - 1
-    x1, y1, x2, y2 = fit.endpoints.T
-    # Left normal (dy, -dx) of each line; its sign does not matter.
-    side = (pixels.x - np.take(x1, row)) * np.take(y2 - y1, row)
-    side -= (pixels.y - np.take(y1, row)) * np.take(x2 - x1, row)
-    moved = np.take(cut, row) & (side > 0)
-    new_number = n_regions + np.cumsum(cut)
-    relabelled = np.where(moved, np.take(new_number, row), labels)
-    relabelled, n = drop_small_regions(relabelled, n_regions + int(cut.sum()), min_pixels)
-    keep = relabelled > 0
-    kept = relabelled[keep]
-    # Every new region's pixels come from one old region: it is a half when that one was cut.
-    half = np.zeros(n + 1, bool)
-    half[kept] = np.take(cut, row[keep])
-    return keep, kept, n, half[1:]
+    keep, kept, n, half = _split_kernel(
+        np.asarray(pixels.x, np.float64),
+        np.asarray(pixels.y, np.float64),
+        np.asarray(labels).astype(np.int32, copy=False),
+        fit.endpoints,
+        cut,
+        int(n_regions),
+        max(int(min_pixels), 1),
+    )
+    return keep, kept, int(n), half
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _split_kernel(x, y, labels, endpoints, cut, n_regions, min_pixels):
+    """`split_two_band_regions` after the choice of the regions to cut: relabel, drop small halves, renumber."""
+    # New number of each cut region's left half: after all the old numbers.
+    new_number = np.zeros(n_regions, np.int32)
+    added = 0
+    for r in range(n_regions):
+        if cut[r]:
+            added += 1
+            new_number[r] = n_regions + added
+    relabelled = labels.copy()
+    counts = np.zeros(n_regions + added + 1, np.int64)
+    for k in range(x.size):
+        r = labels[k] - 1
+        if cut[r]:
+            x1, y1, x2, y2 = endpoints[r, 0], endpoints[r, 1], endpoints[r, 2], endpoints[r, 3]
+            # Which side of the line; the left normal (dy, -dx) is used, its sign does not matter.
+            if (x[k] - x1) * (y2 - y1) - (y[k] - y1) * (x2 - x1) > 0:
+                relabelled[k] = new_number[r]
+        counts[relabelled[k]] += 1
+    # Regions too small are dropped; the others are numbered 1..n in their order.
+    renumber = np.zeros(n_regions + added + 1, np.int32)
+    is_half = np.zeros(n_regions + added + 1, np.bool_)
+    n = 0
+    for label in range(1, n_regions + added + 1):
+        if counts[label] >= min_pixels:
+            n += 1
+            renumber[label] = n
+            # Every new region's pixels come from one old region: it is a half when that one was cut.
+            is_half[n] = label > n_regions or cut[label - 1]
+    keep = np.empty(x.size, np.bool_)
+    total = 0
+    for k in range(x.size):
+        keep[k] = renumber[relabelled[k]] > 0
+        total += keep[k]
+    kept = np.empty(total, np.int32)
+    j = 0
+    for k in range(x.size):
+        if keep[k]:
+            kept[j] = renumber[relabelled[k]]
+            j += 1
+    return keep, kept, n, is_half[1 : n + 1].copy()

@@ -1,18 +1,46 @@
-"""Image gradient: the input of the sector image (seed 000, 6.5)."""
+"""Image gradient: the input of the sector image (seed 000, 6.5).
+
+The Sobel derivatives, their magnitude and the orientation are computed in
+one compiled pass over the image (numba), row by row while the rows are in
+the cache. Every value has the bits that OpenCV's ``cv2.Sobel`` (3x3,
+scale 1/8, reflected border), a correctly rounded ``sqrt(gx^2 + gy^2)`` and
+``cv2.phase`` (its polynomial arctangent, on a CPU with fused multiply-add)
+gave before, whatever the image's size or address and on any CPU.
+"""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
-__all__ = ["Gradient", "as_grey", "compute_gradient"]
+__all__ = ["Gradient", "as_grey", "compute_gradient", "magnitude_median"]
 
-# cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; dividing by 8 turns its
-# response into a central difference in grey levels per pixel.
-_SOBEL_SCALE = 1.0 / 8.0
-_BELOW_360 = float(np.nextafter(np.float32(360.0), np.float32(0.0)))
+# cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; scaling its smoothing half
+# [1 2 1] by 1/8 turns its response into a central difference in grey
+# levels per pixel. Powers of two: the scaling itself never rounds.
+_CENTRE = np.float32(0.25)
+_SIDE = np.float32(0.125)
+
+# The minimax polynomial for atan(c), 0 <= c <= 1, in degrees, that OpenCV's
+# phase evaluates (error below 0.01 degrees), with its coefficients rounded
+# to float32 as OpenCV rounds them, so that the orientation and the sectors
+# made from it stay what they were.
+_DEG = np.float32(180.0 / np.pi)
+_P1 = np.float32(np.float32(0.9997878412794807) * _DEG)
+_P3 = np.float32(np.float32(-0.3258083974640975) * _DEG)
+_P5 = np.float32(np.float32(0.1555786518463281) * _DEG)
+_P7 = np.float32(np.float32(-0.04432655554792128) * _DEG)
+_EPS = np.float32(np.finfo(np.float64).eps)  # keeps 0 / 0 out of the ratio
+_BELOW_360 = np.float32(np.nextafter(np.float32(360.0), np.float32(0.0)))
+_F0, _F90, _F180, _F360 = (np.float32(v) for v in (0.0, 90.0, 180.0, 360.0))
+
+# The median of the magnitude is taken over every _MEDIAN_STEP-th pixel of
+# every _MEDIAN_STEP-th row (fast, and plenty for a median).
+_MEDIAN_STEP = 4
 
 
 @dataclass(frozen=True)
@@ -53,7 +81,18 @@ def compute_gradient(grey: np.ndarray) -> Gradient:
     The thesis (after Burns, Hanson and Riseman) uses 2x2 difference masks,
     whose result sits between four pixels. The Sobel masks give the gradient
     at the pixel centre, matching the pixel coordinate convention, and smooth
-    a little across the derivative. Border pixels use a reflected border.
+    a little across the derivative. Border pixels use a reflected border
+    (``dcb|abcd|cba``). The orientation is a polynomial arctangent good to
+    0.01 degrees, far below what the sectors resolve.
+
+    Not ``cv2.magnitude``: OpenCV 5.1's vectorised loop rounds the last bit
+    differently from its scalar head and tail, and where the head ends
+    depends on the output buffer's address modulo 32 bytes, so two calls on
+    the same gradient gave magnitudes differing in the last bit, and through
+    the floor, the ridges and the fit weights different lines (measured: 8
+    distinct results over 16 output alignments). The compiled pass rounds
+    every product, sum and square root once, in the same order for every
+    pixel.
 
     References
     ----------
@@ -69,29 +108,21 @@ def compute_gradient(grey: np.ndarray) -> Gradient:
     (1.0, 180.0)
     """
     grey = as_grey(grey)
-    gx = cv2.Sobel(grey, cv2.CV_32F, 1, 0, ksize=3, scale=_SOBEL_SCALE, borderType=cv2.BORDER_REFLECT_101)
-    gy = cv2.Sobel(grey, cv2.CV_32F, 0, 1, ksize=3, scale=_SOBEL_SCALE, borderType=cv2.BORDER_REFLECT_101)
-    magnitude = _magnitude(gx, gy)
-    orientation = cv2.phase(-gx, -gy, angleInDegrees=True)
-    # cv2.phase may return exactly 360.0 for angles a hair below it: make it 0.
-    cv2.threshold(orientation, _BELOW_360, 0.0, cv2.THRESH_TOZERO_INV, dst=orientation)
+    gx, gy, magnitude, orientation = (np.empty_like(grey) for _ in range(4))
+    _gradient_pass(grey, gx, gy, magnitude, orientation)
     return Gradient(gx=gx, gy=gy, magnitude=magnitude, orientation=orientation)
 
 
-def _magnitude(gx: np.ndarray, gy: np.ndarray) -> np.ndarray:
-    """``sqrt(gx^2 + gy^2)`` in float32, the same bits wherever the arrays lie in memory.
+def magnitude_median(gradient: Gradient) -> float:
+    """Median gradient magnitude of the image, over every fourth pixel of every fourth row.
 
-    Not ``cv2.magnitude``: OpenCV 5.1's vectorised loop rounds the last bit
-    differently from its scalar head and tail, and where the head ends
-    depends on the output buffer's address modulo 32 bytes, so two calls on
-    the same gradient gave magnitudes differing in the last bit, and through
-    the floor, the ridges and the fit weights different lines (measured: 8
-    distinct results over 16 output alignments). numpy's multiply, add and
-    sqrt are correctly rounded per element in every code path.
+    The same value as ``np.median(gradient.magnitude[::4, ::4])`` (for an
+    even count, the float32 mean of the two middle values), found by a radix
+    selection on the float32 bit patterns instead of a sort or a partition:
+    several times faster. The detector's automatic floor is a factor times
+    this (seed 000, 6.5: the gradient-magnitude floor).
     """
-    magnitude = np.multiply(gx, gx)
-    magnitude += np.multiply(gy, gy)
-    return np.sqrt(magnitude, out=magnitude)
+    return float(_subsample_median(np.asarray(gradient.magnitude, np.float32), _MEDIAN_STEP))
 
 
 def as_grey(grey: np.ndarray) -> np.ndarray:
@@ -110,3 +141,127 @@ def as_grey(grey: np.ndarray) -> np.ndarray:
     if not (np.issubdtype(grey.dtype, np.floating) or np.issubdtype(grey.dtype, np.integer)):
         raise ValueError(f"grey image must be numeric, got dtype {grey.dtype}")
     return np.ascontiguousarray(grey, dtype=np.float32)
+
+
+# --------------------------------------------------------------------------- compiled kernels
+
+
+@intrinsic
+def _fma(typingctx, a, b, c):
+    """``a * b + c`` rounded once (LLVM's fma), as OpenCV's vectorised polynomial computes it."""
+    signature = types.float32(types.float32, types.float32, types.float32)
+
+    def codegen(context, builder, sig, args):
+        f32 = ir.FloatType()
+        function = builder.module.declare_intrinsic("llvm.fma", [f32], ir.FunctionType(f32, [f32, f32, f32]))
+        return builder.call(function, args)
+
+    return signature, codegen
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _polar(gx: float, gy: float) -> tuple[float, float]:
+    """Magnitude and orientation (toward the darker side, degrees in [0, 360)) of one gradient."""
+    magnitude = np.sqrt(gx * gx + gy * gy)
+    x, y = -gx, -gy
+    ax, ay = abs(x), abs(y)
+    c = min(ax, ay) / (max(ax, ay) + _EPS)
+    cc = c * c
+    a = _fma(_fma(_fma(cc, _P7, _P5), cc, _P3), cc, _P1) * c
+    a = a if ax >= ay else _F90 - a
+    a = _F180 - a if x < _F0 else a
+    a = _F360 - a if y < _F0 else a
+    # The polynomial may give exactly 360 for angles a hair below it: make it 0.
+    return magnitude, (_F0 if a > _BELOW_360 else a)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _gradient_pass(grey, gx, gy, magnitude, orientation):
+    """Sobel / 8 with a reflected border, then magnitude and orientation, one row at a time.
+
+    ``gx = (d(above) + d(below)) / 8 + d(row) / 4`` with ``d`` the central
+    difference along the row, ``gy = s(below) - s(above)`` with ``s`` the
+    [1 2 1] / 8 smoothing along the row: the operations, in the order that
+    gives cv2.Sobel's bits.
+    """
+    h, w = grey.shape
+    for i in range(h):
+        above = grey[i - 1 if i > 0 else 1]
+        row = grey[i]
+        below = grey[i + 1 if i < h - 1 else h - 2]
+        ox, oy = gx[i], gy[i]
+        _sobel_at(above, row, below, ox, oy, 0, 1, 1)
+        for j in range(1, w - 1):  # no border test inside: the loop is vectorised
+            _sobel_at(above, row, below, ox, oy, j, j - 1, j + 1)
+        _sobel_at(above, row, below, ox, oy, w - 1, w - 2, w - 2)
+        om, oo = magnitude[i], orientation[i]
+        for j in range(w):
+            om[j], oo[j] = _polar(ox[j], oy[j])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _sobel_at(above, row, below, gx, gy, j, left, right):
+    """``gx[j]`` and ``gy[j]`` from the three rows, with column ``left`` and ``right`` beside ``j``."""
+    gx[j] = _CENTRE * (row[right] - row[left]) + _SIDE * ((above[right] - above[left]) + (below[right] - below[left]))
+    gy[j] = (_CENTRE * below[j] + _SIDE * (below[left] + below[right])) - (
+        _CENTRE * above[j] + _SIDE * (above[left] + above[right])
+    )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _subsample_median(image, step):
+    """``np.median(image[::step, ::step])`` of a non-negative float32 image, by radix selection.
+
+    Non-negative float32 values sort as their bit patterns do (as unsigned
+    integers), so the k-th smallest is found digit by digit (11, 11 and 10
+    bits from the top), each pass keeping only the values whose leading
+    digits match: linear time, no sort. A NaN anywhere gives NaN, as
+    np.median does.
+    """
+    h, w = image.shape
+    values = np.empty(((h + step - 1) // step) * ((w + step - 1) // step), np.float32)
+    k = 0
+    for i in range(0, h, step):
+        for j in range(0, w, step):
+            values[k] = image[i, j]
+            k += 1
+    for v in values:
+        if v != v:
+            return np.float32(np.nan)
+    n = values.size
+    half = n // 2
+    upper = _select(values.view(np.uint32), half)
+    if n % 2 == 1:
+        return upper
+    # The value of rank half - 1: the largest below `upper`, unless `upper` repeats down there.
+    below, lower = 0, _F0
+    for v in values:
+        if v < upper:
+            below += 1
+            lower = max(lower, v)
+    if below < half:
+        lower = upper
+    return (lower + upper) / np.float32(2.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _select(bits, rank):
+    """The float32 whose bit pattern has ``rank`` (0-based) among ``bits`` (uint32, non-negative floats)."""
+    candidates = bits
+    for shift, width in ((21, 11), (10, 11), (0, 10)):
+        mask = (1 << width) - 1
+        counts = np.zeros(1 << width, np.int64)
+        for b in candidates:
+            counts[(b >> shift) & mask] += 1
+        digit = 0
+        while rank >= counts[digit]:
+            rank -= counts[digit]
+            digit += 1
+        kept = np.empty(counts[digit], np.uint32)
+        k = 0
+        for b in candidates:
+            if (b >> shift) & mask == digit:
+                kept[k] = b
+                k += 1
+        candidates = kept
+    return candidates[:1].view(np.float32)[0]

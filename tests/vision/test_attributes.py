@@ -441,9 +441,9 @@ def test_a_row_of_the_columns_is_a_valid_line_attributes_model():
     assert attributes.moments == [12, 42, 30, 182, 105, 78] and attributes.neighbours == []
 
 
-def test_more_than_65535_regions_are_sorted_correctly():
-    # 70,000 one- and two-pixel regions in shuffled order: the pixels must be
-    # sorted by the two-pass radix path. Region k's moments give back where
+def test_more_than_65535_regions_are_measured_correctly():
+    # 70,000 one- and two-pixel regions in shuffled order (ids beyond 16 bits):
+    # each pixel's sums must reach its own region. Region k's moments give back where
     # its pixels are; the four pixels of the last row form region 1.
     h, w = 281, 250
     rng = np.random.default_rng(3)
