@@ -135,7 +135,8 @@ def measure_along(
     Notes
     -----
     The derivative across the segment is the difference of the samples half a pixel
-    to either side (bilinear ``cv2.remap`` of the image), averaged over ``along_px``
+    to either side (bicubic ``cv2.remap`` of the image: a bilinear profile has a flat-topped
+    derivative between two pixel centres, which locks the edge to them), averaged over ``along_px``
     along it. In each column the local maxima of ``polarity * derivative`` above the
     floor are the candidates and the one nearest the expected line is taken (a seam's
     foot may be a weaker edge than a top edge beside it; the model says which one to
@@ -152,6 +153,7 @@ def measure_along(
     Examples
     --------
     >>> img = np.zeros((40, 60), np.float32); img[20:, :] = 30.0  # a step at y = 19.5
+    >>> img = cv2.GaussianBlur(img, (0, 0), 1.0)  # as the detector's preprocessing blurs
     >>> m = measure_along(img, np.array([[5.0, 18.0, 55.0, 18.0]]), search_px=4.0)
     >>> round(float(m.offset[0]), 2), int(m.polarity[0]), float(m.fraction[0])
     (1.5, 1, 1.0)
@@ -190,13 +192,17 @@ def _columns(segments: np.ndarray, step: float, margin: float):
 def _measure_along(image, segments, search, step, ds, margin, along_px, floor_sigmas, inlier_px, min_fraction,
                    polarity) -> GuidedMeasure:
     m = len(segments)
+    if not m:
+        nothing, none = np.zeros(0), np.zeros(0, np.int64)
+        return GuidedMeasure(nothing, nothing, nothing, nothing, nothing, nothing, none, nothing, nothing,
+                             np.zeros(0, bool), float("inf"))
     seg, t, u, n, _ = _columns(segments, step, margin)
     along = int(round(0.5 * (along_px / step - 1)))  # columns to either side averaged along the edge
     s = np.arange(-search - 2 * ds, search + 2 * ds + 1e-9, ds)  # two samples more each side for the derivative
     base = segments[seg, :2] + t[:, None] * u[seg]  # (C, 2) column centres
     xy = base[None, :, :] + s[:, None, None] * n[seg][None, :, :]  # (S, C, 2)
     if len(seg):
-        grid = cv2.remap(image, xy[..., 0].astype(np.float32), xy[..., 1].astype(np.float32), cv2.INTER_LINEAR,
+        grid = cv2.remap(image, xy[..., 0].astype(np.float32), xy[..., 1].astype(np.float32), cv2.INTER_CUBIC,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
     else:
         grid = np.zeros((len(s), 0), np.float32)
@@ -205,7 +211,10 @@ def _measure_along(image, segments, search, step, ds, margin, along_px, floor_si
     s_d = s[half:len(s) - half]
     inside = np.isfinite(deriv)
     deriv = _smooth_along(np.where(inside, deriv, 0.0), seg, along)
-    floor = floor_sigmas * _noise_sigma(deriv, seg, 2 * along + 1)
+    # the noise floor; and never below a twentieth of the strong responses (a noise-free image has no
+    # noise, but cubic interpolation rings faintly beside a step)
+    strong = float(np.percentile(np.abs(deriv), 95)) if deriv.size else 0.0
+    floor = max(floor_sigmas * _noise_sigma(deriv, seg, 2 * along + 1), 0.05 * strong)
     fits = []
     for sign in (1.0, -1.0) if polarity is None else (float(polarity),):
         # each polarity's nearest edge: the model does not say which side of an edge is brighter
@@ -339,7 +348,7 @@ def guided_segments(
 
     Examples
     --------
-    >>> img = np.zeros((40, 60), np.float32); img[20:, :] = 30.0
+    >>> img = cv2.GaussianBlur(np.where(np.arange(40)[:, None] >= 20, 30.0, 0.0) + np.zeros((1, 60)), (0, 0), 1.0)
     >>> seg = np.array([[5.0, 18.0, 55.0, 18.0]])
     >>> found, which = guided_segments(seg, measure_along(img, seg, search_px=4.0))
     >>> np.round(found, 2).tolist(), which.tolist()
