@@ -273,37 +273,26 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
         values, weights, lines = step("fit (with gathering the images at the region pixels)", fit_step)
 
         parameters = {"split_rms": DEFAULT_SPLIT_RMS, "min_region_pixels": 9, "end_extension": 1.0}
-        kept, cut, _, _, values, lines = step(
+        cut, _, lines = step(
             "split two-edge regions and fit again",
             lambda: _split_and_refit(pixels, labels, n, weights, values, lines, g, parameters),
         )
-        image = kept.image(cut)
+        image = pixels.image(cut)
         step("attributes (seed 000, 6.7)",
-             lambda: measure_region_pixels(grey, g, kept, cut, image, lines.endpoints, pixel_values=values))
+             lambda: measure_region_pixels(grey, g, pixels, cut, image, lines.endpoints, pixel_values=values))
         step("OpenCV LSD on the camera image", lambda: _lsd_segments(lsd, camera))
     return {name: float(np.median(values)) for name, values in times.items()}
 
 
 def _timed_regions(step, g, floor: float, bridge_floor: float):
     """`region_pixels` with its defaults, step by step (the same calls in the same order)."""
-    import cv2 as _cv2
-
     from hephaestos.vision import regions
 
-    sectors = step("regions: ridges and sector images", lambda: regions._sector_images(
-        g, 8, 0.0, floor, regions.ridge_mask(g)))
-    seeds = _cv2.compare(g.magnitude, bridge_floor, _cv2.CMP_GT)
-    pixels = regions.ActivePixels.of(sectors[0])
-    first, second = step("regions: labelling both schemes (bridges, connected components)", lambda: regions._label_schemes(
-        list(sectors), [0.0, 22.5], 8, 8, 4, True, pixels, seeds))
-
-    def resolve():
-        lab, n = regions.resolve_schemes(first, second)
-        lab, n = regions.drop_small_regions(lab, n, 9)
-        kept = lab > 0
-        return pixels.subset(kept), lab[kept], n
-
-    return step("regions: resolution of the schemes, small regions", resolve)
+    active = step("regions: ridges, sectors, active pixels (one compiled pass)", lambda: regions._active_pixels(
+        g, 8, 0.0, floor, True, 4, bridge_floor))
+    schemes = step("regions: labelling both schemes (union-find over the active pixels)", lambda: regions._label_schemes(
+        active, 8, 0.0, True, 4, 8))
+    return step("regions: resolution of the schemes, small regions", lambda: regions._resolved(active, schemes, 9))
 
 
 def _stages_table(rows: list[dict[str, float]]) -> str:

@@ -3,50 +3,56 @@
 The pipeline, after Burns, Hanson and Riseman, with two additions that the
 measurements on low-contrast scenes asked for (marked *):
 
-1. ``sector_image``: each pixel gets the number of the orientation sector its
-   gradient falls in (eq. 6.3), 0 where the gradient is below a floor.
-   (*) Only pixels on a gradient-magnitude ridge (``ridge_mask``, a
-   non-maximum suppression across the edge) take part, so that two parallel
-   edges of one polarity a few pixels apart, or an edge and the noise beside
-   it, do not melt into one region.
-2. ``label_sectors``: a line-support region is a set of 8-connected pixels of
-   one sector, labelled with OpenCV's connected components. (*) A region may
-   jump a gap of a few pixels along its sector's line direction
-   (``bridge``), so that a faint edge broken by noise stays one region.
+1. Sectors: each pixel gets the number of the orientation sector its
+   gradient falls in (eq. 6.3, `sector_image`), none where the gradient is
+   not above a floor. (*) Only pixels on a gradient-magnitude ridge
+   (`ridge_mask`, a non-maximum suppression across the edge) take part, so
+   that two parallel edges of one polarity a few pixels apart, or an edge and
+   the noise beside it, do not melt into one region.
+2. Labelling (`label_sectors`): a line-support region is a set of
+   8-connected pixels of one sector. (*) A region may jump a gap of a few
+   pixels along its sector's line direction (``bridge``) from pixels above
+   a bridge floor, so that a faint edge broken by noise stays one region.
 3. Steps 1-2 run for two partition schemes offset by half a sector, so that a
    line whose gradient lies on a border of one scheme lies mid-sector in the
    other.
-4. ``resolve_schemes``: each pixel votes for the longer of its two regions;
-   a region is kept when more than half of its pixels vote for it, and each
-   pixel goes to the kept region it voted for (or else to its other region
-   if that one is kept).
+4. Resolution (`resolve_schemes`): each pixel votes for the longer of its
+   two regions; a region is kept when more than half of its pixels vote for
+   it, and each pixel goes to the kept region it voted for (or else to its
+   other region if that one is kept).
 5. Regions smaller than a minimum size (default 9 pixels, seed 000, 6.6.1)
    are dropped.
 
 ``region_pixels`` runs all of it and returns the labelled pixels as a list;
-``line_support_regions`` returns the label image.
+``line_support_regions`` returns the label image. The work is done by three
+compiled passes (`hephaestos.vision._region_kernels`): one over the image
+that finds the active pixels (ridge, above the floor) with both schemes'
+sectors, a union-find over those pixels only (both schemes in one loop),
+and the vote with the renumbering. Regions are numbered in raster order of
+their first pixel.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
 
+from hephaestos.vision import _region_kernels as kernels
 from hephaestos.vision.gradient import Gradient
 
 __all__ = [
     "ActivePixels",
     "SectorRegions",
-    "sector_image",
-    "label_sectors",
-    "resolve_schemes",
-    "drop_small_regions",
     "gradient_floor",
+    "label_sectors",
     "line_support_regions",
     "region_pixels",
+    "resolve_schemes",
     "ridge_mask",
+    "sector_image",
 ]
 
 
@@ -76,6 +82,12 @@ class ActivePixels:
         row = index // mask.shape[1]
         col = index - row * mask.shape[1]
         return cls(index=index, x=col.astype(np.float64), y=row.astype(np.float64), shape=mask.shape)
+
+    @classmethod
+    def at(cls, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> "ActivePixels":
+        """The pixels at ``rows``, ``cols`` (integer arrays, in raster order) of an image of ``shape``."""
+        index = rows.astype(np.intp) * shape[1] + cols
+        return cls(index=index, x=cols.astype(np.float64), y=rows.astype(np.float64), shape=tuple(shape))
 
     def subset(self, keep: np.ndarray) -> "ActivePixels":
         """The pixels where the boolean ``keep`` (m,) is True, in the same order.
@@ -159,16 +171,17 @@ def sector_image(
     >>> int(sector_image(g, n_sectors=4)[2, 3])  # 180 degrees: sector III
     3
     """
-    return _sector_images(gradient, n_sectors, rotation, min_gradient)[0]
+    code = _scan(gradient, n_sectors, rotation, max(float(min_gradient), 0.0), ridges=False)[0]
+    return (code & 63).astype(np.uint8)
 
 
 def ridge_mask(gradient: Gradient) -> np.ndarray:
     """Pixels whose gradient magnitude is a maximum across the edge (non-maximum suppression).
 
     The gradient direction is rounded to one of four axes (0, 45, 90 or 135
-    degrees); a pixel is on a ridge when its magnitude is not below that of
-    either neighbour along its axis. Border pixels compare with a replicated
-    border.
+    degrees; half-way cases to the even multiple of 45); a pixel is on a
+    ridge when its magnitude is not below that of either neighbour along its
+    axis. Border pixels compare with a replicated border.
 
     Parameters
     ----------
@@ -185,58 +198,52 @@ def ridge_mask(gradient: Gradient) -> np.ndarray:
     Restricting the line-support regions to ridge pixels keeps two parallel
     edges of the same polarity a few pixels apart in two regions (the
     thesis's "first problem", seed 000, 6.5) and keeps noise pixels beside an
-    edge out of its region, where they would pull the fit.
+    edge out of its region, where they would pull the fit. `region_pixels`
+    makes the same test in the pass that finds the sectors.
     """
-    magnitude = gradient.magnitude
-    height, width = magnitude.shape
-    # Axis 0..3 of the gradient: orientation / 45 rounded, modulo 4.
-    axis = cv2.convertScaleAbs(gradient.orientation, alpha=1.0 / 45.0)  # rounds to nearest
-    axis = cv2.bitwise_and(axis, 3)
-    # The two neighbours along an axis are views of the replicated-border
-    # image shifted by +-(dy, dx): their maximum is the dilation by the
-    # axis's two-point kernel, without a general kernel's cost.
-    border = cv2.copyMakeBorder(magnitude, 1, 1, 1, 1, cv2.BORDER_REPLICATE)
-    ridge = np.zeros(magnitude.shape, np.uint8)
-    for k, (dy, dx) in enumerate(_AXIS_STEPS):
-        ahead = border[1 + dy : 1 + dy + height, 1 + dx : 1 + dx + width]
-        behind = border[1 - dy : 1 - dy + height, 1 - dx : 1 - dx + width]
-        is_max = cv2.compare(magnitude, cv2.max(ahead, behind), cv2.CMP_GE)
-        ridge = cv2.bitwise_or(ridge, cv2.bitwise_and(cv2.compare(axis, k, cv2.CMP_EQ), is_max))
-    return ridge
+    code = _scan(gradient, 4, 0.0, -np.inf, ridges=True)[0]
+    return np.where(code > 0, np.uint8(255), np.uint8(0))
 
 
-# One of the two neighbours (row step, column step) across an edge whose
-# gradient lies along axis k (0, 45, 90, 135 degrees; y down); the other is
-# the opposite step.
-_AXIS_STEPS = ((0, 1), (1, 1), (1, 0), (1, -1))
+def _scan(
+    gradient: Gradient,
+    n_sectors: int,
+    rotation: float,
+    floor: float,
+    *,
+    ridges: bool,
+    bridge_gradient: float | None = None,
+    pad: int = 0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`kernels.scan` with the tables of ``n_sectors`` sectors at ``rotation`` and the scheme half a sector on.
 
-
-def _sector_images(
-    gradient: Gradient, n_sectors: int, rotation: float, min_gradient: float, keep: np.ndarray | None = None
-) -> tuple[np.ndarray, np.ndarray]:
-    """Sector images of the scheme at ``rotation`` and of the one turned by half a sector.
-
-    One pass finds the half-sector of every pixel (over two turns, so that no
-    modulo is needed per pixel; 255 for pixels without a sector); two
-    256-entry lookup tables turn it into the sector of each scheme. Only
-    pixels above the floor and, if given, nonzero in ``keep`` get a sector.
+    The half-sector of a pixel is found over two turns, so that no angle
+    needs a modulo before the truncation: half-sector 0 starts at the lower
+    border of sector 1 of the first scheme; sector ``i`` of that scheme is
+    half-sectors ``2i - 2`` and ``2i - 1``, sector ``i`` of the second scheme
+    half-sectors ``2i - 1`` and ``2i``. Pixels not above ``floor`` are
+    inactive; the thresholds are compared in float32, as the magnitudes are.
     """
     _check_sectors(n_sectors)
-    halves = 2 * n_sectors
-    # Half-sector 0 starts at the lower border of sector 1 of the first scheme;
-    # shifting by less than a turn keeps every value in [0, 2 turns).
+    halves = 2 * int(n_sectors)
     shift = (180.0 / n_sectors - rotation) % 360.0
-    scaled = gradient.orientation * np.float32(halves / 360.0) + np.float32(shift * halves / 360.0)
-    half = scaled.astype(np.uint8)
-    weak = cv2.compare(gradient.magnitude, max(float(min_gradient), 0.0), cv2.CMP_LE)
-    if keep is not None:
-        weak = cv2.bitwise_or(weak, cv2.compare(keep, 0, cv2.CMP_EQ))
-    half = cv2.bitwise_or(half, weak)  # 255 where weak
-    steps = np.arange(256) % halves
-    first = (steps // 2 + 1).astype(np.uint8)
-    second = ((steps - 1) % halves // 2 + 1).astype(np.uint8)
-    first[255] = second[255] = 0
-    return cv2.LUT(half, first), cv2.LUT(half, second)
+    steps = np.arange(halves)
+    first = (steps // 2 + 1).astype(np.uint16)
+    second = ((steps - 1) % halves // 2 + 1).astype(np.uint16)
+    seeds = np.float32(-np.inf) if bridge_gradient is None else np.float32(bridge_gradient)
+    return kernels.scan(
+        gradient.magnitude,
+        gradient.orientation,
+        np.float32(floor),
+        seeds,
+        bool(ridges),
+        np.float32(halves / 360.0),
+        np.float32(shift * halves / 360.0),
+        halves,
+        first,
+        second,
+        int(pad),
+    )
 
 
 def label_sectors(
@@ -246,8 +253,6 @@ def label_sectors(
     rotation: float = 0.0,
     connectivity: int = 8,
     bridge: int = 0,
-    pair_opposite: bool = True,
-    pixels: ActivePixels | None = None,
 ) -> SectorRegions:
     """Line-support regions: connected pixels of one sector (seed 000, 6.5).
 
@@ -263,155 +268,148 @@ def label_sectors(
     connectivity : {8, 4}
         Pixel neighbourhood of a region.
     bridge : int
-        Also join pixels of a sector that lie up to ``bridge`` px apart along
-        the sector's line direction (0: only neighbours), so that a faint
-        edge broken by noise stays one region. Done by dilating the sector's
-        mask with a line ``2 bridge + 1`` px long before labelling it; the
-        labels are kept on the sector's own pixels only.
-    pair_opposite : bool
-        With an even number of sectors, label sectors ``s`` and
-        ``s + n / 2`` (the same line direction, opposite polarity) in one pass
-        and split the result by sector: half the labelling work. The result
-        differs from labelling each sector alone only where two pieces of a
-        sector touch each other through pixels of the opposite sector, which
-        on gradient ridges (two edges of a thin bar lie about 2 blur sigmas
-        apart) hardly happens.
-    pixels : ActivePixels, optional
-        The nonzero pixels of ``sectors`` when the caller has them already.
+        Also join pixels of a sector across gaps of up to about ``bridge``
+        px along the sector's line direction (0: only neighbours), so that
+        a faint edge broken by noise stays one region; the rule is that of
+        `region_pixels` with every pixel a seed.
 
     Returns
     -------
     SectorRegions
-        Regions numbered sector by sector (pair by pair), in raster order
-        within a sector. Some numbers may have no pixel (area 0).
+        Regions numbered in raster order of their first pixel.
     """
     _check_sectors(n_sectors)
-    pixels = ActivePixels.of(sectors) if pixels is None else pixels
-    return _label_schemes([sectors], [rotation], n_sectors, connectivity, bridge, pair_opposite, pixels)[0]
+    sectors = np.asarray(sectors, np.uint8)
+    height, width = sectors.shape
+    pad = _pad(int(bridge))
+    pixels = ActivePixels.of(sectors)
+    code = np.zeros((height + 2 * pad, width + 2 * pad), np.uint16)
+    code[pad : pad + height, pad : pad + width] = np.where(sectors > 0, sectors.astype(np.uint16) | 128, 0)
+    rank = np.empty(code.shape, np.int32)
+    rows, cols = pixels.y.astype(np.int32), pixels.x.astype(np.int32)
+    rank[rows + pad, cols + pad] = np.arange(len(rows), dtype=np.int32)
+    table = _offset_table(int(n_sectors), (float(rotation),), int(bridge), int(connectivity))
+    labels, n_regions, areas, lengths = kernels.label(code, rank, rows, cols, pad, 1, int(n_sectors), *table)
+    n = int(n_regions[0])
+    return SectorRegions(pixels=pixels, labels=labels[0].astype(np.intp), areas=areas[0, : n + 1], lengths=lengths[0, : n + 1])
 
 
-def _label_schemes(
-    sector_images: list[np.ndarray],
-    rotations: list[float],
-    n_sectors: int,
-    connectivity: int,
-    bridge: int,
-    pair_opposite: bool,
-    pixels: ActivePixels,
-    seeds: np.ndarray | None = None,
-) -> list[SectorRegions]:
-    """`label_sectors` for several schemes over the same active pixels, in one labelling pass.
+def _pad(bridge: int) -> int:
+    """Blank border of the code image: wider than the longest offset (``2 bridge + 1`` px) of `_offset_table`."""
+    return 2 * bridge + 2
 
-    Region numbers are unique across the schemes (each scheme's tables have
-    zero area for the other schemes' numbers).
+
+@lru_cache(maxsize=32)
+def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, connectivity: int) -> tuple:
+    """The window tables of `kernels.label` and the sectors' line directions.
+
+    For each scheme (one per rotation) and sector: the forward offsets
+    (later in raster order; the relation is symmetric) that may join two
+    pixels of the sector, with the seed bits each needs (`_sector_offsets`);
+    then, for each backward neighbour of `kernels.BACKWARD` and each pair of
+    seed bits (pixel, neighbour), only what the neighbour's window does not
+    cover (`_uncovered`), as bit rows. Returns ``reach, costs, rows,
+    patterns`` (see `kernels.label`) and ``cos_line, sin_line (S, n + 1)``;
+    sector 0 has no offsets.
     """
-    paired = pair_opposite and n_sectors % 2 == 0
-    groups = n_sectors // 2 if paired else n_sectors
-    # Group of every sector number (0 stays 0).
-    group_of = np.zeros(256, np.uint8)
-    group_of[1 : n_sectors + 1] = (np.arange(n_sectors) % groups) + 1
-    height, width = sector_images[0].shape
-    group_images = [cv2.LUT(sectors, group_of) for sectors in sector_images]
-    masks = [
-        (cv2.compare(image, group, cv2.CMP_EQ), _group_direction(rotation, n_sectors, group))
-        for image, rotation in zip(group_images, rotations)
-        for group in range(1, groups + 1)
-    ]
-    stacked, n_regions = _connected_regions(masks, connectivity, bridge, seeds)
-    if paired:
-        n_regions *= 2
-    plane = (height + 1) * width
-    result = []
-    for scheme, (sectors, rotation) in enumerate(zip(sector_images, rotations)):
-        sector = np.take(sectors, pixels.index)
-        # Mask k of the stack starts at row k (H + 1).
-        mask_number = np.take(group_of, sector).astype(np.intp) - 1 + scheme * groups
-        lab = np.take(stacked, pixels.index + mask_number * plane).astype(np.intp)
-        if paired:
-            # Split each joint region by sector: 2k - 1 for the first half, 2k for the second.
-            lab = 2 * lab - 1 + (sector > groups)
-        result.append(_measure_regions(pixels, lab, sector, n_regions, rotation, n_sectors))
-    return result
+    if connectivity not in (4, 8):
+        raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
+    near = {(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if connectivity == 8 or abs(dy) + abs(dx) <= 1}
+    reach = 2 * bridge + 1
+    chunks = (2 * reach + 1 + 63) // 64
+    # Sectors s and s + n/2 have the same line: the same kernel, as before (the earlier labelling paired them).
+    groups = n_sectors // 2 if n_sectors % 2 == 0 else n_sectors
+    shape = (len(rotations), n_sectors + 1, 5, 2, 2)
+    costs = np.zeros(shape, np.int64)
+    rows = np.full((*shape, reach + 1), -1, np.int64)
+    patterns = np.zeros((*shape, reach + 1, chunks, 2), np.uint64)
+    for s, rotation in enumerate(rotations):
+        for sector in range(1, n_sectors + 1):
+            direction = _line_direction(rotation, n_sectors, (sector - 1) % groups + 1)
+            admits = _sector_offsets(near, _line_offsets(direction, bridge))
+            for e in range(5):
+                for seed in (0, 1):
+                    for other in (0, 1):
+                        key = (s, sector, e, seed, other)
+                        needed = _uncovered(admits, e, seed, other)
+                        used = sorted({dy for dy, _, _ in needed})
+                        rows[key][: len(used)] = used
+                        for dy, dx, far in needed:
+                            bit = dx + reach
+                            patterns[key][used.index(dy), bit // 64, far] |= np.uint64(1 << (bit % 64))
+                        # A window row costs a few word operations, an admitted pixel a union.
+                        costs[key] = 4 * len(used) * chunks + len(needed)
+    line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
+    cases = costs.size
+    return (
+        reach, costs.reshape(cases), rows.reshape(cases, -1), patterns.reshape(cases, reach + 1, chunks, 2),
+        np.cos(line), np.sin(line),
+    )
 
 
-def _group_direction(rotation: float, n_sectors: int, group: int) -> float:
-    """Line direction (degrees) of sector ``group``: its centre turned by 90 degrees."""
-    return rotation + 90.0 + 360.0 / n_sectors * (group - 1)
+def _sector_offsets(near: set, line: set) -> dict[tuple[int, int], int]:
+    """Forward offsets ``(dy, dx)`` that join two pixels of one sector, each with its seed mask.
 
-
-def _measure_regions(
-    pixels: ActivePixels, lab: np.ndarray, sector: np.ndarray, n_regions: int, rotation: float, n_sectors: int
-) -> SectorRegions:
-    """Areas and lengths (extent along the sector's line direction + 1) of the regions."""
-    areas = np.bincount(lab, minlength=n_regions + 1)
-    line = np.radians(_group_direction(rotation, n_sectors, np.arange(0, n_sectors + 1)))
-    along = pixels.x * np.take(np.cos(line), sector)
-    along += pixels.y * np.take(np.sin(line), sector)
-    top = np.full(n_regions + 1, -np.inf)
-    bottom = np.full(n_regions + 1, np.inf)
-    np.maximum.at(top, lab, along)
-    np.minimum.at(bottom, lab, along)
-    lengths = np.where(areas > 0, top - bottom + 1.0, -1.0)
-    lengths[0] = -1.0
-    return SectorRegions(pixels=pixels, labels=lab, areas=areas.astype(np.int64), lengths=lengths)
-
-
-def _connected_regions(
-    masks: list[tuple[np.ndarray, float]], connectivity: int, bridge: int, seeds: np.ndarray | None = None
-) -> tuple[np.ndarray, int]:
-    """Connected labels of several (H, W) masks, all from one labelling pass.
-
-    Each mask comes with its line direction (degrees); when ``bridge`` > 0 it
-    is dilated along that direction first. The masks are stacked in one
-    image with a blank row between them, so that one call labels them all
-    and the labels are unique across masks. Returns the flattened stacked
-    label image (pixel ``i`` of mask ``k`` is at ``i + k (H + 1) W``) and
-    the number of regions.
+    ``near`` is the pixel neighbourhood (with (0, 0)), ``line`` the bridge
+    kernel ``L``. The rule is the connectivity of the sector's pixels after
+    each seed is dilated with ``L`` (OpenCV's dilation, which reflects the
+    kernel: a seed at ``a`` covers ``a - L``): a pixel ``a`` joins ``a + d``
+    when both are plain and ``d`` in ``near``, when only ``a`` is a seed and
+    ``d`` in ``-L + near``, only ``a + d`` and ``d`` in ``L + near``, both
+    and ``d`` in ``-L + near + L``. Mask bit ``2 seed_a + seed_b`` holds.
     """
-    height, width = masks[0][0].shape
-    stacked = np.zeros((len(masks) * (height + 1) - 1, width), np.uint8)
-    for k, (mask, direction) in enumerate(masks):
-        rows = stacked[k * (height + 1) : k * (height + 1) + height]
-        if bridge > 0 and seeds is not None:
-            grown = cv2.dilate(cv2.bitwise_and(mask, seeds), _line_kernel(direction, bridge))
-            cv2.bitwise_or(grown, mask, dst=rows)
-        elif bridge > 0:
-            cv2.dilate(mask, _line_kernel(direction, bridge), dst=rows)
-        else:
-            rows[...] = mask
-    return _components(stacked, connectivity)
+    grown = {(a + c, b + d) for a, b in line for c, d in near} | near  # L + near
+    reflected = {(-a, -b) for a, b in grown}  # -L + near (near is symmetric)
+    both = {(a + c, b + d) for a, b in reflected for c, d in line} | reflected | grown
+    admits: dict[tuple[int, int], int] = {}
+    for bit, offsets in ((0, near), (2, reflected), (1, grown), (3, both)):
+        for offset in offsets:
+            if offset[0] > 0 or (offset[0] == 0 and offset[1] > 0):
+                admits[offset] = admits.get(offset, 0) | 1 << bit
+    return admits
 
 
-# Stacks of up to this many pixels are first labelled with 16-bit labels.
-_SMALL_STACK = 1 << 24
+def _uncovered(admits: dict, predecessor: int, seed: int, other: int) -> list[tuple[int, int, int]]:
+    """The offsets a pixel with seed bit ``seed`` must try when its backward neighbour ``predecessor`` has its sector.
 
-
-def _components(stacked: np.ndarray, connectivity: int) -> tuple[np.ndarray, int]:
-    """OpenCV's connected components of ``stacked``: flattened labels and their number.
-
-    16-bit labels take about a third less time than 32-bit ones (half the
-    memory written and gathered from), and OpenCV raises instead of wrapping
-    when they overflow, so a small stack tries them first and falls back to
-    32 bits; the numbers are the same either way. A large stack (2048x2048
-    images) would overflow anyway and goes to 32 bits directly.
+    That neighbour (seed bit ``other``) is joined to the pixel and has joined
+    every pixel its own offsets admit; the pixel's offset ``d`` is ``d - e``
+    from the neighbour at ``e``, so ``d`` is needed, for a far pixel with
+    seed bit ``b``, only when it admits ``b`` (mask bit ``2 seed + b``) and
+    ``d - e`` does not (bit ``2 other + b``). ``predecessor`` 4 means none:
+    every admitted offset. Returns ``(dy, dx, b)`` rows.
     """
-    if stacked.size <= _SMALL_STACK:
-        try:
-            count, labels = cv2.connectedComponents(stacked, connectivity=connectivity, ltype=cv2.CV_16U)
-            return labels.ravel(), count - 1
-        except cv2.error:
-            pass  # more than 65534 provisional labels
-    count, labels = cv2.connectedComponents(stacked, connectivity=connectivity, ltype=cv2.CV_32S)
-    return labels.ravel(), count - 1
+    needed = []
+    for (dy, dx), mask in sorted(admits.items()):
+        theirs = 0
+        if predecessor < 4:
+            ey, ex = kernels.BACKWARD[predecessor]
+            theirs = admits.get((dy - ey, dx - ex), 0)
+        for far in (0, 1):
+            if mask >> (2 * seed + far) & 1 and not (predecessor < 4 and theirs >> (2 * other + far) & 1):
+                needed.append((dy, dx, far))
+    return needed
 
 
-def _line_kernel(direction: float, reach: int) -> np.ndarray:
-    """A (2 reach + 1)^2 uint8 kernel holding a line through its centre along ``direction`` degrees."""
+def _line_offsets(direction: float, reach: int) -> set:
+    """Pixels (dy, dx) of a line ``2 reach + 1`` px long through (0, 0) along ``direction`` degrees.
+
+    The pixels OpenCV's ``cv2.line`` draws between the rounded endpoints,
+    which the dilation kernel of the earlier implementation held.
+    """
+    if reach <= 0:
+        return {(0, 0)}
     size = 2 * reach + 1
     kernel = np.zeros((size, size), np.uint8)
     dx, dy = np.cos(np.radians(direction)) * reach, np.sin(np.radians(direction)) * reach
     cv2.line(kernel, (round(reach - dx), round(reach - dy)), (round(reach + dx), round(reach + dy)), 1)
-    return kernel
+    rows, cols = np.nonzero(kernel)
+    return set(zip((rows - reach).tolist(), (cols - reach).tolist()))
+
+
+def _line_direction(rotation: float, n_sectors: int, sector):
+    """Line direction (degrees) of ``sector``: its centre turned by 90 degrees."""
+    return rotation + 90.0 + 360.0 / n_sectors * (sector - 1)
 
 
 def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.ndarray, int]:
@@ -431,9 +429,8 @@ def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.nda
     Returns
     -------
     labels : (m,) ndarray of int32
-        Final region of each active pixel, 0 for none; kept regions of
-        ``first`` come first, numbered 1..k in their order, then those of
-        ``second``.
+        Final region of each active pixel, 0 for none; numbered 1..k in
+        raster order of the regions' first pixels.
     n_regions : int
         Number of kept regions.
 
@@ -444,51 +441,18 @@ def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.nda
     """
     if first.labels.shape != second.labels.shape:
         raise ValueError("the two schemes must cover the same active pixels")
-    la, lb = first.labels, second.labels
-    votes_a = np.take(first.lengths, la) >= np.take(second.lengths, lb)
-    support_a = np.bincount(la, votes_a, minlength=first.n_regions + 1)
-    support_b = np.bincount(lb, ~votes_a, minlength=second.n_regions + 1)
-    keep_a = 2 * support_a > first.areas
-    keep_b = 2 * support_b > second.areas
-    keep_a[0] = keep_b[0] = False
-    # New numbers: kept regions of the first scheme, then of the second.
-    n_a = int(keep_a.sum())
-    new_a = np.where(keep_a, np.cumsum(keep_a), 0).astype(np.int32)
-    new_b = np.where(keep_b, np.cumsum(keep_b) + n_a, 0).astype(np.int32)
-    to_a = np.take(new_a, la)
-    to_b = np.take(new_b, lb)
-    # Voted-for region if kept, else the other one if kept, else 0.
-    voted = np.where(votes_a, to_a, to_b)
-    other = np.where(votes_a, to_b, to_a)
-    return np.where(voted > 0, voted, other), n_a + int(keep_b.sum())
-
-
-def drop_small_regions(labels: np.ndarray, n_regions: int, min_pixels: int) -> tuple[np.ndarray, int]:
-    """Remove regions of fewer than ``min_pixels`` pixels and renumber 1..k.
-
-    Parameters
-    ----------
-    labels : ndarray of int
-        Region labels 0..n_regions, of any shape (an image or a pixel list).
-    n_regions : int
-        Highest label.
-    min_pixels : int
-        Smallest region kept (seed 000, 6.6.1: the thesis fits lines only
-        through regions of more than 9 pixels; here the region must have at
-        least ``min_pixels``).
-
-    Returns
-    -------
-    labels : ndarray of int32
-        Renumbered in the same order, 0 for no region; same shape.
-    n_regions : int
-        Number of regions kept.
-    """
-    counts = np.bincount(labels.ravel(), minlength=n_regions + 1)
-    keep = counts >= max(int(min_pixels), 1)
-    keep[0] = False
-    renumber = np.where(keep, np.cumsum(keep), 0).astype(np.int32)
-    return np.take(renumber, labels), int(keep.sum())
+    labels, n = kernels.resolve(
+        first.labels.astype(np.int32),
+        second.labels.astype(np.int32),
+        first.n_regions,
+        second.n_regions,
+        first.areas.astype(np.int64),
+        second.areas.astype(np.int64),
+        first.lengths.astype(np.float64),
+        second.lengths.astype(np.float64),
+        1,
+    )
+    return labels, int(n)
 
 
 def gradient_floor(gradient: Gradient, factor: float) -> float:
@@ -545,17 +509,19 @@ def region_pixels(
     n_sectors, rotation, min_gradient
         See `sector_image`; the second scheme uses ``rotation + 180 / n_sectors``.
     min_region_pixels : int
-        Smallest region kept (see `drop_small_regions`).
+        Smallest region kept (seed 000, 6.6.1: the thesis fits lines only
+        through regions of more than 9 pixels; here a region must have at
+        least ``min_region_pixels`` after the resolution).
     two_schemes : bool
         False uses the first scheme alone (the thesis's single partition),
         which fragments lines whose gradient lies on a sector border.
     ridges : bool
         Only pixels on a gradient-magnitude ridge (`ridge_mask`) get a sector.
     bridge : int
-        Gap along the line direction that a region may jump (see `label_sectors`).
+        Gap along the line direction that a region may jump (see Notes).
     bridge_gradient : float, optional
-        Only pixels with a gradient magnitude above this start a bridge
-        (default: every pixel of the region).
+        Only pixels with a gradient magnitude above this (*seeds*) start a
+        bridge (default: every pixel of the region).
     connectivity : {8, 4}
         Pixel neighbourhood of a region.
 
@@ -564,28 +530,80 @@ def region_pixels(
     pixels : ActivePixels
         The pixels that belong to a region, in raster order.
     labels : (m,) ndarray of int32
-        Their region numbers 1..n.
+        Their region numbers 1..n, numbered in raster order of each region's
+        first pixel.
     n_regions : int
         Number of regions.
+
+    Notes
+    -----
+    Two pixels of one sector are in one region when a chain of these joins
+    links them, where ``L`` is the line of ``2 bridge + 1`` px through the
+    origin along the sector's line direction (as ``cv2.line`` draws it) and
+    ``N`` the pixel neighbourhood:
+
+    - any two pixels whose offset is in ``N``;
+    - a seed and any pixel whose offset is in ``L + N``;
+    - two seeds whose offset is in ``L + N + L``.
+
+    That is the connectivity of the sector's pixels after each seed is
+    dilated with ``L`` (the earlier implementation, and the definition the
+    defaults were tuned with), with two differences: each sector is labelled
+    alone (the earlier one labelled sectors ``s`` and ``s + n / 2`` together
+    and split them, so two pieces of one sector could join through a pixel
+    of the opposite sector), and near the image border a join is made even
+    where the dilated pieces would meet only outside the image.
     """
-    keep = ridge_mask(gradient) if ridges else None
-    sectors_a, sectors_b = _sector_images(gradient, n_sectors, rotation, min_gradient, keep)
-    seeds = None
-    if bridge > 0 and bridge_gradient is not None:
-        seeds = cv2.compare(gradient.magnitude, float(bridge_gradient), cv2.CMP_GT)
-    pixels = ActivePixels.of(sectors_a)
-    if two_schemes:
-        first, second = _label_schemes(
-            [sectors_a, sectors_b], [rotation, rotation + 180.0 / n_sectors], n_sectors, connectivity, bridge, True, pixels,
-            seeds,
-        )
-        lab, n_regions = resolve_schemes(first, second)
-    else:
-        first = _label_schemes([sectors_a], [rotation], n_sectors, connectivity, bridge, True, pixels, seeds)[0]
-        lab, n_regions = first.labels, first.n_regions
-    lab, n_regions = drop_small_regions(lab, n_regions, min_region_pixels)
-    kept = lab > 0
-    return pixels.subset(kept), lab[kept], n_regions
+    _check_sectors(n_sectors)
+    active = _active_pixels(gradient, int(n_sectors), rotation, min_gradient, ridges, int(bridge), bridge_gradient)
+    schemes = _label_schemes(active, int(n_sectors), rotation, two_schemes, int(bridge), int(connectivity))
+    return _resolved(active, schemes, min_region_pixels)
+
+
+@dataclass(frozen=True)
+class _Active:
+    """Step 1 of `region_pixels`: the active pixels (`kernels.scan`'s results) and the image shape."""
+
+    code: np.ndarray
+    rank: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+    pad: int
+    shape: tuple[int, int]
+
+
+def _active_pixels(
+    gradient: Gradient, n_sectors: int, rotation: float, min_gradient: float, ridges: bool, bridge: int,
+    bridge_gradient: float | None,
+) -> _Active:
+    """Step 1 of `region_pixels`: ridges, floor, both schemes' sectors and the seed bits, in one pass."""
+    pad = _pad(bridge)
+    code, rank, rows, cols = _scan(
+        gradient, n_sectors, rotation, max(float(min_gradient), 0.0), ridges=ridges,
+        bridge_gradient=bridge_gradient if bridge > 0 else None, pad=pad,
+    )
+    return _Active(code, rank, rows, cols, pad, gradient.magnitude.shape)
+
+
+def _label_schemes(
+    active: _Active, n_sectors: int, rotation: float, two_schemes: bool, bridge: int, connectivity: int
+) -> tuple[np.ndarray, ...]:
+    """Step 2 of `region_pixels`: `kernels.label` for one scheme or both (the second turned by half a sector)."""
+    rotations = (float(rotation), float(rotation) + 180.0 / n_sectors) if two_schemes else (float(rotation),)
+    table = _offset_table(n_sectors, rotations, bridge, connectivity)
+    return kernels.label(active.code, active.rank, active.rows, active.cols, active.pad, len(rotations), n_sectors, *table)
+
+
+def _resolved(active: _Active, schemes: tuple[np.ndarray, ...], min_region_pixels: int) -> tuple[ActivePixels, np.ndarray, int]:
+    """Steps 3-5 of `region_pixels`: the vote, the small-region drop, the pixel list of the kept regions."""
+    labels, counts, areas, lengths = schemes
+    second = 1 if len(counts) == 2 else 0  # a single scheme votes against nothing
+    final, n = kernels.resolve(
+        labels[0], labels[second, : labels.shape[1] * second], int(counts[0]), int(counts[second]) * second,
+        areas[0], areas[second], lengths[0], lengths[second], max(int(min_region_pixels), 1),
+    )
+    kept = np.flatnonzero(final)
+    return ActivePixels.at(np.take(active.rows, kept), np.take(active.cols, kept), active.shape), final[kept], int(n)
 
 
 def _check_sectors(n_sectors: int) -> None:

@@ -10,10 +10,10 @@ from hephaestos.vision.gradient import Gradient, compute_gradient
 from hephaestos.vision.regions import (
     ActivePixels,
     SectorRegions,
-    drop_small_regions,
     gradient_floor,
     label_sectors,
     line_support_regions,
+    region_pixels,
     resolve_schemes,
     ridge_mask,
     sector_image,
@@ -83,7 +83,7 @@ def test_label_sectors_connects_only_pixels_of_one_sector():
         ],
         np.uint8,
     )
-    regions = label_sectors(sectors, 4, pair_opposite=False)
+    regions = label_sectors(sectors, 4)
     assert regions.n_regions == 4
     labels = regions.image()
     # Sector 1 has two separate regions; 8-connectivity joins (1, 4)-(2, 4).
@@ -151,13 +151,6 @@ def test_resolve_schemes_pixel_falls_back_to_its_other_kept_region():
     assert (labels[0, 4:] == q).all() and (labels[1, 5:] == 0).all()
 
 
-def test_drop_small_regions_renumbers_in_order():
-    labels = np.array([[1, 1, 1, 0, 2], [3, 3, 3, 3, 0]], np.int32)
-    kept, n = drop_small_regions(labels, 3, 3)
-    assert n == 2
-    assert kept.tolist() == [[1, 1, 1, 0, 0], [2, 2, 2, 2, 0]]
-
-
 def _best_region_cover(labels: np.ndarray, direction: float) -> float:
     """Largest fraction of the edge through the centre that the pixels of one region span."""
     size = labels.shape[0]
@@ -208,21 +201,60 @@ def test_line_support_regions_min_size_and_floor():
     assert (gradient.magnitude[(labels > 0) & (floored == 0)] <= 0.8).any()
 
 
-def test_pairing_opposite_sectors_gives_the_same_regions_on_a_thin_bar():
-    # A bright bar 3 px wide: its two edges are opposite sectors, their
-    # ridges about 2 blur sigmas apart, so labelling them together and
-    # splitting by sector equals labelling each sector alone.
-    image = np.full((64, 64), 100.0, np.float32)
-    image[:, 30:33] += 25.0
-    gradient = compute_gradient(cv2.GaussianBlur(image, (7, 7), 0))
-    sectors = sector_image(gradient, n_sectors=8, min_gradient=0.5)
+def _same_partition(first: np.ndarray, second: np.ndarray) -> bool:
+    """Whether two labellings of the same pixels group them alike (numbers aside)."""
+    pairs = set(zip(first.tolist(), second.tolist()))
+    return len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
+
+
+def _dilated_components(sectors: np.ndarray, n_sectors: int, bridge: int) -> np.ndarray:
+    """The definition of bridged regions: each sector's mask dilated by its line kernel, then 8-connected labels."""
+    from hephaestos.vision.regions import _line_direction, _line_offsets
+
+    labels = np.zeros(sectors.shape, np.int64)
+    for sector in range(1, n_sectors + 1):
+        line = _line_offsets(_line_direction(0.0, n_sectors, (sector - 1) % (n_sectors // 2) + 1), bridge)
+        kernel = np.zeros((2 * bridge + 1, 2 * bridge + 1), np.uint8)
+        for dy, dx in line:
+            kernel[dy + bridge, dx + bridge] = 1
+        mask = (sectors == sector).astype(np.uint8)
+        _, grown = cv2.connectedComponents(cv2.dilate(mask, kernel), connectivity=8)
+        labels[mask > 0] = grown[mask > 0] + sector * sectors.size
+    return labels
+
+
+def test_bridged_regions_are_the_components_of_the_dilated_sectors():
+    # Ridge pixels of a noisy step edge at 30 degrees and of the noise
+    # around it, in 8 sectors: every gap and lateral jog of a real image.
+    gradient = compute_gradient(step_edge(30.0, 10.0, size=96))
+    sectors = sector_image(gradient, n_sectors=8, min_gradient=gradient_floor(gradient, 1.3))
     sectors[ridge_mask(gradient) == 0] = 0
-    paired = label_sectors(sectors, 8, pair_opposite=True, bridge=2)
-    alone = label_sectors(sectors, 8, pair_opposite=False, bridge=2)
-    # Same partition: each paired region is exactly one unpaired region.
-    pairs = set(zip(paired.labels.tolist(), alone.labels.tolist()))
-    assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
-    assert len(pairs) >= 2  # the two edges of the bar
+    # Away from the border, where pieces that meet only outside the image count in the kernel.
+    sectors[:12], sectors[-12:], sectors[:, :12], sectors[:, -12:] = 0, 0, 0, 0
+    regions = label_sectors(sectors, 8, bridge=3)
+    reference = _dilated_components(sectors, 8, 3)
+    assert _same_partition(regions.labels, np.take(reference, regions.pixels.index))
+    assert regions.n_regions < len(np.unique(label_sectors(sectors, 8).labels))  # the bridges joined some
+
+
+@pytest.mark.parametrize(("gap", "joined"), [(9, True), (10, False)])
+def test_bridge_joins_seeds_up_to_twice_its_reach_plus_one_apart(gap, joined):
+    # Two horizontal runs (sector 2 of 4: gradient at 90 degrees) whose ends
+    # are ``gap`` px apart: each seed's piece reaches 4 px, so they touch up
+    # to 2 * 4 + 1 px.
+    sectors = np.zeros((9, 40), np.uint8)
+    sectors[4, 5:10] = 2
+    sectors[4, 9 + gap : 14 + gap] = 2
+    regions = label_sectors(sectors, 4, bridge=4)
+    assert (regions.n_regions == 1) == joined
+
+
+def test_region_pixels_numbers_regions_by_their_first_pixel():
+    gradient = compute_gradient(step_edge(30.0, 10.0, size=96))
+    pixels, labels, n = region_pixels(gradient, min_gradient=gradient_floor(gradient, 1.3))
+    assert n == labels.max() and (np.diff(pixels.index) > 0).all()
+    first = np.unique(labels, return_index=True)[1]
+    assert (np.diff(first) > 0).all()  # region k + 1 starts after region k in raster order
 
 
 def test_ridge_mask_keeps_the_crest_of_each_edge_only():
