@@ -31,7 +31,7 @@ screen (y down). Walking to the right (``d = (1, 0)``) the left side is up
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, uint64
 
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
@@ -258,7 +258,8 @@ def measure_region_pixels(
         The labelled pixels (as `hephaestos.vision.regions.region_pixels`
         gives them), in raster order (ascending ``index``).
     pixel_labels : (m,) ndarray of int
-        Their line ids 1..n; every id owns a pixel (not checked here).
+        Their line ids 1..n, or 0 for a pixel of no line (left out); every
+        id owns a pixel (not checked here).
     labels : (H, W) ndarray of int
         The same ids as an image (``pixels.image(pixel_labels)``), for the
         neighbours.
@@ -282,8 +283,10 @@ def measure_region_pixels(
     if pixel_values is None:
         images = (grey, gradient.gx, gradient.gy, gradient.magnitude)
         pixel_values = tuple(np.asarray(image, np.float32).ravel().take(pixels.index) for image in images)
+    # Bilinear sampling reads a 2x2 block: give a 1-pixel-thin image a replicated second row or column.
+    sampled = grey if min(grey.shape) >= 2 else np.pad(grey, [(0, int(size < 2)) for size in grey.shape], mode="edge")
     columns = _measure(
-        grey,
+        sampled,
         np.ascontiguousarray(labels).astype(np.int32, copy=False),
         *(np.asarray(values, np.float32) for values in pixel_values),
         np.asarray(pixels.index).astype(np.int64, copy=False),
@@ -386,7 +389,7 @@ def _measure(grey, label_image, grey_at, gx, gy, magnitude, index, x, y, labels,
         orientation[r] = _circular_mean(sums[r, 1], sums[r, 2])  # NaN where no gradient at all
     frames = _line_frames(endpoints, orientation)
     extent, deviation, across = _projections(grey_at, gx, gy, x, y, labels, frames, grey_mean)
-    left, right = _side_means(grey, frames, extent, offset)
+    left, right = _side_means(grey, label_image.shape[0], label_image.shape[1], frames, extent, offset)
     _fill_orientation(orientation, frames, left, right)
     mos, excess = _straightness(gx, gy, x, y, labels, frames, extent, sums[:, 3], orientation, pieces, min_piece,
                                 confidence)
@@ -416,6 +419,8 @@ def _region_sums(grey, gx, gy, magnitude, x, y, labels, n):
     moments = np.zeros((n, 6))
     for k in range(labels.size):
         r = labels[k] - 1
+        if r < 0:  # a pixel of no line
+            continue
         counts[r] += 1
         sums[r, 0] += grey[k]
         sums[r, 1] += -np.float64(gx[k])
@@ -480,6 +485,8 @@ def _projections(grey, gx, gy, x, y, labels, frames, grey_mean):
     across = np.zeros(n)
     for k in range(labels.size):
         r = labels[k] - 1
+        if r < 0:
+            continue
         f = frames[r]
         dx, dy = np.float32(f[2]), np.float32(f[3])
         ox = np.float32(x[k]) - np.float32(f[0])
@@ -498,7 +505,7 @@ def _projections(grey, gx, gy, x, y, labels, frames, grey_mean):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _side_means(grey, frames, extent, offset):
+def _side_means(grey, h, w, frames, extent, offset):
     """Mean grey just outside the region on the left and on the right of each line.
 
     Line k gets ``m = ceil(length) + 1`` points (at least 2) evenly spaced
@@ -507,10 +514,13 @@ def _side_means(grey, frames, extent, offset):
     bilinearly. Samples outside the image are left out; a side with no
     sample inside the image (a line along the border) takes its samples
     clamped to the image instead. The sample points are computed in
-    float32, as they were when OpenCV's remap sampled them.
+    float32, as they were when OpenCV's remap sampled them. The image is
+    (h, w); ``grey`` may have an extra replicated row and column (images
+    thinner than 2 px).
     """
     n = frames.shape[0]
-    h, w = grey.shape
+    sh, sw = grey.shape
+    flat = grey.ravel()
     means = np.empty((2, n))
     off = np.float32(offset)
     for r in range(n):
@@ -527,31 +537,34 @@ def _side_means(grey, frames, extent, offset):
                 px = x0 + np.float32(j) * sx
                 py = y0 + np.float32(j) * sy
                 if px >= 0 and px <= w - 1 and py >= 0 and py <= h - 1:
-                    value = _bilinear(grey, px, py)
+                    value = _bilinear(flat, sh, sw, px, py)
                     inside += value
                     n_in += 1
                 elif n_in == 0:
-                    total += _bilinear(grey, min(max(px, np.float32(0.0)), np.float32(w - 1)),
+                    total += _bilinear(flat, sh, sw, min(max(px, np.float32(0.0)), np.float32(w - 1)),
                                        min(max(py, np.float32(0.0)), np.float32(h - 1)))
             means[side, r] = inside / n_in if n_in > 0 else total / m
     return means[0].copy(), means[1].copy()
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _bilinear(image, x, y):
-    """Bilinear sample of ``image`` at (x, y), ``0 <= x <= W - 1`` and ``0 <= y <= H - 1``.
+def _bilinear(flat, h, w, x, y):
+    """Bilinear sample at (x, y), ``0 <= x <= w - 1``, ``0 <= y <= h - 1``, of the flattened (h, w) float32 image.
 
     Clamping a point's coordinates to that rectangle gives what repeating
-    the border pixels outward would.
+    the border pixels outward would. Unsigned indices: no test for negative
+    ones (half the time of signed 2-D indexing here). The image must be at
+    least 2x2.
     """
-    h, w = image.shape
-    j0 = min(int(x), w - 2) if w > 1 else 0
-    i0 = min(int(y), h - 2) if h > 1 else 0
-    fx, fy = np.float64(x) - j0, np.float64(y) - i0
-    j1, i1 = min(j0 + 1, w - 1), min(i0 + 1, h - 1)
-    top = image[i0, j0] * (1.0 - fx) + image[i0, j1] * fx
-    bottom = image[i1, j0] * (1.0 - fx) + image[i1, j1] * fx
-    return top * (1.0 - fy) + bottom * fy
+    j = min(uint64(x), uint64(w - 2))
+    i = min(uint64(y), uint64(h - 2))
+    fx, fy = x - np.float32(j), y - np.float32(i)
+    at = i * uint64(w) + j
+    a, b = flat[at], flat[at + uint64(1)]
+    c, d = flat[at + uint64(w)], flat[at + uint64(w + 1)]
+    top = a + (b - a) * fx
+    bottom = c + (d - c) * fx
+    return top + (bottom - top) * fy
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -596,6 +609,8 @@ def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pie
     count = np.zeros((n, pieces), np.int64)
     for k in range(labels.size):
         r = labels[k] - 1
+        if r < 0:
+            continue
         f = frames[r]
         ox = np.float32(x[k]) - np.float32(f[0])
         oy = np.float32(y[k]) - np.float32(f[1])
@@ -653,7 +668,7 @@ def _neighbours(label_image, index, x, labels, n):
         for offset, inside in ((1, right), (width - 1, below & left), (width, below), (width + 1, below & right)):
             b = flat[min(p + offset, size - 1)]
             low[pairs], high[pairs] = min(a, b), max(a, b)
-            pairs += inside & (b != 0) & (b != a)
+            pairs += inside & (a != 0) & (b != 0) & (b != a)
     unique_low, unique_high = _unique_pairs(low[:pairs], high[:pairs], n)
     # Each region's list: first the smaller ids (pairs where it is the larger
     # one, in pair order), then the larger ones; both runs come out ascending.

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
-from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
+from hephaestos.vision.fit import LineFit, cut_labels, fit_region_pixels
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, magnitude_median
 from hephaestos.vision.regions import ActivePixels, region_pixels
 
@@ -282,7 +282,7 @@ def detect_lines(
         pixel_gradient=values[1:3],
     )
     if parameters["split_rms"] > 0:
-        pixels, pixel_labels, n_regions, weights, values, fit = _split_and_refit(
+        pixel_labels, n_regions, fit = _split_and_refit(
             pixels, pixel_labels, n_regions, weights, values, fit, gradient, parameters
         )
     labels = pixels.image(pixel_labels)
@@ -316,27 +316,24 @@ def _split_and_refit(
     fit: LineFit,
     gradient: Gradient,
     parameters: dict[str, Any],
-) -> tuple[ActivePixels, np.ndarray, int, np.ndarray | None, tuple[np.ndarray, ...], LineFit]:
-    """Step 5b: cut regions that hold two parallel edges (`split_two_band_regions`) and fit again.
+) -> tuple[np.ndarray, int, LineFit]:
+    """Step 5b: cut regions that hold two parallel edges and fit again; the new labels, their number, the fit.
 
-    Every final region is fitted again (two compiled passes over the
-    pixels). The regions that were not cut keep their pixels in the same
-    order, so their sums and fits keep their bits.
+    The pixels of dropped halves keep their place in the pixel list with
+    region 0 (`cut_labels`), so nothing is copied. Every final region is
+    fitted again (two compiled passes over the pixels); the regions that
+    were not cut keep their pixels in the same order, so their sums and
+    fits keep their bits. See `hephaestos.vision.fit.split_two_band_regions`.
     """
-    keep, labels, n_regions, half = split_two_band_regions(
+    labels, n_regions, half = cut_labels(
         pixels, labels, n_regions, fit, min_rms=parameters["split_rms"], min_pixels=parameters["min_region_pixels"]
     )
-    if not half.any() and keep.all():
-        return pixels, labels, n_regions, weights, values, fit
-    at = np.flatnonzero(keep)
-    pixels = pixels.subset(keep)
-    weights = None if weights is None else weights.take(at)
-    values = tuple(column.take(at) for column in values)
-    fit = fit_region_pixels(
-        pixels, labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"],
-        pixel_gradient=values[1:3],
-    )
-    return pixels, labels, n_regions, weights, values, fit
+    if half.any() or n_regions != len(fit.n_pixels):
+        fit = fit_region_pixels(
+            pixels, labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"],
+            pixel_gradient=values[1:3],
+        )
+    return labels, n_regions, fit
 
 
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:

@@ -18,7 +18,7 @@ from numba import njit
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
 
-__all__ = ["LineFit", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
+__all__ = ["LineFit", "cut_labels", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
 
 
 @dataclass(frozen=True)
@@ -112,7 +112,8 @@ def fit_region_pixels(
     pixels : ActivePixels
         The labelled pixels.
     labels : (m,) ndarray of int
-        Their region numbers 1..n_regions.
+        Their region numbers 1..n_regions, or 0 for a pixel of no region
+        (left out).
     n_regions : int
         Number of regions; every one must own a pixel.
     gradient : Gradient
@@ -168,6 +169,8 @@ def _fit_kernel(x, y, labels, weights, gx, gy, n_regions, extend, height, width)
     sums = np.zeros((n_regions, 8))  # s, sx, sy, sxx, sxy, syy, gx, gy
     for k in range(x.size):
         r = labels[k] - 1
+        if r < 0:  # a pixel dropped from every region
+            continue
         u, v, w = x[k] - cx, y[k] - cy, weights[k]
         wu, wv = w * u, w * v
         n[r] += 1
@@ -188,6 +191,8 @@ def _fit_kernel(x, y, labels, weights, gx, gy, n_regions, extend, height, width)
     t_max = np.full(n_regions, -np.inf)
     for k in range(x.size):
         r = labels[k] - 1
+        if r < 0:
+            continue
         t = (x[k] * frame[r, 2] + y[k] * frame[r, 3]) - frame[r, 4]
         t_min[r] = min(t_min[r], t)
         t_max[r] = max(t_max[r], t)
@@ -323,8 +328,35 @@ def split_two_band_regions(
     seed 000, 6.5 (the thesis's "first problem": close parallel edges) and
     6.7 (regions that hold two lines).
     """
+    relabelled, n, half = cut_labels(pixels, labels, n_regions, fit, min_rms=min_rms, min_pixels=min_pixels)
+    keep = relabelled > 0
+    return keep, relabelled[keep], n, half
+
+
+def cut_labels(
+    pixels: ActivePixels,
+    labels: np.ndarray,
+    n_regions: int,
+    fit: LineFit,
+    *,
+    min_rms: float,
+    min_pixels: int,
+) -> tuple[np.ndarray, int, np.ndarray]:
+    """`split_two_band_regions` without compacting the pixel list: dropped pixels get region 0.
+
+    Returns
+    -------
+    labels : (m,) ndarray of int32
+        The new region number of every pixel, 0 for the pixels of dropped
+        halves (`fit_region_pixels` and
+        `hephaestos.vision.attributes.measure_region_pixels` leave them out).
+    n_regions : int
+        Number of regions now.
+    cut : (n,) ndarray of bool
+        As for `split_two_band_regions`.
+    """
     cut = (fit.fit_rms >= min_rms) & (fit.n_pixels >= 2 * min_pixels)
-    keep, kept, n, half = _split_kernel(
+    relabelled, n, half = _cut_kernel(
         np.asarray(pixels.x, np.float64),
         np.asarray(pixels.y, np.float64),
         np.asarray(labels).astype(np.int32, copy=False),
@@ -333,12 +365,12 @@ def split_two_band_regions(
         int(n_regions),
         max(int(min_pixels), 1),
     )
-    return keep, kept, int(n), half
+    return relabelled, int(n), half
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _split_kernel(x, y, labels, endpoints, cut, n_regions, min_pixels):
-    """`split_two_band_regions` after the choice of the regions to cut: relabel, drop small halves, renumber."""
+def _cut_kernel(x, y, labels, endpoints, cut, n_regions, min_pixels):
+    """`cut_labels` after the choice of the regions to cut: relabel, drop small halves, renumber."""
     # New number of each cut region's left half: after all the old numbers.
     new_number = np.zeros(n_regions, np.int32)
     added = 0
@@ -346,16 +378,18 @@ def _split_kernel(x, y, labels, endpoints, cut, n_regions, min_pixels):
         if cut[r]:
             added += 1
             new_number[r] = n_regions + added
-    relabelled = labels.copy()
+    relabelled = np.empty(labels.size, np.int32)
     counts = np.zeros(n_regions + added + 1, np.int64)
     for k in range(x.size):
-        r = labels[k] - 1
-        if cut[r]:
+        label = labels[k]
+        r = label - 1
+        if r >= 0 and cut[r]:
             x1, y1, x2, y2 = endpoints[r, 0], endpoints[r, 1], endpoints[r, 2], endpoints[r, 3]
             # Which side of the line; the left normal (dy, -dx) is used, its sign does not matter.
             if (x[k] - x1) * (y2 - y1) - (y[k] - y1) * (x2 - x1) > 0:
-                relabelled[k] = new_number[r]
-        counts[relabelled[k]] += 1
+                label = new_number[r]
+        relabelled[k] = label
+        counts[label] += 1
     # Regions too small are dropped; the others are numbered 1..n in their order.
     renumber = np.zeros(n_regions + added + 1, np.int32)
     is_half = np.zeros(n_regions + added + 1, np.bool_)
@@ -366,15 +400,6 @@ def _split_kernel(x, y, labels, endpoints, cut, n_regions, min_pixels):
             renumber[label] = n
             # Every new region's pixels come from one old region: it is a half when that one was cut.
             is_half[n] = label > n_regions or cut[label - 1]
-    keep = np.empty(x.size, np.bool_)
-    total = 0
     for k in range(x.size):
-        keep[k] = renumber[relabelled[k]] > 0
-        total += keep[k]
-    kept = np.empty(total, np.int32)
-    j = 0
-    for k in range(x.size):
-        if keep[k]:
-            kept[j] = renumber[relabelled[k]]
-            j += 1
-    return keep, kept, n, is_half[1 : n + 1].copy()
+        relabelled[k] = renumber[relabelled[k]]
+    return relabelled, n, is_half[1 : n + 1].copy()
