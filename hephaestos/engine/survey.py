@@ -376,7 +376,7 @@ class PotholeSurvey:
 
 
 # ------------------------------------------------------------------ files (the `hypotheses` command)
-_RED, _GREEN, _GREY = (40, 40, 230), (40, 200, 40), (160, 160, 160)
+_RED, _GREEN, _GREY, _CYAN = (40, 40, 230), (40, 200, 40), (160, 160, 160), (220, 200, 40)
 
 
 def _ellipse_segments(e, n: int = 48) -> np.ndarray:
@@ -389,13 +389,15 @@ def _ellipse_segments(e, n: int = 48) -> np.ndarray:
 
 
 def save_survey_overlay(path: str | Path, survey: SurveyResult, grey: np.ndarray | None = None) -> None:
-    """PNG of the hypotheses over ``grey``: confirmed in green, rejected in red, the judged lines in grey."""
+    """PNG of the hypotheses over ``grey``: confirmed in green, rejected in red, the judged lines in grey,
+    the lines of guided verification in cyan."""
     from hephaestos.formats.overlay import save_overlay
 
     segs, colours = [], []
-    for line in survey.result.drawing.lines:
+    guided = survey.guided.lines if survey.guided is not None else []
+    for line, colour in [(ln, _GREY) for ln in survey.result.drawing.lines] + [(ln, _CYAN) for ln in guided]:
         segs.append([line.x1, line.y1, line.x2, line.y2])
-        colours.append(_GREY)
+        colours.append(colour)
     for h in survey.hypotheses:
         colour = _GREEN if h.status == "confirmed" else _RED
         pieces = [h.image_segment] if h.image_segment else []

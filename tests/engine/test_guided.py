@@ -171,3 +171,19 @@ def test_guided_lines_of_a_seam():
     assert line.attributes.guided_seam == "F1" and line.attributes.guided_expected_line == 1
     assert drawing.provenance.detector == GUIDED_DETECTOR and drawing.provenance.parameters["seams"] == ["F1"]
     assert guided_lines(img, expected, [], VALUES).lines == []
+
+
+def test_the_overlay_draws_the_guided_lines(bracket_r60, tmp_path):
+    from hephaestos.engine.survey import save_survey_overlay
+
+    _, scene, _, guided = bracket_r60
+    save_survey_overlay(tmp_path / "with.png", guided, scene.image)
+    save_survey_overlay(tmp_path / "without.png", guided.model_copy(update={"guided": None}), scene.image)
+    with_, without = (cv2.imread(str(tmp_path / f"{n}.png"), cv2.IMREAD_COLOR).astype(int) for n in ("with", "without"))
+    changed = np.argwhere(np.abs(with_ - without).sum(axis=2) > 30)[:, ::-1]  # (x, y)
+    assert len(changed) > 0  # (most of a guided line lies under its confirmed seam, drawn over it)
+    lines = np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in guided.guided.lines])
+    a, b = lines[:, :2], lines[:, 2:]
+    t = np.clip((((changed[:, None] - a) * (b - a)).sum(-1)) / ((b - a) ** 2).sum(-1), 0, 1)
+    dist = np.linalg.norm(changed[:, None] - (a + t[..., None] * (b - a)), axis=-1).min(axis=1)
+    assert dist.max() <= 3.0  # what changed is the guided lines, in cyan
