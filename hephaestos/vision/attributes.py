@@ -383,7 +383,7 @@ def _measure(grey, label_image, grey_at, gx, gy, magnitude, index, x, y, labels,
     """
     n = endpoints.shape[0]
     counts, sums, moments = _region_sums(grey_at, gx, gy, magnitude, x, y, labels, n)
-    grey_mean = sums[:, 0] / counts
+    grey_mean = sums[:, 0] / counts  # a new contiguous array, as every argument below
     orientation = np.empty(n)
     for r in range(n):
         orientation[r] = _circular_mean(sums[r, 1], sums[r, 2])  # NaN where no gradient at all
@@ -391,7 +391,8 @@ def _measure(grey, label_image, grey_at, gx, gy, magnitude, index, x, y, labels,
     extent, deviation, across = _projections(grey_at, gx, gy, x, y, labels, frames, grey_mean)
     left, right = _side_means(grey, label_image.shape[0], label_image.shape[1], frames, extent, offset)
     _fill_orientation(orientation, frames, left, right)
-    mos, excess = _straightness(gx, gy, x, y, labels, frames, extent, sums[:, 3], orientation, pieces, min_piece,
+    magnitude_sum = sums[:, 3].copy()
+    mos, excess = _straightness(gx, gy, x, y, labels, frames, extent, magnitude_sum, orientation, pieces, min_piece,
                                 confidence)
     one = np.float32(1.0)
     length = np.empty(n)
@@ -547,7 +548,7 @@ def _side_means(grey, h, w, frames, extent, offset):
     return means[0].copy(), means[1].copy()
 
 
-@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+@njit(cache=True, nogil=True, error_model="numpy")
 def _bilinear(flat, h, w, x, y):
     """Bilinear sample at (x, y), ``0 <= x <= w - 1``, ``0 <= y <= h - 1``, of the flattened (h, w) float32 image.
 
@@ -661,14 +662,15 @@ def _neighbours(label_image, index, x, labels, n):
     low = np.empty(4 * m + 1, np.int64)
     high = np.empty(4 * m + 1, np.int64)
     pairs = 0
+    last = size - 1
     for k in range(m):
         a, p, col = labels[k], index[k], int(x[k])
         below = p + width < size
         right, left = col + 1 < width, col > 0
-        for offset, inside in ((1, right), (width - 1, below & left), (width, below), (width + 1, below & right)):
-            b = flat[min(p + offset, size - 1)]
-            low[pairs], high[pairs] = min(a, b), max(a, b)
-            pairs += inside & (a != 0) & (b != 0) & (b != a)
+        pairs = _keep_pair(low, high, pairs, a, flat[min(p + 1, last)], right)
+        pairs = _keep_pair(low, high, pairs, a, flat[min(p + width - 1, last)], below & left)
+        pairs = _keep_pair(low, high, pairs, a, flat[min(p + width, last)], below)
+        pairs = _keep_pair(low, high, pairs, a, flat[min(p + width + 1, last)], below & right)
     unique_low, unique_high = _unique_pairs(low[:pairs], high[:pairs], n)
     # Each region's list: first the smaller ids (pairs where it is the larger
     # one, in pair order), then the larger ones; both runs come out ascending.
@@ -688,6 +690,13 @@ def _neighbours(label_image, index, x, labels, n):
         ids[fill[unique_low[q]]] = unique_high[q]
         fill[unique_low[q]] += 1
     return starts, ids
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _keep_pair(low, high, pairs, a, b, inside):
+    """Write the pair (a, b) at ``pairs``; the count of kept pairs, one more when it is two regions that touch."""
+    low[pairs], high[pairs] = min(a, b), max(a, b)
+    return pairs + (inside & (a != 0) & (b != 0) & (b != a))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
