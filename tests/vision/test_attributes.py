@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from hephaestos.models import LineAttributes
-from hephaestos.vision.attributes import ATTRIBUTE_NAMES, measure_attributes
+from hephaestos.vision.attributes import ATTRIBUTE_NAMES, measure_attributes, measure_region_pixels
 from hephaestos.vision.gradient import Gradient, compute_gradient
+from hephaestos.vision.regions import ActivePixels
 
 
 def gradient_from(orientation_deg: np.ndarray, magnitude: np.ndarray) -> Gradient:
@@ -464,3 +465,28 @@ def test_more_than_65535_regions_are_measured_correctly():
     assert out["region_length"][0] == pytest.approx(4.0)
     # The pixel right of the first pixel of the grid is its neighbour.
     assert ids[1] in out["neighbours"][ids[0] - 1]
+
+
+def test_measure_region_pixels_equals_measure_attributes_and_leaves_out_region_0():
+    # Two edges of the straightness scenes, with a third region given as 0
+    # (a dropped half): the pixel-list entry gives the label image's columns.
+    distance = (XX - SIZE / 2) * math.cos(math.radians(20.0)) + (YY - SIZE / 2) * math.sin(math.radians(20.0))
+    grey = render(distance > 0, 12.0)
+    gradient = compute_gradient(grey)
+    labels = band(distance, 2.0)
+    labels[(distance > 2.0) & (distance <= 4.0) & (YY > 10)] = 2  # touches region 1
+    labels[np.abs(distance + 25.0) <= 1.0] = 3
+    endpoints = np.vstack([principal_line(labels), principal_line(np.where(labels == 2, 1, 0))])
+    two = np.where(labels == 3, 0, labels).astype(np.int32)
+    expected = measure_attributes(grey, gradient, two, endpoints)
+    pixels = ActivePixels.of(labels)
+    pixel_labels = np.take(two, pixels.index).astype(np.int32)
+    values = tuple(np.ravel(a).take(pixels.index) for a in (grey, gradient.gx, gradient.gy, gradient.magnitude))
+    for given in (None, values):
+        got = measure_region_pixels(grey, gradient, pixels, pixel_labels, two, endpoints, pixel_values=given)
+        assert set(got) == set(expected)
+        for name in ATTRIBUTE_NAMES:
+            if name == "neighbours":
+                assert [a.tolist() for a in got[name]] == [a.tolist() for a in expected[name]] == [[2], [1]]
+            else:
+                np.testing.assert_array_equal(got[name], expected[name], err_msg=name)

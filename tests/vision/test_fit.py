@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hephaestos.vision.fit import fit_lines, fit_region_pixels, split_two_band_regions
+from hephaestos.vision.fit import cut_labels, fit_lines, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
 
@@ -198,3 +198,47 @@ def test_split_drops_halves_below_the_minimum_and_spares_small_regions():
     assert n == 2 and half.tolist() == [True, False]
     assert set(pixels.y[keep][new == 1].tolist()) == {10.0}  # the spur is gone
     assert (~keep).sum() == 6 and (new == 2).sum() == 16
+
+
+def test_cut_labels_keeps_dropped_pixels_in_place_with_region_0():
+    # The spur case above: cut_labels gives the same regions without compacting the list.
+    labels = np.zeros((30, 40), np.int32)
+    labels[10, 0:30] = 1
+    labels[14, 12:18] = 1
+    labels[20, 0:8] = labels[24, 0:8] = 2
+    gradient = _uniform_gradient(labels.shape, 270.0)
+    pixels = ActivePixels.of(labels)
+    lab = np.take(labels, pixels.index).astype(np.intp)
+    fit = fit_region_pixels(pixels, lab, 2, gradient)
+    keep, new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    in_place, n_in_place, half_in_place = cut_labels(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    assert n_in_place == n and half_in_place.tolist() == half.tolist()
+    assert in_place.shape == lab.shape and (in_place == 0).sum() == 6
+    np.testing.assert_array_equal(in_place[keep], new)
+    assert (in_place[~keep] == 0).all()
+
+
+def test_fit_leaves_out_region_0_pixels_and_takes_gathered_gradient():
+    shape = (40, 60)
+    labels = _band(shape, 0.25, 10.0, 0.5, label=1)
+    labels = _band(shape, -0.1, 30.0, 1.0, steep=True, label=2, labels=labels)
+    rng = np.random.default_rng(2)
+    gradient = Gradient(
+        gx=rng.normal(0, 1, shape).astype(np.float32),
+        gy=rng.normal(3, 1, shape).astype(np.float32),
+        magnitude=np.ones(shape, np.float32),
+        orientation=np.zeros(shape, np.float32),
+    )
+    pixels = ActivePixels.of(labels)
+    lab = np.take(labels, pixels.index).astype(np.int32)
+    weights = rng.uniform(0.5, 2.0, lab.size)
+    # Region 2 given as region 0: the fit of region 1 alone.
+    only_one = np.where(lab == 1, 1, 0).astype(np.int32)
+    with_zeros = fit_region_pixels(pixels, only_one, 1, gradient, weights=weights, extend=1.0)
+    keep = lab == 1
+    alone = fit_region_pixels(pixels.subset(keep), lab[keep], 1, gradient, weights=weights[keep], extend=1.0)
+    gathered = tuple(image.ravel().take(pixels.index) for image in (gradient.gx, gradient.gy))
+    given = fit_region_pixels(pixels, only_one, 1, gradient, weights=weights, extend=1.0, pixel_gradient=gathered)
+    for name in ("endpoints", "slope", "intercept", "sigma_slope", "sigma_intercept", "fit_rms", "n_pixels", "steep"):
+        np.testing.assert_array_equal(getattr(with_zeros, name), getattr(alone, name))
+        np.testing.assert_array_equal(getattr(given, name), getattr(alone, name))
