@@ -13,11 +13,14 @@ their region's row every sum the attributes need (as ``np.bincount``
 would): counts, grey, the gradient's resultant and the coordinate moments;
 then the projections onto the line (length, width, steepness, the
 deviations for the grey variance); then the pieces of the orientation
-profile. The samples beside each line and the neighbours are one pass each.
-The detector hands over the pixel list it already holds
+profile. The samples beside each line are laid out by a kernel and read
+by ``cv2.remap`` (bilinear); the neighbours are one more pass. The
+detector hands over the pixel list it already holds
 (:func:`measure_region_pixels`); :func:`measure_attributes` makes that list
 from a label image. No Python loop runs over pixels, regions or lines,
 except the final split of the neighbour lists into one array per line.
+Pixels with region 0 (the dropped halves of a cut region, see
+`hephaestos.vision.fit.split_two_band_regions`) are left out.
 
 Geometry conventions (``shared/DESIGN.md``): x to the right, y down, origin
 at the centre of the top-left pixel, angles in degrees measured from +x
@@ -30,8 +33,9 @@ screen (y down). Walking to the right (``d = (1, 0)``) the left side is up
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
-from numba import njit, uint64
+from numba import njit
 
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
@@ -59,6 +63,8 @@ ATTRIBUTE_NAMES = (
 # A resultant (sum of weighted unit vectors) shorter than this is no direction.
 _TINY = 1e-9
 _DEGREES = 180.0 / np.pi
+# Samples per row of the maps handed to cv2.remap (its limit is 32767).
+_REMAP_ROW = 4096
 
 
 def measure_attributes(
@@ -283,33 +289,28 @@ def measure_region_pixels(
     if pixel_values is None:
         images = (grey, gradient.gx, gradient.gy, gradient.magnitude)
         pixel_values = tuple(np.asarray(image, np.float32).ravel().take(pixels.index) for image in images)
-    # Bilinear sampling reads a 2x2 block: give a 1-pixel-thin image a replicated second row or column.
-    sampled = grey if min(grey.shape) >= 2 else np.pad(grey, [(0, int(size < 2)) for size in grey.shape], mode="edge")
-    columns = _measure(
-        sampled,
-        np.ascontiguousarray(labels).astype(np.int32, copy=False),
-        *(np.asarray(values, np.float32) for values in pixel_values),
-        np.asarray(pixels.index).astype(np.int64, copy=False),
-        np.asarray(pixels.x, np.float64),
-        np.asarray(pixels.y, np.float64),
-        np.asarray(pixel_labels).astype(np.int32, copy=False),
-        np.ascontiguousarray(endpoints),
-        int(mos_pieces),
-        float(mos_min_piece_length),
-        float(mos_confidence),
-        float(side_offset),
+    x, y = np.asarray(pixels.x, np.float64), np.asarray(pixels.y, np.float64)
+    pixel_labels = np.asarray(pixel_labels).astype(np.int32, copy=False)
+    grey_at, gx, gy, magnitude = (np.asarray(values, np.float32) for values in pixel_values)
+    counts, sums, moments, orientation, frames, extent, deviation, across = _region_columns(
+        grey_at, gx, gy, magnitude, x, y, pixel_labels, np.ascontiguousarray(endpoints)
     )
-    (counts, grey_mean, grey_variance, orientation, left, right, steepness, length, width, mos, excess, moments,
-     starts, others) = columns
+    left, right = _side_means(grey, frames, extent, float(side_offset))
+    mos, excess, length, width, starts, others = _profile_and_neighbours(
+        gx, gy, x, y, pixel_labels, frames, extent, sums, orientation, left, right,
+        np.ascontiguousarray(labels).astype(np.int32, copy=False), np.asarray(pixels.index).astype(np.int64, copy=False),
+        int(mos_pieces), float(mos_min_piece_length), float(mos_confidence),
+    )
+    grey_mean = sums[:, 0] / counts
     ends = starts[1:].tolist()
     return {
         "grey_mean": grey_mean,
-        "grey_variance": grey_variance,
+        "grey_variance": deviation / counts,
         "orientation": orientation,
         "grey_left": left,
         "grey_right": right,
         "contrast": np.abs(left - right),
-        "steepness": steepness,
+        "steepness": across / counts,
         "n_pixels": counts,
         "region_length": length,
         "region_width": width,
@@ -373,23 +374,32 @@ def _check_every_region_has_pixels(counts: np.ndarray) -> None:
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _measure(grey, label_image, grey_at, gx, gy, magnitude, index, x, y, labels, endpoints, pieces, min_piece,
-             confidence, offset):
-    """Every attribute column of n lines from the m labelled pixels (their values, index, column, row, id).
+def _region_columns(grey, gx, gy, magnitude, x, y, labels, endpoints):
+    """Per line: the sums and moments of its region, the orientation, the frame and the projections.
 
-    Returns counts, grey mean and variance, orientation, grey left and
-    right, steepness, region length and width, MOS, the excess deviation,
-    the moments, and the neighbours as CSR (starts (n + 1,), ids).
+    Returns counts, sums (grey, -gx, -gy, magnitude), moments, orientation
+    (NaN where there is no gradient at all), frames, extent, the summed
+    squared grey deviations and the summed ``|g . n|``.
     """
     n = endpoints.shape[0]
-    counts, sums, moments = _region_sums(grey_at, gx, gy, magnitude, x, y, labels, n)
-    grey_mean = sums[:, 0] / counts  # a new contiguous array, as every argument below
+    counts, sums, moments = _region_sums(grey, gx, gy, magnitude, x, y, labels, n)
+    grey_mean = sums[:, 0] / counts
     orientation = np.empty(n)
     for r in range(n):
-        orientation[r] = _circular_mean(sums[r, 1], sums[r, 2])  # NaN where no gradient at all
+        orientation[r] = _circular_mean(sums[r, 1], sums[r, 2])
     frames = _line_frames(endpoints, orientation)
-    extent, deviation, across = _projections(grey_at, gx, gy, x, y, labels, frames, grey_mean)
-    left, right = _side_means(grey, label_image.shape[0], label_image.shape[1], frames, extent, offset)
+    extent, deviation, across = _projections(grey, gx, gy, x, y, labels, frames, grey_mean)
+    return counts, sums, moments, orientation, frames, extent, deviation, across
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _profile_and_neighbours(gx, gy, x, y, labels, frames, extent, sums, orientation, left, right, label_image, index,
+                            pieces, min_piece, confidence):
+    """MOS, excess deviation, region length and width, and the neighbours (CSR) of every line.
+
+    Fills in the orientation of regions without gradient (in place) first.
+    """
+    n = frames.shape[0]
     _fill_orientation(orientation, frames, left, right)
     magnitude_sum = sums[:, 3].copy()
     mos, excess = _straightness(gx, gy, x, y, labels, frames, extent, magnitude_sum, orientation, pieces, min_piece,
@@ -402,8 +412,7 @@ def _measure(grey, label_image, grey_at, gx, gy, magnitude, index, x, y, labels,
         length[r] = np.float32(extent[r, 1] - extent[r, 0]) + one
         width[r] = np.float32(extent[r, 3] - extent[r, 2]) + one
     starts, others = _neighbours(label_image, index, x, labels, n)
-    return (counts, grey_mean, deviation / counts, orientation, left, right, across / counts, length, width,
-            mos, excess, moments, starts, others)
+    return mos, excess, length, width, starts, others
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -488,84 +497,86 @@ def _projections(grey, gx, gy, x, y, labels, frames, grey_mean):
         r = labels[k] - 1
         if r < 0:
             continue
-        f = frames[r]
-        dx, dy = np.float32(f[2]), np.float32(f[3])
-        ox = np.float32(x[k]) - np.float32(f[0])
-        oy = np.float32(y[k]) - np.float32(f[1])
+        dx, dy = np.float32(frames[r, 2]), np.float32(frames[r, 3])
+        ox = np.float32(x[k]) - np.float32(frames[r, 0])
+        oy = np.float32(y[k]) - np.float32(frames[r, 1])
         t = ox * dx + oy * dy
         s = ox * dy - oy * dx  # (ox, oy) . n_left with n_left = (dy, -dx)
-        e = extent[r]
-        e[0] = min(e[0], t)
-        e[1] = max(e[1], t)
-        e[2] = min(e[2], s)
-        e[3] = max(e[3], s)
+        extent[r, 0] = min(extent[r, 0], t)
+        extent[r, 1] = max(extent[r, 1], t)
+        extent[r, 2] = min(extent[r, 2], s)
+        extent[r, 3] = max(extent[r, 3], s)
         d = grey[k] - grey_mean[r]
         deviation[r] += d * d
         across[r] += abs(gx[k] * dy - gy[k] * dx)
     return extent, deviation, across
 
 
-@njit(cache=True, nogil=True, error_model="numpy")
-def _side_means(grey, h, w, frames, extent, offset):
+def _side_means(grey: np.ndarray, frames: np.ndarray, extent: np.ndarray, offset: float) -> tuple[np.ndarray, ...]:
     """Mean grey just outside the region on the left and on the right of each line.
 
     Line k gets ``m = ceil(length) + 1`` points (at least 2) evenly spaced
     from endpoint 1 to endpoint 2 on each side, moved along the left normal
-    to ``s_hi + offset`` (left) and ``s_lo - offset`` (right), and sampled
-    bilinearly. Samples outside the image are left out; a side with no
-    sample inside the image (a line along the border) takes its samples
-    clamped to the image instead. The sample points are computed in
-    float32, as they were when OpenCV's remap sampled them. The image is
-    (h, w); ``grey`` may have an extra replicated row and column (images
-    thinner than 2 px).
+    to ``s_hi + offset`` (left) and ``s_lo - offset`` (right). The points
+    (computed in float32) are sampled bilinearly by ``cv2.remap``, whose
+    vectorised loop is several times faster than a compiled loop of scalar
+    samples. Samples outside the image are left out; a side with no sample
+    inside the image (a line along the border) takes its samples clamped to
+    the image instead (the replicated border).
     """
-    n = frames.shape[0]
-    sh, sw = grey.shape
-    flat = grey.ravel()
-    means = np.empty((2, n))
-    off = np.float32(offset)
-    for r in range(n):
-        length = frames[r, 6]
-        m = max(int(np.ceil(length)) + 1, 2)
-        step = length / (m - 1)
-        sx, sy = np.float32(step * frames[r, 2]), np.float32(step * frames[r, 3])
-        for side in range(2):
-            across = extent[r, 3] + off if side == 0 else extent[r, 2] - off
-            x0 = np.float32(frames[r, 0] + across * frames[r, 4])
-            y0 = np.float32(frames[r, 1] + across * frames[r, 5])
-            total, inside, n_in = 0.0, 0.0, 0
-            for j in range(m):
-                px = x0 + np.float32(j) * sx
-                py = y0 + np.float32(j) * sy
-                if px >= 0 and px <= w - 1 and py >= 0 and py <= h - 1:
-                    value = _bilinear(flat, sh, sw, px, py)
-                    inside += value
-                    n_in += 1
-                elif n_in == 0:
-                    total += _bilinear(flat, sh, sw, min(max(px, np.float32(0.0)), np.float32(w - 1)),
-                                       min(max(py, np.float32(0.0)), np.float32(h - 1)))
-            means[side, r] = inside / n_in if n_in > 0 else total / m
-    return means[0].copy(), means[1].copy()
+    map_x, map_y, first = _side_points(frames, extent, np.float32(offset), _REMAP_ROW)
+    values = cv2.remap(grey, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    return _group_means(values.ravel(), map_x.ravel(), map_y.ravel(), first, grey.shape[0], grey.shape[1])
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _bilinear(flat, h, w, x, y):
-    """Bilinear sample at (x, y), ``0 <= x <= w - 1``, ``0 <= y <= h - 1``, of the flattened (h, w) float32 image.
+def _side_points(frames, extent, offset, row):
+    """The sample points of both sides of every line, as remap maps (rows of ``row``), and where each group starts.
 
-    Clamping a point's coordinates to that rectangle gives what repeating
-    the border pixels outward would. Unsigned indices: no test for negative
-    ones (half the time of signed 2-D indexing here). The image must be at
-    least 2x2.
+    Group 2k holds the left samples of line k + 1, group 2k + 1 the right
+    ones; ``first`` (2n + 1,) are their start positions in the flat maps.
     """
-    j = min(uint64(x), uint64(w - 2))
-    i = min(uint64(y), uint64(h - 2))
-    fx, fy = x - np.float32(j), y - np.float32(i)
-    at = i * uint64(w) + j
-    a, b = flat[at], flat[at + uint64(1)]
-    c, d = flat[at + uint64(w)], flat[at + uint64(w + 1)]
-    top = a + (b - a) * fx
-    bottom = c + (d - c) * fx
-    return top + (bottom - top) * fy
+    n = frames.shape[0]
+    first = np.zeros(2 * n + 1, np.int64)
+    for r in range(n):
+        m = max(int(np.ceil(frames[r, 6])) + 1, 2)
+        first[2 * r + 1] = first[2 * r] + m
+        first[2 * r + 2] = first[2 * r + 1] + m
+    size = first[2 * n]
+    rows = max((size + row - 1) // row, 1)
+    map_x = np.zeros(rows * row, np.float32)
+    map_y = np.zeros(rows * row, np.float32)
+    for r in range(n):
+        m = first[2 * r + 1] - first[2 * r]
+        step = frames[r, 6] / (m - 1)
+        sx, sy = np.float32(step * frames[r, 2]), np.float32(step * frames[r, 3])
+        for side in range(2):
+            across = extent[r, 3] + offset if side == 0 else extent[r, 2] - offset
+            x0 = np.float32(frames[r, 0] + across * frames[r, 4])
+            y0 = np.float32(frames[r, 1] + across * frames[r, 5])
+            at = first[2 * r + side]
+            for j in range(m):
+                map_x[at + j] = x0 + np.float32(j) * sx
+                map_y[at + j] = y0 + np.float32(j) * sy
+    return map_x.reshape(rows, row), map_y.reshape(rows, row), first
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _group_means(values, map_x, map_y, first, h, w):
+    """Left and right means: per group, the mean of the samples inside the image, else of all of them."""
+    n = (first.size - 1) // 2
+    means = np.empty(2 * n)
+    for g in range(2 * n):
+        total, inside, n_in = 0.0, 0.0, 0
+        for k in range(first[g], first[g + 1]):
+            value = values[k]
+            total += value
+            # No branch: whether a sample is inside is data a branch predictor cannot guess.
+            ok = (map_x[k] >= 0) & (map_x[k] <= w - 1) & (map_y[k] >= 0) & (map_y[k] <= h - 1)
+            inside += value if ok else 0.0
+            n_in += ok
+        means[g] = inside / n_in if n_in > 0 else total / (first[g + 1] - first[g])
+    return means[0::2].copy(), means[1::2].copy()
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -612,10 +623,9 @@ def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pie
         r = labels[k] - 1
         if r < 0:
             continue
-        f = frames[r]
-        ox = np.float32(x[k]) - np.float32(f[0])
-        oy = np.float32(y[k]) - np.float32(f[1])
-        t = ox * np.float32(f[2]) + oy * np.float32(f[3])
+        ox = np.float32(x[k]) - np.float32(frames[r, 0])
+        oy = np.float32(y[k]) - np.float32(frames[r, 1])
+        t = ox * np.float32(frames[r, 2]) + oy * np.float32(frames[r, 3])
         piece = min(int((t - extent[r, 0]) * scale[r]), pieces - 1)  # >= 0, so truncation is floor
         c[r, piece] += -np.float64(gx[k])
         s[r, piece] += -np.float64(gy[k])
@@ -626,7 +636,7 @@ def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pie
     for r in range(n):
         pooled = 0.0
         for q in range(pieces):
-            resultant[q] = np.hypot(c[r, q], s[r, q])
+            resultant[q] = np.sqrt(c[r, q] * c[r, q] + s[r, q] * s[r, q])
             pooled += resultant[q]
         pooled /= weight[r]
         spread = np.sqrt(-2.0 * np.log(min(max(pooled, _TINY), 1.0))) * _DEGREES
@@ -649,11 +659,11 @@ def _neighbours(label_image, index, x, labels, n):
 
     Every labelled pixel is compared with its right, lower-left, lower and
     lower-right neighbour in the label image (the other four directions are
-    the same pairs seen from the other end). Every comparison writes its
-    pair and keeps it only when the neighbour is in another region: no
-    branch on the pixels' data, which a branch predictor cannot guess. The
-    pairs are then grouped by their smaller id, repeats dropped, and each
-    pair goes to both regions' lists.
+    the same pairs seen from the other end). The four comparisons are made
+    without branches; only a pixel with a neighbour in another region (about
+    one in ten) writes its pairs, keeping those that are. The pairs are then
+    grouped by their smaller id, repeats dropped, and each pair goes to both
+    regions' lists.
     """
     width = label_image.shape[1]
     flat = label_image.ravel()
@@ -665,12 +675,19 @@ def _neighbours(label_image, index, x, labels, n):
     last = size - 1
     for k in range(m):
         a, p, col = labels[k], index[k], int(x[k])
-        below = p + width < size
-        right, left = col + 1 < width, col > 0
-        pairs = _keep_pair(low, high, pairs, a, flat[min(p + 1, last)], right)
-        pairs = _keep_pair(low, high, pairs, a, flat[min(p + width - 1, last)], below & left)
-        pairs = _keep_pair(low, high, pairs, a, flat[min(p + width, last)], below)
-        pairs = _keep_pair(low, high, pairs, a, flat[min(p + width + 1, last)], below & right)
+        below = (p + width < size) & (a != 0)
+        right, left = (col + 1 < width) & (a != 0), col > 0
+        b1, b2 = flat[min(p + 1, last)], flat[min(p + width - 1, last)]
+        b3, b4 = flat[min(p + width, last)], flat[min(p + width + 1, last)]
+        o1 = right & (b1 != 0) & (b1 != a)
+        o2 = below & left & (b2 != 0) & (b2 != a)
+        o3 = below & (b3 != 0) & (b3 != a)
+        o4 = below & right & (b4 != 0) & (b4 != a)
+        if o1 | o2 | o3 | o4:  # about one pixel in ten
+            pairs = _keep_pair(low, high, pairs, a, b1, o1)
+            pairs = _keep_pair(low, high, pairs, a, b2, o2)
+            pairs = _keep_pair(low, high, pairs, a, b3, o3)
+            pairs = _keep_pair(low, high, pairs, a, b4, o4)
     unique_low, unique_high = _unique_pairs(low[:pairs], high[:pairs], n)
     # Each region's list: first the smaller ids (pairs where it is the larger
     # one, in pair order), then the larger ones; both runs come out ascending.
@@ -693,10 +710,10 @@ def _neighbours(label_image, index, x, labels, n):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _keep_pair(low, high, pairs, a, b, inside):
-    """Write the pair (a, b) at ``pairs``; the count of kept pairs, one more when it is two regions that touch."""
+def _keep_pair(low, high, pairs, a, b, keep):
+    """Write the pair (a, b) at ``pairs``; the count of pairs, one more when ``keep``."""
     low[pairs], high[pairs] = min(a, b), max(a, b)
-    return pairs + (inside & (a != 0) & (b != 0) & (b != a))
+    return pairs + keep
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

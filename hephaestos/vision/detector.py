@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
-from hephaestos.vision.fit import LineFit, cut_labels, fit_region_pixels
+from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, magnitude_median
 from hephaestos.vision.regions import ActivePixels, region_pixels
 
@@ -320,12 +320,11 @@ def _split_and_refit(
     """Step 5b: cut regions that hold two parallel edges and fit again; the new labels, their number, the fit.
 
     The pixels of dropped halves keep their place in the pixel list with
-    region 0 (`cut_labels`), so nothing is copied. Every final region is
-    fitted again (two compiled passes over the pixels); the regions that
-    were not cut keep their pixels in the same order, so their sums and
-    fits keep their bits. See `hephaestos.vision.fit.split_two_band_regions`.
+    region 0, so nothing is copied. Every final region is fitted again (two
+    compiled passes over the pixels); the regions that were not cut keep
+    their pixels in the same order, so their sums and fits keep their bits.
     """
-    labels, n_regions, half = cut_labels(
+    labels, n_regions, half = split_two_band_regions(
         pixels, labels, n_regions, fit, min_rms=parameters["split_rms"], min_pixels=parameters["min_region_pixels"]
     )
     if half.any() or n_regions != len(fit.n_pixels):

@@ -18,7 +18,7 @@ from numba import njit
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
 
-__all__ = ["LineFit", "cut_labels", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
+__all__ = ["LineFit", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
 
 
 @dataclass(frozen=True)
@@ -282,7 +282,7 @@ def split_two_band_regions(
     *,
     min_rms: float,
     min_pixels: int,
-) -> tuple[np.ndarray, np.ndarray, int, np.ndarray]:
+) -> tuple[np.ndarray, int, np.ndarray]:
     """Cut each region that holds two parallel edges into two, along its fitted line.
 
     Two edges of one polarity a few pixels apart (a seam beside a stiffener
@@ -300,7 +300,7 @@ def split_two_band_regions(
     pixels : ActivePixels
         The labelled pixels.
     labels : (m,) ndarray of int
-        Their region numbers 1..n_regions.
+        Their region numbers 1..n_regions (0: no region).
     n_regions : int
         Number of regions.
     fit : LineFit
@@ -312,11 +312,13 @@ def split_two_band_regions(
 
     Returns
     -------
-    keep : (m,) ndarray of bool
-        The pixels that still belong to a region.
-    labels : (k,) ndarray of int32
-        Region numbers of the kept pixels: the regions in their old order
-        with the new halves after them, numbered 1..n without gaps.
+    labels : (m,) ndarray of int32
+        The new region number of every pixel: the regions in their old order
+        with the new halves after them, numbered 1..n without gaps, and 0
+        for the pixels of dropped halves. The pixel list is not compacted
+        (nothing is copied); `fit_region_pixels` and
+        `hephaestos.vision.attributes.measure_region_pixels` leave region-0
+        pixels out.
     n_regions : int
         Number of regions now.
     cut : (n,) ndarray of bool
@@ -327,33 +329,6 @@ def split_two_band_regions(
     ----------
     seed 000, 6.5 (the thesis's "first problem": close parallel edges) and
     6.7 (regions that hold two lines).
-    """
-    relabelled, n, half = cut_labels(pixels, labels, n_regions, fit, min_rms=min_rms, min_pixels=min_pixels)
-    keep = relabelled > 0
-    return keep, relabelled[keep], n, half
-
-
-def cut_labels(
-    pixels: ActivePixels,
-    labels: np.ndarray,
-    n_regions: int,
-    fit: LineFit,
-    *,
-    min_rms: float,
-    min_pixels: int,
-) -> tuple[np.ndarray, int, np.ndarray]:
-    """`split_two_band_regions` without compacting the pixel list: dropped pixels get region 0.
-
-    Returns
-    -------
-    labels : (m,) ndarray of int32
-        The new region number of every pixel, 0 for the pixels of dropped
-        halves (`fit_region_pixels` and
-        `hephaestos.vision.attributes.measure_region_pixels` leave them out).
-    n_regions : int
-        Number of regions now.
-    cut : (n,) ndarray of bool
-        As for `split_two_band_regions`.
     """
     cut = (fit.fit_rms >= min_rms) & (fit.n_pixels >= 2 * min_pixels)
     relabelled, n, half = _cut_kernel(
@@ -370,7 +345,7 @@ def cut_labels(
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _cut_kernel(x, y, labels, endpoints, cut, n_regions, min_pixels):
-    """`cut_labels` after the choice of the regions to cut: relabel, drop small halves, renumber."""
+    """`split_two_band_regions` after the choice of the regions to cut: relabel, drop small halves, renumber."""
     # New number of each cut region's left half: after all the old numbers.
     new_number = np.zeros(n_regions, np.int32)
     added = 0

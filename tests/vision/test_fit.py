@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hephaestos.vision.fit import cut_labels, fit_lines, fit_region_pixels, split_two_band_regions
+from hephaestos.vision.fit import fit_lines, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
 
@@ -173,7 +173,8 @@ def test_split_cuts_a_region_of_two_parallel_rows_and_keeps_a_single_row():
     lab = np.take(labels, pixels.index).astype(np.intp)
     fit = fit_region_pixels(pixels, lab, 2, gradient)
     assert fit.fit_rms[0] == pytest.approx(2.0, abs=0.05) and fit.fit_rms[1] < 1e-9
-    keep, new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    keep = new > 0
     assert keep.all() and n == 3
     assert half.tolist() == [True, False, True]
     rows = pixels.y[keep]
@@ -194,28 +195,11 @@ def test_split_drops_halves_below_the_minimum_and_spares_small_regions():
     lab = np.take(labels, pixels.index).astype(np.intp)
     fit = fit_region_pixels(pixels, lab, 2, gradient)
     assert fit.fit_rms.min() > 0.8
-    keep, new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
+    new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
     assert n == 2 and half.tolist() == [True, False]
-    assert set(pixels.y[keep][new == 1].tolist()) == {10.0}  # the spur is gone
-    assert (~keep).sum() == 6 and (new == 2).sum() == 16
-
-
-def test_cut_labels_keeps_dropped_pixels_in_place_with_region_0():
-    # The spur case above: cut_labels gives the same regions without compacting the list.
-    labels = np.zeros((30, 40), np.int32)
-    labels[10, 0:30] = 1
-    labels[14, 12:18] = 1
-    labels[20, 0:8] = labels[24, 0:8] = 2
-    gradient = _uniform_gradient(labels.shape, 270.0)
-    pixels = ActivePixels.of(labels)
-    lab = np.take(labels, pixels.index).astype(np.intp)
-    fit = fit_region_pixels(pixels, lab, 2, gradient)
-    keep, new, n, half = split_two_band_regions(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
-    in_place, n_in_place, half_in_place = cut_labels(pixels, lab, 2, fit, min_rms=0.8, min_pixels=9)
-    assert n_in_place == n and half_in_place.tolist() == half.tolist()
-    assert in_place.shape == lab.shape and (in_place == 0).sum() == 6
-    np.testing.assert_array_equal(in_place[keep], new)
-    assert (in_place[~keep] == 0).all()
+    assert new.shape == lab.shape  # the dropped pixels keep their place, with region 0
+    assert set(pixels.y[new == 1].tolist()) == {10.0}  # the spur is gone
+    assert (new == 0).sum() == 6 and (new == 2).sum() == 16
 
 
 def test_fit_leaves_out_region_0_pixels_and_takes_gathered_gradient():
