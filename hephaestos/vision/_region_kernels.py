@@ -7,22 +7,23 @@ machine pays the compilation):
 1. `scan`: one pass over the image. A pixel is *active* when its gradient
    magnitude is above the floor and (optionally) a maximum across the edge;
    it gets the sector of each partition scheme and a *seed* bit (magnitude
-   above the bridge floor). The active pixels' flat indices are collected in
-   raster order: typically an eighth of the image.
+   above the bridge floor). The active pixels are listed in raster order
+   (typically an eighth of the image) with their codes,
+   ``sector_a | seed << 7 | sector_b << 8`` (uint16; sectors 1..63).
 2. `label`: union-find over the active pixels only, both schemes in the same
    loop. Two pixels of one sector are joined when their offset is in that
-   sector's offset table with a mask that admits the two seed bits (the
-   tables are made by ``regions._offset_table``). Union by the smaller rank
-   makes each region's root its first pixel in raster order, so the
-   numbering needs no sort. Areas and extents along the sector's line
-   direction are accumulated on the way.
+   sector's window with a mask that admits their two seed bits (the tables
+   are made by ``regions._offset_table``). Union by the smaller rank makes
+   each region's root its first pixel in raster order, so the numbering
+   needs no sort. Areas and extents along the sector's line direction are
+   accumulated after.
 3. `resolve`: Burns's vote between the two schemes, the small-region drop
    and the renumbering, over the active pixels.
 
-Layout: the code and rank images have a blank border of ``pad`` pixels on
-every side, wider than the longest offset, so that no offset needs a bounds
-test. A pixel's code is ``sector_a | seed << 7 | sector_b << 8`` (uint16;
-sectors 1..63, 0 for an inactive pixel).
+Only the active pixel list is as large as the image's share of them; the
+labelling works in a few small ring buffers that stay in the processor's
+caches (an earlier version with image-sized code, rank and bit images spent
+most of its time waiting for memory).
 """
 
 from __future__ import annotations
@@ -43,8 +44,8 @@ _AXIS_DX = np.array([1, 1, 0, -1], np.int64)
 
 
 @njit(cache=True, nogil=True)
-def scan(magnitude, orientation, floor, bridge_floor, ridges, half_scale, half_shift, halves, sector_a, sector_b, pad):
-    """Active pixels, their codes and ranks (step 1).
+def scan(magnitude, orientation, floor, bridge_floor, ridges, half_scale, half_shift, halves, sector_a, sector_b):
+    """The active pixels and their codes (step 1).
 
     Parameters
     ----------
@@ -62,17 +63,13 @@ def scan(magnitude, orientation, floor, bridge_floor, ridges, half_scale, half_s
         ``halves``, is the pixel's half-sector (the sum is below ``2 halves``).
     sector_a, sector_b : (halves,) uint16
         Sector of each half-sector in the two schemes.
-    pad : int
-        Blank border of the code and rank images.
 
     Returns
     -------
-    code : (H + 2 pad, W + 2 pad) uint16
-        0 for inactive pixels.
-    rank : (H + 2 pad, W + 2 pad) int32
-        Position of each active pixel in ``rows`` (undefined elsewhere).
     rows, cols : (m,) int32
         Row and column of the active pixels, in raster order.
+    codes : (m,) uint16
+        Their codes.
 
     Notes
     -----
@@ -82,19 +79,16 @@ def scan(magnitude, orientation, floor, bridge_floor, ridges, half_scale, half_s
     the pixels, cost more than the tests.
     """
     height, width = magnitude.shape
-    code = np.zeros((height + 2 * pad, width + 2 * pad), np.uint16)
-    rank = np.empty((height + 2 * pad, width + 2 * pad), np.int32)
     rows = np.empty(height * width, np.int32)
     cols = np.empty(height * width, np.int32)
+    codes = np.empty(height * width, np.uint16)
     active = np.empty(width, np.bool_)
     m = 0
     for r in range(height):
-        up = max(r - 1, 0)
-        down = min(r + 1, height - 1)
+        here = magnitude[r]
         if ridges:
-            here = magnitude[r]
-            above = magnitude[up]
-            below = magnitude[down]
+            above = magnitude[max(r - 1, 0)]
+            below = magnitude[min(r + 1, height - 1)]
             turn = orientation[r]
             active[0] = _on_ridge(magnitude, orientation, floor, r, 0)
             for c in range(1, width - 1):
@@ -108,7 +102,6 @@ def scan(magnitude, orientation, floor, bridge_floor, ridges, half_scale, half_s
                 active[c] = (g > floor) & (on_0 | on_1 | on_2 | on_3)
             active[width - 1] = _on_ridge(magnitude, orientation, floor, r, width - 1)
         else:
-            here = magnitude[r]
             for c in range(width):
                 active[c] = here[c] > floor
         start = m
@@ -122,11 +115,10 @@ def scan(magnitude, orientation, floor, bridge_floor, ridges, half_scale, half_s
             if half >= halves:
                 half -= halves
             value = sector_a[half] | (sector_b[half] << 8)
-            if magnitude[r, c] > bridge_floor:
+            if here[c] > bridge_floor:
                 value |= 128
-            code[r + pad, c + pad] = value
-            rank[r + pad, c + pad] = k
-    return code, rank, rows[:m], cols[:m]
+            codes[k] = value
+    return rows[:m].copy(), cols[:m].copy(), codes[:m].copy()
 
 
 @njit(cache=True, nogil=True, inline="always")
@@ -143,36 +135,43 @@ def _on_ridge(magnitude, orientation, floor, r, c):
 
 
 @njit(cache=True, nogil=True, inline="always")
-def _find(parent, k):
-    """Root of ``k``, halving the path on the way."""
-    while parent[k] != k:
-        parent[k] = parent[parent[k]]
-        k = parent[k]
-    return k
+def _u(index):
+    """``index`` (never negative) as an unsigned integer: numba then skips its test for negative indices."""
+    return np.uint64(index)
 
 
 @njit(cache=True, nogil=True)
-def label(code, rank, rows, cols, pad, n_schemes, n_sectors, reach, costs, window_rows, patterns, cos_line, sin_line):
+def label(
+    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offsets, window_rows, patterns, cos_line,
+    sin_line,
+):
     """Regions of each scheme over the active pixels (step 2).
 
     Parameters
     ----------
-    code, rank, rows, cols
-        From `scan`; ``pad`` is the border.
+    rows, cols, codes
+        From `scan`; ``width`` is the image's.
     n_schemes, n_sectors : int
         1 or 2 schemes (the sector of scheme ``s`` is byte ``s`` of the
         code) of ``n_sectors`` sectors.
     reach : int
-        Largest ``|dx|`` of an offset: window rows are ``2 reach + 1`` bits.
+        Largest ``|dx|`` and ``dy`` of an offset: window rows are
+        ``2 reach + 1`` bits.
     costs : (n_schemes * (n_sectors + 1) * 5 * 2 * 2,) int64
         Per scheme, sector, predecessor (`BACKWARD` index, 4 for none), seed
         bit of the pixel and of that predecessor (this order, flattened: a
         *case*): the work of the offsets the pixel must try (0: none).
-    window_rows : (cases, R) int64
-        The ``dy`` of the window rows that hold such offsets, -1 after the last.
-    patterns : (cases, R, chunks, 2) uint64
-        Per such row, the offsets ``dx + reach`` as bits, in 64-bit chunks:
-        those that join a plain pixel (last index 0) and a seed (1).
+    modes : (cases,) int64
+        0: test the window on the bit rows; 1: try its offsets one by one.
+    offsets : (cases, L, 3) int64
+        The offsets ``(dy, dx, mask)`` to try one by one (mask bit
+        ``2 seed + far seed`` admits), ``dy`` -1 after the last.
+    window_rows : (cases, reach + 1) int64
+        The ``dy`` of the window rows that hold the offsets, -1 after the
+        last.
+    patterns : (cases, reach + 1, chunks, 3) uint64
+        Per such row, the offsets as bits ``dx + reach`` in 64-bit chunks:
+        those that join any pixel (last index 0), a plain pixel (1), a seed (2).
     cos_line, sin_line : (n_schemes, n_sectors + 1) float64
         Line direction of each sector, for the region lengths.
 
@@ -190,117 +189,181 @@ def label(code, rank, rows, cols, pad, n_schemes, n_sectors, reach, costs, windo
 
     Notes
     -----
-    The pixels of each scheme and sector are also kept as bit rows (plain
-    and seeds apart), so that a window row is tested with a few word
-    operations and only the pixels it admits are visited. A pixel whose
-    backward neighbour ``e`` has its sector is already joined to it and,
-    through it, to every pixel that neighbour's window admits; so it only
-    tries what its window admits and the neighbour's does not (the tables
-    for ``e``: on a chain of ridge pixels, the front of the window). The
-    neighbour with the cheapest table is taken.
+    The image rows from one above the current pixel to ``reach`` below it
+    are kept in a ring of bit rows, one per scheme and sector (all its
+    pixels, and its seeds), and rings of the pixels' codes and ranks: a
+    window row is tested with a few word operations, and only the pixels it
+    admits are visited; a window of a few offsets spread over many rows is
+    tried offset by offset in the code ring instead. A pixel whose backward neighbour ``e`` has its sector is
+    already joined to it and, through it, to every pixel that neighbour's
+    window admits; so it only tries what its window admits and the
+    neighbour's does not (the tables for ``e``: on a chain of ridge pixels,
+    the front of the window). The neighbour with the cheapest table is
+    taken.
 
     Everything in the loops is indexed in whole flat arrays: an array view
     made per pixel costs numba two atomic reference counts, which took more
     time than the work.
     """
-    padded_height, padded_width = code.shape
-    flat_code = code.ravel()
-    flat_rank = rank.ravel()
-    back = np.array([-1, -padded_width - 1, -padded_width, -padded_width + 1], np.int64)
     m = rows.shape[0]
     chunks = patterns.shape[2]
-    words = (padded_width + 63) // 64 + chunks
-    plane = padded_height * words
-    # Bit plane (scheme, sector, seed bit) starts at ((s (n + 1) + sector) 2 + seed) plane.
-    bits = np.zeros(n_schemes * (n_sectors + 1) * 2 * plane, np.uint64)
-    # Parents of scheme s at s m .. s m + m - 1 (a rank within the scheme plus s m).
+    pad = reach + 1
+    padded_width = width + 2 * pad
+    words = (padded_width + 63) // 64 + chunks + 1
+    ring = 1
+    while ring < reach + 2:
+        ring *= 2
+    groups = n_schemes * (n_sectors + 1)
+    # Bit row of (ring row rr, group g = s (n + 1) + sector, kind: 0 all, 1 seeds) at ((rr groups + g) 2 + kind) words.
+    stride = groups * 2 * words
+    bits = np.zeros(ring * stride, np.uint64)
+    ranks = np.empty(ring * padded_width, np.int32)
+    ring_codes = np.zeros(ring * padded_width, np.uint16)
+    found_ranks = np.empty(offsets.shape[1] + window_rows.shape[1] * chunks * 64, np.int32)
+    # Parents of scheme s at s m .. s m + m - 1 (a rank plus s m).
     parent = np.empty(n_schemes * m, np.int32)
     for k in range(n_schemes * m):
         parent[k] = k
     one = np.uint64(1)
+    ahead = 0
+    built = -1
     for k in range(m):
-        row0 = rows[k] + pad
-        column = cols[k] + pad
-        own = flat_code[row0 * padded_width + column]
-        for s in range(n_schemes):
-            at = ((s * (n_sectors + 1) + ((own >> (8 * s)) & 63)) * 2 + ((own >> 7) & 1)) * plane
-            bits[at + row0 * words + (column >> 6)] |= one << np.uint64(column & 63)
-    for k in range(m):
-        row0 = rows[k] + pad
-        column = cols[k] + pad
-        pp = row0 * padded_width + column
-        own = flat_code[pp]
+        r = np.int64(rows[_u(k)])
+        while built < r + reach:
+            # Bring image row built + 1 into the ring, over row built + 1 - ring (no longer needed).
+            built += 1
+            rr = built & (ring - 1)
+            for i in range(rr * stride, rr * stride + stride):
+                bits[_u(i)] = 0
+            for i in range(rr * padded_width, rr * padded_width + padded_width):
+                ring_codes[_u(i)] = 0
+            while ahead < m and rows[_u(ahead)] == built:
+                at = rr * padded_width + np.int64(cols[_u(ahead)]) + pad
+                ranks[_u(at)] = ahead
+                own = codes[_u(ahead)]
+                ring_codes[_u(at)] = own
+                column = np.int64(cols[_u(ahead)]) + pad
+                for s in range(n_schemes):
+                    at = ((rr * groups + s * (n_sectors + 1) + ((own >> (8 * s)) & 63)) * 2) * words + (column >> 6)
+                    bit = one << _u(column & 63)
+                    bits[_u(at)] |= bit
+                    if (own >> 7) & 1:
+                        bits[_u(at + words)] |= bit
+                ahead += 1
+        column = np.int64(cols[_u(k)]) + pad
+        own = codes[_u(k)]
         seed = (own >> 7) & 1
         left = column - reach
         word0 = left >> 6
-        shift_lo = np.uint64(left & 63)
-        shift_hi = np.uint64(64 - (left & 63))
+        shift_lo = _u(left & 63)
+        shift_hi = _u(63 - (left & 63))
         for s in range(n_schemes):
             sector = (own >> (8 * s)) & 63
-            case0 = ((s * (n_sectors + 1) + sector) * 5) * 4
-            best = case0 + 4 * 4 + seed * 2
-            best_cost = costs[best]
+            g = s * (n_sectors + 1) + sector
+            case0 = g * 20
+            best = case0 + 16 + seed * 2
+            best_cost = costs[_u(best)]
             for e in range(4):
-                other = flat_code[pp + back[e]]
-                if (other >> (8 * s)) & 63 == sector:
-                    case = case0 + e * 4 + seed * 2 + ((other >> 7) & 1)
-                    if costs[case] < best_cost:
-                        best, best_cost = case, costs[case]
+                # Backward neighbours (0, -1), (-1, -1), (-1, 0), (-1, 1).
+                ey = -1 if e > 0 else 0
+                ex = e - 2 if e > 0 else -1
+                at = (((r + ey) & (ring - 1)) * groups + g) * 2 * words
+                c = column + ex
+                if (bits[_u(at + (c >> 6))] >> _u(c & 63)) & one:
+                    other_seed = np.int64((bits[_u(at + words + (c >> 6))] >> _u(c & 63)) & one)
+                    case = case0 + e * 4 + seed * 2 + other_seed
+                    if costs[_u(case)] < best_cost:
+                        best, best_cost = case, costs[_u(case)]
             if best_cost == 0:
                 continue
+            # The ranks of the pixels this one joins, gathered first and joined below
+            # in one place: a helper function taking the parent array would cost
+            # numba two atomic reference counts per call.
+            n_found = 0
+            group_at = g * 2 * words + word0
+            if modes[_u(best)] == 1:
+                for j in range(offsets.shape[1]):
+                    dy = offsets[_u(best), _u(j), 0]
+                    if dy < 0:
+                        break
+                    at = ((r + dy) & (ring - 1)) * padded_width + column + offsets[_u(best), _u(j), 1]
+                    other = np.int64(ring_codes[_u(at)])
+                    # Without branches (whether a pixel joins is a coin toss to the predictor):
+                    # always store, count only a join.
+                    joins = (((other >> (8 * s)) & 63) == sector) & (
+                        (offsets[_u(best), _u(j), 2] >> (2 * seed + ((other >> 7) & 1))) & 1
+                    )
+                    found_ranks[_u(n_found)] = ranks[_u(at)]
+                    n_found += joins
+            else:
+                for i in range(window_rows.shape[1]):
+                    dy = window_rows[_u(best), _u(i)]
+                    if dy < 0:
+                        break
+                    rr = (r + dy) & (ring - 1)
+                    at = rr * stride + group_at
+                    for chunk in range(chunks):
+                        w = at + chunk
+                        # Two words shifted into one; (x << 1) << (63 - s) is x << (64 - s) also for s = 0.
+                        window = (bits[_u(w)] >> shift_lo) | ((bits[_u(w + 1)] << one) << shift_hi)
+                        seeds = (bits[_u(w + words)] >> shift_lo) | ((bits[_u(w + words + 1)] << one) << shift_hi)
+                        found = window & (
+                            (~seeds & patterns[_u(best), _u(i), _u(chunk), 1])
+                            | (seeds & patterns[_u(best), _u(i), _u(chunk), 2])
+                        )
+                        while found:
+                            t = np.int64(trailing_zeros(found))
+                            found &= found - one
+                            found_ranks[_u(n_found)] = ranks[_u(rr * padded_width + left + 64 * chunk + t)]
+                            n_found += 1
+            if n_found == 0:
+                continue
             base = s * m
-            plain = ((s * (n_sectors + 1) + sector) * 2) * plane
-            seeds = plain + plane
-            # Only this loop joins k now, so its root changes only here: find it once.
-            a = _find(parent, base + k)
-            for i in range(window_rows.shape[1]):
-                dy = window_rows[best, i]
-                if dy < 0:
-                    break
-                row = row0 + dy
-                for chunk in range(chunks):
-                    w = row * words + word0 + chunk
-                    if shift_lo == 0:
-                        window_plain = bits[plain + w]
-                        window_seeds = bits[seeds + w]
-                    else:
-                        window_plain = (bits[plain + w] >> shift_lo) | (bits[plain + w + 1] << shift_hi)
-                        window_seeds = (bits[seeds + w] >> shift_lo) | (bits[seeds + w + 1] << shift_hi)
-                    found = (window_plain & patterns[best, i, chunk, 0]) | (window_seeds & patterns[best, i, chunk, 1])
-                    while found:
-                        t = np.int64(trailing_zeros(found))
-                        found &= found - one
-                        b = _find(parent, base + flat_rank[row * padded_width + left + 64 * chunk + t])
-                        # The smaller rank is the root: a region's root is its first pixel.
-                        if a < b:
-                            parent[b] = a
-                        elif b < a:
-                            parent[a] = b
-                            a = b
-    return _measure(parent, n_schemes, code, rows, cols, pad, cos_line, sin_line)
+            # Union by the smaller rank: a region's root is its first pixel. Only this
+            # loop joins k now, so its root a changes only here.
+            a = base + k
+            while parent[_u(a)] != a:
+                a = parent[_u(a)]
+            for j in range(n_found):
+                b = base + found_ranks[_u(j)]
+                while parent[_u(b)] != b:
+                    parent[_u(b)] = parent[_u(parent[_u(b)])]  # path halving
+                    b = parent[_u(b)]
+                if a < b:
+                    parent[_u(b)] = a
+                elif b < a:
+                    parent[_u(a)] = b
+                    a = b
+    return _measure(parent, n_schemes, rows, cols, codes, cos_line, sin_line)
 
 
 @njit(cache=True, nogil=True)
-def _measure(parent, n_schemes, code, rows, cols, pad, cos_line, sin_line):
+def _measure(parent, n_schemes, rows, cols, codes, cos_line, sin_line):
     """Region numbers, areas and lengths of each scheme from its union-find forest (see `label`).
 
     ``parent`` holds scheme ``s``'s forest at ``s m .. s m + m - 1``, as
-    ranks plus ``s m``.
+    ranks plus ``s m``. The tables are sized by the number of regions,
+    counted first (a quarter of the pixels' number, and fresh memory costs
+    its first touch).
     """
     m = rows.shape[0]
-    padded_width = code.shape[1]
-    flat_code = code.ravel()
+    most = 0
+    for s in range(n_schemes):
+        n = 0
+        for k in range(s * m, s * m + m):
+            n += parent[_u(k)] == k
+        most = max(most, n)
     labels = np.empty((n_schemes, m), np.int32)
     n_regions = np.zeros(n_schemes, np.int64)
-    areas = np.zeros((n_schemes, m + 1), np.int64)
-    lengths = np.full((n_schemes, m + 1), -1.0)
-    top = np.empty(m + 1)
-    bottom = np.empty(m + 1)
+    areas = np.zeros((n_schemes, most + 1), np.int64)
+    lengths = np.full((n_schemes, most + 1), -1.0)
+    top = np.empty(most + 1)
+    bottom = np.empty(most + 1)
     for s in range(n_schemes):
         base = s * m
         n = 0
         for k in range(m):
-            root = parent[base + k]
+            root = parent[_u(base + k)]
             if root == base + k:
                 n += 1
                 region = n
@@ -308,17 +371,15 @@ def _measure(parent, n_schemes, code, rows, cols, pad, cos_line, sin_line):
                 bottom[region] = np.inf
             else:
                 # A parent has a smaller rank, so it was visited and points at its root now.
-                root = parent[root]
-                parent[base + k] = root
-                region = labels[s, root - base]
-            labels[s, k] = region
-            areas[s, region] += 1
-            r = rows[k]
-            c = cols[k]
-            sector = (flat_code[(r + pad) * padded_width + c + pad] >> (8 * s)) & 63
+                root = parent[_u(root)]
+                parent[_u(base + k)] = root
+                region = labels[s, _u(root - base)]
+            labels[s, _u(k)] = region
+            areas[s, _u(region)] += 1
+            sector = (codes[_u(k)] >> (8 * s)) & 63
             # In float64 from the integer coordinates, as the reference's pixel lists had them.
-            along = np.float64(c) * cos_line[s, sector]
-            along += np.float64(r) * sin_line[s, sector]
+            along = np.float64(cols[_u(k)]) * cos_line[s, sector]
+            along += np.float64(rows[_u(k)]) * sin_line[s, sector]
             top[region] = max(top[region], along)
             bottom[region] = min(bottom[region], along)
         n_regions[s] = n
@@ -328,7 +389,7 @@ def _measure(parent, n_schemes, code, rows, cols, pad, cos_line, sin_line):
 
 
 @njit(cache=True, nogil=True)
-def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels):
+def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels, rows, cols, width):
     """Burns's vote between two schemes, the small-region drop and the renumbering (steps 3-5).
 
     A pixel votes for the longer of its two regions (the first scheme wins
@@ -339,9 +400,14 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
 
     Returns
     -------
-    labels : (m,) int32
-        Final region 1..n of each pixel, 0 for none; numbered in raster
-        order of the regions' first pixels.
+    index : (k,) int64
+        Flat indices (image ``width`` wide) of the pixels in a final region,
+        in raster order.
+    x, y : (k,) float64
+        Their columns and rows.
+    labels : (k,) int32
+        Their regions 1..n, numbered in raster order of the regions' first
+        pixels.
     n : int
         Number of final regions.
     """
@@ -373,14 +439,21 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
     for k in range(m):
         size[final[k]] += 1
     number = np.zeros(n_a + n_b + 1, np.int32)
+    index = np.empty(m, np.int64)
+    x = np.empty(m)
+    y = np.empty(m)
     n = 0
+    kept = 0
     for k in range(m):
         f = final[k]
         if f == 0 or size[f] < min_pixels:
-            final[k] = 0
             continue
         if number[f] == 0:
             n += 1
             number[f] = n
-        final[k] = number[f]
-    return final, n
+        final[kept] = number[f]
+        index[kept] = np.int64(rows[k]) * width + cols[k]
+        x[kept] = cols[k]
+        y[kept] = rows[k]
+        kept += 1
+    return index[:kept].copy(), x[:kept].copy(), y[:kept].copy(), final[:kept].copy(), n

@@ -83,12 +83,6 @@ class ActivePixels:
         col = index - row * mask.shape[1]
         return cls(index=index, x=col.astype(np.float64), y=row.astype(np.float64), shape=mask.shape)
 
-    @classmethod
-    def at(cls, rows: np.ndarray, cols: np.ndarray, shape: tuple[int, int]) -> "ActivePixels":
-        """The pixels at ``rows``, ``cols`` (integer arrays, in raster order) of an image of ``shape``."""
-        index = rows.astype(np.intp) * shape[1] + cols
-        return cls(index=index, x=cols.astype(np.float64), y=rows.astype(np.float64), shape=tuple(shape))
-
     def subset(self, keep: np.ndarray) -> "ActivePixels":
         """The pixels where the boolean ``keep`` (m,) is True, in the same order.
 
@@ -171,8 +165,10 @@ def sector_image(
     >>> int(sector_image(g, n_sectors=4)[2, 3])  # 180 degrees: sector III
     3
     """
-    code = _scan(gradient, n_sectors, rotation, max(float(min_gradient), 0.0), ridges=False)[0]
-    return (code & 63).astype(np.uint8)
+    rows, cols, codes = _scan(gradient, n_sectors, rotation, max(float(min_gradient), 0.0), ridges=False)
+    sectors = np.zeros(gradient.magnitude.shape, np.uint8)
+    sectors[rows, cols] = codes & 63
+    return sectors
 
 
 def ridge_mask(gradient: Gradient) -> np.ndarray:
@@ -201,8 +197,10 @@ def ridge_mask(gradient: Gradient) -> np.ndarray:
     edge out of its region, where they would pull the fit. `region_pixels`
     makes the same test in the pass that finds the sectors.
     """
-    code = _scan(gradient, 4, 0.0, -np.inf, ridges=True)[0]
-    return np.where(code > 0, np.uint8(255), np.uint8(0))
+    rows, cols, _ = _scan(gradient, 4, 0.0, -np.inf, ridges=True)
+    mask = np.zeros(gradient.magnitude.shape, np.uint8)
+    mask[rows, cols] = 255
+    return mask
 
 
 def _scan(
@@ -213,8 +211,7 @@ def _scan(
     *,
     ridges: bool,
     bridge_gradient: float | None = None,
-    pad: int = 0,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """`kernels.scan` with the tables of ``n_sectors`` sectors at ``rotation`` and the scheme half a sector on.
 
     The half-sector of a pixel is found over two turns, so that no angle
@@ -242,7 +239,6 @@ def _scan(
         halves,
         first,
         second,
-        int(pad),
     )
 
 
@@ -280,23 +276,13 @@ def label_sectors(
     """
     _check_sectors(n_sectors)
     sectors = np.asarray(sectors, np.uint8)
-    height, width = sectors.shape
-    pad = _pad(int(bridge))
     pixels = ActivePixels.of(sectors)
-    code = np.zeros((height + 2 * pad, width + 2 * pad), np.uint16)
-    code[pad : pad + height, pad : pad + width] = np.where(sectors > 0, sectors.astype(np.uint16) | 128, 0)
-    rank = np.empty(code.shape, np.int32)
     rows, cols = pixels.y.astype(np.int32), pixels.x.astype(np.int32)
-    rank[rows + pad, cols + pad] = np.arange(len(rows), dtype=np.int32)
+    codes = np.take(sectors, pixels.index).astype(np.uint16) | 128  # every pixel a seed
     table = _offset_table(int(n_sectors), (float(rotation),), int(bridge), int(connectivity))
-    labels, n_regions, areas, lengths = kernels.label(code, rank, rows, cols, pad, 1, int(n_sectors), *table)
+    labels, n_regions, areas, lengths = kernels.label(rows, cols, codes, sectors.shape[1], 1, int(n_sectors), *table)
     n = int(n_regions[0])
     return SectorRegions(pixels=pixels, labels=labels[0].astype(np.intp), areas=areas[0, : n + 1], lengths=lengths[0, : n + 1])
-
-
-def _pad(bridge: int) -> int:
-    """Blank border of the code image: wider than the longest offset (``2 bridge + 1`` px) of `_offset_table`."""
-    return 2 * bridge + 2
 
 
 @lru_cache(maxsize=32)
@@ -321,8 +307,10 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     groups = n_sectors // 2 if n_sectors % 2 == 0 else n_sectors
     shape = (len(rotations), n_sectors + 1, 5, 2, 2)
     costs = np.zeros(shape, np.int64)
+    modes = np.zeros(shape, np.int64)
+    offsets = np.full((*shape, _longest_window(near, bridge), 3), -1, np.int64)
     rows = np.full((*shape, reach + 1), -1, np.int64)
-    patterns = np.zeros((*shape, reach + 1, chunks, 2), np.uint64)
+    patterns = np.zeros((*shape, reach + 1, chunks, 3), np.uint64)
     for s, rotation in enumerate(rotations):
         for sector in range(1, n_sectors + 1):
             direction = _line_direction(rotation, n_sectors, (sector - 1) % groups + 1)
@@ -333,18 +321,40 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
                         key = (s, sector, e, seed, other)
                         needed = _uncovered(admits, e, seed, other)
                         used = sorted({dy for dy, _, _ in needed})
+                        masks: dict[tuple[int, int], int] = {}
+                        for dy, dx, far in needed:
+                            masks[dy, dx] = masks.get((dy, dx), 0) | 1 << (2 * seed + far)
+                        row_cost = _ROW_COST * len(used) * chunks
+                        costs[key] = max(round(min(row_cost, len(masks))), 1) if masks else 0
                         rows[key][: len(used)] = used
                         for dy, dx, far in needed:
                             bit = dx + reach
-                            patterns[key][used.index(dy), bit // 64, far] |= np.uint64(1 << (bit % 64))
-                        # A window row costs a few word operations, an admitted pixel a union.
-                        costs[key] = 4 * len(used) * chunks + len(needed)
+                            word = patterns[key][used.index(dy), bit // 64]
+                            word[0] |= np.uint64(1 << (bit % 64))
+                            word[1 + far] |= np.uint64(1 << (bit % 64))
+                        if len(masks) <= row_cost:
+                            modes[key] = 1
+                            for j, ((dy, dx), mask) in enumerate(sorted(masks.items())):
+                                offsets[key][j] = dy, dx, mask
     line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
     cases = costs.size
     return (
-        reach, costs.reshape(cases), rows.reshape(cases, -1), patterns.reshape(cases, reach + 1, chunks, 2),
+        reach, costs.reshape(cases), modes.reshape(cases), offsets.reshape(cases, -1, 3), rows.reshape(cases, reach + 1),
+        patterns.reshape(cases, reach + 1, chunks, 3),
         np.cos(line), np.sin(line),
     )
+
+
+# What `kernels.label` spends on a window row, in units of what it spends on
+# trying one offset: a window is tried offset by offset when that is cheaper.
+# 2-4 were equally fast on three 512x512 scenes, 1 and 8 slower.
+_ROW_COST = 3
+
+
+def _longest_window(near: set, bridge: int) -> int:
+    """An upper bound on the number of forward offsets of any sector's window (`_sector_offsets`)."""
+    side = 2 * (2 * bridge + 1) + 1
+    return max(side * (side // 2 + 1), 1)
 
 
 def _sector_offsets(near: set, line: set) -> dict[tuple[int, int], int]:
@@ -441,17 +451,15 @@ def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.nda
     """
     if first.labels.shape != second.labels.shape:
         raise ValueError("the two schemes must cover the same active pixels")
-    labels, n = kernels.resolve(
-        first.labels.astype(np.int32),
-        second.labels.astype(np.int32),
-        first.n_regions,
-        second.n_regions,
-        first.areas.astype(np.int64),
-        second.areas.astype(np.int64),
-        first.lengths.astype(np.float64),
-        second.lengths.astype(np.float64),
-        1,
+    pixels = first.pixels
+    rows, cols = pixels.y.astype(np.int32), pixels.x.astype(np.int32)
+    index, _, _, kept_labels, n = kernels.resolve(
+        first.labels.astype(np.int32), second.labels.astype(np.int32), first.n_regions, second.n_regions,
+        first.areas.astype(np.int64), second.areas.astype(np.int64), first.lengths.astype(np.float64),
+        second.lengths.astype(np.float64), 1, rows, cols, pixels.shape[1],
     )
+    labels = np.zeros(len(pixels.index), np.int32)
+    labels[np.searchsorted(pixels.index, index)] = kept_labels
     return labels, int(n)
 
 
@@ -564,11 +572,9 @@ def region_pixels(
 class _Active:
     """Step 1 of `region_pixels`: the active pixels (`kernels.scan`'s results) and the image shape."""
 
-    code: np.ndarray
-    rank: np.ndarray
     rows: np.ndarray
     cols: np.ndarray
-    pad: int
+    codes: np.ndarray
     shape: tuple[int, int]
 
 
@@ -577,12 +583,11 @@ def _active_pixels(
     bridge_gradient: float | None,
 ) -> _Active:
     """Step 1 of `region_pixels`: ridges, floor, both schemes' sectors and the seed bits, in one pass."""
-    pad = _pad(bridge)
-    code, rank, rows, cols = _scan(
+    rows, cols, codes = _scan(
         gradient, n_sectors, rotation, max(float(min_gradient), 0.0), ridges=ridges,
-        bridge_gradient=bridge_gradient if bridge > 0 else None, pad=pad,
+        bridge_gradient=bridge_gradient if bridge > 0 else None,
     )
-    return _Active(code, rank, rows, cols, pad, gradient.magnitude.shape)
+    return _Active(rows, cols, codes, gradient.magnitude.shape)
 
 
 def _label_schemes(
@@ -591,19 +596,19 @@ def _label_schemes(
     """Step 2 of `region_pixels`: `kernels.label` for one scheme or both (the second turned by half a sector)."""
     rotations = (float(rotation), float(rotation) + 180.0 / n_sectors) if two_schemes else (float(rotation),)
     table = _offset_table(n_sectors, rotations, bridge, connectivity)
-    return kernels.label(active.code, active.rank, active.rows, active.cols, active.pad, len(rotations), n_sectors, *table)
+    return kernels.label(active.rows, active.cols, active.codes, active.shape[1], len(rotations), n_sectors, *table)
 
 
 def _resolved(active: _Active, schemes: tuple[np.ndarray, ...], min_region_pixels: int) -> tuple[ActivePixels, np.ndarray, int]:
     """Steps 3-5 of `region_pixels`: the vote, the small-region drop, the pixel list of the kept regions."""
     labels, counts, areas, lengths = schemes
     second = 1 if len(counts) == 2 else 0  # a single scheme votes against nothing
-    final, n = kernels.resolve(
+    index, x, y, final, n = kernels.resolve(
         labels[0], labels[second, : labels.shape[1] * second], int(counts[0]), int(counts[second]) * second,
         areas[0], areas[second], lengths[0], lengths[second], max(int(min_region_pixels), 1),
+        active.rows, active.cols, active.shape[1],
     )
-    kept = np.flatnonzero(final)
-    return ActivePixels.at(np.take(active.rows, kept), np.take(active.cols, kept), active.shape), final[kept], int(n)
+    return ActivePixels(index=index, x=x, y=y, shape=tuple(active.shape)), final, int(n)
 
 
 def _check_sectors(n_sectors: int) -> None:
