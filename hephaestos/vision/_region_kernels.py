@@ -142,8 +142,8 @@ def _u(index):
 
 @njit(cache=True, nogil=True)
 def label(
-    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offsets, window_rows, patterns, cos_line,
-    sin_line,
+    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offsets, offset_counts, window_rows, patterns,
+    cos_line, sin_line,
 ):
     """Regions of each scheme over the active pixels (step 2).
 
@@ -163,9 +163,10 @@ def label(
         *case*): the work of the offsets the pixel must try (0: none).
     modes : (cases,) int64
         0: test the window on the bit rows; 1: try its offsets one by one.
-    offsets : (cases, L, 3) int64
-        The offsets ``(dy, dx, mask)`` to try one by one (mask bit
-        ``2 seed + far seed`` admits), ``dy`` -1 after the last.
+    offsets, offset_counts : (cases, L, 2), (cases,) int64
+        The offsets to try one by one, ``offset_counts`` of them: ``dy (width
+        + 2 (reach + 1)) + dx`` (the padded ring row's width) and a mask
+        whose bit ``2 seed + far seed`` admits.
     window_rows : (cases, reach + 1) int64
         The ``dy`` of the window rows that hold the offsets, -1 after the
         last.
@@ -216,9 +217,11 @@ def label(
     groups = n_schemes * (n_sectors + 1)
     # Bit row of (ring row rr, group g = s (n + 1) + sector, kind: 0 all, 1 seeds) at ((rr groups + g) 2 + kind) words.
     stride = groups * 2 * words
-    bits = np.zeros(ring * stride, np.uint64)
-    ranks = np.empty(ring * padded_width, np.int32)
-    ring_codes = np.zeros(ring * padded_width, np.uint16)
+    # Each ring row is kept twice, at rr and rr + ring, so that the rows from one
+    # above a pixel to reach below it lie in one piece: an offset is then one add.
+    bits = np.zeros(2 * ring * stride, np.uint64)
+    ranks = np.empty(2 * ring * padded_width, np.int32)
+    ring_codes = np.zeros(2 * ring * padded_width, np.uint16)
     found_ranks = np.empty(offsets.shape[1] + window_rows.shape[1] * chunks * 64, np.int32)
     # Parents of scheme s at s m .. s m + m - 1 (a rank plus s m).
     parent = np.empty(n_schemes * m, np.int32)
@@ -232,27 +235,30 @@ def label(
         while built < r + reach:
             # Bring image row built + 1 into the ring, over row built + 1 - ring (no longer needed).
             built += 1
-            rr = built & (ring - 1)
-            for i in range(rr * stride, rr * stride + stride):
-                bits[_u(i)] = 0
-            for i in range(rr * padded_width, rr * padded_width + padded_width):
-                ring_codes[_u(i)] = 0
+            for rr in (built & (ring - 1), (built & (ring - 1)) + ring):
+                for i in range(rr * stride, rr * stride + stride):
+                    bits[_u(i)] = 0
+                for i in range(rr * padded_width, rr * padded_width + padded_width):
+                    ring_codes[_u(i)] = 0
             while ahead < m and rows[_u(ahead)] == built:
-                at = rr * padded_width + np.int64(cols[_u(ahead)]) + pad
-                ranks[_u(at)] = ahead
                 own = codes[_u(ahead)]
-                ring_codes[_u(at)] = own
                 column = np.int64(cols[_u(ahead)]) + pad
-                for s in range(n_schemes):
-                    at = ((rr * groups + s * (n_sectors + 1) + ((own >> (8 * s)) & 63)) * 2) * words + (column >> 6)
-                    bit = one << _u(column & 63)
-                    bits[_u(at)] |= bit
-                    if (own >> 7) & 1:
-                        bits[_u(at + words)] |= bit
+                bit = one << _u(column & 63)
+                for rr in (built & (ring - 1), (built & (ring - 1)) + ring):
+                    ranks[_u(rr * padded_width + column)] = ahead
+                    ring_codes[_u(rr * padded_width + column)] = own
+                    for s in range(n_schemes):
+                        at = ((rr * groups + s * (n_sectors + 1) + ((own >> (8 * s)) & 63)) * 2) * words + (column >> 6)
+                        bits[_u(at)] |= bit
+                        if (own >> 7) & 1:
+                            bits[_u(at + words)] |= bit
                 ahead += 1
         column = np.int64(cols[_u(k)]) + pad
         own = codes[_u(k)]
         seed = (own >> 7) & 1
+        # Ring position of image row r: the row above it is one before, in the same piece.
+        here = ((r - 1) & (ring - 1)) + 1
+        pixel_at = here * padded_width + column
         left = column - reach
         word0 = left >> 6
         shift_lo = _u(left & 63)
@@ -267,7 +273,7 @@ def label(
                 # Backward neighbours (0, -1), (-1, -1), (-1, 0), (-1, 1).
                 ey = -1 if e > 0 else 0
                 ex = e - 2 if e > 0 else -1
-                at = (((r + ey) & (ring - 1)) * groups + g) * 2 * words
+                at = ((here + ey) * groups + g) * 2 * words
                 c = column + ex
                 if (bits[_u(at + (c >> 6))] >> _u(c & 63)) & one:
                     other_seed = np.int64((bits[_u(at + words + (c >> 6))] >> _u(c & 63)) & one)
@@ -282,16 +288,13 @@ def label(
             n_found = 0
             group_at = g * 2 * words + word0
             if modes[_u(best)] == 1:
-                for j in range(offsets.shape[1]):
-                    dy = offsets[_u(best), _u(j), 0]
-                    if dy < 0:
-                        break
-                    at = ((r + dy) & (ring - 1)) * padded_width + column + offsets[_u(best), _u(j), 1]
+                for j in range(offset_counts[_u(best)]):
+                    at = pixel_at + offsets[_u(best), _u(j), 0]
                     other = np.int64(ring_codes[_u(at)])
                     # Without branches (whether a pixel joins is a coin toss to the predictor):
                     # always store, count only a join.
                     joins = (((other >> (8 * s)) & 63) == sector) & (
-                        (offsets[_u(best), _u(j), 2] >> (2 * seed + ((other >> 7) & 1))) & 1
+                        (offsets[_u(best), _u(j), 1] >> (2 * seed + ((other >> 7) & 1))) & 1
                     )
                     found_ranks[_u(n_found)] = ranks[_u(at)]
                     n_found += joins
@@ -300,7 +303,7 @@ def label(
                     dy = window_rows[_u(best), _u(i)]
                     if dy < 0:
                         break
-                    rr = (r + dy) & (ring - 1)
+                    rr = here + dy
                     at = rr * stride + group_at
                     for chunk in range(chunks):
                         w = at + chunk
@@ -413,6 +416,7 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
     """
     m = la.shape[0]
     final = np.empty(m, np.int32)
+    # Branch-free where the outcome is a coin toss per pixel (a vote, a kept region).
     if lb.shape[0] == m:
         votes_a = np.empty(m, np.bool_)
         support_a = np.zeros(n_a + 1, np.int64)
@@ -420,24 +424,27 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
         for k in range(m):
             vote = lengths_a[la[k]] >= lengths_b[lb[k]]
             votes_a[k] = vote
-            if vote:
-                support_a[la[k]] += 1
-            else:
-                support_b[lb[k]] += 1
+            support_a[la[k]] += vote
+            support_b[lb[k]] += not vote
+        # Numbers before renumbering: 1..n_a for the first scheme, n_a + 1.. for the second; 0 not kept.
+        kept_a = np.zeros(n_a + 1, np.int32)
+        kept_b = np.zeros(n_b + 1, np.int32)
+        for region in range(1, n_a + 1):
+            kept_a[region] = region if 2 * support_a[region] > areas_a[region] else 0
+        for region in range(1, n_b + 1):
+            kept_b[region] = n_a + region if 2 * support_b[region] > areas_b[region] else 0
         for k in range(m):
-            # Numbers before renumbering: 1..n_a for the first scheme, n_a + 1.. for the second.
-            a = la[k] if la[k] > 0 and 2 * support_a[la[k]] > areas_a[la[k]] else 0
-            b = n_a + lb[k] if lb[k] > 0 and 2 * support_b[lb[k]] > areas_b[lb[k]] else 0
-            if votes_a[k]:
-                final[k] = a if a > 0 else b
-            else:
-                final[k] = b if b > 0 else a
+            a = kept_a[la[k]]
+            b = kept_b[lb[k]]
+            voted = a if votes_a[k] else b
+            final[k] = voted if voted > 0 else a + b - voted
     else:
         for k in range(m):
             final[k] = la[k]
     size = np.zeros(n_a + n_b + 1, np.int64)
     for k in range(m):
         size[final[k]] += 1
+    size[0] = 0
     number = np.zeros(n_a + n_b + 1, np.int32)
     index = np.empty(m, np.int64)
     x = np.empty(m)
@@ -446,14 +453,13 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
     kept = 0
     for k in range(m):
         f = final[k]
-        if f == 0 or size[f] < min_pixels:
-            continue
-        if number[f] == 0:
+        if number[f] == 0 and size[f] >= min_pixels:
+            # The first pixel of a kept region (rare: one per region).
             n += 1
             number[f] = n
         final[kept] = number[f]
         index[kept] = np.int64(rows[k]) * width + cols[k]
         x[kept] = cols[k]
         y[kept] = rows[k]
-        kept += 1
+        kept += number[f] > 0
     return index[:kept].copy(), x[:kept].copy(), y[:kept].copy(), final[:kept].copy(), n

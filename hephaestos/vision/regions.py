@@ -279,14 +279,14 @@ def label_sectors(
     pixels = ActivePixels.of(sectors)
     rows, cols = pixels.y.astype(np.int32), pixels.x.astype(np.int32)
     codes = np.take(sectors, pixels.index).astype(np.uint16) | 128  # every pixel a seed
-    table = _offset_table(int(n_sectors), (float(rotation),), int(bridge), int(connectivity))
+    table = _offset_table(int(n_sectors), (float(rotation),), int(bridge), int(connectivity), sectors.shape[1])
     labels, n_regions, areas, lengths = kernels.label(rows, cols, codes, sectors.shape[1], 1, int(n_sectors), *table)
     n = int(n_regions[0])
     return SectorRegions(pixels=pixels, labels=labels[0].astype(np.intp), areas=areas[0, : n + 1], lengths=lengths[0, : n + 1])
 
 
 @lru_cache(maxsize=32)
-def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, connectivity: int) -> tuple:
+def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, connectivity: int, width: int) -> tuple:
     """The window tables of `kernels.label` and the sectors' line directions.
 
     For each scheme (one per rotation) and sector: the forward offsets
@@ -294,9 +294,10 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     pixels of the sector, with the seed bits each needs (`_sector_offsets`);
     then, for each backward neighbour of `kernels.BACKWARD` and each pair of
     seed bits (pixel, neighbour), only what the neighbour's window does not
-    cover (`_uncovered`), as bit rows. Returns ``reach, costs, rows,
-    patterns`` (see `kernels.label`) and ``cos_line, sin_line (S, n + 1)``;
-    sector 0 has no offsets.
+    cover (`_uncovered`), as bit rows and as offsets in the kernel's ring rows
+    for an image ``width`` wide. Returns ``reach, costs, modes, offsets,
+    offset_counts, rows, patterns`` (see `kernels.label`) and ``cos_line,
+    sin_line (S, n + 1)``; sector 0 has no offsets.
     """
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
@@ -308,7 +309,9 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     shape = (len(rotations), n_sectors + 1, 5, 2, 2)
     costs = np.zeros(shape, np.int64)
     modes = np.zeros(shape, np.int64)
-    offsets = np.full((*shape, _longest_window(near, bridge), 3), -1, np.int64)
+    offsets = np.zeros((*shape, _longest_window(near, bridge), 2), np.int64)
+    offset_counts = np.zeros(shape, np.int64)
+    ring_width = width + 2 * (reach + 1)
     rows = np.full((*shape, reach + 1), -1, np.int64)
     patterns = np.zeros((*shape, reach + 1, chunks, 3), np.uint64)
     for s, rotation in enumerate(rotations):
@@ -334,12 +337,14 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
                             word[1 + far] |= np.uint64(1 << (bit % 64))
                         if len(masks) <= row_cost:
                             modes[key] = 1
+                            offset_counts[key] = len(masks)
                             for j, ((dy, dx), mask) in enumerate(sorted(masks.items())):
-                                offsets[key][j] = dy, dx, mask
+                                offsets[key][j] = dy * ring_width + dx, mask
     line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
     cases = costs.size
     return (
-        reach, costs.reshape(cases), modes.reshape(cases), offsets.reshape(cases, -1, 3), rows.reshape(cases, reach + 1),
+        reach, costs.reshape(cases), modes.reshape(cases), offsets.reshape(cases, -1, 2), offset_counts.reshape(cases),
+        rows.reshape(cases, reach + 1),
         patterns.reshape(cases, reach + 1, chunks, 3),
         np.cos(line), np.sin(line),
     )
@@ -595,7 +600,7 @@ def _label_schemes(
 ) -> tuple[np.ndarray, ...]:
     """Step 2 of `region_pixels`: `kernels.label` for one scheme or both (the second turned by half a sector)."""
     rotations = (float(rotation), float(rotation) + 180.0 / n_sectors) if two_schemes else (float(rotation),)
-    table = _offset_table(n_sectors, rotations, bridge, connectivity)
+    table = _offset_table(n_sectors, rotations, bridge, connectivity, active.shape[1])
     return kernels.label(active.rows, active.cols, active.codes, active.shape[1], len(rotations), n_sectors, *table)
 
 
