@@ -46,7 +46,6 @@ from hephaestos.vision.gradient import Gradient
 __all__ = [
     "ActivePixels",
     "SectorRegions",
-    "gradient_floor",
     "label_sectors",
     "line_support_regions",
     "region_pixels",
@@ -466,17 +465,6 @@ def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.nda
     labels = np.zeros(len(pixels.index), np.int32)
     labels[np.searchsorted(pixels.index, index)] = kept_labels
     return labels, int(n)
-
-
-def gradient_floor(gradient: Gradient, factor: float) -> float:
-    """``factor`` times the median gradient magnitude of the image (grey levels per pixel).
-
-    In a survey image most pixels lie on flat, textured steel, so the median
-    magnitude measures the noise and rust texture; a floor relative to it
-    does not change when the image is stretched. The median is taken over
-    every fourth pixel of every fourth row (fast, and plenty for a median).
-    """
-    return float(factor) * float(np.median(gradient.magnitude[::4, ::4]))
 
 
 def line_support_regions(gradient: Gradient, **options) -> tuple[np.ndarray, int]:

@@ -6,11 +6,10 @@ import cv2
 import numpy as np
 import pytest
 
-from hephaestos.vision.gradient import Gradient, compute_gradient
+from hephaestos.vision.gradient import Gradient, compute_gradient, magnitude_median
 from hephaestos.vision.regions import (
     ActivePixels,
     SectorRegions,
-    gradient_floor,
     label_sectors,
     line_support_regions,
     region_pixels,
@@ -179,7 +178,7 @@ def _best_region_cover(labels: np.ndarray, direction: float) -> float:
 )
 def test_edge_on_sector_border_stays_whole_with_two_schemes(direction, n_sectors, contrast):
     gradient = compute_gradient(step_edge(direction, contrast))
-    floor = gradient_floor(gradient, 1.35)
+    floor = 1.35 * magnitude_median(gradient)
     options = {"n_sectors": n_sectors, "rotation": 0.0, "min_gradient": floor, "ridges": False, "bridge": 0}
     single, _ = line_support_regions(gradient, two_schemes=False, **options)
     both, _ = line_support_regions(gradient, two_schemes=True, **options)
@@ -227,7 +226,7 @@ def test_bridged_regions_are_the_components_of_the_dilated_sectors():
     # Ridge pixels of a noisy step edge at 30 degrees and of the noise
     # around it, in 8 sectors: every gap and lateral jog of a real image.
     gradient = compute_gradient(step_edge(30.0, 10.0, size=96))
-    sectors = sector_image(gradient, n_sectors=8, min_gradient=gradient_floor(gradient, 1.3))
+    sectors = sector_image(gradient, n_sectors=8, min_gradient=1.3 * magnitude_median(gradient))
     sectors[ridge_mask(gradient) == 0] = 0
     # Away from the border, where pieces that meet only outside the image count in the kernel.
     sectors[:12], sectors[-12:], sectors[:, :12], sectors[:, -12:] = 0, 0, 0, 0
@@ -251,7 +250,7 @@ def test_bridge_joins_seeds_up_to_twice_its_reach_plus_one_apart(gap, joined):
 
 def test_region_pixels_numbers_regions_by_their_first_pixel():
     gradient = compute_gradient(step_edge(30.0, 10.0, size=96))
-    pixels, labels, n = region_pixels(gradient, min_gradient=gradient_floor(gradient, 1.3))
+    pixels, labels, n = region_pixels(gradient, min_gradient=1.3 * magnitude_median(gradient))
     assert n == labels.max() and (np.diff(pixels.index) > 0).all()
     first = np.unique(labels, return_index=True)[1]
     assert (np.diff(first) > 0).all()  # region k + 1 starts after region k in raster order
