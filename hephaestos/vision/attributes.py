@@ -292,16 +292,26 @@ def measure_region_pixels(
     x, y = np.asarray(pixels.x, np.float64), np.asarray(pixels.y, np.float64)
     pixel_labels = np.asarray(pixel_labels).astype(np.int32, copy=False)
     grey_at, gx, gy, magnitude = (np.asarray(values, np.float32) for values in pixel_values)
-    counts, sums, moments, orientation, frames, extent, deviation, across = _region_columns(
-        grey_at, gx, gy, magnitude, x, y, pixel_labels, np.ascontiguousarray(endpoints)
-    )
+    n = endpoints.shape[0]
+    counts = np.zeros(n, np.int64)
+    sums = np.zeros((n, 4))  # grey, -gx, -gy, magnitude
+    moments = np.zeros((n, 6))
+    orientation = np.empty(n)
+    frames = np.empty((n, 7))  # x1, y1, dx, dy, nx, ny, length
+    extent = np.empty((n, 4), np.float32)  # t_lo, t_hi, s_lo, s_hi
+    spread = np.zeros((2, n))  # summed squared grey deviations, summed |g . n|
+    _region_columns(grey_at, gx, gy, magnitude, x, y, pixel_labels, np.ascontiguousarray(endpoints),
+                    counts, sums, moments, orientation, frames, extent, spread)
     left, right = _side_means(grey, frames, extent, float(side_offset))
-    mos, excess, length, width, starts, others = _profile_and_neighbours(
-        gx, gy, x, y, pixel_labels, frames, extent, sums, orientation, left, right,
-        np.ascontiguousarray(labels).astype(np.int32, copy=False), np.asarray(pixels.index).astype(np.int64, copy=False),
-        int(mos_pieces), float(mos_min_piece_length), float(mos_confidence),
-    )
+    profile = np.empty((4, n))  # mos, excess, region length, region width
+    _profile(gx, gy, x, y, pixel_labels, frames, extent, sums, orientation, left, right,
+             int(mos_pieces), float(mos_min_piece_length), float(mos_confidence), profile)
+    starts = np.zeros(n + 1, np.int64)
+    others = _neighbours(np.ascontiguousarray(labels).astype(np.int32, copy=False),
+                         np.asarray(pixels.index).astype(np.int64, copy=False), x, pixel_labels, starts)
     grey_mean = sums[:, 0] / counts
+    deviation, across = spread
+    mos, excess, length, width = profile
     ends = starts[1:].tolist()
     return {
         "grey_mean": grey_mean,
@@ -373,50 +383,44 @@ def _check_every_region_has_pixels(counts: np.ndarray) -> None:
 # --------------------------------------------------------------------------- compiled kernels
 
 
+# The kernels write into arrays the caller allocates: numba compiles functions
+# that return large tuples of arrays several times more slowly.
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
-def _region_columns(grey, gx, gy, magnitude, x, y, labels, endpoints):
+def _region_columns(grey, gx, gy, magnitude, x, y, labels, endpoints, counts, sums, moments, orientation, frames,
+                    extent, spread):
     """Per line: the sums and moments of its region, the orientation, the frame and the projections.
 
-    Returns counts, sums (grey, -gx, -gy, magnitude), moments, orientation
-    (NaN where there is no gradient at all), frames, extent, the summed
-    squared grey deviations and the summed ``|g . n|``.
+    Fills counts, sums (grey, -gx, -gy, magnitude), moments, orientation
+    (NaN where there is no gradient at all), frames, extent and spread
+    (the summed squared grey deviations and the summed ``|g . n|``).
     """
-    n = endpoints.shape[0]
-    counts, sums, moments = _region_sums(grey, gx, gy, magnitude, x, y, labels, n)
-    grey_mean = sums[:, 0] / counts
-    orientation = np.empty(n)
-    for r in range(n):
+    _region_sums(grey, gx, gy, magnitude, x, y, labels, counts, sums, moments)
+    for r in range(orientation.size):
         orientation[r] = _circular_mean(sums[r, 1], sums[r, 2])
-    frames = _line_frames(endpoints, orientation)
-    extent, deviation, across = _projections(grey, gx, gy, x, y, labels, frames, grey_mean)
-    return counts, sums, moments, orientation, frames, extent, deviation, across
+    _line_frames(endpoints, orientation, frames)
+    _projections(grey, gx, gy, x, y, labels, frames, sums[:, 0] / counts, extent, spread)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _profile_and_neighbours(gx, gy, x, y, labels, frames, extent, sums, orientation, left, right, label_image, index,
-                            pieces, min_piece, confidence):
-    """MOS, excess deviation, region length and width, and the neighbours (CSR) of every line.
+def _profile(gx, gy, x, y, labels, frames, extent, sums, orientation, left, right, pieces, min_piece, confidence,
+             profile):
+    """Fill ``profile`` (4, n): MOS, excess deviation, region length and width of every line.
 
     Fills in the orientation of regions without gradient (in place) first.
     """
-    n = frames.shape[0]
     _fill_orientation(orientation, frames, left, right)
-    magnitude_sum = sums[:, 3].copy()
-    mos, excess = _straightness(gx, gy, x, y, labels, frames, extent, magnitude_sum, orientation, pieces, min_piece,
-                                confidence)
+    _straightness(gx, gy, x, y, labels, frames, extent, sums, orientation, pieces, min_piece, confidence, profile)
     one = np.float32(1.0)
-    length = np.empty(n)
-    width = np.empty(n)
-    for r in range(n):
+    for r in range(frames.shape[0]):
         # In float32, as the projections themselves.
-        length[r] = np.float32(extent[r, 1] - extent[r, 0]) + one
-        width[r] = np.float32(extent[r, 3] - extent[r, 2]) + one
-    starts, others = _neighbours(label_image, index, x, labels, n)
-    return mos, excess, length, width, starts, others
+        profile[2, r] = np.float32(extent[r, 1] - extent[r, 0]) + one
+        profile[3, r] = np.float32(extent[r, 3] - extent[r, 2]) + one
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _region_sums(grey, gx, gy, magnitude, x, y, labels, n):
+def _region_sums(grey, gx, gy, magnitude, x, y, labels, counts, sums, moments):
     """Per region: pixel count; sums of grey, of ``(-gx, -gy)``, of the magnitude; the moments.
 
     Gradient's orientation is the direction of (-gx, -gy) and its magnitude
@@ -424,9 +428,6 @@ def _region_sums(grey, gx, gy, magnitude, x, y, labels, n):
     sums are the resultant of the magnitude-weighted unit vectors. Moments
     are ``[n, sx, sy, sxx, sxy, syy]`` of the pixel centres, exact in float64.
     """
-    counts = np.zeros(n, np.int64)
-    sums = np.zeros((n, 4))  # grey, -gx, -gy, magnitude
-    moments = np.zeros((n, 6))
     for k in range(labels.size):
         r = labels[k] - 1
         if r < 0:  # a pixel of no line
@@ -442,9 +443,8 @@ def _region_sums(grey, gx, gy, magnitude, x, y, labels, n):
         moments[r, 3] += u * u
         moments[r, 4] += u * v
         moments[r, 5] += v * v
-    for r in range(n):
+    for r in range(counts.size):
         moments[r, 0] = counts[r]
-    return counts, sums, moments
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -456,16 +456,14 @@ def _circular_mean(sum_c, sum_s):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _line_frames(endpoints, orientation):
-    """Per line: ``x1, y1, dx, dy, nx, ny, length`` (unit direction, left normal ``(dy, -dx)``).
+def _line_frames(endpoints, orientation, frames):
+    """Fill ``frames`` per line: ``x1, y1, dx, dy, nx, ny, length`` (unit direction, left normal ``(dy, -dx)``).
 
     A line of zero length takes the region's mean orientation turned by
     +90 degrees as its direction, so that its left normal is the mean
     orientation; a region without an orientation either takes the +x axis.
     """
-    n = endpoints.shape[0]
-    frames = np.empty((n, 7))
-    for r in range(n):
+    for r in range(endpoints.shape[0]):
         x1, y1, x2, y2 = endpoints[r, 0], endpoints[r, 1], endpoints[r, 2], endpoints[r, 3]
         vx, vy = x2 - x1, y2 - y1
         length = np.hypot(vx, vy)
@@ -474,25 +472,21 @@ def _line_frames(endpoints, orientation):
             dx, dy = -np.sin(theta), np.cos(theta)
         else:
             dx, dy = vx / length, vy / length
-        frames[r] = (x1, y1, dx, dy, dy, -dx, length)
-    return frames
+        frames[r, 0], frames[r, 1], frames[r, 2], frames[r, 3] = x1, y1, dx, dy
+        frames[r, 4], frames[r, 5], frames[r, 6] = dy, -dx, length
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _projections(grey, gx, gy, x, y, labels, frames, grey_mean):
-    """Per region: extent ``t_lo, t_hi, s_lo, s_hi`` along (t) and across (s, + on the left) its line,
-    the sum of squared grey deviations and the sum of ``|g . n|``.
+def _projections(grey, gx, gy, x, y, labels, frames, grey_mean, extent, spread):
+    """Fill per region: ``extent`` (t_lo, t_hi, s_lo, s_hi) along (t) and across (s, + on the left) its line,
+    and ``spread``: the sum of squared grey deviations and the sum of ``|g . n|``.
 
     The projections are computed in float32, as the pieces of the
     orientation profile are cut from them (so a pixel on a piece's border
     stays in its piece).
     """
-    n = frames.shape[0]
-    extent = np.empty((n, 4), np.float32)
     extent[:, 0] = extent[:, 2] = np.inf
     extent[:, 1] = extent[:, 3] = -np.inf
-    deviation = np.zeros(n)
-    across = np.zeros(n)
     for k in range(labels.size):
         r = labels[k] - 1
         if r < 0:
@@ -507,9 +501,8 @@ def _projections(grey, gx, gy, x, y, labels, frames, grey_mean):
         extent[r, 2] = min(extent[r, 2], s)
         extent[r, 3] = max(extent[r, 3], s)
         d = grey[k] - grey_mean[r]
-        deviation[r] += d * d
-        across[r] += abs(gx[k] * dy - gy[k] * dx)
-    return extent, deviation, across
+        spread[0, r] += d * d
+        spread[1, r] += abs(gx[k] * dy - gy[k] * dx)
 
 
 def _side_means(grey: np.ndarray, frames: np.ndarray, extent: np.ndarray, offset: float) -> tuple[np.ndarray, ...]:
@@ -524,29 +517,34 @@ def _side_means(grey: np.ndarray, frames: np.ndarray, extent: np.ndarray, offset
     inside the image (a line along the border) takes its samples clamped to
     the image instead (the replicated border).
     """
-    map_x, map_y, first = _side_points(frames, extent, np.float32(offset), _REMAP_ROW)
+    n = frames.shape[0]
+    first = _side_groups(frames)
+    rows = max(-(-int(first[-1]) // _REMAP_ROW), 1)
+    map_x = np.zeros((rows, _REMAP_ROW), np.float32)
+    map_y = np.zeros((rows, _REMAP_ROW), np.float32)
+    _side_points(frames, extent, np.float32(offset), first, map_x.ravel(), map_y.ravel())
     values = cv2.remap(grey, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    return _group_means(values.ravel(), map_x.ravel(), map_y.ravel(), first, grey.shape[0], grey.shape[1])
+    means = np.empty(2 * n)
+    _group_means(values.ravel(), map_x.ravel(), map_y.ravel(), first, grey.shape[0], grey.shape[1], means)
+    return means[0::2].copy(), means[1::2].copy()
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _side_points(frames, extent, offset, row):
-    """The sample points of both sides of every line, as remap maps (rows of ``row``), and where each group starts.
-
-    Group 2k holds the left samples of line k + 1, group 2k + 1 the right
-    ones; ``first`` (2n + 1,) are their start positions in the flat maps.
-    """
+def _side_groups(frames):
+    """Where each group of samples starts (2n + 1,): group 2k holds the left samples of line k + 1, 2k + 1 its right."""
     n = frames.shape[0]
     first = np.zeros(2 * n + 1, np.int64)
     for r in range(n):
         m = max(int(np.ceil(frames[r, 6])) + 1, 2)
         first[2 * r + 1] = first[2 * r] + m
         first[2 * r + 2] = first[2 * r + 1] + m
-    size = first[2 * n]
-    rows = max((size + row - 1) // row, 1)
-    map_x = np.zeros(rows * row, np.float32)
-    map_y = np.zeros(rows * row, np.float32)
-    for r in range(n):
+    return first
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _side_points(frames, extent, offset, first, map_x, map_y):
+    """Write the sample points of both sides of every line into the flat maps, group g from ``first[g]``."""
+    for r in range(frames.shape[0]):
         m = first[2 * r + 1] - first[2 * r]
         step = frames[r, 6] / (m - 1)
         sx, sy = np.float32(step * frames[r, 2]), np.float32(step * frames[r, 3])
@@ -558,15 +556,12 @@ def _side_points(frames, extent, offset, row):
             for j in range(m):
                 map_x[at + j] = x0 + np.float32(j) * sx
                 map_y[at + j] = y0 + np.float32(j) * sy
-    return map_x.reshape(rows, row), map_y.reshape(rows, row), first
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _group_means(values, map_x, map_y, first, h, w):
-    """Left and right means: per group, the mean of the samples inside the image, else of all of them."""
-    n = (first.size - 1) // 2
-    means = np.empty(2 * n)
-    for g in range(2 * n):
+def _group_means(values, map_x, map_y, first, h, w, means):
+    """Per group g: ``means[g]``, the mean of its samples inside the image, else of all of them."""
+    for g in range(means.size):
         total, inside, n_in = 0.0, 0.0, 0
         for k in range(first[g], first[g + 1]):
             value = values[k]
@@ -576,7 +571,6 @@ def _group_means(values, map_x, map_y, first, h, w):
             inside += value if ok else 0.0
             n_in += ok
         means[g] = inside / n_in if n_in > 0 else total / (first[g + 1] - first[g])
-    return means[0::2].copy(), means[1::2].copy()
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -589,7 +583,7 @@ def _fill_orientation(orientation, frames, left, right):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pieces, min_piece, confidence):
+def _straightness(gx, gy, x, y, labels, frames, extent, sums, orientation, pieces, min_piece, confidence, profile):
     """Orientation profile along each line: MOS and excess deviation (seed 000, 6.7, fig. 6.14).
 
     Region k's extent along its line, ``[t_lo, t_hi]``, is cut into
@@ -604,11 +598,9 @@ def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pie
     R: the summed resultants of the pieces over the summed magnitude) and
     ``n_eff`` the piece's pixel count.
 
-    Returns
-    -------
-    mos, excess : (n,) ndarray
-        ``max(dev)`` and ``max(dev - confidence * se)`` per region, degrees
-        (unused or empty pieces count as 0).
+    Fills ``profile[0]`` and ``profile[1]`` with ``max(dev)`` and
+    ``max(dev - confidence * se)`` per region, degrees (unused or empty
+    pieces count as 0); ``sums[:, 3]`` is each region's summed magnitude.
     """
     n = frames.shape[0]
     scale = np.empty(n, np.float32)
@@ -630,15 +622,13 @@ def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pie
         c[r, piece] += -np.float64(gx[k])
         s[r, piece] += -np.float64(gy[k])
         count[r, piece] += 1
-    mos = np.zeros(n)
-    excess = np.zeros(n)
     resultant = np.empty(pieces)
     for r in range(n):
         pooled = 0.0
         for q in range(pieces):
             resultant[q] = np.sqrt(c[r, q] * c[r, q] + s[r, q] * s[r, q])
             pooled += resultant[q]
-        pooled /= weight[r]
+        pooled /= sums[r, 3]
         spread = np.sqrt(-2.0 * np.log(min(max(pooled, _TINY), 1.0))) * _DEGREES
         worst, worst_excess = 0.0, 0.0
         for q in range(pieces):
@@ -648,14 +638,13 @@ def _straightness(gx, gy, x, y, labels, frames, extent, weight, orientation, pie
                 se = spread / np.sqrt(count[r, q]) if count[r, q] > 0 else 0.0
                 worst = max(worst, dev)
                 worst_excess = max(worst_excess, dev - confidence * se)
-        mos[r] = worst
-        excess[r] = worst_excess
-    return mos, excess
+        profile[0, r] = worst
+        profile[1, r] = worst_excess
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _neighbours(label_image, index, x, labels, n):
-    """Sorted ids of the regions 8-adjacent to each region, as CSR: ``starts`` (n + 1,) and ``ids``.
+def _neighbours(label_image, index, x, labels, starts):
+    """Sorted ids of the regions 8-adjacent to each region, as CSR: fills ``starts`` (n + 1,), returns the ids.
 
     Every labelled pixel is compared with its right, lower-left, lower and
     lower-right neighbour in the label image (the other four directions are
@@ -688,10 +677,11 @@ def _neighbours(label_image, index, x, labels, n):
             pairs = _keep_pair(low, high, pairs, a, b2, o2)
             pairs = _keep_pair(low, high, pairs, a, b3, o3)
             pairs = _keep_pair(low, high, pairs, a, b4, o4)
-    unique_low, unique_high = _unique_pairs(low[:pairs], high[:pairs], n)
+    n = starts.size - 1
+    unique = _unique_pairs(low[:pairs], high[:pairs], n)
+    unique_low, unique_high = unique[:, 0], unique[:, 1]
     # Each region's list: first the smaller ids (pairs where it is the larger
     # one, in pair order), then the larger ones; both runs come out ascending.
-    starts = np.zeros(n + 1, np.int64)
     for q in range(unique_low.size):
         starts[unique_low[q]] += 1
         starts[unique_high[q]] += 1
@@ -706,7 +696,7 @@ def _neighbours(label_image, index, x, labels, n):
     for q in range(unique_low.size):
         ids[fill[unique_low[q]]] = unique_high[q]
         fill[unique_low[q]] += 1
-    return starts, ids
+    return ids
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -718,7 +708,11 @@ def _keep_pair(low, high, pairs, a, b, keep):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _unique_pairs(low, high, n):
-    """The distinct pairs (low < high), sorted by low, then high: a bucket per low id, no global sort."""
+    """The distinct pairs (low < high) as rows of a (k, 2) array, sorted by low, then high.
+
+    A bucket per low id, repeats marked per bucket, each bucket's few
+    entries sorted by insertion: no global sort.
+    """
     first = np.zeros(n + 2, np.int64)
     for q in range(low.size):
         first[low[q] + 1] += 1
@@ -730,8 +724,7 @@ def _unique_pairs(low, high, n):
         bucket[fill[low[q]]] = high[q]
         fill[low[q]] += 1
     seen = np.zeros(n + 1, np.int64)  # seen[h] == l: pair (l, h) already kept
-    out_low = np.empty(low.size, np.int64)
-    out_high = np.empty(low.size, np.int64)
+    out = np.empty((low.size, 2), np.int64)
     kept = 0
     for lo in range(1, n + 1):
         start = kept
@@ -741,10 +734,10 @@ def _unique_pairs(low, high, n):
                 seen[h] = lo
                 # Insertion into the sorted run of this low id (a few entries).
                 j = kept
-                while j > start and out_high[j - 1] > h:
-                    out_high[j] = out_high[j - 1]
+                while j > start and out[j - 1, 1] > h:
+                    out[j, 1] = out[j - 1, 1]
                     j -= 1
-                out_high[j] = h
-                out_low[kept] = lo
+                out[j, 1] = h
+                out[kept, 0] = lo
                 kept += 1
-    return out_low[:kept].copy(), out_high[:kept].copy()
+    return out[:kept].copy()

@@ -134,7 +134,7 @@ def fit_region_pixels(
         pixel_gradient = tuple(np.asarray(image).ravel().take(pixels.index) for image in (gradient.gx, gradient.gy))
     x, y = np.asarray(pixels.x, np.float64), np.asarray(pixels.y, np.float64)
     weights = np.ones(x.size) if weights is None else np.asarray(weights, np.float64)
-    columns = _fit_kernel(
+    endpoints, steep, out, n = _fit_kernel(
         x,
         y,
         np.asarray(labels).astype(np.int32, copy=False),
@@ -146,7 +146,7 @@ def fit_region_pixels(
         height,
         width,
     )
-    return LineFit(*columns)
+    return LineFit(endpoints, steep, *out[:5], n)
 
 
 # A fit's per-region arithmetic, written out per region in the order the
@@ -200,10 +200,13 @@ def _fit_kernel(x, y, labels, weights, gx, gy, n_regions, extend, height, width)
     for r in range(n_regions):
         x0, y0, dx, dy = frame[r, 0], frame[r, 1], frame[r, 2], frame[r, 3]
         lo, hi = t_min[r] - extend, t_max[r] + extend
-        endpoints[r] = (x0 + lo * dx, y0 + lo * dy, x0 + hi * dx, y0 + hi * dy)
+        endpoints[r, 0] = x0 + lo * dx
+        endpoints[r, 1] = y0 + lo * dy
+        endpoints[r, 2] = x0 + hi * dx
+        endpoints[r, 3] = y0 + hi * dy
         if extend > 0:
             _clip_to_image(endpoints[r], height, width)
-    return endpoints, steep, out[0].copy(), out[1].copy(), out[2].copy(), out[3].copy(), out[4].copy(), n
+    return endpoints, steep, out, n
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
