@@ -142,7 +142,7 @@ def _u(index):
 
 @njit(cache=True, nogil=True)
 def label(
-    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offsets, offset_counts, window_rows, patterns,
+    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offset_starts, offsets, window_rows, patterns,
     cos_line, sin_line,
 ):
     """Regions of each scheme over the active pixels (step 2).
@@ -163,16 +163,18 @@ def label(
         *case*): the work of the offsets the pixel must try (0: none).
     modes : (cases,) int64
         0: test the window on the bit rows; 1: try its offsets one by one.
-    offsets, offset_counts : (cases, L, 2), (cases,) int64
-        The offsets to try one by one, ``offset_counts`` of them: ``dy (width
-        + 2 (reach + 1)) + dx`` (the padded ring row's width) and a mask
-        whose bit ``2 seed + far seed`` admits.
+    offset_starts, offsets : (cases + 1,), (L,) int64
+        The offsets to try one by one, those of a case at
+        ``offset_starts[case]`` up to the next case's: ``16 (dy (width + 2
+        (reach + 1)) + dx) + mask`` (in the padded ring rows), the mask's bit
+        ``2 seed + far seed`` set where the pair joins. All in one short
+        array, so that the cases in use stay in the fastest cache.
     window_rows : (cases, reach + 1) int64
         The ``dy`` of the window rows that hold the offsets, -1 after the
         last.
-    patterns : (cases, reach + 1, chunks, 3) uint64
+    patterns : (cases, reach + 1, chunks, 2) uint64
         Per such row, the offsets as bits ``dx + reach`` in 64-bit chunks:
-        those that join any pixel (last index 0), a plain pixel (1), a seed (2).
+        those that join a plain pixel (last index 0) and a seed (1).
     cos_line, sin_line : (n_schemes, n_sectors + 1) float64
         Line direction of each sector, for the region lengths.
 
@@ -183,9 +185,10 @@ def label(
         of the regions' first pixels.
     n_regions : (n_schemes,) int64
         Number of regions per scheme.
-    areas : (n_schemes, m + 1) int64
-        Pixels per region (index 0 unused: 0).
-    lengths : (n_schemes, m + 1) float64
+    areas : (n_schemes, n + 1) int64
+        Pixels per region (index 0 unused: 0), ``n`` the most regions of a
+        scheme.
+    lengths : (n_schemes, n + 1) float64
         Extent along the line direction + 1 per region; -1 where no region.
 
     Notes
@@ -195,12 +198,13 @@ def label(
     pixels, and its seeds), and rings of the pixels' codes and ranks: a
     window row is tested with a few word operations, and only the pixels it
     admits are visited; a window of a few offsets spread over many rows is
-    tried offset by offset in the code ring instead. A pixel whose backward neighbour ``e`` has its sector is
-    already joined to it and, through it, to every pixel that neighbour's
-    window admits; so it only tries what its window admits and the
-    neighbour's does not (the tables for ``e``: on a chain of ridge pixels,
-    the front of the window). The neighbour with the cheapest table is
-    taken.
+    tried offset by offset in the code ring instead.
+
+    A pixel whose backward neighbour ``e`` has its sector is already joined
+    to it and, through it, to every pixel that neighbour's window admits;
+    so it only tries what its window admits and the neighbour's does not
+    (the tables for ``e``: on a chain of ridge pixels, the front of the
+    window). The neighbour with the cheapest table is taken.
 
     Everything in the loops is indexed in whole flat arrays: an array view
     made per pixel costs numba two atomic reference counts, which took more
@@ -222,7 +226,7 @@ def label(
     bits = np.zeros(2 * ring * stride, np.uint64)
     ranks = np.empty(2 * ring * padded_width, np.int32)
     ring_codes = np.zeros(2 * ring * padded_width, np.uint16)
-    found_ranks = np.empty(offsets.shape[1] + window_rows.shape[1] * chunks * 64, np.int32)
+    found_ranks = np.empty(offsets.shape[0] + window_rows.shape[1] * chunks * 64, np.int32)
     # Parents of scheme s at s m .. s m + m - 1 (a rank plus s m).
     parent = np.empty(n_schemes * m, np.int32)
     for k in range(n_schemes * m):
@@ -288,14 +292,13 @@ def label(
             n_found = 0
             group_at = g * 2 * words + word0
             if modes[_u(best)] == 1:
-                for j in range(offset_counts[_u(best)]):
-                    at = pixel_at + offsets[_u(best), _u(j), 0]
+                for j in range(offset_starts[_u(best)], offset_starts[_u(best + 1)]):
+                    packed = offsets[_u(j)]
+                    at = pixel_at + (packed >> 4)
                     other = np.int64(ring_codes[_u(at)])
                     # Without branches (whether a pixel joins is a coin toss to the predictor):
                     # always store, count only a join.
-                    joins = (((other >> (8 * s)) & 63) == sector) & (
-                        (offsets[_u(best), _u(j), 1] >> (2 * seed + ((other >> 7) & 1))) & 1
-                    )
+                    joins = (((other >> (8 * s)) & 63) == sector) & ((packed >> (2 * seed + ((other >> 7) & 1))) & 1)
                     found_ranks[_u(n_found)] = ranks[_u(at)]
                     n_found += joins
             else:
@@ -311,8 +314,8 @@ def label(
                         window = (bits[_u(w)] >> shift_lo) | ((bits[_u(w + 1)] << one) << shift_hi)
                         seeds = (bits[_u(w + words)] >> shift_lo) | ((bits[_u(w + words + 1)] << one) << shift_hi)
                         found = window & (
-                            (~seeds & patterns[_u(best), _u(i), _u(chunk), 1])
-                            | (seeds & patterns[_u(best), _u(i), _u(chunk), 2])
+                            (~seeds & patterns[_u(best), _u(i), _u(chunk), 0])
+                            | (seeds & patterns[_u(best), _u(i), _u(chunk), 1])
                         )
                         while found:
                             t = np.int64(trailing_zeros(found))

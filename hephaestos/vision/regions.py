@@ -294,9 +294,9 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     then, for each backward neighbour of `kernels.BACKWARD` and each pair of
     seed bits (pixel, neighbour), only what the neighbour's window does not
     cover (`_uncovered`), as bit rows and as offsets in the kernel's ring rows
-    for an image ``width`` wide. Returns ``reach, costs, modes, offsets,
-    offset_counts, rows, patterns`` (see `kernels.label`) and ``cos_line,
-    sin_line (S, n + 1)``; sector 0 has no offsets.
+    for an image ``width`` wide. Returns ``reach, costs, modes,
+    offset_starts, offsets, rows, patterns`` (see `kernels.label`) and
+    ``cos_line, sin_line (S, n + 1)``; sector 0 has no offsets.
     """
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
@@ -308,11 +308,10 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     shape = (len(rotations), n_sectors + 1, 5, 2, 2)
     costs = np.zeros(shape, np.int64)
     modes = np.zeros(shape, np.int64)
-    offsets = np.zeros((*shape, _longest_window(near, bridge), 2), np.int64)
-    offset_counts = np.zeros(shape, np.int64)
+    offsets: dict[tuple, list[int]] = {}
     ring_width = width + 2 * (reach + 1)
     rows = np.full((*shape, reach + 1), -1, np.int64)
-    patterns = np.zeros((*shape, reach + 1, chunks, 3), np.uint64)
+    patterns = np.zeros((*shape, reach + 1, chunks, 2), np.uint64)
     for s, rotation in enumerate(rotations):
         for sector in range(1, n_sectors + 1):
             direction = _line_direction(rotation, n_sectors, (sector - 1) % groups + 1)
@@ -331,20 +330,19 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
                         rows[key][: len(used)] = used
                         for dy, dx, far in needed:
                             bit = dx + reach
-                            word = patterns[key][used.index(dy), bit // 64]
-                            word[0] |= np.uint64(1 << (bit % 64))
-                            word[1 + far] |= np.uint64(1 << (bit % 64))
+                            patterns[key][used.index(dy), bit // 64, far] |= np.uint64(1 << (bit % 64))
                         if len(masks) <= row_cost:
                             modes[key] = 1
-                            offset_counts[key] = len(masks)
-                            for j, ((dy, dx), mask) in enumerate(sorted(masks.items())):
-                                offsets[key][j] = dy * ring_width + dx, mask
+                            offsets[key] = [16 * (dy * ring_width + dx) + mask for (dy, dx), mask in sorted(masks.items())]
     line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
     cases = costs.size
+    # The offset lists one after another, case by case (in the flattened order of `costs`).
+    lists = [offsets.get(key, []) for key in np.ndindex(shape)]
+    starts = np.concatenate([[0], np.cumsum([len(entries) for entries in lists])]).astype(np.int64)
+    packed = np.array([value for entries in lists for value in entries] or [0], np.int64)
     return (
-        reach, costs.reshape(cases), modes.reshape(cases), offsets.reshape(cases, -1, 2), offset_counts.reshape(cases),
-        rows.reshape(cases, reach + 1),
-        patterns.reshape(cases, reach + 1, chunks, 3),
+        reach, costs.reshape(cases), modes.reshape(cases), starts, packed, rows.reshape(cases, reach + 1),
+        patterns.reshape(cases, reach + 1, chunks, 2),
         np.cos(line), np.sin(line),
     )
 
@@ -353,12 +351,6 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
 # trying one offset: a window is tried offset by offset when that is cheaper.
 # 2-4 were equally fast on three 512x512 scenes, 1 and 8 slower.
 _ROW_COST = 3
-
-
-def _longest_window(near: set, bridge: int) -> int:
-    """An upper bound on the number of forward offsets of any sector's window (`_sector_offsets`)."""
-    side = 2 * (2 * bridge + 1) + 1
-    return max(side * (side // 2 + 1), 1)
 
 
 def _sector_offsets(near: set, line: set) -> dict[tuple[int, int], int]:
@@ -544,16 +536,23 @@ def region_pixels(
     ``N`` the pixel neighbourhood:
 
     - any two pixels whose offset is in ``N``;
-    - a seed and any pixel whose offset is in ``L + N``;
-    - two seeds whose offset is in ``L + N + L``.
+    - a seed at ``a`` and any pixel at ``a + d``, ``d`` in ``-L + N``;
+    - two seeds whose offset is in ``-L + N + L``.
 
-    That is the connectivity of the sector's pixels after each seed is
-    dilated with ``L`` (the earlier implementation, and the definition the
-    defaults were tuned with), with two differences: each sector is labelled
-    alone (the earlier one labelled sectors ``s`` and ``s + n / 2`` together
-    and split them, so two pieces of one sector could join through a pixel
-    of the opposite sector), and near the image border a join is made even
-    where the dilated pieces would meet only outside the image.
+    That is the connectivity of the sector's pixels after each seed ``a``
+    is dilated to ``a - L`` (OpenCV's dilation reflects its kernel): the
+    earlier implementation, whose regions the defaults were tuned on. It
+    differs from it in three ways. Each sector is labelled alone: the
+    earlier one labelled sectors ``s`` and ``s + n / 2`` together and split
+    the result, so that two pieces of one sector could join through pixels
+    of the opposite sector, which on the 512x512 benchmark scenes put 2-4 %
+    of the pixels in other regions (median recall 0.913 -> 0.912) and at
+    2048x2048, where the two edges of a seam lie farther apart than a
+    bridge, 30 % (recall unchanged at 0.993-0.994). Near the image border a
+    join is made even where two dilated pieces would meet only outside the
+    image. With ``connectivity=4`` a dilated piece counts as one whole,
+    where 4-connected labelling of the dilated mask would cut it at its
+    diagonal steps.
     """
     _check_sectors(n_sectors)
     active = _active_pixels(gradient, int(n_sectors), rotation, min_gradient, ridges, int(bridge), bridge_gradient)
