@@ -36,7 +36,7 @@ import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
-from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, magnitude_median
+from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.regions import ActivePixels, region_pixels
 
 __all__ = [
@@ -301,10 +301,12 @@ def detect_lines(
 def _pixel_values(grey: np.ndarray, gradient: Gradient, pixels: ActivePixels) -> tuple[np.ndarray, ...]:
     """``grey``, ``gx``, ``gy`` and ``magnitude`` at the region pixels, (m,) float32 each.
 
-    Gathered once for the fits and the attributes: reading four images at
-    scattered pixels, not the sums, is most of the cost of those steps.
+    Computed once for the fits and the attributes from the grey image's 3x3
+    neighbourhoods (`gradient_at`: the bits of ``gradient``, which
+    `compute_gradient` made from ``grey``): reading four images at
+    scattered pixels, not the sums, was most of the cost of those steps.
     """
-    return tuple(image.ravel().take(pixels.index) for image in (grey, gradient.gx, gradient.gy, gradient.magnitude))
+    return gradient_at(grey, pixels.x, pixels.y)
 
 
 def _split_and_refit(

@@ -17,7 +17,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["Gradient", "as_grey", "compute_gradient", "magnitude_median"]
+__all__ = ["Gradient", "as_grey", "compute_gradient", "gradient_at", "magnitude_median"]
 
 # cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; scaling its smoothing half
 # [1 2 1] by 1/8 turns its response into a central difference in grey
@@ -125,6 +125,33 @@ def magnitude_median(gradient: Gradient) -> float:
     return float(_subsample_median(np.asarray(gradient.magnitude, np.float32), _MEDIAN_STEP))
 
 
+def gradient_at(grey: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, ...]:
+    """``grey``, ``gx``, ``gy`` and ``magnitude`` of `compute_gradient` at the pixels ``(x, y)``, bit for bit.
+
+    Each pixel's 3x3 neighbourhood is read from ``grey`` and the Sobel sums
+    are formed as the whole-image pass forms them. In raster order
+    neighbouring pixels share those rows, so this reads about one image's
+    worth of memory where gathering from the four gradient images reads
+    four: the detector's fits and attributes take their values from here.
+
+    Parameters
+    ----------
+    grey : (H, W) ndarray
+        The grey image (as `as_grey` makes it).
+    x, y : (m,) ndarray
+        Column and row of each pixel (whole numbers).
+
+    Returns
+    -------
+    tuple of four (m,) float32 ndarrays
+        Rows of one (4, m) array.
+    """
+    grey = as_grey(grey)
+    out = np.empty((4, np.size(x)), np.float32)
+    _gradient_at_pixels(grey, np.asarray(x, np.float64), np.asarray(y, np.float64), out)
+    return tuple(out)
+
+
 def as_grey(grey: np.ndarray) -> np.ndarray:
     """``grey`` as a C-contiguous float32 (H, W) array.
 
@@ -190,22 +217,38 @@ def _gradient_pass(grey, gx, gy, magnitude, orientation):
         row = grey[i]
         below = grey[i + 1 if i < h - 1 else h - 2]
         ox, oy = gx[i], gy[i]
-        _sobel_at(above, row, below, ox, oy, 0, 1, 1)
+        _sobel_at(above, row, below, ox, oy, 0, 0, 1, 1)
         for j in range(1, w - 1):  # no border test inside: the loop is vectorised
-            _sobel_at(above, row, below, ox, oy, j, j - 1, j + 1)
-        _sobel_at(above, row, below, ox, oy, w - 1, w - 2, w - 2)
+            _sobel_at(above, row, below, ox, oy, j, j, j - 1, j + 1)
+        _sobel_at(above, row, below, ox, oy, w - 1, w - 1, w - 2, w - 2)
         om, oo = magnitude[i], orientation[i]
         for j in range(w):
             om[j], oo[j] = _polar(ox[j], oy[j])
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
-def _sobel_at(above, row, below, gx, gy, j, left, right):
-    """``gx[j]`` and ``gy[j]`` from the three rows, with column ``left`` and ``right`` beside ``j``."""
-    gx[j] = _CENTRE * (row[right] - row[left]) + _SIDE * ((above[right] - above[left]) + (below[right] - below[left]))
-    gy[j] = (_CENTRE * below[j] + _SIDE * (below[left] + below[right])) - (
+def _sobel_at(above, row, below, gx, gy, at, j, left, right):
+    """``gx[at]`` and ``gy[at]``: the gradient at column ``j`` of the three rows, ``left`` and ``right`` beside it."""
+    gx[at] = _CENTRE * (row[right] - row[left]) + _SIDE * ((above[right] - above[left]) + (below[right] - below[left]))
+    gy[at] = (_CENTRE * below[j] + _SIDE * (below[left] + below[right])) - (
         _CENTRE * above[j] + _SIDE * (above[left] + above[right])
     )
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _gradient_at_pixels(grey, x, y, out):
+    """Fill ``out`` (4, m): grey, gx, gy and magnitude at pixels (x, y), as `_gradient_pass` computes them."""
+    h, w = grey.shape
+    for k in range(x.size):
+        i, j = int(y[k]), int(x[k])
+        above = grey[i - 1 if i > 0 else 1]
+        row = grey[i]
+        below = grey[i + 1 if i < h - 1 else h - 2]
+        left = j - 1 if j > 0 else 1
+        right = j + 1 if j < w - 1 else w - 2
+        _sobel_at(above, row, below, out[1], out[2], k, j, left, right)
+        out[0, k] = row[j]
+        out[3, k] = np.sqrt(out[1, k] * out[1, k] + out[2, k] * out[2, k])  # as in `_polar`
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from hephaestos.vision.gradient import Gradient, compute_gradient, magnitude_median
+from hephaestos.vision.gradient import Gradient, compute_gradient, gradient_at, magnitude_median
 
 
 def _textured(shape: tuple[int, int], seed: int = 0) -> np.ndarray:
@@ -60,3 +60,14 @@ def test_magnitude_median_of_an_image_with_nan_is_nan():
     magnitude = np.ones((8, 8), np.float32)
     magnitude[4, 4] = np.nan
     assert np.isnan(magnitude_median(Gradient(magnitude, magnitude, magnitude, magnitude)))
+
+
+@pytest.mark.parametrize("shape", [(3, 3), (5, 17), (64, 48)])
+def test_gradient_at_pixels_has_the_bits_of_the_whole_image_pass(shape):
+    grey = _textured(shape, seed=3)
+    g = compute_gradient(grey)
+    rows, cols = np.nonzero(np.random.default_rng(4).random(shape) < 0.4)
+    rows, cols = np.r_[rows, 0, shape[0] - 1, 0], np.r_[cols, 0, shape[1] - 1, shape[1] - 1]  # and the corners
+    values = gradient_at(grey, cols.astype(float), rows.astype(float))
+    for got, image in zip(values, (grey, g.gx, g.gy, g.magnitude)):
+        np.testing.assert_array_equal(got, image[rows, cols])
