@@ -270,7 +270,7 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
             return values, weights, fit.fit_region_pixels(
                 pixels, labels, n, g, weights=weights, extend=1.0, pixel_gradient=values[1:3])
 
-        values, weights, lines = step("fit (with gathering the images at the region pixels)", fit_step)
+        values, weights, lines = step("fit (with grey and gradient at the region pixels)", fit_step)
 
         parameters = {"split_rms": DEFAULT_SPLIT_RMS, "min_region_pixels": 9, "end_extension": 1.0}
         cut, _, lines = step(
