@@ -33,8 +33,13 @@ side (from -y and from +x), from which feet that a top-down view hides show.
    as thick as the database says (feet 5 mm out) count how many of the seams
    of the resized part are (wrongly) confirmed.
 
+3. With ``--wrong-workpiece``: every workpiece rendered where the survey
+   expects each other one; every hypothesis confirmed there is wrong (the
+   guided verification's part checks, ``part-off-model`` and ``part-not-found``,
+   against the detected lines alone).
+
 Run: ``python benchmarks/bench_seams.py`` (``--quick``: 1 m and 1.5 m, two
-workpieces, two poses).
+workpieces, two poses; ``--seed-offset 1000``: the second set of renders).
 """
 
 from __future__ import annotations
@@ -377,6 +382,55 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
     print(f"| seam precision >= 0.90 | {tru / max(conf, 1):.3f} | {'yes' if tru / max(conf, 1) >= 0.9 else 'no'} |")
 
 
+def wrong_workpiece_cases(quick: bool, seed_offset: int = 0) -> list[Case]:
+    """Every workpiece rendered where the survey expects each other one (the expected one's poses and records).
+
+    The workpieces share their groundplates, so some seam lines of the expected one lie on edges
+    of the one in view; every confirmed hypothesis is wrong: the part is not the model's.
+    """
+    fx = bundled_fixture()
+    cam = next(c for c in fx.cameras if c.name == CAMERA)
+    light = next(lt for lt in fx.lighting if lt.name == LIGHTING)
+    wps = fx.workpieces[:2] if quick else fx.workpieces
+    cases, seed = [], 500 + seed_offset
+    for claimed in wps:
+        for shown in (w for w in wps if w.code != claimed.code):
+            for distance in DISTANCES_MM:
+                for pose in poses(view_centre(claimed), distance, quick):
+                    seed += 1
+                    scene = render_workpiece(shown, cam, pose, lighting=light, noise=SceneSpec(), seed=seed)
+                    context = scene_context(None, claimed, cam, pose, light)
+                    cases.append(Case(f"{shown.code} as {claimed.code} {pose.name}", distance, scene, context,
+                                      LineDrawing(width=0, height=0), (claimed, cam, pose, light)))
+    return cases
+
+
+def print_wrong_workpiece(survey_cls, cases: list[Case]) -> None:
+    """Hypotheses confirmed where another workpiece is in view, with and without the guided verification."""
+    from hephaestos.engine.survey import SEAM_DETECTOR_OPTIONS
+
+    counts = {"lines only (guided=False)": [0, 0, {}], "with guided verification": [0, 0, {}]}
+    for case in cases:
+        detected = survey_image(case.scene.image, **SEAM_DETECTOR_OPTIONS)
+        survey = survey_cls.from_records(*case.records)
+        for name, guided in (("lines only (guided=False)", False), ("with guided verification", True)):
+            found = survey.hypotheses(detected.to_drawing(), image=detected.image, guided=guided).hypotheses
+            row = counts[name]
+            row[0] += len(found)
+            row[1] += sum(h.status == "confirmed" for h in found)
+            for h in found:
+                for r in h.rules:
+                    if r.action == "reject" and r.rule.startswith("part-"):
+                        row[2][r.rule] = row[2].get(r.rule, 0) + 1
+                        break
+    print(f"\n### Another workpiece in view ({len(cases)} scenes: each workpiece rendered where the survey expects "
+          "each other one)\n")
+    print("| survey | hypotheses | confirmed (all wrong) | rejected by part-off-model | rejected by part-not-found |")
+    print("|:---|---:|---:|---:|---:|")
+    for name, (n, conf, by_rule) in counts.items():
+        print(f"| {name} | {n} | {conf} | {by_rule.get('part-off-model', 0)} | {by_rule.get('part-not-found', 0)} |")
+
+
 def _print_per_scene(cases: list[Case], wrong: list[Case], found: dict) -> None:
     print(f"\n| scene | visible seams (in brackets: less than {MIN_SEAM_PX:.0f} px visible) | "
           "hypotheses: seam status (error px) [first reason] |\n|:---|:---|:---|")
@@ -409,6 +463,8 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="two workpieces, two poses per distance")
     parser.add_argument("--per-scene", action="store_true", help="also list every scene's seams and hypotheses")
     parser.add_argument("--seed-offset", type=int, default=0, help="added to every scene's seed (1000: the second set)")
+    parser.add_argument("--wrong-workpiece", action="store_true",
+                        help="also survey every workpiece where each other one is expected (200 scenes, about 3 min)")
     args = parser.parse_args()
     t0 = time.perf_counter()
     cases = build_cases(args.quick, seed_offset=args.seed_offset)
@@ -425,6 +481,8 @@ def main() -> None:
     else:
         wrong = build_cases(args.quick, wrong_size=True, seed_offset=args.seed_offset)
         print_seams(lambda case: run_hypotheses(survey_cls, case), cases, wrong, args.per_scene)
+        if args.wrong_workpiece:
+            print_wrong_workpiece(survey_cls, wrong_workpiece_cases(args.quick, args.seed_offset))
     print(f"\nMachine: {platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}. "
           f"Code: commit {_commit()}. Total {time.perf_counter() - t0:.0f} s.")
 

@@ -58,6 +58,13 @@ parameters:
   PART_EDGE_FOUND:
     default: 0.5
     doc: An edge of a part counts as found when the guided measurement responds along this fraction of it.
+  PART_FOUND_MIN:
+    default: 0.2
+    doc: >-
+      A seam whose parts have fewer of their edges (by length, part_found) where the model puts them is
+      rejected: the part is not there (another workpiece in view, the part missing). Low, because a part's
+      edges a few pixels apart come out as one image edge: an L-strut whose flange edges lie 2-3 px apart
+      can have only a third of its edges found where the model puts them.
 relations:
   expected_radius: SEARCH
 stages:
@@ -124,6 +131,14 @@ stages:
         when: part_offset > POSITION_TOL
         then:
           - reject: an edge of the seam's part lies farther than POSITION_TOL from where the model puts it (a part of another size or misplaced)
+      - id: part-not-found
+        description: >-
+          The seam's part is not in view where the model puts it: too few of its edges, measured along
+          the model's edges in the image, are there (the lines near the seam line come from something else).
+        for: hypothesis
+        when: part_found < PART_FOUND_MIN
+        then:
+          - reject: too few of the edges of the seam's part are where the model puts them (the part is not there)
       - id: too-short
         for: hypothesis
         when: coverage < MIN_COVERAGE

@@ -9,10 +9,11 @@ line supports the seam. This module measures the image along the model instead
 - :func:`guided_lines`: for each seam left without a confirmed hypothesis, the
   edge nearest its expected line, as candidate lines (their attributes say they
   came from guided verification) that the same rule base judges again;
-- :func:`part_offsets`: for each seam, how far the other visible edges of its
-  parts lie from where the model puts them, the hypotheses' ``part_offset``: a
-  part of another size or misplaced shows in its other edges even where its foot
-  happens to lie near the model's.
+- :func:`part_measures`: for each seam, how far the other visible edges of its
+  parts lie from where the model puts them and how many of them are there, the
+  hypotheses' ``part_offset`` and ``part_found``: a part of another size or
+  misplaced shows in its other edges even where its foot happens to lie near the
+  model's, and a part that is not there at all in the edges missing.
 
 The parameters are the rule base's, resolved for the scene (``GUIDED_*`` and
 ``PART_EDGE_*`` of ``rules/seams.yaml``, with ``POSITION_TOL`` and ``ANGLE_TOL``);
@@ -29,7 +30,7 @@ from hephaestos.engine.hypotheses import ExpectedLines
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
 from hephaestos.vision.guided import guided_segments, measure_along
 
-__all__ = ["GUIDED_DETECTOR", "GUIDED_PARAMETERS", "has_guided_parameters", "guided_lines", "part_offsets"]
+__all__ = ["GUIDED_DETECTOR", "GUIDED_PARAMETERS", "has_guided_parameters", "guided_lines", "part_measures"]
 
 #: The provenance name of guided lines (``LineDrawing.provenance.detector``).
 GUIDED_DETECTOR = "hephaestos.guided"
@@ -112,8 +113,9 @@ def _lines_of(image, expected: ExpectedLines, rows: np.ndarray, values, polarity
 
 
 # ------------------------------------------------------------------ the parts' other edges
-def part_offsets(image: np.ndarray, expected: ExpectedLines, values: Mapping[str, float]) -> np.ndarray:
-    """Per expected line, how far the edges of its seam's parts lie from where the model puts them.
+def part_measures(image: np.ndarray, expected: ExpectedLines,
+                  values: Mapping[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Per expected line, whether the edges of its seam's parts lie where the model puts them.
 
     Parameters
     ----------
@@ -124,7 +126,7 @@ def part_offsets(image: np.ndarray, expected: ExpectedLines, values: Mapping[str
 
     Returns
     -------
-    (M,) ndarray
+    part_offset : (M,) ndarray
         For each expected line on a seam: the largest ``|offset|`` (px) of an edge of the
         seam's parts other than groundplates, measured along the model's edge, that is
         found (responding along ``PART_EDGE_FOUND`` of it) farther than ``POSITION_TOL``
@@ -132,37 +134,48 @@ def part_offsets(image: np.ndarray, expected: ExpectedLines, values: Mapping[str
         whose line lies within ``POSITION_TOL`` of the edge found, alongside it); 0 when every
         edge found is where the model puts one; NaN when no edge of the parts is found,
         and on lines on no seam.
+    part_found : (M,) ndarray
+        For each expected line on a seam: the fraction (by length) of those edges found
+        within ``POSITION_TOL`` of the model's edge, of all of them but those found where
+        the model puts another edge; NaN when the parts have no edge to measure, and on
+        lines on no seam.
 
     Notes
     -----
     Edges that are not on a seam are measured, leaving out ``GUIDED_SEARCH`` at each end
     (there the band across the edge takes in the edges it meets), where at least
-    ``PART_EDGE_MIN_PX`` of them is left. An
-    edge found where the model puts another edge says nothing: two edges of the model a
-    few pixels apart (a top edge beside its foot, a side face seen nearly edge-on) come out
-    as one image edge, and an edge without contrast lets its neighbour answer.
+    ``PART_EDGE_MIN_PX`` of them is left. An edge found where the model puts another edge
+    says nothing: two edges of the model a few pixels apart (a top edge beside its foot, a
+    side face seen nearly edge-on) come out as one image edge, and an edge without
+    contrast lets its neighbour answer. A part of another size shows in ``part_offset``; a
+    part that is not there at all (another workpiece in view) in ``part_found``.
     """
     m_rows = len(expected)
-    out = np.full(m_rows, np.nan)
+    offset_out, found_out = np.full(m_rows, np.nan), np.full(m_rows, np.nan)
     ground = {code for code, kind in expected.kinds.items() if kind == "groundplate"}
     margin = values["GUIDED_SEARCH"]  # near its ends the band across an edge takes in the edges it meets
     candidates = np.flatnonzero((np.array([code == "" for code in expected.seam], bool))
                                 & (expected.length_px - 2 * margin >= values["PART_EDGE_MIN_PX"]))
     if not len(candidates) or not m_rows:
-        return out
+        return offset_out, found_out
     m = _measure(image, expected.segments[candidates], values, end_margin_px=margin)
     found = m.fraction >= values["PART_EDGE_FOUND"]
-    off = found & (np.abs(m.offset) > values["POSITION_TOL"])
-    off &= ~_explained(expected, candidates, m.offset, values)
+    near = found & (np.abs(m.offset) <= values["POSITION_TOL"])
+    elsewhere = found & ~near & _explained(expected, candidates, m.offset, values)  # on another model edge
+    off = found & ~near & ~elsewhere
     edge_value = np.where(off, np.abs(m.offset), 0.0)  # found and on the model (or explained): 0
+    weight = expected.length_px[candidates] - 2 * margin  # the measured length of each edge
     parts_of = [set(expected.parts[i].split(",")) - ground for i in candidates]
     for seam in {code for code in expected.seam if code}:
         rows = [i for i, code in enumerate(expected.seam) if code == seam]
         mine = set(expected.seam_parts[rows[0]]) - ground
-        sel = np.array([bool(p & mine) for p in parts_of], bool) & found
-        if sel.any():
-            out[rows] = float(edge_value[sel].max())
-    return out
+        of_seam = np.array([bool(p & mine) for p in parts_of], bool)
+        if (of_seam & found).any():
+            offset_out[rows] = float(edge_value[of_seam & found].max())
+        counted = of_seam & ~elsewhere
+        if counted.any():
+            found_out[rows] = float(weight[counted & near].sum() / weight[counted].sum())
+    return offset_out, found_out
 
 
 def _explained(expected: ExpectedLines, rows: np.ndarray, offset: np.ndarray, values) -> np.ndarray:

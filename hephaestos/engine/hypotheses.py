@@ -77,10 +77,11 @@ class ExpectedLines:
         The ``hephaestos.domain_db.PinholeCamera`` of the scene (None: no back-projection).
     kinds : dict of str to str
         Kind of every part of the workpiece (``groundplate``, ``stiffener``, ...), by code.
-    part_offset_px : (M,) ndarray or None
-        Measured in one image (:func:`hephaestos.engine.guided.part_offsets`): how far the
-        edges of the seam's parts lie from where the model puts them (px; NaN: not found).
-        None until measured: the hypotheses' ``part_offset`` is then unknown.
+    part_offset_px, part_found : (M,) ndarray or None
+        Measured in one image (:func:`hephaestos.engine.guided.part_measures`): how far the
+        edges of the seam's parts lie from where the model puts them (px), and the fraction
+        of them found there (NaN: not measurable). None until measured: the hypotheses'
+        ``part_offset`` and ``part_found`` are then unknown.
     """
 
     segments: np.ndarray
@@ -96,6 +97,7 @@ class ExpectedLines:
     camera: Any = field(default=None, repr=False, compare=False)
     kinds: Mapping[str, str] = field(default_factory=dict, repr=False, compare=False)
     part_offset_px: np.ndarray | None = field(default=None, repr=False, compare=False)
+    part_found: np.ndarray | None = field(default=None, repr=False, compare=False)
 
     def __len__(self) -> int:
         return len(self.segments)
@@ -496,13 +498,16 @@ class HypothesisStore:
         """The hypothesis fields of a seam or edge hypothesis, from its supporting lines as they are now."""
         nan = float("nan")
         out = {"n_lines": float(len(rec.support)), "length_px": nan, "coverage": nan, "offset": nan,
-               "rms_offset": nan, "width_px": nan, "angle": nan, "part_offset": nan}
+               "rms_offset": nan, "width_px": nan, "angle": nan, "part_offset": nan,
+               "part_found": nan}
         if rec.blob >= 0 or not len(rec.pieces) or not rec.support:
             return out
         ex = self.expected
         primary = int(rec.pieces[np.argmax(ex.length_px[rec.pieces])])
         if ex.part_offset_px is not None:
             out["part_offset"] = float(ex.part_offset_px[primary])
+        if ex.part_found is not None:
+            out["part_found"] = float(ex.part_found[primary])
         lines = np.asarray(seg_of(np.array(rec.support, dtype=np.int64)), float).reshape(-1, 4)
         piece = np.broadcast_to(ex.segments[primary], lines.shape)
         origin, u, n = _frame(piece[:1])
@@ -539,7 +544,8 @@ class HypothesisStore:
             "confidence": np.array([r.confidence for r in recs], float),
             "status": np.array([r.status for r in recs], dtype=object),
         }
-        for name in ("n_lines", "length_px", "coverage", "offset", "rms_offset", "width_px", "angle", "part_offset"):
+        for name in ("n_lines", "length_px", "coverage", "offset", "rms_offset", "width_px", "angle", "part_offset",
+                     "part_found"):
             env[name] = np.array([m[name] for m in measures], float)
         primary = np.array([int(m.get("_primary", -1)) for m in measures], dtype=np.int64)
         expected_names = {n.split(".", 1)[1] for n in names if n.startswith("expected.")}

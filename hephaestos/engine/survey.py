@@ -40,7 +40,7 @@ import numpy as np
 from pydantic import BaseModel, Field
 
 from hephaestos.domain_db.potholes import PotResult
-from hephaestos.engine.guided import guided_lines, has_guided_parameters, part_offsets
+from hephaestos.engine.guided import guided_lines, has_guided_parameters, part_measures
 from hephaestos.engine.hypotheses import BlobTable, ExpectedLines
 from hephaestos.models import EnhancementResult, Hypothesis, Line, LineDrawing, SceneContext
 
@@ -192,7 +192,7 @@ class Survey:
         guided : bool, optional
             Guided verification (default True; needs an image and a rule base with the
             ``GUIDED_*`` parameters): the edges of the seams' parts are measured for
-            ``part_offset``, and each seam left without a confirmed hypothesis is measured
+            ``part_offset`` and ``part_found``, and each seam left without a confirmed hypothesis is measured
             along its expected line; the lines found are judged by the same rule base and
             their hypotheses replace those of the detected lines (``hephaestos.engine.guided``).
 
@@ -216,7 +216,8 @@ class Survey:
         values = self._guided_values(engine, parameters) if guided and image is not None else None
         expected = self.expected
         if values is not None:
-            expected = dataclasses.replace(expected, part_offset_px=part_offsets(np.asarray(image), expected, values))
+            offset, found = part_measures(np.asarray(image), expected, values)
+            expected = dataclasses.replace(expected, part_offset_px=offset, part_found=found)
         result = engine.enhance(drawing, scene=self.scene, parameters=parameters, expected=expected)
         survey = SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
                               enhancement=enhancement)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hephaestos.domain_db import Pose, bundled_fixture, render_workpiece
-from hephaestos.engine.guided import GUIDED_DETECTOR, guided_lines, part_offsets
+from hephaestos.engine.guided import GUIDED_DETECTOR, guided_lines, part_measures
 from hephaestos.engine.hypotheses import ExpectedLines
 from hephaestos.engine.survey import Survey
 from hephaestos.vision.synth import SceneSpec
@@ -96,6 +96,7 @@ def test_the_right_part_passes_the_part_check(bracket_r60):
     _, _, _, guided = bracket_r60
     for h in guided.hypotheses:
         assert h.measures["part_offset"] is not None and h.measures["part_offset"] <= guided.result.parameters["POSITION_TOL"]
+        assert h.measures["part_found"] >= guided.result.parameters["PART_FOUND_MIN"]
 
 
 def test_a_stiffener_twice_as_thick_is_rejected():
@@ -111,12 +112,28 @@ def test_a_stiffener_twice_as_thick_is_rejected():
     assert any(r.rule == "part-off-model" and r.action == "reject" for r in f1.rules)
 
 
+def test_a_stiffener_where_the_model_expects_an_l_strut_is_not_its_corner_seam():
+    """WP-STIFF in view where the survey expects WP-LSTRUT (the same groundplate, from 1 m): the L-strut's corner
+    seam lies on an edge of the stiffener's scene, and the detected lines alone confirm it; the L-strut's other
+    edges are not there."""
+    wp, camera = record(FIXTURE.workpieces, "WP-LSTRUT"), record(FIXTURE.cameras, "thesis-mx")
+    light = record(FIXTURE.lighting, "diffuse")
+    pose = bench_pose((300.0, 300.0, 0.0), 1000.0, "top-r0")
+    scene = render_workpiece(record(FIXTURE.workpieces, "WP-STIFF"), camera, pose, lighting=light, noise=SceneSpec(),
+                             seed=531)
+    survey = Survey.from_records(wp, camera, pose, light)
+    assert by_seam(survey.hypotheses(scene.image, guided=False))["C1"].status == "confirmed"
+    c1 = by_seam(survey.hypotheses(scene.image))["C1"]
+    assert c1.status == "rejected" and c1.measures["part_found"] < 0.2
+    assert any(r.rule == "part-not-found" and r.action == "reject" for r in c1.rules)
+
+
 def test_a_rule_base_without_the_guided_parameters_gets_no_guided_verification(bracket_r60, tmp_path):
     survey, scene, lines_only, _ = bracket_r60
     text = (ROOT / "rules" / "seams.yaml").read_text(encoding="utf-8")
     start, end = text.index("  GUIDED_SEARCH:"), text.index("relations:")
     plain = text[:start] + text[end:]
-    start, end = plain.index("      - id: part-off-model"), plain.index("      - id: too-short")
+    start, end = plain.index("      - id: part-off-model"), plain.index("      - id: too-short")  # and part-not-found
     path = tmp_path / "seams-plain.yaml"
     path.write_text(plain[:start] + plain[end:], encoding="utf-8")
     result = survey.hypotheses(scene.image, rules=path)
@@ -149,17 +166,23 @@ def box_scene(top_y: float, extra_edge_y: float | None = None):
     return img, expected
 
 
-def test_part_offsets_of_a_part_as_the_model_has_it_and_of_one_too_wide():
+def test_part_measures_of_a_part_as_the_model_has_it_of_one_too_wide_and_of_none():
     img, expected = box_scene(70)
-    assert part_offsets(img, expected, VALUES)[0] == 0.0
+    offset, found = part_measures(img, expected, VALUES)
+    assert offset[0] == 0.0 and found[0] == 1.0
     img, expected = box_scene(65)  # the top edge 5 px out
-    assert part_offsets(img, expected, VALUES)[0] == pytest.approx(5.0, abs=0.5)
-    assert np.isnan(part_offsets(img, expected, VALUES)[1])  # on no seam
+    offset, found = part_measures(img, expected, VALUES)
+    assert offset[0] == pytest.approx(5.0, abs=0.5) and found[0] == 0.0
+    assert np.isnan(offset[1]) and np.isnan(found[1])  # on no seam
+    img, expected = box_scene(90)  # no part at all: nothing found, so no offset, and none of its edges there
+    offset, found = part_measures(img, expected, VALUES)
+    assert np.isnan(offset[0]) and found[0] == 0.0
 
 
 def test_an_edge_found_where_the_model_puts_another_edge_says_nothing():
     img, expected = box_scene(65, extra_edge_y=65)
-    assert part_offsets(img, expected, VALUES)[0] == 0.0
+    offset, found = part_measures(img, expected, VALUES)
+    assert offset[0] == 0.0 and np.isnan(found[0])  # the part's only edge measured is explained
 
 
 def test_guided_lines_of_a_seam():

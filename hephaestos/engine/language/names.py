@@ -178,6 +178,7 @@ HYPOTHESIS_NAMES: dict[str, NameSpec] = _specs(
     ("width_px", "number", PX, "Measured width: distance between the supporting lines on the two sides of the seam line (px); unknown unless there are lines on both sides."),
     ("angle", "number", DEG, "Length-weighted mean angle of the supporting lines to the expected seam (degrees)."),
     ("part_offset", "number", PX, "Largest distance of an edge of the seam's parts (not the groundplate), measured in the image along the model's edge, from where the model puts it, over the edges found where the model puts no edge (px); 0 when every edge found lies where the model puts one; unknown without an image or when none is found."),
+    ("part_found", "number", None, "Fraction (by length) of the edges of the seam's parts (not the groundplate) found in the image within POSITION_TOL of where the model puts them, of all of them but those found where the model puts another edge: small when the part is not there; unknown without an image or when the parts have no edge to measure."),
 )
 
 #: Bare names of a rule ``for: blob`` (and ``blob.<name>`` in hypothesis rules): a bright blob and its match
