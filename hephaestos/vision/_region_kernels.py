@@ -16,7 +16,7 @@ machine pays the compilation):
    are made by ``regions._offset_table``). Union by the smaller rank makes
    each region's root its first pixel in raster order, so the numbering
    needs no sort. Areas and extents along the sector's line direction are
-   accumulated after.
+   accumulated after, by `measure`.
 3. `resolve`: Burns's vote between the two schemes, the small-region drop
    and the renumbering, over the active pixels.
 
@@ -142,8 +142,7 @@ def _u(index):
 
 @njit(cache=True, nogil=True)
 def label(
-    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offset_starts, offsets, window_rows, patterns,
-    cos_line, sin_line,
+    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offset_starts, offsets, window_rows, patterns
 ):
     """Regions of each scheme over the active pixels (step 2).
 
@@ -175,21 +174,13 @@ def label(
     patterns : (cases, reach + 1, chunks, 2) uint64
         Per such row, the offsets as bits ``dx + reach`` in 64-bit chunks:
         those that join a plain pixel (last index 0) and a seed (1).
-    cos_line, sin_line : (n_schemes, n_sectors + 1) float64
-        Line direction of each sector, for the region lengths.
 
     Returns
     -------
-    labels : (n_schemes, m) int32
-        Region 1..n_s of each pixel in each scheme, numbered in raster order
-        of the regions' first pixels.
-    n_regions : (n_schemes,) int64
-        Number of regions per scheme.
-    areas : (n_schemes, n + 1) int64
-        Pixels per region (index 0 unused: 0), ``n`` the most regions of a
-        scheme.
-    lengths : (n_schemes, n + 1) float64
-        Extent along the line direction + 1 per region; -1 where no region.
+    parent : (n_schemes * m,) int32
+        The union-find forests, scheme ``s``'s at ``s m .. s m + m - 1`` (ranks
+        plus ``s m``); every root is its region's first pixel. `measure`
+        turns them into regions.
 
     Notes
     -----
@@ -340,31 +331,25 @@ def label(
                 elif b < a:
                     parent[_u(a)] = b
                     a = b
-    return _measure(parent, n_schemes, rows, cols, codes, cos_line, sin_line)
+    return parent
 
 
 @njit(cache=True, nogil=True)
-def _measure(parent, n_schemes, rows, cols, codes, cos_line, sin_line):
-    """Region numbers, areas and lengths of each scheme from its union-find forest (see `label`).
+def measure(parent, rows, cols, codes, cos_line, sin_line, labels, n_regions, areas, lengths):
+    """Region numbers, areas and lengths of each scheme from `label`'s union-find forests (step 2, end).
 
     ``parent`` holds scheme ``s``'s forest at ``s m .. s m + m - 1``, as
-    ranks plus ``s m``. The tables are sized by the number of regions,
-    counted first (a quarter of the pixels' number, and fresh memory costs
-    its first touch).
+    ranks plus ``s m``. Writes, for each scheme ``s``: ``labels[s]`` (m,),
+    the region 1..n_s of each pixel, numbered in raster order of the
+    regions' first pixels; ``n_regions[s]``; ``areas[s, 1..n_s]`` (pixels
+    per region) and ``lengths[s, 1..n_s]`` (extent along the sector's line
+    direction + 1). ``areas`` and ``lengths`` need ``m + 1`` columns and
+    zeros in the first; the caller allocates everything: numba compiled this
+    kernel returning its arrays as a tuple a second slower.
     """
-    m = rows.shape[0]
-    most = 0
-    for s in range(n_schemes):
-        n = 0
-        for k in range(s * m, s * m + m):
-            n += parent[_u(k)] == k
-        most = max(most, n)
-    labels = np.empty((n_schemes, m), np.int32)
-    n_regions = np.zeros(n_schemes, np.int64)
-    areas = np.zeros((n_schemes, most + 1), np.int64)
-    lengths = np.full((n_schemes, most + 1), -1.0)
-    top = np.empty(most + 1)
-    bottom = np.empty(most + 1)
+    n_schemes, m = labels.shape
+    top = np.empty(m + 1)
+    bottom = np.empty(m + 1)
     for s in range(n_schemes):
         base = s * m
         n = 0
@@ -375,6 +360,7 @@ def _measure(parent, n_schemes, rows, cols, codes, cos_line, sin_line):
                 region = n
                 top[region] = -np.inf
                 bottom[region] = np.inf
+                areas[s, _u(region)] = 0
             else:
                 # A parent has a smaller rank, so it was visited and points at its root now.
                 root = parent[_u(root)]
@@ -391,11 +377,10 @@ def _measure(parent, n_schemes, rows, cols, codes, cos_line, sin_line):
         n_regions[s] = n
         for region in range(1, n + 1):
             lengths[s, region] = top[region] - bottom[region] + 1.0
-    return labels, n_regions, areas, lengths
 
 
 @njit(cache=True, nogil=True)
-def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels, rows, cols, width):
+def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels, rows, cols, width, index, xy, counts):
     """Burns's vote between two schemes, the small-region drop and the renumbering (steps 3-5).
 
     A pixel votes for the longer of its two regions (the first scheme wins
@@ -404,18 +389,12 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
     kept. With ``lb`` empty the first scheme's regions are taken as they
     are. Then regions of fewer than ``min_pixels`` pixels are dropped.
 
-    Returns
-    -------
-    index : (k,) int64
-        Flat indices (image ``width`` wide) of the pixels in a final region,
-        in raster order.
-    x, y : (k,) float64
-        Their columns and rows.
-    labels : (k,) int32
-        Their regions 1..n, numbered in raster order of the regions' first
-        pixels.
-    n : int
-        Number of final regions.
+    Writes the ``k`` pixels in a final region, in raster order: their flat
+    indices (image ``width`` wide) into ``index[:k]`` (int64), their columns
+    and rows into ``xy[:, :k]`` (float64), their regions 1..n (numbered in
+    raster order of the regions' first pixels) into ``la[:k]``, which it
+    overwrites; and ``k``, ``n`` into ``counts``. The caller allocates: numba
+    compiled this kernel returning five values a second slower.
     """
     m = la.shape[0]
     final = np.empty(m, np.int32)
@@ -449,9 +428,6 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
         size[final[k]] += 1
     size[0] = 0
     number = np.zeros(n_a + n_b + 1, np.int32)
-    index = np.empty(m, np.int64)
-    x = np.empty(m)
-    y = np.empty(m)
     n = 0
     kept = 0
     for k in range(m):
@@ -460,9 +436,10 @@ def resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels
             # The first pixel of a kept region (rare: one per region).
             n += 1
             number[f] = n
-        final[kept] = number[f]
+        la[kept] = number[f]
         index[kept] = np.int64(rows[k]) * width + cols[k]
-        x[kept] = cols[k]
-        y[kept] = rows[k]
+        xy[0, kept] = cols[k]
+        xy[1, kept] = rows[k]
         kept += number[f] > 0
-    return index[:kept].copy(), x[:kept].copy(), y[:kept].copy(), final[:kept].copy(), n
+    counts[0] = kept
+    counts[1] = n

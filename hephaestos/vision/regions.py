@@ -278,10 +278,31 @@ def label_sectors(
     pixels = ActivePixels.of(sectors)
     rows, cols = pixels.y.astype(np.int32), pixels.x.astype(np.int32)
     codes = np.take(sectors, pixels.index).astype(np.uint16) | 128  # every pixel a seed
-    table = _offset_table(int(n_sectors), (float(rotation),), int(bridge), int(connectivity), sectors.shape[1])
-    labels, n_regions, areas, lengths = kernels.label(rows, cols, codes, sectors.shape[1], 1, int(n_sectors), *table)
+    *windows, cos_line, sin_line = _offset_table(
+        int(n_sectors), (float(rotation),), int(bridge), int(connectivity), sectors.shape[1]
+    )
+    parent = kernels.label(rows, cols, codes, sectors.shape[1], 1, int(n_sectors), *windows)
+    labels, n_regions, areas, lengths = _measured(parent, 1, rows, cols, codes, cos_line, sin_line)
     n = int(n_regions[0])
     return SectorRegions(pixels=pixels, labels=labels[0].astype(np.intp), areas=areas[0, : n + 1], lengths=lengths[0, : n + 1])
+
+
+def _measured(
+    parent: np.ndarray, n_schemes: int, rows: np.ndarray, cols: np.ndarray, codes: np.ndarray, cos_line: np.ndarray,
+    sin_line: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """`kernels.measure` into fresh arrays: labels (S, m), counts (S,), areas and lengths (S, n + 1)."""
+    m = len(rows)
+    labels = np.empty((n_schemes, m), np.int32)
+    counts = np.zeros(n_schemes, np.int64)
+    # Zero pages: only the columns of real regions get touched.
+    areas = np.zeros((n_schemes, m + 1), np.int64)
+    lengths = np.zeros((n_schemes, m + 1))
+    kernels.measure(parent, rows, cols, codes, cos_line, sin_line, labels, counts, areas, lengths)
+    most = int(counts.max(initial=0)) + 1
+    areas, lengths = areas[:, :most], lengths[:, :most]
+    lengths[:, 0] = -1.0  # "no region" never wins a vote
+    return labels, counts, areas, lengths
 
 
 @lru_cache(maxsize=32)
@@ -296,7 +317,8 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     cover (`_uncovered`), as bit rows and as offsets in the kernel's ring rows
     for an image ``width`` wide. Returns ``reach, costs, modes,
     offset_starts, offsets, rows, patterns`` (see `kernels.label`) and
-    ``cos_line, sin_line (S, n + 1)``; sector 0 has no offsets.
+    ``cos_line, sin_line (S, n + 1)`` (for `kernels.measure`); sector 0 has
+    no offsets.
     """
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
@@ -448,15 +470,14 @@ def resolve_schemes(first: SectorRegions, second: SectorRegions) -> tuple[np.nda
     if first.labels.shape != second.labels.shape:
         raise ValueError("the two schemes must cover the same active pixels")
     pixels = first.pixels
-    rows, cols = pixels.y.astype(np.int32), pixels.x.astype(np.int32)
-    index, _, _, kept_labels, n = kernels.resolve(
+    kept_labels, index, _, counts = _resolve(
         first.labels.astype(np.int32), second.labels.astype(np.int32), first.n_regions, second.n_regions,
         first.areas.astype(np.int64), second.areas.astype(np.int64), first.lengths.astype(np.float64),
-        second.lengths.astype(np.float64), 1, rows, cols, pixels.shape[1],
+        second.lengths.astype(np.float64), 1, pixels.y.astype(np.int32), pixels.x.astype(np.int32), pixels.shape[1],
     )
     labels = np.zeros(len(pixels.index), np.int32)
     labels[np.searchsorted(pixels.index, index)] = kept_labels
-    return labels, int(n)
+    return labels, int(counts[1])
 
 
 def line_support_regions(gradient: Gradient, **options) -> tuple[np.ndarray, int]:
@@ -587,20 +608,33 @@ def _label_schemes(
 ) -> tuple[np.ndarray, ...]:
     """Step 2 of `region_pixels`: `kernels.label` for one scheme or both (the second turned by half a sector)."""
     rotations = (float(rotation), float(rotation) + 180.0 / n_sectors) if two_schemes else (float(rotation),)
-    table = _offset_table(n_sectors, rotations, bridge, connectivity, active.shape[1])
-    return kernels.label(active.rows, active.cols, active.codes, active.shape[1], len(rotations), n_sectors, *table)
+    *windows, cos_line, sin_line = _offset_table(n_sectors, rotations, bridge, connectivity, active.shape[1])
+    parent = kernels.label(active.rows, active.cols, active.codes, active.shape[1], len(rotations), n_sectors, *windows)
+    return _measured(parent, len(rotations), active.rows, active.cols, active.codes, cos_line, sin_line)
 
 
 def _resolved(active: _Active, schemes: tuple[np.ndarray, ...], min_region_pixels: int) -> tuple[ActivePixels, np.ndarray, int]:
     """Steps 3-5 of `region_pixels`: the vote, the small-region drop, the pixel list of the kept regions."""
     labels, counts, areas, lengths = schemes
     second = 1 if len(counts) == 2 else 0  # a single scheme votes against nothing
-    index, x, y, final, n = kernels.resolve(
+    final, index, xy, kept = _resolve(
         labels[0], labels[second, : labels.shape[1] * second], int(counts[0]), int(counts[second]) * second,
-        areas[0], areas[second], lengths[0], lengths[second], max(int(min_region_pixels), 1),
-        active.rows, active.cols, active.shape[1],
+        areas[0], areas[second], lengths[0], lengths[second], min_region_pixels, active.rows, active.cols,
+        active.shape[1],
     )
-    return ActivePixels(index=index, x=x, y=y, shape=tuple(active.shape)), final, int(n)
+    return ActivePixels(index=index, x=xy[0], y=xy[1], shape=tuple(active.shape)), final, int(kept[1])
+
+
+def _resolve(la, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, min_pixels, rows, cols, width) -> tuple:
+    """`kernels.resolve` into fresh arrays: the kept pixels' labels, flat indices, (x, y) and ``(k, n)``."""
+    m = len(la)
+    labels, index, xy, counts = la.copy(), np.empty(m, np.int64), np.empty((2, m)), np.zeros(2, np.int64)
+    kernels.resolve(
+        labels, lb, n_a, n_b, areas_a, areas_b, lengths_a, lengths_b, max(int(min_pixels), 1), rows, cols, width,
+        index, xy, counts,
+    )
+    k = int(counts[0])
+    return labels[:k], index[:k], xy[:, :k], counts
 
 
 def _check_sectors(n_sectors: int) -> None:
