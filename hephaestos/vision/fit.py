@@ -126,7 +126,8 @@ def fit_region_pixels(
         the image's outer pixel edges.
     pixel_gradient : tuple of two (m,) ndarrays, optional
         ``gradient.gx`` and ``gradient.gy`` at the pixels, when the caller
-        has gathered them already (the detector shares them with the
+        has them already (the detector computes them once with
+        `hephaestos.vision.gradient.gradient_at` and shares them with the
         attributes); default: taken from ``gradient``.
     """
     height, width = pixels.shape

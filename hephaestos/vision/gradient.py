@@ -2,10 +2,12 @@
 
 The Sobel derivatives, their magnitude and the orientation are computed in
 one compiled pass over the image (numba), row by row while the rows are in
-the cache. Every value has the bits that OpenCV's ``cv2.Sobel`` (3x3,
+the cache. The values have the bits that OpenCV's ``cv2.Sobel`` (3x3,
 scale 1/8, reflected border), a correctly rounded ``sqrt(gx^2 + gy^2)`` and
-``cv2.phase`` (its polynomial arctangent, on a CPU with fused multiply-add)
-gave before, whatever the image's size or address and on any CPU.
+``cv2.phase`` (its polynomial arctangent, whose vectorised loop uses fused
+multiply-adds on this project's AVX2 machines) gave before; unlike
+OpenCV's, they are the same on every CPU and for every image size and
+address.
 """
 
 from __future__ import annotations
@@ -118,9 +120,10 @@ def magnitude_median(gradient: Gradient) -> float:
 
     The same value as ``np.median(gradient.magnitude[::4, ::4])`` (for an
     even count, the float32 mean of the two middle values), found by a radix
-    selection on the float32 bit patterns instead of a sort or a partition:
-    several times faster. The detector's automatic floor is a factor times
-    this (seed 000, 6.5: the gradient-magnitude floor).
+    selection on the float32 bit patterns instead of a sort or a partition
+    (about twice as fast at 512x512). Magnitudes are non-negative, as
+    `compute_gradient` makes them. The detector's automatic floor is a
+    factor times this (seed 000, 6.5: the gradient-magnitude floor).
     """
     return float(_subsample_median(np.asarray(gradient.magnitude, np.float32), _MEDIAN_STEP))
 
