@@ -192,9 +192,10 @@ class Survey:
         guided : bool, optional
             Guided verification (default True; needs an image and a rule base with the
             ``GUIDED_*`` parameters): the edges of the seams' parts are measured for
-            ``part_offset`` and ``part_found``, and each seam left without a confirmed hypothesis is measured
-            along its expected line; the lines found are judged by the same rule base and
-            their hypotheses replace those of the detected lines (``hephaestos.engine.guided``).
+            ``part_offset`` and ``part_found``, and each seam left without a confirmed
+            hypothesis is measured along its expected line; the lines found are judged by
+            the same rule base and their hypotheses of those seams replace the detected
+            lines' (``hephaestos.engine.guided``).
 
         Notes
         -----
@@ -246,7 +247,9 @@ class Survey:
             return
         second = engine.enhance(lines, scene=self.scene, parameters=parameters, expected=expected)
         survey.guided_result = second
-        merged = _merge(survey.hypotheses, second.hypotheses, lines)
+        # only the seams looked for: a guided line nearest a seam the detected lines confirmed changes nothing
+        wanted = [h for h in second.hypotheses if h.seam in todo]
+        merged = _merge(survey.hypotheses, wanted, lines)
         survey.hypotheses = merged
         survey.result = survey.result.model_copy(update={"hypotheses": merged})
 
