@@ -198,8 +198,8 @@ def label(
     window). The neighbour with the cheapest table is taken.
 
     Everything in the loops is indexed in whole flat arrays: an array view
-    made per pixel costs numba two atomic reference counts, which took more
-    time than the work.
+    made per pixel, or a helper function taking an array, costs numba two
+    atomic reference counts (a third of the time of a first version).
     """
     m = rows.shape[0]
     chunks = patterns.shape[2]
