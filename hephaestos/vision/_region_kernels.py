@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numba.cpython.unsafe.numbers import trailing_zeros
 
 # The in-row and previous-row neighbours (dy, dx) that a pixel may take as its
 # predecessor, in the order of the tables' predecessor axis; entry 4 of that
@@ -141,9 +140,7 @@ def _u(index):
 
 
 @njit(cache=True, nogil=True)
-def label(
-    rows, cols, codes, width, n_schemes, n_sectors, reach, costs, modes, offset_starts, offsets, window_rows, patterns
-):
+def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_starts, offsets):
     """Regions of each scheme over the active pixels (step 2).
 
     Parameters
@@ -154,26 +151,17 @@ def label(
         1 or 2 schemes (the sector of scheme ``s`` is byte ``s`` of the
         code) of ``n_sectors`` sectors.
     reach : int
-        Largest ``|dx|`` and ``dy`` of an offset: window rows are
-        ``2 reach + 1`` bits.
+        Largest ``|dx|`` and ``dy`` of an offset.
     costs : (n_schemes * (n_sectors + 1) * 5 * 2 * 2,) int64
         Per scheme, sector, predecessor (`BACKWARD` index, 4 for none), seed
         bit of the pixel and of that predecessor (this order, flattened: a
-        *case*): the work of the offsets the pixel must try (0: none).
-    modes : (cases,) int64
-        0: test the window on the bit rows; 1: try its offsets one by one.
+        *case*): the number of offsets the pixel must try.
     offset_starts, offsets : (cases + 1,), (L,) int64
-        The offsets to try one by one, those of a case at
-        ``offset_starts[case]`` up to the next case's: ``16 (dy (width + 2
-        (reach + 1)) + dx) + mask`` (in the padded ring rows), the mask's bit
-        ``2 seed + far seed`` set where the pair joins. All in one short
-        array, so that the cases in use stay in the fastest cache.
-    window_rows : (cases, reach + 1) int64
-        The ``dy`` of the window rows that hold the offsets, -1 after the
-        last.
-    patterns : (cases, reach + 1, chunks, 2) uint64
-        Per such row, the offsets as bits ``dx + reach`` in 64-bit chunks:
-        those that join a plain pixel (last index 0) and a seed (1).
+        The offsets a pixel tries, those of a case at ``offset_starts[case]``
+        up to the next case's: ``16 (dy (width + 2 (reach + 1)) + dx) +
+        mask`` (in the padded ring rows), the mask's bit ``2 seed + far
+        seed`` set where the pair joins. All in one short array, so that the
+        cases in use stay in the fastest cache.
 
     Returns
     -------
@@ -185,44 +173,38 @@ def label(
     Notes
     -----
     The image rows from one above the current pixel to ``reach`` below it
-    are kept in a ring of bit rows, one per scheme and sector (all its
-    pixels, and its seeds), and rings of the pixels' codes and ranks: a
-    window row is tested with a few word operations, and only the pixels it
-    admits are visited; a window of a few offsets spread over many rows is
-    tried offset by offset in the code ring instead.
-
-    A pixel whose backward neighbour ``e`` has its sector is already joined
-    to it and, through it, to every pixel that neighbour's window admits;
-    so it only tries what its window admits and the neighbour's does not
-    (the tables for ``e``: on a chain of ridge pixels, the front of the
-    window). The neighbour with the cheapest table is taken.
+    are kept in rings of the pixels' codes and ranks, each ring row twice
+    (at ``rr`` and ``rr + ring``) so that those rows lie in one piece and an
+    offset is one add. A pixel whose backward neighbour ``e`` has its sector
+    is already joined to it and, through it, to every pixel that
+    neighbour's offsets admit; so it only tries the offsets that the
+    neighbour's do not cover (the case for ``e``: on a chain of ridge
+    pixels, the front of the window, a few offsets against some 50). The
+    neighbour with the fewest is taken.
 
     Everything in the loops is indexed in whole flat arrays: an array view
     made per pixel, or a helper function taking an array, costs numba two
-    atomic reference counts (a third of the time of a first version).
+    atomic reference counts (a third of the time of a first version). An
+    earlier version also kept each window row as the bits of a word, tested
+    with a few word operations; once the offsets were packed in one short
+    array, trying them one by one was faster (4.9 against 5.6 ms at
+    512x512, 122 against 133 ms at 2048x2048), and the bit rows went.
     """
     m = rows.shape[0]
-    chunks = patterns.shape[2]
     pad = reach + 1
     padded_width = width + 2 * pad
-    words = (padded_width + 63) // 64 + chunks + 1
     ring = 1
     while ring < reach + 2:
         ring *= 2
-    groups = n_schemes * (n_sectors + 1)
-    # Bit row of (ring row rr, group g = s (n + 1) + sector, kind: 0 all, 1 seeds) at ((rr groups + g) 2 + kind) words.
-    stride = groups * 2 * words
-    # Each ring row is kept twice, at rr and rr + ring, so that the rows from one
-    # above a pixel to reach below it lie in one piece: an offset is then one add.
-    bits = np.zeros(2 * ring * stride, np.uint64)
     ranks = np.empty(2 * ring * padded_width, np.int32)
     ring_codes = np.zeros(2 * ring * padded_width, np.uint16)
-    found_ranks = np.empty(offsets.shape[0] + window_rows.shape[1] * chunks * 64, np.int32)
+    found_ranks = np.empty(offsets.shape[0], np.int32)
+    # Backward neighbours (0, -1), (-1, -1), (-1, 0), (-1, 1) in the ring.
+    back = np.array([-1, -padded_width - 1, -padded_width, -padded_width + 1], np.int64)
     # Parents of scheme s at s m .. s m + m - 1 (a rank plus s m).
     parent = np.empty(n_schemes * m, np.int32)
     for k in range(n_schemes * m):
         parent[k] = k
-    one = np.uint64(1)
     ahead = 0
     built = -1
     for k in range(m):
@@ -231,88 +213,41 @@ def label(
             # Bring image row built + 1 into the ring, over row built + 1 - ring (no longer needed).
             built += 1
             for rr in (built & (ring - 1), (built & (ring - 1)) + ring):
-                for i in range(rr * stride, rr * stride + stride):
-                    bits[_u(i)] = 0
                 for i in range(rr * padded_width, rr * padded_width + padded_width):
                     ring_codes[_u(i)] = 0
             while ahead < m and rows[_u(ahead)] == built:
-                own = codes[_u(ahead)]
-                column = np.int64(cols[_u(ahead)]) + pad
-                bit = one << _u(column & 63)
                 for rr in (built & (ring - 1), (built & (ring - 1)) + ring):
-                    ranks[_u(rr * padded_width + column)] = ahead
-                    ring_codes[_u(rr * padded_width + column)] = own
-                    for s in range(n_schemes):
-                        at = ((rr * groups + s * (n_sectors + 1) + ((own >> (8 * s)) & 63)) * 2) * words + (column >> 6)
-                        bits[_u(at)] |= bit
-                        if (own >> 7) & 1:
-                            bits[_u(at + words)] |= bit
+                    at = rr * padded_width + np.int64(cols[_u(ahead)]) + pad
+                    ranks[_u(at)] = ahead
+                    ring_codes[_u(at)] = codes[_u(ahead)]
                 ahead += 1
-        column = np.int64(cols[_u(k)]) + pad
         own = codes[_u(k)]
         seed = (own >> 7) & 1
-        # Ring position of image row r: the row above it is one before, in the same piece.
-        here = ((r - 1) & (ring - 1)) + 1
-        pixel_at = here * padded_width + column
-        left = column - reach
-        word0 = left >> 6
-        shift_lo = _u(left & 63)
-        shift_hi = _u(63 - (left & 63))
+        # Ring position of the pixel: its row's copy whose row above lies just before it.
+        pixel_at = (((r - 1) & (ring - 1)) + 1) * padded_width + np.int64(cols[_u(k)]) + pad
         for s in range(n_schemes):
             sector = (own >> (8 * s)) & 63
-            g = s * (n_sectors + 1) + sector
-            case0 = g * 20
+            case0 = (s * (n_sectors + 1) + sector) * 20
             best = case0 + 16 + seed * 2
-            best_cost = costs[_u(best)]
             for e in range(4):
-                # Backward neighbours (0, -1), (-1, -1), (-1, 0), (-1, 1).
-                ey = -1 if e > 0 else 0
-                ex = e - 2 if e > 0 else -1
-                at = ((here + ey) * groups + g) * 2 * words
-                c = column + ex
-                if (bits[_u(at + (c >> 6))] >> _u(c & 63)) & one:
-                    other_seed = np.int64((bits[_u(at + words + (c >> 6))] >> _u(c & 63)) & one)
-                    case = case0 + e * 4 + seed * 2 + other_seed
-                    if costs[_u(case)] < best_cost:
-                        best, best_cost = case, costs[_u(case)]
-            if best_cost == 0:
-                continue
+                other = np.int64(ring_codes[_u(pixel_at + back[e])])
+                if ((other >> (8 * s)) & 63) == sector:
+                    case = case0 + e * 4 + seed * 2 + ((other >> 7) & 1)
+                    if costs[_u(case)] < costs[_u(best)]:
+                        best = case
             # The ranks of the pixels this one joins, gathered first and joined below
             # in one place: a helper function taking the parent array would cost
             # numba two atomic reference counts per call.
             n_found = 0
-            group_at = g * 2 * words + word0
-            if modes[_u(best)] == 1:
-                for j in range(offset_starts[_u(best)], offset_starts[_u(best + 1)]):
-                    packed = offsets[_u(j)]
-                    at = pixel_at + (packed >> 4)
-                    other = np.int64(ring_codes[_u(at)])
-                    # Without branches (whether a pixel joins is a coin toss to the predictor):
-                    # always store, count only a join.
-                    joins = (((other >> (8 * s)) & 63) == sector) & ((packed >> (2 * seed + ((other >> 7) & 1))) & 1)
-                    found_ranks[_u(n_found)] = ranks[_u(at)]
-                    n_found += joins
-            else:
-                for i in range(window_rows.shape[1]):
-                    dy = window_rows[_u(best), _u(i)]
-                    if dy < 0:
-                        break
-                    rr = here + dy
-                    at = rr * stride + group_at
-                    for chunk in range(chunks):
-                        w = at + chunk
-                        # Two words shifted into one; (x << 1) << (63 - s) is x << (64 - s) also for s = 0.
-                        window = (bits[_u(w)] >> shift_lo) | ((bits[_u(w + 1)] << one) << shift_hi)
-                        seeds = (bits[_u(w + words)] >> shift_lo) | ((bits[_u(w + words + 1)] << one) << shift_hi)
-                        found = window & (
-                            (~seeds & patterns[_u(best), _u(i), _u(chunk), 0])
-                            | (seeds & patterns[_u(best), _u(i), _u(chunk), 1])
-                        )
-                        while found:
-                            t = np.int64(trailing_zeros(found))
-                            found &= found - one
-                            found_ranks[_u(n_found)] = ranks[_u(rr * padded_width + left + 64 * chunk + t)]
-                            n_found += 1
+            for j in range(offset_starts[_u(best)], offset_starts[_u(best + 1)]):
+                packed = offsets[_u(j)]
+                at = pixel_at + (packed >> 4)
+                other = np.int64(ring_codes[_u(at)])
+                # Without branches (whether a pixel joins is a coin toss to the predictor):
+                # always store, count only a join.
+                joins = (((other >> (8 * s)) & 63) == sector) & ((packed >> (2 * seed + ((other >> 7) & 1))) & 1)
+                found_ranks[_u(n_found)] = ranks[_u(at)]
+                n_found += joins
             if n_found == 0:
                 continue
             base = s * m

@@ -307,33 +307,27 @@ def _measured(
 
 @lru_cache(maxsize=32)
 def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, connectivity: int, width: int) -> tuple:
-    """The window tables of `kernels.label` and the sectors' line directions.
+    """The offset tables of `kernels.label` and the sectors' line directions.
 
     For each scheme (one per rotation) and sector: the forward offsets
     (later in raster order; the relation is symmetric) that may join two
     pixels of the sector, with the seed bits each needs (`_sector_offsets`);
     then, for each backward neighbour of `kernels.BACKWARD` and each pair of
-    seed bits (pixel, neighbour), only what the neighbour's window does not
-    cover (`_uncovered`), as bit rows and as offsets in the kernel's ring rows
-    for an image ``width`` wide. Returns ``reach, costs, modes,
-    offset_starts, offsets, rows, patterns`` (see `kernels.label`) and
-    ``cos_line, sin_line (S, n + 1)`` (for `kernels.measure`); sector 0 has
-    no offsets.
+    seed bits (pixel, neighbour), only what the neighbour's offsets do not
+    cover (`_uncovered`), as offsets in the kernel's ring rows for an image
+    ``width`` wide. Returns ``reach, costs, offset_starts, offsets`` (see
+    `kernels.label`) and ``cos_line, sin_line (S, n + 1)`` (for
+    `kernels.measure`); sector 0 has no offsets.
     """
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
     near = {(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if connectivity == 8 or abs(dy) + abs(dx) <= 1}
     reach = 2 * bridge + 1
-    chunks = (2 * reach + 1 + 63) // 64
+    ring_width = width + 2 * (reach + 1)
     # Sectors s and s + n/2 have the same line: the same kernel, as before (the earlier labelling paired them).
     groups = n_sectors // 2 if n_sectors % 2 == 0 else n_sectors
     shape = (len(rotations), n_sectors + 1, 5, 2, 2)
-    costs = np.zeros(shape, np.int64)
-    modes = np.zeros(shape, np.int64)
     offsets: dict[tuple, list[int]] = {}
-    ring_width = width + 2 * (reach + 1)
-    rows = np.full((*shape, reach + 1), -1, np.int64)
-    patterns = np.zeros((*shape, reach + 1, chunks, 2), np.uint64)
     for s, rotation in enumerate(rotations):
         for sector in range(1, n_sectors + 1):
             direction = _line_direction(rotation, n_sectors, (sector - 1) % groups + 1)
@@ -341,38 +335,19 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
             for e in range(5):
                 for seed in (0, 1):
                     for other in (0, 1):
-                        key = (s, sector, e, seed, other)
-                        needed = _uncovered(admits, e, seed, other)
-                        used = sorted({dy for dy, _, _ in needed})
                         masks: dict[tuple[int, int], int] = {}
-                        for dy, dx, far in needed:
+                        for dy, dx, far in _uncovered(admits, e, seed, other):
                             masks[dy, dx] = masks.get((dy, dx), 0) | 1 << (2 * seed + far)
-                        row_cost = _ROW_COST * len(used) * chunks
-                        costs[key] = max(round(min(row_cost, len(masks))), 1) if masks else 0
-                        rows[key][: len(used)] = used
-                        for dy, dx, far in needed:
-                            bit = dx + reach
-                            patterns[key][used.index(dy), bit // 64, far] |= np.uint64(1 << (bit % 64))
-                        if len(masks) <= row_cost:
-                            modes[key] = 1
-                            offsets[key] = [16 * (dy * ring_width + dx) + mask for (dy, dx), mask in sorted(masks.items())]
-    line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
-    cases = costs.size
-    # The offset lists one after another, case by case (in the flattened order of `costs`).
+                        offsets[s, sector, e, seed, other] = [
+                            16 * (dy * ring_width + dx) + mask for (dy, dx), mask in sorted(masks.items())
+                        ]
+    # The offset lists one after another, case by case (in the flattened order of `shape`).
     lists = [offsets.get(key, []) for key in np.ndindex(shape)]
-    starts = np.concatenate([[0], np.cumsum([len(entries) for entries in lists])]).astype(np.int64)
+    costs = np.array([len(entries) for entries in lists], np.int64)
+    starts = np.concatenate([[0], np.cumsum(costs)]).astype(np.int64)
     packed = np.array([value for entries in lists for value in entries] or [0], np.int64)
-    return (
-        reach, costs.reshape(cases), modes.reshape(cases), starts, packed, rows.reshape(cases, reach + 1),
-        patterns.reshape(cases, reach + 1, chunks, 2),
-        np.cos(line), np.sin(line),
-    )
-
-
-# What `kernels.label` spends on a window row, in units of what it spends on
-# trying one offset: a window is tried offset by offset when that is cheaper.
-# 2-4 were equally fast on three 512x512 scenes, 1 and 8 slower.
-_ROW_COST = 3
+    line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
+    return reach, costs, starts, packed, np.cos(line), np.sin(line)
 
 
 def _sector_offsets(near: set, line: set) -> dict[tuple[int, int], int]:
