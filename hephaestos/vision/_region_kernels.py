@@ -158,9 +158,10 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
         *case*): the number of offsets the pixel must try.
     offset_starts, offsets : (cases + 1,), (L,) int64
         The offsets a pixel tries, those of a case at ``offset_starts[case]``
-        up to the next case's: ``16 (dy (width + 2 (reach + 1)) + dx) +
-        mask`` (in the padded ring rows), the mask's bit ``2 seed + far
-        seed`` set where the pair joins. All in one short array, so that the
+        up to the next case's: ``4 (dy (width + 2 (reach + 1)) + dx) +
+        mask`` (in the padded ring rows), the mask's bit 0 set where the
+        pixel (with the case's seed bit) joins a plain pixel there, bit 1
+        where it joins a seed. All in one short array, so that the
         cases in use stay in the fastest cache.
 
     Returns
@@ -173,7 +174,8 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
     Notes
     -----
     The image rows from one above the current pixel to ``reach`` below it
-    are kept in rings of the pixels' codes and ranks, each ring row twice
+    are kept in rings of the pixels' sectors and seed bits (one byte, a
+    ring per scheme) and ranks, each ring row twice
     (at ``rr`` and ``rr + ring``) so that those rows lie in one piece and an
     offset is one add. A pixel whose backward neighbour ``e`` has its sector
     is already joined to it and, through it, to every pixel that
@@ -197,7 +199,9 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
     while ring < reach + 2:
         ring *= 2
     ranks = np.empty(2 * ring * padded_width, np.int32)
-    ring_codes = np.zeros(2 * ring * padded_width, np.uint16)
+    # Per scheme s, at s (2 ring padded_width): the pixel's sector in that scheme | seed << 7.
+    ring_size = 2 * ring * padded_width
+    ring_codes = np.zeros(n_schemes * ring_size, np.uint8)
     found_ranks = np.empty(offsets.shape[0], np.int32)
     # Backward neighbours (0, -1), (-1, -1), (-1, 0), (-1, 1) in the ring.
     back = np.array([-1, -padded_width - 1, -padded_width, -padded_width + 1], np.int64)
@@ -213,13 +217,16 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
             # Bring image row built + 1 into the ring, over row built + 1 - ring (no longer needed).
             built += 1
             for rr in (built & (ring - 1), (built & (ring - 1)) + ring):
-                for i in range(rr * padded_width, rr * padded_width + padded_width):
-                    ring_codes[_u(i)] = 0
+                for s in range(n_schemes):
+                    for i in range(s * ring_size + rr * padded_width, s * ring_size + rr * padded_width + padded_width):
+                        ring_codes[_u(i)] = 0
             while ahead < m and rows[_u(ahead)] == built:
+                own = codes[_u(ahead)]
                 for rr in (built & (ring - 1), (built & (ring - 1)) + ring):
                     at = rr * padded_width + np.int64(cols[_u(ahead)]) + pad
                     ranks[_u(at)] = ahead
-                    ring_codes[_u(at)] = codes[_u(ahead)]
+                    for s in range(n_schemes):
+                        ring_codes[_u(s * ring_size + at)] = ((own >> (8 * s)) & 63) | (own & 128)
                 ahead += 1
         own = codes[_u(k)]
         seed = (own >> 7) & 1
@@ -229,10 +236,11 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
             sector = (own >> (8 * s)) & 63
             case0 = (s * (n_sectors + 1) + sector) * 20
             best = case0 + 16 + seed * 2
+            here = s * ring_size + pixel_at
             for e in range(4):
-                other = np.int64(ring_codes[_u(pixel_at + back[e])])
-                if ((other >> (8 * s)) & 63) == sector:
-                    case = case0 + e * 4 + seed * 2 + ((other >> 7) & 1)
+                other = np.int64(ring_codes[_u(here + back[e])])
+                if (other & 63) == sector:
+                    case = case0 + e * 4 + seed * 2 + (other >> 7)
                     if costs[_u(case)] < costs[_u(best)]:
                         best = case
             # The ranks of the pixels this one joins, gathered first and joined below
@@ -241,11 +249,11 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
             n_found = 0
             for j in range(offset_starts[_u(best)], offset_starts[_u(best + 1)]):
                 packed = offsets[_u(j)]
-                at = pixel_at + (packed >> 4)
-                other = np.int64(ring_codes[_u(at)])
+                at = pixel_at + (packed >> 2)
+                other = np.int64(ring_codes[_u(s * ring_size + at)])
                 # Without branches (whether a pixel joins is a coin toss to the predictor):
                 # always store, count only a join.
-                joins = (((other >> (8 * s)) & 63) == sector) & ((packed >> (2 * seed + ((other >> 7) & 1))) & 1)
+                joins = ((other & 63) == sector) & ((packed >> (other >> 7)) & 1)
                 found_ranks[_u(n_found)] = ranks[_u(at)]
                 n_found += joins
             if n_found == 0:

@@ -335,11 +335,12 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
             for e in range(5):
                 for seed in (0, 1):
                     for other in (0, 1):
+                        # Bit b: this pixel (seed bit ``seed``) joins one with seed bit b there.
                         masks: dict[tuple[int, int], int] = {}
                         for dy, dx, far in _uncovered(admits, e, seed, other):
-                            masks[dy, dx] = masks.get((dy, dx), 0) | 1 << (2 * seed + far)
+                            masks[dy, dx] = masks.get((dy, dx), 0) | 1 << far
                         offsets[s, sector, e, seed, other] = [
-                            16 * (dy * ring_width + dx) + mask for (dy, dx), mask in sorted(masks.items())
+                            4 * (dy * ring_width + dx) + mask for (dy, dx), mask in sorted(masks.items())
                         ]
     # The offset lists one after another, case by case (in the flattened order of `shape`).
     lists = [offsets.get(key, []) for key in np.ndindex(shape)]
