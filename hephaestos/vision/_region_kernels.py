@@ -31,10 +31,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# The in-row and previous-row neighbours (dy, dx) that a pixel may take as its
-# predecessor, in the order of the tables' predecessor axis; entry 4 of that
-# axis is "none".
+# The in-row and previous-row neighbours (dy, dx) whose regions cover part of
+# a pixel's window. Each is not of the pixel's sector (state 0), a plain pixel
+# of it (1) or a seed (2); the tables have one case per pattern ``sum 3**e state_e``.
 BACKWARD = ((0, -1), (-1, -1), (-1, 0), (-1, 1))
+PATTERNS = 3 ** len(BACKWARD)
 
 # Row/column step to one of the two neighbours across an edge whose gradient
 # lies on axis 0..3 (0, 45, 90, 135 degrees; y down); the other is opposite.
@@ -140,7 +141,7 @@ def _u(index):
 
 
 @njit(cache=True, nogil=True)
-def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_starts, offsets):
+def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, offsets):
     """Regions of each scheme over the active pixels (step 2).
 
     Parameters
@@ -152,13 +153,11 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
         code) of ``n_sectors`` sectors.
     reach : int
         Largest ``|dx|`` and ``dy`` of an offset.
-    costs : (n_schemes * (n_sectors + 1) * 5 * 2 * 2,) int64
-        Per scheme, sector, predecessor (`BACKWARD` index, 4 for none), seed
-        bit of the pixel and of that predecessor (this order, flattened: a
-        *case*): the number of offsets the pixel must try.
-    offset_starts, offsets : (cases + 1,), (L,) int64
-        The offsets a pixel tries, those of a case at ``offset_starts[case]``
-        up to the next case's: ``4 (dy (width + 2 (reach + 1)) + dx) +
+    offset_starts, offsets : (cases + 1,) int64, (L,) int32
+        The offsets a pixel tries in each *case*: per scheme, sector, seed
+        bit of the pixel and pattern of its backward neighbours (see
+        `BACKWARD`; this order, flattened). Those of a case are at
+        ``offset_starts[case]`` up to the next case's: ``4 (dy (width + 2 (reach + 1)) + dx) +
         mask`` (in the padded ring rows), the mask's bit 0 set where the
         pixel (with the case's seed bit) joins a plain pixel there, bit 1
         where it joins a seed. All in one short array, so that the
@@ -177,12 +176,18 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
     are kept in rings of the pixels' sectors and seed bits (one byte, a
     ring per scheme) and ranks, each ring row twice
     (at ``rr`` and ``rr + ring``) so that those rows lie in one piece and an
-    offset is one add. A pixel whose backward neighbour ``e`` has its sector
-    is already joined to it and, through it, to every pixel that
-    neighbour's offsets admit; so it only tries the offsets that the
-    neighbour's do not cover (the case for ``e``: on a chain of ridge
-    pixels, the front of the window, a few offsets against some 50). The
-    neighbour with the fewest is taken.
+    offset is one add. A pixel whose backward neighbours have its sector
+    is already joined to them and, through them, to every pixel their
+    offsets admit; so it only tries the offsets that none of theirs cover
+    (on a chain of ridge pixels, the front of the window, a few offsets
+    against some 50). The case of the whole pattern of the four neighbours
+    (rather than of the one of them that covers most, as before) leaves
+    fewer offsets where two of them have the sector, and needs no search
+    for that one; with the offsets in int32 (half the cache) this kernel
+    went from 3.50 to 3.23 ms at 512x512 (median over the 16 benchmark
+    scenes of 30 runs, interleaved with the one-neighbour version; 4.43 ->
+    4.01 on seeds 4-7) and from 71.6 to 68.6 ms at 2048x2048, the same
+    regions.
 
     Everything in the loops is indexed in whole flat arrays: an array view
     made per pixel, or a helper function taking an array, costs numba two
@@ -234,21 +239,19 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, costs, offset_s
         pixel_at = (((r - 1) & (ring - 1)) + 1) * padded_width + np.int64(cols[_u(k)]) + pad
         for s in range(n_schemes):
             sector = (own >> (8 * s)) & 63
-            case0 = (s * (n_sectors + 1) + sector) * 20
-            best = case0 + 16 + seed * 2
             here = s * ring_size + pixel_at
-            for e in range(4):
+            # Each neighbour's state (0 other sector, 1 plain, 2 seed), without branches.
+            pattern = 0
+            for e in range(3, -1, -1):
                 other = np.int64(ring_codes[_u(here + back[e])])
-                if (other & 63) == sector:
-                    case = case0 + e * 4 + seed * 2 + (other >> 7)
-                    if costs[_u(case)] < costs[_u(best)]:
-                        best = case
+                pattern = 3 * pattern + ((other & 63) == sector) * (1 + (other >> 7))
+            case = ((s * (n_sectors + 1) + sector) * 2 + seed) * PATTERNS + pattern
             # The ranks of the pixels this one joins, gathered first and joined below
             # in one place: a helper function taking the parent array would cost
             # numba two atomic reference counts per call.
             n_found = 0
-            for j in range(offset_starts[_u(best)], offset_starts[_u(best + 1)]):
-                packed = offsets[_u(j)]
+            for j in range(offset_starts[_u(case)], offset_starts[_u(case + 1)]):
+                packed = np.int64(offsets[_u(j)])
                 at = pixel_at + (packed >> 2)
                 other = np.int64(ring_codes[_u(s * ring_size + at)])
                 # Without branches (whether a pixel joins is a coin toss to the predictor):

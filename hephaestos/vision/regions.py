@@ -309,46 +309,50 @@ def _measured(
 def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, connectivity: int, width: int) -> tuple:
     """The offset tables of `kernels.label` and the sectors' line directions.
 
+    The offsets of `_case_offsets` in the kernel's ring rows for an image
+    ``width`` wide. Returns ``reach, offset_starts, offsets`` (see
+    `kernels.label`) and ``cos_line, sin_line (S, n + 1)`` (for
+    `kernels.measure`).
+    """
+    reach, starts, dy, dx, masks = _case_offsets(n_sectors, rotations, bridge, connectivity)
+    ring_width = width + 2 * (reach + 1)
+    packed = (4 * (dy * ring_width + dx) + masks if len(masks) else np.zeros(1, np.int64)).astype(np.int32)
+    line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
+    return reach, starts, packed, np.cos(line), np.sin(line)
+
+
+@lru_cache(maxsize=32)
+def _case_offsets(n_sectors: int, rotations: tuple[float, ...], bridge: int, connectivity: int) -> tuple:
+    """The offsets that a pixel of each case tries, case after case (see `kernels.label`).
+
     For each scheme (one per rotation) and sector: the forward offsets
     (later in raster order; the relation is symmetric) that may join two
     pixels of the sector, with the seed bits each needs (`_sector_offsets`);
-    then, for each backward neighbour of `kernels.BACKWARD` and each pair of
-    seed bits (pixel, neighbour), only what the neighbour's offsets do not
-    cover (`_uncovered`), as offsets in the kernel's ring rows for an image
-    ``width`` wide. Returns ``reach, costs, offset_starts, offsets`` (see
-    `kernels.label`) and ``cos_line, sin_line (S, n + 1)`` (for
-    `kernels.measure`); sector 0 has no offsets.
+    then, for each seed bit of the pixel and each pattern of its backward
+    neighbours, only what none of those neighbours cover (`_uncovered`).
+    Returns ``reach``, ``starts`` (cases + 1,) and the offsets' ``dy, dx``
+    and masks (bit b: the pixel joins one with seed bit b there), all int64;
+    sector 0 has no offsets.
     """
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
     near = {(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if connectivity == 8 or abs(dy) + abs(dx) <= 1}
-    reach = 2 * bridge + 1
-    ring_width = width + 2 * (reach + 1)
     # Sectors s and s + n/2 have the same line: the same kernel, as before (the earlier labelling paired them).
     groups = n_sectors // 2 if n_sectors % 2 == 0 else n_sectors
-    shape = (len(rotations), n_sectors + 1, 5, 2, 2)
-    offsets: dict[tuple, list[int]] = {}
+    counts = [np.zeros(2 * kernels.PATTERNS, np.int64)]  # sector 0 of the first scheme
+    rows: list[np.ndarray] = []
     for s, rotation in enumerate(rotations):
+        if s:
+            counts.append(np.zeros(2 * kernels.PATTERNS, np.int64))  # sector 0
         for sector in range(1, n_sectors + 1):
             direction = _line_direction(rotation, n_sectors, (sector - 1) % groups + 1)
-            admits = _sector_offsets(near, _line_offsets(direction, bridge))
-            for e in range(5):
-                for seed in (0, 1):
-                    for other in (0, 1):
-                        # Bit b: this pixel (seed bit ``seed``) joins one with seed bit b there.
-                        masks: dict[tuple[int, int], int] = {}
-                        for dy, dx, far in _uncovered(admits, e, seed, other):
-                            masks[dy, dx] = masks.get((dy, dx), 0) | 1 << far
-                        offsets[s, sector, e, seed, other] = [
-                            4 * (dy * ring_width + dx) + mask for (dy, dx), mask in sorted(masks.items())
-                        ]
-    # The offset lists one after another, case by case (in the flattened order of `shape`).
-    lists = [offsets.get(key, []) for key in np.ndindex(shape)]
-    costs = np.array([len(entries) for entries in lists], np.int64)
-    starts = np.concatenate([[0], np.cumsum(costs)]).astype(np.int64)
-    packed = np.array([value for entries in lists for value in entries] or [0], np.int64)
-    line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
-    return reach, costs, starts, packed, np.cos(line), np.sin(line)
+            cells, needed = _uncovered(_sector_offsets(near, _line_offsets(direction, bridge)))
+            case, cell = np.nonzero(needed.reshape(2 * kernels.PATTERNS, -1))  # case-major, cells in order
+            counts.append(np.bincount(case, minlength=2 * kernels.PATTERNS))
+            rows.append(np.column_stack([cells[cell], needed.reshape(2 * kernels.PATTERNS, -1)[case, cell]]))
+    table = np.concatenate(rows) if rows else np.zeros((0, 3), np.int64)
+    starts = np.concatenate([[0], np.cumsum(np.concatenate(counts))]).astype(np.int64)
+    return 2 * bridge + 1, starts, table[:, 0].copy(), table[:, 1].copy(), table[:, 2].copy()
 
 
 def _sector_offsets(near: set, line: set) -> dict[tuple[int, int], int]:
@@ -373,26 +377,42 @@ def _sector_offsets(near: set, line: set) -> dict[tuple[int, int], int]:
     return admits
 
 
-def _uncovered(admits: dict, predecessor: int, seed: int, other: int) -> list[tuple[int, int, int]]:
-    """The offsets a pixel with seed bit ``seed`` must try when its backward neighbour ``predecessor`` has its sector.
+def _uncovered(admits: dict[tuple[int, int], int]) -> tuple[np.ndarray, np.ndarray]:
+    """What a pixel of one sector must try, for each of its seed bits and backward-neighbour patterns.
 
-    That neighbour (seed bit ``other``) is joined to the pixel and has joined
-    every pixel its own offsets admit; the pixel's offset ``d`` is ``d - e``
-    from the neighbour at ``e``, so ``d`` is needed, for a far pixel with
-    seed bit ``b``, only when it admits ``b`` (mask bit ``2 seed + b``) and
-    ``d - e`` does not (bit ``2 other + b``). ``predecessor`` 4 means none:
-    every admitted offset. Returns ``(dy, dx, b)`` rows.
+    A pattern (see `kernels.BACKWARD`) tells of each backward neighbour
+    ``e``: 0 not of the pixel's sector, 1 a plain pixel of it, 2 a seed.
+    Such a neighbour (seed bit ``o``) whose offsets admit the pixel is
+    joined to it and has joined every pixel its own offsets admit (it came
+    first in raster order: by induction over the pixels, every admitted pair
+    ends up in one region; with connectivity 4 a diagonal neighbour may not
+    be joined). The pixel's offset ``d`` is ``d - e`` from the neighbour, so
+    ``d`` is needed, for a far pixel with seed bit ``b``, only when it
+    admits ``b`` (mask bit ``2 seed + b``) and no joined neighbour's ``d -
+    e`` does (bit ``2 o + b``).
+
+    Returns the cells ``(c, 2)`` (``dy, dx``, the forward offsets in raster
+    order) and the masks ``(2, PATTERNS, c)`` of what is needed (bit b as
+    above), per seed bit of the pixel and pattern.
     """
-    needed = []
-    for (dy, dx), mask in sorted(admits.items()):
-        theirs = 0
-        if predecessor < 4:
-            ey, ex = kernels.BACKWARD[predecessor]
-            theirs = admits.get((dy - ey, dx - ex), 0)
+    cells = np.array(sorted(admits), np.int64).reshape(-1, 2)
+
+    def mask_of(dy: np.ndarray, dx: np.ndarray) -> np.ndarray:
+        return np.array([admits.get(key, 0) for key in zip(dy.tolist(), dx.tolist())], np.int64)
+
+    own = mask_of(cells[:, 0], cells[:, 1])  # (c,)
+    back = np.array(kernels.BACKWARD, np.int64)  # (4, 2)
+    theirs = np.stack([mask_of(cells[:, 0] - ey, cells[:, 1] - ex) for ey, ex in back])  # (4, c)
+    joins_pixel = mask_of(-back[:, 0], -back[:, 1])  # (4,): the neighbour's mask at the pixel
+    states = np.array([[p // 3**e % 3 for e in range(len(back))] for p in range(kernels.PATTERNS)], np.int64)
+    other = np.maximum(states - 1, 0)  # the neighbours' seed bits
+    needed = np.zeros((2, kernels.PATTERNS, len(cells)), np.int64)
+    for seed in (0, 1):
+        joined = (states > 0) & (joins_pixel >> (2 * other + seed) & 1 == 1)  # (P, 4)
         for far in (0, 1):
-            if mask >> (2 * seed + far) & 1 and not (predecessor < 4 and theirs >> (2 * other + far) & 1):
-                needed.append((dy, dx, far))
-    return needed
+            covered = (joined[:, :, None] & (theirs >> (2 * other[:, :, None] + far) & 1 == 1)).any(axis=1)
+            needed[seed] |= ((own >> (2 * seed + far) & 1 == 1) & ~covered) << far
+    return cells, needed
 
 
 def _line_offsets(direction: float, reach: int) -> set:

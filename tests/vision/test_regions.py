@@ -269,3 +269,54 @@ def test_ridge_mask_keeps_the_crest_of_each_edge_only():
     assert set(columns) <= {25, 26, 31, 32}
     assert set(columns) & {25, 26} and set(columns) & {31, 32}
     assert crest[5:35, columns].all()
+
+
+def _joined_pairs_reference(sectors: np.ndarray, seeds: np.ndarray, n_sectors: int, bridge: int, connectivity: int):
+    """The rule of `region_pixels`'s Notes applied pair by pair: a plain union-find over every admitted pair."""
+    from hephaestos.vision.regions import _line_direction, _line_offsets
+
+    near = {(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if connectivity == 8 or abs(dy) + abs(dx) <= 1}
+    ys, xs = np.nonzero(sectors)
+    at = {(y, x): i for i, (y, x) in enumerate(zip(ys.tolist(), xs.tolist()))}
+    parent = list(range(len(ys)))
+
+    def root(i):
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for sector in range(1, n_sectors + 1):
+        line = _line_offsets(_line_direction(0.0, n_sectors, (sector - 1) % (n_sectors // 2) + 1), bridge)
+        seed_near = {(c - a, d - b) for a, b in line for c, d in near}  # -L + N: a seed and any pixel
+        both = seed_near | {(a + c, b + d) for a, b in line for c, d in seed_near}  # -L + N + L (with its parts)
+        for (y, x), i in at.items():
+            if sectors[y, x] != sector:
+                continue
+            for (dy, dx), j in ((d, at.get((y + d[0], x + d[1]))) for d in near | seed_near | both):
+                if j is None or sectors[y + dy, x + dx] != sector:
+                    continue
+                a, b = bool(seeds[y, x]), bool(seeds[y + dy, x + dx])
+                offset = (dy, dx)
+                seeded = (a and offset in seed_near) or (b and (-dy, -dx) in seed_near)
+                if offset in near or seeded or (a and b and offset in both):
+                    ri, rj = root(i), root(j)
+                    parent[max(ri, rj)] = min(ri, rj)
+    return np.array([root(i) for i in range(len(ys))])
+
+
+@pytest.mark.parametrize("connectivity", [8, 4])
+def test_labelling_joins_exactly_the_admitted_pairs_of_plain_pixels_and_seeds(connectivity):
+    # Random sparse sectors with random seed bits: every pattern of backward
+    # neighbours the kernel's tables skip offsets for, diagonal ones included.
+    from hephaestos.vision.regions import _Active, _label_schemes
+
+    rng = np.random.default_rng(7)
+    sectors = np.where(rng.random((48, 64)) < 0.35, rng.integers(1, 5, (48, 64)), 0).astype(np.uint8)
+    seeds = rng.random(sectors.shape) < 0.6
+    rows, cols = np.nonzero(sectors)
+    codes = (sectors[rows, cols].astype(np.uint16) | (seeds[rows, cols].astype(np.uint16) << 7)).astype(np.uint16)
+    active = _Active(rows.astype(np.int32), cols.astype(np.int32), codes, sectors.shape)
+    labels = _label_schemes(active, 4, 0.0, False, 2, connectivity)[0][0]
+    reference = _joined_pairs_reference(sectors, seeds, 4, 2, connectivity)
+    assert _same_partition(labels, reference)
+    assert len(np.unique(labels)) < len(labels) / 2  # the bridges and neighbours joined many pixels
