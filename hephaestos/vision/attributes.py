@@ -383,6 +383,16 @@ def _check_every_region_has_pixels(counts: np.ndarray) -> None:
 # --------------------------------------------------------------------------- compiled kernels
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _u(index):
+    """``index`` (never negative) as an unsigned integer: numba then skips its test for negative indices.
+
+    In the loops over pixels, where a line's row of sums is indexed by the
+    pixel's label, those tests took a third of the time.
+    """
+    return np.uint64(index)
+
+
 # The kernels write into arrays the caller allocates: numba compiles functions
 # that return large tuples of arrays several times more slowly.
 
@@ -429,15 +439,16 @@ def _region_sums(grey, gx, gy, magnitude, x, y, labels, counts, sums, moments):
     are ``[n, sx, sy, sxx, sxy, syy]`` of the pixel centres, exact in float64.
     """
     for k in range(labels.size):
-        r = labels[k] - 1
-        if r < 0:  # a pixel of no line
+        line = labels[_u(k)] - 1
+        if line < 0:  # a pixel of no line
             continue
+        r = _u(line)
         counts[r] += 1
-        sums[r, 0] += grey[k]
-        sums[r, 1] += -np.float64(gx[k])
-        sums[r, 2] += -np.float64(gy[k])
-        sums[r, 3] += magnitude[k]
-        u, v = x[k], y[k]
+        sums[r, 0] += grey[_u(k)]
+        sums[r, 1] += -np.float64(gx[_u(k)])
+        sums[r, 2] += -np.float64(gy[_u(k)])
+        sums[r, 3] += magnitude[_u(k)]
+        u, v = x[_u(k)], y[_u(k)]
         moments[r, 1] += u
         moments[r, 2] += v
         moments[r, 3] += u * u
@@ -488,21 +499,22 @@ def _projections(grey, gx, gy, x, y, labels, frames, grey_mean, extent, spread):
     extent[:, 0] = extent[:, 2] = np.inf
     extent[:, 1] = extent[:, 3] = -np.inf
     for k in range(labels.size):
-        r = labels[k] - 1
-        if r < 0:
+        line = labels[_u(k)] - 1
+        if line < 0:
             continue
+        r = _u(line)
         dx, dy = np.float32(frames[r, 2]), np.float32(frames[r, 3])
-        ox = np.float32(x[k]) - np.float32(frames[r, 0])
-        oy = np.float32(y[k]) - np.float32(frames[r, 1])
+        ox = np.float32(x[_u(k)]) - np.float32(frames[r, 0])
+        oy = np.float32(y[_u(k)]) - np.float32(frames[r, 1])
         t = ox * dx + oy * dy
         s = ox * dy - oy * dx  # (ox, oy) . n_left with n_left = (dy, -dx)
         extent[r, 0] = min(extent[r, 0], t)
         extent[r, 1] = max(extent[r, 1], t)
         extent[r, 2] = min(extent[r, 2], s)
         extent[r, 3] = max(extent[r, 3], s)
-        d = grey[k] - grey_mean[r]
+        d = grey[_u(k)] - grey_mean[r]
         spread[0, r] += d * d
-        spread[1, r] += abs(gx[k] * dy - gy[k] * dx)
+        spread[1, r] += abs(gx[_u(k)] * dy - gy[_u(k)] * dx)
 
 
 def _side_means(grey: np.ndarray, frames: np.ndarray, extent: np.ndarray, offset: float) -> tuple[np.ndarray, ...]:
@@ -560,17 +572,36 @@ def _side_points(frames, extent, offset, first, map_x, map_y):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _group_means(values, map_x, map_y, first, h, w, means):
-    """Per group g: ``means[g]``, the mean of its samples inside the image, else of all of them."""
+    """Per group g: ``means[g]``, the mean of its samples inside the image, else of all of them.
+
+    A group's points are evenly spaced on a segment (`_side_points`; its
+    float32 coordinates too are monotonic in the step), so all of them are
+    inside when both ends are: then the mean is the plain one, with the
+    same sum, and the coordinates are not read (most lines).
+    """
     for g in range(means.size):
+        start, end = first[g], first[g + 1]
+        if _inside(map_x[start], map_y[start], h, w) & _inside(map_x[end - 1], map_y[end - 1], h, w):
+            total = 0.0
+            for k in range(start, end):
+                total += values[k]
+            means[g] = total / (end - start)
+            continue
         total, inside, n_in = 0.0, 0.0, 0
-        for k in range(first[g], first[g + 1]):
+        for k in range(start, end):
             value = values[k]
             total += value
             # No branch: whether a sample is inside is data a branch predictor cannot guess.
-            ok = (map_x[k] >= 0) & (map_x[k] <= w - 1) & (map_y[k] >= 0) & (map_y[k] <= h - 1)
+            ok = _inside(map_x[k], map_y[k], h, w)
             inside += value if ok else 0.0
             n_in += ok
         means[g] = inside / n_in if n_in > 0 else total / (first[g + 1] - first[g])
+
+
+@njit(cache=True, nogil=True, error_model="numpy", inline="always")
+def _inside(x, y, h, w):
+    """Whether the point (x, y) lies in an image h x w (pixel centres 0..w-1, 0..h-1)."""
+    return (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -612,15 +643,16 @@ def _straightness(gx, gy, x, y, labels, frames, extent, sums, orientation, piece
     s = np.zeros((n, pieces))
     count = np.zeros((n, pieces), np.int64)
     for k in range(labels.size):
-        r = labels[k] - 1
-        if r < 0:
+        line = labels[_u(k)] - 1
+        if line < 0:
             continue
-        ox = np.float32(x[k]) - np.float32(frames[r, 0])
-        oy = np.float32(y[k]) - np.float32(frames[r, 1])
+        r = _u(line)
+        ox = np.float32(x[_u(k)]) - np.float32(frames[r, 0])
+        oy = np.float32(y[_u(k)]) - np.float32(frames[r, 1])
         t = ox * np.float32(frames[r, 2]) + oy * np.float32(frames[r, 3])
-        piece = min(int((t - extent[r, 0]) * scale[r]), pieces - 1)  # >= 0, so truncation is floor
-        c[r, piece] += -np.float64(gx[k])
-        s[r, piece] += -np.float64(gy[k])
+        piece = _u(min(int((t - extent[r, 0]) * scale[r]), pieces - 1))  # >= 0, so truncation is floor
+        c[r, piece] += -np.float64(gx[_u(k)])
+        s[r, piece] += -np.float64(gy[_u(k)])
         count[r, piece] += 1
     resultant = np.empty(pieces)
     for r in range(n):
@@ -666,8 +698,8 @@ def _neighbours(label_image, index, x, labels, starts):
         a, p, col = labels[k], index[k], int(x[k])
         below = (p + width < size) & (a != 0)
         right, left = (col + 1 < width) & (a != 0), col > 0
-        b1, b2 = flat[min(p + 1, last)], flat[min(p + width - 1, last)]
-        b3, b4 = flat[min(p + width, last)], flat[min(p + width + 1, last)]
+        b1, b2 = flat[_u(min(p + 1, last))], flat[_u(min(p + width - 1, last))]
+        b3, b4 = flat[_u(min(p + width, last))], flat[_u(min(p + width + 1, last))]
         o1 = right & (b1 != 0) & (b1 != a)
         o2 = below & left & (b2 != 0) & (b2 != a)
         o3 = below & (b3 != 0) & (b3 != a)
