@@ -387,8 +387,10 @@ def _check_every_region_has_pixels(counts: np.ndarray) -> None:
 def _u(index):
     """``index`` (never negative) as an unsigned integer: numba then skips its test for negative indices.
 
-    In the loops over pixels, where a line's row of sums is indexed by the
-    pixel's label, those tests took a third of the time.
+    In the loops over pixels (a line's row of sums indexed by the pixel's
+    label, the label image by the pixel's neighbours) that made
+    `_region_columns` about 7 % and `_neighbours` about 12 % faster
+    (median of 20 runs on the 16 benchmark scenes).
     """
     return np.uint64(index)
 
