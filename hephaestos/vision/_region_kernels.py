@@ -196,6 +196,18 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
     with a few word operations; once the offsets were packed in one short
     array, trying them one by one was faster (4.9 against 5.6 ms at
     512x512, 122 against 133 ms at 2048x2048), and the bit rows went.
+
+    Measured against this kernel and dropped (same regions, 16 scenes at
+    512x512, interleaved): bit rows again, per scheme, sector and ring row,
+    one word per row of a case's window (20-25 % slower: three-quarters of
+    the pixels are seeds, whose windows are several rows deep); only seeds
+    searching (both ways), plain pixels trying their four forward neighbours
+    (8 % slower, for the same reason); a pixel without a backward neighbour
+    of its sector taking its window's cover from an earlier pixel that
+    joined it (3 % fewer offsets, a table ten times larger); Rem's union
+    with splicing (no faster). Of the time, about 2.2 ms go to the offsets
+    (a million per scene, 2 ns each), 0.75 ms to the unions, 0.2 ms to the
+    rings.
     """
     m = rows.shape[0]
     pad = reach + 1
