@@ -204,7 +204,7 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
     searching (both ways), plain pixels trying their four forward neighbours
     (8 % slower, for the same reason); a pixel without a backward neighbour
     of its sector taking its window's cover from an earlier pixel that
-    joined it (3 % fewer offsets, a table ten times larger); Rem's union
+    joined it (3 % fewer offsets, a table 14 times larger); Rem's union
     with splicing (no faster). Of the time, about 2.2 ms go to the offsets
     (a million per scene, 2 ns each), 0.75 ms to the unions, 0.2 ms to the
     rings.
