@@ -28,7 +28,7 @@ import numpy as np
 
 from hephaestos.engine.hypotheses import ExpectedLines
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
-from hephaestos.vision.guided import guided_segments, measure_along
+from hephaestos.vision.guided import guided_segments, measure_along, segment_frames
 
 __all__ = ["GUIDED_DETECTOR", "GUIDED_PARAMETERS", "has_guided_parameters", "guided_lines", "part_measures"]
 
@@ -185,11 +185,8 @@ def _explained(expected: ExpectedLines, rows: np.ndarray, offset: np.ndarray, va
     the measured line's middle half, and passes within POSITION_TOL of the edge found there.
     """
     seg = expected.segments
-    d = seg[rows, 2:] - seg[rows, :2]
-    length = np.hypot(d[:, 0], d[:, 1])
-    u = d / np.where(length > 0, length, 1.0)[:, None]
-    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    mid = seg[rows, :2] + 0.5 * d
+    length, u, n = segment_frames(seg[rows])
+    mid = seg[rows, :2] + 0.5 * (seg[rows, 2:] - seg[rows, :2])
     ends = seg.reshape(-1, 2, 2)  # (M, 2, 2) every expected line
     rel = ends[None, :, :, :] - mid[:, None, None, :]  # (k, M, 2, 2)
     t = (rel * u[:, None, None, :]).sum(-1)  # along each measured line, from its middle

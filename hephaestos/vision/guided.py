@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
-__all__ = ["GuidedMeasure", "measure_along", "guided_segments"]
+__all__ = ["GuidedMeasure", "guided_segments", "measure_along", "segment_frames"]
 
 # A column responds when its peak is this many robust noise sigmas above zero (noise: the change along the edge).
 _FLOOR_SIGMAS = 3.0
@@ -173,12 +173,31 @@ def measure_along(
                           float(offset_step_px), float(end_margin_px), float(along_px), float(floor_sigmas), float(inlier_px), float(min_fraction), polarity)
 
 
-def _columns(segments: np.ndarray, step: float, margin: float):
-    """Sample columns of every segment: segment index, position along it, and its frame."""
+def segment_frames(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Length, unit direction and unit normal of each segment.
+
+    Parameters
+    ----------
+    segments : (M, 4) ndarray
+        ``[x1, y1, x2, y2]`` (px).
+
+    Returns
+    -------
+    length : (M,) ndarray
+    u, n : (M, 2) ndarray
+        The unit direction from the first end to the second, and the normal: the
+        direction turned +90 degrees, ``(-u_y, u_x)``. Both are 0 for a segment of
+        length 0.
+    """
     d = segments[:, 2:] - segments[:, :2]
     length = np.hypot(d[:, 0], d[:, 1])
     u = d / np.where(length > 0, length, 1.0)[:, None]
-    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    return length, u, np.stack([-u[:, 1], u[:, 0]], axis=1)
+
+
+def _columns(segments: np.ndarray, step: float, margin: float):
+    """Sample columns of every segment: segment index, position along it, and its frame."""
+    length, u, n = segment_frames(segments)
     usable = np.clip(length - 2 * margin, 0.0, None)
     count = np.where(usable > 0, np.floor(usable / step).astype(np.int64) + 1, 0)
     seg = np.repeat(np.arange(len(segments)), count)
@@ -186,7 +205,7 @@ def _columns(segments: np.ndarray, step: float, margin: float):
     k = np.arange(len(seg)) - np.repeat(first, count)
     # columns centred on the usable part of the segment
     t = np.repeat(margin + 0.5 * (usable - (count - 1) * step), count) + k * step
-    return seg, t, u, n, length
+    return seg, t, u, n
 
 
 def _measure_along(image, segments, search, step, ds, margin, along_px, floor_sigmas, inlier_px, min_fraction,
@@ -196,7 +215,7 @@ def _measure_along(image, segments, search, step, ds, margin, along_px, floor_si
         nothing, none = np.zeros(0), np.zeros(0, np.int64)
         return GuidedMeasure(nothing, nothing, nothing, nothing, nothing, nothing, none, nothing, nothing,
                              np.zeros(0, bool), float("inf"))
-    seg, t, u, n, _ = _columns(segments, step, margin)
+    seg, t, u, n = _columns(segments, step, margin)
     along = int(round(0.5 * (along_px / step - 1)))  # columns to either side averaged along the edge
     s = np.arange(-search - 2 * ds, search + 2 * ds + 1e-9, ds)  # two samples more each side for the derivative
     base = segments[seg, :2] + t[:, None] * u[seg]  # (C, 2) column centres
@@ -363,10 +382,7 @@ def guided_segments(
     first, last = np.flatnonzero(new), np.concatenate([np.flatnonzero(new)[1:] - 1, [len(idx) - 1]])
     keep = t[last] - t[first] >= min_run_px
     first, last, rseg = first[keep], last[keep], seg[first[keep]]
-    d = segments[rseg, 2:] - segments[rseg, :2]
-    length = np.hypot(d[:, 0], d[:, 1])
-    u = d / np.where(length > 0, length, 1.0)[:, None]
-    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    length, u, n = segment_frames(segments[rseg])
     mid = 0.5 * length
     ends = []
     for tt in (t[first], t[last]):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hephaestos.domain_db import bundled_fixture, render_workpiece
-from hephaestos.vision.guided import guided_segments, measure_along
+from hephaestos.vision.guided import guided_segments, measure_along, segment_frames
 from hephaestos.vision.pipeline import survey_image
 from hephaestos.vision.synth import SceneSpec
 
@@ -113,3 +113,10 @@ def test_docstring_examples_run():
 
     result = doctest.testmod(hephaestos.vision.guided)
     assert result.attempted > 0 and result.failed == 0
+
+
+def test_segment_frames_give_length_direction_and_the_normal_turned_plus_90_degrees():
+    length, u, n = segment_frames(np.array([[1.0, 2.0, 4.0, 6.0], [3.0, 3.0, 3.0, 3.0]]))
+    np.testing.assert_allclose(length, [5.0, 0.0])
+    np.testing.assert_allclose(u, [[0.6, 0.8], [0.0, 0.0]])
+    np.testing.assert_allclose(n, [[-0.8, 0.6], [0.0, 0.0]])  # (-u_y, u_x); nothing for a point
