@@ -82,14 +82,6 @@ class ActivePixels:
         col = index - row * mask.shape[1]
         return cls(index=index, x=col.astype(np.float64), y=row.astype(np.float64), shape=mask.shape)
 
-    def subset(self, keep: np.ndarray) -> "ActivePixels":
-        """The pixels where the boolean ``keep`` (m,) is True, in the same order.
-
-        One index list taken from every column: faster than masking each.
-        """
-        at = np.flatnonzero(keep)
-        return ActivePixels(index=self.index.take(at), x=self.x.take(at), y=self.y.take(at), shape=self.shape)
-
     def image(self, values: np.ndarray, dtype=np.int32) -> np.ndarray:
         """An (H, W) image holding ``values`` at these pixels and 0 elsewhere."""
         out = np.zeros(self.shape[0] * self.shape[1], dtype)

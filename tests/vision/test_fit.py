@@ -220,7 +220,7 @@ def test_fit_leaves_out_region_0_pixels_and_takes_gathered_gradient():
     only_one = np.where(lab == 1, 1, 0).astype(np.int32)
     with_zeros = fit_region_pixels(pixels, only_one, 1, gradient, weights=weights, extend=1.0)
     keep = lab == 1
-    alone = fit_region_pixels(pixels.subset(keep), lab[keep], 1, gradient, weights=weights[keep], extend=1.0)
+    alone = fit_region_pixels(ActivePixels.of(labels == 1), lab[keep], 1, gradient, weights=weights[keep], extend=1.0)
     gathered = tuple(image.ravel().take(pixels.index) for image in (gradient.gx, gradient.gy))
     given = fit_region_pixels(pixels, only_one, 1, gradient, weights=weights, extend=1.0, pixel_gradient=gathered)
     for name in ("endpoints", "slope", "intercept", "sigma_slope", "sigma_intercept", "fit_rms", "n_pixels", "steep"):
