@@ -292,7 +292,6 @@ def measure_region_pixels(
     x, y = np.asarray(pixels.x, np.float64), np.asarray(pixels.y, np.float64)
     pixel_labels = np.asarray(pixel_labels).astype(np.int32, copy=False)
     grey_at, gx, gy, magnitude = (np.asarray(values, np.float32) for values in pixel_values)
-    n = endpoints.shape[0]
     counts = np.zeros(n, np.int64)
     sums = np.zeros((n, 4))  # grey, -gx, -gy, magnitude
     moments = np.zeros((n, 6))
@@ -597,7 +596,7 @@ def _group_means(values, map_x, map_y, first, h, w, means):
             ok = _inside(map_x[k], map_y[k], h, w)
             inside += value if ok else 0.0
             n_in += ok
-        means[g] = inside / n_in if n_in > 0 else total / (first[g + 1] - first[g])
+        means[g] = inside / n_in if n_in > 0 else total / (end - start)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")
