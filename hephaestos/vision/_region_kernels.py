@@ -20,10 +20,10 @@ machine pays the compilation):
 3. `resolve`: Burns's vote between the two schemes, the small-region drop
    and the renumbering, over the active pixels.
 
-Only the active pixel list is as large as the image's share of them; the
-labelling works in a few small ring buffers that stay in the processor's
-caches (an earlier version with image-sized code, rank and bit images
-waited for memory; the rings made the regions about 15 % faster).
+Only the active pixel list grows with the image; the labelling works in a
+few small ring buffers that stay in the processor's caches (measured: the
+regions about 15 % faster than with image-sized code, rank and bit images,
+which wait for memory).
 """
 
 from __future__ import annotations
@@ -180,34 +180,19 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
     is already joined to them and, through them, to every pixel their
     offsets admit; so it only tries the offsets that none of theirs cover
     (on a chain of ridge pixels, the front of the window, a few offsets
-    against some 50). The case of the whole pattern of the four neighbours
-    (rather than of the one of them that covers most, as before) leaves
-    fewer offsets where two of them have the sector, and needs no search
-    for that one; with the offsets in int32 (half the cache) this kernel
-    went from 3.50 to 3.23 ms at 512x512 (median over the 16 benchmark
-    scenes of 30 runs, interleaved with the one-neighbour version; 4.43 ->
-    4.01 on seeds 4-7) and from 71.6 to 68.6 ms at 2048x2048, the same
-    regions.
+    against some 50). The case is the whole pattern of the four
+    neighbours, so that where two of them have the sector neither one's
+    cover is tried and no search picks one of them (measured, with the
+    offsets in int32 for half the cache: 8 % faster at 512x512 and 4 % at
+    2048x2048 than a case keyed on the one neighbour that covers most, the
+    same regions).
 
     Everything in the loops is indexed in whole flat arrays: an array view
     made per pixel, or a helper function taking an array, costs numba two
-    atomic reference counts (a third of the time of a first version). An
-    earlier version also kept each window row as the bits of a word, tested
-    with a few word operations; once the offsets were packed in one short
-    array, trying them one by one was faster (4.9 against 5.6 ms at
-    512x512, 122 against 133 ms at 2048x2048), and the bit rows went.
-
-    Measured against this kernel and dropped (same regions, 16 scenes at
-    512x512, interleaved): bit rows again, per scheme, sector and ring row,
-    one word per row of a case's window (20-25 % slower: three-quarters of
-    the pixels are seeds, whose windows are several rows deep); only seeds
-    searching (both ways), plain pixels trying their four forward neighbours
-    (8 % slower, for the same reason); a pixel without a backward neighbour
-    of its sector taking its window's cover from an earlier pixel that
-    joined it (3 % fewer offsets, a table 14 times larger); Rem's union
-    with splicing (no faster). Of the time, about 2.2 ms go to the offsets
-    (a million per scene, 2 ns each), 0.75 ms to the unions, 0.2 ms to the
-    rings.
+    atomic reference counts each time. What else was measured against this
+    kernel and dropped (bit rows of words, a seeds-only search, borrowed
+    cover, Rem's union), and where its time goes: docs/benchmarks.md,
+    "Line-support regions, compiled".
     """
     m = rows.shape[0]
     pad = reach + 1

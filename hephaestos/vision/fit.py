@@ -150,8 +150,10 @@ def fit_region_pixels(
     return LineFit(endpoints, steep, *out[:5], n)
 
 
-# A fit's per-region arithmetic, written out per region in the order the
-# vectorised numpy version computed it, so that results keep their bits.
+# Guards of `_fit_region`: the smallest sum of weights and centred sum of
+# squares it divides by, and the centred sum of squares of the independent
+# variable at or below which a region is one pixel thick along it (it cannot
+# be fitted in that form).
 _TINY_S = 1e-300
 _TINY_SUU = 1e-12
 _FLAT = 1e-9

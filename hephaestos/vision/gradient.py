@@ -2,12 +2,12 @@
 
 The Sobel derivatives, their magnitude and the orientation are computed in
 one compiled pass over the image (numba), row by row while the rows are in
-the cache. The values have the bits that OpenCV's ``cv2.Sobel`` (3x3,
+the cache. The values have the bits of OpenCV's ``cv2.Sobel`` (3x3,
 scale 1/8, reflected border), a correctly rounded ``sqrt(gx^2 + gy^2)`` and
 ``cv2.phase`` (its polynomial arctangent, whose vectorised loop uses fused
-multiply-adds on this project's AVX2 machines) gave before; unlike
-OpenCV's, they are the same on every CPU and for every image size and
-address.
+multiply-adds) on this project's AVX2 machines, where the detector's
+defaults were tuned; unlike OpenCV's, they are the same on every CPU and
+for every image size and address.
 """
 
 from __future__ import annotations
@@ -29,8 +29,8 @@ _SIDE = np.float32(0.125)
 
 # The minimax polynomial for atan(c), 0 <= c <= 1, in degrees, that OpenCV's
 # phase evaluates (error below 0.01 degrees), with its coefficients rounded
-# to float32 as OpenCV rounds them, so that the orientation and the sectors
-# made from it stay what they were.
+# to float32 as OpenCV rounds them, so that the orientation, and the sectors
+# made from it, have cv2.phase's bits.
 _DEG = np.float32(180.0 / np.pi)
 _P1 = np.float32(np.float32(0.9997878412794807) * _DEG)
 _P3 = np.float32(np.float32(-0.3258083974640975) * _DEG)

@@ -329,7 +329,7 @@ def _case_offsets(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     if connectivity not in (4, 8):
         raise ValueError(f"connectivity must be 4 or 8, got {connectivity!r}")
     near = {(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if connectivity == 8 or abs(dy) + abs(dx) <= 1}
-    # Sectors s and s + n/2 have the same line: the same kernel, as before (the earlier labelling paired them).
+    # Sectors s and s + n/2 lie on one line direction: they take the same kernel (the lower sector's).
     groups = n_sectors // 2 if n_sectors % 2 == 0 else n_sectors
     counts = [np.zeros(2 * kernels.PATTERNS, np.int64)]  # sector 0 of the first scheme
     rows: list[np.ndarray] = []
@@ -410,8 +410,8 @@ def _uncovered(admits: dict[tuple[int, int], int]) -> tuple[np.ndarray, np.ndarr
 def _line_offsets(direction: float, reach: int) -> set:
     """Pixels (dy, dx) of a line ``2 reach + 1`` px long through (0, 0) along ``direction`` degrees.
 
-    The pixels OpenCV's ``cv2.line`` draws between the rounded endpoints,
-    which the dilation kernel of the earlier implementation held.
+    The pixels ``cv2.line`` draws between the rounded endpoints: the
+    bridges' kernel ``L`` (see `region_pixels`, Notes).
     """
     if reach <= 0:
         return {(0, 0)}
@@ -549,15 +549,11 @@ def region_pixels(
     - two seeds whose offset is in ``-L + N + L``.
 
     That is the connectivity of the sector's pixels after each seed ``a``
-    is dilated to ``a - L`` (OpenCV's dilation reflects its kernel): the
-    earlier implementation, whose regions the defaults were tuned on. It
-    differs from it in three ways. Each sector is labelled alone: the
-    earlier one labelled sectors ``s`` and ``s + n / 2`` together and split
-    the result, so that two pieces of one sector could join through pixels
-    of the opposite sector, which on the 512x512 benchmark scenes put 2-4 %
-    of the pixels in other regions (median recall 0.913 -> 0.912) and at
-    2048x2048, where the two edges of a seam lie farther apart than a
-    bridge, 30 % (recall unchanged at 0.993-0.994). Near the image border a
+    is dilated to ``a - L`` (OpenCV's dilation reflects its kernel), the
+    definition the defaults were tuned on, with three differences. Each
+    sector is labelled alone: two pieces of one sector never join through
+    pixels of the opposite sector ``s + n / 2``, whose line is the same
+    (docs/benchmarks.md says what that changed). Near the image border a
     join is made even where two dilated pieces would meet only outside the
     image. With ``connectivity=4`` a dilated piece counts as one whole,
     where 4-connected labelling of the dilated mask would cut it at its
