@@ -219,16 +219,9 @@ def measure_attributes(
     n = endpoints.shape[0]
     if n == 0:
         return _no_lines()
-    flat = labels.ravel()
-    index = np.flatnonzero(flat != 0)  # on a boolean image: several times faster than on int32
-    pixel_labels = flat.take(index).astype(np.int32)
+    pixels = ActivePixels.of(labels)
+    pixel_labels = labels.ravel().take(pixels.index).astype(np.int32)
     _check_every_region_has_pixels(np.bincount(pixel_labels, minlength=n + 1))
-    # Integer division is several times faster in 32 bits.
-    small = index.astype(np.int32) if labels.size < 1 << 31 else index
-    row = small // labels.shape[1]
-    pixels = ActivePixels(
-        index=index, x=(small - row * labels.shape[1]).astype(np.float64), y=row.astype(np.float64), shape=labels.shape
-    )
     options = dict(
         max_mos=max_mos,
         mos_pieces=mos_pieces,

@@ -77,9 +77,11 @@ class ActivePixels:
     @classmethod
     def of(cls, mask: np.ndarray) -> "ActivePixels":
         """The nonzero pixels of ``mask`` (H, W)."""
-        index = np.flatnonzero(mask.astype(bool, copy=False))
-        row = index // mask.shape[1]
-        col = index - row * mask.shape[1]
+        index = np.flatnonzero(mask.astype(bool, copy=False))  # several times faster on a boolean image than on int32
+        # Integer division is several times faster in 32 bits.
+        small = index.astype(np.int32) if mask.size < 1 << 31 else index
+        row = small // mask.shape[1]
+        col = small - row * mask.shape[1]
         return cls(index=index, x=col.astype(np.float64), y=row.astype(np.float64), shape=mask.shape)
 
     def image(self, values: np.ndarray, dtype=np.int32) -> np.ndarray:
