@@ -170,7 +170,8 @@ def measure_along(
         raise ValueError(f"measure_along: search_px {search_px}, step_px {step_px} and offset_step_px "
                          f"{offset_step_px} must be > 0")
     return _measure_along(image.astype(np.float32, copy=False), segments, float(search_px), float(step_px),
-                          float(offset_step_px), float(end_margin_px), float(along_px), float(floor_sigmas), float(inlier_px), float(min_fraction), polarity)
+                          float(offset_step_px), float(end_margin_px), float(along_px), float(floor_sigmas),
+                          float(inlier_px), float(min_fraction), polarity)
 
 
 def segment_frames(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
