@@ -20,7 +20,8 @@ All functions take and return arrays of many points at once.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import threading
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -29,6 +30,10 @@ from .models import Camera, Pose
 __all__ = ["PinholeCamera", "ProjectedSegments", "look_at_rotation", "pose_rotation"]
 
 _NEAR_MM = 1.0  # segments are clipped to 1 mm in front of the centre of projection
+_INTERPOLATIONS = ("linear", "cubic")
+# Undistortion maps depend on the intrinsics and the image size only (not the pose): one pair per lens.
+_MAPS: dict[tuple, tuple[np.ndarray, np.ndarray]] = {}
+_MAPS_LOCK = threading.Lock()
 
 
 def look_at_rotation(position: np.ndarray, target: np.ndarray, up: np.ndarray | None = None) -> np.ndarray:
@@ -218,6 +223,88 @@ class PinholeCamera:
         converge (far outside the calibrated field), give NaN.
         """
         return self._to_pixels(self._undistort(self._to_normalised(np.asarray(pixels, float))))
+
+    @property
+    def has_distortion(self) -> bool:
+        """Whether any of ``k1, k2, p1, p2`` is nonzero."""
+        return bool(np.any(self.distortion))
+
+    def ideal(self) -> "PinholeCamera":
+        """The same camera without lens distortion: same K, rotation and centre (``self`` when it has none).
+
+        Its pixels are the ideal pixels of this camera: ``self.ideal().project(X)``
+        equals ``self.project(X, distort=False)``.
+        """
+        return replace(self, distortion=np.zeros(4)) if self.has_distortion else self
+
+    def undistortion_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """For every ideal pixel, where the lens puts it in the image: ``(map_x, map_y)``, (H, W) float32.
+
+        The maps of ``cv2.remap``, computed by :meth:`distort_points` on the pixel
+        grid (so the model is exactly the one projection and the renderer use,
+        skew included) and cached per intrinsics and image size. Read-only arrays.
+        """
+        key = (self.width, self.height, self.K.tobytes(), self.distortion.tobytes())
+        with _MAPS_LOCK:
+            maps = _MAPS.get(key)
+        if maps is None:
+            v, u = np.mgrid[0:self.height, 0:self.width].astype(float)
+            d = self.distort_points(np.stack([u.ravel(), v.ravel()], axis=1))
+            maps = tuple(d[:, k].reshape(self.height, self.width).astype(np.float32) for k in (0, 1))
+            for m in maps:
+                m.flags.writeable = False
+            with _MAPS_LOCK:
+                maps = _MAPS.setdefault(key, maps)
+        return maps
+
+    def undistort_image(self, image: np.ndarray, *, interpolation: str = "linear") -> np.ndarray:
+        """The image this camera would have taken without lens distortion (ideal pixels).
+
+        Parameters
+        ----------
+        image : (H, W) ndarray
+            An image of this camera (its ``height`` x ``width``), any real dtype.
+        interpolation : {"linear", "cubic"}, optional
+            Bilinear (default: no overshoot at steps) or bicubic sampling.
+
+        Returns
+        -------
+        (H, W) ndarray of float32
+            Pixel ``(u, v)`` holds the input sampled at ``distort_points((u, v))``,
+            so that a straight world edge is a straight line again and pixels are
+            those of :meth:`ideal` (same K). Sampled in float32, so no rounding
+            to the input's grey levels.
+
+        Notes
+        -----
+        Border: where an ideal pixel's source lies outside the image, the
+        nearest image pixel is taken (``cv2.BORDER_REPLICATE``; no false step
+        at the border). For barrel distortion (``k1 < 0``, the calibration of
+        seed 002, 2.11) every ideal pixel's source is inside the image and the
+        border is never used; the image's outermost rim, which the lens bent
+        inward, is what is lost. A camera without distortion gets a float32
+        copy of its image.
+
+        References
+        ----------
+        Seed 002, 2.11 (the distortion model); the maps are those of
+        ``cv2.initUndistortRectifyMap`` with the same camera matrix as the
+        new one, applied by ``cv2.remap``.
+        """
+        import cv2
+
+        img = np.asarray(image)
+        if img.ndim != 2 or img.shape != (self.height, self.width):
+            raise ValueError(f"undistort_image: expected a ({self.height}, {self.width}) grey image of this camera, "
+                             f"got shape {img.shape}")
+        if interpolation not in _INTERPOLATIONS:
+            raise ValueError(f"undistort_image: interpolation must be one of {_INTERPOLATIONS}, got {interpolation!r}")
+        img = img.astype(np.float32)
+        if not self.has_distortion:
+            return img
+        map_x, map_y = self.undistortion_maps()
+        flag = cv2.INTER_LINEAR if interpolation == "linear" else cv2.INTER_CUBIC
+        return cv2.remap(img, map_x, map_y, flag, borderMode=cv2.BORDER_REPLICATE)
 
     # -- projection -------------------------------------------------------
 

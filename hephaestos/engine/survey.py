@@ -89,6 +89,10 @@ class SurveyResult(BaseModel):
     guided_result: EnhancementResult | None = Field(
         None, description="The hypothesis rule base's result on the guided lines (its hypotheses are merged into hypotheses)."
     )
+    undistorted: bool = Field(
+        False, description="Seam surveys: whether the image was undistorted before its lines were detected (a camera "
+        "with lens distortion); then every image coordinate of the result is in ideal (undistorted) pixels."
+    )
 
     @property
     def confirmed(self) -> list[Hypothesis]:
@@ -116,23 +120,58 @@ class Survey:
         What the rules read as ``scene.<field>``.
     expected : ExpectedLines
         The expected lines (visible model edges, labelled with parts and seams).
+    lens : hephaestos.domain_db.PinholeCamera, optional
+        The camera whose lens distortion an image is freed of before its lines are
+        detected (:meth:`~hephaestos.domain_db.PinholeCamera.undistort_image`); then
+        ``scene`` and ``expected`` must be in its ideal pixels (``lens.ideal()``), as
+        :meth:`from_records` makes them. None, or a camera without distortion: images
+        are taken as they are.
+
+    Notes
+    -----
+    Lens distortion (seed 002, 2.11): straight edges are bent in the image, by several
+    pixels toward its borders for the calibration of seed 002, so they would neither lie
+    on the expected lines nor come out as single lines. A survey of a distorting camera
+    therefore works in ideal pixels, those of the same camera matrix without distortion:
+    the expected lines, the scene context and the back-projection are the ideal camera's,
+    an image is undistorted before detection, and every image coordinate of the result
+    (lines, hypotheses' ``image_segment``, guided lines) is an ideal pixel. A drawing given
+    instead of an image is taken as already in ideal pixels. A camera without distortion
+    takes the same path as before there was any of this.
     """
 
-    def __init__(self, scene: SceneContext, expected: ExpectedLines):
+    def __init__(self, scene: SceneContext, expected: ExpectedLines, lens=None):
         self.scene = scene
         self.expected = expected
+        self.lens = lens if lens is not None and lens.has_distortion else None
+
+    @property
+    def undistorts(self) -> bool:
+        """Whether images are undistorted before their lines are detected."""
+        return self.lens is not None
 
     @classmethod
-    def from_records(cls, workpiece, camera, pose, lighting=None) -> "Survey":
-        """From domain-database records (``Workpiece``, ``Camera``, ``Pose``, optional ``Lighting``)."""
+    def from_records(cls, workpiece, camera, pose, lighting=None, *, undistort: bool = True) -> "Survey":
+        """From domain-database records (``Workpiece``, ``Camera``, ``Pose``, optional ``Lighting``).
+
+        With ``undistort`` (default) a camera with lens distortion is surveyed in ideal
+        pixels (class notes); ``undistort=False`` ignores its distortion, as the survey did
+        before (expected lines with distorted endpoints, the image as it is): the peer of
+        ``benchmarks/bench_seams.py --camera``.
+        """
         from hephaestos.domain_db import PinholeCamera
         from hephaestos.domain_db.expected import expected_scene
 
-        scene, drawing = expected_scene(None, workpiece, camera, pose, lighting)
-        return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, PinholeCamera.from_records(camera, pose)))
+        lens = PinholeCamera.from_records(camera, pose)
+        if not (undistort and lens.has_distortion):
+            scene, drawing = expected_scene(None, workpiece, camera, pose, lighting)
+            return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, lens))
+        ideal = camera.model_copy(update={"distortion": type(camera.distortion)()})
+        scene, drawing = expected_scene(None, workpiece, ideal, pose, lighting)
+        return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, lens.ideal()), lens)
 
     @classmethod
-    def from_db(cls, db, workpiece, camera, pose=None, lighting=None) -> "Survey":
+    def from_db(cls, db, workpiece, camera, pose=None, lighting=None, *, undistort: bool = True) -> "Survey":
         """Look the records named by strings up in ``db`` (a ``DomainDB``; records are taken as they are).
 
         ``RecordNotFound`` names a code or name that ``db`` lacks; a name without a
@@ -150,7 +189,26 @@ class Survey:
         if pose is None:
             raise ValueError("a seam survey needs a camera pose")
         return cls.from_records(get("workpiece", workpiece), get("camera", camera), get("pose", pose),
-                                get("lighting", lighting) if lighting is not None else None)
+                                get("lighting", lighting) if lighting is not None else None, undistort=undistort)
+
+    def detect(self, source, detector_options: Mapping[str, Any] | None = None):
+        """The detected lines (an ``ImageSurvey``) of an image, a file or frames, undistorted first when :attr:`undistorts`.
+
+        Each frame is undistorted (``lens.undistort_image``, bilinear) before the frames are
+        averaged and the lines detected; the ``ImageSurvey``'s ``raw`` and ``image`` are
+        then in ideal pixels, and its drawing's provenance has ``undistorted``: the lens
+        ``{k1, k2, p1, p2}``. The source names stay those of the files.
+        """
+        if not self.undistorts:
+            return _detect(source, detector_options)
+        from hephaestos.vision.imageio import load_image
+
+        frames = list(source) if isinstance(source, (list, tuple)) else [source]
+        names = [str(f) for f in frames if isinstance(f, (str, Path))]
+        ideal = [self.lens.undistort_image(load_image(f) if isinstance(f, (str, Path)) else np.asarray(f))
+                 for f in frames]
+        name = ", ".join(names) if len(names) == len(frames) else None
+        return _UndistortedSurvey(_detect(ideal, detector_options, source=name), self.lens.distortion)
 
     def expected_drawing(self) -> LineDrawing:
         """The expected lines as a drawing (ids 1..M in the order of the expected drawing)."""
@@ -189,6 +247,7 @@ class Survey:
         image : (H, W) ndarray, optional
             With a drawing: the image it was detected from (as the detector saw it,
             ``ImageSurvey.image``), for the guided verification. An image ``source`` brings its own.
+            Through a distorting camera both must be in ideal pixels (:meth:`detect` makes them so).
         guided : bool, optional
             Guided verification (default True; needs an image and a rule base with the
             ``GUIDED_*`` parameters): the edges of the seams' parts are measured for
@@ -207,7 +266,7 @@ class Survey:
         if isinstance(source, LineDrawing):
             drawing = source
         else:
-            detected = _detect(source, detector_options)
+            detected = self.detect(source, detector_options)
             drawing, image = detected.to_drawing(), detected.image
         enhancement = None
         if enhance_rules is not None:
@@ -221,7 +280,7 @@ class Survey:
             expected = dataclasses.replace(expected, part_offset_px=offset, part_found=found)
         result = engine.enhance(drawing, scene=self.scene, parameters=parameters, expected=expected)
         survey = SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
-                              enhancement=enhancement)
+                              enhancement=enhancement, undistorted=self.undistorts and not isinstance(source, LineDrawing))
         if values is not None:
             self._verify(survey, engine, np.asarray(image), expected, values, parameters, drawing)
         return survey
@@ -312,12 +371,30 @@ def hypotheses(
                              detector_options=detector_options)
 
 
-def _detect(image, options: Mapping[str, Any] | None = None):
+def _detect(image, options: Mapping[str, Any] | None = None, source: str | None = None):
     """The detected lines of an image (or frames) with the seam survey's detector options."""
     from hephaestos.vision.pipeline import survey_image
 
     frames = image if isinstance(image, (list, tuple)) else [image]
-    return survey_image(frames, **dict(SEAM_DETECTOR_OPTIONS if options is None else options))
+    return survey_image(frames, source=source, **dict(SEAM_DETECTOR_OPTIONS if options is None else options))
+
+
+@dataclasses.dataclass(frozen=True)
+class _UndistortedSurvey:
+    """An ``ImageSurvey`` of undistorted frames whose drawing's provenance says so."""
+
+    survey: Any
+    distortion: np.ndarray
+
+    def __getattr__(self, name: str):
+        return getattr(self.survey, name)
+
+    def to_drawing(self) -> LineDrawing:
+        drawing = self.survey.to_drawing()
+        k1, k2, p1, p2 = (float(v) for v in self.distortion)
+        base = drawing.provenance
+        parameters = {**base.parameters, "undistorted": {"k1": k1, "k2": k2, "p1": p1, "p2": p2}}
+        return drawing.model_copy(update={"provenance": base.model_copy(update={"parameters": parameters})})
 
 
 # ------------------------------------------------------------------ potholes
@@ -437,7 +514,9 @@ def survey_file(
     ``source`` is an image (or, for seams, a ``.json``/``.d2d`` drawing). ``out`` is the
     :class:`SurveyResult` as JSON, written whole or not at all; so is the overlay. A seam
     survey of an image detects its lines with ``detector_options`` (default
-    :data:`SEAM_DETECTOR_OPTIONS`).
+    :data:`SEAM_DETECTOR_OPTIONS`). Through a camera with lens distortion the image is
+    undistorted first and everything is in ideal pixels (:class:`Survey`); the overlay is
+    then drawn on the undistorted image. A drawing is taken as already in ideal pixels.
     """
     from hephaestos.engine.api import IMAGE_SUFFIXES
     from hephaestos.formats.atomic import write_atomic
@@ -461,13 +540,14 @@ def survey_file(
         survey = Survey.from_db(db, workpiece, camera, pose, lighting)
         seen = None
         if is_image:
-            detected = _detect([source], detector_options)
+            detected = survey.detect([source], detector_options)
             drawing, grey, seen = detected.to_drawing(), detected.raw, detected.image
         else:
             from hephaestos.formats.drawing import load_drawing
 
             drawing = load_drawing(source)
         result = survey.hypotheses(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters, image=seen)
+        result.undistorted = survey.undistorts and is_image
     write_atomic(out, result.model_dump_json(indent=1, by_alias=True) + "\n")  # PotResult's is_present
     if overlay is not None:
         save_survey_overlay(overlay, result, grey)
