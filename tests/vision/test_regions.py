@@ -206,13 +206,18 @@ def _same_partition(first: np.ndarray, second: np.ndarray) -> bool:
     return len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs})
 
 
-def _dilated_components(sectors: np.ndarray, n_sectors: int, bridge: int) -> np.ndarray:
-    """The definition of bridged regions: each sector's mask dilated by its line kernel, then 8-connected labels."""
+def _bridge_line(sector: int, n_sectors: int, bridge: int) -> set:
+    """The bridges' kernel ``L`` of ``sector`` at rotation 0 (sectors s and s + n/2 share it)."""
     from hephaestos.vision.regions import _line_direction, _line_offsets
 
+    return _line_offsets(_line_direction(0.0, n_sectors, (sector - 1) % (n_sectors // 2) + 1), bridge)
+
+
+def _dilated_components(sectors: np.ndarray, n_sectors: int, bridge: int) -> np.ndarray:
+    """The definition of bridged regions: each sector's mask dilated by its line kernel, then 8-connected labels."""
     labels = np.zeros(sectors.shape, np.int64)
     for sector in range(1, n_sectors + 1):
-        line = _line_offsets(_line_direction(0.0, n_sectors, (sector - 1) % (n_sectors // 2) + 1), bridge)
+        line = _bridge_line(sector, n_sectors, bridge)
         kernel = np.zeros((2 * bridge + 1, 2 * bridge + 1), np.uint8)
         for dy, dx in line:
             kernel[dy + bridge, dx + bridge] = 1
@@ -273,8 +278,6 @@ def test_ridge_mask_keeps_the_crest_of_each_edge_only():
 
 def _joined_pairs_reference(sectors: np.ndarray, seeds: np.ndarray, n_sectors: int, bridge: int, connectivity: int):
     """The rule of `region_pixels`'s Notes applied pair by pair: a plain union-find over every admitted pair."""
-    from hephaestos.vision.regions import _line_direction, _line_offsets
-
     near = {(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if connectivity == 8 or abs(dy) + abs(dx) <= 1}
     ys, xs = np.nonzero(sectors)
     at = {(y, x): i for i, (y, x) in enumerate(zip(ys.tolist(), xs.tolist()))}
@@ -286,7 +289,7 @@ def _joined_pairs_reference(sectors: np.ndarray, seeds: np.ndarray, n_sectors: i
         return i
 
     for sector in range(1, n_sectors + 1):
-        line = _line_offsets(_line_direction(0.0, n_sectors, (sector - 1) % (n_sectors // 2) + 1), bridge)
+        line = _bridge_line(sector, n_sectors, bridge)
         seed_near = {(c - a, d - b) for a, b in line for c, d in near}  # -L + N: a seed and any pixel
         both = seed_near | {(a + c, b + d) for a, b in line for c, d in seed_near}  # -L + N + L (with its parts)
         for (y, x), i in at.items():
