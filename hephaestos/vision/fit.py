@@ -147,7 +147,7 @@ def fit_region_pixels(
         height,
         width,
     )
-    return LineFit(endpoints, steep, *out[:5], n)
+    return LineFit(endpoints, steep, *out, n)
 
 
 # Guards of `_fit_region`: the smallest sum of weights and centred sum of
@@ -186,7 +186,7 @@ def _fit_kernel(x, y, labels, weights, gx, gy, n_regions, extend, height, width)
         sums[r, 6] += np.float64(gx[k])
         sums[r, 7] += np.float64(gy[k])
     steep = np.zeros(n_regions, np.bool_)
-    out = np.empty((6, n_regions))  # slope, intercept, sigma_slope, sigma_intercept, fit_rms, -
+    out = np.empty((5, n_regions))  # slope, intercept, sigma_slope, sigma_intercept, fit_rms
     frame = np.empty((n_regions, 5))  # x0, y0, dx, dy, offset
     for r in range(n_regions):
         steep[r] = _fit_region(sums[r], n[r], cx, cy, out[:, r], frame[r])
