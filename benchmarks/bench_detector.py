@@ -246,7 +246,8 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
     from hephaestos.vision import fit, regions
     from hephaestos.vision.attributes import measure_region_pixels
     from hephaestos.vision.detector import DEFAULT_BRIDGE_FACTOR, DEFAULT_FLOOR_FACTOR, DEFAULT_SPLIT_RMS
-    from hephaestos.vision.detector import _pixel_values, _split_and_refit
+    from hephaestos.vision.detector import _split_and_refit
+    from hephaestos.vision.gradient import gradient_at
     from hephaestos.vision.gradient import compute_gradient, magnitude_median
 
     grey, _ = preprocess(make_scene(spec).image)
@@ -265,7 +266,7 @@ def _stage_times(spec: SceneSpec, lsd, repeat: int) -> dict[str, float]:
         pixels, labels, n = _timed_regions(step, g, floor, DEFAULT_BRIDGE_FACTOR * floor)
 
         def fit_step():
-            values = _pixel_values(grey, g, pixels)
+            values = gradient_at(grey, pixels.x, pixels.y)
             weights = np.square(values[3], dtype=np.float64)
             return values, weights, fit.fit_region_pixels(
                 pixels, labels, n, g, weights=weights, extend=1.0, pixel_gradient=values[1:3])

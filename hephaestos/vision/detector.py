@@ -275,7 +275,10 @@ def detect_lines(
     parameters["bridge_gradient"] = parameters["bridge_factor"] * parameters["min_gradient"]
     region_options = {key: parameters[key] for key in _REGION_PARAMETERS}
     pixels, pixel_labels, n_regions = region_pixels(gradient, **region_options)
-    values = _pixel_values(grey, gradient, pixels)
+    # Grey and gradient at the region pixels, computed once for the fits and the
+    # attributes from grey's 3x3 neighbourhoods (the bits of `gradient`): reading
+    # four images at scattered pixels was most of the cost of those steps.
+    values = gradient_at(grey, pixels.x, pixels.y)
     weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
     fit = fit_region_pixels(
         pixels, pixel_labels, n_regions, gradient, weights=weights, extend=parameters["end_extension"],
@@ -296,17 +299,6 @@ def detect_lines(
     return Detection(
         endpoints=fit.endpoints, attributes=columns, labels=labels, gradient=gradient, parameters=parameters
     )
-
-
-def _pixel_values(grey: np.ndarray, gradient: Gradient, pixels: ActivePixels) -> tuple[np.ndarray, ...]:
-    """``grey``, ``gx``, ``gy`` and ``magnitude`` at the region pixels, (m,) float32 each.
-
-    Computed once for the fits and the attributes from the grey image's 3x3
-    neighbourhoods (`gradient_at`: the bits of ``gradient``, which
-    `compute_gradient` made from ``grey``): reading four images at
-    scattered pixels, not the sums, was most of the cost of those steps.
-    """
-    return gradient_at(grey, pixels.x, pixels.y)
 
 
 def _split_and_refit(
