@@ -38,13 +38,28 @@ side (from -y and from +x), from which feet that a top-down view hides show.
    guided verification's part checks, ``part-off-model`` and ``part-not-found``,
    against the detected lines alone).
 
+4. With ``--camera NAME`` (e.g. ``dtu-calibrated``, the lens-distorting camera of
+   seed 002, 2.11) only the seam table, through that camera: the distances are
+   those above scaled so that the view covers the same ground as thesis-mx's
+   (vertically: D * (fy / height) / (fy / height of thesis-mx); 650 and 975 mm
+   for dtu-calibrated), the same poses plus three top-down views moved by 0.3 of
+   the view across so that the seams lie toward the image's borders, where the
+   lens moves them most. Three surveys of the same renders: the survey as it is
+   (the image undistorted, everything in ideal pixels, scored against the truth
+   in ideal pixels), the peer that ignores the distortion (``undistort=False``:
+   expected lines joining the distorted endpoints, the image as it is, scored
+   against the renderer's truth in image pixels), and the raw image's lines
+   judged in ideal pixels (the undistortion step alone left out).
+
 Run: ``python benchmarks/bench_seams.py`` (``--quick``: 1 m and 1.5 m, two
-workpieces, two poses; ``--seed-offset 1000``: the second set of renders).
+workpieces, two poses; ``--seed-offset 1000``: the second set of renders;
+``--camera dtu-calibrated [--quick]``: a distorting camera).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import platform
 import statistics
@@ -339,25 +354,26 @@ def score_seams(case: Case, found, resized_only: bool = False) -> dict:
             "true": len(true), "errors": errors, "by_type": by_type}
 
 
-def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = False) -> None:
-    rows = {d: [] for d in DISTANCES_MM}
+def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = False,
+                distances: tuple[float, ...] = DISTANCES_MM, title: str = "") -> None:
+    rows = {d: [] for d in distances}
     found = {id(case): run(case) for case in cases + wrong}
     for case in cases:
         rows[case.distance].append(score_seams(case, found[id(case)]))
     if per_scene:
         _print_per_scene(cases, wrong, found)
-    print("\n### Seam hypotheses (rules/seams.yaml) against the truth seams\n")
+    print(f"\n### Seam hypotheses (rules/seams.yaml) against the truth seams{title}\n")
     print("| distance | scenes | visible seams | found | confirmed | true | recall | precision | "
           "error median (px) | error max (px) |")
     print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     everything = []
-    for d in DISTANCES_MM + (None,):
+    for d in tuple(distances) + (None,):
         r = [x for x in (rows[d] if d is not None else sum(rows.values(), []))]
         everything = r if d is None else everything
         vis, fnd = sum(x["visible"] for x in r), sum(x["found"] for x in r)
         conf, tru = sum(x["confirmed"] for x in r), sum(x["true"] for x in r)
         err = [e for x in r for e in x["errors"]]
-        label = f"{d / 1000:.1f} m" if d is not None else "all"
+        label = "all" if d is None else f"{d / 1000:.1f} m" if d in DISTANCES_MM else f"{d:.0f} mm"
         print(f"| {label} | {len(r)} | {vis} | {fnd} | {conf} | {tru} | {fnd / max(vis, 1):.3f} | "
               f"{tru / max(conf, 1):.3f} | {statistics.median(err) if err else float('nan'):.2f} | "
               f"{max(err) if err else float('nan'):.2f} |")
@@ -368,11 +384,12 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
         print(f"| {t} | {v} | {f} | {c} | {tr} | {f / max(v, 1):.3f} | {tr / max(c, 1):.3f} |")
     wrong_rows = [score_seams(c, found[id(c)], resized_only=True) for c in wrong]
     others = [score_seams(c, found[id(c)], resized_only=False) for c in wrong]
-    print(f"\nStiffener (WP-STIFF) and bracket (WP-BRACKET) twice as thick as the database says ({len(wrong)} scenes): "
+    if wrong:
+        print(f"\nStiffener (WP-STIFF) and bracket (WP-BRACKET) twice as thick as the database says ({len(wrong)} scenes): "
           f"{sum(x['visible'] for x in wrong_rows)} seams of the resized part visible, "
-          f"{sum(x['confirmed'] for x in wrong_rows)} of their hypotheses confirmed (should be 0); the other seams "
-          f"of those scenes: {sum(x['found'] for x in others) - sum(x['found'] for x in wrong_rows)} of "
-          f"{sum(x['visible'] for x in others) - sum(x['visible'] for x in wrong_rows)} found.")
+              f"{sum(x['confirmed'] for x in wrong_rows)} of their hypotheses confirmed (should be 0); the other "
+              f"seams of those scenes: {sum(x['found'] for x in others) - sum(x['found'] for x in wrong_rows)} of "
+              f"{sum(x['visible'] for x in others) - sum(x['visible'] for x in wrong_rows)} found.")
     vis = sum(x["visible"] for x in everything)
     fnd = sum(x["found"] for x in everything)
     conf = sum(x["confirmed"] for x in everything)
@@ -447,6 +464,94 @@ def _print_per_scene(cases: list[Case], wrong: list[Case], found: dict) -> None:
         print(f"| {case.label}{tag} | {', '.join(seams) or '-'} | {'; '.join(shown) or '-'} |")
 
 
+# ------------------------------------------------------------------ 4. a camera with lens distortion
+BORDER_SHIFTS = ((0.3, 0.0), (0.0, 0.3), (-0.3, 0.3))  # of the view's width and height: seams toward the borders
+
+
+def camera_distances(cam) -> tuple[float, ...]:
+    """DISTANCES_MM scaled so that ``cam``'s view covers the same ground (vertically) as thesis-mx's."""
+    ref = next(c for c in bundled_fixture().cameras if c.name == CAMERA)
+    scale = (cam.pinhole().fy / cam.height) / (ref.pinhole().fy / ref.height)
+    return tuple(round(d * scale / 5.0) * 5.0 for d in DISTANCES_MM)
+
+
+def border_poses(centre: np.ndarray, distance: float, cam, quick: bool) -> list[Pose]:
+    """Top-down views from ``distance`` with the view moved across by BORDER_SHIFTS (seams toward the borders)."""
+    i = cam.pinhole()
+    span = np.array([cam.width / i.fx, cam.height / i.fy, 0.0]) * distance  # ground covered (mm)
+    out = []
+    for sx, sy in BORDER_SHIFTS[:1] if quick else BORDER_SHIFTS:
+        c = centre + np.array([sx, sy, 0.0]) * span
+        out.append(Pose(name=f"top-{distance:.0f}-shift{sx:.1f}_{sy:.1f}", position=tuple(c + [0, 0, distance]),
+                        look_at=tuple(c), up=(0.0, 1.0, 0.0)))
+    return out
+
+
+def camera_cases(name: str, quick: bool, seed_offset: int = 0) -> tuple[list[Case], tuple[float, ...]]:
+    """The scenes of ``--camera NAME``, their truth in the renderer's (image) pixels, and the distances."""
+    fx = bundled_fixture()
+    cam = next((c for c in fx.cameras if c.name == name), None)
+    if cam is None:
+        raise SystemExit(f"--camera {name}: the bundled database has {', '.join(c.name for c in fx.cameras)}")
+    light = next(lt for lt in fx.lighting if lt.name == LIGHTING)
+    distances = camera_distances(cam)
+    cases, seed = [], 700 + seed_offset
+    for wp in fx.workpieces[:2] if quick else fx.workpieces:
+        for distance in distances:
+            for pose in poses(view_centre(wp), distance, quick) + border_poses(view_centre(wp), distance, cam, quick):
+                seed += 1
+                scene = render_workpiece(wp, cam, pose, lighting=light, noise=SceneSpec(), seed=seed)
+                cases.append(Case(f"{wp.code} {pose.name}", distance, scene, scene_context(None, wp, cam, pose, light),
+                                  LineDrawing(width=0, height=0), (wp, cam, pose, light)))
+    return cases, distances
+
+
+def ideal_truth(case: Case) -> Case:
+    """``case`` with its truth seams in ideal pixels (projected by the camera without its distortion)."""
+    from hephaestos.domain_db.expected import expected_drawing
+    from hephaestos.domain_db.render import truth_seams
+
+    scene = case.scene
+    truth = truth_seams(expected_drawing(scene.workpiece, scene.camera.ideal()), scene.workpiece)
+    return dataclasses.replace(case, scene=dataclasses.replace(scene, truth_seams=truth))
+
+
+def print_camera(survey_cls, name: str, quick: bool, seed_offset: int, per_scene: bool) -> None:
+    """The seam table through camera ``name``: undistorted, the peer ignoring the distortion, and the step left out."""
+    from hephaestos.engine.survey import SEAM_DETECTOR_OPTIONS
+
+    t0 = time.perf_counter()
+    cases, distances = camera_cases(name, quick, seed_offset)
+    ideal = [ideal_truth(c) for c in cases]
+    shift = [float(np.linalg.norm(a.segment - b.segment, axis=1).max())
+             for c, i in zip(cases, ideal) for a, b in zip(c.scene.truth_seams, i.scene.truth_seams)]
+    cam = cases[0].records[1]
+    d = cam.distortion
+    print(f"{len(cases)} scenes rendered from {len({c.label.split()[0] for c in cases})} database workpieces through "
+          f"{name} ({cam.width} x {cam.height}, k1 {d.k1}, k2 {d.k2}, p1 {d.p1}, p2 {d.p2}; {LIGHTING} light, the "
+          f"noise model above) at {', '.join(f'{x:.0f}' for x in distances)} mm in {time.perf_counter() - t0:.1f} s. "
+          f"The lens moves the truth seams' endpoints by {statistics.median(shift):.2f} px (median of the seams' "
+          f"largest), at most {max(shift):.2f} px.")
+
+    def undistorted(case):
+        return survey_cls.from_records(*case.records).hypotheses(case.scene.image).hypotheses
+
+    def ignoring(case):
+        return survey_cls.from_records(*case.records, undistort=False).hypotheses(case.scene.image).hypotheses
+
+    def step_left_out(case):
+        raw = survey_image(case.scene.image, **SEAM_DETECTOR_OPTIONS)
+        return survey_cls.from_records(*case.records).hypotheses(raw.to_drawing(), image=raw.image).hypotheses
+
+    for title, run, scored in ((f" ({name}, image undistorted; ideal pixels)", undistorted, ideal),
+                               (f" ({name}, peer: distortion ignored; image pixels)", ignoring, cases),
+                               (f" ({name}, no undistortion step: the raw image's lines judged in ideal pixels)",
+                                step_left_out, ideal)):
+        t = time.perf_counter()
+        print_seams(run, scored, [], per_scene, distances, title)
+        print(f"\n({time.perf_counter() - t:.1f} s)")
+
+
 # ------------------------------------------------------------------ main
 def _commit() -> str:
     try:
@@ -465,8 +570,16 @@ def main() -> None:
     parser.add_argument("--seed-offset", type=int, default=0, help="added to every scene's seed (1000: the second set)")
     parser.add_argument("--wrong-workpiece", action="store_true",
                         help="also survey every workpiece where each other one is expected (200 scenes, about 3 min)")
+    parser.add_argument("--camera", metavar="NAME",
+                        help="only the seam table, through this camera of the bundled database (e.g. dtu-calibrated: "
+                             "with and without undistortion)")
     args = parser.parse_args()
     t0 = time.perf_counter()
+    if args.camera is not None:
+        print_camera(hypotheses_api(), args.camera, args.quick, args.seed_offset, args.per_scene)
+        print(f"\nMachine: {platform.machine()}, Python {platform.python_version()}, numpy {np.__version__}. "
+              f"Code: commit {_commit()}. Total {time.perf_counter() - t0:.0f} s.")
+        return
     cases = build_cases(args.quick, seed_offset=args.seed_offset)
     n = {d: sum(c.distance == d for c in cases) for d in DISTANCES_MM}
     print(f"{len(cases)} scenes rendered from {len({c.label.split()[0] for c in cases})} database workpieces "
