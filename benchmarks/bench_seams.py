@@ -41,7 +41,7 @@ side (from -y and from +x), from which feet that a top-down view hides show.
 4. With ``--camera NAME`` (e.g. ``dtu-calibrated``, the lens-distorting camera of
    seed 002, 2.11) only the seam table, through that camera: the distances are
    those above scaled so that the view covers the same ground as thesis-mx's
-   (vertically: D * (fy / height) / (fy / height of thesis-mx); 650 and 975 mm
+   (vertically: D * (fy / height) / (fy / height of thesis-mx); 640 and 960 mm
    for dtu-calibrated), the same poses plus three top-down views moved by 0.3 of
    the view across so that the seams lie toward the image's borders, where the
    lens moves them most. Three surveys of the same renders: the survey as it is
@@ -385,7 +385,8 @@ def print_seams(run, cases: list[Case], wrong: list[Case], per_scene: bool = Fal
     wrong_rows = [score_seams(c, found[id(c)], resized_only=True) for c in wrong]
     others = [score_seams(c, found[id(c)], resized_only=False) for c in wrong]
     if wrong:
-        print(f"\nStiffener (WP-STIFF) and bracket (WP-BRACKET) twice as thick as the database says ({len(wrong)} scenes): "
+        print("\nStiffener (WP-STIFF) and bracket (WP-BRACKET) twice as thick as the database says "
+              f"({len(wrong)} scenes): "
           f"{sum(x['visible'] for x in wrong_rows)} seams of the resized part visible, "
               f"{sum(x['confirmed'] for x in wrong_rows)} of their hypotheses confirmed (should be 0); the other "
               f"seams of those scenes: {sum(x['found'] for x in others) - sum(x['found'] for x in wrong_rows)} of "

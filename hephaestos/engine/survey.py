@@ -192,9 +192,9 @@ class Survey:
                                 get("lighting", lighting) if lighting is not None else None, undistort=undistort)
 
     def detect(self, source, detector_options: Mapping[str, Any] | None = None):
-        """The detected lines (an ``ImageSurvey``) of an image, a file or frames, undistorted first when :attr:`undistorts`.
+        """The detected lines (an ``ImageSurvey``) of an image, a file or frames, undistorted first if need be.
 
-        Each frame is undistorted (``lens.undistort_image``, bilinear) before the frames are
+        When :attr:`undistorts`, each frame is undistorted (``lens.undistort_image``, bilinear) before the frames are
         averaged and the lines detected; the ``ImageSurvey``'s ``raw`` and ``image`` are
         then in ideal pixels, and its drawing's provenance has ``undistorted``: the lens
         ``{k1, k2, p1, p2}``. The source names stay those of the files.
@@ -279,8 +279,9 @@ class Survey:
             offset, found = part_measures(np.asarray(image), expected, values)
             expected = dataclasses.replace(expected, part_offset_px=offset, part_found=found)
         result = engine.enhance(drawing, scene=self.scene, parameters=parameters, expected=expected)
+        undistorted = self.undistorts and not isinstance(source, LineDrawing)
         survey = SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
-                              enhancement=enhancement, undistorted=self.undistorts and not isinstance(source, LineDrawing))
+                              enhancement=enhancement, undistorted=undistorted)
         if values is not None:
             self._verify(survey, engine, np.asarray(image), expected, values, parameters, drawing)
         return survey
