@@ -191,23 +191,25 @@ class Survey:
         return cls.from_records(get("workpiece", workpiece), get("camera", camera), get("pose", pose),
                                 get("lighting", lighting) if lighting is not None else None, undistort=undistort)
 
-    def detect(self, source, detector_options: Mapping[str, Any] | None = None):
+    def detect(self, source, detector_options: Mapping[str, Any] | None = None, *, name: str | None = None):
         """The detected lines (an ``ImageSurvey``) of an image, a file or frames, undistorted first if need be.
 
         When :attr:`undistorts`, each frame is undistorted (``lens.undistort_image``, bilinear) before the frames are
         averaged and the lines detected; the ``ImageSurvey``'s ``raw`` and ``image`` are
         then in ideal pixels, and its drawing's provenance has ``undistorted``: the lens
-        ``{k1, k2, p1, p2}``. The source names stay those of the files.
+        ``{k1, k2, p1, p2}``. The source names stay those of the files, unless ``name``
+        gives one (the HTTP service names an upload, not its temporary file).
         """
         if not self.undistorts:
-            return _detect(source, detector_options)
+            return _detect(source, detector_options, source=name)
         from hephaestos.vision.imageio import load_image
 
         frames = list(source) if isinstance(source, (list, tuple)) else [source]
         names = [str(f) for f in frames if isinstance(f, (str, Path))]
         ideal = [self.lens.undistort_image(load_image(f) if isinstance(f, (str, Path)) else np.asarray(f))
                  for f in frames]
-        name = ", ".join(names) if len(names) == len(frames) else None
+        if name is None and len(names) == len(frames):
+            name = ", ".join(names)
         return _UndistortedSurvey(_detect(ideal, detector_options, source=name), self.lens.distortion)
 
     def expected_drawing(self) -> LineDrawing:
@@ -279,7 +281,9 @@ class Survey:
             offset, found = part_measures(np.asarray(image), expected, values)
             expected = dataclasses.replace(expected, part_offset_px=offset, part_found=found)
         result = engine.enhance(drawing, scene=self.scene, parameters=parameters, expected=expected)
-        undistorted = self.undistorts and not isinstance(source, LineDrawing)
+        # A drawing says in its provenance whether its image was undistorted (Survey.detect).
+        undistorted = self.undistorts and (not isinstance(source, LineDrawing)
+                                           or "undistorted" in source.provenance.parameters)
         survey = SurveyResult(kind="seams", scene=self.scene, hypotheses=result.hypotheses, result=result,
                               enhancement=enhancement, undistorted=undistorted)
         if values is not None:
@@ -548,7 +552,6 @@ def survey_file(
 
             drawing = load_drawing(source)
         result = survey.hypotheses(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters, image=seen)
-        result.undistorted = survey.undistorts and is_image
     write_atomic(out, result.model_dump_json(indent=1, by_alias=True) + "\n")  # PotResult's is_present
     if overlay is not None:
         save_survey_overlay(overlay, result, grey)

@@ -127,3 +127,30 @@ def test_seams_of_an_image_are_those_of_the_library(client):
     assert got["enhancement"]["drawing"]["provenance"]["parameters"]["n_sectors"] == 10
     assert [(h["seam"], h["status"], h["supporting_lines"]) for h in got["hypotheses"]] == \
         [(h.seam, h.status, h.supporting_lines) for h in want.hypotheses]
+
+
+def test_an_image_through_a_distorting_camera_is_undistorted_as_the_library_does(tmp_path):
+    from hephaestos.domain_db import Pose
+    from hephaestos.domain_db.render import render_workpiece
+
+    wp, camera = record(FIXTURE.workpieces, "WP-STIFF"), record(FIXTURE.cameras, "dtu-calibrated")
+    pose = Pose(name="near-top", position=(300.0, 110.0, 650.0), look_at=(300.0, 110.0, 0.0), up=(0, 1, 0))
+    light = record(FIXTURE.lighting, "diffuse")
+    image = np.clip(np.rint(render_workpiece(wp, camera, pose, lighting=light, seed=3).image), 0, 255).astype(np.uint8)
+    path = tmp_path / "domain.sqlite"
+    with DomainDB(path) as db:
+        init_db(db)
+        db.put(pose)
+    client = TestClient(create_app(rules_dir=RULES_DIR, db_path=path))
+    ok, png = cv2.imencode(".png", image)
+    res = client.post("/hypotheses/image", params={"workpiece": "WP-STIFF", "camera": "dtu-calibrated",
+                                                   "pose": "near-top", "lighting": "diffuse", "filename": "stiff.png"},
+                      content=png.tobytes(), headers={"content-type": "application/octet-stream"})
+    assert res.status_code == 200, res.text
+    body = res.json()
+    library = Survey.from_records(wp, camera, pose, light).hypotheses(image.astype(np.float32))
+    assert body["undistorted"] and library.undistorted
+    assert [(h["seam"], h["status"]) for h in body["hypotheses"]] == [(h.seam, h.status) for h in library.hypotheses]
+    assert ("F1", "confirmed") in [(h["seam"], h["status"]) for h in body["hypotheses"]]
+    assert body["enhancement"]["drawing"]["provenance"]["parameters"]["undistorted"]["k1"] == pytest.approx(-0.25888)
+    assert body["enhancement"]["drawing"]["provenance"]["source"] == "stiff.png"

@@ -113,4 +113,5 @@ def test_survey_file_undistorts_an_image_file_and_takes_a_drawing_as_ideal(near_
     write_atomic(drawing, survey.detect(scene.image).to_drawing().model_dump_json())
     again = survey_file(drawing, tmp_path / "out2.json", db=db, camera="dtu-calibrated", workpiece="WP-STIFF",
                         pose="near-top", lighting="diffuse")
-    assert not again.undistorted and by_seam(again)["F1"].status == "confirmed"
+    # the drawing's provenance says its lines came from the undistorted image
+    assert again.undistorted and by_seam(again)["F1"].status == "confirmed"

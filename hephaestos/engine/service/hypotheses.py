@@ -137,7 +137,8 @@ def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: 
         grey = _grey(image)
         with engine_errors(places, "body"):
             return survey.run(grey, rules=rules, parameters=overrides or None)
-    detected = survey_bytes(image.data, image.name, options, defaults=SEAM_DETECTOR_OPTIONS)
+    # Survey.detect: through a camera with lens distortion the image is undistorted first, as in the library.
+    detected = survey_bytes(image.data, image.name, options, defaults=SEAM_DETECTOR_OPTIONS, detect=survey.detect)
     with engine_errors(places, "body"):  # the image too: guided verification measures it, as the library does
         return survey.hypotheses(detected.to_drawing(), rules=rules, enhance_rules=enhance,
                                  parameters=overrides or None, image=detected.image)

@@ -151,11 +151,14 @@ def upload_path(data: bytes, name: str) -> Iterator[Path]:
         yield path
 
 
-def survey_bytes(data: bytes, name: str, options: DetectOptions, defaults: dict | None = None) -> ImageSurvey:
+def survey_bytes(data: bytes, name: str, options: DetectOptions, defaults: dict | None = None,
+                 detect=None) -> ImageSurvey:
     """Detect the lines of the image in ``data`` (seed 000, 6.4-6.7, through ``survey_image``).
 
     ``defaults`` are detector keywords used where the query gives none (a seam
     survey detects with ``SEAM_DETECTOR_OPTIONS``, as the library and CLI do).
+    ``detect(frames, options, name=...)`` replaces ``survey_image`` (a seam survey's
+    ``Survey.detect``, which undistorts the image of a camera with lens distortion).
 
     Raises
     ------
@@ -167,7 +170,10 @@ def survey_bytes(data: bytes, name: str, options: DetectOptions, defaults: dict 
 
     with upload_path(data, name) as path:
         try:
-            return survey_image([path], source=name, **{**(defaults or {}), **survey_arguments(options)})
+            arguments = {**(defaults or {}), **survey_arguments(options)}
+            if detect is not None:
+                return detect([path], arguments, name=name)
+            return survey_image([path], source=name, **arguments)
         except ImageRefused as exc:
             raise ServiceError.refused(exc) from None
         except ImageError as exc:  # the message names the temporary file: name the upload instead
