@@ -11,6 +11,14 @@ parameters:
   POSITION_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest distance of a seam from where the model puts it.}
   ANGLE_TOL: {default: 5, unit: deg, doc: Largest angle between a supporting line and the seam (seed 000 joins at 5 degrees).}
   WIDTH_TOL: {default: "max(2 px, 1.5 mm)", unit: px, doc: Largest difference between a butt seam's measured and model width.}
+  RESOLVED_WIDTH:
+    default: 4
+    unit: px
+    doc: >-
+      Smallest width between the two edges of a thin line that the detector shows: the edges of a bead
+      narrower than this in the image come out about this far apart (a 4 mm bead 1.6 px wide through
+      dtu-calibrated from 960 mm measures 3.98 to 4.05 px), so a butt seam's width is checked against the
+      larger of the model's width and this one.
   MIN_COVERAGE:
     default: 0.4
     doc: >-
@@ -101,7 +109,7 @@ stages:
         for: hypothesis
         when: >-
           kind == "butt" and coverage >= MIN_COVERAGE and abs(offset) <= POSITION_TOL and angle < ANGLE_TOL
-          and abs(width_px - expected.width_px) <= WIDTH_TOL
+          and abs(width_px - max(expected.width_px, RESOLVED_WIDTH)) <= WIDTH_TOL
         then:
           - confirm: "min(1, coverage) * (1 - 0.5 * abs(offset) / POSITION_TOL)"
       - id: seam-line-fits
@@ -151,7 +159,7 @@ stages:
           - reject: its lines are not parallel to the model's seam
       - id: butt-width
         for: hypothesis
-        when: kind == "butt" and abs(width_px - expected.width_px) > WIDTH_TOL
+        when: kind == "butt" and abs(width_px - max(expected.width_px, RESOLVED_WIDTH)) > WIDTH_TOL
         then:
           - reject: the two edges are not the model's bead width apart
       - id: butt-one-edge
