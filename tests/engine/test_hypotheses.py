@@ -96,6 +96,19 @@ def test_a_butt_seam_of_the_wrong_width_is_rejected():
     assert h.measures["width_px"] == pytest.approx(9.0)
 
 
+def test_a_bead_thinner_than_the_detector_resolves_is_checked_at_the_resolved_width():
+    # RESOLVED_WIDTH: the edges of a bead narrower than it come out that far apart, so that is the width expected
+    survey = survey_of("WP-BUTT")
+    expected_width = float(survey.expected.width_px[survey.expected.seam_type.index("butt")])
+    assert 3.0 < expected_width < 4.5
+    wide = {"RESOLVED_WIDTH": expected_width + 4.0}
+    (h,) = survey.hypotheses(model_drawing(survey, butt_width_px=expected_width + 4.0), enhance_rules=None,
+                             parameters=wide).hypotheses
+    assert h.status == "confirmed" and "butt-fits" in [r.rule for r in h.rules]
+    (h,) = survey.hypotheses(model_drawing(survey), enhance_rules=None, parameters=wide).hypotheses
+    assert h.status == "rejected" and h.reasons == ["the two edges are not the model's bead width apart"]
+
+
 def wrong_stiffener():
     """WP-STIFF with its stiffener twice as thick (290-310 mm instead of 295-305): the feet are 5 mm out."""
     wp = record(FIXTURE.workpieces, "WP-STIFF").model_copy(deep=True)
