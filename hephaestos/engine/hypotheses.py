@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Hypothesis, HypothesisRule, ImageEllipse
+from hephaestos.vision.guided import segment_frames
 
 __all__ = [
     "ExpectedLines",
@@ -175,20 +176,12 @@ class ExpectedLines:
         return {f"expected.{k}": v for k, v in cols.items()}
 
 
-def _frame(pieces: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Start point, unit direction and unit normal (the direction turned +90 degrees) of each piece."""
-    d = pieces[:, 2:] - pieces[:, :2]
-    length = np.hypot(d[:, 0], d[:, 1])
-    u = d / np.where(length > 0, length, 1.0)[:, None]
-    return pieces[:, :2], u, np.stack([-u[:, 1], u[:, 0]], axis=1)
-
-
 def _measure(lines: np.ndarray, pieces: np.ndarray) -> dict[str, np.ndarray]:
     """Relation fields of row-aligned detected lines and expected pieces (both (k, 4))."""
     from hephaestos.engine.geometry import segment_distance
 
-    origin, u, n = _frame(pieces)
-    piece_len = np.hypot(*(pieces[:, 2:] - pieces[:, :2]).T)
+    piece_len, u, n = segment_frames(pieces)
+    origin = pieces[:, :2]
     ends = lines.reshape(-1, 2, 2) - origin[:, None, :]
     t = (ends * u[:, None, :]).sum(-1)  # positions along the piece of the line's two ends
     s = (ends * n[:, None, :]).sum(-1)  # signed distances from the piece's line
@@ -275,8 +268,8 @@ def _near_distance(lines: np.ndarray, pieces: np.ndarray) -> np.ndarray:
     end, is still nearest to the seam); else the Hausdorff distance (a line that
     only touches a short corner piece with its end is not nearest to that piece).
     """
-    origin, u, n = _frame(pieces)
-    piece_len = np.hypot(*(pieces[:, 2:] - pieces[:, :2]).T)
+    piece_len, u, n = segment_frames(pieces)
+    origin = pieces[:, :2]
     ends = lines.reshape(-1, 2, 2) - origin[:, None, :]
     t = (ends * u[:, None, :]).sum(-1)
     s = (ends * n[:, None, :]).sum(-1)
@@ -510,14 +503,15 @@ class HypothesisStore:
             out["part_found"] = float(ex.part_found[primary])
         lines = np.asarray(seg_of(np.array(rec.support, dtype=np.int64)), float).reshape(-1, 4)
         piece = np.broadcast_to(ex.segments[primary], lines.shape)
-        origin, u, n = _frame(piece[:1])
-        ends = lines.reshape(-1, 2, 2) - origin[0]
+        _, u, n = segment_frames(piece[:1])
+        origin = piece[0, :2]
+        ends = lines.reshape(-1, 2, 2) - origin
         t = ends @ u[0]
         s_ends = ends @ n[0]
         s = s_ends.mean(axis=1)
         weight = np.hypot(*(lines[:, 2:] - lines[:, :2]).T)
         # the seam's visible pieces on the primary piece's line: they are collinear pieces of one path
-        pe = (ex.segments[rec.pieces].reshape(-1, 2, 2) - origin[0]) @ u[0]
+        pe = (ex.segments[rec.pieces].reshape(-1, 2, 2) - origin) @ u[0]
         lo, hi = np.sort(pe, axis=1).T[:, :, None]  # each visible piece's extent, against every line
         # the lines' extents clipped to each visible piece: a gap where the seam is hidden counts for nothing
         covered = _union_length(np.clip(t.min(axis=1), lo, hi).ravel(), np.clip(t.max(axis=1), lo, hi).ravel())
@@ -605,8 +599,8 @@ class HypothesisStore:
         if primary < 0 or "_t0" not in m:
             return None, None
         ex = self.expected
-        origin, u, n = _frame(ex.segments[primary][None])
-        ends = origin[0] + np.outer([m["_t0"], m["_t1"]], u[0]) + m["offset"] * n[0]
+        _, u, n = segment_frames(ex.segments[primary][None])
+        ends = ex.segments[primary][:2] + np.outer([m["_t0"], m["_t1"]], u[0]) + m["offset"] * n[0]
         segment = [float(v) for v in ends.reshape(-1)]
         if ex.camera is None:
             return segment, None
