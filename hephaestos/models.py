@@ -15,7 +15,7 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any, TypeVar
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 __all__ = [
     "LineAttributes",
@@ -112,14 +112,15 @@ class LineAttributes(BaseModel):
     )
 
 
+
 class Line(BaseModel):
     """A straight line segment with a stable integer id."""
 
     id: int = Field(..., ge=1, description="Stable id; in a D2D file, the 1-based position in the Lines section.")
-    x1: float
-    y1: float
-    x2: float
-    y2: float
+    x1: float = Field(..., allow_inf_nan=False)
+    y1: float = Field(..., allow_inf_nan=False)
+    x2: float = Field(..., allow_inf_nan=False)
+    y2: float = Field(..., allow_inf_nan=False)
     attributes: LineAttributes = Field(default_factory=LineAttributes)
 
     @property
@@ -152,12 +153,14 @@ class LineDrawing(BaseModel):
     noise_sigma: float | None = Field(
         None,
         ge=0,
+        allow_inf_nan=False,
         description="Standard deviation of the image's pixel noise before smoothing, in the grey levels of the "
         "lines' attributes (after any stretch); None when not measured.",
     )
     gradient_noise: float | None = Field(
         None,
         ge=0,
+        allow_inf_nan=False,
         description="Standard deviation of one component of the detector's gradient that this noise causes "
         "(grey levels per px); None when not measured.",
     )
@@ -184,8 +187,11 @@ class SceneContext(BaseModel):
 
     Rule parameters and conditions read these fields as ``scene.<field>``.
     The domain database builds a context from a workpiece, a camera and a
-    pose; without one, a context holds only the image size.
+    pose; without one, a context holds only the image size. Every number is
+    finite (they reach durable_rules, whose JSON knows no infinity or NaN).
     """
+
+    model_config = ConfigDict(allow_inf_nan=False)
 
     width: int = Field(0, ge=0, description="Image width (px).")
     height: int = Field(0, ge=0, description="Image height (px).")
@@ -274,6 +280,10 @@ class EnhancementResult(BaseModel):
     rule_base: str = Field(..., description="Name of the rule base.")
     rule_base_version: str
     rule_base_source: str = Field(..., description="File the rule base was read from.")
+    rule_base_activation: int | None = Field(
+        None, description="The HTTP service's number of the rule base version that ran (GET /rules/{name}/versions); "
+        "None from the Python API and the command line."
+    )
     parameters: dict[str, float] = Field(default_factory=dict, description="Parameter values used in this run.")
     drawing: LineDrawing = Field(
         ..., description="The enhanced drawing: kept lines, each with its probability as attribute 'probability'."

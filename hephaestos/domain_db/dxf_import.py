@@ -43,13 +43,16 @@ from hephaestos.atomic import write_atomic
 from hephaestos.domain_db.fixtures import FixtureError, Problem
 from hephaestos.domain_db.models import PartKind, SeamType, Workpiece
 
-__all__ = ["APPID", "DxfImportError", "DxfImport", "import_dxf", "export_dxf", "UNITS_MM"]
+__all__ = ["APPID", "DxfImportError", "DxfImport", "import_dxf", "export_dxf", "UNITS_MM", "MAX_BLOCK_ENTITIES"]
 
 APPID = "HEPHAESTOS"
 """XDATA application name of the part and seam tags."""
 
 UNITS_MM = {0: 1.0, 1: 25.4, 2: 304.8, 4: 1.0, 5: 10.0, 6: 1000.0, 14: 100.0}
 """Millimetres per drawing unit for the ``$INSUNITS`` codes we accept."""
+
+MAX_BLOCK_ENTITIES = 10_000
+"""Most entities read from the blocks that INSERTs reference, nested ones expanded (a workpiece has hundreds)."""
 
 _UNIT_NAMES = {"mm": 4, "cm": 5, "m": 6, "in": 1, "ft": 2, "dm": 14}
 _GEOMETRY_TYPES = frozenset({"LINE", "3DFACE", "LWPOLYLINE", "POLYLINE"})
@@ -109,12 +112,37 @@ def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, descrip
         doc = ezdxf.readfile(path)
     except (OSError, ezdxf.DXFStructureError, UnicodeDecodeError) as exc:
         raise DxfImportError([Problem(src, 0, 0, "", f"not a readable DXF file: {exc}")]) from None
+    except Exception as exc:
+        raise _malformed(src, exc) from None
+    try:
+        return _read_workpiece(doc, path, code, description, units)
+    except DxfImportError:
+        raise
+    except Exception as exc:
+        raise _malformed(src, exc) from None
+
+
+def _malformed(src: str, exc: Exception) -> DxfImportError:
+    """The file named, for whatever ezdxf raised on it.
+
+    On a malformed file ezdxf raises a dozen kinds of exception besides its DXFStructureError
+    (StopIteration on ``0\\nSECTION``, ValueError, IndexError, KeyError, OverflowError, its
+    DXFValueError and DXFAttributeError, ...), from reading the file and from reading its
+    entities lazily, so every one of them means: this is not a DXF file we can read.
+    """
+    detail = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+    return DxfImportError([Problem(src, 0, 0, "", f"not a readable DXF file ({detail})")])
+
+
+def _read_workpiece(doc, path: Path, code: str | None, description: str, units: str | None) -> DxfImport:
+    """The workpiece of the read document ``doc`` (:func:`import_dxf` after reading the file)."""
+    src = str(path)
     scale, problems = _scale(doc, units, src)
     parts: dict[str, _PartAcc] = {}
     seams: dict[str, dict] = {}
     warnings: list[str] = []
     skipped = 0
-    for entity, parent in _entities(doc.modelspace()):
+    for entity, parent in _entities(doc.modelspace(), src=src):
         where = f"{entity.dxftype()} #{entity.dxf.handle} on layer {entity.dxf.layer!r}"
         layer, tags = entity.dxf.layer, _xdata(entity)
         if parent is not None and _names_nothing(layer, tags):
@@ -147,14 +175,24 @@ def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, descrip
     return DxfImport(_workpiece(parts, seams, code or path.stem, description, src), warnings)
 
 
-def _entities(entities, parent=None, depth: int = 0):
-    """Model-space entities, with the entities of block references expanded (in WCS) and their INSERT."""
+def _entities(entities, parent=None, depth: int = 0, count: list[int] | None = None, src: str = ""):
+    """Model-space entities, with the entities of block references expanded (in WCS) and their INSERT.
+
+    At most :data:`MAX_BLOCK_ENTITIES` come from blocks: blocks that insert blocks multiply (ten
+    INSERTs of a block of ten INSERTs, six deep, are a million entities), and ezdxf expands a few
+    thousand a second.
+    """
+    count = [0] if count is None else count
     for entity in entities:
+        count[0] += depth > 0
+        if count[0] > MAX_BLOCK_ENTITIES:
+            raise DxfImportError([Problem(src, 0, 0, "", f"block references (INSERT) expand to more than "
+                                          f"{MAX_BLOCK_ENTITIES} entities")])
         if entity.dxftype() == "INSERT" and depth < 16:
             tags = {**_xdata(entity), **_attribs(entity)}
             mine = (entity.dxf.layer, tags, f"INSERT #{entity.dxf.handle} of block {entity.dxf.name!r}")
             inherited = parent if parent is not None and _names_nothing(entity.dxf.layer, tags) else mine
-            yield from _entities(entity.virtual_entities(), inherited, depth + 1)
+            yield from _entities(entity.virtual_entities(), inherited, depth + 1, count, src)
         else:
             yield entity, parent
 

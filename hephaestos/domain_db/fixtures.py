@@ -2,7 +2,7 @@
 
 A fixture file is a mapping with the keys of :class:`~.models.Fixture`
 (``version``, ``workpieces``, ``cameras``, ``poses``, ``lighting``,
-``pothole_models``, ``rule_parameter_sets``). Every mistake in one is
+``pothole_models``, ``rule_parameter_sets``, ``trajectories``). Every mistake in one is
 reported as ``file:line:col: field path: message``, all of them at once,
 sorted by line.
 """
@@ -18,10 +18,18 @@ from typing import Any
 from pydantic import ValidationError
 from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
-from ruamel.yaml.error import MarkedYAMLError
+from ruamel.yaml.error import YAMLError
 
 from hephaestos.atomic import write_atomic
 from hephaestos.domain_db.models import Fixture
+from hephaestos.formats.yaml_limits import (
+    YamlProblem,
+    check_yaml,
+    error_position,
+    file_too_large,
+    located_yaml,
+    reader_message,
+)
 
 __all__ = [
     "FixtureError",
@@ -33,7 +41,11 @@ __all__ = [
     "bundled_fixture",
     "merge_fixtures",
     "BUNDLED_DIR",
+    "MAX_FIXTURE_BYTES",
 ]
+
+MAX_FIXTURE_BYTES = 16 * 2**20
+"""Largest fixture file read (bytes); the bundled ones are a few kB, a whole exported database rarely 1 MB."""
 
 BUNDLED_DIR = Path(__file__).with_name("fixtures")
 """Folder of the fixtures shipped with the package."""
@@ -73,18 +85,36 @@ def load_fixture(path: str | os.PathLike[str]) -> Fixture:
         When the file cannot be read.
     """
     path = Path(path)
-    return loads_fixture(path.read_text(encoding="utf-8"), source=str(path))
-
-
-def loads_fixture(text: str, *, source: str = "<string>") -> Fixture:
-    """Parse and validate fixture YAML ``text``; ``source`` names it in errors."""
-    yaml = YAML(typ="rt")
+    too_large = file_too_large(path, MAX_FIXTURE_BYTES)
+    if too_large is not None:
+        raise FixtureError([_limit_problem(str(path), too_large)])
     try:
-        tree = yaml.load(text)
-    except MarkedYAMLError as exc:
-        mark = exc.problem_mark or exc.context_mark
-        line, col = (mark.line + 1, mark.column + 1) if mark else (0, 0)
-        raise FixtureError([Problem(source, line, col, "", f"YAML: {exc.problem or exc.context}")]) from None
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        problem = Problem(str(path), 0, 0, "", f"not a UTF-8 text file ({exc.reason} at byte {exc.start})")
+        raise FixtureError([problem]) from None
+    return loads_fixture(text, source=str(path))
+
+
+def _limit_problem(source: str, problem: YamlProblem) -> Problem:
+    return Problem(source, problem.line, problem.column, "", f"YAML: {problem.message}")
+
+
+def loads_fixture(text: str, *, source: str = "<string>", max_bytes: int = MAX_FIXTURE_BYTES) -> Fixture:
+    """Parse and validate fixture YAML ``text``; ``source`` names it in errors.
+
+    A text over ``max_bytes``, nested more than 64 deep, or with anchors, aliases, explicit
+    tags, complex or merge keys is refused before anything is built from it
+    (:func:`hephaestos.formats.yaml_limits.check_yaml`).
+    """
+    limit = check_yaml(text, max_bytes=max_bytes)
+    if limit is not None:
+        raise FixtureError([_limit_problem(source, limit)])
+    try:
+        tree = located_yaml().load(text)
+    except YAMLError as exc:  # syntax, a duplicate key, a bad value, a character YAML does not allow (NUL)
+        line, col = error_position(exc, text)
+        raise FixtureError([Problem(source, line, col, "", f"YAML: {reader_message(exc)}")]) from None
     if tree is None:
         tree = CommentedMap()
     if not isinstance(tree, CommentedMap):

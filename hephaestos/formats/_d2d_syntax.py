@@ -121,7 +121,12 @@ def _parse_value(name: str, text: str) -> Any:
         items = text.split(",") if text else []
         if items and items[-1] == "":
             items.pop()
-        return [_parse_extra_scalar(item) for item in items]
+        values = [_parse_extra_scalar(item) for item in items]
+        if any(isinstance(v, str) for v in values):
+            # A list of text could not be written back (the writer holds lists of numbers only).
+            raise ValueError(f"{text!r} is a list with text in it: a list holds numbers or true/false; "
+                             f'quote text that has a comma ("{text}")')
+        return values
     return _parse_extra_scalar(text)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from hephaestos.models import LineDrawing, Provenance
 from hephaestos.vision.detector import Detection, detect_lines
-from hephaestos.vision.imageio import average_frames, image_digest
+from hephaestos.vision.imageio import image_digest, read_frames
 from hephaestos.vision.noise import measure_noise, sample_spacing
 from hephaestos.vision.preprocess import ImageRefused, PreprocessReport, preprocess
 
@@ -49,6 +49,9 @@ class ImageDetection:
         :func:`~hephaestos.vision.imageio.image_digest` of ``raw``.
     frames : int
         Number of frames averaged.
+    samples : str or None
+        How the samples of a file were scaled, when not by their type (a 12-bit camera's data
+        in a 16-bit file); the drawing's provenance gives it as ``samples``.
 
     Notes
     -----
@@ -64,6 +67,7 @@ class ImageDetection:
     source: str | None
     source_digest: str
     frames: int
+    samples: str | None = None
 
     def __iter__(self):
         return iter((self.detection, self.report))
@@ -78,6 +82,8 @@ class ImageDetection:
         drawing = self.detection.to_drawing(source=self.source, source_digest=self.source_digest)
         base = drawing.provenance
         parameters = {**base.parameters, "frames": self.frames, "preprocess": self.report.as_parameters()}
+        if self.samples is not None:
+            parameters["samples"] = self.samples
         provenance = Provenance(
             detector=base.detector, parameters=parameters, source=base.source, source_digest=base.source_digest
         )
@@ -134,7 +140,8 @@ def detect_image(
     names = [os.fspath(f) if isinstance(f, (str, os.PathLike)) else f"frame {k}" for k, f in enumerate(frames, 1)]
     if source is None and all(isinstance(f, (str, os.PathLike)) for f in frames):
         source = ", ".join(names)
-    raw = average_frames(frames, names=names)
+    averaged = read_frames(frames, names=names)
+    raw = averaged.grey
     try:
         image, report = preprocess(raw, stretch=stretch, filter=filter, **(preprocess_options or {}))
     except ImageRefused as exc:
@@ -149,7 +156,7 @@ def detect_image(
     detection = detect_lines(image, **options)
     return ImageDetection(
         detection=detection, report=report, image=image, raw=raw, source=source,
-        source_digest=image_digest(raw), frames=len(frames),
+        source_digest=image_digest(raw), frames=len(frames), samples=averaged.note,
     )
 
 

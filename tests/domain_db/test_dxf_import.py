@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import ezdxf
 import pytest
 from ezdxf import units
@@ -154,3 +156,32 @@ def test_block_references_name_their_part_by_attributes(tmp_path):
         ("G1", "groundplate", 6), ("S1", "stiffener", 6), ("S2", "stiffener", 6)]
     ys = sorted({pt[1] for face in wp.part("S2").faces for pt in face})
     assert ys == [295.0, 305.0]
+
+
+def test_malformed_files_are_dxf_import_errors_naming_the_file(tmp_path):
+    # ezdxf raised StopIteration on these, and a dozen other kinds on other broken files.
+    for name, text in (("section.dxf", "0\nSECTION\n"), ("header.dxf", "0\nSECTION\n2\nHEADER\n9\n$ACADVER\n1\n"
+                                                                       "AC1015\n9\nBLOCK\n0\nENDSEC\n0\nEOF\n")):
+        path = tmp_path / name
+        path.write_text(text)
+        with pytest.raises(DxfImportError, match=rf"^{re.escape(str(path))}: not a readable DXF file"):
+            import_dxf(path)
+
+
+def test_blocks_inserting_blocks_are_expanded_within_a_bound(tmp_path):
+    import time
+
+    doc = ezdxf.new("R2010")
+    for level in range(7):  # ten INSERTs of a block of ten INSERTs, ...: ten million lines
+        block = doc.blocks.new(f"B{level}")
+        if level == 0:
+            block.add_line((0, 0, 0), (1, 0, 0), dxfattribs={"layer": "HPH-plate-P1"})
+        for i in range(10 if level else 0):
+            block.add_blockref(f"B{level - 1}", (i, 0, 0))
+    doc.modelspace().add_blockref("B6", (0, 0, 0), dxfattribs={"layer": "HPH-plate-P1"})
+    path = tmp_path / "nested.dxf"
+    doc.saveas(path)
+    start = time.perf_counter()
+    with pytest.raises(DxfImportError, match=r"block references \(INSERT\) expand to more than 10000 entities"):
+        import_dxf(path)
+    assert time.perf_counter() - start < 20

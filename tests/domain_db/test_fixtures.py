@@ -108,3 +108,28 @@ def test_the_error_lines_quoted_in_the_docs_are_what_the_loader_prints():
     for line in quoted:
         prefix = line.removesuffix("...")
         assert any(p.startswith(prefix) for p in printed), line
+
+
+@pytest.mark.parametrize("text, where, said", [
+    ("version: 1\nlighting:\n  - {name: a\x00, kind: diffuse}\n", (3, 13), "character #x0000 is not allowed in YAML"),
+    ("version: 1\nlighting:\n  - {name: 2001-13-45, kind: diffuse}\n", (3, 12), "month must be in 1..12"),
+    ("version: 1\ncameras:\n  - {name: c, width: " + "9" * 5000 + "}\n", (3, 22), "Exceeds the limit (4300 digits)"),
+    ("a: &x [1]\nb: *x\n", (1, 4), "anchors and aliases (&x, *x) are not allowed"),
+    ("? " * 14 + "\n", (1, 3), "a list or mapping as a mapping key is not allowed"),
+    ("version: 1\nworkpieces: " + "[" * 100 + "]" * 100 + "\n", (2, 77), "nested more than 64 deep"),
+    ("version: !!int 1\n", (1, 10), "explicit tags (!!int) are not allowed"),
+])
+def test_every_kind_of_bad_yaml_is_a_fixture_error_at_its_place(text, where, said):
+    # A NUL byte raised ruamel's ReaderError, a bad date or a long integer a plain ValueError.
+    (problem,) = _problems(text)
+    assert (problem.line, problem.column) == where and said in problem.message and problem.message.startswith("YAML: ")
+
+
+def test_a_fixture_file_over_the_size_limit_is_not_read(tmp_path, monkeypatch):
+    from hephaestos.domain_db import fixtures
+
+    path = tmp_path / "big.yaml"
+    path.write_text("version: 1\n" + "# padding\n" * 200)
+    monkeypatch.setattr(fixtures, "MAX_FIXTURE_BYTES", 1000)
+    with pytest.raises(FixtureError, match=r"big\.yaml:1:1: YAML: the file is 2011 bytes, more than the 1000"):
+        load_fixture(path)

@@ -132,7 +132,9 @@ def test_save_and_load_file(tmp_path):
 
 
 def test_writer_refuses_what_d2d_cannot_hold():
-    bad = LineDrawing(width=1, height=1, lines=[Line(id=1, x1=math.nan, y1=0, x2=1, y2=1)])
+    # The contract refuses such a line; one built without validation (as the detector builds them) is refused here.
+    bad = LineDrawing(width=1, height=1, lines=[Line.model_construct(id=1, x1=math.nan, y1=0, x2=1, y2=1,
+                                                                      attributes=LineAttributes())])
     with pytest.raises(ValueError, match="line id 1: endpoints must be finite"):
         write_d2d(bad)
     nested = Line(id=1, x1=0, y1=0, x2=1, y2=1, attributes=LineAttributes(info={"a": 1}))
@@ -200,3 +202,12 @@ def test_load_d2d_names_the_file(tmp_path):
     binary.write_bytes(b"\xff\xfe\x00")
     with pytest.raises(D2DError, match=r"bin\.d2d:1: not a UTF-8 text file"):
         load_d2d(binary)
+
+
+def test_an_extra_list_with_text_is_refused_where_it_is_not_lost_on_writing():
+    # 'foo=a,b' read as the list ['a', 'b'], which D2D cannot write back: refused on reading instead.
+    with pytest.raises(D2DError, match=r"<string>:4: bad value of attribute 'foo': 'a,b' is a list with text in it"):
+        read_d2d("1 0 0\n2 60 0\nLines:\n1 2. foo=a,b\n")
+    quoted = read_d2d('1 0 0\n2 60 0\nLines:\n1 2. foo="a,b" n=1,2 flags=true,false\n')
+    assert quoted.lines[0].attributes.model_extra == {"foo": "a,b", "n": [1, 2], "flags": [True, False]}
+    assert read_d2d(write_d2d(quoted)) == quoted

@@ -112,9 +112,15 @@ def _child(node: Any, key: Any) -> Any:
 
 
 def _data_path(doc: Any, loc: tuple) -> tuple:
-    """The longest prefix of a pydantic error location that exists in the document."""
+    """The longest prefix of a pydantic error location that exists in the document, as the document's keys.
+
+    pydantic names a key that is not a string (``0.0:``, ``true:``) by its text: such a key is
+    found by its text.
+    """
     node, path = doc, []
     for key in loc:
+        if isinstance(node, dict) and key not in node:
+            key = next((k for k in node if str(k) == str(key) and not isinstance(k, str)), key)
         try:
             node = _child(node, key)
         except KeyError:
@@ -241,6 +247,8 @@ def _schema_diagnostics(doc: Any, data: Any, errors: list[dict], source: _Source
             groups.setdefault(("missing", path, loc[len(path)]), []).append(error)
         elif error["type"] == "extra_forbidden":
             groups.setdefault(("extra", path), []).append(error)
+        elif error["type"] == "invalid_key" or not path:
+            groups.setdefault(("badkey", path), []).append(error)
         elif "[key]" in loc:
             groups.setdefault(("key", path), []).append(error)
         else:
@@ -271,6 +279,12 @@ def _group_diagnostic(group: tuple, errs: list[dict], doc: Any, data: Any, sourc
         if " " in key and _child_path(data, path) is None:
             message += "; a comma ends a value inside {...}: quote text that has a comma"
         return Diagnostic.at(source.at(_pos(doc, path, True)), "E111", message, rule_id=rule_id, length=len(key))
+    if kind == "badkey":
+        if not path:
+            return Diagnostic.at(source.at((0, 0)), "E112", f"the rule base: {errs[0]['msg']}")
+        what, _, rule_id = _context(data, path[:-1])
+        message = f"key {path[-1]!r} of {what} is not a name: keys are words (quote a key that looks like a number)"
+        return Diagnostic.at(source.at(_pos(doc, path, True)), "E112", message, rule_id=rule_id)
     if kind == "key":
         message = f"parameter name '{path[-1]}' is not a name: use letters, digits and _, not starting with a digit"
         return Diagnostic.at(source.at(_pos(doc, path, True)), "E112", message, length=len(str(path[-1])))

@@ -42,6 +42,7 @@ __all__ = [
     "Rule",
     "Stage",
     "RuleBase",
+    "RULE_BASE_KINDS",
     "walk",
     "UNITS",
     "ARITHMETIC_OPS",
@@ -58,6 +59,8 @@ __all__ = [
     "HypothesisArgument",
 ]
 
+#: What a rule base is for (its ``kind:``): judging lines (enhance), seam hypotheses, potholes.
+RULE_BASE_KINDS = ("lines", "seams", "potholes")
 #: Units a number may carry: pixels, degrees, millimetres (converted to px
 #: with ``scene.px_per_mm``).
 UNITS: tuple[str, ...] = ("px", "deg", "mm")
@@ -280,7 +283,8 @@ class RuleBase:
     distance of candidate pairs (None: the rule base uses no relations);
     ``expected_radius`` bounds the distance of a detected line from the
     expected lines it is related to (rules ``for: expected``);
-    ``source`` is the path the rule base was read from.
+    ``source`` is the path the rule base was read from; ``declared_kind`` the
+    file's ``kind:`` (None when it declares none: :mod:`hephaestos.engine.kinds` infers it).
     """
 
     name: str
@@ -292,6 +296,7 @@ class RuleBase:
     source: str
     expected_radius: Expr | None = None
     loc: Location = _loc()
+    declared_kind: str | None = None
 
     def parameter(self, name: str) -> Parameter:
         """The parameter called ``name``; KeyError when there is none."""

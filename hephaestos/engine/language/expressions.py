@@ -18,6 +18,13 @@ A ``locate`` function maps an offset in the expression text to a
 error) points at the file's line and column. Operator nodes (Binary,
 Compare) are located at their (first) operator, other nodes where their text
 starts.
+
+Every stage after the parser (checker, evaluator, compiler) walks the tree
+recursively, so its depth is bounded: at most :data:`MAX_NESTING`
+parentheses, calls, ``not`` and unary ``-`` inside one another, at most
+:data:`MAX_DEPTH` levels of operators in all (a sum of 100 terms is 99
+levels deep); beyond either, and for a number too large for a float, the
+error has code E201.
 """
 
 from __future__ import annotations
@@ -42,7 +49,14 @@ from hephaestos.engine.language.ast import (
 )
 from hephaestos.engine.language.errors import did_you_mean
 
-__all__ = ["ExpressionSyntaxError", "Token", "tokenize", "parse_expression", "line_locator"]
+__all__ = [
+    "ExpressionSyntaxError", "Token", "tokenize", "parse_expression", "line_locator", "MAX_DEPTH", "MAX_NESTING",
+]
+
+#: Most levels of operators in one expression (its syntax tree's depth).
+MAX_DEPTH = 64
+#: Most parentheses, calls, ``not`` and unary ``-`` inside one another.
+MAX_NESTING = 32
 
 KEYWORDS = ("and", "or", "not", "true", "false")
 
@@ -79,12 +93,17 @@ class Token:
 
 
 class ExpressionSyntaxError(Exception):
-    """A syntax error at ``loc``; ``length`` characters of source are at fault."""
+    """A syntax error at ``loc``; ``length`` characters of source are at fault.
 
-    def __init__(self, loc: Location, message: str, length: int = 1):
+    ``code`` is E200 for a syntax error, E201 for an expression past the limits of depth and
+    nesting or a number too large.
+    """
+
+    def __init__(self, loc: Location, message: str, length: int = 1, code: str = "E200"):
         self.loc = loc
         self.message = message
         self.length = max(1, length)
+        self.code = code
         super().__init__(f"{loc}: {message}")
 
 
@@ -145,7 +164,36 @@ def parse_expression(text: str, locate: Callable[[int], Location] | None = None)
     locate = locate or line_locator()
     if not text.strip():
         raise ExpressionSyntaxError(locate(0), "empty expression: expected a condition or a number")
-    return _Parser(tokenize(text, locate), locate).parse()
+    expr = _Parser(tokenize(text, locate), locate).parse()
+    deep = _too_deep(expr, MAX_DEPTH)
+    if deep is not None:
+        message = (f"expression nested too deep: more than {MAX_DEPTH} levels of operators "
+                   "(a chain of +, * or 'and' counts one level per operator); split it with parameters")
+        raise ExpressionSyntaxError(deep.loc, message, code="E201")
+    return expr
+
+
+def _children(expr: Expr) -> tuple[Expr, ...]:
+    if isinstance(expr, Unary):
+        return (expr.operand,)
+    if isinstance(expr, Binary):
+        return (expr.left, expr.right)
+    if isinstance(expr, Compare):
+        return expr.operands
+    if isinstance(expr, Call):
+        return expr.args
+    return ()
+
+
+def _too_deep(expr: Expr, limit: int) -> Expr | None:
+    """The first node deeper than ``limit`` levels below the root, found without recursion."""
+    stack = [(expr, 0)]
+    while stack:
+        node, depth = stack.pop()
+        if depth > limit:
+            return node
+        stack.extend((child, depth + 1) for child in _children(node))
+    return None
 
 
 def _describe(token: Token) -> str:
@@ -159,6 +207,15 @@ class _Parser:
         self.tokens = tokens
         self.pos = 0
         self.locate = locate
+        self.nesting = 0
+
+    def nest(self, token: Token) -> None:
+        """Enter one more parenthesis, call, ``not`` or unary ``-``: E201 past :data:`MAX_NESTING`."""
+        self.nesting += 1
+        if self.nesting > MAX_NESTING:
+            message = (f"expression nested too deep: more than {MAX_NESTING} parentheses, calls, 'not' or '-' "
+                       "inside one another")
+            raise ExpressionSyntaxError(self.loc(token), message, len(token.text), code="E201")
 
     # -- helpers
     @property
@@ -208,7 +265,10 @@ class _Parser:
     def parse_not(self) -> Expr:
         if self.at("not"):
             op = self.advance()
-            return Unary("not", self.parse_not(), loc=self.loc(op))
+            self.nest(op)
+            operand = self.parse_not()
+            self.nesting -= 1
+            return Unary("not", operand, loc=self.loc(op))
         return self.parse_comparison()
 
     def parse_comparison(self) -> Expr:
@@ -241,7 +301,10 @@ class _Parser:
     def parse_unary(self) -> Expr:
         if self.tok.kind == "op" and self.tok.text == "-":
             op = self.advance()
-            return Unary("-", self.parse_unary(), loc=self.loc(op))
+            self.nest(op)
+            operand = self.parse_unary()
+            self.nesting -= 1
+            return Unary("-", operand, loc=self.loc(op))
         return self.parse_primary()
 
     def parse_primary(self) -> Expr:
@@ -259,9 +322,10 @@ class _Parser:
                 raise self.error(token, f"expected a value before '{token.text}'")
             return self.parse_name()
         if self.at("("):
-            self.advance()
+            self.nest(self.advance())
             expr = self.parse_or()
             self.expect(")", "to close the '('")
+            self.nesting -= 1
             return expr
         raise self.error(token, f"expected a number, a name, a string or '(', found {_describe(token)}")
 
@@ -274,7 +338,11 @@ class _Parser:
                 hint = did_you_mean(unit_token.text, UNITS)
                 raise self.error(unit_token, f"unknown unit '{unit_token.text}' after a number: expected px, deg or mm{hint}")
             unit = unit_token.text
-        return Number(float(token.text), unit, loc=self.loc(token))
+        value = float(token.text)
+        if value == float("inf"):
+            raise ExpressionSyntaxError(self.loc(token), f"number {token.text} is too large (at most about 1.8e308)",
+                                        len(token.text), code="E201")
+        return Number(value, unit, loc=self.loc(token))
 
     def parse_name(self) -> Expr:
         first = self.advance()
@@ -286,7 +354,7 @@ class _Parser:
             parts.append(self.advance().text)
         if not self.at("("):
             return Name(tuple(parts), loc=self.loc(first))
-        self.advance()
+        self.nest(self.advance())
         args: list[Expr] = []
         if not self.at(")"):
             args.append(self.parse_or())
@@ -294,4 +362,5 @@ class _Parser:
                 self.advance()
                 args.append(self.parse_or())
         self.expect(")", f"to close the arguments of '{'.'.join(parts)}('")
+        self.nesting -= 1
         return Call(".".join(parts), tuple(args), loc=self.loc(first))

@@ -11,26 +11,31 @@ reports them all.
 
 from __future__ import annotations
 
+import math
+import re
 from pathlib import Path
 from typing import Any
 
 from pydantic import ValidationError
-from ruamel.yaml import YAML
 from ruamel.yaml.comments import CommentedMap, CommentedSeq
 from ruamel.yaml.constructor import DuplicateKeyError
 from ruamel.yaml.error import MarkedYAMLError, YAMLError
 
 from hephaestos.engine.language.ast import (
     Action,
+    Binary,
     Bool,
     Expr,
     HypothesisArgument,
     Location,
     Number,
     Parameter,
+    RULE_BASE_KINDS,
     Rule,
     RuleBase,
     Stage,
+    Unary,
+    walk,
 )
 from hephaestos.engine.language.errors import Diagnostic
 from hephaestos.engine.language.expressions import ExpressionSyntaxError, parse_expression
@@ -47,8 +52,29 @@ from hephaestos.engine.language.spec import (
 )
 
 from hephaestos.engine.language._yaml_errors import _RULE_KEYS, _Source, _action_ok, _plain, _schema_diagnostics
+from hephaestos.formats.yaml_limits import (
+    YamlProblem,
+    check_yaml,
+    error_position,
+    file_too_large,
+    located_yaml,
+    reader_message,
+)
 
-__all__ = ["read_rule_base", "parse_rule_base", "attach_sources"]
+__all__ = ["read_rule_base", "parse_rule_base", "attach_sources", "MAX_RULE_BASE_BYTES", "MAX_STAGE_PATHS"]
+
+#: Largest rule base file read (bytes): the bundled ones are about 11 kB; a rule base this size
+#: compiles to thousands of rules.
+MAX_RULE_BASE_BYTES = 2**20
+
+#: Most durable_rules paths in one stage (:func:`_durable_paths`): a stage is one durable_rules
+#: ruleset, and durable_rules 2.0.28 hangs building or running one of more than about 512 (512
+#: rules; 128 rules whose conditions are an 'or' of four).
+MAX_STAGE_PATHS = 256
+
+#: The diagnostic code of each limit of :func:`hephaestos.formats.yaml_limits.check_yaml`.
+_LIMIT_CODES = {"size": "E103", "alias": "E104", "depth": "E105", "tag": "E106", "complex-key": "E107",
+                "merge-key": "E108"}
 
 
 # ------------------------------------------------------------ building the tree
@@ -74,11 +100,17 @@ class _Builder:
         if isinstance(value, bool):
             return Bool(value, loc=self.source.at(pos))
         if isinstance(value, (int, float)):
-            return Number(float(value), unit, loc=self.source.at(pos))
+            number = float(value) if abs(value) < 1e308 else math.inf  # a YAML int of 400 digits, .inf
+            if not math.isfinite(number):
+                written = re.match(r"[^\s,}\]#]+", self.source.text[self.source.index(*pos):])
+                message = f"{written.group() if written else value} is not a finite number (at most about 1.8e308)"
+                self.diags.append(Diagnostic.at(self.source.at(pos), "E201", message, rule_id=rule_id))
+                number = 0.0
+            return Number(number, unit, loc=self.source.at(pos))
         try:
             return parse_expression(str(value), self.source.locator(pos, str(value)))
         except ExpressionSyntaxError as err:
-            self.diags.append(Diagnostic.at(err.loc, "E200", err.message, rule_id=rule_id, length=err.length))
+            self.diags.append(Diagnostic.at(err.loc, err.code, err.message, rule_id=rule_id, length=err.length))
             stand_in = Bool(True, loc=self.source.at(pos)) if condition else Number(0.0, unit, loc=self.source.at(pos))
             return stand_in
 
@@ -148,6 +180,11 @@ class _Builder:
                 rule = self.rule(rules_node, j)
                 if rule is not None:
                     rules.append(rule)
+        paths = sum(_durable_paths(rule.when) for rule in rules)
+        if paths > MAX_STAGE_PATHS:
+            message = (f"stage '{name}' has {len(rules)} rules making {paths} durable_rules paths (one per rule, "
+                       f"k for an 'or' of k), more than the {MAX_STAGE_PATHS} a stage may have: split it into stages")
+            self.diags.append(Diagnostic.at(loc, "E103", message))
         return Stage(name, description, tuple(rules), int(repeat), loc=loc)
 
     def rule(self, seq: CommentedSeq, j: int) -> Rule | None:
@@ -210,33 +247,68 @@ class _Builder:
         return Action(kind, self.expr(seq[k], kind, rule_id=rule_id), loc=loc)
 
 
+def _durable_paths(when: Expr | None) -> int:
+    """What a rule's condition costs in its durable_rules ruleset, counted to err on the safe side.
+
+    durable_rules makes one path per rule, and one per operand of an 'or' in its condition (a
+    'not' of an 'and' is an 'or' once the negation is pushed inside): the widest such 'or' in
+    the condition is taken.
+    """
+    widest = 1
+    for node in walk(when) if when is not None else ():  # the parser bounds the depth
+        for op in ("or", "and"):
+            inner = node.operand if op == "and" and isinstance(node, Unary) and node.op == "not" else node
+            if isinstance(inner, Binary) and inner.op == op:
+                width, chain = 0, [inner]
+                while chain:
+                    part = chain.pop()
+                    if isinstance(part, Binary) and part.op == op:
+                        chain += [part.left, part.right]
+                    else:
+                        width += 1
+                widest = max(widest, width)
+    return widest
+
+
 # ------------------------------------------------------------ entry points
-def _load_yaml(text: str, source: _Source) -> tuple[Any, list[Diagnostic]]:
-    yaml = YAML(typ="rt")
+def _limit_diagnostic(problem: YamlProblem, file: str) -> Diagnostic:
+    return Diagnostic(file, problem.line, problem.column, _LIMIT_CODES[problem.kind], problem.message)
+
+
+def _load_yaml(text: str, source: _Source, max_bytes: int) -> tuple[Any, list[Diagnostic]]:
+    problem = check_yaml(text, max_bytes=max_bytes)
+    if problem is not None:
+        return None, [_limit_diagnostic(problem, source.file)]
     try:
-        return yaml.load(text), []
+        return located_yaml().load(text), []
     except MarkedYAMLError as err:
         mark = err.problem_mark or err.context_mark
         code = "E101" if isinstance(err, DuplicateKeyError) else "E100"
-        problem = err.problem or "invalid YAML"
+        problem_text = err.problem or "invalid YAML"
         if err.context and code == "E100":
             started = err.context_mark
             where = f" started at line {started.line + 1}, column {started.column + 1}" if started else ""
-            problem = f"{problem} ({err.context}{where})"
+            problem_text = f"{problem_text} ({err.context}{where})"
         loc = source.at((mark.line, mark.column)) if mark else Location(source.file, 1, 1)
-        return None, [Diagnostic.at(loc, code, problem.replace("\n", " "))]
-    except YAMLError as err:
-        return None, [Diagnostic.at(Location(source.file, 1, 1), "E100", str(err).replace("\n", " "))]
+        return None, [Diagnostic.at(loc, code, problem_text.replace("\n", " "))]
+    except YAMLError as err:  # a character YAML does not allow (NUL, ...): located by its index
+        line, col = error_position(err, text)
+        return None, [Diagnostic(source.file, line, col, "E100", reader_message(err))]
 
 
-def parse_rule_base(text: str, file: str) -> tuple[RuleBase | None, list[Diagnostic]]:
+def parse_rule_base(
+    text: str, file: str, *, max_bytes: int = MAX_RULE_BASE_BYTES
+) -> tuple[RuleBase | None, list[Diagnostic]]:
     """Parse the text of a rule base file; the tree (None when unusable) and the errors found.
 
     The tree is built from every part that validates, so that the checker can find
     further errors in the same run; it is only trustworthy when there are no errors.
+    A text over ``max_bytes`` (E103), or one using a YAML feature a rule base has no use for
+    (anchors and aliases E104, nesting deeper than 64 E105, explicit tags E106, complex keys
+    E107, merge keys E108), is refused before anything is built from it.
     """
     source = _Source(file, text)
-    doc, diags = _load_yaml(text, source)
+    doc, diags = _load_yaml(text, source, max_bytes)
     if diags:
         return None, diags
     if not isinstance(doc, CommentedMap):
@@ -261,6 +333,7 @@ def parse_rule_base(text: str, file: str) -> tuple[RuleBase | None, list[Diagnos
         file,
         expected_radius=builder.relations_radius("expected_radius"),
         loc=Location(file, 1, 1),
+        declared_kind=doc.get("kind") if doc.get("kind") in RULE_BASE_KINDS else None,
     )
     return tree, diags + builder.diags
 
@@ -268,6 +341,9 @@ def parse_rule_base(text: str, file: str) -> tuple[RuleBase | None, list[Diagnos
 def read_rule_base(path: str | Path) -> tuple[RuleBase | None, list[Diagnostic]]:
     """Read and parse the rule base file at ``path`` (not yet checked); see :func:`parse_rule_base`."""
     file = str(path)
+    problem = file_too_large(path, MAX_RULE_BASE_BYTES)
+    if problem is not None:
+        return None, [_limit_diagnostic(problem, file)]
     try:
         text = Path(path).read_text(encoding="utf-8")
     except (OSError, UnicodeDecodeError) as err:

@@ -162,6 +162,8 @@ def resolve_parameters(
             values[name] = float(evaluate(default, {**env, **values}))
             if math.isnan(values[name]):
                 _scene_known(name, default, env)
+            if math.isinf(values[name]):  # durable_rules, which gets the values, knows no infinity
+                raise EvaluationError(default.loc, f"parameter '{name}' evaluates to {values[name]}, not a finite number")
         except EvaluationError as err:
             raise RuleBaseError(attach_sources([err.diagnostic])) from None
     return {p.name: values[p.name] for p in checked.rule_base.parameters}

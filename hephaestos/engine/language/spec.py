@@ -189,6 +189,12 @@ class RuleBaseSpec(_Spec):
     name: str = Field(..., min_length=1, description="Name of the rule base.")
     version: str = Field(..., description='Version of the rule base, a string (quote it: "1.0").')
     description: str = Field("", description="What the rule base is for.")
+    kind: Literal["lines", "seams", "potholes"] | None = Field(
+        None,
+        description="What the rule base judges: lines (enhance), seams (seam hypotheses: rules for expected and "
+        "hypothesis) or potholes (rules for blob and hypothesis). Absent: inferred from the rules' targets "
+        "(potholes with a rule for blob, seams with one for expected or hypothesis, else lines).",
+    )
     parameters: dict[ParameterName, ParameterSpec] = Field(
         default_factory=dict, description="Named parameters used in expressions."
     )

@@ -84,6 +84,11 @@ class Lines:
         for name in sorted(needed & set(ATTRIBUTE_COLUMNS)):
             values = [getattr(l.attributes, name) for l in lines]
             self.attrs[name] = np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
+            infinite = np.isinf(self.attrs[name])
+            if infinite.any():  # durable_rules' JSON has no infinity; NaN is "not measured"
+                row = int(np.argmax(infinite))
+                raise EngineError(f"line {int(self.ids[row])}: attribute {name} is {self.attrs[name][row]}, "
+                                  "not a finite number (leave it out when it was not measured)")
         moments = [l.attributes.moments for l in lines]
         self.moments = np.array([m if m is not None and len(m) == 6 else [np.nan] * 6 for m in moments]).reshape(n, 6)
         self.attributes: list[LineAttributes] = [l.attributes for l in lines]

@@ -1,0 +1,5 @@
+name: m
+version: "1"
+stages:
+  - <<: {name: s}
+    rules: [{id: r, then: [reject]}]

@@ -1,0 +1,3 @@
+name: !custom t
+version: "1"
+stages: []

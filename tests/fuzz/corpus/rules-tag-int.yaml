@@ -1,0 +1,3 @@
+name: !!int x
+version: "1"
+stages: []

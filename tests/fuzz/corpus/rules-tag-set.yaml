@@ -1,0 +1,4 @@
+name: t
+version: "1"
+parameters: !!set {a, b}
+stages: []
