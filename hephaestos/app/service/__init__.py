@@ -1,8 +1,11 @@
 """The HTTP service: FastAPI routes over the engine, the detector and the rule language.
 
 One router per resource: ``rules`` (``GET /rules``, ``GET /rules/{name}``,
-``POST /rules/lint``), ``detect`` (``POST /detect``), ``enhance``
-(``POST /enhance``, ``POST /enhance/image``), and ``GET /health``. The
+``POST /rules/lint``), ``rule_versions`` (``PUT /rules/{name}``, its versions
+and restore, over ``catalogue`` and ``live_rules``), ``detect`` (``POST /detect``),
+``enhance`` (``POST /enhance``, ``POST /enhance/image``), ``hypotheses``,
+``cameras``, and ``GET /health``; ``auth`` guards the routes that write, ``ui``
+serves the experts' page and ``/docs``, ``workers`` runs it all. The
 request and response models are the data contract (:mod:`hephaestos.models`)
 and :mod:`~hephaestos.app.service.schemas`; the engines and the database
 come from the dependencies in :mod:`~hephaestos.app.service.deps`. Start

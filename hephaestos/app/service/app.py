@@ -7,15 +7,14 @@ from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Annotated
 
-from fastapi import APIRouter, Depends, FastAPI, Request
-from fastapi.responses import JSONResponse
+from fastapi import APIRouter, Depends, FastAPI
 
 from hephaestos.engine import RULES_DIR
-from hephaestos.app.service import cameras, detect, enhance, hypotheses, rules
+from hephaestos.app.service import auth, cameras, detect, enhance, hypotheses, rule_versions, rules, ui
 from hephaestos.app.service.catalogue import RuleCatalogue
 from hephaestos.app.service.deps import get_catalogue, get_database_path
-from hephaestos.app.service import images
 from hephaestos.app.service.errors import install_handlers
+from hephaestos.app.service.limits import BodyLimit, Limits
 from hephaestos.app.service.schemas import Health
 
 __all__ = ["create_app"]
@@ -41,21 +40,13 @@ def _version() -> str:
 def health(catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
            db_path: Annotated[Path | None, Depends(get_database_path)]) -> Health:
     """The service is up: its version, the rule bases it can run, its domain database."""
-    database = str(db_path) if db_path is not None and db_path.is_file() else None
+    database = db_path.name if db_path is not None and db_path.is_file() else None  # no server path in answers
     return Health(version=_version(), rule_bases=catalogue.names(), database=database)
 
 
-async def _refuse_large_bodies(request: Request, call_next):
-    """413 (S104) for any request whose declared length passes ``images.MAX_BODY_BYTES``, before it is read."""
-    declared = request.headers.get("content-length", "")
-    if declared.isdigit() and int(declared) > images.MAX_BODY_BYTES:
-        error = images.too_large(int(declared))
-        return JSONResponse(status_code=error.status, content=error.body.model_dump(mode="json"))
-    return await call_next(request)
-
-
 def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
-               db_path: str | Path | None = None) -> FastAPI:
+               db_path: str | Path | None = None, rules_store: str | Path | None = None,
+               token: str | None = None, protect_reads: bool = False, limits: Limits | None = None) -> FastAPI:
     """The HTTP service over the rule bases of ``rules_dir``.
 
     Parameters
@@ -67,25 +58,50 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
         The domain database (rule-parameter sets); default ``$HEPHAESTOS_DB``, else
         ``~/.local/share/hephaestos/domain.sqlite``, as the command line. It is only read, except by
         ``POST /cameras/calibrate``, which stores the camera it calibrates.
+    rules_store : path, optional
+        The folder that keeps the rule base versions uploaded (``PUT /rules/{name}``) across restarts;
+        default ``rule-bases/`` beside the domain database. Created by the first upload.
+    token : str, optional
+        The bearer token of the routes that write (:mod:`~hephaestos.app.service.auth`); default
+        ``$HEPHAESTOS_TOKEN``. Without one the service takes no writes.
+    protect_reads : bool, optional
+        Whether the routes that only read need the token too.
+    limits : Limits, optional
+        What one request may cost (body, lines of a drawing, pixels of an image, time):
+        :class:`~hephaestos.app.service.limits.Limits`, by default with ``$HEPHAESTOS_MAX_LINES``
+        and ``$HEPHAESTOS_TIME_LIMIT`` where set.
 
     Returns
     -------
     FastAPI
-        Routes ``/health``, ``/rules``, ``/rules/{name}``, ``/rules/lint``, ``/detect``,
-        ``/enhance``, ``/enhance/image``, ``/hypotheses``, ``/hypotheses/image`` and ``/cameras/calibrate``.
+        Routes ``/health``, ``/rules``, ``/rules/{name}`` (GET, PUT), ``/rules/{name}/versions``,
+        ``/rules/{name}/text``, ``/rules/{name}/restore``, ``/rules/lint``, ``/detect``, ``/enhance``,
+        ``/enhance/image``, ``/hypotheses``, ``/hypotheses/image`` and ``/cameras/calibrate``; the page
+        at ``/`` (``/ui/``) and the API documentation at ``/docs``.
 
     Raises
     ------
     ValueError
-        A rules source is missing or holds no file, or two files give the same rule base name.
+        A rules source is missing or holds no file, two files give the same rule base name, the
+        store cannot be read, or a token is too short (or ``protect_reads`` without one).
     """
     from hephaestos.domain_db import default_db_path
 
-    app = FastAPI(title="Hephaestos", version=_version(), description=_DESCRIPTION)
-    app.state.catalogue = RuleCatalogue(rules_dir)
+    # /docs is served from the bundled Swagger UI (ui.py): FastAPI's own loads it from a CDN.
+    app = FastAPI(title="Hephaestos", version=_version(), description=_DESCRIPTION, docs_url=None, redoc_url=None)
     app.state.db_path = Path(db_path) if db_path is not None else default_db_path()
+    store = Path(rules_store) if rules_store is not None else app.state.db_path.parent / "rule-bases"
+    app.state.catalogue = RuleCatalogue(rules_dir, store=store)
+    app.state.access = auth.Access(token if token is not None else auth.environment_token(), protect_reads)
+    if protect_reads and app.state.access.token is None:
+        raise ValueError(f"protecting reads needs a token (--token-file FILE or {auth.TOKEN_ENV})")
+    app.state.limits = limits if limits is not None else Limits.from_environment()
     install_handlers(app)
-    app.middleware("http")(_refuse_large_bodies)
-    for router in (health_router, rules.router, detect.router, enhance.router, hypotheses.router, cameras.router):
-        app.include_router(router)
+    app.add_middleware(BodyLimit)
+    for router in (health_router, rules.router, rule_versions.read_router, detect.router, enhance.router,
+                   hypotheses.router):
+        app.include_router(router, dependencies=auth.READ)
+    for router in (rule_versions.write_router, cameras.router):
+        app.include_router(router, dependencies=auth.WRITE)
+    ui.install(app)
     return app

@@ -17,12 +17,12 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
-from starlette.concurrency import run_in_threadpool
 from starlette.datastructures import UploadFile
 
 from hephaestos.app.service.deps import get_database_path, open_database
 from hephaestos.app.service.errors import ServiceError
-from hephaestos.app.service.images import ImageUpload, upload_path
+from hephaestos.app.service.images import ImageUpload, check_pixels, upload_path
+from hephaestos.app.service.limits import run_limited
 from hephaestos.app.service.schemas import Diagnostic, ErrorResponse
 from hephaestos.domain_db.models import Camera, Chessboard
 
@@ -85,6 +85,7 @@ async def _read_uploads(request: Request) -> list[ImageUpload]:
         upload = ImageUpload(await item.read(), item.filename or f"upload-{k}")
         if not upload.data:
             raise ServiceError.at_field(422, "S200", f"{upload.name}: the image is empty", f"body.file.{k}")
+        check_pixels(request, upload, f"body.file.{k}")
         uploads.append(upload)
     if not uploads:
         raise ServiceError.at_field(422, "S100", "the form has no image: send each as a field 'file'", "body.file")
@@ -145,5 +146,5 @@ async def calibrate(
     except ValueError as exc:
         raise ServiceError.at_field(422, "S100", str(exc), "query.board") from None
     uploads = await _read_uploads(request)
-    camera = await run_in_threadpool(_calibrate, uploads, board, options, db_path)
+    camera = await run_limited(request, _calibrate, uploads, board, options, db_path)
     return JSONResponse(camera.model_dump(mode="json"))

@@ -13,7 +13,7 @@ from fastapi import Request
 from hephaestos.app.service.catalogue import RuleCatalogue
 from hephaestos.app.service.errors import ServiceError
 
-__all__ = ["get_catalogue", "get_database_path", "open_database", "parameter_set_overrides"]
+__all__ = ["get_catalogue", "get_database_path", "open_database", "parameter_set_overrides", "without_path"]
 
 
 def get_catalogue(request: Request) -> RuleCatalogue:
@@ -31,10 +31,15 @@ def open_database(db_path: Path | None, field: str):
     from hephaestos.domain_db import DomainDB
 
     if db_path is None or not db_path.is_file():
-        where = f" at {db_path}" if db_path is not None else ""
+        where = f" ({db_path.name})" if db_path is not None else ""  # no server path in answers
         message = f"the service has no domain database{where}; create it with `hephaestos db init` and restart"
         raise ServiceError.at_field(422, "S103", message, field)
     return DomainDB(db_path)
+
+
+def without_path(message: str, path: Path) -> str:
+    """``message`` with the database's path given as its file name: no answer names a server path."""
+    return message.replace(str(path), path.name)
 
 
 def parameter_set_overrides(db_path: Path | None, name: str, rule_base: str, *, field: str) -> dict[str, object]:
@@ -54,7 +59,7 @@ def parameter_set_overrides(db_path: Path | None, name: str, rule_base: str, *, 
         try:
             record = db.rule_parameter_set(name)
         except RecordNotFound as exc:
-            raise ServiceError.at_field(404, "S102", str(exc), field) from None
+            raise ServiceError.at_field(404, "S102", without_path(str(exc.args[0]), db.path), field) from None
     if record.rule_base != rule_base:
         message = f"rule-parameter set '{name}' is for rule base '{record.rule_base}', not '{rule_base}'"
         raise ServiceError.at_field(422, "S102", message, field)

@@ -5,9 +5,8 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import APIRouter, Query, Request
-from starlette.concurrency import run_in_threadpool
-
 from hephaestos.app.service.images import image_body, read_image, survey_bytes
+from hephaestos.app.service.limits import run_limited
 from hephaestos.app.service.schemas import DetectOptions, ErrorResponse
 from hephaestos.models import LineDrawing
 
@@ -32,5 +31,5 @@ async def detect(request: Request, options: Annotated[DetectOptions, Query()]) -
     ``no_check=true`` surveys it anyway.
     """
     image = await read_image(request, options.filename)
-    survey = await run_in_threadpool(survey_bytes, image.data, image.name, options)
+    survey = await run_limited(request, survey_bytes, image.data, image.name, options)
     return survey.to_drawing()

@@ -8,7 +8,6 @@ from typing import Annotated
 import numpy as np
 from fastapi import APIRouter, Depends, Query, Request
 from pydantic import Field, ValidationError
-from starlette.concurrency import run_in_threadpool
 
 from hephaestos.engine import Engine
 from hephaestos.engine.language import RuleBaseError, parse_overrides
@@ -17,6 +16,8 @@ from hephaestos.app.service.deps import get_catalogue, get_database_path, parame
 from hephaestos.app.service.detect import IMAGE_ERRORS
 from hephaestos.app.service.errors import ServiceError, engine_errors, rule_base_error, set_places
 from hephaestos.app.service.images import ImageUpload, image_body, read_image, survey_bytes
+from hephaestos.app.service.limits import check_line_count, run_limited
+from hephaestos.app.service.live_rules import answer
 from hephaestos.app.service.schemas import DetectOptions, EnhanceRequest, ErrorResponse
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
@@ -82,7 +83,8 @@ def _overrides(db_path: Path | None, parameter_set: str | None, rules: str, name
 
 
 @router.post("", response_model=EnhancementResult, responses=_ERRORS)
-def enhance(
+async def enhance(
+    request: Request,
     body: EnhanceRequest,
     catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     db_path: Annotated[Path | None, Depends(get_database_path)],
@@ -90,14 +92,17 @@ def enhance(
     """Judge the lines of a drawing: the enhanced drawing and the explanation of every decision.
 
     Overrides come from ``parameter_set`` (the domain database), then ``parameters``; an unknown or
-    ill-typed one is a 422 naming its field, with the rule language's E600 diagnostic.
+    ill-typed one is a 422 naming its field, with the rule language's E600 diagnostic. The answer
+    names the rule base version it ran on (header X-Rule-Base-Version, field rule_base_activation).
     """
-    engine = catalogue.engine(body.rules, field="body.rules")
+    lease = catalogue.lease(body.rules, field="body.rules", kind="lines", where="/enhance")
+    check_line_count(len(body.drawing.lines), request, "body.drawing.lines")
     _check_finite(body.drawing)
     named = dict(body.parameters)
     overrides, fields = _overrides(db_path, body.parameter_set, body.rules, named,
                                    {n: f"body.parameters.{n}" for n in named}, "body.parameter_set")
-    return run_engine(engine, body.drawing, body.scene, overrides, fields)
+    result = await run_limited(request, run_engine, lease.engine, body.drawing, body.scene, overrides, fields)
+    return answer(result, lease.version)
 
 
 def query_overrides(items: list[str]) -> dict[str, object]:
@@ -143,10 +148,11 @@ async def enhance_image(
 
     A multipart upload may carry a ``scene`` field besides ``file``; overrides are ``set=NAME=VALUE``.
     """
-    engine = catalogue.engine(options.rules, field="query.rules")
+    lease = catalogue.lease(options.rules, field="query.rules", kind="lines", where="/enhance/image")
     named = query_overrides(options.set)
     fields = {name: f"query.set.{where.line - 1}" for name, (_, where) in named.items()}
     merged, fields = _overrides(db_path, options.parameter_set, options.rules, named, fields, "query.parameter_set")
     image = await read_image(request, options.filename, text_fields=("scene",))
     scene = _scene_field(image)  # a bad scene is refused before the image is surveyed
-    return await run_in_threadpool(_survey_and_enhance, engine, image, options, scene, merged, fields)
+    result = await run_limited(request, _survey_and_enhance, lease.engine, image, options, scene, merged, fields)
+    return answer(result, lease.version)

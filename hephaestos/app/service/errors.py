@@ -21,6 +21,7 @@ from starlette.exceptions import HTTPException
 
 from hephaestos.engine.language import Diagnostic as LanguageDiagnostic
 from hephaestos.engine.language import RuleBaseError
+from hephaestos.engine.language.parameters import OVERRIDE_FILE
 from hephaestos.engine.runtime import EngineError
 from hephaestos.app.service.schemas import Diagnostic, ErrorResponse, ImageRefusal
 
@@ -38,10 +39,11 @@ def diagnostic_model(d: LanguageDiagnostic, *, field: str | None = None) -> Diag
 class ServiceError(Exception):
     """An answer other than 200: the HTTP status and the :class:`ErrorResponse` body."""
 
-    def __init__(self, status: int, body: ErrorResponse):
+    def __init__(self, status: int, body: ErrorResponse, headers: dict[str, str] | None = None):
         super().__init__(body.message)
         self.status = status
         self.body = body
+        self.headers = dict(headers or {})
 
     @classmethod
     def at_field(cls, status: int, code: str, message: str, field: str | None) -> "ServiceError":
@@ -71,11 +73,21 @@ def rule_base_error(exc: RuleBaseError, fields: Mapping[tuple[str, int], str] | 
     the client sent.
     """
     fields = fields or {}
-    out = [diagnostic_model(d, field=fields.get((d.file, d.line))) for d in exc.diagnostics]
-    message = str(exc.diagnostics[0]) if exc.diagnostics else "error in the rule base or its overrides"
+    out = [_override_model(d, fields.get((d.file, d.line))) for d in exc.diagnostics]
+    first = out[0] if out else None
+    message = "error in the rule base or its overrides" if first is None else (
+        f"{first.field}: {first.code} {first.message}" if first.file == "request" else str(exc.diagnostics[0]))
     if len(out) > 1:
         message += f" (and {len(out) - 1} more)"
     return ServiceError.of_diagnostics(422, message, out)
+
+
+def _override_model(d: LanguageDiagnostic, field: str | None) -> Diagnostic:
+    """A diagnostic of a query override (the language's ``--set``, the command line's word) as one of the request."""
+    model = diagnostic_model(d, field=field)
+    if field is not None and d.file == OVERRIDE_FILE:
+        model.file = "request"
+    return model
 
 
 def set_places(count: int) -> dict[tuple[str, int], str]:
@@ -121,7 +133,9 @@ def install_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(ServiceError)
     async def _service(request: Request, exc: ServiceError) -> JSONResponse:
-        return _answer(exc.status, exc.body)
+        answer = _answer(exc.status, exc.body)
+        answer.headers.update(exc.headers)
+        return answer
 
     @app.exception_handler(RuleBaseError)
     async def _rules(request: Request, exc: RuleBaseError) -> JSONResponse:

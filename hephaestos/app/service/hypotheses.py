@@ -16,14 +16,15 @@ from typing import Annotated, Any
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
-from starlette.concurrency import run_in_threadpool
 
 from hephaestos.app.service.catalogue import RuleCatalogue
-from hephaestos.app.service.deps import get_catalogue, get_database_path, open_database
+from hephaestos.app.service.deps import get_catalogue, get_database_path, open_database, without_path
 from hephaestos.app.service.detect import IMAGE_ERRORS
 from hephaestos.app.service.enhance import query_overrides
 from hephaestos.app.service.errors import ServiceError, engine_errors, set_places
 from hephaestos.app.service.images import ImageUpload, image_body, read_image, survey_bytes, upload_path
+from hephaestos.app.service.limits import check_line_count, run_limited
+from hephaestos.app.service.live_rules import VERSION_HEADER, stamp
 from hephaestos.app.service.schemas import DetectOptions, ErrorResponse
 from hephaestos.surveys import PotholeSurvey, SEAM_DETECTOR_OPTIONS, SeamSurvey, SurveyResult
 from hephaestos.models import LineDrawing
@@ -65,47 +66,62 @@ class HypothesesImageOptions(DetectOptions, _Scene):
     set: list[str] = Field(default_factory=list, description="Overrides NAME=VALUE of the hypothesis rule base.")
 
 
-def _lookup(call, field: str):
-    """``call()``, with a record the database lacks as 404 S105 naming ``field``."""
+def _lookup(call, field: str, db):
+    """``call()``, with a record the database ``db`` lacks as 404 S105 naming ``field``."""
     from hephaestos.domain_db import RecordNotFound
 
     try:
         return call()
     except RecordNotFound as exc:
-        raise ServiceError.at_field(404, "S105", str(exc.args[0]), field) from None
+        raise ServiceError.at_field(404, "S105", without_path(str(exc.args[0]), db.path), field) from None
     except ValueError as exc:  # no single pose
-        raise ServiceError.at_field(422, "S100", str(exc), field.rsplit(".", 1)[0] + ".pose") from None
+        message = without_path(str(exc), db.path)
+        raise ServiceError.at_field(422, "S100", message, field.rsplit(".", 1)[0] + ".pose") from None
 
 
-def _engines(catalogue: RuleCatalogue, scene: _Scene, where: str, default: str):
-    rules = catalogue.engine(scene.rules or default, field=f"{where}.rules")
+def _leases(catalogue: RuleCatalogue, scene: _Scene, where: str, default: str):
+    """The leases of the hypothesis rule base (of kind ``default``) and of the line rule base run first."""
+    route = "/hypotheses" + ("/image" if where == "query" else "")
+    rules = catalogue.lease(scene.rules or default, field=f"{where}.rules", kind=default, where=route)
     enhance = None
     if default == "seams" and scene.enhance_rules not in (None, "none"):
-        enhance = catalogue.engine(scene.enhance_rules, field=f"{where}.enhance_rules")
+        enhance = catalogue.lease(scene.enhance_rules, field=f"{where}.enhance_rules", kind="lines",
+                                  where=f"{route} (enhance_rules)")
     return rules, enhance
 
 
-def _response(result: SurveyResult) -> JSONResponse:
+def _response(result: SurveyResult, rules, enhance) -> JSONResponse:
+    """The result, each enhancement naming the rule base version it ran on (and the header naming both)."""
+    result = result.model_copy(update={
+        "result": stamp(result.result, rules.version), "guided_result": stamp(result.guided_result, rules.version),
+        "enhancement": stamp(result.enhancement, enhance.version) if enhance is not None else result.enhancement})
+    labels = ", ".join(lease.version.label for lease in (rules, enhance) if lease is not None)
     # PotResult's field is is_present in JSON, as seed 001 names it
-    return JSONResponse(result.model_dump(mode="json", by_alias=True))
+    return JSONResponse(result.model_dump(mode="json", by_alias=True), headers={VERSION_HEADER: labels})
 
 
 @router.post("", response_model=SurveyResult, responses=_ERRORS)
-def hypotheses(
+async def hypotheses(
+    request: Request,
     body: HypothesesRequest,
     catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ):
     """The seam hypotheses of a drawing of a workpiece seen by a camera from a pose (rules/seams.yaml)."""
-    rules, enhance = _engines(catalogue, body, "body", "seams")
+    rules, enhance = _leases(catalogue, body, "body", "seams")
+    check_line_count(len(body.drawing.lines), request, "body.drawing.lines")
+    result = await run_limited(request, _survey_drawing, body, db_path, rules, enhance)
+    return _response(result, rules, enhance)
+
+
+def _survey_drawing(body: HypothesesRequest, db_path: Path | None, rules, enhance) -> SurveyResult:
     with open_database(db_path, "body.workpiece") as db:
         survey = _lookup(lambda: SeamSurvey.from_db(db, body.workpiece, body.camera, body.pose, body.lighting),
-                         "body.workpiece")
+                         "body.workpiece", db)
     places = {("parameters", i): f"body.parameters.{name}" for i, name in enumerate(body.parameters, start=1)}
     with engine_errors(places, "body"):
-        result = survey.run(body.drawing, rules=rules, enhance_rules=enhance,
-                                   parameters=body.parameters or None)
-    return _response(result)
+        return survey.run(body.drawing, rules=rules.engine, enhance_rules=enhance.engine if enhance else None,
+                          parameters=body.parameters or None)
 
 
 def _grey(image: ImageUpload):
@@ -125,13 +141,13 @@ def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: 
     with open_database(db_path, where) as db:
         if options.potholes:
             survey = _lookup(lambda: PotholeSurvey.from_db(db, options.camera, options.pose, options.pothole_model),
-                             where)
+                             where, db)
         else:
             if options.workpiece is None:
                 raise ServiceError.at_field(422, "S100", "a seam survey needs a workpiece (or potholes=true)",
                                             "query.workpiece")
             survey = _lookup(lambda: SeamSurvey.from_db(db, options.workpiece, options.camera, options.pose,
-                                                    options.lighting), "query.workpiece")
+                                                    options.lighting), "query.workpiece", db)
     places = set_places(len(options.set))
     if options.potholes:
         grey = _grey(image)
@@ -152,8 +168,9 @@ async def hypotheses_image(
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ):
     """Detect the lines of an image and find the workpiece's seams, or (``potholes=true``) the pothole in view."""
-    rules, enhance = _engines(catalogue, options, "query", "potholes" if options.potholes else "seams")
+    rules, enhance = _leases(catalogue, options, "query", "potholes" if options.potholes else "seams")
     overrides = query_overrides(options.set)
     image = await read_image(request, options.filename)
-    result = await run_in_threadpool(_survey_image, image, options, db_path, rules, enhance, overrides)
-    return _response(result)
+    result = await run_limited(request, _survey_image, image, options, db_path, rules.engine,
+                               enhance.engine if enhance else None, overrides)
+    return _response(result, rules, enhance)

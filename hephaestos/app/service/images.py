@@ -25,7 +25,7 @@ from hephaestos.vision.pipeline import ImageDetection, detect_image
 
 __all__ = [
     "MAX_BODY_BYTES", "too_large", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes",
-    "survey_arguments", "upload_path",
+    "survey_arguments", "upload_path", "check_pixels",
 ]
 
 #: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
@@ -58,21 +58,24 @@ def image_body(**text_fields: str) -> dict:
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
-def too_large(size: int) -> ServiceError:
+def too_large(size: int, limit: int = MAX_BODY_BYTES) -> ServiceError:
     """413 (S104) for a body of ``size`` bytes."""
-    message = f"request body of {size} bytes is larger than the {MAX_BODY_BYTES} bytes accepted"
+    message = f"request body of {size} bytes is larger than the {limit} bytes accepted"
     return ServiceError.at_field(413, "S104", message, "body")
 
 
 async def read_body(request: Request) -> bytes:
-    """The raw body; 413 (S104) beyond :data:`MAX_BODY_BYTES`.
+    """The raw body; 413 (S104) beyond the app's ``Limits.max_body_bytes``.
 
-    A declared length is refused before the body is read by the app's middleware; this catches
-    a chunked body of no declared length.
+    The app's middleware (:class:`~hephaestos.app.service.limits.BodyLimit`) refuses a larger body
+    before the route runs, declared or chunked; this is for an app without it.
     """
+    from hephaestos.app.service.limits import limits_of
+
     data = await request.body()
-    if len(data) > MAX_BODY_BYTES:
-        raise too_large(len(data))
+    limit = limits_of(request).max_body_bytes
+    if len(data) > limit:
+        raise too_large(len(data), limit)
     return data
 
 
@@ -116,7 +119,22 @@ async def read_image(request: Request, filename: str | None = None, *,
         image = ImageUpload(await read_body(request), filename or "upload")
     if not image.data:
         raise ServiceError.at_field(422, "S200", f"{image.name}: the image is empty", "body")
+    check_pixels(request, image, "body")
     return image
+
+
+def check_pixels(request: Request, image: ImageUpload, field: str) -> None:
+    """The upload's header read before anything is decoded: 413 (S203) when it declares more pixels than the
+    service accepts (``Limits.max_pixels``), 422 (S200) when it is no image the survey reads."""
+    from hephaestos.app.service.limits import limits_of
+    from hephaestos.vision.imageio import ImageError, ImageTooLarge, check_image_size
+
+    try:
+        check_image_size(image.data, image.name, limits_of(request).max_pixels)
+    except ImageTooLarge as exc:
+        raise ServiceError.at_field(413, "S203", str(exc), field) from None
+    except ImageError as exc:
+        raise ServiceError.at_field(422, "S200", str(exc), field) from None
 
 
 def survey_arguments(options: DetectOptions) -> dict:

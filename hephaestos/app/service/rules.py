@@ -14,14 +14,16 @@ from hephaestos.app.service.catalogue import RuleCatalogue
 from hephaestos.app.service.deps import get_catalogue
 from hephaestos.app.service.errors import ServiceError, diagnostic_model
 from hephaestos.app.service.images import read_body
+from hephaestos.app.service.limits import run_limited
 from hephaestos.app.service.schemas import ErrorResponse, LintRequest, LintResult, RuleBaseInfo
 
-__all__ = ["router", "lint_text"]
+__all__ = ["router", "lint_text", "text_request", "TEXT_BODY"]
 
 router = APIRouter(prefix="/rules", tags=["rules"])
 
 _ERRORS = {404: {"model": ErrorResponse}, 422: {"model": ErrorResponse}}
-_LINT_BODY = {
+#: OpenAPI request body of a route that takes a rule base text (lint, upload).
+TEXT_BODY = {
     "requestBody": {
         "required": True,
         "description": "The YAML text of a rule base file (text/yaml, text/plain), or a LintRequest as JSON.",
@@ -55,7 +57,8 @@ def rule_base(name: str, catalogue: Annotated[RuleCatalogue, Depends(get_catalog
     return catalogue.info(name, field="path.name")
 
 
-def _lint_request(data: bytes, content_type: str, file: str) -> LintRequest:
+def text_request(data: bytes, content_type: str, file: str) -> LintRequest:
+    """A rule base text sent as YAML (any content type but JSON) or as a LintRequest in JSON; S100 otherwise."""
     try:
         if content_type.startswith("application/json"):
             return LintRequest.model_validate(json.loads(data))
@@ -71,7 +74,7 @@ def _lint_request(data: bytes, content_type: str, file: str) -> LintRequest:
         raise ServiceError.at_field(422, "S100", first["msg"], field) from None
 
 
-@router.post("/lint", response_model=LintResult, openapi_extra=_LINT_BODY,
+@router.post("/lint", response_model=LintResult, openapi_extra=TEXT_BODY,
              responses={413: {"model": ErrorResponse}, 422: {"model": ErrorResponse}})
 async def lint(
     request: Request,
@@ -81,5 +84,5 @@ async def lint(
 
     A text with errors is still a 200: the errors are the result, ``ok`` says whether there are any.
     """
-    body = _lint_request(await read_body(request), request.headers.get("content-type", ""), file)
-    return lint_text(body.text, body.file)
+    body = text_request(await read_body(request), request.headers.get("content-type", ""), file)
+    return await run_limited(request, lint_text, body.text, body.file)  # off the event loop, within the time limit

@@ -38,9 +38,17 @@ SERVICE_CODES: dict[str, str] = {
     "S104": "request body too large",
     "S105": "unknown record of the domain database (workpiece, camera, pose, lighting, pothole model)",
     "S106": "the domain database holds a record of that name already (replace was not asked)",
+    "S107": "rule base of the wrong kind (lines, seams, potholes) for the route or the name it replaces",
+    "S108": "the rule base text names another rule base than the route",
+    "S109": "no or a wrong bearer token (401), or a service that takes no writes (403)",
+    "S110": "unknown rule base version, or no earlier version to restore",
+    "S111": "the rule base store could not be written (nothing was activated)",
+    "S112": "the request took longer than the service's time limit (503)",
+    "S113": "a drawing of more lines than the service accepts (413)",
     "S200": "unreadable image",
     "S201": "image refused (too dark, too bright or too flat to survey)",
     "S202": "bad detector option",
+    "S203": "image larger than the service accepts (pixels its header declares; 413)",
     "S300": "the engine could not run the rule base on the drawing",
     "S400": "calibration refused (too few usable boards, RMS error too high, focal lengths undetermined)",
     "S500": "internal error",
@@ -90,7 +98,7 @@ class Health(BaseModel):
     status: Literal["ok"] = "ok"
     version: str
     rule_bases: list[str] = Field(..., description="Names of the rule bases that loaded.")
-    database: str | None = Field(None, description="Path of the domain database, when the service has one.")
+    database: str | None = Field(None, description="File name of the domain database, when the service has one.")
 
 
 class ParameterInfo(BaseModel):
@@ -111,11 +119,18 @@ class RuleBaseInfo(BaseModel):
     name: str
     version: str
     description: str
-    source: str = Field(..., description="File the rule base was read from.")
+    source: str = Field(..., description="File the rule base was read from (its name, or <name>/v<k>.yaml in the "
+                                         "service's store for an upload).")
     stages: list[str] = Field(default_factory=list)
     parameters: list[ParameterInfo] = Field(default_factory=list)
     diagnostics: list[Diagnostic] = Field(
         default_factory=list, description="Load-time errors: a rule base with any cannot be run."
+    )
+    kind: Literal["lines", "seams", "potholes"] | None = Field(
+        None, description="What it judges (hephaestos.engine.kinds); null for a rule base with errors."
+    )
+    active_version: int | None = Field(
+        None, description="The service's number of the active version (GET /rules/{name}/versions)."
     )
 
 

@@ -37,9 +37,14 @@ def db_path(tmp_path):
     return path
 
 
+# Calibrating writes the domain database: the route needs the service's token.
+TOKEN = "camera-test-token-0123"
+AUTH = {"Authorization": f"Bearer {TOKEN}"}
+
+
 @pytest.fixture()
 def client(db_path) -> TestClient:
-    return TestClient(create_app(rules_dir=RULES_DIR, db_path=db_path))
+    return TestClient(create_app(rules_dir=RULES_DIR, db_path=db_path, token=TOKEN), headers=AUTH)
 
 
 def _files(pngs, names=None):
@@ -99,7 +104,7 @@ def test_bad_requests_name_the_field(client, pngs, params, files, status, code, 
 def test_a_raw_body_is_refused_and_a_service_without_database_says_so(client, pngs, tmp_path):
     res = client.post("/cameras/calibrate", params=QUERY, content=pngs[0], headers={"content-type": "image/png"})
     assert res.status_code == 422 and "multipart form" in res.json()["message"]
-    bare = TestClient(create_app(rules_dir=RULES_DIR, db_path=tmp_path / "none.sqlite"))
+    bare = TestClient(create_app(rules_dir=RULES_DIR, db_path=tmp_path / "none.sqlite", token=TOKEN), headers=AUTH)
     res = bare.post("/cameras/calibrate", params=QUERY, files=_files(pngs))
     assert res.status_code == 422 and res.json()["error"] == "S103"
 

@@ -28,7 +28,7 @@ from hephaestos.engine import Engine, RULES_DIR, default_rules_path
 from hephaestos.app.cli import main
 from hephaestos.engine.language import lint
 from hephaestos.app.service import RuleCatalogue, create_app, get_catalogue
-from hephaestos.app.service import images as service_images
+from hephaestos.app.service.limits import Limits
 from hephaestos.formats.drawing import load_drawing
 from hephaestos.models import EnhancementResult, Line, LineDrawing
 
@@ -79,8 +79,9 @@ def _cli(*args: str):
 
 
 def _comparable(result: EnhancementResult) -> dict:
-    """A result without what differs between runs by nature: stage timings, the image's file name."""
-    data = result.model_dump()
+    """A result without what differs between runs by nature: stage timings, the image's file name, and where the
+    rule base came from (a path for the API and the CLI; its file name and version number for the service)."""
+    data = result.model_dump(exclude={"rule_base_source", "rule_base_activation"})
     for stage in data["stages"]:
         stage.pop("seconds")
     if data["drawing"]["provenance"]:
@@ -97,14 +98,14 @@ def test_health_lists_the_rule_bases_and_the_database(client, db_path):
     body = client.get("/health").json()
     assert body["status"] == "ok" and body["version"]
     assert body["rule_bases"] == ["default", "linesel-1992", "potholes", "seams"]
-    assert body["database"] == str(db_path)
+    assert body["database"] == db_path.name  # the file's name: no answer gives a server path
 
 
 def test_rules_give_parameters_with_defaults_units_and_docs(client):
     bases = {b["name"]: b for b in client.get("/rules").json()}
     thesis = bases["linesel-1992"]
     assert thesis["version"] == "1.0" and "section 7.2" in thesis["description"]
-    assert thesis["source"] == str(THESIS) and thesis["diagnostics"] == []
+    assert thesis["source"] == THESIS.name and thesis["diagnostics"] == []
     assert thesis["stages"] == ["certain", "probabilities", "filtering", "joining", "connecting"]
     params = {p["name"]: p for p in thesis["parameters"]}
     assert params["MAXLINELENGTH"] == {
@@ -222,8 +223,8 @@ def test_detect_errors_name_the_upload_and_the_option(client, box_png):
     assert only_text.status_code == 422 and only_text.json()["diagnostics"][0]["field"] == "body.file"
 
 
-def test_a_body_too_large_is_refused_before_it_is_read(client, box_png, monkeypatch):
-    monkeypatch.setattr(service_images, "MAX_BODY_BYTES", 100)
+def test_a_body_too_large_is_refused_before_it_is_read(db_path, box_png):
+    client = TestClient(create_app(rules_dir=RULES_DIR, db_path=db_path, limits=Limits(max_body_bytes=100)))
     res = client.post("/detect", content=box_png.read_bytes())
     assert res.status_code == 413 and res.json()["error"] == "S104"
     big = _enhance(client, ROUGH)
@@ -327,7 +328,8 @@ def test_enhance_image_equals_the_enhance_command_on_the_image(client, box_png, 
                       content=box_png.read_bytes())
     assert bad.status_code == 422
     (diag,) = bad.json()["diagnostics"]
-    assert (diag["code"], diag["file"], diag["line"], diag["field"]) == ("E600", "--set", 2, "query.set.1")
+    assert (diag["code"], diag["file"], diag["line"], diag["field"]) == ("E600", "request", 2, "query.set.1")
+    assert "--set" not in bad.text  # the command line's word, not the request's
     malformed = client.post("/enhance/image?set=MAXLINELENGTH", content=box_png.read_bytes())
     assert malformed.status_code == 422 and malformed.json()["diagnostics"][0]["field"] == "query.set.0"
 
@@ -361,7 +363,7 @@ def test_a_broken_rule_base_is_listed_with_its_errors_and_cannot_run(tmp_path):
     broken = served.get("/rules/broken").json()
     assert [(d["code"], d["line"], d["rule_id"]) for d in broken["diagnostics"]] == [("E300", 8, "bad-name")]
     res = _enhance(served, ROUGH, rules="broken")
-    assert res.status_code == 422 and res.json()["diagnostics"][0]["file"] == str(tmp_path / "broken.yaml")
+    assert res.status_code == 422 and res.json()["diagnostics"][0]["file"] == "broken.yaml"
 
 
 def test_two_files_with_one_name_are_refused(tmp_path):
