@@ -28,6 +28,7 @@ demo: $(BIN)/hephaestos
 
 test: $(BIN)/hephaestos
 	$(BIN)/python -m pytest -q
+	$(BIN)/hephaestos test --coverage
 
 clean:
 	rm -rf $(VENV) out
