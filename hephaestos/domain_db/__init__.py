@@ -1,8 +1,8 @@
 """The domain database (DDB) and camera geometry (seed 000, 6.2 and figure 6.3).
 
 It knows the world: workpieces made of parts and weld seams, cameras,
-camera poses, lighting conditions, pothole models and named rule-parameter
-sets, on SQLite (:class:`DomainDB`), with YAML fixtures and DXF import; and
+camera poses, camera trajectories, lighting conditions, pothole models and
+named rule-parameter sets, on SQLite (:class:`DomainDB`), with YAML fixtures and DXF import; and
 the camera geometry that turns them into what a camera should see
 (:class:`PinholeCamera`, :func:`expected_drawing`, :func:`scene_context`).
 It imports nothing from ``vision`` or ``engine``.
@@ -46,6 +46,7 @@ from .models import (
     ThesisCameraModel,
     Workpiece,
 )
+from .trajectory import FramePose, Trajectory
 from .store import DomainDB, RecordExists, RecordNotFound, default_db_path
 
 __all__ = [
@@ -90,6 +91,8 @@ __all__ = [
     "Seam",
     "SeamType",
     "ThesisCameraModel",
+    "FramePose",
+    "Trajectory",
     "Workpiece",
     "bundled_fixture",
     "default_db_path",

@@ -48,6 +48,8 @@ __all__ = [
     "PotholeModel",
     "RuleParameter",
     "RuleParameterSet",
+    "FramePose",
+    "Trajectory",
     "Fixture",
     "FIXTURE_VERSION",
 ]
@@ -393,6 +395,7 @@ class Fixture(_Record):
     lighting: list[Lighting] = Field(default_factory=list)
     pothole_models: list[PotholeModel] = Field(default_factory=list)
     rule_parameter_sets: list[RuleParameterSet] = Field(default_factory=list)
+    trajectories: list["Trajectory"] = Field(default_factory=list)
 
     @model_validator(mode="after")
     def _unique_names(self) -> "Fixture":
@@ -411,4 +414,11 @@ _FIXTURE_KEYS = {
     "lighting": "name",
     "pothole_models": "name",
     "rule_parameter_sets": "name",
+    "trajectories": "name",
 }
+
+# Trajectories live in their own module (they refer to Pose, defined above); bound here for the Fixture.
+from hephaestos.domain_db.trajectory import FramePose, Trajectory  # noqa: E402
+
+Trajectory.model_rebuild(_types_namespace={"Pose": Pose})
+Fixture.model_rebuild()

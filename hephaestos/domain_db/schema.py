@@ -16,7 +16,8 @@ calibration parameters", and the DDB parameters of 7.1):
   distortion k1 k2 p1 p2 since version 2), ``poses``, ``lighting``,
   ``pothole_models``, ``rule_parameter_sets`` and ``rule_parameters``
   (version 2); the seams' ``width_mm`` since version 3; the cameras'
-  ``calibration`` report (JSON, NULL for a record typed in) since version 4.
+  ``calibration`` report (JSON, NULL for a record typed in) since version 4;
+  ``trajectories`` (a camera's pose per frame of an image sequence) since version 5.
 """
 
 from __future__ import annotations
@@ -149,7 +150,19 @@ _V4 = """
 ALTER TABLE cameras ADD COLUMN calibration TEXT;
 """
 
-MIGRATIONS: tuple[str, ...] = (_V1, _V2, _V3, _V4)
+# Version 5: camera trajectories of image sequences (issue 11). The record (a start pose and its moves,
+# or a pose per frame) is one JSON document, read and written whole like the calibration report.
+_V5 = """
+CREATE TABLE trajectories (
+    id          INTEGER PRIMARY KEY,
+    name        TEXT NOT NULL UNIQUE,
+    description TEXT NOT NULL DEFAULT '',
+    camera      TEXT,
+    record      TEXT NOT NULL
+);
+"""
+
+MIGRATIONS: tuple[str, ...] = (_V1, _V2, _V3, _V4, _V5)
 """Migration scripts; script ``i`` (0-based) takes the schema to version ``i + 1``."""
 
 SCHEMA_VERSION = len(MIGRATIONS)

@@ -33,6 +33,7 @@ from hephaestos.domain_db.models import (
     RuleParameterSet,
     Seam,
     ThesisCameraModel,
+    Trajectory,
     Workpiece,
 )
 from hephaestos.domain_db.schema import migrate
@@ -42,7 +43,7 @@ __all__ = ["DomainDB", "default_db_path", "ENV_VAR", "RecordExists", "RecordNotF
 ENV_VAR = "HEPHAESTOS_DB"
 """Environment variable naming the database file."""
 
-KINDS = ("workpieces", "cameras", "poses", "lighting", "pothole_models", "rule_parameter_sets")
+KINDS = ("workpieces", "cameras", "poses", "lighting", "pothole_models", "rule_parameter_sets", "trajectories")
 
 
 class RecordNotFound(KeyError):
@@ -165,9 +166,13 @@ class DomainDB:
                 self._put_pothole(conn, pot)
             for rps in fixture.rule_parameter_sets:
                 self._put_rule_parameters(conn, rps)
+            for traj in fixture.trajectories:
+                conn.execute("DELETE FROM trajectories WHERE name = ?", (traj.name,))
+                conn.execute("INSERT INTO trajectories (name, description, camera, record) VALUES (?, ?, ?, ?)",
+                             (traj.name, traj.description, traj.camera, traj.model_dump_json()))
         return {kind: len(getattr(fixture, kind)) for kind in KINDS}
 
-    def put(self, record: Workpiece | Camera | Pose | Lighting | PotholeModel | RuleParameterSet) -> None:
+    def put(self, record: Workpiece | Camera | Pose | Lighting | PotholeModel | RuleParameterSet | Trajectory) -> None:
         """Store (insert or replace) one record."""
         field = _KIND_OF[type(record)]
         self.import_fixture(Fixture(**{field: [record]}), replace=True)
@@ -288,11 +293,11 @@ class DomainDB:
         """:meth:`names` for every kind."""
         return {kind: self.names(kind) for kind in KINDS}
 
-    def find(self, key: str) -> list[Workpiece | Camera | Pose | Lighting | PotholeModel | RuleParameterSet]:
+    def find(self, key: str) -> list[Workpiece | Camera | Pose | Lighting | PotholeModel | RuleParameterSet | Trajectory]:
         """Every record, of any kind, whose code or name is ``key``."""
         return [self.get(kind, key) for kind in KINDS if key in {k for k, _ in self.names(kind)}]
 
-    def get(self, kind: str, key: str) -> Workpiece | Camera | Pose | Lighting | PotholeModel | RuleParameterSet:
+    def get(self, kind: str, key: str) -> Workpiece | Camera | Pose | Lighting | PotholeModel | RuleParameterSet | Trajectory:
         """The record of ``kind`` (a :data:`KINDS` name) called ``key``."""
         return getattr(self, _GETTERS[kind])(key)
 
@@ -386,6 +391,10 @@ class DomainDB:
         return RuleParameterSet(name=r["name"], description=r["description"], rule_base=r["rule_base"],
                                 parameters=params)
 
+    def trajectory(self, name: str) -> Trajectory:
+        """The camera trajectory ``name``."""
+        return Trajectory.model_validate_json(self._row("trajectories", "name", name, "trajectory")["record"])
+
     def export(self) -> Fixture:
         """Everything in the database, as one fixture (records sorted by code or name)."""
         return Fixture(**{kind: [self.get(kind, key) for key, _ in self.names(kind)] for kind in KINDS})
@@ -398,6 +407,7 @@ _TABLES = {
     "lighting": ("lighting", "name"),
     "pothole_models": ("pothole_models", "name"),
     "rule_parameter_sets": ("rule_parameter_sets", "name"),
+    "trajectories": ("trajectories", "name"),
 }
 _KIND_OF_TABLE = {table: kind for kind, (table, _) in _TABLES.items()}
 _GETTERS = {
@@ -407,6 +417,7 @@ _GETTERS = {
     "lighting": "lighting",
     "pothole_models": "pothole_model",
     "rule_parameter_sets": "rule_parameter_set",
+    "trajectories": "trajectory",
 }
 _KIND_OF = {
     Workpiece: "workpieces",
@@ -415,4 +426,5 @@ _KIND_OF = {
     Lighting: "lighting",
     PotholeModel: "pothole_models",
     RuleParameterSet: "rule_parameter_sets",
+    Trajectory: "trajectories",
 }

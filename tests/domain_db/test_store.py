@@ -163,7 +163,7 @@ def test_an_older_file_is_migrated_on_open_and_keeps_its_records(tmp_path):
         assert old.seams[0].code == "B1" and old.seams[0].width_mm is None  # version 3 added widths
         db.put(Lighting(name="lamp"))  # a version-2 table
     conn = sqlite3.connect(path)
-    assert current_version(conn) == SCHEMA_VERSION == 4
+    assert current_version(conn) == SCHEMA_VERSION == 5
     conn.close()
 
 

@@ -1,0 +1,303 @@
+"""The sequence survey: lines and weld seams in 3-D, in mm, from an image sequence along a trajectory (issue 11).
+
+Seed 002 measures edges in 3-D from images that a robot-held camera takes as
+it moves over the part (2.6-2.10). :func:`survey_sequence` does the same with
+the records of the domain database: the camera and the trajectory (the pose
+of every frame) give the camera matrices; the lines of each frame are
+detected (:func:`hephaestos.vision.pipeline.detect_image`, after the lens
+distortion is taken out of the image), tracked through the sequence
+(:func:`hephaestos.vision.tracking.track_lines`, predicted from the known
+motion) and reconstructed (:func:`hephaestos.geometry.lines3d.reconstruct_line`:
+the planes of a track's observations intersected, outlier planes removed, a
+line along the motion flagged as not measurable in depth). Given the
+workpiece, the reconstructed lines are matched to its seams: each seam's
+measured position and its deviation from the model in millimetres.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hephaestos.domain_db.camera import PinholeCamera
+from hephaestos.domain_db.expected import workpiece_mesh
+from hephaestos.domain_db.models import Camera, Workpiece
+from hephaestos.domain_db.trajectory import Trajectory
+from hephaestos.geometry.lines3d import Line3D, reconstruct_line
+from hephaestos.models import Hypothesis
+from hephaestos.vision.pipeline import detect_image
+from hephaestos.vision.tracking import Tracks, track_endpoint_boxes, track_lines
+
+__all__ = ["MeasuredSeam", "SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "match_seams",
+           "seam_hypotheses", "lines3d_document"]
+
+
+@dataclass(frozen=True)
+class MeasuredSeam:
+    """A seam of the workpiece as the sequence measured it.
+
+    Attributes
+    ----------
+    seam : str
+        Seam code.
+    measured : bool
+        Whether a measurable 3-D line was matched to it.
+    endpoints : (2, 3) ndarray
+        The measured seam: the matched 3-D line over the part of the model
+        seam it was observed along (its points nearest the ends of that part,
+        mm); NaN when not measured.
+    deviation_mm : float
+        Largest distance of the measured seam from the model's (mm).
+    sigma_mm : float
+        Standard deviation of the matched line's position (mm).
+    track : int
+        Row of the matched track in :attr:`SequenceSurvey.tracks`; -1 when none.
+    """
+
+    seam: str
+    measured: bool
+    endpoints: np.ndarray = field(repr=False)
+    deviation_mm: float
+    sigma_mm: float
+    track: int
+
+
+@dataclass(frozen=True)
+class SequenceSurvey:
+    """The result of :func:`survey_sequence`.
+
+    Attributes
+    ----------
+    lines : list of Line3D
+        One per track with at least ``min_frames`` observations.
+    line_tracks : (L,) ndarray of int
+        The track each line comes from.
+    tracks : Tracks
+    segments : list of (M_f, 4) ndarray
+        The lines tracked in each frame (ideal pixels).
+    cameras : list of PinholeCamera
+        The camera of each frame (the trajectory's poses).
+    seams : list of MeasuredSeam
+        The workpiece's seams, when one was given.
+    seconds : dict of str to float
+        Time spent detecting, tracking and reconstructing.
+    """
+
+    lines: list[Line3D]
+    line_tracks: np.ndarray
+    tracks: Tracks
+    segments: list[np.ndarray] = field(repr=False)
+    cameras: list[PinholeCamera] = field(repr=False)
+    seams: list[MeasuredSeam]
+    seconds: dict[str, float]
+
+
+def sequence_cameras(camera: Camera, trajectory: Trajectory) -> list[PinholeCamera]:
+    """The camera in the pose of each frame of ``trajectory``."""
+    return [PinholeCamera.from_records(camera, p) for p in trajectory.frame_poses()]
+
+
+def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_length_px: float = 15.0,
+                    max_log10_nfa: float = 0.0, **detector_options) -> list[np.ndarray]:
+    """The significant lines of each frame, in ideal pixels.
+
+    A frame through a distorting lens is undistorted before its lines are
+    detected (its straight edges are straight again). Lines shorter than
+    ``min_length_px`` or less significant than ``max_log10_nfa`` (the a
+    contrario count of false alarms, :mod:`hephaestos.vision.significance`)
+    are left out: texture lines do not make tracks.
+    """
+    from hephaestos.vision.imageio import load_image
+
+    out = []
+    for image, cam in zip(images, cameras):
+        if cam.has_distortion:
+            pixels = load_image(image) if isinstance(image, (str, os.PathLike)) else image
+            image = cam.undistort_image(np.asarray(pixels, np.float32))
+        det = detect_image(image, **detector_options).detection
+        e = det.endpoints
+        length = np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1])
+        keep = (length >= min_length_px) & (np.asarray(det.attributes["log10_nfa"]) <= max_log10_nfa)
+        out.append(e[keep])
+    return out
+
+
+def _depth_range(cameras: list[PinholeCamera], workpiece: Workpiece | None) -> tuple[float, float]:
+    # From the model's vertices when there is one; else around where the optical axis meets the groundplate.
+    if workpiece is not None:
+        pts = workpiece_mesh(workpiece).edges.reshape(-1, 3)
+        z = np.concatenate([c.world_to_camera(pts)[:, 2] for c in cameras])
+        z = z[z > 0]
+        if len(z):
+            return float(z.min() * 0.8), float(z.max() * 1.2)
+    ground = np.array([c.world_to_camera(c.principal_ground_point()[None])[0, 2] for c in cameras])
+    ground = ground[np.isfinite(ground) & (ground > 0)]
+    far = float(ground.max()) if len(ground) else 1000.0
+    return 0.4 * far, 1.2 * far
+
+
+def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *, workpiece: Workpiece | None = None,
+                    tracker: str = "motion", robust: bool = True, min_frames: int = 4, box_px: float = 5.0,
+                    seam_match_mm: float = 8.0, seam_angle_deg: float = 5.0, detection: dict | None = None,
+                    segments: list[np.ndarray] | None = None) -> SequenceSurvey:
+    """Measure lines, and the workpiece's seams, in 3-D from an image sequence along a trajectory.
+
+    Parameters
+    ----------
+    images : sequence of (H, W) arrays or paths
+        One image per frame of ``trajectory``.
+    camera : Camera
+    trajectory : Trajectory
+    workpiece : Workpiece, optional
+        Its seams are matched to the reconstructed lines; its extent bounds the depths tracked over.
+    tracker : {"motion", "boxes"}, optional
+        :func:`~hephaestos.vision.tracking.track_lines` (predicted from the
+        motion) or the seed's endpoint boxes (:func:`~hephaestos.vision.tracking.track_endpoint_boxes`,
+        with ``box_px``).
+    robust : bool, optional
+        Remove outlier planes (False: the seed's plain intersection).
+    min_frames : int, optional
+        Tracks observed in fewer frames are not reconstructed.
+    seam_match_mm, seam_angle_deg : float, optional
+        How far (mm) and at what angle from the model seam a line may lie to be that seam.
+    detection : dict, optional
+        Options of :func:`detect_sequence`.
+    segments : list of (M_f, 4) arrays, optional
+        The lines of each frame already detected (ideal pixels); then ``images`` is not read.
+
+    Returns
+    -------
+    SequenceSurvey
+
+    Raises
+    ------
+    ValueError
+        When the number of images is not the trajectory's number of frames, or the tracker is unknown.
+    """
+    if tracker not in ("motion", "boxes"):
+        raise ValueError(f"survey_sequence: tracker must be 'motion' or 'boxes', got {tracker!r}")
+    cameras = sequence_cameras(camera, trajectory)
+    n = len(segments) if segments is not None else len(images)
+    if n != len(cameras):
+        raise ValueError(f"survey_sequence: {n} images for the {len(cameras)} frames of trajectory "
+                         f"{trajectory.name!r}")
+    seconds = {}
+    t0 = time.perf_counter()
+    if segments is None:
+        segments = detect_sequence(images, cameras, **(detection or {}))
+    seconds["detect"] = time.perf_counter() - t0
+    P = np.stack([c.P for c in cameras])
+    t0 = time.perf_counter()
+    if tracker == "motion":
+        tracks = track_lines(segments, P, depth_range=_depth_range(cameras, workpiece))
+    else:
+        tracks = track_endpoint_boxes(segments, box=box_px)
+    seconds["track"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    lines, rows = [], []
+    for t in np.flatnonzero(tracks.observed.sum(axis=1) >= min_frames):
+        fr = tracks.frames(t)
+        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust))
+        rows.append(t)
+    seconds["reconstruct"] = time.perf_counter() - t0
+    rows = np.asarray(rows, int)
+    seams = [] if workpiece is None else match_seams(workpiece, lines, rows, max_mm=seam_match_mm,
+                                                      max_angle_deg=seam_angle_deg)
+    return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds)
+
+
+def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, max_mm: float = 8.0,
+                max_angle_deg: float = 5.0) -> list[MeasuredSeam]:
+    """Each seam of ``workpiece`` with the measurable line nearest it, each line given to one seam at most.
+
+    A line is a candidate for a seam when it runs within ``max_angle_deg`` of
+    it, was observed along part of it, and lies within ``max_mm`` of it over
+    the seam's extent; pairs are taken nearest first.
+    """
+    found = []
+    for k, seam in enumerate(workpiece.seams):
+        path = np.asarray(seam.path, float)
+        a, b = path[0], path[-1]  # a straight seam (the bundled ones are); a polyline is taken end to end
+        length = float(np.linalg.norm(b - a))
+        u = (b - a) / length
+        for i, ln in enumerate(lines):
+            if not ln.measurable or np.degrees(np.arccos(min(1.0, abs(float(ln.direction @ u))))) > max_angle_deg:
+                continue
+            lo, hi = sorted(((ln.endpoints - a) @ u).tolist())
+            if hi < 0 or lo > length:
+                continue
+            # The line over the part of the seam it was observed along: its points nearest those ends.
+            span = [a + max(lo, 0.0) * u, a + min(hi, length) * u]
+            ends = np.stack([ln.point + ((q - ln.point) @ ln.direction) * ln.direction for q in span])
+            dev = max(_dist_to_line(e, a, u) for e in ends)
+            if dev <= max_mm:
+                found.append((dev, k, i, ends))
+    taken_seam, taken_line, best = set(), set(), {}
+    for dev, k, i, ends in sorted(found, key=lambda x: x[0]):
+        if k not in taken_seam and i not in taken_line:
+            taken_seam.add(k)
+            taken_line.add(i)
+            best[k] = (i, dev, ends)
+    out = []
+    for k, seam in enumerate(workpiece.seams):
+        if k in best:
+            i, dev, ends = best[k]
+            out.append(MeasuredSeam(seam.code, True, ends, float(dev), lines[i].sigma, int(rows[i])))
+        else:
+            out.append(MeasuredSeam(seam.code, False, np.full((2, 3), np.nan), np.nan, np.inf, -1))
+    return out
+
+
+def _dist_to_line(p: np.ndarray, a: np.ndarray, u: np.ndarray) -> float:
+    w = p - a
+    return float(np.linalg.norm(w - (w @ u) * u))
+
+
+def seam_hypotheses(result: SequenceSurvey, workpiece: Workpiece) -> list[Hypothesis]:
+    """The measured seams as confirmed hypotheses with their 3-D segment (mm), for the seams DXF.
+
+    The confidence is 1 for a seam within its own standard deviation of the
+    model, falling as ``sigma / deviation`` beyond.
+    """
+    records = {s.code: s for s in workpiece.seams}
+    out = []
+    for m in result.seams:
+        if not m.measured:
+            continue
+        rec = records[m.seam]
+        conf = 1.0 if m.deviation_mm <= m.sigma_mm else float(m.sigma_mm / m.deviation_mm)
+        out.append(Hypothesis(
+            id=len(out) + 1, kind=rec.type.value, refers_to="seam", workpiece=workpiece.code, seam=m.seam,
+            seam_type=rec.type.value, parts=list(rec.parts), confidence=conf, status="confirmed",
+            world_segment_mm=[float(v) for v in m.endpoints.reshape(-1)],
+            measures={"deviation_mm": m.deviation_mm, "sigma_mm": m.sigma_mm, "track": float(m.track)},
+        ))
+    return out
+
+
+def lines3d_document(result: SequenceSurvey) -> dict:
+    """The result as plain JSON-able data: every reconstructed line and every seam (mm, degrees, px)."""
+
+    def num(x):
+        return None if not np.isfinite(x) else float(x)
+
+    def pts(a):
+        return None if not np.isfinite(a).all() else [[float(v) for v in p] for p in a]
+
+    lines = [{
+        "track": int(t), "frames": result.tracks.frames(t).tolist(), "measurable": ln.measurable,
+        "endpoints_mm": pts(ln.endpoints), "point_mm": (pts(ln.point[None]) or [None])[0],
+        "direction": [float(v) for v in ln.direction], "sigma_mm": num(ln.sigma),
+        "residual_px": num(ln.residual_px), "outlier_frames": result.tracks.frames(t)[~ln.inliers].tolist(),
+        "plane_angle_deg": num(ln.plane_angle_deg), "motion_angle_deg": num(ln.motion_angle_deg),
+        "plane": [float(v) for v in ln.mean_plane],
+    } for ln, t in zip(result.lines, result.line_tracks)]
+    seams = [{"seam": m.seam, "measured": m.measured, "endpoints_mm": pts(m.endpoints),
+              "deviation_mm": num(m.deviation_mm), "sigma_mm": num(m.sigma_mm), "track": m.track}
+             for m in result.seams]
+    return {"lines": lines, "seams": seams, "frames": len(result.cameras),
+            "seconds": {k: round(v, 4) for k, v in result.seconds.items()}}

@@ -1,0 +1,331 @@
+"""Tracking lines through an image sequence (seed 002, 2.6-2.7; issue 11).
+
+Two trackers, both returning the seed's index matrix (2.6: a row per track,
+a column per image, the line of that image or none):
+
+- :func:`track_endpoint_boxes` is the seed's own (2.7): a box of ``box``
+  pixels around each endpoint, both endpoints of a line in the next image must
+  fall in the boxes of the line in the image before, lost lines are sought in
+  the later images (2.7.3) and lines that appear later start tracks of their
+  own (2.7.4). It is the peer of the benchmarks.
+- :func:`track_lines` predicts where each track's line is in the next frame
+  from the known camera motion (the camera matrices of the frames, given as
+  arrays so that this layer needs no database): before a track's depth is
+  known, its line is carried to the frame for depths across ``depth_range``
+  (the epipolar constraint of seed 002, 3.1: a point of the line stays on its
+  epipolar line); once two or more of its planes meet at an angle, the 3-D
+  line they give is projected. Candidates are matched by line geometry (angle,
+  distance from the predicted line, overlap with its predicted extent), so a
+  line split into pieces differently in two frames is still one track (all
+  its pieces are merged into one observation); a track is predicted over
+  frames where it is missing (occlusion) for up to ``max_gap`` frames; lines
+  not matched start new tracks (tracks that start late), and tracks whose
+  line left the view end early.
+
+Segments are ``[x1, y1, x2, y2]`` in ideal (undistorted) pixels, so that
+the camera matrices ``K [R | t]`` apply.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from hephaestos.geometry.lines3d import camera_centres, intersect_planes, observation_planes
+
+__all__ = ["Tracks", "track_endpoint_boxes", "track_lines"]
+
+_MIN_SPAN = np.radians(0.2)  # planes meeting at less than this give no usable 3-D prediction
+
+
+@dataclass(frozen=True)
+class Tracks:
+    """Lines tracked through a sequence: the seed's index matrix and the observations.
+
+    Attributes
+    ----------
+    index : (T, F) ndarray of int
+        Row of the frame's segments each track takes (its longest piece); -1 where it has none.
+    segments : (T, F, 4) ndarray
+        The track's observation in each frame (its pieces merged into one
+        segment); NaN where it has none.
+    pieces : (T, F) ndarray of int
+        How many of the frame's segments the observation merges.
+    """
+
+    index: np.ndarray
+    segments: np.ndarray
+    pieces: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @property
+    def observed(self) -> np.ndarray:
+        """(T, F) bool: where each track has an observation."""
+        return self.index >= 0
+
+    def frames(self, track: int) -> np.ndarray:
+        """The frames track ``track`` is observed in."""
+        return np.flatnonzero(self.index[track] >= 0)
+
+    def gaps(self) -> np.ndarray:
+        """(T,) frames missing between each track's first and last observation (filled in over an occlusion)."""
+        obs = self.observed
+        first = np.argmax(obs, axis=1)
+        last = obs.shape[1] - 1 - np.argmax(obs[:, ::-1], axis=1)
+        return last - first + 1 - obs.sum(axis=1)
+
+
+def _as_frames(segments: Sequence[np.ndarray]) -> list[np.ndarray]:
+    return [np.asarray(s, float).reshape(-1, 4) for s in segments]
+
+
+def _build(rows: list[dict[int, tuple[int, np.ndarray, int]]], n_frames: int) -> Tracks:
+    index = np.full((len(rows), n_frames), -1, int)
+    segs = np.full((len(rows), n_frames, 4), np.nan)
+    pieces = np.zeros((len(rows), n_frames), int)
+    for t, row in enumerate(rows):
+        for f, (i, s, n) in row.items():
+            index[t, f], segs[t, f], pieces[t, f] = i, s, n
+    return Tracks(index, segs, pieces)
+
+
+# ---------------------------------------------------------------- the seed's tracker
+
+
+def track_endpoint_boxes(segments: Sequence[np.ndarray], *, box: float = 5.0) -> Tracks:
+    """The seed's tracker (seed 002, 2.7): both endpoints within a box of the line's last place.
+
+    Parameters
+    ----------
+    segments : sequence of (M_f, 4) arrays
+        The lines of each frame.
+    box : float, optional
+        Half the side of the search box around each endpoint (px); the seed
+        recommends 5 for its camera (1.4 px of motion between images).
+
+    Returns
+    -------
+    Tracks
+        One track per line of the first frame and per line first matched
+        later; every track is sought in every later frame from where it was last seen.
+    """
+    frames = _as_frames(segments)
+    rows: list[dict] = [{0: (i, s, 1)} for i, s in enumerate(frames[0])]
+    last = [s for s in frames[0]]
+    for f in range(1, len(frames)):
+        cur = frames[f]
+        taken = np.zeros(len(cur), bool)
+        if len(last) and len(cur):
+            prev = np.asarray(last)
+            # Chebyshev distance of both endpoints, the lines taken either way round.
+            same = np.abs(prev[:, None, :] - cur[None]).max(axis=2)
+            flipped = np.abs(prev[:, None, :] - cur[None][..., [2, 3, 0, 1]]).max(axis=2)
+            cost = np.minimum(same, flipped)
+            for t in np.argsort(cost.min(axis=1), kind="stable"):
+                order = np.argsort(cost[t], kind="stable")
+                for i in order:
+                    if cost[t, i] > box:
+                        break
+                    if not taken[i]:
+                        taken[i] = True
+                        rows[t][f] = (int(i), cur[i], 1)
+                        last[t] = cur[i]
+                        break
+        for i in np.flatnonzero(~taken):
+            rows.append({f: (int(i), cur[i], 1)})
+            last.append(cur[i])
+    return _build(rows, len(frames))
+
+
+# ---------------------------------------------------------------- prediction from the motion
+
+
+def _normalised(P: np.ndarray) -> np.ndarray:
+    # Scale each matrix so that its third row gives the depth: |P[2, :3]| = 1 and det(P[:, :3]) > 0.
+    m = P[:, :, :3]
+    scale = np.linalg.norm(m[:, 2], axis=1) * np.sign(np.linalg.det(m))
+    return P / scale[:, None, None]
+
+
+class _Track:
+    __slots__ = ("row", "frames", "segs", "line", "last")
+
+    def __init__(self, f: int, i: int, seg: np.ndarray, n: int) -> None:
+        self.row = {f: (i, seg, n)}
+        self.frames, self.segs, self.line, self.last = [f], [seg], None, f
+
+    def add(self, f: int, i: int, seg: np.ndarray, n: int, P: np.ndarray | None) -> None:
+        self.row[f] = (i, seg, n)
+        self.frames.append(f)
+        self.segs.append(seg)
+        self.last = f
+        self.line = None
+        if P is not None and len(self.frames) >= 2:
+            planes = observation_planes(P[self.frames], np.asarray(self.segs))
+            direction, point, _, across = intersect_planes(planes)
+            if across[-1] > np.sin(_MIN_SPAN / 2) * across[0]:
+                self.line = (point, direction)
+
+
+def _predict_all(active: list[_Track], f: int, P: np.ndarray | None, C: np.ndarray | None,
+                 depths: np.ndarray | None) -> np.ndarray:
+    """(T, V, 4) predicted segments of the active tracks in frame ``f``.
+
+    A track with a 3-D line is predicted by projecting it (its last
+    observation's endpoints carried onto the line); one without, by carrying
+    its last observation to every depth of ``depths`` (V variants; the one
+    prediction repeated for the tracks with a line). Without camera matrices a
+    track is predicted where it was last seen.
+    """
+    last = np.array([t.segs[-1] for t in active])
+    if P is None:
+        return last[:, None]
+    g = np.array([t.frames[-1] for t in active])
+    px = np.stack([np.stack([last[:, 0], last[:, 1], np.ones(len(last))], 1),
+                   np.stack([last[:, 2], last[:, 3], np.ones(len(last))], 1)], axis=2)  # (T, 3, 2)
+    rays = np.swapaxes(np.linalg.solve(P[g, :, :3], px), 1, 2)  # (T, 2, 3), depth 1 along each
+    X = C[g][:, None, None] + depths[None, :, None, None] * rays[:, None]  # (T, V, 2, 3)
+    for k, t in enumerate(active):
+        if t.line is not None:
+            point, direction = t.line
+            r = rays[k] / np.linalg.norm(rays[k], axis=1, keepdims=True)
+            w = point - C[g[k]]
+            b = r @ direction
+            s = (b * (r @ w) - w @ direction) / np.maximum(1 - b ** 2, 1e-12)
+            X[k] = point + s[:, None] * direction
+    h = X @ P[f, :, :3].T + P[f, :, 3]
+    return (h[..., :2] / h[..., 2:3]).reshape(len(active), -1, 4)
+
+
+def _fit(pieces: np.ndarray) -> np.ndarray:
+    """One segment through the endpoints of collinear pieces (length-weighted principal direction)."""
+    if len(pieces) == 1:
+        return pieces[0]
+    pts = pieces.reshape(-1, 2)
+    w = np.repeat(np.linalg.norm(pieces[:, 2:] - pieces[:, :2], axis=1), 2)
+    c = (pts * w[:, None]).sum(axis=0) / w.sum()
+    _, _, vt = np.linalg.svd((pts - c) * np.sqrt(w)[:, None], full_matrices=False)
+    d = vt[0]
+    if d @ (pieces[0, 2:] - pieces[0, :2]) < 0:
+        d = -d
+    s = (pts - c) @ d
+    return np.concatenate([c + s.min() * d, c + s.max() * d])
+
+
+def _match_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
+                 margin: float) -> np.ndarray:
+    """(T, M) cost of each candidate against each track's predictions (min over variants); inf when none fits."""
+    a0, a1 = pred[..., :2], pred[..., 2:]  # (T, V, 2)
+    d = a1 - a0
+    length = np.linalg.norm(d, axis=-1)
+    u = d / np.maximum(length, 1e-9)[..., None]
+    n = np.stack([-u[..., 1], u[..., 0]], axis=-1)
+    c0, c1 = cand[:, :2], cand[:, 2:]
+    cd = c1 - c0
+    clen = np.linalg.norm(cd, axis=1)
+    cu = cd / np.maximum(clen, 1e-9)[:, None]
+    cos = np.abs(np.einsum("tvi,mi->tvm", u, cu))
+    angle = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
+    e0 = np.einsum("tvi,tvmi->tvm", n, c0[None, None] - a0[:, :, None])
+    e1 = np.einsum("tvi,tvmi->tvm", n, c1[None, None] - a0[:, :, None])
+    dist = np.maximum(np.abs(e0), np.abs(e1))
+    s0 = np.einsum("tvi,tvmi->tvm", u, c0[None, None] - a0[:, :, None])
+    s1 = np.einsum("tvi,tvmi->tvm", u, c1[None, None] - a0[:, :, None])
+    lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
+    overlap = (hi >= -margin) & (lo <= length[..., None] + margin)
+    ok = (angle <= max_angle) & (dist <= max_dist) & overlap
+    cost = np.where(ok, dist / max_dist + angle / max_angle, np.inf)
+    return cost.min(axis=1)
+
+
+def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndarray]:
+    """Collinear groups of segments (angle and both-way endpoint distance within the limits)."""
+    m = len(cand)
+    if m == 0:
+        return []
+    cost = _match_costs(cand[:, None, :], cand, max_angle, max_dist, np.inf)
+    link = np.isfinite(cost) & np.isfinite(cost.T)
+    label = np.arange(m)
+    for _ in range(m):  # label propagation to the smallest index of each connected group
+        new = np.where(link, label[None, :], m).min(axis=1)
+        new = np.minimum(new, label)
+        if (new == label).all():
+            break
+        label = new
+    return [np.flatnonzero(label == g) for g in np.unique(label)]
+
+
+def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
+                depth_range: tuple[float, float] | None = None, max_angle_deg: float = 2.0,
+                max_distance_px: float = 2.0, overlap_margin_px: float = 10.0, max_gap: int = 4,
+                depth_samples: int = 15) -> Tracks:
+    """Track lines through a sequence, predicting each from the camera's known motion.
+
+    Parameters
+    ----------
+    segments : sequence of (M_f, 4) arrays
+        The lines of each frame (ideal pixels; short and insignificant lines
+        are best left out before).
+    P : (F, 3, 4) ndarray, optional
+        The camera matrix of each frame. Without it, a track is predicted
+        where it was last seen (the seed's assumption of small motion).
+    depth_range : (float, float), optional
+        Nearest and farthest depth along the optical axis (world units) where
+        the lines can be; required with ``P``.
+    max_angle_deg, max_distance_px : float, optional
+        How far a candidate's direction and endpoints may lie from the
+        predicted line.
+    overlap_margin_px : float, optional
+        How far beyond the predicted extent a candidate may start and still overlap it.
+    max_gap : int, optional
+        Frames a track is predicted over without an observation before it
+        ends; a track observed once waits one frame only.
+    depth_samples : int, optional
+        Depths tried, evenly in inverse depth, before a track's depth is known.
+
+    Returns
+    -------
+    Tracks
+
+    References
+    ----------
+    Seed 002, 2.6-2.7 (the index matrix, occluded edges filled in, edges
+    appearing after the first image), 3.1 (the epipolar test).
+    """
+    frames = _as_frames(segments)
+    C = depths = None
+    if P is not None:
+        P = _normalised(np.asarray(P, float).reshape(-1, 3, 4))
+        if len(P) != len(frames):
+            raise ValueError(f"track_lines: {len(P)} camera matrices for {len(frames)} frames")
+        if depth_range is None or not 0 < depth_range[0] <= depth_range[1]:
+            raise ValueError(f"track_lines: give depth_range=(near, far) > 0 with the camera matrices, got "
+                             f"{depth_range}")
+        C = camera_centres(P)
+        depths = 1.0 / np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], max(depth_samples, 1))
+    tracks: list[_Track] = []
+    for f, cur in enumerate(frames):
+        # A line seen once and not again in the next frame is most likely noise: only tracks seen twice wait
+        # out a gap (this keeps the work per frame to the real lines).
+        active = [t for t in tracks if f - t.last <= (max_gap + 1 if len(t.frames) > 1 else 2)]
+        taken = np.full(len(cur), -1)
+        if active and len(cur):
+            pred = _predict_all(active, f, P, C, depths)
+            cost = _match_costs(pred, cur, max_angle_deg, max_distance_px, overlap_margin_px)
+            best = np.argmin(cost, axis=0)
+            ok = np.isfinite(cost[best, np.arange(len(cur))])
+            taken[ok] = best[ok]
+            for k in np.unique(taken[ok]):
+                members = np.flatnonzero(taken == k)
+                longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
+                active[k].add(f, int(longest), _fit(cur[members]), len(members), P)
+        free = np.flatnonzero(taken < 0)
+        for group in _groups(cur[free], max_angle_deg, max_distance_px):
+            members = free[group]
+            longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
+            tracks.append(_Track(f, int(longest), _fit(cur[members]), len(members)))
+    return _build([t.row for t in tracks], len(frames))

@@ -1,0 +1,92 @@
+"""3-D lines from the planes of their observations (seed 002, 2.9-2.10; issue 11)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hephaestos.geometry.lines3d import camera_centres, observation_planes, projection_residuals, reconstruct_line
+
+_K = np.array([[900.0, 0.0, 255.5], [0.0, 900.0, 255.5], [0.0, 0.0, 1.0]])
+
+
+def _cameras(n=15, step=(12.0, 0.0, 0.0), height=1000.0, seed=0, tilt_deg=0.0):
+    """Cameras looking down from ``height`` along a straight path; optionally each slightly rotated."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        R = np.diag([1.0, -1.0, -1.0])
+        if tilt_deg:
+            a = np.radians(rng.normal(0, tilt_deg, 3))
+            rx = np.array([[1, 0, 0], [0, np.cos(a[0]), -np.sin(a[0])], [0, np.sin(a[0]), np.cos(a[0])]])
+            ry = np.array([[np.cos(a[1]), 0, np.sin(a[1])], [0, 1, 0], [-np.sin(a[1]), 0, np.cos(a[1])]])
+            R = rx @ ry @ R
+        C = np.array([-90.0, 0.0, height]) + i * np.asarray(step)
+        out.append(_K @ np.hstack([R, (-R @ C)[:, None]]))
+    return np.stack(out)
+
+
+def _observe(P, ends, noise=0.0, seed=1):
+    h = np.einsum("kij,mj->kmi", P, np.hstack([ends, np.ones((2, 1))]))
+    px = h[..., :2] / h[..., 2:]
+    return px.reshape(len(P), 4) + np.random.default_rng(seed).normal(0, noise, (len(P), 4))
+
+
+def test_reconstruction_is_exact_on_noiseless_planes():
+    P = _cameras(tilt_deg=2.0)
+    ends = np.array([[-40.0, -60.0, 35.0], [30.0, 80.0, 10.0]])
+    line = reconstruct_line(P, _observe(P, ends))
+    assert line.measurable and line.inliers.all()
+    assert np.allclose(line.endpoints, ends, atol=1e-6)
+    assert line.residual_px < 1e-6 and line.plane_residual < 1e-6
+    assert np.allclose(camera_centres(P)[:, 2], 1000.0)
+    planes = observation_planes(P, _observe(P, ends))
+    assert np.allclose(planes[:, :3] @ ends.T + planes[:, 3:], 0.0, atol=1e-9)
+
+
+def test_outlier_planes_are_removed_and_reported():
+    P = _cameras()
+    ends = np.array([[0.0, -80.0, 0.0], [10.0, 80.0, 0.0]])
+    seg = _observe(P, ends, noise=0.1)
+    bad = [3, 8, 11]
+    seg[bad] += np.array([6.0, 0.0, 9.0, 0.0])  # a wrong line taken in three frames
+    robust = reconstruct_line(P, seg)
+    plain = reconstruct_line(P, seg, robust=False)
+    assert robust.measurable and set(np.flatnonzero(~robust.inliers)) == set(bad)
+    err = np.abs(robust.endpoints - ends).max()
+    assert err < 1.0 < np.abs(plain.point[2]) and robust.residual_px < 0.3 < plain.residual_px
+    assert projection_residuals(P, seg, robust.point, robust.direction)[bad].min() > 5.0
+
+
+@pytest.mark.parametrize("angle_deg", [0.0, 5.0, 9.0])
+def test_a_line_near_the_motion_is_not_measurable(angle_deg):
+    P = _cameras()
+    a = np.radians(angle_deg)
+    ends = np.array([[-60 * np.cos(a), -60 * np.sin(a), 0.0], [60 * np.cos(a), 60 * np.sin(a), 0.0]]) + [0, 40, 0]
+    line = reconstruct_line(P, _observe(P, ends, noise=0.1))
+    assert not line.measurable and line.motion_angle_deg < 10.0
+    assert np.isnan(line.endpoints).all() and line.sigma == np.inf
+    # What is known is the plane the line lies in.
+    assert np.abs(ends @ line.mean_plane[:3] + line.mean_plane[3]).max() < 2.0
+
+
+def test_a_line_across_the_motion_is_measured_with_its_uncertainty():
+    P = _cameras()
+    ends = np.array([[0.0, -80.0, 20.0], [20.0, 80.0, 20.0]])
+    line = reconstruct_line(P, _observe(P, ends, noise=0.2, seed=3))
+    short = reconstruct_line(P[:3], _observe(P[:3], ends, noise=0.2, seed=3))
+    assert line.measurable and line.motion_angle_deg > 60 and line.plane_angle_deg > 8
+    assert np.abs(line.endpoints - ends).max() < 3 * line.sigma + 1.0
+    # A shorter baseline gives planes closer to one and a larger uncertainty.
+    assert short.plane_angle_deg < line.plane_angle_deg and (not short.measurable or short.sigma > line.sigma)
+
+
+def test_endpoints_are_trimmed_to_the_observed_extent():
+    P = _cameras()
+    ends = np.array([[0.0, -80.0, 0.0], [0.0, 80.0, 0.0]])
+    seg = _observe(P, ends)
+    seg[4, 3] -= 300.0  # one observation runs far past the end
+    trimmed = reconstruct_line(P, seg, robust=False)
+    untrimmed = reconstruct_line(P, seg, robust=False, trim=0)
+    assert np.allclose(trimmed.endpoints, ends, atol=1e-6)
+    assert untrimmed.length > 300

@@ -1,0 +1,102 @@
+"""Tracking lines through a sequence (seed 002, 2.6-2.7; issue 11)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hephaestos.vision.tracking import track_endpoint_boxes, track_lines
+
+_K = np.array([[900.0, 0.0, 255.5], [0.0, 900.0, 255.5], [0.0, 0.0, 1.0]])
+_R = np.diag([1.0, -1.0, -1.0])  # looking straight down
+
+
+def _cameras(n=10, step=(0.0, 12.0, 0.0)):
+    return np.stack([_K @ np.hstack([_R, (-_R @ (np.array([0.0, -60.0, 1000.0]) + i * np.asarray(step)))[:, None]])
+                     for i in range(n)])
+
+
+def _image(P, ends):
+    h = np.einsum("ij,mj->mi", P, np.hstack([ends, np.ones((2, 1))]))
+    return (h[:, :2] / h[:, 2:]).reshape(4)
+
+
+# Three edges across the motion at different heights, one along it.
+_EDGES = [np.array([[-150.0, 0.0, 0.0], [150.0, 0.0, 0.0]]),
+          np.array([[-150.0, 30.0, 80.0], [150.0, 30.0, 80.0]]),
+          np.array([[-100.0, -40.0, 20.0], [120.0, -40.0, 20.0]]),
+          np.array([[60.0, -100.0, 0.0], [60.0, 100.0, 0.0]])]
+
+
+def _frames(P, drop=(), split=()):
+    """Segments of every edge in every frame; ``drop`` (edge, frame) pairs are left out, ``split`` ones cut in two."""
+    out = []
+    for f, p in enumerate(P):
+        segs = []
+        for e, ends in enumerate(_EDGES):
+            if (e, f) in drop:
+                continue
+            s = _image(p, ends)
+            if (e, f) in split:
+                m = 0.45 * s[:2] + 0.55 * s[2:]
+                segs += [np.concatenate([s[:2], m - 0.02 * (s[2:] - s[:2])]), np.concatenate([m, s[2:]])]
+            else:
+                segs.append(s)
+        out.append(np.asarray(segs))
+    return out
+
+
+def _track_of(tracks, edge_segments, frame):
+    """The track holding the observation nearest the given segment in ``frame``."""
+    d = np.abs(tracks.segments[:, frame] - edge_segments).max(axis=1)
+    return int(np.argmin(np.where(np.isnan(d), np.inf, d)))
+
+
+def test_a_track_is_filled_in_over_an_occlusion():
+    P = _cameras()
+    frames = _frames(P, drop={(0, 4), (0, 5), (0, 6)})
+    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
+    t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
+    assert tracks.frames(t).tolist() == [0, 1, 2, 3, 7, 8, 9] and tracks.gaps()[t] == 3
+    assert len(tracks) == len(_EDGES)
+
+
+def test_a_line_split_differently_is_one_track():
+    P = _cameras()
+    frames = _frames(P, split={(1, 2), (1, 5), (2, 5)})
+    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
+    assert len(tracks) == len(_EDGES) and tracks.observed.all()
+    t = _track_of(tracks, _image(P[5], _EDGES[1]), 5)
+    assert tracks.pieces[t, 5] == 2 and tracks.pieces[t, 4] == 1
+    # The merged observation is the whole line again.
+    assert np.abs(tracks.segments[t, 5] - _image(P[5], _EDGES[1])).max() < 0.5
+    # The seed's boxes need both endpoints: a split line starts new tracks.
+    boxes = track_endpoint_boxes(frames, box=15.0)
+    assert len(boxes) > len(_EDGES)
+
+
+def test_tracks_that_start_late_and_end_early():
+    P = _cameras()
+    frames = _frames(P, drop={(2, f) for f in range(4)} | {(3, f) for f in range(6, 10)})
+    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
+    late = _track_of(tracks, _image(P[5], _EDGES[2]), 5)
+    early = _track_of(tracks, _image(P[0], _EDGES[3]), 0)
+    assert tracks.frames(late).tolist() == list(range(4, 10))
+    assert tracks.frames(early).tolist() == list(range(6))
+
+
+def test_prediction_follows_a_fast_motion_the_boxes_lose():
+    P = _cameras(step=(0.0, 40.0, 0.0))  # 36 px a frame at the groundplate
+    frames = _frames(P)
+    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
+    assert len(tracks) == len(_EDGES) and tracks.observed.all()
+    boxes = track_endpoint_boxes(frames, box=5.0)
+    assert len(boxes) > 2 * len(_EDGES)
+
+
+def test_track_lines_refuses_matrices_without_a_depth_range():
+    P = _cameras(3)
+    with pytest.raises(ValueError, match="depth_range"):
+        track_lines(_frames(P), P)
+    with pytest.raises(ValueError, match="2 camera matrices for 3 frames"):
+        track_lines(_frames(P), P[:2], depth_range=(1.0, 2.0))
