@@ -86,7 +86,7 @@ def show(ctx, name, db_path, overlay, images_dir) -> None:
     from hephaestos.app.cameras import camera_text, write_overlays
     from hephaestos.domain_db import RecordNotFound
 
-    with open_db(ctx, db_path) as ddb:
+    with open_db(ctx, db_path, read_only=True) as ddb:
         try:
             record = ddb.camera(name)
         except RecordNotFound as exc:
@@ -126,7 +126,7 @@ def render_board(ctx, camera_name, board_size, square, views, seed, noise, blur,
     from hephaestos.domain_db import RecordNotFound
 
     board = _board(board_size, square)
-    with open_db(ctx, db_path) as ddb:
+    with open_db(ctx, db_path, read_only=True) as ddb:
         try:
             record = ddb.camera(camera_name)
         except RecordNotFound as exc:

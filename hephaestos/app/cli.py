@@ -10,13 +10,18 @@ from __future__ import annotations
 import click
 
 from hephaestos.app.camera_cli import camera
-from hephaestos.app.options import db_option, open_db
+from hephaestos.app.serve_cli import serve
+from hephaestos.app.evaluate_cli import evaluate
+from hephaestos.app.options import check_outputs, db_option, handle_termination, open_db
+from hephaestos.app.sequence_cli import reconstruct
+from hephaestos.app.rule_tests_cli import rule_tests
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="hephaestos")
 def main() -> None:
     """Hephaestos: knowledge-based survey of low-contrast line drawings."""
+    handle_termination()
 
 
 @main.command()
@@ -39,10 +44,15 @@ def lint(rules: tuple[str, ...], context: bool) -> None:
 
 @main.command()
 @click.option("--out", "out", type=click.Path(dir_okay=False), help="Write the schema to FILE (default: standard output).")
-def schema(out: str | None) -> None:
+@click.option("--tests", is_flag=True, help="The schema of a rule test file instead (docs/ruletest.schema.json).")
+def schema(out: str | None, tests: bool) -> None:
     """Write the JSON Schema of a rule base file (for editors: docs/rulebase.schema.json)."""
     from hephaestos.engine.language.schema import schema_text, write_schema
 
+    if tests:
+        from hephaestos.engine.tester.spec import ruletest_schema_text, write_ruletest_schema
+
+        schema_text, write_schema = ruletest_schema_text, write_ruletest_schema
     if out:
         write_schema(out)
     else:
@@ -106,6 +116,7 @@ def rules_command(as_json: bool) -> None:
 @click.option("--rotation", type=float, help="Centre of the first sector (degrees).")
 def detect(images, out, overlay, stretch, filter_, sigma, no_check, **detector_options) -> None:
     """Detect the straight lines of IMAGE(S) (several: frames of one scene, averaged)."""
+    from hephaestos.atomic import write_together
     from hephaestos.formats.drawing import DrawingFormatError, drawing_suffix, write_drawing
     from hephaestos.formats.overlay import save_overlay
     from hephaestos.vision.imageio import ImageError
@@ -118,18 +129,21 @@ def detect(images, out, overlay, stretch, filter_, sigma, no_check, **detector_o
         raise click.BadParameter(str(exc), param_hint="--out") from None
     if overlay is not None and not overlay.lower().endswith(".png"):
         raise click.BadParameter(f"{overlay}: the overlay is written as PNG; name it *.png", param_hint="--overlay")
+    check_outputs(images, {"--out": out, "--overlay": overlay})
     options = {k: v for k, v in detector_options.items() if v is not None}
     preprocess_options = {"check": not no_check, **({"sigma": sigma} if sigma is not None else {})}
     try:
         survey = detect_image(list(images), stretch=stretch, filter=filter_,
                               preprocess_options=preprocess_options, **options)
-        write_drawing(survey.to_drawing(), out)
-        if overlay is not None:
-            save_overlay(overlay, survey.image, survey.detection.endpoints)
+        with write_together():
+            write_drawing(survey.to_drawing(), out)
+            if overlay is not None:
+                save_overlay(overlay, survey.image, survey.detection.endpoints)
     except (ImageError, ImageRefused, ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
     done = survey.report.stretched or "no stretch"
-    click.echo(f"{out}: {len(survey.detection)} lines from {survey.frames} frame(s) ({done}, filter {filter_})")
+    samples = f"; {survey.samples}" if survey.samples else ""
+    click.echo(f"{out}: {len(survey.detection)} lines from {survey.frames} frame(s) ({done}, filter {filter_}{samples})")
 
 
 def _size(text: str) -> tuple[int, int]:
@@ -145,8 +159,11 @@ def _size(text: str) -> tuple[int, int]:
 
 
 @main.command()
-@click.option("--out", required=True, type=click.Path(dir_okay=False), help="Scene image to write (.png).")
+@click.option("--out", type=click.Path(dir_okay=False), help="Scene image to write (.png); or give --corpus.")
 @click.option("--truth", type=click.Path(dir_okay=False), help="Ground truth drawing (.json or .d2d; default OUT with .truth.json).")
+@click.option("--corpus", type=click.Path(file_okay=False),
+              help="Write a corpus instead: COUNT scenes of seeds SEED, SEED+1, ... and corpus.json into DIR (docs/corpus.md).")
+@click.option("--count", type=click.IntRange(1), default=10, show_default=True, help="Scenes of a --corpus.")
 @click.option("--seed", type=int, default=0, show_default=True, help="Seed of layout, greys, texture and noise.")
 @click.option("--size", default="512", show_default=True, help="N or WIDTHxHEIGHT in px.")
 @click.option("--rotation", type=float, default=0.0, show_default=True, help="Rotation of the layout (degrees).")
@@ -166,13 +183,21 @@ def _size(text: str) -> tuple[int, int]:
 @click.option("--walls", type=int, help="Walls (default 1).")
 @click.option("--family", help="A named scene family of the benchmarks (default, clutter, low-contrast, high-noise, "
                                "blur, shadows, real-texture, texture-only): it sets every scene option but --seed and --size.")
-def synth(out, truth, seed, size, rotation, seams, stiffeners, l_struts, brackets, walls, family, **options) -> None:
-    """Write a synthetic ship-part scene and its exact ground truth line drawing."""
+def synth(out, truth, corpus, count, seed, size, rotation, seams, stiffeners, l_struts, brackets, walls, family,
+          **options) -> None:
+    """Write a synthetic ship-part scene and its exact ground truth line drawing (or a corpus of them)."""
     from pydantic import ValidationError
 
     from hephaestos.simulation.scenes import SceneSpec, make_scene, write_scene
 
     width, height = _size(size)
+    if corpus is not None:
+        _synth_corpus(corpus, count, family, seed, width, height, out=out, truth=truth, rotation=rotation,
+                      given={**dict(seams=seams, stiffeners=stiffeners, l_struts=l_struts, brackets=brackets, walls=walls),
+                             **options})
+        return
+    if out is None:
+        raise click.UsageError("give --out FILE.png (or --corpus DIR)")
     counts = dict(seams=seams, stiffeners=stiffeners, l_struts=l_struts, brackets=brackets, walls=walls)
     fields = {k: v for k, v in options.items() if v is not None}
     if family is not None:
@@ -203,13 +228,31 @@ def synth(out, truth, seed, size, rotation, seams, stiffeners, l_struts, bracket
     click.echo(f"{out}: {width}x{height} scene; {truth}: {len(drawing.lines)} truth lines")
 
 
+def _synth_corpus(corpus, count, family, seed, width, height, *, out, truth, rotation, given) -> None:
+    """``synth --corpus``: the scene options of one scene do not apply; a corpus is of a family or the default scene."""
+    from hephaestos.simulation.corpus import write_corpus
+
+    extra = [k for k, v in given.items() if v is not None] + [k for k, v in (("out", out), ("truth", truth)) if v]
+    if extra or rotation or width != height:
+        what = ", ".join("--" + k.replace("_", "-") for k in extra) or f"--size {width}x{height} (not square) or --rotation"
+        raise click.UsageError(f"--corpus writes scenes of a --family (or the default scene); leave out {what}")
+    try:
+        manifest = write_corpus(corpus, count, family=family, size=width, first_seed=seed)
+    except (ValueError, ImportError) as exc:
+        raise click.UsageError(str(exc)) from None
+    except OSError as exc:
+        raise click.ClickException(str(exc)) from None
+    lines = sum(item["truth_lines"] for item in manifest["items"])
+    click.echo(f"{corpus}: {len(manifest['items'])} scenes of {manifest['family']} ({width}x{width}), {lines} truth lines")
+
+
 # -- the domain database ------------------------------------------------------
 
 @main.group()
 @db_option
 @click.pass_context
 def db(ctx: click.Context, db_path: str | None) -> None:
-    """The domain database: workpieces, cameras, poses, lighting, pothole models, rule parameters."""
+    """The domain database: workpieces, cameras, poses, trajectories, lighting, pothole models, rule parameters."""
     ctx.obj = {"db_path": db_path}
 
 
@@ -256,9 +299,11 @@ def db_import(ctx, file, db_path, replace, code, description, units) -> None:
 @click.pass_context
 def db_export(ctx, db_path, out) -> None:
     """Write the whole database as one YAML fixture."""
+    from hephaestos.app.options import db_path_of
     from hephaestos.domain_db.files import export_text
 
-    with open_db(ctx, db_path) as ddb:
+    check_outputs([db_path_of(ctx, db_path)], {"--out": out})
+    with open_db(ctx, db_path, read_only=True) as ddb:
         try:
             text = export_text(ddb, out)
         except OSError as exc:
@@ -274,7 +319,7 @@ def db_list(ctx, db_path) -> None:
     """List every record: kind, code or name, description."""
     from hephaestos.domain_db.files import list_text
 
-    with open_db(ctx, db_path) as ddb:
+    with open_db(ctx, db_path, read_only=True) as ddb:
         click.echo(list_text(ddb))
 
 
@@ -286,7 +331,7 @@ def db_show(ctx, code, db_path) -> None:
     """Print the record(s) called CODE as YAML."""
     from hephaestos.domain_db.files import show_text
 
-    with open_db(ctx, db_path) as ddb:
+    with open_db(ctx, db_path, read_only=True) as ddb:
         try:
             click.echo(show_text(ddb, code), nl=False)
         except KeyError as exc:
@@ -307,7 +352,7 @@ def db_scene(ctx, workpiece, camera, pose, db_path, lighting, expected) -> None:
     from hephaestos.domain_db import RecordNotFound, expected_scene
     from hephaestos.formats.drawing import DrawingFormatError, write_drawing
 
-    with open_db(ctx, db_path) as ddb:
+    with open_db(ctx, db_path, read_only=True) as ddb:
         try:
             context, drawing = expected_scene(ddb, workpiece, camera, pose, lighting)
             if expected is not None:
@@ -328,6 +373,7 @@ def enhance(source, out, rules, overrides, overlay) -> None:
     """Judge the lines of INPUT (.json/.d2d drawing, or an image: detected first) with a rule base."""
     from hephaestos.app.summaries import summary_line
     from hephaestos.engine import resolve_rules
+    from hephaestos.engine.kinds import KindError
     from hephaestos.formats.results import result_suffix
     from hephaestos.surveys import enhance_file
     from hephaestos.engine.language import RuleBaseError, parse_overrides
@@ -341,8 +387,11 @@ def enhance(source, out, rules, overrides, overlay) -> None:
         rules = resolve_rules(rules)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--rules") from None
+    check_outputs([source, rules], {"--out": out, "--overlay": overlay})
     try:
         result = enhance_file(source, out, rules=rules, parameters=parse_overrides(overrides) or None, overlay=overlay)
+    except KindError as exc:
+        raise click.BadParameter(str(exc), param_hint="--rules") from None
     except RuleBaseError as exc:
         raise click.ClickException("\n".join(d.format() for d in exc.diagnostics)) from None
     except (EngineError, ValueError, OSError) as exc:
@@ -371,29 +420,35 @@ def enhance(source, out, rules, overrides, overlay) -> None:
 def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, enhance_rules, overrides, potholes,
                pothole_model, out, overlay, dxf) -> None:
     """Seam hypotheses of IMAGE (or a .json/.d2d drawing) of WORKPIECE, or with --potholes the pothole in view."""
+    from hephaestos.app.options import db_path_of
+    from hephaestos.atomic import write_together
     from hephaestos.domain_db import RecordNotFound
     from hephaestos.engine.language import RuleBaseError, parse_overrides
     from hephaestos.engine.runtime import EngineError
     from hephaestos.app.summaries import summary
     from hephaestos.surveys import survey_file
+    from hephaestos.surveys.result import PoseNeeded
     from hephaestos.formats.dxf import DXFError, save_seams_dxf
 
     if not potholes and workpiece is None:
         raise click.UsageError("give --workpiece CODE (or --potholes)")
     if dxf is not None and (potholes or not dxf.lower().endswith(".dxf")):
         raise click.BadParameter(f"{dxf}: seams (not potholes) are written as DXF; name it *.dxf", param_hint="--dxf")
+    check_outputs([source, db_path_of(ctx, db_path)], {"--out": out, "--overlay": overlay, "--dxf": dxf})
     try:
         parameters = parse_overrides(overrides) or None
-        with open_db(ctx, db_path) as ddb:
+        with open_db(ctx, db_path, read_only=True) as ddb, write_together():
             result = survey_file(
                 source, out, db=ddb, camera=camera, workpiece=workpiece, pose=pose, lighting=lighting,
                 potholes=potholes, pothole_model=pothole_model, rules=rules,
                 enhance_rules=None if enhance_rules == "none" else enhance_rules, parameters=parameters,
                 overlay=overlay,
             )
+            written = save_seams_dxf(dxf, result.hypotheses) if dxf is not None else 0
         if dxf is not None:
-            written = save_seams_dxf(dxf, result.hypotheses)
             click.echo(f"{dxf}: {written} confirmed seams in 3-D (mm)")
+    except PoseNeeded as exc:
+        raise click.BadParameter(str(exc), param_hint="--pose") from None
     except RuleBaseError as exc:
         raise click.ClickException("\n".join(d.format() for d in exc.diagnostics)) from None
     except (RecordNotFound, EngineError, DXFError, ValueError, OSError) as exc:
@@ -401,25 +456,8 @@ def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, e
     click.echo(f"{out}: {summary(result)}")
 
 
-@main.command()
-@click.option("--host", default="127.0.0.1", show_default=True, help="Interface to listen on.")
-@click.option("--port", default=8000, show_default=True, type=click.IntRange(0, 65535), help="TCP port.")
-@click.option("--rules", "rules", multiple=True, type=click.Path(exists=True),
-              help="Rule base file, or folder of *.yaml (repeatable; default: the repository's rules/).")
-@db_option
-def serve(host, port, rules, db_path) -> None:
-    """Run the HTTP service (GET /health, /rules; POST /rules/lint, /detect, /enhance, /enhance/image,
-    /hypotheses, /hypotheses/image, /cameras/calibrate)."""
-    import uvicorn
-
-    from hephaestos.engine import RULES_DIR
-    from hephaestos.app.service import create_app
-
-    try:
-        app = create_app(rules_dir=list(rules) or RULES_DIR, db_path=db_path)
-    except ValueError as exc:
-        raise click.ClickException(str(exc)) from None
-    uvicorn.run(app, host=host, port=port)
-
-
 main.add_command(camera)
+main.add_command(serve)
+main.add_command(rule_tests)
+main.add_command(evaluate)
+main.add_command(reconstruct)

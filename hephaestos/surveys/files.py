@@ -1,7 +1,8 @@
 """Surveys from files to files: what the ``enhance`` and ``hypotheses`` commands run.
 
-Each reads an image or a drawing, runs the survey and writes its result (and an
-overlay) whole or not at all; the file suffixes are those of
+Each reads an image or a drawing, runs the survey and writes its result and its
+overlay whole and together, or neither (:func:`hephaestos.atomic.write_together`);
+a rule base of the wrong kind is refused (``kind``, docs/rules.md); the file suffixes are those of
 :mod:`hephaestos.formats.suffixes`.
 """
 
@@ -13,8 +14,9 @@ from typing import Any
 
 import numpy as np
 
-from hephaestos.atomic import write_atomic
+from hephaestos.atomic import write_atomic, write_together
 from hephaestos.engine import Engine
+from hephaestos.engine.kinds import check_kind
 from hephaestos.formats.drawing import load_drawing
 from hephaestos.formats.overlay import save_overlay
 from hephaestos.formats.results import result_suffix, save_result_overlay, write_result
@@ -58,6 +60,7 @@ def enhance_file(
     _check_overlay(overlay)
     kind = input_kind(source)
     engine = Engine.load(rules)
+    check_kind(engine.rule_base, "lines", where="enhance")
     grey = None
     if kind == "image":
         detected = detect_image([source])
@@ -65,9 +68,10 @@ def enhance_file(
     else:
         drawing = load_drawing(source)
     result = engine.enhance(drawing, scene=scene, parameters=parameters)
-    write_result(result, out)
-    if overlay is not None:
-        save_result_overlay(overlay, result, drawing, grey)
+    with write_together():  # the result and its overlay, or neither
+        write_result(result, out)
+        if overlay is not None:
+            save_result_overlay(overlay, result, drawing, grey)
     return result
 
 
@@ -156,7 +160,8 @@ def survey_file(
         else:
             drawing = load_drawing(source)
         result = survey.run(drawing, rules=rules, enhance_rules=enhance_rules, parameters=parameters, image=seen)
-    write_atomic(out, result.model_dump_json(indent=1, by_alias=True) + "\n")  # PotResult's is_present
-    if overlay is not None:
-        save_survey_overlay(overlay, result, grey)
+    with write_together():  # the result and its overlay, or neither
+        write_atomic(out, result.model_dump_json(indent=1, by_alias=True) + "\n")  # PotResult's is_present
+        if overlay is not None:
+            save_survey_overlay(overlay, result, grey)
     return result

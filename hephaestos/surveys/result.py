@@ -9,7 +9,7 @@ from pydantic import BaseModel, Field
 from hephaestos.domain_db.potholes import PotResult
 from hephaestos.models import EnhancementResult, Hypothesis, LineDrawing, SceneContext
 
-__all__ = ["SurveyResult", "pick_pose"]
+__all__ = ["SurveyResult", "PoseNeeded", "pick_pose"]
 
 
 class SurveyResult(BaseModel):
@@ -41,12 +41,24 @@ class SurveyResult(BaseModel):
         return [h for h in self.hypotheses if h.status == "confirmed"]
 
 
+class PoseNeeded(ValueError):
+    """No pose was given and the database has not exactly one; ``names`` are its poses.
+
+    The message names no option or field: each interface says which of its own to give
+    (``--pose`` on the command line, ``pose`` over HTTP).
+    """
+
+    def __init__(self, names: list[str]):
+        self.names = names
+        super().__init__(f"give a pose: the domain database has {len(names)} ({', '.join(names) or 'none'})")
+
+
 def pick_pose(db, pose: str | None) -> str:
-    """``pose``, or the only pose of ``db``; ValueError naming the poses when there is no single one."""
+    """``pose``, or the only pose of ``db``; PoseNeeded naming the poses when there is no single one."""
     if pose is not None:
         return pose
     names = [name for name, _ in db.names("poses")]
     if len(names) == 1:
         return names[0]
-    raise ValueError(f"{db.path}: give a pose (--pose): the database has {len(names)} ({', '.join(names) or 'none'})")
+    raise PoseNeeded(names)
 

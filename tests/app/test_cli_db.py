@@ -62,8 +62,33 @@ def test_import_yaml_and_dxf_and_refusals(tmp_path):
 
 def test_show_unknown_code(tmp_path):
     db = str(tmp_path / "d.sqlite")
+    _run("db", "--db", db, "init", "--empty")
     r = _run("db", "--db", db, "show", "NOPE")
     assert r.exit_code == 1 and "no record 'NOPE'" in r.output
+
+
+def test_read_only_commands_with_a_missing_database_say_so_and_create_nothing(tmp_path):
+    db = tmp_path / "nowhere" / "d.sqlite"
+    for args in (["db", "list"], ["db", "show", "WP-STIFF"], ["db", "export"], ["camera", "show", "thesis-mx"],
+                 ["db", "scene", "WP-STIFF", "thesis-mx", "top-down-1m"]):
+        r = _run(*args, "--db", str(db))
+        assert r.exit_code == 1, args
+        assert "no such domain database" in r.output and "hephaestos db init" in r.output, args
+    image = tmp_path / "scene.png"
+    image.write_bytes(b"")  # never read: the database is looked for first
+    r = _run("hypotheses", str(image), "--workpiece", "WP-STIFF", "--camera", "thesis-mx", "--db", str(db),
+             "--out", str(tmp_path / "h.json"))
+    assert r.exit_code == 1 and "hephaestos db init" in r.output
+    assert list(tmp_path.iterdir()) == [image]  # no folder, no empty database, no output
+
+
+def test_export_never_overwrites_the_database(tmp_path):
+    db = tmp_path / "d.sqlite"
+    _run("db", "--db", str(db), "init", "--empty")
+    before = db.read_bytes()
+    r = _run("db", "--db", str(db), "export", "--out", str(db))
+    assert r.exit_code == 2 and "is an input of the command" in r.output
+    assert db.read_bytes() == before
 
 
 def test_scene_prints_the_context_and_writes_the_expected_drawing(tmp_path):

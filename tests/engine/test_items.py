@@ -313,7 +313,7 @@ def test_cli_potholes_of_an_image(tmp_path, db_path, potholes, ground_frame):
     [
         (["--workpiece", "WP-NOPE", "--camera", CAMERA, "--pose", POSE], "no workpiece 'WP-NOPE'; known: WP-BRACKET"),
         (["--workpiece", "WP-STIFF", "--camera", "nikon", "--pose", POSE], "no camera 'nikon'; known:"),
-        (["--workpiece", "WP-STIFF", "--camera", CAMERA], "give a pose (--pose): the database has 3"),
+        (["--workpiece", "WP-STIFF", "--camera", CAMERA], "Invalid value for --pose: give a pose: the domain database has 3"),
         (["--workpiece", "WP-STIFF", "--camera", CAMERA, "--pose", POSE, "--rules", "nosuch"], "nosuch: no such rule base"),
         (["--camera", CAMERA, "--pose", POSE], "give --workpiece CODE (or --potholes)"),
         (["--potholes", "--camera", CAMERA, "--pose", POSE], "a pothole survey reads an image"),

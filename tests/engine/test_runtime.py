@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from hephaestos.engine import Engine, default_rules_path
 from hephaestos.engine.compiler import ACTION_PREFIX, END_ACTION, PASSES, SENTINEL_KIND, compile_rule_base, normalise, plan
@@ -436,7 +437,12 @@ def test_threads_with_engines_of_different_rule_bases(tmp_path):
 
 def test_non_finite_endpoints_name_the_line():
     engine = Engine.load(default_rules_path("linesel-1992"))
-    d = drawing((0, 0, 10, 0), (0, 5, float("nan"), 5))
+    with pytest.raises(ValidationError, match=r"x2\n  Input should be a finite number"):  # the contract refuses it
+        drawing((0, 0, 10, 0), (0, 5, float("nan"), 5))
+    # A line built without validation (as the detector builds them) is refused by the engine.
+    bad = Line.model_construct(id=2, x1=0.0, y1=5.0, x2=float("nan"), y2=5.0, attributes=LineAttributes())
+    d = LineDrawing.model_construct(width=0, height=0, lines=[drawing((0, 0, 10, 0)).lines[0], bad], provenance=None,
+                                    noise_sigma=None, gradient_noise=None)
     with pytest.raises(EngineError, match=r"line 2: endpoints must be finite numbers"):
         engine.enhance(d)
 

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hephaestos.domain_db import Camera, Chessboard, DomainDB, Fixture, bundled_fixture, dumps_fixture, loads_fixture
-from hephaestos.domain_db.schema import MIGRATIONS, _statements
+from hephaestos.domain_db.schema import MIGRATIONS, SCHEMA_VERSION, _statements
 from hephaestos.simulation.chessboard import render_chessboard, render_chessboard_views
 from hephaestos.surveys._calibration_refine import refine
 from hephaestos.surveys.calibration import CalibrationRefused, board_points, calibrate_camera, reproject_view
@@ -202,5 +202,5 @@ def test_a_version_3_database_is_migrated_and_its_cameras_have_no_report(tmp_pat
         old = db.camera("old")
         assert old.calibration is None and old.distortion.k1 == -0.2
     conn = sqlite3.connect(path)
-    assert conn.execute("SELECT version FROM schema_version").fetchone() == (4,)
+    assert conn.execute("SELECT version FROM schema_version").fetchone() == (SCHEMA_VERSION,)
     conn.close()
