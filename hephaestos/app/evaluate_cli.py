@@ -43,11 +43,14 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs) -> None:
         items = read_corpus(corpus)
     except (ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    jobs = jobs or os.cpu_count() or 1
+    jobs = min(jobs or os.cpu_count() or 1, len(items))  # evaluate_corpus uses no more workers than items
     labels = ["A: " + str(rules)] + (["B: " + str(against)] if against else [])
     start = time.perf_counter()
-    with click.progressbar(length=len(items), label=f"{len(items)} items on {jobs} process(es)", file=sys.stderr) as bar:
-        results = evaluate_corpus(items, paths, jobs=jobs, progress=lambda _: bar.update(1))
+    with click.progressbar(length=len(items), label=_count_label(len(items), jobs), file=sys.stderr) as bar:
+        try:
+            results = evaluate_corpus(items, paths, jobs=jobs, progress=lambda _: bar.update(1))
+        except ValueError as exc:
+            raise click.ClickException(str(exc)) from None
     seconds = time.perf_counter() - start
     summaries = [summarise(results, k) for k in range(len(paths))]
     diff = diff_items(results) if against else None
@@ -65,13 +68,18 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs) -> None:
         click.echo(f"{html_out}: the report")
 
 
+def _count_label(items: int, jobs: int) -> str:
+    """``"40 items on 2 processes"``, ``"1 item on 1 process"``."""
+    return f"{items} item{'s' * (items != 1)} on {jobs} process{'es' * (jobs != 1)}"
+
+
 def _print_summary(ev: dict) -> None:
     labels, summaries = ev["labels"], ev["summaries"]
     rows = (("precision", "precision", "{:.3f}"), ("recall", "recall", "{:.3f}"), ("F1", "f1", "{:.3f}"),
             ("true lines lost", "lost_true_lines", "{}"), ("truth length lost px", "lost_truth_length", "{:.0f}"),
             ("false lines kept", "false_lines_kept", "{}"), ("false length kept px", "false_length_kept", "{:.0f}"))
     width = max(len(lb) for lb in labels) + 2
-    click.echo(f"{len(ev['items'])} items in {ev['seconds']:.1f} s on {ev['jobs']} process(es)")
+    click.echo(f"{_count_label(len(ev['items']), ev['jobs'])} in {ev['seconds']:.1f} s")
     click.echo(" " * 22 + "".join(f"{lb:>{width}}" for lb in labels))
     for title, key, fmt in rows:
         click.echo(f"{title:<22}" + "".join(f"{fmt.format(s[key]):>{width}}" for s in summaries))

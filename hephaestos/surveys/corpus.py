@@ -48,13 +48,18 @@ def read_corpus(folder: str | Path) -> list[CorpusItem]:
     Raises
     ------
     ValueError
-        The folder has no items, or the manifest names a file that is missing.
+        The folder has no items, the manifest is not JSON or names a file
+        that is missing, or a truth file does not read as a drawing (each
+        named with its file, before any item is surveyed).
     """
     folder = Path(folder)
     manifest = folder / "corpus.json"
     items = []
     if manifest.is_file():
-        data = json.loads(manifest.read_text(encoding="utf-8"))
+        try:
+            data = json.loads(manifest.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise ValueError(f"{manifest}:{exc.lineno}:{exc.colno}: not JSON: {exc.msg}") from None
         for entry in data.get("items", []):
             source, truth = folder / entry["image"], folder / entry["truth"]
             for path in (source, truth):
@@ -69,4 +74,17 @@ def read_corpus(folder: str | Path) -> list[CorpusItem]:
                 items.append(CorpusItem(name, source, truth))
     if not items:
         raise ValueError(f"{folder}: no corpus items (<name>{TRUTH_SUFFIX} beside <name>.png, .d2d or .json)")
+    for item in items:
+        _check_truth(item.truth)
     return items
+
+
+def _check_truth(path: Path) -> None:
+    """Refuse a truth file that does not read as a drawing, naming it (a worker would fail on it much later)."""
+    from hephaestos.formats.drawing import load_drawing
+
+    try:
+        load_drawing(path)
+    except ValueError as exc:  # DrawingFormatError, and JSON errors, are ValueErrors
+        message = str(exc)
+        raise ValueError(message if str(path) in message else f"{path}: {message}") from None

@@ -131,7 +131,21 @@ def _init_worker(rule_paths: Sequence[str]) -> None:
 
 
 def evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
-    """Survey one item with each rule base of ``rule_paths`` and score it; a JSON-ready dict."""
+    """Survey one item with each rule base of ``rule_paths`` and score it; a JSON-ready dict.
+
+    Raises
+    ------
+    ValueError
+        The item's image or drawing cannot be surveyed; the message names its file.
+    """
+    try:
+        return _evaluate_item(item, rule_paths)
+    except ValueError as exc:  # ImageError, DrawingFormatError: the reason, with the item it is about
+        message = str(exc)
+        raise ValueError(message if str(item.source) in message else f"{item.source}: {message}") from None
+
+
+def _evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
     from hephaestos.formats.drawing import load_drawing
     from hephaestos.models import SceneContext
 

@@ -40,6 +40,23 @@ def test_synth_corpus_refuses_scene_options(tmp_path):
     assert out.exit_code == 2 and "--seams" in out.output
 
 
+def test_a_bad_truth_file_or_item_is_named_before_or_instead_of_a_traceback(corpus, tmp_path):
+    import shutil
+
+    bad = tmp_path / "bad"
+    shutil.copytree(corpus, bad)
+    (bad / "scene-0001.truth.json").write_text('{"lines": []}')  # no width or height
+    out = CliRunner().invoke(main, ["evaluate", str(bad), "--rules", "default", "--jobs", "1"])
+    assert out.exit_code == 1 and "scene-0001.truth.json" in out.output and "Traceback" not in out.output
+    (bad / "corpus.json").write_text("{")
+    with pytest.raises(ValueError, match=r"corpus.json:1:2: not JSON"):
+        read_corpus(bad)
+    shutil.copytree(corpus, tmp_path / "dark")
+    (tmp_path / "dark" / "scene-0000.png").write_bytes((tmp_path / "dark" / "scene-0000.png").read_bytes()[:100])
+    out = CliRunner().invoke(main, ["evaluate", str(tmp_path / "dark"), "--rules", "default", "--jobs", "2"])
+    assert out.exit_code == 1 and "scene-0000.png" in out.output and "Traceback" not in out.output
+
+
 def test_a_corpus_needs_items(tmp_path):
     with pytest.raises(ValueError, match="no corpus items"):
         read_corpus(tmp_path)
