@@ -3,7 +3,7 @@
 A thin shell over :func:`hephaestos.surveys.sequence.survey_sequence`: the
 camera, the trajectory and the workpiece are records of the domain database
 (``--db``, as for the ``db`` commands); the result is written as JSON, and the
-measured seams as a 3-D DXF in millimetres (:func:`hephaestos.formats.dxf.save_seams_dxf`).
+measured seams as a 3-D DXF in millimetres (:func:`hephaestos.surveys.sequence.save_seams3d_dxf`).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import json
 
 import click
 
-from hephaestos.app.options import db_option, open_db
+from hephaestos.app.options import check_outputs, db_option, open_db
 
 __all__ = ["reconstruct"]
 
@@ -34,14 +34,19 @@ def reconstruct(ctx, images, camera, trajectory, out, dxf, workpiece, tracker, d
 
     Lines nearly parallel to the camera's motion are reported as not measurable in depth (no endpoints).
     """
-    from hephaestos.atomic import write_atomic
-    from hephaestos.formats.dxf import save_seams_dxf
-    from hephaestos.surveys.sequence import lines3d_document, seam_hypotheses, survey_sequence
+    from hephaestos.atomic import write_atomic, write_together
+    from hephaestos.formats.dxf import DXFError
+    from hephaestos.surveys.sequence import lines3d_document, save_seams3d_dxf, survey_sequence
     from hephaestos.vision.imageio import ImageError
     from hephaestos.vision.preprocess import ImageRefused
 
     if dxf and not workpiece:
         raise click.UsageError("--dxf writes the measured seams: give --workpiece too")
+    if not out.lower().endswith(".json"):
+        raise click.BadParameter(f"{out}: the 3-D lines are written as JSON; name it *.json", param_hint="--out")
+    if dxf is not None and not dxf.lower().endswith(".dxf"):
+        raise click.BadParameter(f"{dxf}: name the DXF file *.dxf", param_hint="--dxf")
+    check_outputs(images, {"--out": out, "--dxf": dxf})
     with open_db(ctx, db_path) as ddb:
         try:
             cam, traj = ddb.camera(camera), ddb.trajectory(trajectory)
@@ -53,12 +58,15 @@ def reconstruct(ctx, images, camera, trajectory, out, dxf, workpiece, tracker, d
     except (ValueError, ImageError, ImageRefused) as exc:
         raise click.ClickException(str(exc)) from None
     doc = lines3d_document(result)
-    write_atomic(out, json.dumps(doc, indent=1) + "\n")
     measured = sum(line["measurable"] for line in doc["lines"])
     summary = f"{out}: {len(doc['lines'])} lines, {measured} measured in depth"
     if wp is not None:
         summary += f"; seams measured {sum(s['measured'] for s in doc['seams'])} of {len(doc['seams'])}"
-    if dxf:
-        n = save_seams_dxf(dxf, seam_hypotheses(result, wp))
-        summary += f"; {dxf}: {n} seams"
+    try:
+        with write_together():  # the JSON and the DXF, both or neither
+            write_atomic(out, json.dumps(doc, indent=1) + "\n")
+            if dxf:
+                summary += f"; {dxf}: {save_seams3d_dxf(dxf, result, wp)} seams"
+    except (DXFError, OSError) as exc:
+        raise click.ClickException(str(exc)) from None
     click.echo(summary)

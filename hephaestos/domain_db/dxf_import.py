@@ -24,6 +24,12 @@ The convention (data, so that a CAD operator can follow it):
   attributes ``PART``, ``KIND`` (``SEAM``, ``TYPE``, ``JOINS``, ``DESCRIPTION``).
 - Entities on other layers (dimensions, notes, a title block) are skipped
   and counted in the warnings.
+- **Seams DXF.** The 3-D seams that ``hephaestos hypotheses --dxf`` and
+  ``hephaestos reconstruct --dxf`` write (:mod:`hephaestos.formats.dxf_seams`)
+  are measurements of a workpiece already in the database, not a workpiece:
+  they have no parts, and taking them as the model's seams would replace the
+  design with one survey's measurement. Such a file is refused, with a
+  message that says what it holds and what is read here.
 
 :func:`export_dxf` writes a workpiece in the same convention (a box becomes
 its six 3DFACEs, a face of more than 4 vertices a fan of triangles), so a
@@ -42,6 +48,7 @@ from pydantic import ValidationError
 from hephaestos.atomic import write_atomic
 from hephaestos.domain_db.fixtures import FixtureError, Problem
 from hephaestos.domain_db.models import PartKind, SeamType, Workpiece
+from hephaestos.formats.dxf_seams import seams_dxf_summary
 
 __all__ = ["APPID", "DxfImportError", "DxfImport", "import_dxf", "export_dxf", "UNITS_MM", "MAX_BLOCK_ENTITIES"]
 
@@ -115,6 +122,7 @@ def import_dxf(path: str | os.PathLike[str], *, code: str | None = None, descrip
     except Exception as exc:
         raise _malformed(src, exc) from None
     try:
+        _refuse_seams_dxf(doc, src)
         return _read_workpiece(doc, path, code, description, units)
     except DxfImportError:
         raise
@@ -132,6 +140,17 @@ def _malformed(src: str, exc: Exception) -> DxfImportError:
     """
     detail = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
     return DxfImportError([Problem(src, 0, 0, "", f"not a readable DXF file ({detail})")])
+
+
+def _refuse_seams_dxf(doc, src: str) -> None:
+    """DxfImportError when ``doc`` is a seams DXF (measured seams, no workpiece), saying so."""
+    summary = seams_dxf_summary(doc)
+    if summary is not None:
+        raise DxfImportError([Problem(src, 0, 0, "", (
+            f"a seams DXF (seams measured by `hephaestos hypotheses --dxf` or `reconstruct --dxf`: {summary}), "
+            "not a workpiece drawing; `db import` reads a workpiece drawn with its parts on layers "
+            "HPH-<kind>-<code> and its seams on layers HPH-seam-<type>-<code> (docs/domain_db.md). Measured "
+            "seams are not stored as a workpiece; read them with hephaestos.formats.dxf.load_seams_dxf"))])
 
 
 def _read_workpiece(doc, path: Path, code: str | None, description: str, units: str | None) -> DxfImport:

@@ -1,13 +1,8 @@
 """DXF output, readable back: 2-D line drawings (issue 3, item 9) and 3-D seams.
 
-**Seams** (:func:`save_seams_dxf`, for the robot program generator): every
-confirmed seam hypothesis that has a world position becomes a 3-D ``LINE`` in
-millimetres of the workpiece frame (``$INSUNITS`` 4, z up from the
-groundplate), on the layer of its seam type (``SEAM-FILLET``, ``SEAM-BUTT``,
-``SEAM-CORNER``, ...), with XDATA of the application ``HEPHAESTOS``: the
-hypothesis id (1071), its confidence (1040), and strings (1000)
-``seam=<id>``, ``parts=<id,id>``, ``workpiece=<code>``. :func:`load_seams_dxf`
-reads them back.
+**Seams** (:func:`save_seams_dxf`, :func:`load_seams_dxf`): 3-D lines in
+millimetres on a layer per seam type and per line class, with HEPHAESTOS
+XDATA; the layout is in :mod:`hephaestos.formats.dxf_seams`.
 
 **Line drawings**:
 
@@ -25,7 +20,10 @@ so a CAD user can hide the classes the rules filter out; without, all lines go
 to the layer ``LINES``. Each entity carries XDATA of the application
 ``HEPHAESTOS``: the line id (group code 1071, 32-bit integer) and, when known,
 its probability (1040, a real). ezdxf's auditor runs before the file is
-written; the file is written whole or not at all.
+written; the file is written whole or not at all. Every file gets the
+extents of its lines (``$EXTMIN``, ``$EXTMAX``) and an active viewport on
+them: CAD programs open on the lines, and LibreOffice, which scales a DXF by
+its extents, draws them (ezdxf's default extents, +-1e20, draw nothing).
 """
 
 from __future__ import annotations
@@ -39,12 +37,11 @@ import numpy as np
 
 from hephaestos.atomic import write_atomic
 from hephaestos.probability import PROBABILITY_CLASSES, probability_class
-from hephaestos.models import Hypothesis, LineDrawing
+from hephaestos.models import LineDrawing
 
 __all__ = [
-    "DXFError", "DxfLines", "DxfSeam", "APPID", "LAYER_COLOURS",
-    "save_dxf", "save_drawing_dxf", "load_dxf", "save_seams_dxf", "load_seams_dxf",
-]
+    "DXFError", "DxfLines", "APPID", "LAYER_COLOURS", "save_dxf", "save_drawing_dxf", "load_dxf",
+]  # and, looked up in hephaestos.formats.dxf_seams by __getattr__ below: DxfSeam, save_seams_dxf, load_seams_dxf
 
 #: XDATA application name of the ids and probabilities.
 APPID = "HEPHAESTOS"
@@ -172,11 +169,12 @@ def save_dxf(
     flipped[:, [1, 3]] = (image_height - 1) - ends[:, [1, 3]]
     _add_lines(doc.modelspace(), flipped.tolist(), id_array.tolist(), None if p is None else p.tolist(),
                [names[k] for k in layer_of])
-    _write_audited(doc, name)
+    _write_audited(doc, name, flipped.reshape(-1, 2))
 
 
-def _write_audited(doc, name: str) -> None:
-    """Run ezdxf's auditor, then write the document whole or not at all."""
+def _write_audited(doc, name: str, points: np.ndarray) -> None:
+    """Set the extents and view to ``points`` ((n, 3) or (n, 2)), run ezdxf's auditor, write whole or not at all."""
+    _set_extents(doc, np.asarray(points, dtype=np.float64))
     auditor = doc.audit()
     if auditor.has_errors:
         problems = "; ".join(str(e.message) for e in auditor.errors[:5])
@@ -184,6 +182,26 @@ def _write_audited(doc, name: str) -> None:
     stream = io.StringIO()
     doc.write(stream)
     write_atomic(name, stream.getvalue(), encoding="utf-8")
+
+
+def _set_extents(doc, points: np.ndarray) -> None:
+    """``$EXTMIN``/``$EXTMAX`` and the active viewport around ``points`` (with a margin); nothing for no points."""
+    if len(points) == 0:
+        return
+    xyz = np.zeros((len(points), 3))
+    xyz[:, : points.shape[1]] = points
+    # A margin on every axis: LibreOffice refuses a file whose extents have no width or no height
+    # (one straight seam), and a CAD program's "zoom extents" recomputes them anyway.
+    margin = max(0.05 * float(np.ptp(xyz, axis=0).max()), 1.0)
+    low, high = xyz.min(axis=0) - margin, xyz.max(axis=0) + margin
+    msp = doc.modelspace()
+    # ezdxf copies the model space's extents to the header when it writes, but skips an extent
+    # at the origin (a zero vector is false): set both.
+    msp.dxf.extmin, msp.dxf.extmax = tuple(low), tuple(high)
+    doc.header["$EXTMIN"], doc.header["$EXTMAX"] = tuple(low), tuple(high)
+    size = high - low
+    doc.set_modelspace_vport(height=float(max(size[1], size[0] / 1.5, 1.0) * 1.1),
+                             center=(float(low[0] + size[0] / 2), float(low[1] + size[1] / 2)))
 
 
 def _add_lines(msp, ends: list, ids: list, probabilities: list | None, layers: list[str]) -> None:
@@ -284,76 +302,16 @@ def _int_var(name: str, custom: dict[str, str], var: str) -> int | None:
         raise DXFError(f"{name}: header property {var} is {custom[var]!r}, not an integer") from None
 
 
-#: AutoCAD colour index of the seam layers by seam type (others: white).
-SEAM_COLOURS = {"fillet": 3, "butt": 5, "corner": 6}
+_SEAMS_NAMES = ("DxfSeam", "SEAM_COLOURS", "load_seams_dxf", "save_seams_dxf")
 
 
-@dataclass(frozen=True)
-class DxfSeam:
-    """A seam read back from a file written by :func:`save_seams_dxf` (coordinates in mm)."""
+def __getattr__(attribute: str):
+    """The seams DXF's names, from :mod:`hephaestos.formats.dxf_seams` (which imports this module's writer).
 
-    id: int
-    kind: str
-    seam: str | None
-    parts: list[str]
-    workpiece: str | None
-    confidence: float
-    start: tuple[float, float, float]
-    end: tuple[float, float, float]
-
-
-def save_seams_dxf(path: str | os.PathLike[str], hypotheses: list[Hypothesis]) -> int:
-    """Write the confirmed seam hypotheses as 3-D lines in millimetres; return how many were written.
-
-    Hypotheses that are rejected, or have no world segment (potholes), are
-    left out. The file is written whole or not at all, after ezdxf's audit.
+    Looked up lazily, so that either module can be imported first.
     """
-    import ezdxf
+    if attribute in _SEAMS_NAMES:
+        from hephaestos.formats import dxf_seams
 
-    name = os.fspath(path)
-    seams = [h for h in hypotheses if h.status == "confirmed" and h.world_segment_mm is not None]
-    doc = ezdxf.new(_DXF_VERSION, setup=False)
-    doc.header["$INSUNITS"] = 4  # millimetres
-    doc.appids.add(APPID)
-    msp = doc.modelspace()
-    for h in seams:
-        layer = f"SEAM-{h.kind.upper()}"
-        if layer not in doc.layers:
-            doc.layers.add(layer, color=SEAM_COLOURS.get(h.kind, 7))
-        x1, y1, z1, x2, y2, z2 = h.world_segment_mm
-        entity = msp.add_line((x1, y1, z1), (x2, y2, z2), dxfattribs={"layer": layer})
-        entity.set_xdata(APPID, [
-            (1071, h.id), (1040, h.confidence), (1000, f"seam={h.seam or ''}"),
-            (1000, f"parts={','.join(h.parts)}"), (1000, f"workpiece={h.workpiece or ''}"),
-        ])
-    _write_audited(doc, name)
-    return len(seams)
-
-
-def load_seams_dxf(path: str | os.PathLike[str]) -> list[DxfSeam]:
-    """Read back the seams of a file written by :func:`save_seams_dxf`.
-
-    Raises
-    ------
-    DXFError
-        When the file is missing or not DXF, or a LINE lacks the HEPHAESTOS
-        seam data (the message names the file and the entity's handle).
-    """
-    name = os.fspath(path)
-    seams = []
-    for entity in _read(name).modelspace().query("LINE"):
-        if not entity.has_xdata(APPID):
-            raise DXFError(f"{name}: LINE #{entity.dxf.handle} on layer {entity.dxf.layer} has no {APPID} data")
-        tags = entity.get_xdata(APPID)
-        ints = [v for c, v in tags if c == 1071]
-        reals = [v for c, v in tags if c == 1040]
-        strings = dict(v.split("=", 1) for c, v in tags if c == 1000 and "=" in v)
-        if len(ints) != 1 or len(reals) != 1 or not {"seam", "parts", "workpiece"} <= strings.keys():
-            raise DXFError(f"{name}: LINE #{entity.dxf.handle}: incomplete {APPID} seam data")
-        layer = entity.dxf.layer
-        seams.append(DxfSeam(
-            id=int(ints[0]), kind=layer.removeprefix("SEAM-").lower(), seam=strings["seam"] or None,
-            parts=[p for p in strings["parts"].split(",") if p], workpiece=strings["workpiece"] or None,
-            confidence=float(reals[0]), start=tuple(entity.dxf.start), end=tuple(entity.dxf.end),
-        ))
-    return seams
+        return getattr(dxf_seams, attribute)
+    raise AttributeError(f"module {__name__!r} has no attribute {attribute!r}")

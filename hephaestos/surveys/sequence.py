@@ -33,7 +33,7 @@ from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.tracking import Tracks, track_endpoint_boxes, track_lines
 
 __all__ = ["MeasuredSeam", "SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "match_seams",
-           "seam_hypotheses", "lines3d_document"]
+           "seam_hypotheses", "save_seams3d_dxf", "lines3d_document"]
 
 
 @dataclass(frozen=True)
@@ -277,6 +277,26 @@ def seam_hypotheses(result: SequenceSurvey, workpiece: Workpiece) -> list[Hypoth
             measures={"deviation_mm": m.deviation_mm, "sigma_mm": m.sigma_mm, "track": float(m.track)},
         ))
     return out
+
+
+def save_seams3d_dxf(path: str | os.PathLike[str], result: SequenceSurvey, workpiece: Workpiece) -> int:
+    """Write the measured seams, and the other lines measured in depth, as a seams DXF; return the seams written.
+
+    The seams are on their seam-type layers with their deviation's
+    confidence and sigma (:func:`seam_hypotheses`); every other measurable
+    line on ``LINES-MEASURED`` with its sigma and its track as id. Lines not
+    measurable in depth have no 3-D position: they are counted in the header
+    (:mod:`hephaestos.formats.dxf_seams`), not drawn.
+    """
+    from hephaestos.formats.dxf_seams import DxfSeam, save_seams_dxf
+
+    seam_tracks = {m.track for m in result.seams if m.measured}
+    others = [DxfSeam(id=int(t), kind="", seam=None, parts=[], workpiece=workpiece.code, confidence=np.nan,
+                      start=tuple(float(v) for v in ln.endpoints[0]), end=tuple(float(v) for v in ln.endpoints[1]),
+                      sigma_mm=float(ln.sigma), line_class="measured")
+              for ln, t in zip(result.lines, result.line_tracks) if ln.measurable and int(t) not in seam_tracks]
+    not_measurable = sum(not ln.measurable for ln in result.lines)
+    return save_seams_dxf(path, seam_hypotheses(result, workpiece), others, not_measurable=not_measurable)
 
 
 def lines3d_document(result: SequenceSurvey) -> dict:

@@ -185,3 +185,42 @@ def test_blocks_inserting_blocks_are_expanded_within_a_bound(tmp_path):
     with pytest.raises(DxfImportError, match=r"block references \(INSERT\) expand to more than 10000 entities"):
         import_dxf(path)
     assert time.perf_counter() - start < 20
+
+
+def test_db_import_of_the_seams_dxf_names_what_it_is_and_stores_nothing(tmp_path):
+    """The seams DXF of ``hypotheses --dxf`` is measured seams, not a workpiece: refused, saying so."""
+    from click.testing import CliRunner
+
+    from hephaestos.app.cli import main
+    from tests.paths import ROOT
+
+    db = tmp_path / "d.sqlite"
+    runner = CliRunner()
+    assert runner.invoke(main, ["db", "--db", str(db), "init"]).exit_code == 0
+    seams = tmp_path / "seams.dxf"
+    survey = runner.invoke(main, ["hypotheses", str(ROOT / "samples" / "workpiece-stiff.png"), "--workpiece",
+                                  "WP-STIFF", "--camera", "thesis-mx", "--pose", "top-down-1m", "--db", str(db),
+                                  "--out", str(tmp_path / "h.json"), "--dxf", str(seams)])
+    assert survey.exit_code == 0, survey.output
+    before = runner.invoke(main, ["db", "--db", str(db), "list"]).output
+    result = runner.invoke(main, ["db", "--db", str(db), "import", str(seams)])
+    assert result.exit_code == 1
+    message = " ".join(result.output.split())
+    assert f"{seams}: a seams DXF" in message and "1 line (seams F1) of workpiece 'WP-STIFF'" in message
+    assert "not a workpiece drawing" in message and "HPH-<kind>-<code>" in message
+    assert "unknown seam type" not in message
+    assert runner.invoke(main, ["db", "--db", str(db), "list"]).output == before
+
+
+def test_a_seams_dxf_without_its_header_mark_is_recognised_by_its_lines(tmp_path):
+    # Files written before the header property HEPHAESTOS_CONTENT: SEAM- layers with a HEPHAESTOS id and workpiece.
+    doc = ezdxf.new()
+    doc.appids.add(APPID)
+    for k, code in enumerate(("F1", "F2"), start=1):
+        y = 295 + 10 * k
+        line = doc.modelspace().add_line((0, y, 0), (600, y, 0), dxfattribs={"layer": "SEAM-FILLET"})
+        line.set_xdata(APPID, [(1071, k), (1040, 0.9), (1000, f"seam={code}"), (1000, "parts=S1,G1"),
+                               (1000, "workpiece=WP-STIFF")])
+    doc.saveas(tmp_path / "old-seams.dxf")
+    with pytest.raises(DxfImportError, match=r"a seams DXF .*2 lines \(seams F1, F2\) of workpiece 'WP-STIFF'"):
+        import_dxf(tmp_path / "old-seams.dxf")
