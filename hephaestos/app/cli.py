@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import click
 
+from hephaestos.app.calibrate_cli import calibrate
 from hephaestos.app.camera_cli import camera
 from hephaestos.app.serve_cli import serve
 from hephaestos.app.evaluate_cli import evaluate
@@ -367,9 +368,11 @@ def db_scene(ctx, workpiece, camera, pose, db_path, lighting, expected) -> None:
 @click.option("--out", required=True, type=click.Path(dir_okay=False),
               help="Result to write: .json (drawing and explanation), .d2d or .dxf.")
 @click.option("--rules", help="Rule base file, or the name of one in rules/ (default: rules/default.yaml).")
+@click.option("--params", "params_file", type=click.Path(exists=True, dir_okay=False),
+              help="A rule-parameter set file (as hephaestos calibrate writes it) for the rule base; --set goes on top.")
 @click.option("--set", "overrides", multiple=True, metavar="NAME=VALUE", help="Override a rule parameter (repeatable).")
 @click.option("--overlay", type=click.Path(dir_okay=False), help="Also draw the lines coloured by probability (PNG).")
-def enhance(source, out, rules, overrides, overlay) -> None:
+def enhance(source, out, rules, params_file, overrides, overlay) -> None:
     """Judge the lines of INPUT (.json/.d2d drawing, or an image: detected first) with a rule base."""
     from hephaestos.app.summaries import summary_line
     from hephaestos.engine import resolve_rules
@@ -387,9 +390,10 @@ def enhance(source, out, rules, overrides, overlay) -> None:
         rules = resolve_rules(rules)
     except ValueError as exc:
         raise click.BadParameter(str(exc), param_hint="--rules") from None
-    check_outputs([source, rules], {"--out": out, "--overlay": overlay})
+    check_outputs([source, rules, params_file], {"--out": out, "--overlay": overlay})
     try:
-        result = enhance_file(source, out, rules=rules, parameters=parse_overrides(overrides) or None, overlay=overlay)
+        parameters = {**_parameter_set_file(params_file, rules), **parse_overrides(overrides)}
+        result = enhance_file(source, out, rules=rules, parameters=parameters or None, overlay=overlay)
     except KindError as exc:
         raise click.BadParameter(str(exc), param_hint="--rules") from None
     except RuleBaseError as exc:
@@ -397,6 +401,20 @@ def enhance(source, out, rules, overrides, overlay) -> None:
     except (EngineError, ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(f"{out}: {summary_line(result)}")
+
+
+def _parameter_set_file(path: str | None, rules) -> dict:
+    """The overrides of the parameter-set file ``path`` (none without one); refused when for another rule base."""
+    from hephaestos.domain_db import FixtureError
+    from hephaestos.engine.language import load_rule_base
+    from hephaestos.surveys.rule_fitting import load_parameter_set
+
+    if path is None:
+        return {}
+    try:
+        return load_parameter_set(path, load_rule_base(rules).name)[1]
+    except (FixtureError, ValueError) as exc:
+        raise click.BadParameter(str(exc), param_hint="--params") from None
 
 
 @main.command()
@@ -456,6 +474,7 @@ def hypotheses(ctx, source, workpiece, camera, pose, lighting, db_path, rules, e
     click.echo(f"{out}: {summary(result)}")
 
 
+main.add_command(calibrate)
 main.add_command(camera)
 main.add_command(serve)
 main.add_command(rule_tests)
