@@ -66,8 +66,9 @@ from hephaestos.domain_db.conics import expected_ellipse, ground_homography
 from hephaestos.domain_db.potholes import MM_PER_FT as FT
 from hephaestos.domain_db.potholes import match_potholes
 from hephaestos.vision.blobs import find_bright_blobs
-from hephaestos.simulation.ground import TEXTURES, Light, render_ground_frame
+from hephaestos.simulation.ground import Light, render_ground_frame
 
+TEXTURES = ("grass", "asphalt", "sand")  # the grounds of issue 4's tables (gravel came with issue 9)
 TRACK_HALF_WIDTH = 5 * FT
 LANE_WIDTH = 76.2
 NAIVE_THRESHOLD = 200
@@ -337,9 +338,22 @@ def main(argv=None) -> int:
     parser.add_argument("--stress", action="store_true",
                         help="Harder frames beyond the targets: gain 0.4-1.6, ramp to 90 %%, noise to 10, bigger "
                              "spots, potholes on the lane lines.")
+    parser.add_argument("--any-size", action="store_true",
+                        help="Issue 9's frames instead: four cameras, potholes 4-14 ft, shadows, lane lines, four "
+                             "grounds (benchmarks/pothole_cameras.py); --frames per ground and camera (default 50, "
+                             "--quick 10).")
+    parser.add_argument("--camera", action="append", help="With --any-size: only this camera (repeatable).")
     args = parser.parse_args(argv)
-    n = 20 if args.quick else args.frames
     began = time.perf_counter()
+    if args.any_size:
+        import pothole_sizes
+
+        n = 10 if args.quick else (args.frames if args.frames != parser.get_default("frames") else 50)
+        scores, counts, _ = pothole_sizes.run(n, args.seed, args.camera)
+        print(pothole_sizes.report(scores, counts, n, args.seed))
+        print(f"\n(run took {time.perf_counter() - began:.0f} s)", file=sys.stderr)
+        return 0
+    n = 20 if args.quick else args.frames
     scores, n_frames, n_empty = run(n, args.seed, STRESS if args.stress else NORMAL)
     print(report(scores, n_frames, n_empty, args))
     print(f"\n(run took {time.perf_counter() - began:.0f} s)", file=sys.stderr)

@@ -12,18 +12,20 @@ ratio image it applies to.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import cv2
 import numpy as np
+
+from hephaestos.vision._ratio_histogram import ground_mode, otsu
+from hephaestos.vision._shadow_light import shadow_factor
 
 _BLOCKS = 8  # background blocks per image side
 _MIN_BLOCK = 8  # px
 _ROBUST_ITERATIONS = 6
 _LMEDS_TRIALS = 200  # random block triples: P(no all-ground triple) < 1e-9 at 40 % outliers
 _MAD_SIGMA = 1.4826  # MAD of a normal distribution to its sigma
-_HIST_BINS = 512  # histogram bins from 0 to the 99.9th percentile of the ratio image
-_GROUND_WINDOW = 1.3  # the ground's histogram peak is sought between 1 / 1.3 and 1.3
-_HWHM_SIGMA = 1.1774  # half width at half maximum of a normal distribution, in sigmas
+_LEVEL_UNITS = 100.0  # `_background` floors its surface at 1 grey level: ratios are scaled up for it
 
 
 @dataclass(frozen=True)
@@ -138,7 +140,8 @@ def _robust_fit(A: np.ndarray, values: np.ndarray, keep: np.ndarray) -> tuple[np
 
 
 def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 0.2,
-                     flatten: bool = True, smooth: float = 1.0, threshold: float | None = None) -> BrightThreshold:
+                     flatten: bool = True, smooth: float = 1.0, threshold: float | None = None,
+                     light: Literal["shadows", "smooth"] = "shadows") -> BrightThreshold:
     """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
 
     Parameters
@@ -161,6 +164,11 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         A fixed threshold in grey levels instead (no histogram, no
         flattening): seed 001's program thresholded between two fixed
         histogram peaks.
+    light : {"shadows", "smooth"}, optional
+        With ``flatten``: the background is one smooth surface times the
+        light of the shadows found on it (``"shadows"``, the notes'
+        "Shadows"), or the smooth surface alone (``"smooth"``, as issue 4
+        built it).
 
     Returns
     -------
@@ -186,8 +194,24 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         if white.any():
             background = _background(g, white)
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+    if flatten and light == "shadows":
+        background, chosen = _shadow_passes(g, background, chosen, k, min_contrast, smooth)
     ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
     return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background)
+
+
+def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float):
+    """Background and threshold with the light of the shadows measured (``_shadow_light``)."""
+    factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level)
+    if factor is None:
+        return surface, chosen
+    background = surface * factor
+    return background, _threshold_ratio(g, background, k, min_contrast, smooth)
+
+
+def _lit_level(ratio: np.ndarray) -> np.ndarray:
+    """The smooth fit of the lit majority of a ratio image (values near 1): `_background` in grey-like units."""
+    return _background(ratio * _LEVEL_UNITS) / _LEVEL_UNITS
 
 
 def _threshold_ratio(g: np.ndarray, background: np.ndarray | None, k: float, min_contrast: float, smooth: float):
@@ -198,7 +222,7 @@ def _threshold_ratio(g: np.ndarray, background: np.ndarray | None, k: float, min
         # Sensor noise and the finest grain are smaller than any blob worth
         # finding; smoothing them narrows the ground mode, lowering the floor.
         ratio = cv2.GaussianBlur(ratio, (0, 0), smooth, borderType=cv2.BORDER_REFLECT)
-    m, spread = _ground_mode(ratio)
+    m, spread = ground_mode(ratio)
     floor = float(max(m + k * spread, m * (1.0 + min_contrast)))
     tail = ratio[ratio > floor]
     bright = float("nan")
@@ -207,47 +231,7 @@ def _threshold_ratio(g: np.ndarray, background: np.ndarray | None, k: float, min
         # The tail holds the ground's own brightest texture and, when one is
         # in view, the white mode; Otsu's split of the tail separates the two,
         # and the median of its upper class is the white level.
-        upper = tail[tail > _otsu(tail)]
+        upper = tail[tail > otsu(tail)]
         bright = float(np.median(upper if upper.size else tail))
         thr = max(floor, 0.5 * (m + bright))
     return ratio, thr, m, bright, spread
-
-
-def _otsu(values: np.ndarray) -> float:
-    """Otsu's threshold of ``values`` (maximum between-class variance over a 256-bin histogram)."""
-    lo, hi = float(values.min()), float(values.max())
-    if hi <= lo:
-        return lo
-    hist, edges = np.histogram(values, bins=256, range=(lo, hi))
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    w0 = np.cumsum(hist)
-    w1 = w0[-1] - w0
-    s0 = np.cumsum(hist * centres)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        between = w0 * w1 * (s0 / w0 - (s0[-1] - s0) / w1) ** 2
-    return float(edges[1 + int(np.nanargmax(between[:-1]))]) if len(between) > 1 else lo
-
-
-def _ground_mode(ratio: np.ndarray) -> tuple[float, float]:
-    """Peak of the histogram of ``ratio`` and the robust sigma of that peak (from its narrower half-width)."""
-    top = float(max(np.percentile(ratio, 99.9), 1.5 * _GROUND_WINDOW))
-    bins = _HIST_BINS
-    hist, edges = np.histogram(ratio, bins=bins, range=(0.0, top))
-    # A little smoothing so that the peak is not one noisy bin.
-    hist = np.convolve(hist, np.ones(5) / 5.0, mode="same")
-    # The light was fitted to the ground, so the ground's peak is the one
-    # near 1; the sky above the horizon, flat and so a tall narrow peak,
-    # lies well below it.
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    near = (centres > 1.0 / _GROUND_WINDOW) & (centres < _GROUND_WINDOW)
-    peak = int(np.argmax(np.where(near, hist, -1.0))) if near.any() else int(np.argmax(hist))
-    half = 0.5 * hist[peak]
-    below = np.flatnonzero(hist[:peak] < half)
-    above = np.flatnonzero(hist[peak:] < half)
-    width = edges[1] - edges[0]
-    left = (peak - below[-1]) if len(below) else peak + 1
-    right = above[0] if len(above) else bins - peak
-    # Half width at half maximum of a normal peak is 1.1774 sigma; take the
-    # narrower side: dark sky or shade widens one, white paint the other.
-    sigma = max(min(left, right) - 0.5, 0.5) * width / _HWHM_SIGMA
-    return float((peak + 0.5) * width), float(sigma)

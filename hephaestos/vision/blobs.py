@@ -76,6 +76,7 @@ Examples
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import cv2
 import numpy as np
@@ -85,6 +86,7 @@ from hephaestos.vision._bright_threshold import BrightThreshold, bright_threshol
 __all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs"]
 
 _PIXEL_VARIANCE = 1.0 / 12.0  # variance of a unit pixel's own area along each axis
+_SPLIT_STEP = 1.4  # ratio of successive disc sizes of the split opening
 
 
 @dataclass(frozen=True)
@@ -209,24 +211,44 @@ def _binary(grey: np.ndarray, chosen: BrightThreshold, saturation: float | None,
     return binary
 
 
-def _split(binary: np.ndarray, mask: np.ndarray, size: int) -> tuple[np.ndarray, np.ndarray]:
-    """Open the pixels of ``mask`` by a disc of ``size`` px; (new binary, pixels kept from the mask).
+def _split(binary: np.ndarray, labels: np.ndarray, suspect: np.ndarray, size: int,
+           relative: float) -> tuple[np.ndarray, np.ndarray]:
+    """Open the ``suspect`` components by discs of ``size`` px or more; (new binary, pixels kept from them).
 
     A pothole that touches a lane line makes one blob with the line, an
     elongated or ragged one. Opened by a disc wider than the line's image,
     the line goes and the pothole stays (its ends a little trimmed where they
-    are sharper than the disc).
+    are sharper than the disc). Both grow with the camera's resolution and
+    nearness, so each component's disc is ``relative`` times its inscribed
+    radius (the pothole's half minor axis: wider than a lane line's image at
+    the same distance up to about 14 ft in seed 001's geometry), at least
+    ``size``. Discs come in steps of a factor 1.4, one opening per step in use.
     """
-    disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
-    opened = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN, disc) > 0
+    mask = suspect[labels]
+    sizes = np.full(len(suspect), float(size))
+    if relative > 0:
+        inside = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 3)
+        radius = np.zeros(len(suspect))
+        np.maximum.at(radius, labels[mask], inside[mask])
+        sizes = np.maximum(sizes, relative * radius)
+    # Quantised to steps of 1.4 from ``size``: a handful of openings, not one per blob.
+    step = np.where(suspect, np.floor(np.log(sizes / size) / np.log(_SPLIT_STEP) + 1e-9), -1).astype(int)
+    opened = np.zeros(binary.shape, bool)
+    for k in np.unique(step[step >= 0]):  # one opening per disc size in use
+        d = int(round(size * _SPLIT_STEP ** k)) | 1
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
+        part = (step == k)[labels] & mask
+        opened |= cv2.morphologyEx(part.astype(np.uint8), cv2.MORPH_OPEN, disc) > 0
     return np.where(mask, opened, binary > 0).astype(np.uint8), mask & opened
 
 
 def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 5.0,
-                      min_contrast: float = 0.2, flatten: bool = True, smooth: float = 1.0, opening: int = 3,
+                      min_contrast: float = 0.2, flatten: bool = True, smooth: float = 1.0,
+                      light: Literal["shadows", "smooth"] = "shadows", opening: int = 3,
                       min_area: int = 20,
                       max_elongation: float = 8.0, max_length: float | None = None,
-                      split: int = 7, split_fill: float = 0.9, saturation: float | None = None,
+                      split: int = 7, split_relative: float = 1.0, split_fill: float = 0.9,
+                      saturation: float | None = None,
                       connectivity: int = 8) -> Blobs:
     """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
 
@@ -252,6 +274,9 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
         ragged (fill ratio below ``split_fill``) before they are judged: a
         white blob joined to a lane line is split from it (0: no split).
         Wider than a lane line's image, narrower than the blobs sought.
+    split_relative : float, optional
+        The disc is at least this times the blob's inscribed radius (in px),
+        so that it grows with the blob and the line (0: ``split`` px always).
     split_fill : float, optional
         Fill ratio below which a blob is opened by ``split``.
     saturation : float, optional
@@ -273,7 +298,7 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     (noise and lane-line removal, the ellipsoid check).
     """
     chosen = bright_threshold(grey, k=k, min_contrast=min_contrast, flatten=flatten, smooth=smooth,
-                              threshold=threshold)
+                              threshold=threshold, light=light)
     binary = _binary(np.asarray(grey), chosen, saturation, threshold is None, min_contrast, opening)
     c = _components(binary, connectivity)
     split_from = np.zeros(binary.shape, bool)
@@ -283,7 +308,7 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
                                                                        | (c["fill"] < split_fill))
         n_split = int(suspect.sum())
         if n_split:
-            binary, split_from = _split(binary, suspect[c["labels"]], split)
+            binary, split_from = _split(binary, c["labels"], suspect, split, split_relative)
             c = _components(binary, connectivity)
     ids = np.arange(c["n"])
     labels, stats, cnt = c["labels"], c["stats"], c["area"]

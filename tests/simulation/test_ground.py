@@ -96,3 +96,38 @@ def test_bad_input_is_refused():
         render_ground_frame(TOP, texture="snow")
     with pytest.raises(ValueError, match="3 x 3"):
         render_ground_frame(np.eye(4))
+
+
+def test_shadow_band_darkens_ground_and_white_by_its_light_with_a_linear_penumbra():
+    from hephaestos.simulation.ground import Shadow
+
+    options = dict(texture="sand", noise=0.0, blur=0.0, supersample=4, seed=5, potholes=[(0.0, 0.0, 60.0)])
+    # A band 40 mm (20 px) wide along ground x = 0, top to bottom, letting through 40 % of the light.
+    band = Shadow.band((0.0, -300.0), (0.0, 300.0), 40.0, light=0.4, penumbra_mm=10.0)
+    lit, _ = render_ground_frame(TOP, **options)
+    shaded, truth = render_ground_frame(TOP, shadows=[band], **options)
+    ratio = shaded.astype(float) / np.maximum(lit, 1)
+    # Column 127.5 is ground x = 0: the band covers x in [-20, 20] mm = columns 117.5-137.5.
+    assert np.median(ratio[:, 122:134]) == pytest.approx(0.4, abs=0.01)  # the white disc (rows 97-158) too
+    assert np.median(ratio[110:145, 122:134]) == pytest.approx(0.4, abs=0.01)
+    assert (ratio[:, :112] == 1).all() and (ratio[:, 144:] == 1).all()
+    # The penumbra (10 mm = 5 px centred on the edge) is half way at the edge itself.
+    assert np.median(ratio[:, 117:119].mean(axis=1)) == pytest.approx(0.7, abs=0.06)
+    assert truth.shadows == [band]
+    # The band's factor itself: light inside, 1 outside, linear across the penumbra.
+    np.testing.assert_allclose(band.factor(np.array([0.0, 19.0, 20.0, 21.0, 40.0]), np.zeros(5)),
+                               [0.4, 0.4 + 0.6 * 0.4, 0.7, 0.4 + 0.6 * 0.6, 1.0], atol=1e-9)
+
+
+def test_gravel_is_stones_of_their_own_grey_with_dark_gaps():
+    img, _ = render_ground_frame(TOP, texture="gravel", noise=0.0, blur=0.0, supersample=2, seed=1)
+    values = img.astype(float)
+    # Stones of about 24 mm (12 px here) and darker gaps: a wide spread, a dark tail, and the
+    # texture's structure at the stones' scale (neighbouring pixels alike, 12 px apart not).
+    assert values.std() > 15
+    assert np.percentile(values, 5) < np.median(values) - 25
+    near = np.corrcoef(values[:, :-1].ravel(), values[:, 1:].ravel())[0, 1]
+    far = np.corrcoef(values[:, :-24].ravel(), values[:, 24:].ravel())[0, 1]
+    assert near > 0.6 and far < 0.3
+    other, _ = render_ground_frame(TOP, texture="gravel", noise=0.0, blur=0.0, supersample=2, seed=2)
+    assert (other != img).mean() > 0.5

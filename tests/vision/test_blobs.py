@@ -129,3 +129,30 @@ def test_border_blob_is_flagged():
     assert len(blobs) == 1 and bool(blobs.touches_border[0])
     cols = blobs.columns()
     assert set(cols) >= {"area", "centroid_x", "semi_major", "fill_ratio", "touches_border"}
+
+
+def test_blob_a_third_of_the_image_is_found_whole():
+    # Issue 9: the background must not be estimated over the blob itself, or a near pothole is cut in half.
+    h, w = 240, 320
+    a, b = 80.0, 58.0  # pi a b = 14,600 px: about a fifth of the image's 76,800 px, a third of its height across
+    img = _render((h, w), lambda m: cv2.ellipse(m, (_fine(160), _fine(130)), (int(a * S), int(b * S)), 0, 0, 360, 255, -1),
+                  ramp=0.3)
+    blobs = find_bright_blobs(img)
+    assert len(blobs) == 1
+    assert blobs.area[0] == pytest.approx(np.pi * a * b, rel=0.03)
+    assert blobs.semi_minor[0] == pytest.approx(b, rel=0.03)
+
+
+def test_blob_crossed_by_a_shadow_band_is_found_whole():
+    # A pole's shadow (half the light, sharp edges) across a white ellipse: a smooth background alone
+    # leaves the shaded part no brighter than the lit ground, and the blob comes out cut in two.
+    h, w = 240, 320
+    img = _render((h, w), lambda m: cv2.ellipse(m, (_fine(160), _fine(120)), (50 * S, 35 * S), 0, 0, 360, 255, -1),
+                  noise=2.0).astype(np.float32)
+    band = (np.arange(w)[None, :] >= 150) & (np.arange(w)[None, :] < 175)
+    img = np.clip(np.rint(np.where(band, 0.5 * img, img)), 0, 255).astype(np.uint8)
+    shadows = find_bright_blobs(img)
+    smooth = find_bright_blobs(img, light="smooth")
+    # One blob, most of it: the white just inside the shadow's edges is lost (measured: 89 % of the area).
+    assert len(shadows) == 1 and shadows.area[0] == pytest.approx(np.pi * 50 * 35, rel=0.15)
+    assert len(smooth) == 2  # the smooth background alone (issue 4's) cuts it in two
