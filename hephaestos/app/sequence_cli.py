@@ -1,4 +1,6 @@
-"""The ``hephaestos reconstruct`` command: lines and seams in 3-D from an image sequence along a trajectory (issue 11).
+"""``hephaestos reconstruct``: lines and seams in 3-D from an image sequence along a trajectory (issue 11).
+
+``hephaestos render-sequence`` renders such a sequence of a workpiece, with its truth, to try it on.
 
 A thin shell over :func:`hephaestos.surveys.sequence.survey_sequence`: the
 camera, the trajectory and the workpiece are records of the domain database
@@ -11,10 +13,11 @@ from __future__ import annotations
 import json
 
 import click
+import numpy as np
 
 from hephaestos.app.options import check_outputs, db_option, open_db
 
-__all__ = ["reconstruct"]
+__all__ = ["reconstruct", "render_sequence_command"]
 
 
 @click.command("reconstruct")
@@ -66,7 +69,64 @@ def reconstruct(ctx, images, camera, trajectory, out, dxf, workpiece, tracker, d
         with write_together():  # the JSON and the DXF, both or neither
             write_atomic(out, json.dumps(doc, indent=1) + "\n")
             if dxf:
-                summary += f"; {dxf}: {save_seams3d_dxf(dxf, result, wp)} seams"
+                n = save_seams3d_dxf(dxf, result, wp)
+                summary += f"; {dxf}: {n} seam{'s' * (n != 1)}"
     except (DXFError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
     click.echo(summary)
+
+
+@click.command("render-sequence")
+@click.option("--workpiece", required=True, help="Workpiece record to render.")
+@click.option("--camera", required=True, help="Camera record to render through.")
+@click.option("--trajectory", required=True, help="Trajectory record: one frame per pose.")
+@click.option("--out", "folder", required=True, type=click.Path(file_okay=False),
+              help="Folder for frame-NNN.png and truth.json (created; files in it are replaced).")
+@click.option("--jitter-mm", type=float, help="Arm position error, sigma per axis (default: the trajectory's precision).")
+@click.option("--jitter-deg", type=float, help="Arm orientation error, sigma per angle (default: the trajectory's).")
+@click.option("--seed", type=int, default=0, show_default=True, help="Texture, noise and jitter seed.")
+@click.option("--supersample", type=click.IntRange(1, 8), default=3, show_default=True, help="Sub-samples per pixel side.")
+@db_option
+@click.pass_context
+def render_sequence_command(ctx, workpiece, camera, trajectory, folder, jitter_mm, jitter_deg, seed, supersample,
+                            db_path) -> None:
+    """Render WORKPIECE along TRAJECTORY: the frames `reconstruct` takes, with their exact truth.
+
+    truth.json holds every 3-D model edge (mm, with its parts and seam), where the camera really was
+    for each frame (the jitter) and each frame's visible edge pieces in pixels.
+    """
+    from pathlib import Path
+
+    import cv2
+
+    from hephaestos.atomic import write_atomic, write_together
+    from hephaestos.simulation.sequences import render_sequence
+
+    with open_db(ctx, db_path) as ddb:
+        try:
+            wp, cam, traj = ddb.workpiece(workpiece), ddb.camera(camera), ddb.trajectory(trajectory)
+        except KeyError as exc:
+            raise click.ClickException(str(exc)) from None
+    seq = render_sequence(wp, cam, traj, seed=seed, jitter_mm=jitter_mm, jitter_deg=jitter_deg, supersample=supersample)
+    out = Path(folder)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [f"frame-{i:03d}.png" for i in range(len(seq))]
+    with write_together():
+        for name, image in zip(names, seq.images):
+            ok, png = cv2.imencode(".png", image)
+            write_atomic(out / name, png.tobytes())
+        write_atomic(out / "truth.json", json.dumps(_sequence_truth(seq, names), indent=1) + "\n")
+    click.echo(f"{folder}: {len(names)} frames of {workpiece} along {trajectory}, and truth.json")
+
+
+def _sequence_truth(seq, names: list[str]) -> dict:
+    """The JSON truth of a rendered sequence (``render-sequence``'s truth.json)."""
+    return {
+        "workpiece": seq.workpiece.code, "trajectory": seq.trajectory.name,
+        "edges_mm": seq.edges.round(4).tolist(), "edge_parts": [list(p) for p in seq.edge_parts],
+        "edge_seams": seq.edge_seams,
+        "frames": [{"image": name, "camera_centre_mm": np.round(cam.C, 4).tolist(),
+                    "camera_rotation": np.round(cam.R, 9).tolist(),
+                    "segments_px": t.segments.round(4).tolist(), "edge": t.edge.tolist(), "seams": t.seams}
+                   for name, cam, t in zip(names, seq.cameras, seq.truth)],
+    }
