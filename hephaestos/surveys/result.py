@@ -8,6 +8,7 @@ from pydantic import BaseModel, Field
 
 from hephaestos.domain_db.potholes import PotResult
 from hephaestos.models import EnhancementResult, Hypothesis, LineDrawing, SceneContext
+from hephaestos.surveys.seam_measure import SeamMeasurement
 
 __all__ = ["SurveyResult", "PoseNeeded", "pick_pose"]
 
@@ -33,6 +34,11 @@ class SurveyResult(BaseModel):
     undistorted: bool = Field(
         False, description="Seam surveys: whether the image was undistorted before its lines were detected (a camera "
         "with lens distortion); then every image coordinate of the result is in ideal (undistorted) pixels."
+    )
+    measured_seams: list[SeamMeasurement] = Field(
+        default_factory=list, description="Seam surveys with a workpiece model: each confirmed seam hypothesis's "
+        "supporting lines back-projected onto the plane of the seam's face, with its 3-D endpoints (mm), its offset "
+        "and angle from the model seam and their first-order uncertainty (seed 000, 3.6; hephaestos.surveys.seam_measure)."
     )
 
     @property

@@ -8,7 +8,8 @@ domain database (``hephaestos.domain_db.expected``, seed 000, 7.1). Its
 enhances them with a line rule base (``rules/default.yaml``) and gives the
 enhanced lines to the hypothesis rule base (``rules/seams.yaml``), whose
 result carries the seam hypotheses; seams left unconfirmed are then looked
-for where the model says they are (:mod:`hephaestos.surveys.guided`).
+for where the model says they are (:mod:`hephaestos.surveys.guided`), and the
+confirmed ones are measured on their faces' planes (:mod:`hephaestos.surveys.seam_measure`).
 
 Examples
 --------
@@ -36,6 +37,7 @@ from hephaestos.models import Hypothesis, Line, LineDrawing, SceneContext
 from hephaestos.surveys.engines import engine_for
 from hephaestos.surveys.guided import guided_lines, has_guided_parameters, part_measures
 from hephaestos.surveys.result import SurveyResult, pick_pose
+from hephaestos.surveys.seam_measure import measure_seams
 
 __all__ = ["SEAM_DETECTOR_OPTIONS", "SeamSurvey", "survey_seams"]
 
@@ -59,6 +61,10 @@ class SeamSurvey:
         ``scene`` and ``expected`` must be in its ideal pixels (``lens.ideal()``), as
         :meth:`from_records` makes them. None, or a camera without distortion: images
         are taken as they are.
+    workpiece : Workpiece, optional
+        The model the confirmed seams are measured against on their faces' planes
+        (``SurveyResult.measured_seams``, :mod:`hephaestos.surveys.seam_measure`);
+        :meth:`from_records` gives it. None: nothing is measured.
 
     Notes
     -----
@@ -73,10 +79,11 @@ class SeamSurvey:
     is surveyed in its image pixels as they are.
     """
 
-    def __init__(self, scene: SceneContext, expected: ExpectedLines, lens=None):
+    def __init__(self, scene: SceneContext, expected: ExpectedLines, lens=None, workpiece=None):
         self.scene = scene
         self.expected = expected
         self.lens = lens if lens is not None and lens.has_distortion else None
+        self.workpiece = workpiece  # the model the confirmed seams are measured against (None: not measured)
 
     @property
     def undistorts(self) -> bool:
@@ -98,10 +105,10 @@ class SeamSurvey:
         lens = PinholeCamera.from_records(camera, pose)
         if not (undistort and lens.has_distortion):
             scene, drawing = expected_scene(None, workpiece, camera, pose, lighting)
-            return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, lens))
+            return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, lens), workpiece=workpiece)
         ideal = camera.model_copy(update={"distortion": type(camera.distortion)()})
         scene, drawing = expected_scene(None, workpiece, ideal, pose, lighting)
-        return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, lens.ideal()), lens)
+        return cls(scene, ExpectedLines.from_drawing(drawing, workpiece, lens.ideal()), lens, workpiece=workpiece)
 
     @classmethod
     def from_db(cls, db, workpiece, camera, pose=None, lighting=None, *, undistort: bool = True) -> "SeamSurvey":
@@ -221,6 +228,9 @@ class SeamSurvey:
                               enhancement=enhancement, undistorted=undistorted)
         if values is not None:
             self._verify(survey, engine, np.asarray(image), expected, values, parameters, drawing)
+        if self.workpiece is not None and expected.camera is not None:
+            survey.measured_seams = measure_seams(survey.hypotheses, [drawing, survey.guided], expected.camera,
+                                                  self.workpiece)
         return survey
 
     def _guided_values(self, engine, parameters: Mapping[str, Any] | None) -> dict[str, float] | None:

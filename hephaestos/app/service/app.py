@@ -10,7 +10,7 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, FastAPI
 
 from hephaestos.engine import RULES_DIR
-from hephaestos.app.service import auth, cameras, detect, enhance, hypotheses, rule_versions, rules, ui
+from hephaestos.app.service import auth, cameras, detect, enhance, hypotheses, reconstruct, rule_versions, rules, ui
 from hephaestos.app.service.catalogue import RuleCatalogue
 from hephaestos.app.service.deps import get_catalogue, get_database_path
 from hephaestos.app.service.errors import install_handlers
@@ -76,8 +76,8 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     FastAPI
         Routes ``/health``, ``/rules``, ``/rules/{name}`` (GET, PUT), ``/rules/{name}/versions``,
         ``/rules/{name}/text``, ``/rules/{name}/restore``, ``/rules/lint``, ``/detect``, ``/enhance``,
-        ``/enhance/image``, ``/hypotheses``, ``/hypotheses/image`` and ``/cameras/calibrate``; the page
-        at ``/`` (``/ui/``) and the API documentation at ``/docs``.
+        ``/enhance/image``, ``/hypotheses``, ``/hypotheses/image``, ``/reconstruct`` and
+        ``/cameras/calibrate``; the page at ``/`` (``/ui/``) and the API documentation at ``/docs``.
 
     Raises
     ------
@@ -99,7 +99,7 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     install_handlers(app)
     app.add_middleware(BodyLimit)
     for router in (health_router, rules.router, rule_versions.read_router, detect.router, enhance.router,
-                   hypotheses.router):
+                   hypotheses.router, reconstruct.router):
         app.include_router(router, dependencies=auth.READ)
     for router in (rule_versions.write_router, cameras.router):
         app.include_router(router, dependencies=auth.WRITE)
