@@ -134,6 +134,9 @@ def line_endpoint_covariance(segment, sigma_slope: float, sigma_centre: float, m
     length = float(np.hypot(dx, dy))
     if not length > 0:
         raise ValueError(f"line_endpoint_covariance: segment {list(segment)} has no length")
+    if (dy if steep else dx) == 0:
+        raise ValueError(f"line_endpoint_covariance: segment {list(segment)} cannot be fitted as "
+                         f"{'x = a y + b' if steep else 'y = a x + b'}")
     t = np.array([y1, y2] if steep else [x1, x2]) - mu
     slope = dx / dy if steep else dy / dx
     cov = (sigma_centre ** 2 + np.outer(t, t) * sigma_slope ** 2) / (1.0 + slope * slope)
