@@ -24,6 +24,8 @@ demo: $(BIN)/hephaestos
 		--dxf out/workpiece.seams.dxf
 	$(BIN)/hephaestos hypotheses samples/pothole.png --potholes --camera bearcat-pothole --pose bearcat-4ft-12ft \
 		--db out/domain.sqlite --out out/pothole.json --overlay out/pothole.png
+	$(BIN)/hephaestos reconstruct samples/sequence-stiff/frame-*.png --camera thesis-mx --trajectory sweep-xy-1m \
+		--workpiece WP-STIFF --db out/domain.sqlite --out out/sequence.lines3d.json --dxf out/sequence.seams3d.dxf
 	@echo "Written: $$(ls out | tr '\n' ' ')"
 
 test: $(BIN)/hephaestos

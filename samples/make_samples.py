@@ -8,6 +8,9 @@
   ``thesis-mx`` from pose ``top-down-1m``, rendered with the vision noise model (seed 3).
 - ``pothole.png``: a 2 ft pothole 8 ft ahead and 1 ft right, between two lane lines, with a small
   white spot, on grass, seen by the seed 001 camera (4 ft high, looking 12 ft ahead).
+- ``sequence-stiff/`` (20 frames and ``truth.json``): ``hephaestos render-sequence --workpiece WP-STIFF
+  --camera thesis-mx --trajectory sweep-xy-1m --out samples/sequence-stiff`` (seed 0), made by the
+  command, not by this script.
 """
 
 from pathlib import Path
