@@ -330,7 +330,7 @@ class RuleCatalogue:
             check; S108 when the text's ``name:`` is another; S107 when it is of another kind than the
             active version; S300 when it does not compile; S111 when the store cannot be written.
         """
-        if not NAME_PATTERN.match(name):
+        if not NAME_PATTERN.fullmatch(name):
             raise ServiceError.at_field(422, "S100", f"rule base name '{name}' is not 1-64 letters, digits, "
                                         "'_', '.' or '-' (starting with a letter or digit)", "path.name")
         file = f"{name}.yaml"

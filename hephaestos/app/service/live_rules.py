@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 #: What a rule base name the service stores may look like (it names a folder of the store).
-NAME_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,63}$")
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")  # used with fullmatch: "$" would let "a\n" by
 
 _STATE = "state.json"
 
@@ -161,16 +161,26 @@ class RuleStore:
         """The names the store holds a state for, sorted."""
         if not self.root.is_dir():
             return []
-        return sorted(p.parent.name for p in self.root.glob(f"*/{_STATE}") if NAME_PATTERN.match(p.parent.name))
+        return sorted(p.parent.name for p in self.root.glob(f"*/{_STATE}") if NAME_PATTERN.fullmatch(p.parent.name))
+
+    def _state(self, name: str) -> Path:
+        """The state file of ``name``; OSError for a name the store cannot hold (a path, a NUL byte).
+
+        Every path the store builds from a request's name goes through here, so that no name leads
+        outside the store's folder.
+        """
+        if not NAME_PATTERN.fullmatch(name):
+            raise FileNotFoundError(f"no rule base named {name!r} can be in the store")
+        return self.root / name / _STATE
 
     def holds(self, name: str) -> bool:
         """Whether the store keeps versions of ``name``."""
-        return (self.root / name / _STATE).is_file()
+        return self._state(name).is_file()
 
     def signature(self, name: str) -> tuple[int, int, int] | None:
         """What changes whenever the state of ``name`` is written (by any process); None: no state."""
         try:
-            st = (self.root / name / _STATE).stat()
+            st = self._state(name).stat()
         except OSError:
             return None
         return (st.st_ino, st.st_mtime_ns, st.st_size)
@@ -204,7 +214,9 @@ class RuleStore:
         StoreError
             A state or version file that cannot be read or does not parse.
         """
-        path = self.root / name / _STATE
+        if not NAME_PATTERN.fullmatch(name):  # no such name can be stored: nothing kept
+            return VersionHistory(name)
+        path = self._state(name)
         if not path.is_file():
             return VersionHistory(name)
         try:

@@ -6,6 +6,7 @@ Everything runs against the real engine and rule language; the store is a tempor
 from __future__ import annotations
 
 import json
+import urllib.parse
 import re
 import subprocess
 import sys
@@ -217,6 +218,17 @@ def test_bad_names_and_texts_naming_another_rule_base(client):
     as_json = client.put("/rules/default", content=json.dumps({"text": _text("json")}),
                          headers={**AUTH, "content-type": "application/json"})
     assert as_json.status_code == 200 and as_json.json()["rule_base_version"] == "json"
+
+
+@pytest.mark.parametrize("name", ["\x00default", "default\n", "../store/default", "a/b", "default\x00"])
+def test_a_name_the_store_cannot_hold_is_an_unknown_rule_base_never_a_path(client, tmp_path, name):
+    # Found by tests/fuzz/run_long.py: a NUL byte in "rules" reached os.stat and gave a 500.
+    answer = _enhance(client, name)
+    assert answer.status_code == 404 and answer.json()["error"] == "S101"
+    quoted = urllib.parse.quote(name, safe="")
+    assert client.get("/rules/" + quoted).status_code == 404
+    assert _put(client, quoted, DEFAULT).status_code in (404, 422)  # a "/" does not even reach the route
+    assert not (tmp_path / "default").exists()
 
 
 def test_a_store_that_cannot_be_written_activates_nothing(tmp_path):
