@@ -24,6 +24,9 @@ __all__ = ["dumps", "loads"]
 
 # A JSON string (skipped whole), or a number whose mantissa is an integer followed by an exponent.
 _TOKEN = re.compile(r'"(?:[^"\\]|\\.)*"|(?<![\d.])(-?\d+)([eE][+-]?\d+)')
+# Such a number anywhere, in a string too: when there is none (nearly always: it takes a float
+# that is exactly a whole number times a power of ten), the text needs no walk over its tokens.
+_CANDIDATE = re.compile(r'(?<![\d.])\d+[eE][+-]?\d')
 
 
 def _fix(match: re.Match) -> str:
@@ -34,7 +37,10 @@ def _fix(match: re.Match) -> str:
 
 def dumps(value: Any, **kwargs: Any) -> str:
     """``json.dumps(value, **kwargs)`` with every exponent number given a decimal point."""
-    return _TOKEN.sub(_fix, json.dumps(value, **kwargs))
+    text = json.dumps(value, **kwargs)
+    if _CANDIDATE.search(text) is None:
+        return text
+    return _TOKEN.sub(_fix, text)
 
 
 loads = json.loads
