@@ -1,7 +1,7 @@
 """``hephaestos evaluate``: a rule base on a corpus with ground truth, or two compared (the expert's what-if).
 
 A thin shell over :mod:`hephaestos.surveys.evaluation`: a progress bar while the items
-run on every local core, then a terminal summary (precision, recall, F1, the two kinds
+run on every local core (or, with ``--ray``, on a Ray cluster), then a terminal summary (precision, recall, F1, the two kinds
 of mistakes of seed 000, 7.1, the rules that moved lines across the keep threshold and,
 with ``--against``, what changed and which rules did it); ``--json`` and ``--html``
 write the whole evaluation and its self-contained report.
@@ -22,8 +22,11 @@ _SHOWN = 10  # changed lines listed on the terminal
 @click.option("--against", help="Rule base B to compare with A (a file or a bundled name).")
 @click.option("--json", "json_out", type=click.Path(dir_okay=False), help="Write the evaluation as JSON to FILE.")
 @click.option("--html", "html_out", type=click.Path(dir_okay=False), help="Write the self-contained HTML report to FILE.")
-@click.option("--jobs", type=click.IntRange(1), help="Worker processes (default: every local core).")
-def evaluate(corpus, rules, against, json_out, html_out, jobs) -> None:
+@click.option("--jobs", type=click.IntRange(1), help="Worker processes (default: every local core, or with --ray the cluster's CPUs).")
+@click.option("--ray", "ray_address", metavar="ADDRESS",
+              help="Run the items on a Ray cluster: 'auto' (the one this machine is in, or RAY_ADDRESS), 'local' "
+                   "(start Ray here) or its address; needs pip install 'hephaestos[ray]'.")
+def evaluate(corpus, rules, against, json_out, html_out, jobs, ray_address) -> None:
     """Survey every item of CORPUS with rule base A (and B) and score it against its truth (docs/corpus.md)."""
     import json
     import os
@@ -32,7 +35,7 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs) -> None:
 
     from hephaestos.engine import resolve_rules
     from hephaestos.surveys.corpus import read_corpus
-    from hephaestos.surveys.evaluation import diff_items, evaluate_corpus, summarise
+    from hephaestos.surveys.evaluation import connect_ray, diff_items, evaluate_corpus, summarise
     from hephaestos.surveys.evaluation_report import write_report
 
     try:
@@ -43,18 +46,26 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs) -> None:
         items = read_corpus(corpus)
     except (ValueError, OSError) as exc:
         raise click.ClickException(str(exc)) from None
-    jobs = min(jobs or os.cpu_count() or 1, len(items))  # evaluate_corpus uses no more workers than items
+    if ray_address:
+        try:
+            cpus = connect_ray(ray_address)
+        except RuntimeError as exc:
+            raise click.ClickException(f"--ray {ray_address}: {exc}") from None
+        jobs = min(jobs or cpus, cpus, len(items))  # as evaluate_corpus starts its Ray actors
+    else:
+        jobs = min(jobs or os.cpu_count() or 1, len(items))  # evaluate_corpus uses no more workers than items
     labels = ["A: " + str(rules)] + (["B: " + str(against)] if against else [])
     start = time.perf_counter()
-    with click.progressbar(length=len(items), label=_count_label(len(items), jobs), file=sys.stderr) as bar:
+    label = _count_label(len(items), jobs, ray_address)
+    with click.progressbar(length=len(items), label=label, file=sys.stderr) as bar:
         try:
-            results = evaluate_corpus(items, paths, jobs=jobs, progress=lambda _: bar.update(1))
+            results = evaluate_corpus(items, paths, jobs=jobs, progress=lambda _: bar.update(1), ray_address=ray_address)
         except ValueError as exc:
             raise click.ClickException(str(exc)) from None
     seconds = time.perf_counter() - start
     summaries = [summarise(results, k) for k in range(len(paths))]
     diff = diff_items(results) if against else None
-    evaluation = {"corpus": str(corpus), "labels": labels, "rules": [str(p) for p in paths], "jobs": jobs,
+    evaluation = {"corpus": str(corpus), "labels": labels, "rules": [str(p) for p in paths], "jobs": jobs, "ray": ray_address,
                   "seconds": seconds, "item_seconds": sum(r["seconds"] for r in results),
                   "summaries": summaries, "diff": diff, "items": results}
     _print_summary(evaluation)
@@ -68,8 +79,10 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs) -> None:
         click.echo(f"{html_out}: the report")
 
 
-def _count_label(items: int, jobs: int) -> str:
-    """``"40 items on 2 processes"``, ``"1 item on 1 process"``."""
+def _count_label(items: int, jobs: int, ray_address: str | None = None) -> str:
+    """``"40 items on 2 processes"``, ``"1 item on 1 process"``, ``"3 items on 2 Ray workers (auto)"``."""
+    if ray_address:
+        return f"{items} item{'s' * (items != 1)} on {jobs} Ray worker{'s' * (jobs != 1)} ({ray_address})"
     return f"{items} item{'s' * (items != 1)} on {jobs} process{'es' * (jobs != 1)}"
 
 
@@ -79,7 +92,7 @@ def _print_summary(ev: dict) -> None:
             ("true lines lost", "lost_true_lines", "{}"), ("truth length lost px", "lost_truth_length", "{:.0f}"),
             ("false lines kept", "false_lines_kept", "{}"), ("false length kept px", "false_length_kept", "{:.0f}"))
     width = max(len(lb) for lb in labels) + 2
-    click.echo(f"{_count_label(len(ev['items']), ev['jobs'])} in {ev['seconds']:.1f} s")
+    click.echo(f"{_count_label(len(ev['items']), ev['jobs'], ev['ray'])} in {ev['seconds']:.1f} s")
     click.echo(" " * 22 + "".join(f"{lb:>{width}}" for lb in labels))
     for title, key, fmt in rows:
         click.echo(f"{title:<22}" + "".join(f"{fmt.format(s[key]):>{width}}" for s in summaries))

@@ -15,13 +15,16 @@ base run on them) and scored against its truth with the length-weighted matching
 With a second rule base, :func:`diff_items` lists the lines whose status or
 probability class (seed 000, figure 7.6) changed, the truth edges gained or lost, and
 the rules responsible (those whose firing on the changed lines differs). Items run in
-worker processes (:func:`evaluate_corpus`), each loading the rule bases once.
+worker processes (:func:`evaluate_corpus`), each loading the rule bases once: local
+ones, or the actors of a Ray cluster (:func:`connect_ray`; ``pip install 'hephaestos[ray]'``).
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import os
+import socket
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
@@ -36,7 +39,7 @@ from hephaestos.geometry.pairs import segment_distance
 from hephaestos.probability import PROBABILITY_CLASSES, probability_class
 from hephaestos.surveys.corpus import CorpusItem
 
-__all__ = ["KEEP", "ATTRIBUTES", "evaluate_item", "evaluate_corpus", "summarise", "diff_items"]
+__all__ = ["KEEP", "ATTRIBUTES", "evaluate_item", "evaluate_corpus", "connect_ray", "summarise", "diff_items"]
 
 #: The keep threshold: lines below it are filtered (the filtering rules of the bundled rule bases).
 KEEP = 0.5
@@ -185,9 +188,24 @@ def _value(line, name: str) -> float | None:
 
 
 def evaluate_corpus(items: Sequence[CorpusItem], rule_paths: Sequence[str | Path], *, jobs: int | None = None,
-                    progress: Callable[[dict], None] | None = None) -> list[dict]:
-    """Evaluate every item (in corpus order) on ``jobs`` worker processes (default: every local core; 1: in this process)."""
+                    progress: Callable[[dict], None] | None = None, ray_address: str | None = None) -> list[dict]:
+    """Evaluate every item (in corpus order) on ``jobs`` worker processes; ``progress`` is called as each finishes.
+
+    Without ``ray_address`` the workers are local processes (default: every local core; 1: this
+    process). With it they are actors of the Ray cluster :func:`connect_ray` reaches there
+    (default and at most: one per CPU of the cluster); its nodes must see the corpus and rule
+    files at the same paths and have hephaestos installed.
+
+    Raises
+    ------
+    ValueError
+        An item cannot be surveyed; the message names its file (:func:`evaluate_item`).
+    RuntimeError
+        ``ray_address`` is given and Ray is not installed or no cluster answers there.
+    """
     paths = [str(Path(p).resolve()) for p in rule_paths]
+    if ray_address is not None:
+        return _evaluate_on_ray(items, paths, ray_address, jobs, progress)
     jobs = jobs or os.cpu_count() or 1
     out: list[dict | None] = [None] * len(items)
     if jobs == 1 or len(items) == 1:
@@ -202,6 +220,96 @@ def evaluate_corpus(items: Sequence[CorpusItem], rule_paths: Sequence[str | Path
             out[futures[future]] = future.result()
             if progress:
                 progress(out[futures[future]])
+    return out  # type: ignore[return-value]
+
+
+def connect_ray(address: str) -> int:
+    """Connect this process to a Ray cluster, or keep the connection it has; the cluster's CPUs.
+
+    ``address`` is ``"auto"`` (the cluster this machine belongs to, or ``RAY_ADDRESS``),
+    ``"local"`` (start Ray on this machine's cores) or a cluster's address (``host:port``,
+    ``ray://host:10001``).
+
+    Raises
+    ------
+    RuntimeError
+        Ray is not installed (the message says how to install it) or no cluster answers at ``address``.
+    """
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError("Ray is not installed: pip install 'hephaestos[ray]'") from None
+    if not ray.is_initialized():
+        _reachable(address)
+        try:
+            ray.init(address=None if address == "local" else address, include_dashboard=False,
+                     log_to_driver=False, logging_level=logging.WARNING)
+        except (ConnectionError, ValueError) as exc:
+            raise RuntimeError(f"no Ray cluster at {address!r}: {exc}") from None
+    return max(1, int(ray.cluster_resources().get("CPU", 1)))
+
+
+def _reachable(address: str, timeout: float = 5.0) -> None:
+    """Raise RuntimeError unless something listens at a ``host:port`` address (Ray would retry it for minutes)."""
+    host, sep, port = address.rpartition(":")
+    if not sep or "://" in address or not port.isdigit():
+        return  # auto, local, ray://: Ray answers these itself
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout).close()
+    except OSError as exc:
+        raise RuntimeError(f"no Ray cluster at {address!r}: {exc}") from None
+
+
+class _RayEvaluator:
+    """A Ray actor: the rule bases, loaded once when it starts, and the items it is given."""
+
+    def __init__(self, rule_paths: Sequence[str]) -> None:
+        self.rule_paths = list(rule_paths)
+        _init_worker(self.rule_paths)
+
+    def evaluate(self, item: CorpusItem) -> tuple[bool, Any]:
+        """``(True, evaluation)``, or ``(False, message naming the file)``: a bad item is not a Ray traceback."""
+        try:
+            return True, evaluate_item(item, self.rule_paths)
+        except ValueError as exc:
+            return False, str(exc)
+
+
+def _evaluate_on_ray(items: Sequence[CorpusItem], paths: list[str], address: str, jobs: int | None,
+                     progress: Callable[[dict], None] | None) -> list[dict]:
+    """:func:`evaluate_corpus` on Ray actors, each given its next item when it finishes one."""
+    import ray
+
+    cpus = connect_ray(address)
+    # an actor holds its CPU for life: more actors than CPUs would wait forever with items queued on them
+    actor_class = ray.remote(num_cpus=1)(_RayEvaluator)
+    actors = [actor_class.remote(paths) for _ in range(min(jobs or cpus, cpus, len(items)))]
+    # the cluster's working directory is not ours: it gets absolute paths, the results keep the corpus's
+    queue = iter([(k, CorpusItem(it.name, it.source.resolve(), it.truth.resolve())) for k, it in enumerate(items)])
+    running: dict[Any, tuple[int, Any]] = {}
+    out: list[dict | None] = [None] * len(items)
+
+    def give(actor) -> None:
+        for k, item in queue:  # the next item, if any is left
+            running[actor.evaluate.remote(item)] = (k, actor)
+            return
+
+    try:
+        for actor in actors:
+            give(actor)
+        while running:
+            [done], _ = ray.wait(list(running), num_returns=1)
+            k, actor = running.pop(done)
+            ok, value = ray.get(done)
+            if not ok:
+                raise ValueError(value)
+            out[k] = {**value, "source": str(items[k].source), "truth": str(items[k].truth)}
+            give(actor)
+            if progress:
+                progress(out[k])
+    finally:
+        for actor in actors:
+            ray.kill(actor)
     return out  # type: ignore[return-value]
 
 
