@@ -13,7 +13,7 @@ import gc
 import itertools
 import math
 from collections.abc import Mapping, Sequence
-from typing import Any, TypeVar
+from typing import Annotated, Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
@@ -81,10 +81,11 @@ class LineAttributes(BaseModel):
     straight: bool | None = Field(
         None, description="False when the region holds two lines or a curve (from the orientation profile)."
     )
-    moments: list[float] | None = Field(
+    moments: list[Annotated[float, Field(allow_inf_nan=False)]] | None = Field(
         None,
         description="Sufficient statistics of the support pixels [n, sx, sy, sxx, sxy, syy], so that two "
-        "lines can be re-fitted through both regions' pixels when they are joined.",
+        "lines can be re-fitted through both regions' pixels when they are joined (finite: JSON has no "
+        "infinity, and a list has no 'not measured' entry).",
     )
     # Significance and noise-relative evidence (issue 9).
     log10_nfa: float | None = Field(

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from hypothesis import given
+from hypothesis import example, given
 from pydantic import ValidationError
 
 from hephaestos.models import Line, LineAttributes, LineDrawing
@@ -21,6 +21,8 @@ JSON_TOKENS = ['"', ",", ":", "{", "}", "[", "]", "null", "true", "-1", "0", "1e
 
 @budget(1500, deadline_ms=2000)
 @given(near(SEEDS, JSON_TOKENS, max_edits=8))
+# Found by tests/fuzz/run_long.py: an infinite moment validated, was written as null and did not read back.
+@example(SEEDS[0].replace("6.0]", "6.1e9990]"))
 def test_json_drawings_validate_or_say_why(text):
     COUNTS["JSON drawing"] += 1
     try:
