@@ -38,7 +38,9 @@ def _fix(match: re.Match) -> str:
 def dumps(value: Any, **kwargs: Any) -> str:
     """``json.dumps(value, **kwargs)`` with every exponent number given a decimal point."""
     text = json.dumps(value, **kwargs)
-    if _CANDIDATE.search(text) is None:
+    # Python writes every exponent with its sign: without "e-" or "e+" there is no exponent at all,
+    # and a substring test is many times faster than any pattern over a megabyte of facts.
+    if ("e-" not in text and "e+" not in text) or _CANDIDATE.search(text) is None:
         return text
     return _TOKEN.sub(_fix, text)
 

@@ -117,3 +117,12 @@ def test_docs_engine_example_is_the_api_example():
     doc = (ROOT / "docs" / "engine.md").read_text(encoding="utf-8")
     example = [ln.strip() for ln in api.__doc__.splitlines() if ln.strip().startswith((">>>", "...", "["))]
     assert all(line in doc for line in example)
+
+
+def test_the_enhanced_drawing_keeps_the_input_drawings_noise_measures():
+    drawing = LineDrawing(width=100, height=80, noise_sigma=3.5, gradient_noise=1.25,
+                          lines=[Line(id=1, x1=0, y1=0, x2=60, y2=0), Line(id=2, x1=5, y1=5, x2=5, y2=70)])
+    result = Engine.load(RULES_DIR / "linesel-1992.yaml").enhance(drawing)
+    assert (result.drawing.noise_sigma, result.drawing.gradient_noise) == (3.5, 1.25)
+    assert result.hypotheses == [] and result.rule_base_activation is None
+    assert EnhancementResult.model_validate_json(result.model_dump_json()) == result

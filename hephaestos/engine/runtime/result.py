@@ -104,8 +104,11 @@ def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, report
         attrs = t.attributes[row].model_copy(update={"probability": p[row]})
         x1, y1, x2, y2 = t.seg[row].tolist()
         lines.append(_record(Line, id=ids[row], x1=x1, y1=y1, x2=x2, y2=y2, attributes=attrs))
+    # Every field given: a field left to its default_factory costs model_construct an
+    # inspect.signature of the factory, a millisecond or two per result.
     enhanced = LineDrawing.model_construct(
-        width=drawing.width, height=drawing.height, lines=lines, provenance=drawing.provenance
+        width=drawing.width, height=drawing.height, lines=lines, provenance=drawing.provenance,
+        noise_sigma=drawing.noise_sigma, gradient_noise=drawing.gradient_noise,
     )
     outputs = [
         _record(OutputLineSource, id=ids[r], probability=p[r], sources=list(t.sources[r]))
@@ -120,4 +123,6 @@ def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, report
         lines=decisions,
         outputs=outputs,
         stages=reports,
+        rule_base_activation=None,
+        hypotheses=[],
     )
