@@ -93,8 +93,14 @@ def _prob(prior: float, evidence: float) -> float:
     return prior if evidence == 0 else 1 / (1 + math.exp(-(_logit(prior) + evidence)))
 
 
-def _judge(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: np.ndarray, raw_matched: float) -> dict:
-    """The scores of one rule base's result on one item."""
+def _judge(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: np.ndarray, raw_matched: float,
+           firings: bool = False) -> dict:
+    """The scores of one rule base's result on one item; with ``firings`` every line's firings too.
+
+    The firings (rule, action, value of every rule on every line) are what a diff between two
+    rule bases names the rules responsible from; they are most of an item's size, so a run of
+    one rule base leaves them out.
+    """
     kept = _segments(result.drawing.lines)
     score = score_segments(kept, truth)
     decisions = [d for d in result.lines if d.origin == "input"]
@@ -114,9 +120,9 @@ def _judge(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: 
         "false_lines_kept": int(false_kept.sum()), "false_length_kept": float(length[false_kept].sum()),
         "kept_lines": len(kept), "fired": dict(fired), "contribution": _contributions(result.lines),
         "status": status.tolist(), "probability": p.tolist(), "class": probability_class(p).tolist(),
-        "fired_by_line": [[(f.rule, f.action, f.value) for f in d.fired] for d in decisions],
         "truth_found": (score.truth_matched >= _TRUE_FRACTION * np.hypot(*(truth[:, 2:] - truth[:, :2]).T)).tolist(),
         "kept_segments": kept.tolist(),
+        **({"fired_by_line": [[(f.rule, f.action, f.value) for f in d.fired] for d in decisions]} if firings else {}),
     }
 
 
@@ -169,7 +175,7 @@ def _evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
     runs = []
     for path in rule_paths:
         result = _engine(path).enhance(drawing, scene=scene)
-        runs.append(_judge(result, detected, true_line, truth, raw.matched_truth_length))
+        runs.append(_judge(result, detected, true_line, truth, raw.matched_truth_length, firings=len(rule_paths) > 1))
     attributes = {name: [_value(ln, name) for ln in drawing.lines] for name in ATTRIBUTES}
     return {
         "name": item.name, "source": str(item.source), "truth": str(item.truth),
