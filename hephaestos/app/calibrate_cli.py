@@ -72,6 +72,9 @@ def calibrate(corpus, rules, out, name, start_file, holdout, seed, l2, report_on
                f"'{result.rule_base}' ({len(result.parameters)} parameters; {result.chosen})")
 
 
+MEANINGFUL_GAIN = 0.01  # held-out F1: a gain below this is within a corpus's item-to-item spread
+
+
 def _print(result, rows, was: dict) -> None:
     click.echo("candidates (training F1): " + ", ".join(f"{label} {f1:.3f}" for label, f1 in result.candidates))
     width = max(len(str(r[0])) for r in rows) + 2
@@ -82,3 +85,13 @@ def _print(result, rows, was: dict) -> None:
     for pname, value in result.parameters.items():
         if was.get(pname) != value:
             click.echo(f"  {pname} = {value} (was {was.get(pname, result.start.get(pname))})")
+    click.echo(_verdict(result.before["held_out"]["f1"], result.after["held_out"]["f1"]))
+
+
+def _verdict(before: float, after: float) -> str:
+    """What the fit did to held-out F1, in words: the expert decides whether to use the set."""
+    gain = after - before
+    if gain >= MEANINGFUL_GAIN:
+        return f"held-out F1 {before:.3f} -> {after:.3f} (+{gain:.3f}): the fitted set does better on items it did not see"
+    return (f"held-out F1 {before:.3f} -> {after:.3f} ({gain:+.3f}): the fit cannot raise held-out F1 by "
+            f"{MEANINGFUL_GAIN} on this corpus; the rule base's own values fit it as well (the set is written anyway)")

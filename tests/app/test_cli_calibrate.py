@@ -58,6 +58,15 @@ def test_calibrate_corrects_a_bad_start_on_the_held_out_items(calibrated):
     assert record.name == "default-fitted" and record.rule_base == "default"
     assert record.values()["W_LENGTH"] > 0.02
     assert "held-out F1" in record.description
+    assert "the fitted set does better on items it did not see" in output
+
+
+def test_the_verdict_says_when_the_fit_cannot_raise_held_out_f1():
+    from hephaestos.app.calibrate_cli import _verdict
+
+    assert "cannot raise held-out F1 by 0.01" in _verdict(0.524, 0.527)
+    assert "cannot raise" in _verdict(0.654, 0.632) and "(-0.022)" in _verdict(0.654, 0.632)
+    assert "does better" in _verdict(0.50, 0.56)
 
 
 def test_the_set_drives_enhance_and_is_refused_for_another_rule_base(calibrated, tmp_path):
