@@ -19,7 +19,7 @@ from hephaestos.engine.language.names import LINE_NAMES, RELATION_NAMES, SCENE_N
 from hephaestos.engine.language.targets import BLOB_NAMES, EXPECTED_NAMES, EXPECTED_RELATION_NAMES, HYPOTHESIS_NAMES
 from hephaestos.engine.language.spec import RuleBaseSpec
 
-__all__ = ["rulebase_schema", "schema_text", "write_schema"]
+__all__ = ["rulebase_schema", "schema_text", "write_schema", "json_schema_text", "write_schema_text"]
 
 def _when_description() -> str:
     return (
@@ -43,14 +43,24 @@ def rulebase_schema() -> dict[str, Any]:
 
 def schema_text() -> str:
     """The schema as the text of ``docs/rulebase.schema.json`` (sorted keys, 2-space indent)."""
-    return json.dumps(rulebase_schema(), indent=2, sort_keys=True) + "\n"
+    return json_schema_text(rulebase_schema())
 
 
 def write_schema(path: str | Path) -> Path:
     """Write the schema to ``path`` whole or not at all (temp file in the same folder, then replace)."""
+    return write_schema_text(path, schema_text())
+
+
+def json_schema_text(schema: dict[str, Any]) -> str:
+    """A schema as the text of our ``docs/*.schema.json`` files (sorted keys, 2-space indent)."""
+    return json.dumps(schema, indent=2, sort_keys=True) + "\n"
+
+
+def write_schema_text(path: str | Path, text: str) -> Path:
+    """Write a schema's text to ``path`` (its folder made if missing), whole or not at all."""
     from hephaestos.atomic import write_atomic
 
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(path, schema_text())
+    write_atomic(path, text)
     return path

@@ -11,12 +11,12 @@ YAML against these models and maps every error to its place in the file.
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from hephaestos.engine.language.schema import json_schema_text, write_schema_text
 from hephaestos.models import LineAttributes, SceneContext
 
 __all__ = [
@@ -135,14 +135,9 @@ def ruletest_schema() -> dict[str, Any]:
 
 def ruletest_schema_text() -> str:
     """The schema as the text of ``docs/ruletest.schema.json`` (sorted keys, 2-space indent)."""
-    return json.dumps(ruletest_schema(), indent=2, sort_keys=True) + "\n"
+    return json_schema_text(ruletest_schema())
 
 
 def write_ruletest_schema(path: str | Path) -> Path:
     """Write the schema to ``path`` whole or not at all."""
-    from hephaestos.atomic import write_atomic
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    write_atomic(path, ruletest_schema_text())
-    return path
+    return write_schema_text(path, ruletest_schema_text())
