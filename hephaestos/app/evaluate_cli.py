@@ -109,7 +109,7 @@ def _print_summary(ev: dict) -> None:
     click.echo(f"changed: {len(diff)} items, {len(lines)} lines (status or probability class), "
                f"truth edges {gained} gained, {len(edges) - gained} lost")
     for name, e in [x for x in edges if x[1]["change"] == "lost"][:_SHOWN]:
-        click.echo(f"  LOST truth edge {e['truth']} of {name} (lines {e['lines']}): rules {', '.join(e['rules']) or '?'}")
+        click.echo(f"  LOST truth edge {e['truth']} of {name} (lines {e['lines']}): rules {', '.join(e['rules']) or 'none found (the same firings on every line along it)'}")
     for name, c in lines[:_SHOWN]:
         click.echo(f"  {name} line {c['id']} ({'true' if c['true'] else 'false'}): {c['a']['status']} {c['a']['class']}"
                    f" -> {c['b']['status']} {c['b']['class']}; rules {', '.join(c['rules'])}")

@@ -372,11 +372,18 @@ def diff_items(items: Sequence[dict]) -> list[dict]:
         edges = []
         rows = [c["row"] for c in changed]
         near = _near_truth(np.asarray(it["segments"], float).reshape(-1, 4)[rows], truth) if rows else np.zeros((0, len(truth)), bool)
+        segments = np.asarray(it["segments"], float).reshape(-1, 4)
         for t, (fa, fb) in enumerate(zip(a["truth_found"], b["truth_found"])):
             if fa != fb:
                 lines = [changed[k] for k in np.flatnonzero(near[:, t])] if len(near) else []
+                ids = [c["id"] for c in lines]
+                rules = {r for c in lines for r in c["rules"]}
+                if not rules:  # lost or gained through a joined or connected line: the input lines along it
+                    along = np.flatnonzero(_near_truth(segments, truth[t:t + 1])[:, 0]) if len(segments) else []
+                    ids = ids or [it["line_ids"][k] for k in along]
+                    rules = {r for k in along for r in _responsible(a["fired_by_line"][k], b["fired_by_line"][k])}
                 edges.append({"truth": t, "segment": truth[t].tolist(), "change": "gained" if fb else "lost",
-                              "lines": [c["id"] for c in lines], "rules": sorted({r for c in lines for r in c["rules"]})})
+                              "lines": ids, "rules": sorted(rules)})
         if changed or edges:
             out.append({"name": it["name"], "source": it["source"], "lines": changed, "truth_edges": edges})
     return out

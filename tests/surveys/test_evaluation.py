@@ -113,3 +113,17 @@ def test_evaluate_command_writes_json_and_a_self_contained_report(corpus, lossy_
     page = (tmp_path / "e.html").read_text()
     assert page.count("<svg") >= 2 and "data:image/png;base64," in page
     assert "src=\"http" not in page and "href=" not in page and "<script" not in page
+
+
+def test_an_edge_lost_without_a_changed_line_along_it_names_the_rules_of_the_lines_along_it():
+    from hephaestos.surveys.evaluation import diff_items
+
+    run = {"status": ["kept", "kept"], "class": [4, 4], "probability": [0.9, 0.9]}
+    item = {"name": "x", "source": "x.png", "line_ids": [1, 2], "true_line": [True, True],
+            "segments": [[0, 0, 50, 0], [0, 30, 50, 30]], "truth_segments": [[0, 0, 50, 0]],
+            "runs": [{**run, "truth_found": [True], "fired_by_line": [[("join-collinear", "join", None)], []]},
+                     {**run, "truth_found": [False], "fired_by_line": [[], []]}]}
+    (diff,) = diff_items([item])
+    assert diff["lines"] == []  # no line changed status or class: the edge went through a join
+    (edge,) = diff["truth_edges"]
+    assert edge["change"] == "lost" and edge["lines"] == [1] and edge["rules"] == ["join-collinear"]
