@@ -39,7 +39,7 @@ from pathlib import Path
 from hephaestos.engine import default_rules_path
 from hephaestos.simulation.corpus import write_corpus
 from hephaestos.surveys.corpus import read_corpus
-from hephaestos.surveys.evaluation import _engine, evaluate_item
+from hephaestos.surveys.evaluation import cached_engine, evaluate_item
 
 TARGET = 1.3
 SIZE = 512
@@ -52,7 +52,7 @@ def _load() -> str:
 
 def single_item_seconds(items, rules: str, sample: int) -> list[float]:
     """Wall seconds of evaluate_item on the first ``sample`` items, the rule base loaded first."""
-    _engine(rules)
+    cached_engine(rules)
     evaluate_item(items[0], [rules])  # warm caches (imports, first detection)
     out = []
     for item in items[:sample]:

@@ -39,17 +39,19 @@ from hephaestos.geometry.pairs import segment_distance
 from hephaestos.probability import PROBABILITY_CLASSES, probability_class
 from hephaestos.surveys.corpus import CorpusItem
 
-__all__ = ["KEEP", "ATTRIBUTES", "evaluate_item", "evaluate_corpus", "connect_ray", "summarise", "diff_items"]
+__all__ = ["KEEP", "ATTRIBUTES", "TRUE_FRACTION", "evaluate_item", "evaluate_corpus", "connect_ray", "summarise",
+           "diff_items", "judge_run", "line_segments", "cached_engine"]
 
 #: The keep threshold: lines below it are filtered (the filtering rules of the bundled rule bases).
 KEEP = 0.5
 #: Attributes whose distributions for true and false lines the report shows.
 ATTRIBUTES = ("length", "contrast", "steepness", "log10_nfa", "steepness_snr", "contrast_snr", "fit_rms", "mos")
-_TRUE_FRACTION = 0.5  # a detected line is true when the truth matches this fraction of its length
+TRUE_FRACTION = 0.5  # a detected line is true when the truth matches this fraction of its length
 _ENGINES: dict[str, Any] = {}
 
 
-def _segments(lines) -> np.ndarray:
+def line_segments(lines) -> np.ndarray:
+    """(n, 4) x1, y1, x2, y2 of ``lines``."""
     return np.array([[ln.x1, ln.y1, ln.x2, ln.y2] for ln in lines], np.float64).reshape(-1, 4)
 
 
@@ -93,7 +95,7 @@ def _prob(prior: float, evidence: float) -> float:
     return prior if evidence == 0 else 1 / (1 + math.exp(-(_logit(prior) + evidence)))
 
 
-def _judge(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: np.ndarray, raw_matched: float,
+def judge_run(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: np.ndarray, raw_matched: float,
            firings: bool = False) -> dict:
     """The scores of one rule base's result on one item; with ``firings`` every line's firings too.
 
@@ -101,7 +103,7 @@ def _judge(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: 
     rule bases names the rules responsible from; they are most of an item's size, so a run of
     one rule base leaves them out.
     """
-    kept = _segments(result.drawing.lines)
+    kept = line_segments(result.drawing.lines)
     score = score_segments(kept, truth)
     decisions = [d for d in result.lines if d.origin == "input"]
     status = np.array([d.status for d in decisions], object)
@@ -120,13 +122,14 @@ def _judge(result, detected_segments: np.ndarray, true_line: np.ndarray, truth: 
         "false_lines_kept": int(false_kept.sum()), "false_length_kept": float(length[false_kept].sum()),
         "kept_lines": len(kept), "fired": dict(fired), "contribution": _contributions(result.lines),
         "status": status.tolist(), "probability": p.tolist(), "class": probability_class(p).tolist(),
-        "truth_found": (score.truth_matched >= _TRUE_FRACTION * np.hypot(*(truth[:, 2:] - truth[:, :2]).T)).tolist(),
+        "truth_found": (score.truth_matched >= TRUE_FRACTION * np.hypot(*(truth[:, 2:] - truth[:, :2]).T)).tolist(),
         "kept_segments": kept.tolist(),
         **({"fired_by_line": [[(f.rule, f.action, f.value) for f in d.fired] for d in decisions]} if firings else {}),
     }
 
 
-def _engine(path: str):
+def cached_engine(path: str):
+    """The engine of the rule base file ``path``, loaded once per process."""
     if path not in _ENGINES:
         from hephaestos.engine.api import Engine
 
@@ -136,7 +139,7 @@ def _engine(path: str):
 
 def _init_worker(rule_paths: Sequence[str]) -> None:
     for path in rule_paths:
-        _engine(path)
+        cached_engine(path)
 
 
 def evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
@@ -166,16 +169,16 @@ def _evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
     else:
         drawing = load_drawing(item.source)
     detected_at = time.perf_counter()
-    truth = _segments(load_drawing(item.truth).lines)
-    detected = _segments(drawing.lines)
+    truth = line_segments(load_drawing(item.truth).lines)
+    detected = line_segments(drawing.lines)
     raw = score_segments(detected, truth)
     length = np.hypot(*(detected[:, 2:] - detected[:, :2]).T) if len(detected) else np.zeros(0)
-    true_line = raw.detected_matched >= _TRUE_FRACTION * np.maximum(length, 1e-9)
+    true_line = raw.detected_matched >= TRUE_FRACTION * np.maximum(length, 1e-9)
     scene = SceneContext(width=drawing.width, height=drawing.height)
     runs = []
     for path in rule_paths:
-        result = _engine(path).enhance(drawing, scene=scene)
-        runs.append(_judge(result, detected, true_line, truth, raw.matched_truth_length, firings=len(rule_paths) > 1))
+        result = cached_engine(path).enhance(drawing, scene=scene)
+        runs.append(judge_run(result, detected, true_line, truth, raw.matched_truth_length, firings=len(rule_paths) > 1))
     attributes = {name: [_value(ln, name) for ln in drawing.lines] for name in ATTRIBUTES}
     return {
         "name": item.name, "source": str(item.source), "truth": str(item.truth),

@@ -42,7 +42,7 @@ from hephaestos.engine.language import ast
 from hephaestos.geometry.matching import score_segments
 from hephaestos.models import SceneContext
 from hephaestos.surveys.corpus import CorpusItem
-from hephaestos.surveys.evaluation import _TRUE_FRACTION, _judge, _segments, summarise
+from hephaestos.surveys.evaluation import TRUE_FRACTION, judge_run, line_segments, summarise
 
 __all__ = ["EvidenceModel", "PreparedItem", "Calibration", "prepare_items", "split_items", "evidence_model",
            "score_parameters", "fit_weights", "calibrate", "parameter_set", "write_parameter_set",
@@ -97,11 +97,11 @@ def prepare_items(items: Sequence[CorpusItem]) -> list[PreparedItem]:
             drawing = detect_image(str(item.source)).to_drawing()
         else:
             drawing = load_drawing(item.source)
-        truth = _segments(load_drawing(item.truth).lines)
-        detected = _segments(drawing.lines)
+        truth = line_segments(load_drawing(item.truth).lines)
+        detected = line_segments(drawing.lines)
         raw = score_segments(detected, truth)
         length = np.hypot(*(detected[:, 2:] - detected[:, :2]).T) if len(detected) else np.zeros(0)
-        true_line = raw.detected_matched >= _TRUE_FRACTION * np.maximum(length, 1e-9)
+        true_line = raw.detected_matched >= TRUE_FRACTION * np.maximum(length, 1e-9)
         prepared.append(PreparedItem(item.name, drawing, truth, detected, true_line, length, raw.matched_truth_length))
     return prepared
 
@@ -305,7 +305,7 @@ def score_parameters(engine, items: Sequence[PreparedItem], parameters: Mapping[
     runs, results = [], []
     for item in items:
         result = engine.enhance(item.drawing, scene=item.scene, parameters=parameters or None)
-        runs.append({"runs": [_judge(result, item.detected, item.true_line, item.truth, item.raw_matched)]})
+        runs.append({"runs": [judge_run(result, item.detected, item.true_line, item.truth, item.raw_matched)]})
         results.append(result)
     return {**summarise(runs), "item_f1": [r["runs"][0]["f1"] for r in runs]}, results
 
