@@ -164,6 +164,14 @@ def _overlays(items: Sequence[dict], diff: list[dict] | None) -> str:
     return "".join(out)
 
 
+def _workers(evaluation: dict) -> str:
+    """``"2 processes"``, ``"1 process"`` or ``"4 Ray workers (auto)"``: what ran the items."""
+    jobs, ray = evaluation["jobs"], evaluation.get("ray")
+    if ray:
+        return f"{jobs} Ray worker{'s' * (jobs != 1)} ({ray})"
+    return f"{jobs} process{'es' * (jobs != 1)}"
+
+
 def report_html(evaluation: dict) -> str:
     """The HTML page of an evaluation (the dict :func:`hephaestos.app.evaluate_cli` writes as JSON)."""
     items, labels = evaluation["items"], evaluation["labels"]
@@ -187,7 +195,7 @@ def report_html(evaluation: dict) -> str:
             "td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px;text-align:left}img{max-width:512px;display:block}"
             "svg{margin:4px}</style></head><body>"
             f"<h1>{html.escape(title)}</h1><p>Corpus {html.escape(str(evaluation['corpus']))}: {len(items)} items, "
-            f"{evaluation['seconds']:.1f} s on {evaluation['jobs']} process(es).</p>"
+            f"{evaluation['seconds']:.1f} s on {html.escape(_workers(evaluation))}.</p>"
             + _table(("",) + tuple(labels), rows)
             + "<h2>Rules</h2>" + _table(rule_head, rule_rows)
             + "<h2>Plots</h2>" + "".join(plots) + changes

@@ -112,6 +112,7 @@ def test_evaluate_command_writes_json_and_a_self_contained_report(corpus, lossy_
     assert len(data["items"]) == 2 and len(data["summaries"]) == 2 and data["diff"]
     page = (tmp_path / "e.html").read_text()
     assert page.count("<svg") >= 2 and "data:image/png;base64," in page
+    assert " on 1 process.</p>" in page
     assert "src=\"http" not in page and "href=" not in page and "<script" not in page
 
 
@@ -127,3 +128,10 @@ def test_an_edge_lost_without_a_changed_line_along_it_names_the_rules_of_the_lin
     assert diff["lines"] == []  # no line changed status or class: the edge went through a join
     (edge,) = diff["truth_edges"]
     assert edge["change"] == "lost" and edge["lines"] == [1] and edge["rules"] == ["join-collinear"]
+
+
+def test_the_report_says_what_ran_the_items():
+    from hephaestos.surveys.evaluation_report import _workers
+
+    assert _workers({"jobs": 2}) == "2 processes" and _workers({"jobs": 1, "ray": None}) == "1 process"
+    assert _workers({"jobs": 4, "ray": "auto"}) == "4 Ray workers (auto)"
