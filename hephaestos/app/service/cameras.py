@@ -17,11 +17,10 @@ from typing import Annotated
 from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
-from starlette.datastructures import UploadFile
 
 from hephaestos.app.service.deps import get_database_path, open_database
 from hephaestos.app.service.errors import ServiceError
-from hephaestos.app.service.images import ImageUpload, check_pixels, upload_path
+from hephaestos.app.service.images import ImageUpload, image_files_body, read_image_uploads, upload_grey
 from hephaestos.app.service.limits import run_limited
 from hephaestos.app.service.schemas import Diagnostic, ErrorResponse
 from hephaestos.domain_db.models import Camera, Chessboard
@@ -37,19 +36,7 @@ _ERRORS = {
                                                  "the calibration refused (S400: the reason, every image left out)."},
 }
 
-_BODY = {
-    "requestBody": {
-        "required": True,
-        "description": "The chessboard images (PNG, JPEG, TIFF, PGM or BMP): one multipart field `file` per image.",
-        "content": {
-            "multipart/form-data": {
-                "schema": {"type": "object", "required": ["file"], "properties": {
-                    "file": {"type": "array", "items": {"type": "string", "format": "binary"},
-                             "description": "The images, all of one size."}}}
-            }
-        },
-    }
-}
+_BODY = image_files_body("The chessboard images", "The images, all of one size.")
 
 
 class CalibrateOptions(BaseModel):
@@ -68,41 +55,6 @@ class CalibrateOptions(BaseModel):
     replace: bool = Field(False, description="Overwrite a camera record of that name.")
 
 
-async def _read_uploads(request: Request) -> list[ImageUpload]:
-    """The images of a multipart form, one field ``file`` each; S100 for another form or field, S200 if empty."""
-    if not request.headers.get("content-type", "").startswith("multipart/form-data"):
-        raise ServiceError.at_field(422, "S100", "send the images as a multipart form, one field 'file' per image",
-                                    "body")
-    form = await request.form()
-    for key in form.keys():
-        if key != "file":
-            raise ServiceError.at_field(422, "S100", f"form field '{key}' is not read here; the field is 'file'",
-                                        f"body.{key}")
-    uploads = []
-    for k, item in enumerate(form.getlist("file")):
-        if not isinstance(item, UploadFile):
-            raise ServiceError.at_field(422, "S100", "field 'file' must be a file upload, not text", f"body.file.{k}")
-        upload = ImageUpload(await item.read(), item.filename or f"upload-{k}")
-        if not upload.data:
-            raise ServiceError.at_field(422, "S200", f"{upload.name}: the image is empty", f"body.file.{k}")
-        check_pixels(request, upload, f"body.file.{k}")
-        uploads.append(upload)
-    if not uploads:
-        raise ServiceError.at_field(422, "S100", "the form has no image: send each as a field 'file'", "body.file")
-    return uploads
-
-
-def _grey(upload: ImageUpload, index: int):
-    from hephaestos.vision.imageio import ImageError, load_image
-
-    with upload_path(upload.data, upload.name) as path:
-        try:
-            return load_image(path)
-        except ImageError as exc:
-            raise ServiceError.at_field(422, "S200", str(exc).replace(str(path), upload.name),
-                                        f"body.file.{index}") from None
-
-
 def _calibrate(uploads: list[ImageUpload], board: Chessboard, options: CalibrateOptions,
                db_path: Path | None) -> Camera:
     from hephaestos.surveys.calibration import CalibrationRefused, calibrate_camera
@@ -111,7 +63,7 @@ def _calibrate(uploads: list[ImageUpload], board: Chessboard, options: Calibrate
         if not options.replace and options.name in {n for n, _ in db.names("cameras")}:
             raise ServiceError.at_field(409, "S106", f"{db.path.name}: already holds camera '{options.name}'; "
                                         "send replace=true to overwrite", "query.name")
-        images = [(u.name, _grey(u, k)) for k, u in enumerate(uploads)]
+        images = [(u.name, upload_grey(u, k)) for k, u in enumerate(uploads)]
         limits = {k: v for k in ("max_rms_px", "max_tilt_deg", "min_images") if (v := getattr(options, k)) is not None}
         try:
             result = calibrate_camera(images, board, name=options.name, description=options.description,
@@ -145,6 +97,6 @@ async def calibrate(
         board = Chessboard.parse(options.board, options.square_mm)
     except ValueError as exc:
         raise ServiceError.at_field(422, "S100", str(exc), "query.board") from None
-    uploads = await _read_uploads(request)
+    uploads = await read_image_uploads(request)
     camera = await run_limited(request, _calibrate, uploads, board, options, db_path)
     return JSONResponse(camera.model_dump(mode="json"))

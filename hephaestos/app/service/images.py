@@ -25,7 +25,7 @@ from hephaestos.vision.pipeline import ImageDetection, detect_image
 
 __all__ = [
     "MAX_BODY_BYTES", "too_large", "ImageUpload", "image_body", "read_body", "read_image", "survey_bytes",
-    "survey_arguments", "upload_path", "check_pixels",
+    "survey_arguments", "upload_path", "check_pixels", "image_files_body", "read_image_uploads", "upload_grey",
 ]
 
 #: Largest request body accepted (bytes): a 16-bit 4096 x 4096 image is 32 MiB uncompressed.
@@ -50,6 +50,22 @@ def image_body(**text_fields: str) -> dict:
                 "multipart/form-data": {"schema": {"type": "object", "required": ["file"], "properties": form}},
                 "application/octet-stream": {"schema": _BINARY},
                 "image/png": {"schema": _BINARY},
+            },
+        }
+    }
+
+
+def image_files_body(what: str, each: str) -> dict:
+    """The OpenAPI request body of a route that takes several images: one multipart field ``file`` each."""
+    return {
+        "requestBody": {
+            "required": True,
+            "description": f"{what} (PNG, JPEG, TIFF, PGM or BMP): one multipart field `file` per image.",
+            "content": {
+                "multipart/form-data": {
+                    "schema": {"type": "object", "required": ["file"], "properties": {
+                        "file": {"type": "array", "items": _BINARY, "description": each}}}
+                }
             },
         }
     }
@@ -198,3 +214,39 @@ def survey_bytes(data: bytes, name: str, options: DetectOptions, defaults: dict 
             raise ServiceError.at_field(422, "S200", str(exc).replace(str(path), name), "body") from None
         except ValueError as exc:
             raise _option_error(str(exc)) from None
+
+
+async def read_image_uploads(request: Request) -> list[ImageUpload]:
+    """The images of a multipart form, one field ``file`` each; S100 for another form or field, S200 if empty."""
+    if not request.headers.get("content-type", "").startswith("multipart/form-data"):
+        raise ServiceError.at_field(422, "S100", "send the images as a multipart form, one field 'file' per image",
+                                    "body")
+    form = await request.form()
+    for key in form.keys():
+        if key != "file":
+            raise ServiceError.at_field(422, "S100", f"form field '{key}' is not read here; the field is 'file'",
+                                        f"body.{key}")
+    uploads = []
+    for k, item in enumerate(form.getlist("file")):
+        if not isinstance(item, UploadFile):
+            raise ServiceError.at_field(422, "S100", "field 'file' must be a file upload, not text", f"body.file.{k}")
+        upload = ImageUpload(await item.read(), item.filename or f"upload-{k}")
+        if not upload.data:
+            raise ServiceError.at_field(422, "S200", f"{upload.name}: the image is empty", f"body.file.{k}")
+        check_pixels(request, upload, f"body.file.{k}")
+        uploads.append(upload)
+    if not uploads:
+        raise ServiceError.at_field(422, "S100", "the form has no image: send each as a field 'file'", "body.file")
+    return uploads
+
+
+def upload_grey(upload: ImageUpload, index: int):
+    """The grey image of upload ``index`` (as ``load_image`` reads a file); S200 naming it when it is unreadable."""
+    from hephaestos.vision.imageio import ImageError, load_image
+
+    with upload_path(upload.data, upload.name) as path:
+        try:
+            return load_image(path)
+        except ImageError as exc:
+            raise ServiceError.at_field(422, "S200", str(exc).replace(str(path), upload.name),
+                                        f"body.file.{index}") from None

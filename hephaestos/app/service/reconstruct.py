@@ -18,10 +18,9 @@ from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, ConfigDict, Field
 
-from hephaestos.app.service.cameras import _grey, _read_uploads
 from hephaestos.app.service.deps import get_database_path, open_database, without_path
 from hephaestos.app.service.errors import ServiceError
-from hephaestos.app.service.images import ImageUpload
+from hephaestos.app.service.images import ImageUpload, image_files_body, read_image_uploads, upload_grey
 from hephaestos.app.service.limits import run_limited
 from hephaestos.app.service.schemas import ErrorResponse
 
@@ -36,20 +35,7 @@ _ERRORS = {
                                                  "database, or not one image per frame of the trajectory (S100)."},
 }
 
-_BODY = {
-    "requestBody": {
-        "required": True,
-        "description": "The frames (PNG, JPEG, TIFF, PGM or BMP): one multipart field `file` per frame, in the "
-                       "trajectory's order.",
-        "content": {
-            "multipart/form-data": {
-                "schema": {"type": "object", "required": ["file"], "properties": {
-                    "file": {"type": "array", "items": {"type": "string", "format": "binary"},
-                             "description": "The images, one per frame of the trajectory."}}}
-            }
-        },
-    }
-}
+_BODY = image_files_body("The frames, in the trajectory's order", "The images, one per frame of the trajectory.")
 
 
 class ReconstructOptions(BaseModel):
@@ -80,7 +66,7 @@ def _reconstruct(uploads: list[ImageUpload], options: ReconstructOptions, db_pat
             except RecordNotFound as exc:
                 raise ServiceError.at_field(404, "S105", without_path(str(exc.args[0]), db.path),
                                             f"query.{field}") from None
-    images = [_grey(u, k) for k, u in enumerate(uploads)]
+    images = [upload_grey(u, k) for k, u in enumerate(uploads)]
     try:
         result = survey_sequence(images, records["camera"], records["trajectory"], workpiece=records.get("workpiece"),
                                  tracker=options.tracker)
@@ -103,6 +89,6 @@ async def reconstruct(
     its endpoints in mm or none when it is nearly parallel to the motion), ``seams`` (with a
     ``workpiece``: each seam's measured endpoints, deviation and sigma in mm), ``frames`` and ``seconds``.
     """
-    uploads = await _read_uploads(request)
+    uploads = await read_image_uploads(request)
     document = await run_limited(request, _reconstruct, uploads, options, db_path)
     return JSONResponse(document)
