@@ -113,15 +113,35 @@ def _camera():
     return cam, model
 
 
+@dataclass(frozen=True)
+class Track:
+    """The vehicle's place in its 10 ft track (u across it, v along it): yaw and sideways offset."""
+
+    yaw: float  # radians
+    offset: float  # mm
+
+    @classmethod
+    def draw(cls, rng: np.random.Generator) -> "Track":
+        """Yaw within +-10 degrees, offset within +-1.5 ft."""
+        return cls(np.radians(rng.uniform(-10, 10)), rng.uniform(-1.5, 1.5) * FT)
+
+    def to_world(self, u, v):
+        """Track frame to the vehicle's world frame."""
+        c, s = np.cos(self.yaw), np.sin(self.yaw)
+        return (c * (u - self.offset) + s * v, -s * (u - self.offset) + c * v)
+
+    def across(self, x, y):
+        """World to track: the u of a world point."""
+        return np.cos(self.yaw) * x - np.sin(self.yaw) * y + self.offset
+
+    def lane_lines(self) -> list:
+        """The track's two lane lines, from 5 ft behind to 80 ft ahead (world mm)."""
+        return [(self.to_world(u, -5 * FT), self.to_world(u, 80 * FT)) for u in (-TRACK_HALF_WIDTH, TRACK_HALF_WIDTH)]
+
+
 def _frame(rng: np.random.Generator, H: np.ndarray, texture: str, seed: int, cfg: dict = NORMAL) -> Frame:
-    yaw = np.radians(rng.uniform(-10, 10))
-    offset = rng.uniform(-1.5, 1.5) * FT
-    c, s = np.cos(yaw), np.sin(yaw)
-
-    def to_world(u, v):  # track frame (u across, v along) to the vehicle's world frame
-        return (c * (u - offset) + s * v, -s * (u - offset) + c * v)
-
-    lanes = [(to_world(u, -5 * FT), to_world(u, 80 * FT)) for u in (-TRACK_HALF_WIDTH, TRACK_HALF_WIDTH)]
+    track = Track.draw(rng)
+    lanes = track.lane_lines()
     n = rng.choice([0, 1, 1, 2])
     potholes: list[tuple[float, float, float]] = []
     for _ in range(200):  # rejection sampling of a few positions
@@ -129,7 +149,7 @@ def _frame(rng: np.random.Generator, H: np.ndarray, texture: str, seed: int, cfg
             break
         y = rng.uniform(3, 12) * FT
         x = rng.uniform(-4, 4) * FT
-        u = c * x - s * y + offset  # world to track: inside, clear of the lane lines
+        u = track.across(x, y)  # inside, clear of the lane lines
         margin = FT + 2 * LANE_WIDTH if cfg["lane_margin"] else 0.0  # stress: on or across a lane line
         if abs(u) > TRACK_HALF_WIDTH - margin:
             continue
@@ -172,11 +192,14 @@ def _survey():
                                       pick(f.pothole_models, "pothole-2ft"))
 
 
-def _naive(image, cam, model):
+def seed001_potholes(image, cam, model, threshold: float = NAIVE_THRESHOLD) -> np.ndarray:
+    """Seed 001's way: blobs above a fixed ``threshold``, each centroid back-projected as if it were the
+    circle's centre and accepted when its area is within the model's tolerance of the expected area
+    there and it does not touch the border; (n, 2) ground positions (mm)."""
     # No split opening: it is ours, and on bright sand it cuts the naive
     # threshold's large false regions into pothole-sized pieces (measured:
     # 24 instead of 7 false potholes per 100 sand frames).
-    blobs = find_bright_blobs(image, threshold=NAIVE_THRESHOLD, split=0)
+    blobs = find_bright_blobs(image, threshold=threshold, split=0)
     if not len(blobs):
         return np.zeros((0, 2))
     ground = cam.back_project_to_plane(blobs.centroid, model.plane_z_mm)[:, :2]
@@ -188,14 +211,21 @@ def _naive(image, cam, model):
     return ground[accept]
 
 
-def _score(score: Score, found: np.ndarray, truth, cam) -> None:
+def match_detections(found: np.ndarray, truth, cam):
+    """The scoring of every pothole benchmark: which detections hit which pothole.
+
+    Returns ``(target, ranges, outcomes)``: per pothole, whether it counts (fully in view, up to
+    MAX_RANGE) and its range from the camera (mm); per detection ``(kind, j, relative range
+    error)``, kind ``"hit"`` (the first within HIT_RADIUS of a target), ``"cut_off"`` (near a
+    pothole partly in view), ``"other"`` (a second hit, or near one beyond MAX_RANGE: neither hit
+    nor false) or ``"false"``.
+    """
     pots = truth.potholes
     centres = np.array([[p.x_mm, p.y_mm] for p in pots]).reshape(-1, 2)
     ranges = np.hypot(centres[:, 0] - cam.C[0], centres[:, 1] - cam.C[1])
     target = np.array([p.fully_in_view for p in pots], bool) & (ranges <= MAX_RANGE)
-    score.targets += int(target.sum())
-    score.target_ranges += ranges[target].tolist()
     hit = np.zeros(len(pots), bool)
+    outcomes = []
     for d in found:  # a handful of detections per frame
         dist = np.hypot(*(centres - d).T) if len(pots) else np.zeros(0)
         j = int(np.argmin(dist)) if len(pots) else -1
@@ -203,14 +233,29 @@ def _score(score: Score, found: np.ndarray, truth, cam) -> None:
             if target[j] and not hit[j]:
                 hit[j] = True
                 r_est = np.hypot(d[0] - cam.C[0], d[1] - cam.C[1])
-                score.rel_errors.append(abs(r_est - ranges[j]) / ranges[j])
-                score.hit_ranges.append(ranges[j])
+                outcomes.append(("hit", j, abs(r_est - ranges[j]) / ranges[j]))
             elif not pots[j].fully_in_view:
-                score.on_cut_off += 1
-            # a second detection of a pothole already hit, or one beyond 12 ft: neither
+                outcomes.append(("cut_off", j, None))
+            else:
+                outcomes.append(("other", j, None))
         else:
+            outcomes.append(("false", -1, None))
+    return target, ranges, outcomes
+
+
+def _score(score: Score, found: np.ndarray, truth, cam) -> None:
+    target, ranges, outcomes = match_detections(found, truth, cam)
+    score.targets += int(target.sum())
+    score.target_ranges += ranges[target].tolist()
+    for kind, j, error in outcomes:
+        if kind == "hit":
+            score.hits += 1
+            score.rel_errors.append(error)
+            score.hit_ranges.append(ranges[j])
+        elif kind == "cut_off":
+            score.on_cut_off += 1
+        elif kind == "false":
             score.false += 1
-    score.hits += int(hit.sum())
 
 
 def _timed(function, *args):
@@ -233,7 +278,7 @@ def run(frames_per_texture: int, seed: int, cfg: dict = NORMAL) -> tuple[dict, d
             n_empty += not frame.truth.potholes
             # Interleave the methods so both see the same machine load.
             (ours, centroid), t_ours = _timed(_ours, frame.image, cam, model)
-            naive, t_naive = _timed(_naive, frame.image, cam, model)
+            naive, t_naive = _timed(seed001_potholes, frame.image, cam, model)
             rules, t_rules = _timed(_rules, frame.image, survey)
             for key in (texture, "all"):
                 n_frames[key] += 1

@@ -39,6 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from bench_potholes import LANE_WIDTH, TRACK_HALF_WIDTH, Track
 from hephaestos.domain_db import PinholeCamera, bundled_fixture
 from hephaestos.domain_db.conics import ground_homography
 from hephaestos.domain_db.models import Camera
@@ -48,8 +49,6 @@ from hephaestos.simulation.ground import Light, Shadow, render_ground_frame
 __all__ = ["CAMERAS", "TEXTURES", "CameraSetup", "camera_setups", "draw_frame"]
 
 TEXTURES = ("grass", "asphalt", "sand", "gravel")
-TRACK_HALF_WIDTH = 5 * FT
-LANE_WIDTH = 76.2
 # name: (width, height, focal length px, sub-samples per pixel side); None: the bundled record.
 CAMERAS = {
     "bearcat-pothole": None,
@@ -149,14 +148,8 @@ def _shadow(rng, cam: PinholeCamera, potholes, view: np.ndarray) -> Shadow | Non
 def draw_frame(rng: np.random.Generator, setup: CameraSetup, texture: str, seed: int):
     """One frame of the benchmark through ``setup``: (image, truth)."""
     cam = setup.camera
-    yaw = np.radians(rng.uniform(-10, 10))
-    offset = rng.uniform(-1.5, 1.5) * FT
-    c, s = np.cos(yaw), np.sin(yaw)
-
-    def to_world(u, v):  # track frame (u across, v along) to the vehicle's world frame
-        return (c * (u - offset) + s * v, -s * (u - offset) + c * v)
-
-    lanes = [(to_world(u, -5 * FT), to_world(u, 80 * FT)) for u in (-TRACK_HALF_WIDTH, TRACK_HALF_WIDTH)]
+    track = Track.draw(rng)
+    lanes = track.lane_lines()
     n = rng.choice([0, 1, 1, 2])
     potholes: list[tuple[float, float, float]] = []
     for _ in range(200):  # rejection sampling of a few positions
@@ -166,7 +159,7 @@ def draw_frame(rng: np.random.Generator, setup: CameraSetup, texture: str, seed:
         on_lane = rng.random() < RANGES["on_lane"]
         if on_lane:  # centre within 0.8 ft of a lane line: the line crosses it
             u = rng.choice([-1, 1]) * TRACK_HALF_WIDTH + rng.uniform(-0.8, 0.8) * FT
-            x, y = to_world(u, ahead * FT / c)
+            x, y = track.to_world(u, ahead * FT / np.cos(track.yaw))
             col = cam.project(np.array([[x, y, 0.0]]))[0, 0]
             on_lane = 0 <= col < cam.width  # a lane line out of view at that distance: anywhere else instead
         if not on_lane:

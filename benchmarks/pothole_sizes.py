@@ -35,7 +35,7 @@ import cv2
 import numpy as np
 
 import pothole_cameras as frames
-from hephaestos.domain_db.conics import expected_ellipse
+from bench_potholes import match_detections, seed001_potholes
 from hephaestos.domain_db.potholes import MM_PER_FT as FT
 from hephaestos.domain_db.potholes import match_potholes
 from hephaestos.surveys import PotholeSurvey
@@ -43,8 +43,6 @@ from hephaestos.vision.blobs import find_bright_blobs
 
 __all__ = ["METHODS", "report", "run"]
 
-HIT_RADIUS = 1 * FT
-MAX_RANGE = 12 * FT
 METHODS = ("ours", "rules", "issue4", "seed001_otsu", "seed001_200")
 NAMES = {"ours": "ours", "rules": "ours through rules/potholes.yaml", "issue4": "issue 4's blobs (smooth background)",
          "seed001_otsu": "seed 001, histogram (Otsu)", "seed001_200": "seed 001, fixed 200"}
@@ -62,19 +60,6 @@ def _ours(image, cam, model, **options):
 def _rules(image, survey):
     hyps = survey.run(image).confirmed
     return np.array([h.world_point_mm[:2] for h in hyps if h.kind == "pothole"]).reshape(-1, 2)
-
-
-def _seed001(image, cam, model, threshold):
-    blobs = find_bright_blobs(image, threshold=threshold, split=0)
-    if not len(blobs):
-        return np.zeros((0, 2))
-    ground = cam.back_project_to_plane(blobs.centroid, model.plane_z_mm)[:, :2]
-    ok = np.isfinite(ground).all(axis=1)
-    e = expected_ellipse(cam, np.where(ok[:, None], ground, 0.0), 0.5 * model.diameter_mm).ellipse
-    with np.errstate(invalid="ignore", divide="ignore"):
-        area_ratio = blobs.area / (np.pi * e.semi_major * e.semi_minor)
-    accept = ok & (np.abs(area_ratio - 1) <= model.size_tolerance) & ~blobs.touches_border
-    return ground[accept]
 
 
 def _otsu(image) -> float:
@@ -107,29 +92,20 @@ class _Score:
 
     def add(self, found, truth, cam, conditions, seconds):
         self.times.append(seconds)
-        pots = truth.potholes
-        centres = np.array([[p.x_mm, p.y_mm] for p in pots]).reshape(-1, 2)
-        ranges = np.hypot(centres[:, 0] - cam.C[0], centres[:, 1] - cam.C[1])
-        target = np.array([p.fully_in_view for p in pots], bool) & (ranges <= MAX_RANGE)
+        target, ranges, outcomes = match_detections(found, truth, cam)
         self.targets += int(target.sum())
         self.target_ranges += ranges[target].tolist()
         for j in np.flatnonzero(target):
             self.by_condition[conditions[j]][1] += 1
-        hit = np.zeros(len(pots), bool)
-        for d in found:  # a handful of detections per frame
-            dist = np.hypot(*(centres - d).T) if len(pots) else np.zeros(0)
-            j = int(np.argmin(dist)) if len(pots) else -1
-            if j >= 0 and dist[j] <= HIT_RADIUS:
-                if target[j] and not hit[j]:
-                    hit[j] = True
-                    r_est = np.hypot(d[0] - cam.C[0], d[1] - cam.C[1])
-                    self.errors.append(abs(r_est - ranges[j]) / ranges[j])
-                    self.hit_ranges.append(ranges[j])
-                    self.by_condition[conditions[j]][0] += 1
-            else:
+        for kind, j, error in outcomes:
+            if kind == "hit":
+                self.hits += 1
+                self.errors.append(error)
+                self.hit_ranges.append(ranges[j])
+                self.by_condition[conditions[j]][0] += 1
+            elif kind == "false":
                 self.false += 1
-                self.false_empty += not pots
-        self.hits += int(hit.sum())
+                self.false_empty += not truth.potholes
 
 
 def run(frames_per_texture: int, seed: int, cameras=None):
@@ -152,8 +128,8 @@ def run(frames_per_texture: int, seed: int, cameras=None):
                 calls = {"ours": lambda: _ours(image, cam, model),
                          "rules": lambda: _rules(image, survey),
                          "issue4": lambda: _ours(image, cam, model, light="smooth", split_relative=0),
-                         "seed001_otsu": lambda: _seed001(image, cam, model, _otsu(image)),
-                         "seed001_200": lambda: _seed001(image, cam, model, 200)}
+                         "seed001_otsu": lambda: seed001_potholes(image, cam, model, _otsu(image)),
+                         "seed001_200": lambda: seed001_potholes(image, cam, model, 200)}
                 for key in METHODS:  # interleaved: every method sees the same machine load
                     began = time.perf_counter()
                     found = calls[key]()
