@@ -84,34 +84,9 @@ def sample_png(name: str) -> bytes:
     """The PNG bytes of sample ``name``, rendered as ``samples/make_samples.py`` and ``make demo`` make it."""
     import cv2
 
-    if name == "scene":
-        from hephaestos.simulation.scenes import SceneSpec, make_scene
+    from hephaestos.simulation.samples import render_sample
 
-        image = make_scene(SceneSpec(width=512, height=512, seed=4, rotation=20,
-                                     parts={"l_struts": 3, "brackets": 4, "walls": 2})).image
-    else:
-        from hephaestos.domain_db.fixtures import bundled_fixture
-
-        fixture = bundled_fixture()
-        cameras = {c.name: c for c in fixture.cameras}
-        poses = {p.name: p for p in fixture.poses}
-        if name == "workpiece-stiff":
-            from hephaestos.simulation.workpieces import render_workpiece
-
-            workpiece = next(w for w in fixture.workpieces if w.code == "WP-STIFF")
-            image = render_workpiece(workpiece, cameras["thesis-mx"], poses["top-down-1m"], seed=3).image
-        else:
-            from hephaestos.domain_db.camera import PinholeCamera
-            from hephaestos.domain_db.conics import ground_homography
-            from hephaestos.simulation.ground import render_ground_frame
-
-            ft = 304.8  # mm
-            camera = PinholeCamera.from_records(cameras["bearcat-pothole"], poses["bearcat-4ft-12ft"])
-            lanes = [((-5 * ft, -5 * ft), (-5 * ft, 80 * ft)), ((5 * ft, -5 * ft), (5 * ft, 80 * ft))]
-            image, _ = render_ground_frame(ground_homography(camera), texture="grass",
-                                           potholes=[(1 * ft, 8 * ft, ft)], lane_lines=lanes,
-                                           spots=[(-2 * ft, 6 * ft, 40)], seed=7)
-    ok, data = cv2.imencode(".png", image)
+    ok, data = cv2.imencode(".png", render_sample(name))
     if not ok:
         raise RuntimeError(f"sample {name}: PNG encoding failed")
     return data.tobytes()
