@@ -156,6 +156,7 @@ def write_board_views(camera: Camera, board: Chessboard, out_dir: str | os.PathL
     import cv2
 
     from hephaestos.atomic import write_atomic
+    from hephaestos.formats.png import write_png
     from hephaestos.simulation.chessboard import render_chessboard_views
 
     out = Path(out_dir)
@@ -164,10 +165,7 @@ def write_board_views(camera: Camera, board: Chessboard, out_dir: str | os.PathL
     paths, truth = [], []
     for k, view in enumerate(rendered):
         path = out / f"board-{k:02d}.png"
-        ok, encoded = cv2.imencode(".png", view.image)
-        if not ok:
-            raise OSError(f"{path}: PNG encoding failed")
-        write_atomic(path, encoded.tobytes())
+        write_png(path, view.image)
         paths.append(path)
         rvec, _ = cv2.Rodrigues(view.rotation)
         truth.append({"image": path.name, "corners": view.corners.tolist(), "rotation": rvec.ravel().tolist(),

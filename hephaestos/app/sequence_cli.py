@@ -97,9 +97,8 @@ def render_sequence_command(ctx, workpiece, camera, trajectory, folder, jitter_m
     """
     from pathlib import Path
 
-    import cv2
-
     from hephaestos.atomic import write_atomic, write_together
+    from hephaestos.formats.png import write_png
     from hephaestos.simulation.sequences import render_sequence
 
     with open_db(ctx, db_path) as ddb:
@@ -111,11 +110,13 @@ def render_sequence_command(ctx, workpiece, camera, trajectory, folder, jitter_m
     out = Path(folder)
     out.mkdir(parents=True, exist_ok=True)
     names = [f"frame-{i:03d}.png" for i in range(len(seq))]
-    with write_together():
-        for name, image in zip(names, seq.images):
-            ok, png = cv2.imencode(".png", image)
-            write_atomic(out / name, png.tobytes())
-        write_atomic(out / "truth.json", json.dumps(_sequence_truth(seq, names), indent=1) + "\n")
+    try:
+        with write_together():  # every frame and the truth, or none
+            for name, image in zip(names, seq.images):
+                write_png(out / name, image)
+            write_atomic(out / "truth.json", json.dumps(_sequence_truth(seq, names), indent=1) + "\n")
+    except OSError as exc:
+        raise click.ClickException(str(exc)) from None
     click.echo(f"{folder}: {len(names)} frames of {workpiece} along {trajectory}, and truth.json")
 
 

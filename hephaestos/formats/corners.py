@@ -15,7 +15,7 @@ import os
 import cv2
 import numpy as np
 
-from hephaestos.atomic import write_atomic
+from hephaestos.formats.png import write_png
 
 __all__ = ["DETECTED_COLOUR", "REPROJECTED_COLOUR", "ERROR_COLOUR", "draw_corner_overlay", "save_corner_overlay"]
 
@@ -78,8 +78,5 @@ def save_corner_overlay(path: str | os.PathLike[str], grey: np.ndarray, detected
                         reprojected: np.ndarray, **options) -> np.ndarray:
     """Draw :func:`draw_corner_overlay` and write it as PNG, whole or not at all; returns the image written."""
     canvas = draw_corner_overlay(grey, detected, reprojected, **options)
-    ok, encoded = cv2.imencode(".png", canvas)
-    if not ok:
-        raise OSError(f"{os.fspath(path)}: PNG encoding of the overlay failed")
-    write_atomic(path, encoded.tobytes())
+    write_png(path, canvas)
     return canvas

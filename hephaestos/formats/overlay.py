@@ -30,7 +30,7 @@ import os
 import cv2
 import numpy as np
 
-from hephaestos.atomic import write_atomic
+from hephaestos.formats.png import write_png
 from hephaestos.probability import PROBABILITY_CLASSES, ProbabilityClass, probability_class, probability_colours
 
 __all__ = [
@@ -138,8 +138,5 @@ def save_overlay(
         The image written.
     """
     canvas = draw_overlay(grey, lines, colours, **options)
-    ok, encoded = cv2.imencode(".png", canvas)
-    if not ok:
-        raise OSError(f"{os.fspath(path)}: PNG encoding of the overlay failed")
-    write_atomic(path, encoded.tobytes())
+    write_png(path, canvas)
     return canvas

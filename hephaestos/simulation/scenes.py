@@ -50,7 +50,6 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance
@@ -158,6 +157,7 @@ def write_scene(scene: Scene, image_path: str | os.PathLike[str], truth_path: st
         When a file cannot be written; the destination is left as it was.
     """
     from hephaestos.atomic import write_atomic
+    from hephaestos.formats.png import encode_png
     from hephaestos.formats.drawing import drawing_suffix, write_drawing
     from hephaestos.vision.imageio import image_digest
 
@@ -165,14 +165,12 @@ def write_scene(scene: Scene, image_path: str | os.PathLike[str], truth_path: st
     if image_path.suffix.lower() != ".png":
         raise ValueError(f"{image_path}: a scene image is written as PNG; name it *.png")
     drawing_suffix(truth_path)
-    ok, png = cv2.imencode(".png", scene.image)
-    if not ok:
-        raise OSError(f"{image_path}: PNG encoding failed")
+    png = encode_png(scene.image, image_path)
     provenance = scene.truth.provenance.model_copy(
         update={"source": image_path.name, "source_digest": image_digest(scene.image.astype(np.float32))}
     )
     truth = scene.truth.model_copy(update={"provenance": provenance})
-    write_atomic(image_path, png.tobytes())
+    write_atomic(image_path, png)
     write_drawing(truth, truth_path)
     return truth
 
