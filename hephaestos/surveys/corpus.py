@@ -15,7 +15,7 @@ from pathlib import Path
 
 from hephaestos.formats.suffixes import DRAWING_SUFFIXES, IMAGE_SUFFIXES
 
-__all__ = ["TRUTH_SUFFIX", "CorpusItem", "read_corpus"]
+__all__ = ["TRUTH_SUFFIX", "CorpusItem", "read_corpus", "naming"]
 
 #: How the name of a truth file ends.
 TRUTH_SUFFIX = ".truth.json"
@@ -86,5 +86,10 @@ def _check_truth(path: Path) -> None:
     try:
         load_drawing(path)
     except ValueError as exc:  # DrawingFormatError, and JSON errors, are ValueErrors
-        message = str(exc)
-        raise ValueError(message if str(path) in message else f"{path}: {message}") from None
+        raise naming(path, exc) from None
+
+
+def naming(path: Path, exc: Exception) -> ValueError:
+    """A ValueError of ``exc``'s message that names ``path`` (prefixed, unless the message names it already)."""
+    message = str(exc)
+    return ValueError(message if str(path) in message else f"{path}: {message}")

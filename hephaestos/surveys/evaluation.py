@@ -37,7 +37,7 @@ import numpy as np
 from hephaestos.geometry.matching import score_segments
 from hephaestos.geometry.pairs import segment_distance
 from hephaestos.probability import PROBABILITY_CLASSES, probability_class
-from hephaestos.surveys.corpus import CorpusItem
+from hephaestos.surveys.corpus import CorpusItem, naming
 
 __all__ = ["KEEP", "ATTRIBUTES", "TRUE_FRACTION", "evaluate_item", "evaluate_corpus", "connect_ray", "summarise",
            "diff_items", "judge_run", "line_segments", "cached_engine"]
@@ -153,8 +153,7 @@ def evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
     try:
         return _evaluate_item(item, rule_paths)
     except ValueError as exc:  # ImageError, DrawingFormatError: the reason, with the item it is about
-        message = str(exc)
-        raise ValueError(message if str(item.source) in message else f"{item.source}: {message}") from None
+        raise naming(item.source, exc) from None
 
 
 def _evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
