@@ -214,9 +214,10 @@ class RuleStore:
         StoreError
             A state or version file that cannot be read or does not parse.
         """
-        if not NAME_PATTERN.fullmatch(name):  # no such name can be stored: nothing kept
+        try:
+            path = self._state(name)
+        except FileNotFoundError:  # no such name can be stored: nothing kept
             return VersionHistory(name)
-        path = self._state(name)
         if not path.is_file():
             return VersionHistory(name)
         try:
