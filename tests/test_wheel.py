@@ -59,8 +59,13 @@ COMMANDS = [
      ["workpiece.hypotheses.json", "workpiece-hypotheses.png", "workpiece.seams.dxf"]),
     ("hypotheses pothole.png --potholes --camera bearcat-pothole --pose bearcat-4ft-12ft --db domain.sqlite"
      " --out pothole.json --overlay pothole-hypotheses.png", ["pothole.json", "pothole-hypotheses.png"]),
+    ("reconstruct " + " ".join(f"sequence-stiff/frame-{i:03d}.png" for i in range(20))
+     + " --camera thesis-mx --trajectory sweep-xy-1m --workpiece WP-STIFF --db domain.sqlite"
+     " --out sequence.lines3d.json --dxf sequence.seams3d.dxf", ["sequence.lines3d.json", "sequence.seams3d.dxf"]),
 ]
 SAMPLE_FILES = ["scene.png", "workpiece-stiff.png", "pothole.png"]
+SAMPLE_FOLDERS = ["sequence-stiff"]
+JUDGED = {"scene.enhanced.json", "workpiece.hypotheses.json", "pothole.json"}  # outputs a rule base decided
 
 
 def _environment() -> dict[str, str]:
@@ -140,6 +145,18 @@ def test_the_commands_import_the_installed_package(installed, tmp_path):
         assert path.is_relative_to(installed) and not path.is_relative_to(ROOT), path
 
 
+def test_installed_rule_tests_and_page_files_are_the_packages(installed, tmp_path):
+    # `hephaestos test` with no path runs the rule tests shipped beside the installed rule bases.
+    res = _run([installed / "bin" / "hephaestos", "test"], cwd=tmp_path)
+    assert " 0 failed, " in f" {res.stdout.splitlines()[-1]}" and "passed" in res.stdout
+    probe = ("from hephaestos.app.service.ui import STATIC; from hephaestos.engine import RULES_DIR;"
+             "print(STATIC); print(sorted(p.name for p in STATIC.iterdir()));"
+             "print(len(list((RULES_DIR / 'tests').glob('*.test.yaml'))))")
+    static, names, tests = _run([installed / "bin" / "python", "-c", probe], cwd=tmp_path).stdout.splitlines()
+    assert Path(static).is_relative_to(installed)
+    assert {"index.html", "page.css", "page.js"} <= set(eval(names)) and int(tests) >= 4
+
+
 def test_installed_rules_lists_the_installed_rule_bases(installed, tmp_path):
     rows = json.loads(_run([installed / "bin" / "hephaestos", "rules", "--json"], cwd=tmp_path).stdout)
     assert [r["name"] for r in rows] == list(bundled_rule_bases())
@@ -167,6 +184,8 @@ def test_installed_commands_run_from_any_folder_as_the_checkout_does(installed, 
         folder.mkdir()
         for name in SAMPLE_FILES:
             shutil.copy(SAMPLES / name, folder)
+        for name in SAMPLE_FOLDERS:
+            shutil.copytree(SAMPLES / name, folder / name)
     for command, outputs in COMMANDS:
         res = _run([installed / "bin" / "hephaestos", *command.split()], cwd=outside)
         for name in outputs:
@@ -180,4 +199,5 @@ def test_installed_commands_run_from_any_folder_as_the_checkout_does(installed, 
             installed_doc = _split_json(json.loads((outside / name).read_text()), sources)
             assert installed_doc == _split_json(json.loads((inside / name).read_text()), []), name
             # The rule bases that judged are the installed package's files.
-            assert sources and all(Path(s).is_relative_to(installed) for s in sources), (name, sources)
+            if name in JUDGED:
+                assert sources and all(Path(s).is_relative_to(installed) for s in sources), (name, sources)
