@@ -26,7 +26,8 @@ __all__ = ["serve"]
                    "without one the service takes no writes).")
 @click.option("--protect-reads", is_flag=True, help="Routes that only read need the token too.")
 @click.option("--workers", default=1, show_default=True, type=click.IntRange(1, 64),
-              help="Worker processes (one per core: the rule engine uses one core per process).")
+              help="Engine processes that run the requests' work (one per core: the rule engine uses one core per "
+                   "process), behind one HTTP process.")
 def serve(host, port, rules, db_path, rules_store, token_file, protect_reads, workers) -> None:
     """Run the HTTP service and its page (/): GET /health, /rules; PUT /rules/NAME; POST /rules/lint, /detect,
     /enhance, /enhance/image, /hypotheses, /hypotheses/image, /cameras/calibrate; docs at /docs."""

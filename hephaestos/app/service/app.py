@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import functools
 from collections.abc import Sequence
 from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
@@ -12,7 +14,8 @@ from fastapi import APIRouter, Depends, FastAPI
 from hephaestos.engine import RULES_DIR
 from hephaestos.app.service import auth, cameras, detect, enhance, hypotheses, reconstruct, rule_versions, rules, ui
 from hephaestos.app.service.catalogue import RuleCatalogue
-from hephaestos.app.service.deps import get_catalogue, get_database_path
+from hephaestos.app.service.deps import JSON_BODY_MODELS, get_catalogue, get_database_path
+from hephaestos.app.service.engine_processes import EngineProcesses
 from hephaestos.app.service.errors import install_handlers
 from hephaestos.app.service.limits import BodyLimit, Limits
 from hephaestos.app.service.schemas import Health
@@ -44,9 +47,22 @@ def health(catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     return Health(version=_version(), rule_bases=catalogue.names(), database=database)
 
 
+@contextlib.asynccontextmanager
+async def _engine_processes(app: FastAPI, count: int):
+    """The app's engine processes (none: ``count`` 0) for as long as it runs."""
+    app.state.engine_processes = EngineProcesses(count) if count else None
+    try:
+        yield
+    finally:
+        if app.state.engine_processes is not None:
+            app.state.engine_processes.close()
+            app.state.engine_processes = None
+
+
 def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
                db_path: str | Path | None = None, rules_store: str | Path | None = None,
-               token: str | None = None, protect_reads: bool = False, limits: Limits | None = None) -> FastAPI:
+               token: str | None = None, protect_reads: bool = False, limits: Limits | None = None,
+               engine_processes: int = 0) -> FastAPI:
     """The HTTP service over the rule bases of ``rules_dir``.
 
     Parameters
@@ -70,6 +86,10 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
         What one request may cost (body, lines of a drawing, pixels of an image, time):
         :class:`~hephaestos.app.service.limits.Limits`, by default with ``$HEPHAESTOS_MAX_LINES``
         and ``$HEPHAESTOS_TIME_LIMIT`` where set.
+    engine_processes : int, optional
+        How many engine processes run the routes' work
+        (:mod:`~hephaestos.app.service.engine_processes`), started with the app (its lifespan) and
+        stopped with it; 0 (the default): worker threads of this process.
 
     Returns
     -------
@@ -88,7 +108,10 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     from hephaestos.domain_db import default_db_path
 
     # /docs is served from the bundled Swagger UI (ui.py): FastAPI's own loads it from a CDN.
-    app = FastAPI(title="Hephaestos", version=_version(), description=_DESCRIPTION, docs_url=None, redoc_url=None)
+    if engine_processes < 0:
+        raise ValueError(f"engine processes: {engine_processes}; 0 (threads) or more")
+    app = FastAPI(title="Hephaestos", version=_version(), description=_DESCRIPTION, docs_url=None, redoc_url=None,
+                  lifespan=functools.partial(_engine_processes, count=engine_processes))
     app.state.db_path = Path(db_path) if db_path is not None else default_db_path()
     store = Path(rules_store) if rules_store is not None else app.state.db_path.parent / "rule-bases"
     app.state.catalogue = RuleCatalogue(rules_dir, store=store)
@@ -104,4 +127,18 @@ def create_app(*, rules_dir: str | Path | Sequence[str | Path] = RULES_DIR,
     for router in (rule_versions.write_router, cameras.router):
         app.include_router(router, dependencies=auth.WRITE)
     ui.install(app)
+    app.openapi = functools.partial(_openapi_with_body_models, app, app.openapi)
     return app
+
+
+def _openapi_with_body_models(app: FastAPI, openapi) -> dict:
+    """FastAPI's schema, with the models of the :func:`~hephaestos.app.service.deps.json_body` bodies."""
+    if app.openapi_schema is None:
+        schema = openapi()
+        components = schema.setdefault("components", {}).setdefault("schemas", {})
+        for model in JSON_BODY_MODELS:
+            own = model.model_json_schema(ref_template="#/components/schemas/{model}")
+            for name, definition in own.pop("$defs", {}).items():
+                components.setdefault(name, definition)
+            components.setdefault(model.__name__, own)
+    return app.openapi_schema

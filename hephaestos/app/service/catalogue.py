@@ -74,10 +74,22 @@ class _Entry:
 
 @dataclass(frozen=True)
 class Lease:
-    """The version of a rule base one request runs on, and its engine: taken at the request's start."""
+    """The version of a rule base one request runs on: taken at the request's start.
+
+    Its engine is compiled where it is first used, in this process or in an engine process
+    (:mod:`~hephaestos.app.service.engine_processes`), which is sent the version alone.
+    """
 
     version: RuleVersion
-    engine: Engine
+    checked: CheckedRuleBase | None = None
+
+    @property
+    def engine(self) -> Engine:
+        """The version's engine in this process (compiled the first time and kept)."""
+        return engine_for(self.version, self.checked)
+
+    def __reduce__(self):  # the checked tree stays behind: the text is checked again where it is needed
+        return Lease, (self.version,)
 
 
 @dataclass(frozen=True)
@@ -305,7 +317,7 @@ class RuleCatalogue:
                 check_kind(entry.checked.rule_base, kind, where=where)
             except KindError as exc:
                 raise ServiceError.at_field(422, "S107", str(exc), field) from None
-        return Lease(entry.version, engine_for(entry.version, entry.checked))
+        return Lease(entry.version, entry.checked)
 
     def engine(self, name: str, *, field: str = "body.rules") -> Engine:
         """The engine of the active version of rule base ``name`` (:meth:`lease`)."""

@@ -1,19 +1,29 @@
-"""Dependencies of the routes: the rule catalogue and the domain database (tests swap them).
+"""Dependencies of the routes: the rule catalogue, the domain database (tests swap them), JSON bodies.
 
-Each reads what :func:`~hephaestos.app.service.create_app` put on
-``app.state``; override one with ``app.dependency_overrides[get_catalogue] = ...``.
+The first two read what :func:`~hephaestos.app.service.create_app` put on ``app.state``;
+override one with ``app.dependency_overrides[get_catalogue] = ...``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Awaitable, Callable
 from pathlib import Path
+from typing import TypeVar
 
 from fastapi import Request
+from fastapi.exceptions import RequestValidationError
+from pydantic import BaseModel, ValidationError
 
 from hephaestos.app.service.catalogue import RuleCatalogue
 from hephaestos.app.service.errors import ServiceError
 
-__all__ = ["get_catalogue", "get_database_path", "open_database", "parameter_set_overrides", "without_path"]
+__all__ = ["get_catalogue", "get_database_path", "open_database", "parameter_set_overrides", "without_path",
+           "json_body", "json_body_doc", "JSON_BODY_MODELS"]
+
+M = TypeVar("M", bound=BaseModel)
+
+#: The models of the routes' :func:`json_body` bodies, for the OpenAPI schema's components.
+JSON_BODY_MODELS: list[type[BaseModel]] = []
 
 
 def get_catalogue(request: Request) -> RuleCatalogue:
@@ -70,3 +80,29 @@ def _with_unit(value: object, unit: str) -> object:
     """``50, "px"`` -> ``"50px"``; expressions, booleans and unitless numbers as they are."""
     is_number = isinstance(value, (int, float)) and not isinstance(value, bool)
     return f"{value}{unit}" if unit and is_number else value
+
+
+def json_body(model: type[M]) -> Callable[[Request], Awaitable[M]]:
+    """A dependency: the request's JSON body as ``model``, validated by pydantic's JSON parser in one pass.
+
+    FastAPI's own body parameter parses the JSON into Python objects and validates those, which
+    for a drawing of hundreds of lines costs twice as much, in the one process that answers
+    every request. Errors are FastAPI's (a ``RequestValidationError`` located under ``body``).
+    Document the route with :func:`json_body_doc`.
+    """
+    JSON_BODY_MODELS.append(model)
+
+    async def parse(request: Request) -> M:
+        try:
+            return model.model_validate_json(await request.body())
+        except ValidationError as exc:
+            errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False)]
+            raise RequestValidationError(errors) from None
+
+    return parse
+
+
+def json_body_doc(model: type[BaseModel]) -> dict:
+    """The OpenAPI request body of a :func:`json_body` route (``openapi_extra``)."""
+    schema = {"$ref": f"#/components/schemas/{model.__name__}"}
+    return {"requestBody": {"required": True, "content": {"application/json": {"schema": schema}}}}

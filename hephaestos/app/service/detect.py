@@ -31,5 +31,9 @@ async def detect(request: Request, options: Annotated[DetectOptions, Query()]) -
     ``no_check=true`` surveys it anyway.
     """
     image = await read_image(request, options.filename)
-    survey = await run_limited(request, survey_bytes, image.data, image.name, options)
-    return survey.to_drawing()
+    return await run_limited(request, _drawing_of, image.data, image.name, options)
+
+
+def _drawing_of(data: bytes, name: str, options: DetectOptions) -> LineDrawing:
+    """The drawing alone goes back from an engine process: not the image it was found in."""
+    return survey_bytes(data, name, options).to_drawing()

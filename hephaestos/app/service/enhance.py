@@ -11,13 +11,15 @@ from pydantic import Field, ValidationError
 
 from hephaestos.engine import Engine
 from hephaestos.engine.language import RuleBaseError, parse_overrides
-from hephaestos.app.service.catalogue import RuleCatalogue
-from hephaestos.app.service.deps import get_catalogue, get_database_path, parameter_set_overrides
+from hephaestos.app.service.catalogue import Lease, RuleCatalogue
+from hephaestos.app.service.deps import (
+    get_catalogue, get_database_path, json_body, json_body_doc, parameter_set_overrides,
+)
 from hephaestos.app.service.detect import IMAGE_ERRORS
 from hephaestos.app.service.errors import ServiceError, engine_errors, rule_base_error, set_places
 from hephaestos.app.service.images import ImageUpload, image_body, read_image, survey_bytes
 from hephaestos.app.service.limits import check_line_count, run_limited
-from hephaestos.app.service.live_rules import answer
+from hephaestos.app.service.live_rules import answer, answer_json
 from hephaestos.app.service.schemas import DetectOptions, EnhanceRequest, ErrorResponse
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
@@ -57,6 +59,12 @@ def run_engine(engine: Engine, drawing: LineDrawing, scene: SceneContext | None,
         return engine.enhance(drawing, scene=scene, parameters=overrides or None)
 
 
+def _judged(lease: Lease, drawing: LineDrawing, scene: SceneContext | None, overrides: dict[str, object],
+            fields: dict[str, str]) -> str:
+    """The answer's JSON, made where the engine ran: it is a tenth of the size of the result pickled."""
+    return answer_json(run_engine(lease.engine, drawing, scene, overrides, fields), lease.version)
+
+
 def _override_places(overrides: dict[str, object], fields: dict[str, str]) -> dict[tuple[str, int], str]:
     """Where the engine's diagnostics put each override -> its request field.
 
@@ -82,10 +90,10 @@ def _overrides(db_path: Path | None, parameter_set: str | None, rules: str, name
     return merged, where
 
 
-@router.post("", response_model=EnhancementResult, responses=_ERRORS)
+@router.post("", response_model=EnhancementResult, responses=_ERRORS, openapi_extra=json_body_doc(EnhanceRequest))
 async def enhance(
     request: Request,
-    body: EnhanceRequest,
+    body: Annotated[EnhanceRequest, Depends(json_body(EnhanceRequest))],
     catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ) -> EnhancementResult:
@@ -101,8 +109,8 @@ async def enhance(
     named = dict(body.parameters)
     overrides, fields = _overrides(db_path, body.parameter_set, body.rules, named,
                                    {n: f"body.parameters.{n}" for n in named}, "body.parameter_set")
-    result = await run_limited(request, run_engine, lease.engine, body.drawing, body.scene, overrides, fields)
-    return answer(result, lease.version)
+    text = await run_limited(request, _judged, lease, body.drawing, body.scene, overrides, fields)
+    return answer(text, lease.version)
 
 
 def query_overrides(items: list[str]) -> dict[str, object]:
@@ -126,11 +134,11 @@ def _scene_field(image: ImageUpload) -> SceneContext | None:
         raise ServiceError.at_field(422, "S100", f"{field}: {first['msg']}", field) from None
 
 
-def _survey_and_enhance(engine: Engine, image: ImageUpload, options: EnhanceImageOptions, scene: SceneContext | None,
-                        overrides: dict[str, object], fields: dict[str, str]) -> EnhancementResult:
+def _survey_and_judge(lease: Lease, image: ImageUpload, options: EnhanceImageOptions, scene: SceneContext | None,
+                      overrides: dict[str, object], fields: dict[str, str]) -> str:
     drawing = survey_bytes(image.data, image.name, options).to_drawing()
     scene = scene or SceneContext(width=drawing.width, height=drawing.height)  # as Engine.enhance_image
-    return run_engine(engine, drawing, scene, overrides, fields)
+    return _judged(lease, drawing, scene, overrides, fields)
 
 
 _SCENE_DOC = "Optional: what is known of the scene, a SceneContext as JSON (default: the image size)."
@@ -154,5 +162,5 @@ async def enhance_image(
     merged, fields = _overrides(db_path, options.parameter_set, options.rules, named, fields, "query.parameter_set")
     image = await read_image(request, options.filename, text_fields=("scene",))
     scene = _scene_field(image)  # a bad scene is refused before the image is surveyed
-    result = await run_limited(request, _survey_and_enhance, lease.engine, image, options, scene, merged, fields)
-    return answer(result, lease.version)
+    text = await run_limited(request, _survey_and_judge, lease, image, options, scene, merged, fields)
+    return answer(text, lease.version)

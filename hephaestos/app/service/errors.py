@@ -45,6 +45,9 @@ class ServiceError(Exception):
         self.body = body
         self.headers = dict(headers or {})
 
+    def __reduce__(self):  # raised in an engine process, answered by the HTTP process
+        return ServiceError, (self.status, self.body, self.headers)
+
     @classmethod
     def at_field(cls, status: int, code: str, message: str, field: str | None) -> "ServiceError":
         """One service error (``SERVICE_CODES``) located at a request field."""

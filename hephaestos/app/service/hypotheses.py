@@ -17,8 +17,10 @@ from fastapi import APIRouter, Depends, Query, Request
 from fastapi.responses import JSONResponse
 from pydantic import BaseModel, Field
 
-from hephaestos.app.service.catalogue import RuleCatalogue
-from hephaestos.app.service.deps import get_catalogue, get_database_path, open_database, without_path
+from hephaestos.app.service.catalogue import Lease, RuleCatalogue
+from hephaestos.app.service.deps import (
+    get_catalogue, get_database_path, json_body, json_body_doc, open_database, without_path,
+)
 from hephaestos.app.service.detect import IMAGE_ERRORS
 from hephaestos.app.service.enhance import query_overrides
 from hephaestos.app.service.errors import ServiceError, engine_errors, set_places
@@ -100,10 +102,10 @@ def _response(result: SurveyResult, rules, enhance) -> JSONResponse:
     return JSONResponse(result.model_dump(mode="json", by_alias=True), headers={VERSION_HEADER: labels})
 
 
-@router.post("", response_model=SurveyResult, responses=_ERRORS)
+@router.post("", response_model=SurveyResult, responses=_ERRORS, openapi_extra=json_body_doc(HypothesesRequest))
 async def hypotheses(
     request: Request,
-    body: HypothesesRequest,
+    body: Annotated[HypothesesRequest, Depends(json_body(HypothesesRequest))],
     catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ):
@@ -114,7 +116,7 @@ async def hypotheses(
     return _response(result, rules, enhance)
 
 
-def _survey_drawing(body: HypothesesRequest, db_path: Path | None, rules, enhance) -> SurveyResult:
+def _survey_drawing(body: HypothesesRequest, db_path: Path | None, rules: Lease, enhance: Lease | None) -> SurveyResult:
     with open_database(db_path, "body.workpiece") as db:
         survey = _lookup(lambda: SeamSurvey.from_db(db, body.workpiece, body.camera, body.pose, body.lighting),
                          "body.workpiece", db)
@@ -135,8 +137,8 @@ def _grey(image: ImageUpload):
             raise ServiceError.at_field(422, "S200", str(exc).replace(str(path), image.name), "body") from None
 
 
-def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: Path | None, rules, enhance,
-                  overrides) -> SurveyResult:
+def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: Path | None, rules: Lease,
+                  enhance: Lease | None, overrides) -> SurveyResult:
     where = "query.camera"
     with open_database(db_path, where) as db:
         if options.potholes:
@@ -152,11 +154,11 @@ def _survey_image(image: ImageUpload, options: HypothesesImageOptions, db_path: 
     if options.potholes:
         grey = _grey(image)
         with engine_errors(places, "body"):
-            return survey.run(grey, rules=rules, parameters=overrides or None)
+            return survey.run(grey, rules=rules.engine, parameters=overrides or None)
     # SeamSurvey.detect: through a camera with lens distortion the image is undistorted first, as in the library.
     detected = survey_bytes(image.data, image.name, options, defaults=SEAM_DETECTOR_OPTIONS, detect=survey.detect)
     with engine_errors(places, "body"):  # the image too: guided verification measures it, as the library does
-        return survey.run(detected.to_drawing(), rules=rules, enhance_rules=enhance,
+        return survey.run(detected.to_drawing(), rules=rules.engine, enhance_rules=enhance.engine if enhance else None,
                                  parameters=overrides or None, image=detected.image)
 
 
@@ -171,6 +173,5 @@ async def hypotheses_image(
     rules, enhance = _leases(catalogue, options, "query", "potholes" if options.potholes else "seams")
     overrides = query_overrides(options.set)
     image = await read_image(request, options.filename)
-    result = await run_limited(request, _survey_image, image, options, db_path, rules.engine,
-                               enhance.engine if enhance else None, overrides)
+    result = await run_limited(request, _survey_image, image, options, db_path, rules, enhance, overrides)
     return _response(result, rules, enhance)

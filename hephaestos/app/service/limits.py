@@ -8,13 +8,16 @@ and for a chunked body that declares none, and refuses a drawing of too many
 lines before its JSON is parsed (the engine holds kilobytes per line, so a
 body under the size limit can still hold a drawing that needs gigabytes);
 :func:`run_limited` runs the CPU-bound work of a route (lint,
-detect, enhance, hypotheses) in a worker thread, so that the event loop keeps
-answering (``/health`` among them), and answers 503 when it takes longer than
-the time limit.
+detect, enhance, hypotheses) off the event loop, so that it keeps answering
+(``/health`` among them), and answers 503 when it takes longer than the time
+limit.
 
-A thread cannot be stopped from outside: work past its time limit is
-abandoned, not killed; it finishes in the background and its answer is
-dropped. The bound on what it can cost is given by the other limits.
+The work runs in the app's engine processes when it has them (``hephaestos
+serve``), and there work past its time limit is killed. Without them (an app
+made by ``create_app`` in a process of its own) it runs in a worker thread,
+which cannot be stopped from outside: work past its time limit is abandoned;
+it finishes in the background and its answer is dropped. The bound on what it
+can cost is given by the other limits.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from starlette.requests import Request
 from starlette.responses import JSONResponse
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from hephaestos.app.service.engine_processes import EngineProcessDied
 from hephaestos.app.service.errors import ServiceError
 from hephaestos.app.service.images import MAX_BODY_BYTES
 
@@ -166,20 +170,31 @@ class BodyLimit:
 
 
 async def run_limited(request: Request, func: Callable[..., T], *args: Any, **kwargs: Any) -> T:
-    """``func(*args, **kwargs)`` in a worker thread, within the app's time limit.
+    """``func(*args, **kwargs)`` within the app's time limit: in an engine process when the app has
+    them (:mod:`~hephaestos.app.service.engine_processes`; ``func`` and its arguments are pickled),
+    else in a worker thread.
 
     Raises
     ------
     ServiceError
-        503 (S112) when the work takes longer than ``Limits.time_limit_s``; the thread is
-        abandoned (it cannot be stopped) and its result dropped.
+        503 (S112) when the work takes longer than ``Limits.time_limit_s``: an engine process is
+        killed and started again; a thread is abandoned (it cannot be stopped) and its result
+        dropped. 503 (S114) when the engine process running it died (it is started again).
     """
     limit = limits_of(request).time_limit_s
-    call = functools.partial(func, *args, **kwargs)
+    processes = getattr(request.app.state, "engine_processes", None)
     try:
+        if processes is not None:
+            return await processes.run(limit, func, *args, **kwargs)
         with anyio.fail_after(limit):
-            return await anyio.to_thread.run_sync(call, abandon_on_cancel=True)
+            return await anyio.to_thread.run_sync(functools.partial(func, *args, **kwargs), abandon_on_cancel=True)
     except TimeoutError:
-        message = f"the request took longer than the {limit:g} s allowed and was abandoned; try a smaller input"
-        raise ServiceError(503, ServiceError.at_field(503, "S112", message, None).body,
-                           headers={"Retry-After": "1"}) from None
+        message = f"the request took longer than the {limit:g} s allowed and was stopped; try a smaller input"
+        raise _unavailable("S112", message) from None
+    except EngineProcessDied as exc:
+        raise _unavailable("S114", str(exc)) from None
+
+
+def _unavailable(code: str, message: str) -> ServiceError:
+    """503 with ``Retry-After``: the request may be sent again."""
+    return ServiceError(503, ServiceError.at_field(503, code, message, None).body, headers={"Retry-After": "1"})

@@ -49,7 +49,7 @@ from hephaestos.engine.language.loader import attach_sources, parse_rule_base
 from hephaestos.models import EnhancementResult
 
 __all__ = [
-    "NAME_PATTERN", "VERSION_HEADER", "RuleVersion", "stamp", "answer", "VersionHistory", "RuleStore", "StoreError", "checked_text", "engine_for",
+    "NAME_PATTERN", "VERSION_HEADER", "RuleVersion", "stamp", "answer_json", "answer", "VersionHistory", "RuleStore", "StoreError", "checked_text", "engine_for",
     "text_digest",
 ]
 
@@ -303,11 +303,15 @@ def stamp(result: EnhancementResult | None, version: RuleVersion) -> Enhancement
     return result.model_copy(update={"rule_base_activation": version.version})
 
 
-def answer(result: EnhancementResult, version: RuleVersion) -> Response:
-    """The JSON answer of ``result``, naming ``version`` in the result and in :data:`VERSION_HEADER`.
+def answer_json(result: EnhancementResult, version: RuleVersion) -> str:
+    """The JSON of ``result`` naming ``version`` (:func:`stamp`), in one pass of pydantic.
 
-    Serialised by pydantic in one pass: the route's own ``response_model`` path validates the
-    result again and encodes it twice, which for a 300-line drawing costs a tenth of the engine's time.
+    The route's own ``response_model`` path would validate the result again and encode it
+    twice, which for a 300-line drawing costs a tenth of the engine's time.
     """
-    body = stamp(result, version).model_dump_json()
-    return Response(body, media_type="application/json", headers={VERSION_HEADER: version.label})
+    return stamp(result, version).model_dump_json()
+
+
+def answer(text: str, version: RuleVersion) -> Response:
+    """The answer of a result's JSON (:func:`answer_json`), naming ``version`` in :data:`VERSION_HEADER` too."""
+    return Response(text, media_type="application/json", headers={VERSION_HEADER: version.label})

@@ -45,6 +45,7 @@ SERVICE_CODES: dict[str, str] = {
     "S111": "the rule base store could not be written (nothing was activated)",
     "S112": "the request took longer than the service's time limit (503)",
     "S113": "a drawing of more lines than the service accepts (413)",
+    "S114": "the engine process running the request ended; it was started again (503)",
     "S200": "unreadable image",
     "S201": "image refused (too dark, too bright or too flat to survey)",
     "S202": "bad detector option",

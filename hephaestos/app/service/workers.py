@@ -1,51 +1,33 @@
-"""``hephaestos serve``: the service in one process, or in several worker processes on one socket.
+"""``hephaestos serve``: the service in one HTTP process and ``workers`` engine processes.
 
-durable_rules runs under one lock per process (:mod:`hephaestos.engine.runtime.host`),
-so the threads of one process judge one drawing at a time: only more processes use
-more cores. With ``workers`` > 1 uvicorn starts that many processes on one listening
-socket, each building its app with :func:`app_from_environment` from the settings
-:func:`serve` put in the environment, and starts a new one when one dies (a crash of
-the rule engine takes down only the requests in flight in that process). The
-processes share the rule base store (:mod:`~hephaestos.app.service.live_rules`): a
-version uploaded to one is active in all from their next request.
+durable_rules runs under one lock per process (:mod:`hephaestos.engine.runtime.host`), so
+only more processes use more cores. The HTTP process parses and checks each request and
+answers it; the work (detect, enhance, hypotheses, lint, ...) goes to the first engine process
+free (:mod:`~hephaestos.app.service.engine_processes`), whatever connection the request came
+on. An engine process that dies is started again and fails only the request it ran; the rule
+engine does not run in the HTTP process except to compile an uploaded rule base once, so a
+crash of it in a request cannot take the service down. The engine processes are sent each
+request's rule base version and compile it at its first use.
 """
 
 from __future__ import annotations
 
-import json
-import os
 from collections.abc import Sequence
 from pathlib import Path
-
-from fastapi import FastAPI
 
 from hephaestos.app.service.app import create_app
 from hephaestos.app.service.auth import read_token_file
 
-__all__ = ["CONFIG_ENV", "app_from_environment", "serve"]
-
-#: Environment variable that carries the settings of :func:`serve` to the worker processes (JSON).
-CONFIG_ENV = "HEPHAESTOS_SERVE_CONFIG"
-
-
-def _app(config: dict) -> FastAPI:
-    config = dict(config)
-    token_file = config.pop("token_file", None)
-    return create_app(token=read_token_file(token_file) if token_file else None, **config)
-
-
-def app_from_environment() -> FastAPI:
-    """The app of one worker process, from the settings in :data:`CONFIG_ENV` (uvicorn's factory)."""
-    return _app(json.loads(os.environ[CONFIG_ENV]))
+__all__ = ["serve"]
 
 
 def serve(*, host: str, port: int, workers: int = 1, rules_dir: Sequence[str | Path],
           db_path: str | Path | None = None, rules_store: str | Path | None = None,
           token_file: str | Path | None = None, protect_reads: bool = False) -> None:
-    """Run the service until it is stopped, in ``workers`` processes.
+    """Run the service until it is stopped, with ``workers`` engine processes.
 
-    The settings are checked by building the app once here, so that a bad rule base folder,
-    store or token fails before any worker starts.
+    The settings are checked by building the app here, so that a bad rule base folder, store or
+    token fails before anything listens.
 
     Raises
     ------
@@ -54,12 +36,7 @@ def serve(*, host: str, port: int, workers: int = 1, rules_dir: Sequence[str | P
     """
     import uvicorn
 
-    config = {"rules_dir": [str(p) for p in rules_dir], "db_path": str(db_path) if db_path is not None else None,
-              "rules_store": str(rules_store) if rules_store is not None else None,
-              "token_file": str(token_file) if token_file is not None else None, "protect_reads": protect_reads}
-    app = _app(config)
-    if workers == 1:
-        uvicorn.run(app, host=host, port=port)
-        return
-    os.environ[CONFIG_ENV] = json.dumps(config)
-    uvicorn.run(f"{__name__}:app_from_environment", factory=True, host=host, port=port, workers=workers)
+    app = create_app(rules_dir=rules_dir, db_path=db_path, rules_store=rules_store,
+                     token=read_token_file(token_file) if token_file else None, protect_reads=protect_reads,
+                     engine_processes=workers)
+    uvicorn.run(app, host=host, port=port)
