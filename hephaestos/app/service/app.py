@@ -32,6 +32,7 @@ say where (file:line:col and rule id, or the request field).
 health_router = APIRouter(tags=["service"])
 
 
+@functools.cache  # importlib.metadata searches sys.path for the distribution each time
 def _version() -> str:
     try:
         return version("hephaestos")

@@ -26,12 +26,13 @@ M = TypeVar("M", bound=BaseModel)
 JSON_BODY_MODELS: list[type[BaseModel]] = []
 
 
-def get_catalogue(request: Request) -> RuleCatalogue:
+# async: FastAPI runs a plain function dependency in a worker thread, a round trip per request for a read.
+async def get_catalogue(request: Request) -> RuleCatalogue:
     """The app's rule bases and their cached engines."""
     return request.app.state.catalogue
 
 
-def get_database_path(request: Request) -> Path | None:
+async def get_database_path(request: Request) -> Path | None:
     """The domain database file the app was given (None: it has none)."""
     return request.app.state.db_path
 
