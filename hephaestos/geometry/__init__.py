@@ -10,10 +10,11 @@ spatial index over segments, for segment pairs and for points near segments).
 from hephaestos.geometry.frames import segment_frames
 from hephaestos.geometry.grid import SegmentGrid
 from hephaestos.geometry.joins import connect_segments, join_segments, segment_moments
-from hephaestos.geometry.pairs import candidate_pairs, pair_relations, segment_distance
+from hephaestos.geometry.pairs import candidate_pairs, candidate_relations, pair_relations, segment_distance
 
 __all__ = [
     "candidate_pairs",
+    "candidate_relations",
     "pair_relations",
     "segment_distance",
     "segment_moments",

@@ -28,12 +28,16 @@ from hephaestos.geometry.grid import SegmentGrid
 
 __all__ = [
     "candidate_pairs",
+    "candidate_relations",
     "pair_relations",
     "segment_distance",
 ]
 
 # Pairs measured at once by pair_relations (a few MiB of temporaries: they stay in cache).
 _CHUNK_RELATIONS = 1 << 14
+
+# The sweep of candidate_pairs tests at most this many box pairs per segment, else the grid finds them.
+_SWEEP_CANDIDATES = 64
 
 # The bounding-box pre-filter of candidate_pairs must never drop a pair whose
 # exact distance equals the radius; it is widened by this relative margin so
@@ -185,7 +189,9 @@ def candidate_pairs(segments: np.ndarray, radius: float) -> np.ndarray:
     :meth:`~hephaestos.geometry.grid.SegmentGrid.overlapping_pairs` gives
     each pair of overlapping boxes once; the exact :func:`segment_distance`
     decides. With a cell of half the median box extent the work grows with
-    the number of nearby pairs, i.e. linearly in n at fixed density.
+    the number of nearby pairs, i.e. linearly in n at fixed density. Up to a
+    thousand or so segments a sweep along x over the same boxes finds the same
+    pairs for less (no grid to build); past that the grid's linear cost wins.
 
     Examples
     --------
@@ -193,14 +199,39 @@ def candidate_pairs(segments: np.ndarray, radius: float) -> np.ndarray:
     >>> candidate_pairs(segs, 5.0).tolist()
     [[0, 1], [1, 0]]
     """
-    segs = _as_segments(segments)
+    segs, radius = _as_segments(segments), _as_radius(radius)
+    if len(segs) < 2:
+        return np.empty((0, 2), dtype=np.int64)
+    i, j, _ = _close_pairs(segs, radius)
+    return _both_orders_sorted(i, j, len(segs))[0]
+
+
+def candidate_relations(segments: np.ndarray, radius: float) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """``candidate_pairs(segments, radius)`` and ``pair_relations`` of them, in one go.
+
+    The search measured the exact distance of every pair it keeps; that is the pairs'
+    ``distance``, in both orders (the segment distance is symmetric to the bit: the same
+    minimum of the same terms), so it is not measured again.
+
+    Examples
+    --------
+    >>> pairs, rel = candidate_relations([[0, 0, 10, 0], [0, 5, 10, 5], [100, 0, 110, 0]], 5.0)
+    >>> pairs.tolist(), rel["distance"].tolist()
+    ([[0, 1], [1, 0]], [5.0, 5.0])
+    """
+    segs, radius = _as_segments(segments), _as_radius(radius)
+    if len(segs) < 2:
+        return np.empty((0, 2), dtype=np.int64), pair_relations(segs, np.empty((0, 2), dtype=np.int64))
+    i, j, distance = _close_pairs(segs, radius)
+    pairs, order = _both_orders_sorted(i, j, len(segs))
+    return pairs, _chunked_relations(segs, pairs, np.concatenate([distance, distance])[order])
+
+
+def _as_radius(radius) -> float:
     radius = float(radius)
     if not np.isfinite(radius) or radius < 0:
         raise ValueError(f"radius must be a finite number >= 0, got {radius}")
-    if len(segs) < 2:
-        return np.empty((0, 2), dtype=np.int64)
-    i, j = _close_pairs(segs, radius)
-    return _both_orders_sorted(i, j, len(segs))
+    return radius
 
 
 def _widened_boxes(segs: np.ndarray, radius: float) -> np.ndarray:
@@ -211,24 +242,54 @@ def _widened_boxes(segs: np.ndarray, radius: float) -> np.ndarray:
     return np.concatenate([lo, hi], axis=1)
 
 
-def _close_pairs(segs: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
-    """Unordered pairs (i < j) within ``radius``, each once.
+def _close_pairs(segs: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unordered pairs (i < j) within ``radius``, each once, and their segment distances.
 
-    The grid gives the pairs of overlapping widened boxes a chunk at a time;
-    the exact distance filters each chunk, so that the temporaries stay small.
+    The sweep (:func:`_swept_pairs`), or where it would test too many pairs the grid, gives the
+    pairs of overlapping widened boxes (the grid a chunk at a time); the exact distance filters
+    each chunk, so that the temporaries stay small.
     """
     found_i, found_j = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)]
-    for i, j in SegmentGrid.of_boxes(_widened_boxes(segs, radius)).overlapping_pairs():
-        near = _segment_distance(segs[i], segs[j]) <= radius
+    found_d = [np.zeros(0, dtype=np.float64)]
+    boxes = _widened_boxes(segs, radius)
+    swept = _swept_pairs(boxes)
+    for i, j in [swept] if swept is not None else SegmentGrid.of_boxes(boxes).overlapping_pairs():
+        distance = _segment_distance(segs[i], segs[j])
+        near = distance <= radius
         found_i.append(i[near])
         found_j.append(j[near])
-    return np.concatenate(found_i), np.concatenate(found_j)
+        found_d.append(distance[near])
+    return np.concatenate(found_i), np.concatenate(found_j), np.concatenate(found_d)
 
 
-def _both_orders_sorted(i: np.ndarray, j: np.ndarray, n: int) -> np.ndarray:
-    """(k, 2) int64 pairs (i, j) and (j, i), sorted lexicographically."""
-    code = np.sort(np.concatenate([i * n + j, j * n + i]))
-    return np.stack([code // n, code % n], axis=1).astype(np.int64)
+def _swept_pairs(boxes: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Every pair (i, j) of overlapping boxes (touching counts), each once, by a sweep along x;
+    None where the sweep would test more than ``_SWEEP_CANDIDATES`` pairs per box.
+
+    The boxes sorted by their left side: each box's candidates are the boxes after it whose left
+    side is not past its right side (they overlap it in x); the y test decides. Its work grows
+    with the pairs overlapping in x, faster than the grid's at a fixed density, but without the
+    grid's building it costs less for drawings of up to a thousand or so lines.
+    """
+    n = len(boxes)
+    order = np.argsort(boxes[:, 0], kind="stable")
+    b = boxes[order]
+    count = np.searchsorted(b[:, 0], b[:, 2], side="right") - np.arange(n) - 1
+    if count.sum() > _SWEEP_CANDIDATES * n:
+        return None
+    p = np.repeat(np.arange(n), count)
+    q = p + 1 + np.arange(len(p)) - np.repeat(np.cumsum(count) - count, count)
+    overlap = (b[q, 1] <= b[p, 3]) & (b[p, 1] <= b[q, 3])
+    return order[p[overlap]], order[q[overlap]]
+
+
+def _both_orders_sorted(i: np.ndarray, j: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(k, 2) int64 pairs (i, j) and (j, i), sorted lexicographically, and the order that sorts
+    ``concatenate([(i, j), (j, i)])`` so."""
+    code = np.concatenate([i * n + j, j * n + i])
+    order = np.argsort(code)
+    code = code[order]
+    return np.stack([code // n, code % n], axis=1).astype(np.int64), order
 
 
 # --------------------------------------------------------------------------
@@ -289,15 +350,23 @@ def pair_relations(segments: np.ndarray, pairs: np.ndarray) -> dict[str, np.ndar
         raise ValueError(f"pairs must be a (k, 2) integer array, got shape {idx.shape} dtype {idx.dtype}")
     if idx.size and (idx.min() < 0 or idx.max() >= len(segs)):
         raise ValueError(f"pairs index a segment outside 0..{len(segs) - 1}")
+    return _chunked_relations(segs, idx)
+
+
+def _chunked_relations(segs: np.ndarray, idx: np.ndarray, distance: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """:func:`pair_relations` of checked input; ``distance``: the pairs' segment distances, when known."""
     # In chunks, so that the temporaries stay in cache.
-    parts = [_relations(segs[idx[k : k + _CHUNK_RELATIONS, 0]], segs[idx[k : k + _CHUNK_RELATIONS, 1]])
-             for k in range(0, max(len(idx), 1), _CHUNK_RELATIONS)]
+    parts = [
+        _relations(segs[idx[k : k + _CHUNK_RELATIONS, 0]], segs[idx[k : k + _CHUNK_RELATIONS, 1]],
+                   None if distance is None else distance[k : k + _CHUNK_RELATIONS])
+        for k in range(0, max(len(idx), 1), _CHUNK_RELATIONS)
+    ]
     return {name: np.concatenate([part[name] for part in parts]) for name in parts[0]}
 
 
-def _relations(a: np.ndarray, b: np.ndarray) -> dict[str, np.ndarray]:
+def _relations(a: np.ndarray, b: np.ndarray, distance: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """:func:`pair_relations` of segments a[i] and b[i]."""
-    out = {"distance": _segment_distance(a, b), **_endpoint_relations(a, b)}
+    out = {"distance": _segment_distance(a, b) if distance is None else distance, **_endpoint_relations(a, b)}
     out["angle"] = _acute_angle(a, b)
     out["overlap"] = _overlap(a, b)
     out["parallel_offset"] = _parallel_offset(a, b)

@@ -98,4 +98,7 @@ def geometry_keys(seg: np.ndarray) -> list[bytes]:
     """Hashable geometry of each segment: an activation fires once per stage for the same lines *and*
     geometry, so a connect that would move a line back where it was (two lines taking turns at one
     short line) does not fire again and a repeating stage ends."""
-    return [row.tobytes() for row in np.round(seg, 9)]
+    rounded = np.ascontiguousarray(np.round(seg, 9))
+    data, size = rounded.tobytes(), rounded.itemsize * rounded.shape[1]
+    # Slices of one buffer: the bytes of each row, without a numpy row view per segment.
+    return [data[k * size : (k + 1) * size] for k in range(len(rounded))]

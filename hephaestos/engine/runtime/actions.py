@@ -59,17 +59,19 @@ class Apply:
             lids = np.unique(np.array(self.got[prule.key], dtype=np.int64))
             a, b = t.rows_of(lids), None
             geom = geometry_keys(t.seg[a])
-            keys = [(prule.key, int(t.ids[r]), g) for r, g in zip(a.tolist(), geom)]
+            keys = [(prule.key, i, g) for i, g in zip(t.ids[a].tolist(), geom)]
         else:
             ab = np.array(self.got[prule.key], dtype=np.int64).reshape(-1, 2)
             ab = ab[np.lexsort((ab[:, 1], ab[:, 0]))]
             a, b = t.rows_of(ab[:, 0]), t.rows_of(ab[:, 1])
             ga, gb = geometry_keys(t.seg[a]), geometry_keys(t.seg[b])
-            keys = [(prule.key, int(t.ids[i]), x, int(t.ids[j]), y) for i, j, x, y in zip(a.tolist(), b.tolist(), ga, gb)]
-        fresh = np.array([k not in self.s.fired for k in keys], dtype=bool)
+            keys = [(prule.key, i, x, j, y) for i, j, x, y in zip(t.ids[a].tolist(), t.ids[b].tolist(), ga, gb)]
+        # Python lists, not numpy arrays, in these loops over activations: numpy scalars cost more here.
+        fresh = [k not in self.s.fired for k in keys]
+        keys = [k for k, f in zip(keys, fresh) if f]
+        fresh = np.array(fresh, dtype=bool)
         a = a[fresh]
         b = b[fresh] if b is not None else None
-        keys = [k for k, f in zip(keys, fresh) if f]
         for action in prule.rule.then:
             if not len(a):
                 return
@@ -81,7 +83,7 @@ class Apply:
                     done &= (t.status[b] == KEPT) & ~self.touched[b]
                 self._line_action(prule, action, a[done], None if b is None else b[done])
             # Applied activations do not fire again in this stage; skipped ones are retried next pass.
-            self.s.fired.update(k for k, d in zip(keys, done) if d)
+            self.s.fired.update(k for k, d in zip(keys, done.tolist()) if d)
 
 
     def _value(self, prule: PlannedRule, expr: ast.Expr, a: np.ndarray, b: np.ndarray | None) -> np.ndarray:
@@ -134,20 +136,14 @@ class Apply:
 
     def _log(self, prule, kind, rows, other, values, overridden=None, detail=None) -> None:
         """Record the activation on each of ``rows`` for the explanation."""
-        for i, row in enumerate(rows.tolist()):
-            self.s.log.append(
-                (
-                    row,
-                    self.s.stage.plan.stage.name,
-                    self.number,
-                    prule.rule.id,
-                    kind,
-                    None if other is None else int(other[i]),
-                    None if values is None else float(values[i]),
-                    bool(overridden[i]) if overridden is not None else False,
-                    detail,
-                )
-            )
+        n, stage, rule = len(rows), self.s.stage.plan.stage.name, prule.rule.id
+        others = [None] * n if other is None else other.tolist()
+        values = [None] * n if values is None else np.asarray(values, dtype=np.float64).tolist()
+        overridden = [False] * n if overridden is None else np.asarray(overridden, dtype=bool).tolist()
+        self.s.log.extend(
+            (row, stage, self.number, rule, kind, o, v, x, detail)
+            for row, o, v, x in zip(rows.tolist(), others, values, overridden)
+        )
 
     def _pairwise(self, prule: PlannedRule, kind: str, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Joins or connects in order, skipping pairs whose lines this pass already consumed or changed.

@@ -69,8 +69,8 @@ def item_pass(s: "StageRun", kind: str) -> ItemPass:
     return TARGETS[kind].build(s.items, item_names(s.stage, kind))
 
 
-def item_facts(s: "StageRun", kind: str, rules: list[PlannedRule], items: ItemPass) -> list[dict]:
-    """Facts of the items of ``kind`` (``k``: the item's row), gated like line facts."""
+def item_facts(s: "StageRun", kind: str, rules: list[PlannedRule], items: ItemPass, sid: str) -> list[str]:
+    """Facts of the items of ``kind`` (``k``: the item's row) in session ``sid``, gated like line facts, as JSON."""
     env = {**s.env_run, **items.env}
     columns: dict[str, Any] = {"k": np.arange(items.n)}
     for f in s.stage.plan.item_fields.get(kind, ()):
@@ -87,7 +87,7 @@ def item_facts(s: "StageRun", kind: str, rules: list[PlannedRule], items: ItemPa
         for g in prule.gates:
             ok &= columns[g]
         gate |= ok
-    return rows_as_facts(kind, columns, np.flatnonzero(gate))
+    return rows_as_facts(kind, columns, np.flatnonzero(gate), sid)
 
 
 def apply_item_rule(s: "StageRun", items: ItemPass, prule: PlannedRule, got: list, number: int) -> None:

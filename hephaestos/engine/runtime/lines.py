@@ -8,6 +8,8 @@ segments into them, and joins append rows.
 
 from __future__ import annotations
 
+import math
+import operator
 from collections.abc import Sequence
 from typing import Any
 
@@ -53,6 +55,28 @@ def probability_of(prior: np.ndarray, evidence: np.ndarray) -> np.ndarray:
     return np.where(evidence == 0, p, out)
 
 
+def _attribute_columns(lines, names: list[str]) -> dict[str, np.ndarray]:
+    """The float column of each attribute in ``names`` (bools as 0/1, NaN where None), in one pass over the lines."""
+    if not names:
+        return {}
+    get = operator.attrgetter(*names) if len(names) > 1 else (lambda a, name=names[0]: (getattr(a, name),))
+    # One flat list of every line's attributes: numpy converts a list of floats far faster than
+    # one holding None, and a pass per attribute would read every model again.
+    flat = [math.nan if v is None else v for line in lines for v in get(line.attributes)]
+    table = np.array(flat, dtype=np.float64).reshape(len(lines), len(names))
+    return {name: np.ascontiguousarray(table[:, k]) for k, name in enumerate(names)}
+
+
+def _moments(lines) -> np.ndarray:
+    """(n, 6) moments of the lines' regions, NaN rows where a line has none (or not six)."""
+    given = [line.attributes.moments for line in lines]
+    rows = [k for k, m in enumerate(given) if m is not None and len(m) == 6]
+    out = np.full((len(lines), 6), np.nan)
+    if rows:
+        out[rows] = np.array([given[k] for k in rows], dtype=np.float64)
+    return out
+
+
 def line_names(exprs: Sequence[ast.Expr]) -> set[str]:
     """Line names read by ``exprs`` (bare, or behind ``a.``/``b.``/``other.``/``line.``, stripped)."""
     out = set()
@@ -80,20 +104,17 @@ class Lines:
         self.prior = np.full(n, np.nan)
         self.evidence = np.zeros(n)
         self.merged_into = np.full(n, -1, dtype=np.int64)
-        self.attrs: dict[str, np.ndarray] = {}
-        for name in sorted(needed & set(ATTRIBUTE_COLUMNS)):
-            values = [getattr(l.attributes, name) for l in lines]
-            self.attrs[name] = np.array([np.nan if v is None else float(v) for v in values], dtype=np.float64)
+        self.attrs = _attribute_columns(lines, sorted(needed & set(ATTRIBUTE_COLUMNS)))
+        for name in self.attrs:
             infinite = np.isinf(self.attrs[name])
             if infinite.any():  # durable_rules' JSON has no infinity; NaN is "not measured"
                 row = int(np.argmax(infinite))
                 raise EngineError(f"line {int(self.ids[row])}: attribute {name} is {self.attrs[name][row]}, "
                                   "not a finite number (leave it out when it was not measured)")
-        moments = [l.attributes.moments for l in lines]
-        self.moments = np.array([m if m is not None and len(m) == 6 else [np.nan] * 6 for m in moments]).reshape(n, 6)
+        self.moments = _moments(lines)
         self.attributes: list[LineAttributes] = [l.attributes for l in lines]
         self.origin = ["input"] * n
-        self.sources: list[tuple[int, ...]] = [(int(i),) for i in self.ids]
+        self.sources: list[tuple[int, ...]] = [(i,) for i in self.ids.tolist()]
         self.n_input = n
         self.next_id = int(self.ids.max()) + 1 if n else 1
         self.expected: ExpectedLines | None = None  # the scene's expected lines (expected_distance, ...)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from pydantic import BaseModel
 
 from hephaestos.engine.language import ast
 from hephaestos.engine.language.names import LINE_NAMES
@@ -54,15 +55,33 @@ def merged_attributes(ai: LineAttributes, aj: LineAttributes, li: float, lj: flo
     return LineAttributes(**values, neighbours=neighbours, moments=None if moments is None else [float(v) for v in moments])
 
 
-def _record(cls, **values):
+# pydantic's own slots, set through their descriptors: cheaper than object.__setattr__ by name,
+# and a run makes thousands of records.
+_SET_DICT = BaseModel.__dict__["__dict__"].__set__
+_SET_FIELDS_SET = BaseModel.__dict__["__pydantic_fields_set__"].__set__
+_SET_EXTRA = BaseModel.__dict__["__pydantic_extra__"].__set__
+_SET_PRIVATE = BaseModel.__dict__["__pydantic_private__"].__set__
+
+
+def _record(cls, values: dict, extra: dict | None = None, fields_set: set | None = None):
     """A model instance from trusted values: what ``model_construct`` does, without its per-field
     default handling (every field is given), which a run's thousands of records need not pay."""
-    obj = cls.__new__(cls)
-    object.__setattr__(obj, "__dict__", values)
-    object.__setattr__(obj, "__pydantic_fields_set__", set(values))
-    object.__setattr__(obj, "__pydantic_extra__", None)
-    object.__setattr__(obj, "__pydantic_private__", None)
+    obj = object.__new__(cls)
+    _SET_DICT(obj, values)
+    _SET_FIELDS_SET(obj, set(values) if fields_set is None else fields_set)
+    _SET_EXTRA(obj, extra)
+    _SET_PRIVATE(obj, None)
     return obj
+
+
+def _with_probability(attrs: LineAttributes, p: float) -> LineAttributes:
+    """``attrs.model_copy(update={"probability": p})``: an extra field of the attributes (they allow
+    extras), set the way pydantic's shallow copy sets it, without its generic steps."""
+    if attrs.__pydantic_private__ is not None or "probability" in LineAttributes.__pydantic_fields__:
+        return attrs.model_copy(update={"probability": p})
+    extra = dict(attrs.__pydantic_extra__ or {})
+    extra["probability"] = p
+    return _record(type(attrs), dict(attrs.__dict__), extra, attrs.__pydantic_fields_set__ | {"probability"})
 
 
 def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, reports) -> EnhancementResult:
@@ -74,11 +93,10 @@ def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, report
     fired: list[list[FiredRule]] = [[] for _ in range(len(t))]
     for row, stage, number, rule, action, other, value, overridden, detail in log:
         fired[row].append(
-            _record(
-                FiredRule,
-                stage=stage, pass_number=number, rule=rule, action=action, other=other, value=value,
-                overridden=overridden, detail=detail,
-            )
+            _record(FiredRule, {
+                "stage": stage, "pass_number": number, "rule": rule, "action": action, "other": other,
+                "value": value, "overridden": overridden, "detail": detail,
+            })
         )
     decisions = []
     for row in range(len(t)):
@@ -86,24 +104,22 @@ def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, report
         while status[final] == MERGED:  # follow chains of joins to the line that carries it now
             final = row_of_id[merged[final]]
         decisions.append(
-            _record(
-                LineDecision,
-                id=ids[row],
-                origin=t.origin[row],
-                probability=p[row],
-                status=STATUS_NAMES[status[row]],
-                merged_into=merged[row] if merged[row] >= 0 else None,
-                output_id=ids[final] if status[final] == KEPT else None,
-                sources=list(t.sources[row]) if t.origin[row] != "input" else [],
-                fired=fired[row],
-            )
+            _record(LineDecision, {
+                "id": ids[row],
+                "origin": t.origin[row],
+                "probability": p[row],
+                "status": STATUS_NAMES[status[row]],
+                "merged_into": merged[row] if merged[row] >= 0 else None,
+                "output_id": ids[final] if status[final] == KEPT else None,
+                "sources": list(t.sources[row]) if t.origin[row] != "input" else [],
+                "fired": fired[row],
+            })
         )
     kept = np.flatnonzero(t.status == KEPT)
     lines = []
-    for row in kept.tolist():
-        attrs = t.attributes[row].model_copy(update={"probability": p[row]})
-        x1, y1, x2, y2 = t.seg[row].tolist()
-        lines.append(_record(Line, id=ids[row], x1=x1, y1=y1, x2=x2, y2=y2, attributes=attrs))
+    for row, (x1, y1, x2, y2) in zip(kept.tolist(), t.seg[kept].tolist()):
+        attrs = _with_probability(t.attributes[row], p[row])
+        lines.append(_record(Line, {"id": ids[row], "x1": x1, "y1": y1, "x2": x2, "y2": y2, "attributes": attrs}))
     # Every field given: a field left to its default_factory costs model_construct an
     # inspect.signature of the factory, a millisecond or two per result.
     enhanced = LineDrawing.model_construct(
@@ -111,7 +127,7 @@ def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, report
         noise_sigma=drawing.noise_sigma, gradient_noise=drawing.gradient_noise,
     )
     outputs = [
-        _record(OutputLineSource, id=ids[r], probability=p[r], sources=list(t.sources[r]))
+        _record(OutputLineSource, {"id": ids[r], "probability": p[r], "sources": list(t.sources[r])})
         for r in kept.tolist()
     ]
     return EnhancementResult.model_construct(

@@ -35,6 +35,9 @@ from hephaestos.models import EnhancementResult, LineDrawing, SceneContext, Stag
 
 __all__ = ["Runtime", "StageRun", "Pass"]
 
+#: Scenes whose parameter values a Runtime keeps (a bound on its memory, not a tuning knob).
+_SCENES_REMEMBERED = 256
+
 
 def _scene_env(scene: SceneContext) -> dict[str, Any]:
     return {f"scene.{name}": getattr(scene, name) for name in SCENE_NAMES}
@@ -49,6 +52,8 @@ class Pass:
     pairs: np.ndarray | None  # (k, 2) rows into the line table
     relations: dict[str, np.ndarray] | None
     items: dict = field(default_factory=dict)  # target -> ItemPass of this pass
+    # "line", "a", "b": line name -> values on those rows (StageRun._line_values); "position": of the pairs' a lines
+    values: dict = field(default_factory=dict)
 
 
 class Runtime:
@@ -73,11 +78,36 @@ class Runtime:
                 exprs += [d.expr for d in prule.derived]
                 exprs += [a.argument for a in prule.rule.then if isinstance(a.argument, ast.Expr.__args__)]
                 exprs += [a.argument.confidence for a in prule.rule.then if isinstance(a.argument, ast.HypothesisArgument)]
+        self._names: dict[int, tuple[ast.Expr, set[str]]] = {}
+        self._defaults: dict[str, dict[str, float]] = {}  # scene JSON -> parameter values without overrides
         self._needed = line_names(exprs) | {
             f.split("_", 1)[1] if f[:2] in ("a_", "b_") else f
             for s in compiled.stages
             for f in s.plan.line_fields + s.plan.pair_fields
         }
+
+    def names_of(self, expr: ast.Expr) -> set[str]:
+        """``line_names([expr])``, walked once per expression of the rule base rather than once per pass."""
+        known = self._names.get(id(expr))
+        if known is None or known[0] is not expr:  # the expression is kept, so that its id is not reused
+            known = self._names[id(expr)] = (expr, line_names([expr]))
+        return known[1]
+
+    def parameters(self, scene: SceneContext, parameters: Mapping[str, Any] | None) -> dict[str, float]:
+        """``resolve_parameters`` for a run, remembered per scene when there are no overrides.
+
+        The defaults are expressions of the scene alone (its dumped fields), and a service runs one
+        engine on many drawings of a few scenes; each run gets its own copy of the values.
+        """
+        if parameters:
+            return resolve_parameters(self.checked, scene, parameters)
+        key = scene.model_dump_json()
+        values = self._defaults.get(key)
+        if values is None:
+            values = resolve_parameters(self.checked, scene, None)
+            if len(self._defaults) < _SCENES_REMEMBERED:
+                self._defaults[key] = values
+        return dict(values)
 
     # ---------------------------------------------------------------- run
     def run(
@@ -99,7 +129,7 @@ class Runtime:
         tables = _item_tables(items)
         rb = self.compiled.rule_base
         scene = _with_noise(scene or SceneContext(width=drawing.width, height=drawing.height), drawing)
-        values = resolve_parameters(self.checked, scene, parameters)
+        values = self.parameters(scene, parameters)
         env_run = {**_scene_env(scene), **values}
         radius = float(evaluate(rb.relations_radius, env_run)) if rb.relations_radius is not None else None
         table = Lines(drawing, self._needed)
@@ -167,21 +197,20 @@ class StageRun:
             if self.radius is None:
                 rule = self.stage.plan.rules[0].rule
                 raise EngineError(f"{where(rule)}: stage {self.stage.plan.stage.name} needs relations.radius")
-            if focus.all():
-                pairs, relations = self._all_pairs(rows)
-            else:  # later passes: only pairs of a changed line can fire or change a quantifier
-                # (the grid search over all active lines costs less than any prefilter we measured)
-                pairs = rows[geometry.candidate_pairs(t.seg[rows], self.radius)]
+            pairs, relations = self._all_pairs(rows)
+            if not focus.all():  # later passes: only pairs of a changed line can fire or change a quantifier
+                # (the pair search over all active lines costs less than any prefilter we measured, and
+                # its pairs are cached: the next stage often starts with the same segments)
                 changed = np.zeros(len(t), bool)
                 changed[rows[focus]] = True
-                pairs = pairs[changed[pairs[:, 0]] | changed[pairs[:, 1]]]
-                relations = geometry.pair_relations(t.seg, pairs)
+                sel = changed[pairs[:, 0]] | changed[pairs[:, 1]]
+                pairs, relations = pairs[sel], {k: v[sel] for k, v in relations.items()}
         return Pass(rows, focus, pairs, relations)
 
     def _all_pairs(self, rows: np.ndarray) -> tuple[np.ndarray, dict[str, np.ndarray]]:
         """Candidate pairs of the active ``rows`` with their relations.
 
-        While no segment moved and no line was added, the pairs of an earlier stage
+        While no segment moved and no line was added, the pairs of an earlier stage or pass
         restricted to the lines still active are the same pairs (rejections only remove
         lines), so they are reused rather than searched again.
         """
@@ -192,36 +221,50 @@ class StageRun:
             active[rows] = True
             keep = active[cache[2][:, 0]] & active[cache[2][:, 1]]
             return cache[2][keep], {k: v[keep] for k, v in cache[3].items()}
-        pairs = rows[geometry.candidate_pairs(t.seg[rows], self.radius)]
-        relations = geometry.pair_relations(t.seg, pairs)
+        local, relations = geometry.candidate_relations(t.seg[rows], self.radius)
+        pairs = rows[local]
         t.pair_cache = (t.epoch, self.radius, pairs, relations)
         return pairs, relations
 
-    def _pair_env(self, p: Pass, names: set[str], sel: np.ndarray | None = None) -> dict[str, Any]:
-        pairs = p.pairs if sel is None else p.pairs[sel]
-        env = {k: (v if sel is None else v[sel]) for k, v in p.relations.items()}
-        for side, col in (("a", 0), ("b", 1)):
-            for name, values in self.table.line_env(pairs[:, col], names).items():
+    def _line_values(self, p: Pass, side: str, names: set[str]) -> dict[str, Any]:
+        """``line_env`` of the pass's lines (``side`` "line") or of its pairs' a or b lines, each name once a pass.
+
+        The line table does not change until the pass's actions run, and the rules of a stage and
+        their facts read the same names on the same rows.
+        """
+        cache = p.values.setdefault(side, {})
+        missing = {name for name in names if name not in cache}
+        if missing:
+            rows = p.rows if side == "line" else p.pairs[:, 0 if side == "a" else 1]
+            cache.update(self.table.line_env(rows, missing))
+        return {name: cache[name] for name in names if name in cache}
+
+    def _pair_env(self, p: Pass, names: set[str]) -> dict[str, Any]:
+        env = dict(p.relations)
+        for side in ("a", "b"):
+            for name, values in self._line_values(p, side, names).items():
                 env[f"{side}.{name}"] = values
         return env
 
     def _relation_env(self, p: Pass, names: set[str]) -> RelationEnv:
         """The active lines' relations for ``any``/``none``/``count``: rows of pairs, by line position."""
-        position = np.full(len(self.table), -1, dtype=np.int64)
-        position[p.rows] = np.arange(len(p.rows))
+        if "position" not in p.values:
+            position = np.full(len(self.table), -1, dtype=np.int64)
+            position[p.rows] = np.arange(len(p.rows))
+            p.values["position"] = position[p.pairs[:, 0]]
         env = dict(p.relations)
-        for name, values in self.table.line_env(p.pairs[:, 1], names).items():
+        for name, values in self._line_values(p, "b", names).items():  # the other line of a pair is its b
             env[f"other.{name}"] = values
-        return RelationEnv(position[p.pairs[:, 0]], len(p.rows), env)
+        return RelationEnv(p.values["position"], len(p.rows), env)
 
     def _derived_columns(self, p: Pass, prule: PlannedRule) -> dict[str, np.ndarray]:
         """Each derived field of ``prule`` over the stage's line rows or pairs."""
         out = {}
         for d in prule.derived:
-            names = line_names([d.expr])
+            names = self.runtime.names_of(d.expr)
             relations = None
             if prule.rule.target == "line":
-                env = {**self.env_run, **self.table.line_env(p.rows, names)}
+                env = {**self.env_run, **self._line_values(p, "line", names)}
                 relations = self._relation_env(p, names) if d.quantified else None
                 n = len(p.rows)
             else:
@@ -234,14 +277,14 @@ class StageRun:
             out[d.name] = value.astype(bool) if d.kind == "bool" else value.astype(np.float64)
         return out
 
-    def _facts(self, p: Pass, kind: str, derived: dict[str, np.ndarray], rules: list[PlannedRule]) -> list[dict]:
-        """Facts of ``kind`` (line/pair) in focus that could activate some rule (gated by derived booleans)."""
+    def _facts(self, p: Pass, kind: str, derived: dict[str, np.ndarray], rules: list[PlannedRule], sid: str) -> list[str]:
+        """Facts of ``kind`` (line/pair) in focus that could activate some rule (gated by derived booleans), as JSON."""
         t = self.table
         if kind == "line":
             n, keep = len(p.rows), p.focus.copy()
             columns = {"lid": t.ids[p.rows]}
             fields = self.stage.plan.line_fields
-            env = t.line_env(p.rows, {f if f != "lid" else "id" for f in fields})
+            env = self._line_values(p, "line", {f if f != "lid" else "id" for f in fields})
             columns.update({f: env["id" if f == "lid" else f] for f in fields if f != "lid"})
         else:
             n = len(p.pairs)
@@ -260,12 +303,13 @@ class StageRun:
         keep &= gate
         for name, values in derived.items():
             columns[name] = values
-        return rows_as_facts(kind, columns, np.flatnonzero(keep))
+        return rows_as_facts(kind, columns, np.flatnonzero(keep), sid)
 
 
     def _pass(self, number: int, focus_rows: np.ndarray | None) -> np.ndarray:
         p = self._prepare(focus_rows)
-        facts: list[dict] = []
+        sid = self.runtime.host.new_sid()
+        facts: list[str] = []
         for kind in ("line", "pair"):
             rules = [r for r in self.stage.plan.rules if r.rule.target == kind]
             if not rules or (kind == "pair" and not len(p.pairs)) or (kind == "line" and not len(p.rows)):
@@ -273,16 +317,17 @@ class StageRun:
             derived: dict[str, np.ndarray] = {}
             for prule in rules:
                 derived.update(self._derived_columns(p, prule))
-            facts += self._facts(p, kind, derived, rules)
+            facts += self._facts(p, kind, derived, rules, sid)
         p.items = {}
         for kind in ITEM_TARGETS:
             rules = [r for r in self.stage.plan.rules if r.rule.target == kind]
             if rules:
                 p.items[kind] = item_pass(self, kind)
                 if p.items[kind].n:
-                    facts += item_facts(self, kind, rules, p.items[kind])
+                    facts += item_facts(self, kind, rules, p.items[kind], sid)
+        p.values.clear()  # the actions change the line table: what the facts were made of is stale
         self.facts += len(facts)
-        got = self.runtime.host.run_session(self.stage.ruleset_name, facts) if facts else {}
+        got = self.runtime.host.run_session(self.stage.ruleset_name, facts, sid) if facts else {}
         self.activations += sum(len(v) for v in got.values())
         return Apply(self, p, number, got).run()
 
