@@ -91,7 +91,6 @@ def json_body(model: type[M]) -> Callable[[Request], Awaitable[M]]:
     every request. Errors are FastAPI's (a ``RequestValidationError`` located under ``body``).
     Document the route with :func:`json_body_doc`.
     """
-    JSON_BODY_MODELS.append(model)
 
     async def parse(request: Request) -> M:
         try:
@@ -104,6 +103,7 @@ def json_body(model: type[M]) -> Callable[[Request], Awaitable[M]]:
 
 
 def json_body_doc(model: type[BaseModel]) -> dict:
-    """The OpenAPI request body of a :func:`json_body` route (``openapi_extra``)."""
+    """The OpenAPI request body of a :func:`json_body` route (``openapi_extra``), ``model`` in the components."""
+    JSON_BODY_MODELS.append(model)
     schema = {"$ref": f"#/components/schemas/{model.__name__}"}
     return {"requestBody": {"required": True, "content": {"application/json": {"schema": schema}}}}

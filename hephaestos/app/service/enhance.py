@@ -16,11 +16,11 @@ from hephaestos.app.service.deps import (
     get_catalogue, get_database_path, json_body, json_body_doc, parameter_set_overrides,
 )
 from hephaestos.app.service.detect import IMAGE_ERRORS
-from hephaestos.app.service.errors import ServiceError, engine_errors, rule_base_error, set_places
+from hephaestos.app.service.errors import ServiceError, engine_errors, invalid_body, rule_base_error, set_places
 from hephaestos.app.service.images import ImageUpload, image_body, read_image, survey_bytes
-from hephaestos.app.service.limits import check_line_count, run_limited
+from hephaestos.app.service.limits import check_line_count, limits_of, run_limited
 from hephaestos.app.service.live_rules import answer, answer_json
-from hephaestos.app.service.schemas import DetectOptions, EnhanceRequest, ErrorResponse
+from hephaestos.app.service.schemas import DetectOptions, EnhanceRequest, EnhanceRequestHead, ErrorResponse
 from hephaestos.models import EnhancementResult, LineDrawing, SceneContext
 
 __all__ = ["router", "EnhanceImageOptions", "run_engine", "query_overrides"]
@@ -93,7 +93,7 @@ def _overrides(db_path: Path | None, parameter_set: str | None, rules: str, name
 @router.post("", response_model=EnhancementResult, responses=_ERRORS, openapi_extra=json_body_doc(EnhanceRequest))
 async def enhance(
     request: Request,
-    body: Annotated[EnhanceRequest, Depends(json_body(EnhanceRequest))],
+    head: Annotated[EnhanceRequestHead, Depends(json_body(EnhanceRequestHead))],
     catalogue: Annotated[RuleCatalogue, Depends(get_catalogue)],
     db_path: Annotated[Path | None, Depends(get_database_path)],
 ) -> EnhancementResult:
@@ -103,14 +103,25 @@ async def enhance(
     ill-typed one is a 422 naming its field, with the rule language's E600 diagnostic. The answer
     names the rule base version it ran on (header X-Rule-Base-Version, field rule_base_activation).
     """
-    lease = catalogue.lease(body.rules, field="body.rules", kind="lines", where="/enhance")
-    check_line_count(len(body.drawing.lines), request, "body.drawing.lines")
-    _check_finite(body.drawing)
-    named = dict(body.parameters)
-    overrides, fields = _overrides(db_path, body.parameter_set, body.rules, named,
+    lease = catalogue.lease(head.rules, field="body.rules", kind="lines", where="/enhance")
+    named = dict(head.parameters)
+    overrides, fields = _overrides(db_path, head.parameter_set, head.rules, named,
                                    {n: f"body.parameters.{n}" for n in named}, "body.parameter_set")
-    text = await run_limited(request, _judged, lease, body.drawing, body.scene, overrides, fields)
+    text = await run_limited(request, _judged_body, lease, await request.body(), limits_of(request).max_lines,
+                             overrides, fields)
     return answer(text, lease.version)
+
+
+def _judged_body(lease: Lease, raw: bytes, max_lines: int, overrides: dict[str, object],
+                 fields: dict[str, str]) -> str:
+    """The answer's JSON for the request body ``raw``, whose drawing and scene are read here."""
+    try:
+        body = EnhanceRequest.model_validate_json(raw)
+    except ValidationError as exc:
+        raise invalid_body(exc) from None
+    check_line_count(len(body.drawing.lines), max_lines, "body.drawing.lines")
+    _check_finite(body.drawing)
+    return _judged(lease, body.drawing, body.scene, overrides, fields)
 
 
 def query_overrides(items: list[str]) -> dict[str, object]:

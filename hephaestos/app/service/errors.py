@@ -17,6 +17,7 @@ from contextlib import contextmanager
 from fastapi import FastAPI, Request
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
+from pydantic import ValidationError
 from starlette.exceptions import HTTPException
 
 from hephaestos.engine.language import Diagnostic as LanguageDiagnostic
@@ -25,7 +26,8 @@ from hephaestos.engine.language.parameters import OVERRIDE_FILE
 from hephaestos.engine.runtime import EngineError
 from hephaestos.app.service.schemas import Diagnostic, ErrorResponse, ImageRefusal
 
-__all__ = ["ServiceError", "diagnostic_model", "rule_base_error", "engine_errors", "set_places", "install_handlers"]
+__all__ = ["ServiceError", "diagnostic_model", "rule_base_error", "engine_errors", "set_places", "install_handlers",
+           "invalid_body"]
 
 _log = logging.getLogger("hephaestos.service")
 
@@ -114,11 +116,17 @@ def _field(loc: Iterable[object]) -> str:
     return ".".join(str(part) for part in loc)
 
 
-def _validation_response(exc: RequestValidationError) -> ErrorResponse:
+def invalid_body(exc: ValidationError) -> ServiceError:
+    """422 S100 for a JSON body that failed validation where its work runs, as FastAPI's own are answered."""
+    return ServiceError(422, _validation_response([{**e, "loc": ("body", *e["loc"])}
+                                                   for e in exc.errors(include_url=False)]))
+
+
+def _validation_response(errors: Sequence[Mapping]) -> ErrorResponse:
     diagnostics = [
         Diagnostic(code="S100", message=f"{err.get('msg', 'invalid')} ({err.get('type', 'error')})", file="request",
                    field=_field(err.get("loc", ())))
-        for err in exc.errors()
+        for err in errors
     ]
     first = diagnostics[0] if diagnostics else None
     message = f"{first.field}: {first.message}" if first else "invalid request"
@@ -147,7 +155,7 @@ def install_handlers(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
-        return _answer(422, _validation_response(exc))
+        return _answer(422, _validation_response(exc.errors()))
 
     @app.exception_handler(HTTPException)
     async def _http(request: Request, exc: HTTPException) -> JSONResponse:  # unknown path, wrong method

@@ -25,7 +25,7 @@ from hephaestos.app.service.detect import IMAGE_ERRORS
 from hephaestos.app.service.enhance import query_overrides
 from hephaestos.app.service.errors import ServiceError, engine_errors, set_places
 from hephaestos.app.service.images import ImageUpload, image_body, read_image, survey_bytes, upload_path
-from hephaestos.app.service.limits import check_line_count, run_limited
+from hephaestos.app.service.limits import check_line_count, limits_of, run_limited
 from hephaestos.app.service.live_rules import VERSION_HEADER, stamp
 from hephaestos.app.service.schemas import DetectOptions, ErrorResponse
 from hephaestos.surveys import PotholeSurvey, SEAM_DETECTOR_OPTIONS, SeamSurvey, SurveyResult
@@ -111,7 +111,7 @@ async def hypotheses(
 ):
     """The seam hypotheses of a drawing of a workpiece seen by a camera from a pose (rules/seams.yaml)."""
     rules, enhance = _leases(catalogue, body, "body", "seams")
-    check_line_count(len(body.drawing.lines), request, "body.drawing.lines")
+    check_line_count(len(body.drawing.lines), limits_of(request).max_lines, "body.drawing.lines")
     result = await run_limited(request, _survey_drawing, body, db_path, rules, enhance)
     return _response(result, rules, enhance)
 

@@ -103,9 +103,8 @@ def _too_many_lines(count: int, limit: int, field: str) -> ServiceError:
     return ServiceError.at_field(413, "S113", message, field)
 
 
-def check_line_count(count: int, request: Request, field: str) -> None:
-    """413 (S113) naming ``field`` when a drawing of ``count`` lines is over the limit."""
-    limit = limits_of(request).max_lines
+def check_line_count(count: int, limit: int, field: str) -> None:
+    """413 (S113) naming ``field`` when a drawing of ``count`` lines is over ``limit`` (``Limits.max_lines``)."""
     if count > limit:
         raise _too_many_lines(count, limit, field)
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictInt, StrictStr
+from pydantic import BaseModel, ConfigDict, Field, StrictFloat, StrictInt, StrictStr, create_model
 
 from hephaestos.models import LineDrawing, SceneContext
 
@@ -166,6 +166,16 @@ class EnhanceRequest(BaseModel):
         None, description="A rule-parameter set of the domain database; `parameters` override it in turn."
     )
     scene: SceneContext | None = Field(None, description="What is known of the scene; default: the drawing's size.")
+
+
+#: What the HTTP process reads of an :class:`EnhanceRequest`: the rule base and its overrides. The
+#: drawing and scene are read and checked where they are judged (an engine process), so that the one
+#: process that answers every request does not validate hundreds of lines of each.
+EnhanceRequestHead = create_model(
+    "EnhanceRequestHead", __config__=ConfigDict(extra="ignore"),
+    **{name: (field.annotation, field) for name, field in EnhanceRequest.model_fields.items()
+       if name in ("rules", "parameters", "parameter_set")},
+)
 
 
 class DetectOptions(BaseModel):

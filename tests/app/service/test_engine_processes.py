@@ -136,10 +136,12 @@ def test_the_service_gives_the_same_answers_from_engine_processes_as_from_thread
         assert client.app.state.engine_processes is not None
         processed = client.post("/enhance", json=body)
         refused = client.post("/enhance", json={**body, "parameters": {"NO_SUCH": 1}})
+        unread = client.post("/enhance", json={**body, "drawing": {"width": "ten", "height": 5, "lines": []}})
     assert threads.status_code == processed.status_code == 200
     assert threads.headers["x-rule-base-version"] == processed.headers["x-rule-base-version"]
     assert _without_times(threads.json()) == _without_times(processed.json())
     assert refused.status_code == 422 and refused.json()["diagnostics"][0]["field"] == "body.parameters.NO_SUCH"
+    assert unread.status_code == 422 and unread.json()["diagnostics"][0]["field"] == "body.drawing.width"
 
 
 def test_a_lint_past_the_time_limit_is_stopped_and_the_service_goes_on(tmp_path):
