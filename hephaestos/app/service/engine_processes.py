@@ -16,16 +16,17 @@ pickled; its answer or exception comes back the same way.
 from __future__ import annotations
 
 import asyncio
-import functools
 import importlib
 import multiprocessing
+import queue
 import signal
+import threading
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
 from typing import Any
 
 import anyio
-import anyio.to_thread
 
 __all__ = ["EngineProcesses", "EngineProcessDied"]
 
@@ -58,8 +59,40 @@ def _serve(conn: Connection) -> None:
             conn.send((False, RuntimeError(f"the answer could not be sent back: {type(exc).__name__}: {exc}")))
 
 
+@dataclass(eq=False)
+class _Job:
+    """One request's work, from the queue to the engine process that runs it and back to its future."""
+
+    func: Callable[..., Any]
+    args: tuple
+    kwargs: dict
+    loop: asyncio.AbstractEventLoop
+    future: asyncio.Future
+    state: str = "waiting"  # then "running" and "done", or "abandoned" (out of time or cancelled)
+    engine: "_EngineProcess | None" = None
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def abandon(self) -> None:
+        """Stop the job: dropped if it waits, its process killed if it runs (the dispatcher starts another)."""
+        with self.lock:
+            if self.state == "running":
+                self.engine.process.kill()
+            if self.state in ("waiting", "running"):
+                self.state = "abandoned"
+
+    def settle(self, outcome: tuple[bool, Any]) -> None:
+        """Give the request its answer (in the event loop), unless it stopped waiting."""
+        if self.future.done():
+            return
+        ok, value = outcome
+        if ok:
+            self.future.set_result(value)
+        else:
+            self.future.set_exception(value)
+
+
 class _EngineProcess:
-    """One engine process and the pipe to it."""
+    """One engine process, the pipe to it and the thread that feeds it jobs from the queue."""
 
     def __init__(self, context: multiprocessing.context.BaseContext):
         self._context = context
@@ -72,19 +105,42 @@ class _EngineProcess:
         theirs.close()
         self.conn = ours
 
-    def call(self, func: Callable[..., Any], args: tuple, kwargs: dict) -> tuple[bool, Any]:
-        """Run one job and wait for its answer, ``(True, value)`` or ``(False, exception)`` (blocking: in a thread)."""
-        conn = self.conn  # a restart while this waits gives the process a new pipe; this one ends with EOF
+    def _call(self, job: _Job) -> tuple[bool, Any]:
+        """Send one job and wait for its answer, ``(True, value)`` or ``(False, exception)``."""
         try:
-            conn.send((func, args, kwargs))
-            return conn.recv()
+            self.conn.send((job.func, job.args, job.kwargs))
+            return self.conn.recv()
         except (EOFError, OSError):
-            conn.close()
-            raise EngineProcessDied(f"the engine process (pid {self.process.pid}) ended while running the request; "
-                                    "it was started again") from None
+            return False, EngineProcessDied(f"the engine process (pid {self.process.pid}) ended while running "
+                                            "the request; it was started again")
+        except Exception as exc:  # noqa: BLE001 - a job that does not pickle: nothing was sent
+            return False, exc
 
-    def restart(self) -> None:
-        """Kill the process (if it still runs) and start a new one."""
+    def feed(self, jobs: queue.Queue, closing: threading.Event) -> None:
+        """Run the jobs of the queue one after the other, until it gives None (a thread's loop).
+
+        The next job is sent as soon as an answer came back, without waiting for the event loop.
+        """
+        while (job := jobs.get()) is not None:
+            with job.lock:
+                if job.state != "waiting":  # abandoned while it waited
+                    continue
+                job.state, job.engine = "running", self
+            ok, value = self._call(job)
+            with job.lock:
+                abandoned, job.state = job.state == "abandoned", "done"
+            if closing.is_set():
+                return
+            if abandoned or isinstance(value, EngineProcessDied):  # killed, or it died: a new one
+                self._restart()
+            if not abandoned:
+                try:
+                    job.loop.call_soon_threadsafe(job.settle, (ok, value))
+                except RuntimeError:  # the event loop is closed: nobody waits for the answer
+                    pass
+
+    def _restart(self) -> None:
+        self.conn.close()
         self.process.kill()
         self.process.join()
         self._start()
@@ -96,7 +152,7 @@ class _EngineProcess:
 
 
 class EngineProcesses:
-    """``count`` engine processes and the queue of the requests that wait for one.
+    """``count`` engine processes and the one queue of the requests' jobs, first come, first served.
 
     Use in the event loop that runs the requests: :meth:`run` a job, :meth:`close` at shutdown.
     """
@@ -106,9 +162,12 @@ class EngineProcesses:
             raise ValueError(f"engine processes: {count}; at least 1")
         context = multiprocessing.get_context("spawn")  # the HTTP process has threads: no fork
         self._processes = [_EngineProcess(context) for _ in range(count)]
-        self._free: asyncio.Queue[_EngineProcess] = asyncio.Queue()
-        for process in self._processes:
-            self._free.put_nowait(process)
+        self._jobs: queue.Queue[_Job | None] = queue.Queue()
+        self._closing = threading.Event()
+        self._feeders = [threading.Thread(target=p.feed, args=(self._jobs, self._closing), daemon=True,
+                                          name="hephaestos-engine-feed") for p in self._processes]
+        for feeder in self._feeders:
+            feeder.start()
 
     @property
     def pids(self) -> list[int]:
@@ -127,24 +186,21 @@ class EngineProcesses:
         Exception
             What the job raised.
         """
-        engine = None
-        answered = False  # the process finished the job and waits for the next
+        loop = asyncio.get_running_loop()
+        job = _Job(func, args, kwargs, loop, loop.create_future())
+        self._jobs.put(job)
         try:
             with anyio.fail_after(limit_s):
-                engine = await self._free.get()  # asyncio.Queue serves its waiters first come, first served
-                call = functools.partial(engine.call, func, args, kwargs)
-                ok, value = await anyio.to_thread.run_sync(call, abandon_on_cancel=True)
-                answered = True
+                return await job.future
         finally:
-            if engine is not None:
-                if not answered:  # died, out of time or cancelled: stop what it may still be doing
-                    engine.restart()
-                self._free.put_nowait(engine)
-        if not ok:
-            raise value
-        return value
+            job.abandon()  # nothing once it is done; else out of time or cancelled: stop it
 
     def close(self) -> None:
-        """Stop every engine process."""
+        """Stop every engine process and its thread."""
+        self._closing.set()
         for process in self._processes:
             process.stop()
+        for _ in self._feeders:
+            self._jobs.put(None)
+        for feeder in self._feeders:
+            feeder.join(timeout=10)

@@ -72,6 +72,9 @@ def test_jobs_run_in_the_engine_processes_and_their_errors_come_back_whole(loop_
     with pytest.raises(ServiceError) as caught:
         loop.run_until_complete(processes.run(60, _refuse))
     assert caught.value.status == 422 and caught.value.body.diagnostics[0].field == "body.x"
+    with pytest.raises(Exception, match="pickle"):  # a job that cannot be sent fails alone
+        loop.run_until_complete(processes.run(60, _sleep_then_pid, lambda: 0))
+    assert loop.run_until_complete(processes.run(60, _pid)) in processes.pids
 
 
 def test_requests_wait_in_one_queue_first_come_first_served(loop_and_processes):
@@ -151,7 +154,10 @@ def test_a_lint_past_the_time_limit_is_stopped_and_the_service_goes_on(tmp_path)
         before = client.app.state.engine_processes.pids
         res = client.post("/rules/lint", content=_slow_rule_base().encode())
         assert res.status_code == 503 and res.json()["error"] == "S112" and "was stopped" in res.json()["message"]
-        assert client.app.state.engine_processes.pids != before  # killed, and another started
+        deadline = time.monotonic() + 10  # killed at once; the next one is started by its feeding thread
+        while client.app.state.engine_processes.pids == before and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert client.app.state.engine_processes.pids != before
         client.app.state.limits = Limits()  # time for the new process to start and compile the rule base
         again = client.post("/enhance", json={"drawing": DRAWING.model_dump(mode="json")})
         assert again.status_code == 200, again.text
