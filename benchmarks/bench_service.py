@@ -15,11 +15,14 @@ Detect
 Load
     ``POST /enhance`` of one 300-line drawing with the default rule base, from 1, 2, 4 and 8
     client threads (each with its own keep-alive connection, a request as soon as the last was
-    answered) for ``--seconds`` each, against ``hephaestos serve --workers W`` for each W of
-    ``--workers``: requests per second, median and 99th percentile latency, errors. The client
-    runs on the same machine and takes some of its cores; it reads only the version fields of
-    each answer. The engine's own time per drawing (``Engine.enhance``, median) is measured in the
-    same run, before and after, since the machine is shared.
+    answered) for ``--seconds`` each, against ``hephaestos serve --workers W`` (one HTTP process,
+    W engine processes) for each W of ``--workers``: requests per second, median and 99th
+    percentile latency, errors. The peer, in the same run, is the arrangement the service had
+    before: W uvicorn processes on one socket, each a whole app whose work runs in its own
+    threads (:func:`peer_app`). The client runs on the same machine and takes some of its
+    cores; it reads only the version fields of each answer. The engine's own time per drawing
+    (``Engine.enhance``, median) is measured in the same run, before and after, since the
+    machine is shared.
 
 Replacements
     The same load at concurrency 8 while ``--replacements`` uploads (``PUT /rules/default``)
@@ -29,7 +32,8 @@ Replacements
     (``rule_base_version``, ``parameters.MINLINELENGTH``).
 
 Loopback only; every phase is bounded in time and in requests.
-Run: ``python benchmarks/bench_service.py [--repeat 7] [--seconds 10] [--workers 1 2] [--replacements 100]``.
+Run: ``python benchmarks/bench_service.py [--repeat 7] [--seconds 10] [--workers 1 2] [--replacements 100]
+[--no-peer]``.
 """
 
 from __future__ import annotations
@@ -95,17 +99,40 @@ def _free_port() -> int:
         return s.getsockname()[1]
 
 
-class Server:
-    """``hephaestos serve`` on a free loopback port, for as long as the ``with`` block lasts."""
+#: Settings of :func:`peer_app` (JSON), from the benchmark to the peer's uvicorn processes.
+PEER_ENV = "BENCH_SERVICE_PEER"
 
-    def __init__(self, *args: str):
+
+def peer_app():
+    """The peer's app in one of its uvicorn processes (uvicorn's factory): threads, no engine processes."""
+    settings = json.loads(os.environ[PEER_ENV])
+    return create_app(rules_dir=settings["rules"], db_path=settings["db"], rules_store=settings["store"],
+                      token=settings["token"])
+
+
+class Server:
+    """``hephaestos serve`` (or, given ``peer_workers``, the peer) on a free loopback port, for the ``with`` block."""
+
+    def __init__(self, *args: str, peer_workers: int | None = None):
         self.args = list(args)
+        self.peer_workers = peer_workers
+
+    def _command(self, port: int) -> tuple[list[str], dict[str, str]]:
+        if self.peer_workers is None:
+            script = Path(sys.executable).parent / "hephaestos"
+            return [str(script), "serve", "--host", "127.0.0.1", "--port", str(port), *self.args], dict(os.environ)
+        options = dict(zip(self.args[::2], self.args[1::2]))
+        settings = {"rules": options["--rules"], "store": options["--rules-store"], "db": options.get("--db"),
+                    "token": Path(options["--token-file"]).read_text(encoding="utf-8").strip()}
+        command = [sys.executable, "-m", "uvicorn", "bench_service:peer_app", "--factory", "--app-dir", str(HERE),
+                   "--host", "127.0.0.1", "--port", str(port), "--workers", str(self.peer_workers),
+                   "--log-level", "warning"]
+        return command, {**os.environ, PEER_ENV: json.dumps(settings)}
 
     def __enter__(self) -> "Server":
         port = _free_port()
-        script = Path(sys.executable).parent / "hephaestos"
-        self.process = subprocess.Popen([str(script), "serve", "--host", "127.0.0.1", "--port", str(port), *self.args],
-                                        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        command, environment = self._command(port)
+        self.process = subprocess.Popen(command, env=environment, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.base = f"http://127.0.0.1:{port}"
         self.http = httpx.Client(base_url=self.base, timeout=60)
         deadline = time.monotonic() + 60
@@ -202,11 +229,16 @@ def _percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, max(0, round(q * (len(ordered) - 1))))]
 
 
-def _row(workers: int, load: Load, elapsed: float) -> str:
+def _measures(load: Load, elapsed: float) -> tuple[int, float, float, float, int]:
+    """Requests, requests/s, p50 and p99 (ms), errors of a load phase."""
     latencies = [r[0] for r in load.records]
-    errors = sum(r[1] != 200 for r in load.records)
-    return (f"| {workers} | {load.concurrency} | {len(latencies)} | {len(latencies) / elapsed:.1f} | "
-            f"{statistics.median(latencies) * 1e3:.0f} | {_percentile(latencies, 0.99) * 1e3:.0f} | {errors} |")
+    return (len(latencies), len(latencies) / elapsed, statistics.median(latencies) * 1e3,
+            _percentile(latencies, 0.99) * 1e3, sum(r[1] != 200 for r in load.records))
+
+
+def _row(arrangement: str, workers: int, concurrency: int, measured: tuple) -> str:
+    count, rate, p50, p99, errors = measured
+    return f"| {arrangement} | {workers} | {concurrency} | {count} | {rate:.1f} | {p50:.0f} | {p99:.0f} | {errors} |"
 
 
 def _engine_ms(body_drawing, repeat: int) -> tuple[float, float]:
@@ -222,37 +254,79 @@ def _engine_ms(body_drawing, repeat: int) -> tuple[float, float]:
     return statistics.median(walls) * 1e3, statistics.median(cpus) * 1e3
 
 
-def _cpu_seconds(pid: int) -> float:
-    """User plus system CPU time of process ``pid`` so far (Linux ``/proc``)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+def _tree(pid: int) -> list[int]:
+    """Process ``pid`` and its descendants now (Linux ``/proc``)."""
+    found, todo = [], [pid]
+    while todo:
+        current = todo.pop()
+        found.append(current)
+        for task in Path(f"/proc/{current}/task").glob("*/children"):
+            todo.extend(int(child) for child in task.read_text().split())
+    return found
+
+
+def _cpu_seconds(pids: list[int]) -> float:
+    """User plus system CPU time of processes ``pids`` so far (Linux ``/proc``)."""
+    total = 0
+    for pid in pids:
+        try:
+            fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except FileNotFoundError:  # a process that ended: its time is not counted
+            continue
+        total += int(fields[11]) + int(fields[12])
+    return total / os.sysconf("SC_CLK_TCK")
+
+
+ARRANGEMENTS = {"engine processes": False, "peer: uvicorn workers": True}
 
 
 def load_table(args, store: Path, token_file: Path) -> list[str]:
     d = drawing(300)
     body = json.dumps({"drawing": d.model_dump(mode="json"), "rules": "default"}).encode()
     before = _engine_ms(d, args.repeat)
-    rows = ["| workers | concurrency | requests | requests/s | p50 (ms) | p99 (ms) | errors |",
-            "|---:|---:|---:|---:|---:|---:|---:|"]
+    rows = ["| arrangement | workers | concurrency | requests | requests/s | p50 (ms) | p99 (ms) | errors |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|"]
+    measured: dict[tuple[str, int, int], tuple] = {}
     served_cpu = None
+    arrangements = [a for a, peer in ARRANGEMENTS.items() if not (peer and args.no_peer)]
     for workers in args.workers:
-        with Server("--rules", str(RULES_DIR), "--workers", str(workers), "--rules-store", str(store / f"w{workers}"),
-                    "--token-file", str(token_file)) as server:
-            Load(server.base, body, 2 * workers, 2).run()  # warm-up: every worker compiles its engine
-            for concurrency in args.concurrency:
-                load = Load(server.base, body, concurrency, args.seconds)
-                cpu = _cpu_seconds(server.process.pid)
-                rows.append(_row(workers, load, load.run()))
-                if workers == 1 and concurrency == 1:  # one process serves: its CPU is the requests'
-                    served_cpu = (_cpu_seconds(server.process.pid) - cpu) / len(load.records) * 1e3
+        for arrangement in arrangements:
+            peer_workers = workers if ARRANGEMENTS[arrangement] else None
+            with Server("--rules", str(RULES_DIR), "--workers", str(workers), "--rules-store",
+                        str(store / f"{arrangement[:4]}{workers}"), "--token-file", str(token_file),
+                        peer_workers=peer_workers) as server:
+                Load(server.base, body, 2 * workers, 2).run()  # warm-up: every process compiles its engine
+                pids = _tree(server.process.pid)
+                for concurrency in args.concurrency:
+                    load = Load(server.base, body, concurrency, args.seconds)
+                    cpu = _cpu_seconds(pids)
+                    key = (arrangement, workers, concurrency)
+                    measured[key] = _measures(load, load.run())
+                    rows.append(_row(*key, measured[key]))
+                    if peer_workers is None and workers == 1 and concurrency == 1:  # the requests' CPU alone
+                        served_cpu = (_cpu_seconds(pids) - cpu) / len(load.records) * 1e3
+    rows.extend(_ratio_rows(measured))
     after = _engine_ms(d, args.repeat)
     rows.append(f"\nEngine.enhance of the same 300-line drawing, default rule base, in this process: "
                 f"{before[0]:.0f} ms before the load, {after[0]:.0f} ms after (median of {args.repeat}); "
                 f"CPU {before[1]:.0f} and {after[1]:.0f} ms")
     if served_cpu is not None:
-        rows.append(f"CPU of the service per request (1 worker, concurrency 1): {served_cpu:.0f} ms, so at most "
-                    f"{1e3 / served_cpu:.0f} requests/s per core this service has to itself")
+        rows.append(f"CPU of the service per request (1 engine process and the HTTP process, concurrency 1): "
+                    f"{served_cpu:.0f} ms, so at most {1e3 / served_cpu:.0f} requests/s per core this service has "
+                    f"to itself")
     return rows
+
+
+def _ratio_rows(measured: dict[tuple[str, int, int], tuple]) -> list[str]:
+    """Engine processes over the peer at each workers and concurrency both ran."""
+    out = []
+    for (arrangement, workers, concurrency), ours in measured.items():
+        peer = measured.get(("peer: uvicorn workers", workers, concurrency))
+        if arrangement != "engine processes" or peer is None:
+            continue
+        out.append(f"- {workers} workers, concurrency {concurrency}: requests/s {ours[1] / peer[1]:.2f} x the "
+                   f"peer's, p99 {ours[3] / peer[3]:.2f} x")
+    return ["", "Engine processes against the peer:", *out] if out else []
 
 
 def _texts(count: int) -> list[tuple[str, str]]:
@@ -334,6 +408,7 @@ def main() -> None:
     parser.add_argument("--replacements", type=int, default=100)
     parser.add_argument("--replacement-seconds", type=float, default=180.0, help="Upper bound of that phase.")
     parser.add_argument("--no-latency", action="store_true", help="Skip the enhance, detect and health tables.")
+    parser.add_argument("--no-peer", action="store_true", help="Load only hephaestos serve, not the peer.")
     args = parser.parse_args()
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=HERE).stdout.strip()
