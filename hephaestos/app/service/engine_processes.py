@@ -17,10 +17,13 @@ from __future__ import annotations
 
 import asyncio
 import importlib
+import logging
 import multiprocessing
+import os
 import queue
 import signal
 import threading
+import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from multiprocessing.connection import Connection
@@ -29,6 +32,8 @@ from typing import Any
 import anyio
 
 __all__ = ["EngineProcesses", "EngineProcessDied"]
+
+_log = logging.getLogger(__name__)
 
 
 class EngineProcessDied(RuntimeError):
@@ -52,6 +57,8 @@ def _serve(conn: Connection) -> None:
         try:
             reply = (True, func(*args, **kwargs))
         except Exception as exc:  # noqa: BLE001 - every error of a job is the request's answer
+            # a pickled exception loses its traceback: keep where it came from for the service's log
+            exc.add_note(f"in engine process {os.getpid()}:\n{traceback.format_exc()}")
             reply = (False, exc)
         try:
             conn.send(reply)
@@ -132,6 +139,9 @@ class _EngineProcess:
             if closing.is_set():
                 return
             if abandoned or isinstance(value, EngineProcessDied):  # killed, or it died: a new one
+                self.process.join(timeout=5)
+                _log.warning("engine process %s ended (exit code %s) %s; starting another", self.process.pid,
+                             self.process.exitcode, "past its time limit" if abandoned else "running a request")
                 self._restart()
             if not abandoned:
                 try:

@@ -46,6 +46,10 @@ def _refuse() -> None:
     raise ServiceError.at_field(422, "S100", "refused in the engine process", "body.x")
 
 
+def _fail() -> None:
+    raise ValueError("a bug")
+
+
 async def _gather(coroutines, timeout: float = 60):
     """Every coroutine's answer, run together in the loop of the caller."""
     return await asyncio.wait_for(asyncio.gather(*coroutines), timeout)
@@ -72,6 +76,9 @@ def test_jobs_run_in_the_engine_processes_and_their_errors_come_back_whole(loop_
     with pytest.raises(ServiceError) as caught:
         loop.run_until_complete(processes.run(60, _refuse))
     assert caught.value.status == 422 and caught.value.body.diagnostics[0].field == "body.x"
+    with pytest.raises(ValueError, match="a bug") as failed:  # an unexpected error says where it was raised
+        loop.run_until_complete(processes.run(60, _fail))
+    assert any("in engine process" in note and "_fail" in note for note in failed.value.__notes__)
     with pytest.raises(Exception, match="pickle"):  # a job that cannot be sent fails alone
         loop.run_until_complete(processes.run(60, _sleep_then_pid, lambda: 0))
     assert loop.run_until_complete(processes.run(60, _pid)) in processes.pids
@@ -93,7 +100,7 @@ def test_requests_wait_in_one_queue_first_come_first_served(loop_and_processes):
     assert {pid for _, pid in answers} == set(processes.pids)  # both processes took their turns
 
 
-def test_a_crashed_engine_process_fails_only_its_request_and_is_started_again(loop_and_processes):
+def test_a_crashed_engine_process_fails_only_its_request_and_is_started_again(loop_and_processes, caplog):
     loop, processes = loop_and_processes
     before = set(processes.pids)
 
@@ -104,6 +111,7 @@ def test_a_crashed_engine_process_fails_only_its_request_and_is_started_again(lo
 
     crashed, *others = loop.run_until_complete(scenario())
     assert isinstance(crashed, EngineProcessDied) and "was started again" in str(crashed)
+    assert f"exit code {-signal.SIGSEGV}" in caplog.text and "running a request" in caplog.text
     assert all(isinstance(answer, tuple) for answer in others)
     after = set(processes.pids)
     assert len(after) == 2 and len(after & before) == 1  # the crashed one was replaced
