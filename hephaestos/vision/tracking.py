@@ -20,7 +20,10 @@ a column per image, the line of that image or none):
   its pieces are merged into one observation); a track is predicted over
   frames where it is missing (occlusion) for up to ``max_gap`` frames; lines
   not matched start new tracks (tracks that start late), and tracks whose
-  line left the view end early.
+  line left the view end early. A track also ends where the image of
+  another, distinct 3-D line (another track's) comes within the matching
+  tolerance of its own: a match there cannot tell the two apart, and once
+  one is hidden the track would go on along the other at another depth.
 
 Segments are ``[x1, y1, x2, y2]`` in ideal (undistorted) pixels, so that
 the camera matrices ``K [R | t]`` apply.
@@ -152,11 +155,11 @@ def _normalised(P: np.ndarray) -> np.ndarray:
 
 
 class _Track:
-    __slots__ = ("row", "frames", "segs", "line", "last")
+    __slots__ = ("row", "frames", "segs", "line", "last", "closed")
 
     def __init__(self, f: int, i: int, seg: np.ndarray, n: int) -> None:
         self.row = {f: (i, seg, n)}
-        self.frames, self.segs, self.line, self.last = [f], [seg], None, f
+        self.frames, self.segs, self.line, self.last, self.closed = [f], [seg], None, f, False
 
     def add(self, f: int, i: int, seg: np.ndarray, n: int, P: np.ndarray | None) -> None:
         self.row[f] = (i, seg, n)
@@ -242,6 +245,37 @@ def _match_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist:
     return cost.min(axis=1)
 
 
+def _line_distance(P: np.ndarray, lines: list[tuple[np.ndarray, np.ndarray]], segs: np.ndarray) -> np.ndarray:
+    """(N, L) farthest endpoint of each segment ``segs[n]`` (seen by camera ``P[n]``) from the image of each 3-D line."""
+    point = np.array([p for p, _ in lines])
+    ends = np.stack([np.c_[point, np.ones(len(point))], np.c_[point + np.array([d for _, d in lines]),
+                                                               np.ones(len(point))]])  # (2, L, 4)
+    h = np.einsum("nij,elj->enli", P, ends)
+    img = np.cross(h[0], h[1])  # (N, L, 3) image lines
+    img /= np.maximum(np.linalg.norm(img[..., :2], axis=-1, keepdims=True), 1e-12)
+    px = np.stack([np.c_[segs[:, :2], np.ones(len(segs))], np.c_[segs[:, 2:], np.ones(len(segs))]], axis=1)
+    return np.abs(np.einsum("nli,nki->nlk", img, px)).max(axis=2)
+
+
+def _ambiguous(lined: list[_Track], f: int, P: np.ndarray, C: np.ndarray, depths: np.ndarray, max_angle: float,
+               max_dist: float, margin: float) -> np.ndarray:
+    """(L,) which tracks with a 3-D line have, in frame ``f``, the image of another, distinct 3-D line on theirs.
+
+    Two lines whose images come within the matching tolerance cannot be told apart by a match: an observation
+    there fits both, and after one is hidden the track would go on along the other at another depth. Two tracks
+    are of distinct lines when either's first observation lies off the other's image (beyond the tolerance); a
+    line found again by a second track after the first lost it is not distinct from itself.
+    """
+    pred = _predict_all(lined, f, P, C, depths)[:, 0]
+    cost = _match_costs(pred[:, None], pred, max_angle, max_dist, margin)
+    near = np.isfinite(cost) & np.isfinite(cost.T)
+    first = np.array([t.frames[0] for t in lined])
+    off = _line_distance(P[first], [t.line for t in lined], np.array([t.segs[0] for t in lined])) > max_dist
+    clash = near & (off | off.T)
+    np.fill_diagonal(clash, False)
+    return clash.any(axis=1)
+
+
 def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndarray]:
     """Collinear groups of segments (angle and both-way endpoint distance within the limits)."""
     m = len(cand)
@@ -312,6 +346,14 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
         # A line seen once and not again in the next frame is most likely noise: only tracks seen twice wait
         # out a gap (this keeps the work per frame to the real lines).
         active = [t for t in tracks if f - t.last <= (max_gap + 1 if len(t.frames) > 1 else 2)]
+        lined = [t for t in tracks if t.line is not None]
+        if P is not None and len(lined) > 1:
+            # A track ends where another line's image merges with its own (what follows may be the other line);
+            # its later observations start a track of their own.
+            clash = _ambiguous(lined, f, P, C, depths, max_angle_deg, max_distance_px, overlap_margin_px)
+            for t in (t for t, c in zip(lined, clash) if c):
+                t.closed = True
+        active = [t for t in active if not t.closed]
         taken = np.full(len(cur), -1)
         if active and len(cur):
             pred = _predict_all(active, f, P, C, depths)

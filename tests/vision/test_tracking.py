@@ -100,3 +100,18 @@ def test_track_lines_refuses_matrices_without_a_depth_range():
         track_lines(_frames(P), P)
     with pytest.raises(ValueError, match="2 camera matrices for 3 frames"):
         track_lines(_frames(P), P[:2], depth_range=(1.0, 2.0))
+
+
+def test_a_track_does_not_go_on_along_a_line_whose_image_merges_with_its_own():
+    # A plate edge and an edge 80 above it: their images close in by parallax until they meet; the upper one is
+    # hidden early on, and the plate edge is hidden where the other comes back, inside the matching tolerance.
+    plate, upper = np.array([[-150.0, 0.0, 0.0], [150.0, 0.0, 0.0]]), np.array([[-150.0, 3.4, 80.0],
+                                                                                 [150.0, 3.4, 80.0]])
+    P = _cameras(14)
+    seen = {"plate": range(9), "upper": [0, 1, *range(9, 14)]}
+    images = {k: [_image(p, e) for p in P] for k, e in (("plate", plate), ("upper", upper))}
+    frames = [np.asarray([images[k][f] for k in images if f in seen[k]]) for f in range(len(P))]
+    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
+    for t in range(len(tracks)):
+        on = {k for k in images for f in tracks.frames(t) if np.allclose(tracks.segments[t, f], images[k][f])}
+        assert len(on) == 1, f"track {t} holds observations of both lines: {tracks.frames(t)}"
