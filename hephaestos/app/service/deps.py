@@ -11,11 +11,10 @@ from pathlib import Path
 from typing import TypeVar
 
 from fastapi import Request
-from fastapi.exceptions import RequestValidationError
 from pydantic import BaseModel, ValidationError
 
 from hephaestos.app.service.catalogue import RuleCatalogue
-from hephaestos.app.service.errors import ServiceError
+from hephaestos.app.service.errors import ServiceError, invalid_body
 
 __all__ = ["get_catalogue", "get_database_path", "open_database", "parameter_set_overrides", "without_path",
            "json_body", "json_body_doc", "JSON_BODY_MODELS"]
@@ -88,16 +87,15 @@ def json_body(model: type[M]) -> Callable[[Request], Awaitable[M]]:
 
     FastAPI's own body parameter parses the JSON into Python objects and validates those, which
     for a drawing of hundreds of lines costs twice as much, in the one process that answers
-    every request. Errors are FastAPI's (a ``RequestValidationError`` located under ``body``).
-    Document the route with :func:`json_body_doc`.
+    every request. Errors are answered as FastAPI's are (:func:`~.errors.invalid_body`: 422,
+    located under ``body``). Document the route with :func:`json_body_doc`.
     """
 
     async def parse(request: Request) -> M:
         try:
             return model.model_validate_json(await request.body())
         except ValidationError as exc:
-            errors = [{**e, "loc": ("body", *e["loc"])} for e in exc.errors(include_url=False)]
-            raise RequestValidationError(errors) from None
+            raise invalid_body(exc) from None
 
     return parse
 

@@ -150,9 +150,7 @@ class _EngineProcess:
                     pass
 
     def _restart(self) -> None:
-        self.conn.close()
-        self.process.kill()
-        self.process.join()
+        self.stop()
         self._start()
 
     def stop(self) -> None:

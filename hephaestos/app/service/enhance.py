@@ -61,7 +61,8 @@ def run_engine(engine: Engine, drawing: LineDrawing, scene: SceneContext | None,
 
 def _judged(lease: Lease, drawing: LineDrawing, scene: SceneContext | None, overrides: dict[str, object],
             fields: dict[str, str]) -> str:
-    """The answer's JSON, made where the engine ran: it is a tenth of the size of the result pickled."""
+    """The answer's JSON, made where the engine ran: pickling the result's hundreds of records back to the
+    HTTP process would cost more than writing their JSON once."""
     return answer_json(run_engine(lease.engine, drawing, scene, overrides, fields), lease.version)
 
 

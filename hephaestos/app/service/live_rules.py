@@ -307,7 +307,7 @@ def answer_json(result: EnhancementResult, version: RuleVersion) -> str:
     """The JSON of ``result`` naming ``version`` (:func:`stamp`), in one pass of pydantic.
 
     The route's own ``response_model`` path would validate the result again and encode it
-    twice, which for a 300-line drawing costs a tenth of the engine's time.
+    twice.
     """
     return stamp(result, version).model_dump_json()
 
