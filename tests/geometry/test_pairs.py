@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from hephaestos.geometry.pairs import candidate_pairs, pair_relations, segment_distance
+from hephaestos.geometry.pairs import candidate_pairs, candidate_relations, pair_relations, segment_distance
 
 # --------------------------------------------------------------------------
 # helpers
@@ -259,3 +259,14 @@ def test_candidate_pairs_30000_segments_fast():
         d = segment_distance(np.repeat(segs[i : i + 1], len(segs), 0), segs)
         want = np.flatnonzero(d <= 20.0)
         assert np.array_equal(pairs[pairs[:, 0] == i, 1], want[want != i])
+
+
+@pytest.mark.parametrize("n", [300, 3000])  # the sweep finds the pairs of the first, the grid those of the second
+def test_candidate_relations_equal_the_pairs_and_their_relations_measured_apart(n):
+    segs = random_segments(n, 7)
+    pairs, relations = candidate_relations(segs, 20.0)
+    assert np.array_equal(pairs, candidate_pairs(segs, 20.0)) and np.array_equal(pairs, brute_force_pairs(segs, 20.0))
+    measured = pair_relations(segs, pairs)
+    assert relations.keys() == measured.keys()
+    for name in measured:  # the search's own distances, to the bit
+        assert np.array_equal(relations[name], measured[name]), name

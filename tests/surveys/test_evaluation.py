@@ -11,14 +11,12 @@ from hephaestos.app.cli import main
 from hephaestos.engine.rulebases import default_rules_path
 from hephaestos.surveys.corpus import read_corpus
 from hephaestos.surveys.evaluation import diff_items, evaluate_corpus, summarise
+from tests.surveys.corpora import synthesised_corpus
 
 
 @pytest.fixture(scope="module")
 def corpus(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("corpus")
-    out = CliRunner().invoke(main, ["synth", "--corpus", str(folder), "--count", "2", "--size", "200"])
-    assert out.exit_code == 0, out.output
-    return folder
+    return synthesised_corpus(tmp_path_factory.mktemp("corpus"), 2, 200)
 
 
 def test_synth_writes_a_corpus_with_a_manifest(corpus):

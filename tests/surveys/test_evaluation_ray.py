@@ -16,6 +16,7 @@ from hephaestos.app.cli import main
 from hephaestos.engine.rulebases import default_rules_path
 from hephaestos.surveys.corpus import read_corpus
 from hephaestos.surveys.evaluation import evaluate_corpus
+from tests.surveys.corpora import synthesised_corpus
 
 _TIMES = ("seconds", "detect_seconds")
 _CLI = [str(Path(sys.executable).with_name("hephaestos"))]
@@ -27,10 +28,7 @@ def _without_times(results: list[dict]) -> list[dict]:
 
 @pytest.fixture(scope="module")
 def corpus(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("corpus")
-    out = CliRunner().invoke(main, ["synth", "--corpus", str(folder), "--count", "3", "--size", "160"])
-    assert out.exit_code == 0, out.output
-    return folder
+    return synthesised_corpus(tmp_path_factory.mktemp("corpus"), 3, 160)
 
 
 @pytest.fixture(scope="module")
