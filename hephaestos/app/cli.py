@@ -14,7 +14,7 @@ from hephaestos.app.camera_cli import camera
 from hephaestos.app.serve_cli import serve
 from hephaestos.app.evaluate_cli import evaluate
 from hephaestos.app.options import check_outputs, db_option, handle_termination, open_db
-from hephaestos.app.sequence_cli import reconstruct, render_sequence_command
+from hephaestos.app.sequence_cli import db_arc, reconstruct, render_sequence_command
 from hephaestos.app.rule_tests_cli import rule_tests
 
 
@@ -481,3 +481,4 @@ main.add_command(rule_tests)
 main.add_command(evaluate)
 main.add_command(reconstruct)
 main.add_command(render_sequence_command)
+db.add_command(db_arc)

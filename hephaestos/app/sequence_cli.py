@@ -1,6 +1,7 @@
 """``hephaestos reconstruct``: lines and seams in 3-D from an image sequence along a trajectory (issue 11).
 
-``hephaestos render-sequence`` renders such a sequence of a workpiece, with its truth, to try it on.
+``hephaestos render-sequence`` renders such a sequence of a workpiece, with its truth, to try it on;
+``hephaestos db arc`` plans a trajectory on an arc about a target.
 
 A thin shell over :func:`hephaestos.surveys.sequence.survey_sequence`: the
 camera, the trajectory and the workpiece are records of the domain database
@@ -17,7 +18,7 @@ import numpy as np
 
 from hephaestos.app.options import check_outputs, db_option, open_db
 
-__all__ = ["reconstruct", "render_sequence_command"]
+__all__ = ["db_arc", "reconstruct", "render_sequence_command"]
 
 
 @click.command("reconstruct")
@@ -131,3 +132,42 @@ def _sequence_truth(seq, names: list[str]) -> dict:
                     "segments_px": t.segments.round(4).tolist(), "edge": t.edge.tolist(), "seams": t.seams}
                    for name, cam, t in zip(names, seq.cameras, seq.truth)],
     }
+
+
+@click.command("arc")
+@click.argument("name")
+@db_option
+@click.option("--target", nargs=3, type=float, required=True, help="World point (mm) every frame looks at: X Y Z.")
+@click.option("--distance", type=click.FloatRange(min=0, min_open=True), required=True,
+              help="From each frame's centre of projection to the target (mm).")
+@click.option("--baseline", type=click.FloatRange(min=0, min_open=True), required=True,
+              help="Chord from the first frame's centre to the last's (mm); seed 002 advises 1/3 to 3 distances.")
+@click.option("--frames", type=click.IntRange(min=2), default=20, show_default=True, help="Number of frames.")
+@click.option("--direction", nargs=2, type=float, default=(1.0, 0.0), show_default=True,
+              help="Direction of the motion seen from above: X Y.")
+@click.option("--camera", help="Camera record the sequence is taken with (a default for commands).")
+@click.option("--precision-mm", type=click.FloatRange(min=0), default=0.0, show_default=True,
+              help="The robot's stated position precision (sigma per axis, mm).")
+@click.option("--precision-deg", type=click.FloatRange(min=0), default=0.0, show_default=True,
+              help="The robot's stated orientation precision (sigma per angle, degrees).")
+@click.option("--replace", is_flag=True, help="Overwrite a trajectory of that name.")
+@click.pass_context
+def db_arc(ctx, name, db_path, target, distance, baseline, frames, direction, camera, precision_mm, precision_deg,
+           replace) -> None:
+    """Store trajectory NAME: frames on an arc about a target, each looking at it (Trajectory.arc)."""
+    from pydantic import ValidationError
+
+    from hephaestos.domain_db import Fixture, RecordExists, Trajectory
+
+    try:
+        trajectory = Trajectory.arc(name, target, distance=distance, baseline=baseline, frames=frames,
+                                    direction=(*direction, 0.0), camera=camera, precision_mm=precision_mm,
+                                    precision_deg=precision_deg)
+    except (ValidationError, ValueError) as exc:
+        raise click.ClickException(str(exc)) from None
+    with open_db(ctx, db_path) as ddb:
+        try:
+            ddb.import_fixture(Fixture(trajectories=[trajectory]), replace=replace)
+        except RecordExists as exc:
+            raise click.ClickException(str(exc)) from None
+    click.echo(f"{ddb.path}: trajectory {name}: {frames} frames, baseline {baseline:g} mm at {distance:g} mm")

@@ -11,6 +11,14 @@ in one of two ways:
 - one pose per frame in ``frames`` (a position and, optionally, a rotation;
   a frame without a rotation keeps the start's orientation).
 
+:meth:`Trajectory.arc` plans the second kind: frames on a circular arc about
+a target point, each looking at it, with the chord between the first and last
+centres (the baseline) a chosen multiple of the distance. Seed 002 (3.6)
+found the error smallest for a ratio of baseline to distance between 1/3 and
+3; a straight sweep that keeps the camera's orientation can only reach the
+low end of that range before the part leaves the view, an arc that keeps
+looking at the part reaches its middle (1) and beyond.
+
 ``precision_mm`` and ``precision_deg`` are the robot's stated precision:
 the standard deviation of each coordinate of a frame's position and of its
 orientation angles, about the stated values. The seed observes an uneven
@@ -31,6 +39,8 @@ from __future__ import annotations
 
 import math
 from typing import Annotated
+
+import numpy as np
 
 from typing import TYPE_CHECKING
 
@@ -110,6 +120,59 @@ class Trajectory(_Record):
 
     def __len__(self) -> int:
         return 1 + len(self.moves) + len(self.frames)
+
+    @classmethod
+    def arc(cls, name: str, target, *, distance: float, baseline: float, frames: int, direction=(1.0, 0.0, 0.0),
+            up=(0.0, 1.0, 0.0), **fields) -> "Trajectory":
+        """Frames on a circular arc about ``target``, each camera looking at it.
+
+        The arc lies in the vertical plane through ``target`` along
+        ``direction`` (its horizontal part), centred above the target: frame
+        ``i`` is at ``distance`` from the target, tilted from the vertical by
+        an angle going evenly from ``-a`` to ``+a``, where the chord from the
+        first centre to the last is ``baseline`` (``2 distance sin a``).
+
+        Parameters
+        ----------
+        name : str
+        target : (3,) point
+            The world point every frame looks at (mm), e.g. the middle of the seams.
+        distance : float
+            From each centre of projection to the target (mm).
+        baseline : float
+            Chord from the first frame's centre to the last's (mm); at most ``2 distance``.
+        frames : int
+            Number of frames, at least 2.
+        direction : (3,) vector, optional
+            The direction of the motion seen from above (its z part is ignored).
+        up : (3,) vector, optional
+            The world direction shown upward in the images (as for ``Pose.up``).
+        **fields
+            Other fields of the record (``camera``, ``precision_mm``, ``precision_deg``, ``description``).
+
+        Examples
+        --------
+        >>> t = Trajectory.arc("a", (0, 0, 0), distance=1000, baseline=1000, frames=3)
+        >>> [round(p.position[0], 3) for p in t.frame_poses()]
+        [-500.0, 0.0, 500.0]
+        """
+        from hephaestos.domain_db.camera import look_at_rotation
+        from hephaestos.domain_db.models import Pose
+
+        if frames < 2 or not 0 < baseline <= 2 * distance:
+            raise ValueError(f"trajectory {name!r}: an arc needs at least 2 frames and 0 < baseline <= 2 distance "
+                             f"(got {frames} frames, baseline {baseline}, distance {distance})")
+        horizontal = np.array([direction[0], direction[1], 0.0], float)
+        if not np.linalg.norm(horizontal):
+            raise ValueError(f"trajectory {name!r}: the arc's direction needs a horizontal part, got {direction}")
+        horizontal /= np.linalg.norm(horizontal)
+        tilt = np.linspace(-1.0, 1.0, frames) * np.arcsin(baseline / (2 * distance))
+        centre = np.asarray(target, float)
+        positions = centre + distance * (np.sin(tilt)[:, None] * horizontal + np.cos(tilt)[:, None] * [0.0, 0.0, 1.0])
+        poses = [(tuple(map(float, p)), tuple(map(tuple, look_at_rotation(p, centre, np.asarray(up, float)).tolist())))
+                 for p in positions]
+        start = Pose(name=f"{name}.start", position=poses[0][0], rotation=poses[0][1])
+        return cls(name=name, start=start, frames=[FramePose(position=p, rotation=r) for p, r in poses[1:]], **fields)
 
     def frame_poses(self) -> list["Pose"]:
         """The pose of every frame, as :class:`~.models.Pose` records named ``<name>.<frame>``.
