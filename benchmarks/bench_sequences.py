@@ -13,14 +13,21 @@ are both across the motion, and vertical lines too):
   between frames (500 mm of baseline: a ratio of baseline to distance of 1/2,
   within seed 002's rule of 1/3 to 3, 3.6; the seed itself moved 55 cm at 100 cm).
 
+and, with ``--trajectory arc`` (or ``both``), along a 20-frame arc about the
+same centre, every frame looking at it from 1 m, the chord between the first
+and last frames equal to the distance (``Trajectory.arc``: a ratio of baseline
+to distance of 1, the middle of seed 002's rule; the camera tilts up to 30
+degrees from the vertical, diagonally as the sweep moves).
+
 Three methods on the same renders:
 
 - ``ours``: ``hephaestos.surveys.sequence.survey_sequence`` (tracking predicted
   from the motion, robust plane intersection, degeneracy flag);
 - ``seed``: the seed's endpoint-box tracker (2.7) with the seed's unfiltered
   plane intersection (every plane, no flag: ``robust=False``, no motion or
-  uncertainty limit). Its box is 1.5 times the largest image motion between
-  frames (the seed's 5 px box was 3.5 times its 1.44 px motion); a smaller one loses every track;
+  uncertainty limit). Its box is 1.5 times the image motion between frames
+  (``_seed_motion_px``; the seed's 5 px box was 3.5 times its 1.44 px motion);
+  a smaller one loses most tracks;
 - ``cv2``: OpenCV's ``cv2.triangulatePoints`` on the endpoints of our tracks in
   their first and last frames (the widest baseline), paired by direction.
 
@@ -30,7 +37,10 @@ observations lie on, within 3 px and 3 degrees):
 - seams: a seam counts when at least ``MIN_FRAMES`` frames see it; its 3-D
   error is the RMS distance of the measured seam from the model seam along
   the measured piece, as % of the camera's distance (1 m); a seam visible but
-  not measured counts as missed;
+  not measured counts as missed. Ours: the seams ``survey_sequence`` reports
+  (its own choice of line for each seam, a butt seam's two gap edges taken
+  together); the peers, which match no seams: the best of their lines whose
+  track lies on the seam's model edge (the scorer's choice);
 - lines: every reconstructed line of a model edge; one within 10 degrees of the
   motion must be flagged not measurable; a measured line's error (RMS distance
   from its true edge along its measured extent, % of distance) above 1 % is a
@@ -41,7 +51,7 @@ observations lie on, within 3 px and 3 degrees):
 Seeds: the survey's defaults were set while developing on seed 1 (``--seeds 1``);
 the table in docs/benchmarks.md is of the held-out seeds 10 and 11 (the default).
 
-Command: ``python benchmarks/bench_sequences.py [--seeds 10 11 12]``
+Command: ``python benchmarks/bench_sequences.py [--seeds 10 11 12] [--trajectory sweep|arc|both]``
 """
 
 from __future__ import annotations
@@ -63,15 +73,27 @@ STEPS = {"thesis-mx": 17.5, "dtu-calibrated": 26.3}
 HEIGHT = 1000.0
 
 
-def sweep(wp, step: float) -> Trajectory:
+def _seams_centre(wp) -> np.ndarray:
+    return np.concatenate([np.asarray(s.path, float) for s in wp.seams]).mean(axis=0)
+
+
+def sweep(wp, cam) -> Trajectory:
     """20 frames diagonally over the centre of the workpiece's seams, looking down from 1 m."""
-    pts = np.concatenate([np.asarray(s.path, float) for s in wp.seams])
-    centre = pts.mean(axis=0)
-    d = np.array([1.0, 1.0, 0.0]) / np.sqrt(2) * step
+    centre = _seams_centre(wp)
+    d = np.array([1.0, 1.0, 0.0]) / np.sqrt(2) * STEPS[cam.name]
     start = centre[:2] - d[:2] * (FRAMES - 1) / 2
     pose = Pose(name=f"{wp.code}-start", position=(start[0], start[1], HEIGHT), look_at=(start[0], start[1], 0.0),
                 up=(0.0, 1.0, 0.0))
     return Trajectory(name=f"{wp.code}-sweep", start=pose, moves=[tuple(d)] * (FRAMES - 1), precision_mm=0.1)
+
+
+def arc(wp, cam) -> Trajectory:
+    """20 frames on a diagonal arc about the centre of the workpiece's seams at 1 m, baseline 1 m."""
+    return Trajectory.arc(f"{wp.code}-arc", _seams_centre(wp), distance=HEIGHT, baseline=HEIGHT, frames=FRAMES,
+                          direction=(1.0, 1.0, 0.0), precision_mm=0.1)
+
+
+TRAJECTORIES = {"sweep": sweep, "arc": arc}
 
 
 def _line_error(a, b, p0, u):
@@ -146,6 +168,17 @@ def score(seq, lines, rows, tracks, truth, distance):
     return res, seam_err
 
 
+def survey_seam_errors(wp, measured, distance) -> dict[str, float]:
+    """The error (% of distance) of each seam the survey reports measured, against the model seam it names."""
+    out = {}
+    for m in measured:
+        if m.measured:
+            path = np.asarray(next(s for s in wp.seams if s.code == m.seam).path, float)
+            u = (path[-1] - path[0]) / np.linalg.norm(path[-1] - path[0])
+            out[m.seam] = _line_error(m.endpoints[0], m.endpoints[1], path[0], u) / distance * 100
+    return out
+
+
 def _visible_seams(seq) -> set[str]:
     counts: dict[str, int] = {}
     for tr in seq.truth:
@@ -170,8 +203,8 @@ def cv2_lines(P, tracks, rows):
     return out
 
 
-def run_case(wp, cam, seed):
-    traj = sweep(wp, STEPS[cam.name])
+def run_case(wp, cam, seed, trajectory):
+    traj = TRAJECTORIES[trajectory](wp, cam)
     seq = render_sequence(wp, cam, traj, seed=seed, jitter_mm=None, supersample=4)
     truth = _truth_ideal(seq)
     visible = _visible_seams(seq)
@@ -180,10 +213,10 @@ def run_case(wp, cam, seed):
     seconds = time.perf_counter() - t0
     P = np.stack([c.P for c in ours.cameras])
     out = {"seconds": seconds, "visible": visible}
-    out["ours"] = score(seq, ours.lines, ours.line_tracks, ours.tracks, truth, HEIGHT)
+    lines_scored, _ = score(seq, ours.lines, ours.line_tracks, ours.tracks, truth, HEIGHT)
+    out["ours"] = lines_scored, survey_seam_errors(wp, ours.seams, HEIGHT)
     # The seed: endpoint boxes on the same detected lines, every plane, no flag.
-    fx = cam.pinhole().fx
-    box = 1.5 * fx * STEPS[cam.name] / (HEIGHT - 110.0)
+    box = 1.5 * _seed_motion_px(P, wp, cam, trajectory)
     boxes = track_endpoint_boxes(ours.segments, box=box)
     rows = np.flatnonzero(boxes.observed.sum(axis=1) >= MIN_FRAMES)
     seed_lines = [reconstruct_line(P[boxes.frames(t)], boxes.segments[t, boxes.frames(t)], robust=False,
@@ -194,6 +227,25 @@ def run_case(wp, cam, seed):
     tri_lines = [_Segment(x) for x in tri]
     out["cv2"] = score(seq, tri_lines, ours.line_tracks, ours.tracks, truth, HEIGHT)
     return out
+
+
+def _seed_motion_px(P, wp, cam, trajectory) -> float:
+    """The image motion between frames that the seed's box is scaled to (px).
+
+    The sweep's: a point 110 mm above the groundplate (as in earlier runs). An
+    arc's motion depends on the depth (the target hardly moves): the 90th
+    percentile of the model vertices' motion, the best of the percentiles tried
+    for the seed on the tuning seeds (50, 90, 100).
+    """
+    from hephaestos.domain_db._mesh import workpiece_mesh
+
+    if trajectory == "sweep":
+        return cam.pinhole().fx * STEPS[cam.name] / (HEIGHT - 110.0)
+    vertices = workpiece_mesh(wp).edges.reshape(-1, 3)
+    X = np.c_[vertices, np.ones(len(vertices))]
+    x = np.einsum("fij,nj->fni", P, X)
+    px = x[..., :2] / x[..., 2:]
+    return float(np.nanpercentile(np.linalg.norm(np.diff(px, axis=0), axis=2), 90))
 
 
 class _Segment:
@@ -209,6 +261,7 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[10, 11])
     ap.add_argument("--workpieces", nargs="+")
     ap.add_argument("--cameras", nargs="+", default=["thesis-mx", "dtu-calibrated"])
+    ap.add_argument("--trajectory", choices=["sweep", "arc", "both"], default="both")
     args = ap.parse_args()
     fx = bundled_fixture()
     cams = {c.name: c for c in fx.cameras}
@@ -217,35 +270,38 @@ def main() -> None:
     warm = np.random.default_rng(0).integers(40, 200, (128, 128)).astype(np.uint8)
     warm[:, 64:] //= 2
     detect_sequence([warm], [_ideal(cams["thesis-mx"])])
+    for trajectory in (["sweep", "arc"] if args.trajectory == "both" else [args.trajectory]):
+        print(f"\n{trajectory} ({TRAJECTORIES[trajectory].__doc__}), seeds {args.seeds}\n")
+        rows = [row for cname in args.cameras
+                for row in _camera_rows(cname, [run_case(wp, cams[cname], seed, trajectory)
+                                                for wp in wps for seed in args.seeds])]
+        _print_table(rows)
+
+
+def _camera_rows(cname, cases) -> list[tuple]:
+    """One table row per method: the cases of one camera summed."""
     rows = []
-    for cname in args.cameras:
-        agg = {m: {"seam": [], "missed": 0, "visible": 0, "near": 0, "flag": 0, "bad": 0, "measured": 0,
-                   "false": 0} for m in ("ours", "seed", "cv2")}
-        times = []
-        for wp in wps:
-            for seed in args.seeds:
-                case = run_case(wp, cams[cname], seed)
-                times.append(case["seconds"])
-                for m in ("ours", "seed", "cv2"):
-                    res, seam_err = case[m]
-                    a = agg[m]
-                    a["visible"] += len(case["visible"])
-                    for s in case["visible"]:
-                        if s in seam_err:
-                            a["seam"].append(seam_err[s])
-                        else:
-                            a["missed"] += 1
-                    a["near"] += res["near_motion"]
-                    a["flag"] += res["flag_ok"]
-                    a["bad"] += res["measured_bad"]
-                    a["measured"] += res["measured"]
-                    a["false"] += res["false"]
-        for m, a in agg.items():
-            e = np.asarray(a["seam"])
-            med = float(np.median(e)) if len(e) else np.nan
-            p95 = float(np.percentile(e, 95)) if len(e) else np.nan
-            rows.append((cname, m, len(e), a["visible"], med, p95, a["flag"], a["near"], a["bad"], a["measured"],
-                         a["false"], float(np.median(times))))
+    seconds = float(np.median([case["seconds"] for case in cases]))
+    for m in ("ours", "seed", "cv2"):
+        a = {"seam": [], "visible": 0, "near": 0, "flag": 0, "bad": 0, "measured": 0, "false": 0}
+        for case in cases:
+            res, seam_err = case[m]
+            a["visible"] += len(case["visible"])
+            a["seam"] += [seam_err[s] for s in case["visible"] if s in seam_err]
+            a["near"] += res["near_motion"]
+            a["flag"] += res["flag_ok"]
+            a["bad"] += res["measured_bad"]
+            a["measured"] += res["measured"]
+            a["false"] += res["false"]
+        e = np.asarray(a["seam"])
+        med = float(np.median(e)) if len(e) else np.nan
+        p95 = float(np.percentile(e, 95)) if len(e) else np.nan
+        rows.append((cname, m, len(e), a["visible"], med, p95, a["flag"], a["near"], a["bad"], a["measured"],
+                     a["false"], seconds))
+    return rows
+
+
+def _print_table(rows) -> None:
     print("| camera | method | seams measured / visible | median error (% of D) | 95th pct (% of D) | "
           "near-motion lines flagged | measured lines > 1 % | false lines measured | time 20 frames (s) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")

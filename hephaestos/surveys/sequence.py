@@ -216,40 +216,81 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
 
     A line is a candidate for a seam when it runs within ``max_angle_deg`` of
     it, was observed along part of it, and lies within ``max_mm`` of it over
-    the seam's extent; pairs are taken nearest first.
+    the seam's extent; pairs are taken nearest first. A butt seam is a thin
+    dark gap between two plates, seen as two edges, one on either side: two
+    candidates on opposite sides of it are measured together, as the line
+    midway between them (either alone is off by half the gap's width).
     """
-    found = []
+    found = []  # (deviation, seam, lines, ends, sigma)
     for k, seam in enumerate(workpiece.seams):
         path = np.asarray(seam.path, float)
         a, b = path[0], path[-1]  # a straight seam (the bundled ones are); a polyline is taken end to end
-        length = float(np.linalg.norm(b - a))
-        u = (b - a) / length
+        near = {}
         for i, ln in enumerate(lines):
-            if not ln.measurable or np.degrees(np.arccos(min(1.0, abs(float(ln.direction @ u))))) > max_angle_deg:
-                continue
-            lo, hi = sorted(((ln.endpoints - a) @ u).tolist())
-            if hi < 0 or lo > length:
-                continue
-            # The line over the part of the seam it was observed along: its points nearest those ends.
-            span = [a + max(lo, 0.0) * u, a + min(hi, length) * u]
-            ends = np.stack([ln.point + ((q - ln.point) @ ln.direction) * ln.direction for q in span])
-            dev = max(_dist_to_line(e, a, u) for e in ends)
-            if dev <= max_mm:
-                found.append((dev, k, i, ends))
+            span = _observed_span(ln, a, b, max_angle_deg)
+            if span is not None:
+                near[i] = _on_line(ln, span, a, b)
+                found.append((_deviation(near[i], a, b), k, (i,), near[i], ln.sigma))
+        if seam.type.value == "butt":
+            for i, j in _pairs_across(near, a, b):
+                ends = _middle(lines[i], lines[j], near[i], near[j], a, b)
+                found.append((_deviation(ends, a, b), k, (i, j), ends, float(np.hypot(lines[i].sigma,
+                                                                                      lines[j].sigma) / 2)))
+    found = [f for f in found if f[0] <= max_mm]
     taken_seam, taken_line, best = set(), set(), {}
-    for dev, k, i, ends in sorted(found, key=lambda x: x[0]):
-        if k not in taken_seam and i not in taken_line:
+    for dev, k, members, ends, sigma in sorted(found, key=lambda x: x[0]):
+        if k not in taken_seam and taken_line.isdisjoint(members):
             taken_seam.add(k)
-            taken_line.add(i)
-            best[k] = (i, dev, ends)
+            taken_line.update(members)
+            best[k] = (members[0], dev, ends, sigma)
     out = []
     for k, seam in enumerate(workpiece.seams):
         if k in best:
-            i, dev, ends = best[k]
-            out.append(MeasuredSeam(seam.code, True, ends, float(dev), lines[i].sigma, int(rows[i])))
+            i, dev, ends, sigma = best[k]
+            out.append(MeasuredSeam(seam.code, True, ends, float(dev), sigma, int(rows[i])))
         else:
             out.append(MeasuredSeam(seam.code, False, np.full((2, 3), np.nan), np.nan, np.inf, -1))
     return out
+
+
+def _observed_span(ln: Line3D, a: np.ndarray, b: np.ndarray, max_angle_deg: float) -> tuple[float, float] | None:
+    """The part (from, to; mm along a-b) of the seam a-b that a measurable line near its direction was seen along."""
+    length = float(np.linalg.norm(b - a))
+    u = (b - a) / length
+    if not ln.measurable or np.degrees(np.arccos(min(1.0, abs(float(ln.direction @ u))))) > max_angle_deg:
+        return None
+    lo, hi = sorted(((ln.endpoints - a) @ u).tolist())
+    if hi < 0 or lo > length:
+        return None
+    return max(lo, 0.0), min(hi, length)
+
+
+def _on_line(ln: Line3D, span: tuple[float, float], a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(2, 3) the points of ``ln`` nearest the seam's points at ``span``."""
+    u = (b - a) / np.linalg.norm(b - a)
+    return np.stack([ln.point + ((a + t * u - ln.point) @ ln.direction) * ln.direction for t in span])
+def _deviation(ends: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    u = (b - a) / np.linalg.norm(b - a)
+    return max(_dist_to_line(e, a, u) for e in ends)
+
+
+def _pairs_across(near: dict[int, np.ndarray], a: np.ndarray, b: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs of the lines near a seam that lie on opposite sides of it (their offsets from it point apart)."""
+    u = (b - a) / np.linalg.norm(b - a)
+    offset = {i: (w := ends.mean(axis=0) - a) - (w @ u) * u for i, ends in near.items()}
+    keys = sorted(near)
+    return [(i, j) for n, i in enumerate(keys) for j in keys[n + 1:] if offset[i] @ offset[j] < 0]
+
+
+def _middle(li: Line3D, lj: Line3D, ends_i: np.ndarray, ends_j: np.ndarray, a: np.ndarray,
+            b: np.ndarray) -> np.ndarray:
+    """(2, 3) the line midway between two lines, over the part of the seam both were seen along."""
+    u = (b - a) / np.linalg.norm(b - a)
+    ti, tj = sorted(((ends_i - a) @ u).tolist()), sorted(((ends_j - a) @ u).tolist())
+    span = (max(ti[0], tj[0]), min(ti[1], tj[1]))
+    if span[0] >= span[1]:
+        span = (min(ti[0], tj[0]), max(ti[1], tj[1]))  # seen along different parts: the middle over both
+    return (_on_line(li, span, a, b) + _on_line(lj, span, a, b)) / 2
 
 
 def _dist_to_line(p: np.ndarray, a: np.ndarray, u: np.ndarray) -> float:

@@ -276,6 +276,19 @@ def _ambiguous(lined: list[_Track], f: int, P: np.ndarray, C: np.ndarray, depths
     return clash.any(axis=1)
 
 
+def _collinear_members(cur: np.ndarray, members: np.ndarray, max_angle: float, max_dist: float) -> np.ndarray:
+    """The candidates matched to one track that lie on one line with the longest of them.
+
+    Before its depth is known a track is predicted at many depths, and parallel lines a few pixels
+    apart (the two sides of a groove) can each fit one: they are one observation only if collinear.
+    """
+    if len(members) < 2:
+        return members
+    longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
+    on_line = np.isfinite(_match_costs(cur[longest][None, None], cur[members], max_angle, max_dist, np.inf)[0])
+    return members[on_line]
+
+
 def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndarray]:
     """Collinear groups of segments (angle and both-way endpoint distance within the limits)."""
     m = len(cand)
@@ -358,11 +371,15 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
         if active and len(cur):
             pred = _predict_all(active, f, P, C, depths)
             cost = _match_costs(pred, cur, max_angle_deg, max_distance_px, overlap_margin_px)
+            # A track whose 3-D line is known predicts one place, one without it a range of depths: a line
+            # that fits both goes to the first (a fit costs at most 2).
+            cost[[t.line is None for t in active]] += 2.0
             best = np.argmin(cost, axis=0)
             ok = np.isfinite(cost[best, np.arange(len(cur))])
             taken[ok] = best[ok]
             for k in np.unique(taken[ok]):
-                members = np.flatnonzero(taken == k)
+                members = _collinear_members(cur, np.flatnonzero(taken == k), max_angle_deg, max_distance_px)
+                taken[np.setdiff1d(np.flatnonzero(taken == k), members)] = -1
                 longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
                 active[k].add(f, int(longest), _fit(cur[members]), len(members), P)
         free = np.flatnonzero(taken < 0)

@@ -115,3 +115,19 @@ def test_a_track_does_not_go_on_along_a_line_whose_image_merges_with_its_own():
     for t in range(len(tracks)):
         on = {k for k in images for f in tracks.frames(t) if np.allclose(tracks.segments[t, f], images[k][f])}
         assert len(on) == 1, f"track {t} holds observations of both lines: {tracks.frames(t)}"
+
+
+def test_the_other_side_of_a_groove_is_not_merged_into_a_track_whose_depth_is_not_known():
+    # Two edges 5 mm apart (about 4.5 px). The long one is seen first; when the short one appears, the long
+    # one's track is still predicted at every depth, and one of them reaches the short one: it is not the same
+    # line, so it is not merged into the observation but starts a track of its own.
+    long_side = np.array([[-150.0, -2.5, 0.0], [150.0, -2.5, 0.0]])
+    short_side = np.array([[-100.0, 2.5, 0.0], [100.0, 2.5, 0.0]])
+    P = _cameras(n=8)
+    frames = [np.array([_image(p, long_side)] + ([_image(p, short_side)] if f else [])) for f, p in enumerate(P)]
+    tracks = track_lines(frames, P, depth_range=(300.0, 1400.0))
+    t = _track_of(tracks, _image(P[0], long_side), 0)
+    assert tracks.frames(t).tolist() == list(range(8)) and (tracks.pieces[t, 1:] == 1).all()
+    assert np.allclose(tracks.segments[t, 1:], [_image(p, long_side) for p in P[1:]])
+    other = _track_of(tracks, _image(P[1], short_side), 1)
+    assert other != t and tracks.frames(other).tolist() == list(range(1, 8))
