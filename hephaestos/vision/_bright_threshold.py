@@ -47,6 +47,9 @@ class BrightThreshold:
         The white level ``w`` (NaN when there is no bright tail).
     background : (M, N) ndarray of float32 or None
         The fitted illumination (grey levels); None with a fixed threshold.
+    shadow : (M, N) ndarray of float32 or None
+        The light of the shadows in ``background`` (``_shadow_light``'s
+        factor, 1 in the light); None when no shadow was found.
     """
 
     ratio: np.ndarray
@@ -55,6 +58,7 @@ class BrightThreshold:
     spread: float
     bright_mode: float
     background: np.ndarray | None
+    shadow: np.ndarray | None = None
 
 
 def _check_grey(grey: np.ndarray) -> np.ndarray:
@@ -194,19 +198,20 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         if white.any():
             background = _background(g, white)
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+    factor = None
     if flatten and light == "shadows":
-        background, chosen = _shadow_passes(g, background, chosen, k, min_contrast, smooth)
+        background, chosen, factor = _shadow_passes(g, background, chosen, k, min_contrast, smooth)
     ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
-    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background)
+    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background, factor)
 
 
 def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float):
     """Background and threshold with the light of the shadows measured (``_shadow_light``)."""
     factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level)
     if factor is None:
-        return surface, chosen
+        return surface, chosen, None
     background = surface * factor
-    return background, _threshold_ratio(g, background, k, min_contrast, smooth)
+    return background, _threshold_ratio(g, background, k, min_contrast, smooth), factor
 
 
 def _lit_level(ratio: np.ndarray) -> np.ndarray:

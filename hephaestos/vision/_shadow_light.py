@@ -15,7 +15,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["shadow_factor"]
+__all__ = ["edge_reach", "shadow_factor"]
 
 _WORK_SIDE = 256  # px: the light is measured at about this size (the image's shorter side)
 _PRE_SMOOTH = 1.0  # working px: sensor noise and grain smoothed first
@@ -36,6 +36,19 @@ def _work_size(shape: tuple[int, int]) -> tuple[int, int]:
     h, w = shape
     s = min(1.0, _WORK_SIDE / min(h, w))
     return max(int(round(w * s)), 16), max(int(round(h * s)), 16)
+
+
+def edge_reach(shape: tuple[int, int]) -> float:
+    """How far (px of the image) a shadow's edge in the factor may lie from the true edge.
+
+    The light is measured on the working image after two Gaussians
+    (``_PRE_SMOOTH`` and ``_LOCAL``): a step there is spread over about two
+    of their combined sigmas on either side, which the resize back to the
+    image's size scales by its ratio of sides.
+    """
+    h, w = shape
+    s = min(1.0, _WORK_SIDE / min(h, w))
+    return 2.0 * float(np.hypot(_PRE_SMOOTH, _LOCAL)) / s
 
 
 def _knee(g: np.ndarray, dead: float) -> np.ndarray:

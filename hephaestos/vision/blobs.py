@@ -38,6 +38,15 @@ with these choices:
   an area-averaged edge pixel is half covered, so that blob areas are
   unbiased. With nothing white in view the threshold rises into the texture's
   sparse tail, whose specks the next step removes.
+* **Shadows.** A smooth surface does not follow the step a shadow makes,
+  so by default (``light="shadows"``) the background is that surface times
+  the light of the shadows, measured on a working image of about 256 px a
+  side (:mod:`hephaestos.vision._shadow_light`: dark regions with sharp
+  edges, their light carried along their edges into the whites they cross).
+  Measured at that scale, a shadow's edge is spread over a few working px
+  (``edge_reach``): a white it crosses reads as two pieces split by a dark
+  seam along the edge. Within that reach of an edge, a dark pixel with
+  bright pixels on both sides of it across the edge is bright.
 * **Saturation.** Under strong light a white clips at the sensor's top
   grey, and over bright sand its ratio can fall below the threshold; clipped
   pixels at least ``min_contrast / 2`` above their ground count as bright
@@ -82,6 +91,8 @@ import cv2
 import numpy as np
 
 from hephaestos.vision._bright_threshold import BrightThreshold, bright_threshold
+from hephaestos.vision._shadow_light import _DEAD as _SHADOW_DEAD
+from hephaestos.vision._shadow_light import edge_reach
 
 __all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs"]
 
@@ -205,10 +216,52 @@ def _binary(grey: np.ndarray, chosen: BrightThreshold, saturation: float | None,
         # Saturated pixels clearly above their ground count as bright.
         bright |= (grey >= saturation) & (chosen.ratio > chosen.ground * (1.0 + 0.5 * min_contrast))
     binary = bright.astype(np.uint8)
+    if chosen.shadow is not None:
+        binary = _bridge_shadow_edges(binary, chosen.shadow)
     if opening > 1:
         kernel = cv2.getStructuringElement(cv2.MORPH_CROSS, (opening, opening))
         binary = cv2.morphologyEx(binary, cv2.MORPH_OPEN, kernel)
     return binary
+
+
+def _bridge_shadow_edges(binary: np.ndarray, factor: np.ndarray) -> np.ndarray:
+    """``binary`` with the dark seams along the shadows' edges filled where bright lies on both sides.
+
+    The light of the shadows is measured at a coarser scale than the image
+    (``_shadow_light.edge_reach``): within that reach of a shadow's edge the
+    background is too bright on the shaded side and too dark on the lit one,
+    and a white that the edge crosses reads as two, split by a dark seam
+    along the edge. There, and only there, a pixel is bright when the image
+    is bright on both sides of it across the edge (along the factor's
+    gradient) within the reach: the seam is closed, a white's outline along
+    the edge or a gap between two whites beside it is not.
+    """
+    reach = edge_reach(binary.shape)
+    d = 2 * int(np.ceil(reach)) + 1
+    box = np.ones((d, d), np.uint8)
+    # The edge zone: where the factor changes within the reach by more than
+    # the depth of the texture's own dips (``_shadow_light``'s knee).
+    zone = (cv2.dilate(factor, box) - cv2.erode(factor, box)) > 2.0 * _SHADOW_DEAD
+    if not zone.any():
+        return binary
+    smooth = cv2.GaussianBlur(factor, (0, 0), 0.5 * reach)
+    gx, gy = cv2.Sobel(smooth, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(smooth, cv2.CV_32F, 0, 1, ksize=3)
+    norm = np.maximum(np.hypot(gx, gy), 1e-12)
+    nx, ny = gx / norm, gy / norm
+    h, w = binary.shape
+    ys, xs = np.nonzero(zone & (binary == 0))  # only the dark pixels of the zone can change
+    out = binary.copy()
+    both = np.ones(len(ys), bool)
+    for sign in (1.0, -1.0):  # each side: bright at half the reach or at the reach
+        side = np.zeros(len(ys), bool)
+        for t in (0.5 * reach, reach):
+            u = np.rint(xs + sign * t * nx[ys, xs]).astype(np.intp)
+            v = np.rint(ys + sign * t * ny[ys, xs]).astype(np.intp)
+            inside = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+            side[inside] |= binary[v[inside], u[inside]] > 0
+        both &= side
+    out[ys[both], xs[both]] = 1
+    return out
 
 
 def _split(binary: np.ndarray, labels: np.ndarray, suspect: np.ndarray, size: int,

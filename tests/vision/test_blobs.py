@@ -156,3 +156,22 @@ def test_blob_crossed_by_a_shadow_band_is_found_whole():
     # One blob, most of it: the white just inside the shadow's edges is lost (measured: 89 % of the area).
     assert len(shadows) == 1 and shadows.area[0] == pytest.approx(np.pi * 50 * 35, rel=0.15)
     assert len(smooth) == 2  # the smooth background alone (issue 4's) cuts it in two
+
+
+def test_blob_crossed_by_shadow_edges_at_full_resolution_is_one_blob():
+    # The light of the shadows is measured on a working image of about 256 px a side: at 600 x 800 its
+    # edges lie a few px off the true ones, and a white that a wide band crosses came out in three pieces,
+    # split by dark seams along the band's edges. Bridged there, it is one blob of the right size.
+    h, w = 600, 800
+    a, b = 110.0, 60.0
+    img = _render((h, w), lambda m: cv2.ellipse(m, (_fine(400), _fine(330)), (int(a * S), int(b * S)), 0, 0, 360,
+                                                255, -1), noise=3.0).astype(np.float32)
+    x, y = np.meshgrid(np.arange(w), np.arange(h))
+    across = (x - 400) * np.cos(np.radians(35)) + (y - 330) * np.sin(np.radians(35))  # a band at 35 degrees
+    band = (across > -20) & (across < 40)
+    img = np.clip(np.rint(np.where(band, 0.45 * img, img)), 0, 255).astype(np.uint8)
+    blobs = find_bright_blobs(img)
+    big = blobs.area > 500
+    assert big.sum() == 1
+    assert blobs.area[big][0] == pytest.approx(np.pi * a * b, rel=0.06)
+    assert blobs.semi_major[big][0] == pytest.approx(a, rel=0.05)
