@@ -3,9 +3,10 @@
 Run through ``python benchmarks/bench_potholes.py --any-size``. Methods, on
 the same frames, interleaved frame by frame for time:
 
-* **ours**: :func:`hephaestos.vision.blobs.find_bright_blobs` as shipped
-  (the smooth background times the light of the shadows; the split disc
-  sized by each blob) and :func:`hephaestos.domain_db.potholes.match_potholes`.
+* **ours**: :func:`hephaestos.surveys.potholes.detect_potholes` as shipped:
+  :func:`hephaestos.vision.blobs.find_bright_blobs` (the smooth background
+  times the light of the shadows, read below the camera's horizon; the split
+  disc sized by each blob) and :func:`hephaestos.domain_db.potholes.match_potholes`.
 * **ours through rules/potholes.yaml**: the same blobs decided by the rule
   base, :class:`hephaestos.surveys.PotholeSurvey` (what ``hephaestos
   hypotheses --potholes`` runs).
@@ -37,9 +38,8 @@ import numpy as np
 import pothole_cameras as frames
 from bench_potholes import match_detections, seed001_potholes
 from hephaestos.domain_db.potholes import MM_PER_FT as FT
-from hephaestos.domain_db.potholes import match_potholes
 from hephaestos.surveys import PotholeSurvey
-from hephaestos.vision.blobs import find_bright_blobs
+from hephaestos.surveys.potholes import detect_potholes
 
 __all__ = ["METHODS", "report", "run"]
 
@@ -51,8 +51,8 @@ TARGET = dict(detection=0.98, false_per_100=0.5, distance_error=0.03)
 
 
 def _ours(image, cam, model, **options):
-    blobs = find_bright_blobs(image, **options)
-    match = match_potholes(blobs, cam, model)
+    # As shipped: detect_potholes gives the blobs the camera's ground (below the horizon).
+    _, match, _ = detect_potholes(image, cam, model, **options)
     ok = match.is_pothole
     return np.column_stack([match.world_x_mm[ok], match.world_y_mm[ok]])
 

@@ -57,8 +57,8 @@ from hephaestos.domain_db.camera import PinholeCamera
 from hephaestos.domain_db.conics import expected_ellipse, locate_circle
 from hephaestos.domain_db.models import PotholeModel
 
-__all__ = ["MatchCriteria", "PotResult", "PotholeBlob", "PotholeMatch", "match_potholes", "pot_result",
-           "MM_PER_FT"]
+__all__ = ["MatchCriteria", "PotResult", "PotholeBlob", "PotholeMatch", "ground_mask", "match_potholes",
+           "pot_result", "MM_PER_FT"]
 
 MM_PER_FT = 304.8
 
@@ -196,6 +196,32 @@ def _inside_image(centre, a, b, angle, width: int, height: int) -> np.ndarray:
     with np.errstate(invalid="ignore"):
         return ((centre[:, 0] - half_w >= -1.0) & (centre[:, 0] + half_w <= width)
                 & (centre[:, 1] - half_h >= -1.0) & (centre[:, 1] + half_h <= height))
+
+
+def ground_mask(camera: PinholeCamera, z: float = 0.0) -> np.ndarray:
+    """The pixels that see the plane ``z`` in front of the camera: ``(height, width)`` bool.
+
+    Above the plane's horizon (the sky, a treeline) nothing lies on the
+    ground, nor does a shadow on it: the blob finder's light of the shadows
+    reads only these pixels (``find_bright_blobs(ground=...)``). The rays are
+    those of the ideal camera (a row of the image's width per row, one
+    direction each: a ray's height is affine in the ideal pixel).
+    """
+    h, w = camera.height, camera.width
+    # d_z of the ray through ideal pixel (u, v) is affine in (u, v): three rays give it everywhere.
+    corners = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    K_inv = np.linalg.inv(camera.K)
+    d = (np.column_stack([corners, np.ones(3)]) @ K_inv.T) @ camera.R  # unnormalised world directions
+    dz0, du, dv = d[0, 2], d[1, 2] - d[0, 2], d[2, 2] - d[0, 2]
+    if camera.has_distortion:
+        uv = camera.undistort_points(np.stack(np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float)),
+                                              axis=-1).reshape(-1, 2)).reshape(h, w, 2)
+        u, v = uv[..., 0], uv[..., 1]
+    else:
+        u, v = np.arange(w, dtype=float)[None, :], np.arange(h, dtype=float)[:, None]
+    dz = dz0 + du * u + dv * v
+    # The ray meets the plane ahead when it heads toward it from the camera's side.
+    return np.broadcast_to((z - camera.C[2]) * dz > 0, (h, w)).copy()
 
 
 def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,

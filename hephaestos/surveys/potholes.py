@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from hephaestos.domain_db import PinholeCamera
-from hephaestos.domain_db.potholes import MatchCriteria, match_potholes, pot_result
+from hephaestos.domain_db.potholes import MatchCriteria, ground_mask, match_potholes, pot_result
 from hephaestos.engine.items import BlobTable
 from hephaestos.models import LineDrawing, SceneContext
 from hephaestos.surveys.engines import engine_for
@@ -68,7 +68,7 @@ class PotholeSurvey:
         not, its distance in feet and metres and its world position.
         """
 
-        blobs = find_bright_blobs(np.asarray(grey), **blob_options)
+        blobs = find_bright_blobs(np.asarray(grey), **_with_ground(grey, self.camera, self.model, blob_options))
         match = match_potholes(blobs, self.camera, self.model)
         table = BlobTable.from_match(blobs, match, self.model)
         empty = LineDrawing(width=self.scene.width, height=self.scene.height)
@@ -93,7 +93,8 @@ def detect_potholes(grey: np.ndarray, camera: PinholeCamera, model, *,
     camera, model, criteria
         As for :func:`hephaestos.domain_db.potholes.match_potholes`.
     **blob_options
-        Keyword options of :func:`hephaestos.vision.blobs.find_bright_blobs`.
+        Keyword options of :func:`hephaestos.vision.blobs.find_bright_blobs`
+        (``ground`` defaults to the camera's view of the model's plane).
 
     Returns
     -------
@@ -101,6 +102,15 @@ def detect_potholes(grey: np.ndarray, camera: PinholeCamera, model, *,
     match : PotholeMatch
     blobs : Blobs
     """
-    blobs = find_bright_blobs(grey, **blob_options)
+    blobs = find_bright_blobs(grey, **_with_ground(grey, camera, model, blob_options))
     match = match_potholes(blobs, camera, model, criteria=criteria)
     return pot_result(blobs, match), match, blobs
+
+
+def _with_ground(grey, camera: PinholeCamera, model, options: Mapping[str, Any]) -> dict[str, Any]:
+    """``options`` with ``ground``, the pixels below the plane's horizon, when not given and the frame is the camera's."""
+    out = dict(options)
+    if "ground" not in out and np.shape(grey)[:2] == (camera.height, camera.width):
+        # The light of shadows is read on the ground only: the sky is no shadow.
+        out["ground"] = ground_mask(camera, model.plane_z_mm)
+    return out

@@ -145,7 +145,8 @@ def _robust_fit(A: np.ndarray, values: np.ndarray, keep: np.ndarray) -> tuple[np
 
 def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 0.2,
                      flatten: bool = True, smooth: float = 1.0, threshold: float | None = None,
-                     light: Literal["shadows", "smooth"] = "shadows") -> BrightThreshold:
+                     light: Literal["shadows", "smooth"] = "shadows",
+                     ground: np.ndarray | None = None) -> BrightThreshold:
     """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
 
     Parameters
@@ -173,6 +174,9 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         light of the shadows found on it (``"shadows"``, the notes'
         "Shadows"), or the smooth surface alone (``"smooth"``, as issue 4
         built it).
+    ground : (M, N) ndarray of bool, optional
+        The pixels that see the ground (e.g. below the horizon): only there
+        is the light of shadows read (default: everywhere).
 
     Returns
     -------
@@ -200,14 +204,15 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
     factor = None
     if flatten and light == "shadows":
-        background, chosen, factor = _shadow_passes(g, background, chosen, k, min_contrast, smooth)
+        background, chosen, factor = _shadow_passes(g, background, chosen, k, min_contrast, smooth, ground)
     ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
     return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background, factor)
 
 
-def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float):
+def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float,
+                   ground: np.ndarray | None):
     """Background and threshold with the light of the shadows measured (``_shadow_light``)."""
-    factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level)
+    factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level, ground)
     if factor is None:
         return surface, chosen, None
     background = surface * factor

@@ -106,7 +106,7 @@ def _sharp_shadows(g: np.ndarray, min_area: int) -> np.ndarray:
     return keep[labels]
 
 
-def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level) -> np.ndarray | None:
+def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.ndarray | None = None) -> np.ndarray | None:
     """The light of the shadows in ``ratio`` relative to its lit ground: ``F`` (1 outside shadows), or None.
 
     Parameters
@@ -119,6 +119,11 @@ def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level) -> np.ndarra
     level : callable
         ``level(image) -> surface``: the robust smooth fit of the lit
         majority of an image (``_bright_threshold._background``).
+    ground : (M, N) ndarray of bool, optional
+        The pixels that see the ground. The sky above the horizon is darker
+        than the ground, as flat and sharp-edged as a shadow, and a shadow
+        near the horizon agrees with it across the ground between them;
+        outside ``ground`` the light is neither read nor measured (1).
 
     Returns
     -------
@@ -135,12 +140,15 @@ def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level) -> np.ndarra
     # px it follows a shadow's edge and penumbra; being a mean, it follows
     # the texture's slow dips too, which only flattens them.
     white = cv2.resize(lit_bright.astype(np.uint8), (ws, hs), interpolation=cv2.INTER_NEAREST)
-    ground = (cv2.dilate(white, np.ones((2 * _MARGIN + 1, 2 * _MARGIN + 1), np.uint8)) == 0).astype(np.float32)
+    seen = np.ones((hs, ws), bool) if ground is None else cv2.resize(
+        np.asarray(ground, np.uint8), (ws, hs), interpolation=cv2.INTER_NEAREST) > 0
+    ground = ((cv2.dilate(white, np.ones((2 * _MARGIN + 1, 2 * _MARGIN + 1), np.uint8)) == 0) & seen).astype(np.float32)
     num = cv2.GaussianBlur(small * ground, (0, 0), _LOCAL, borderType=cv2.BORDER_REFLECT)
     den = cv2.GaussianBlur(ground, (0, 0), _LOCAL, borderType=cv2.BORDER_REFLECT)
     known = den > _KNOWN
     local = np.where(known, num / np.maximum(den, 1e-6), float(np.median(small[ground > 0])) if ground.any() else 1.0)
     g = np.where(known, local / np.maximum(level(local.astype(np.float32)), 1e-6), 1.0).astype(np.float32)
+    g[~seen] = 1.0  # no ground, no shadow: and no side for a shadow's continuation to agree with
     shade = _sharp_shadows(cv2.GaussianBlur(g, (0, 0), _SHARP_SMOOTH), int(_MIN_SHADOW * ws * hs))
     if not shade.any():
         return None

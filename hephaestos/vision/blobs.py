@@ -302,7 +302,7 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
                       max_elongation: float = 8.0, max_length: float | None = None,
                       split: int = 7, split_relative: float = 1.0, split_fill: float = 0.9,
                       saturation: float | None = None,
-                      connectivity: int = 8) -> Blobs:
+                      connectivity: int = 8, ground: np.ndarray | None = None) -> Blobs:
     """Bright blobs of a grey image, with their moment ellipses (seed 001, 3.4.3).
 
     Parameters
@@ -339,6 +339,10 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
         ``threshold``).
     connectivity : {4, 8}, optional
         Pixel connectivity of a blob.
+    ground : (M, N) ndarray of bool, optional
+        The pixels that see the ground (below the horizon: the camera knows,
+        ``hephaestos.domain_db.potholes.ground_mask``); the light of shadows
+        is read only there (default: everywhere).
 
     Returns
     -------
@@ -351,7 +355,7 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     (noise and lane-line removal, the ellipsoid check).
     """
     chosen = bright_threshold(grey, k=k, min_contrast=min_contrast, flatten=flatten, smooth=smooth,
-                              threshold=threshold, light=light)
+                              threshold=threshold, light=light, ground=ground)
     binary = _binary(np.asarray(grey), chosen, saturation, threshold is None, min_contrast, opening)
     c = _components(binary, connectivity)
     split_from = np.zeros(binary.shape, bool)

@@ -175,3 +175,18 @@ def test_pothole_across_a_lane_line_is_split_from_it_and_found(setup, texture):
     # Without the split, pothole and line make one blob that does not match.
     result, _, _ = detect_potholes(img, cam, model, split=0)
     assert not result.is_present()
+
+
+def test_ground_mask_is_the_view_below_the_horizon(setup):
+    # Seed 001's pose looks down: the rows above the ground's horizon see the sky, those below the ground.
+    cam, model, _ = setup
+    from hephaestos.domain_db.potholes import ground_mask
+
+    mask = ground_mask(cam, model.plane_z_mm)
+    assert mask.shape == (cam.height, cam.width)
+    rows = np.flatnonzero(mask.all(axis=1))
+    far = cam.project(np.array([[0.0, 1e7, 0.0]]))[0, 1]  # a point 10 km ahead: on the horizon
+    assert mask[-1].all() and not mask[0].any()
+    assert rows[0] == pytest.approx(far, abs=1.0)
+    ground = cam.back_project_to_plane(np.array([[cam.width / 2, rows[0] + 1.0], [cam.width / 2, rows[0] - 2.0]]))
+    assert np.isfinite(ground[0]).all() and not np.isfinite(ground[1]).all()

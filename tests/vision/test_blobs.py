@@ -175,3 +175,21 @@ def test_blob_crossed_by_shadow_edges_at_full_resolution_is_one_blob():
     assert big.sum() == 1
     assert blobs.area[big][0] == pytest.approx(np.pi * a * b, rel=0.06)
     assert blobs.semi_major[big][0] == pytest.approx(a, rel=0.05)
+
+
+def test_sky_is_no_shadow_when_the_ground_is_given():
+    # Above the horizon the sky is darker than the ground, flat and sharp-edged: read as a shadow, it
+    # agreed with a pole's shadow near the horizon across the ground between them, whose texture then
+    # read as a large white. Given the ground (below the horizon), nothing there is white.
+    h, w = 480, 640
+    rng = np.random.default_rng(1)
+    tex = cv2.GaussianBlur(rng.normal(0, 1, (h, w)).astype(np.float32), (0, 0), 3)
+    img = 120 * (1 + 0.08 * tex / tex.std())
+    y, x = np.mgrid[0:h, 0:w]
+    sky = y < 60
+    img[sky] = 0.7 * 120
+    band = np.abs((y - 150) - 0.15 * (x - 320)) < 12
+    img = np.where(band & ~sky, 0.5 * img, img) + rng.normal(0, 3, img.shape)
+    img = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    assert find_bright_blobs(img).area.max() > 10_000  # without it: the ground beyond the band is "white"
+    assert len(find_bright_blobs(img, ground=~sky)) == 0
