@@ -47,6 +47,9 @@ class BrightThreshold:
         The white level ``w`` (NaN when there is no bright tail).
     background : (M, N) ndarray of float32 or None
         The fitted illumination (grey levels); None with a fixed threshold.
+    shadow : (M, N) ndarray of float32 or None
+        The light of the shadows in ``background`` (``_shadow_light``'s
+        factor, 1 in the light); None when no shadow was found.
     """
 
     ratio: np.ndarray
@@ -55,6 +58,7 @@ class BrightThreshold:
     spread: float
     bright_mode: float
     background: np.ndarray | None
+    shadow: np.ndarray | None = None
 
 
 def _check_grey(grey: np.ndarray) -> np.ndarray:
@@ -141,7 +145,8 @@ def _robust_fit(A: np.ndarray, values: np.ndarray, keep: np.ndarray) -> tuple[np
 
 def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 0.2,
                      flatten: bool = True, smooth: float = 1.0, threshold: float | None = None,
-                     light: Literal["shadows", "smooth"] = "shadows") -> BrightThreshold:
+                     light: Literal["shadows", "smooth"] = "shadows",
+                     ground: np.ndarray | None = None) -> BrightThreshold:
     """Choose the brightness threshold of an image from its histogram (seed 001, 2.2.1).
 
     Parameters
@@ -169,6 +174,9 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         light of the shadows found on it (``"shadows"``, the notes'
         "Shadows"), or the smooth surface alone (``"smooth"``, as issue 4
         built it).
+    ground : (M, N) ndarray of bool, optional
+        The pixels that see the ground (e.g. below the horizon): only there
+        is the light of shadows read (default: everywhere).
 
     Returns
     -------
@@ -194,19 +202,21 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
         if white.any():
             background = _background(g, white)
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+    factor = None
     if flatten and light == "shadows":
-        background, chosen = _shadow_passes(g, background, chosen, k, min_contrast, smooth)
+        background, chosen, factor = _shadow_passes(g, background, chosen, k, min_contrast, smooth, ground)
     ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
-    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background)
+    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background, factor)
 
 
-def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float):
+def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float,
+                   ground: np.ndarray | None):
     """Background and threshold with the light of the shadows measured (``_shadow_light``)."""
-    factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level)
+    factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level, ground)
     if factor is None:
-        return surface, chosen
+        return surface, chosen, None
     background = surface * factor
-    return background, _threshold_ratio(g, background, k, min_contrast, smooth)
+    return background, _threshold_ratio(g, background, k, min_contrast, smooth), factor
 
 
 def _lit_level(ratio: np.ndarray) -> np.ndarray:
