@@ -24,6 +24,10 @@ The steps (defaults in brackets):
    each end (`hephaestos.vision.fit`). A region whose pixels lie [0.8] px
    or more (RMS) from its line holds two parallel edges: it is cut along
    the line and both halves are fitted again.
+5c. On a faint scene (its strong edges near the noise; needs ``noise``) a
+   coarse pass on the half-size image adds the edges the fine scale broke
+   into noise, as full-size regions of their own
+   (`hephaestos.vision.coarse`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
    noise level (`hephaestos.vision.noise`), its contrast and steepness
@@ -175,6 +179,7 @@ def detect_lines(
     attributes: bool = True,
     nfa_spacing: float = DEFAULT_NFA_SPACING,
     noise: NoiseLevel | None = None,
+    coarse: bool | None = None,
 ) -> Detection:
     """Find straight lines by line-support regions (seed 000, 6.5-6.6).
 
@@ -245,6 +250,14 @@ def detect_lines(
         noise.gradient``; without, they are not measured. The detector does
         not measure it itself: ``grey`` is smoothed, and the noise is
         measured before that.
+    coarse : bool, optional
+        Run the coarse pass (`hephaestos.vision.coarse.coarse_regions`):
+        detect on the half-size image too and add, after the fine lines, the
+        significant coarse lines on pixels no fine region holds. Default
+        (None): when ``noise`` is given and the scene's strong edges stand
+        near it (`hephaestos.vision.coarse.edge_snr` below
+        `~hephaestos.vision.coarse.DEFAULT_COARSE_EDGE_SNR`), so that a clear
+        scene pays nothing; the parameters record what was chosen.
 
     Returns
     -------
@@ -285,6 +298,7 @@ def detect_lines(
         end_extension=end_extension,
         split_rms=split_rms,
         nfa_spacing=nfa_spacing,
+        coarse=coarse,
     )
     if noise is not None and not isinstance(noise, NoiseLevel):
         raise ValueError(f"noise must be a NoiseLevel or None, got {type(noise).__name__}")
@@ -308,6 +322,10 @@ def detect_lines(
         pixel_labels, n_regions, fit = _split_and_refit(
             pixels, pixel_labels, n_regions, weights, values, fit, gradient, parameters
         )
+    if parameters["coarse"] is None:
+        parameters["coarse"] = _faint_scene(gradient, noise)
+    if parameters["coarse"]:
+        pixels, pixel_labels, values, fit = _add_coarse(grey, gradient, pixels, pixel_labels, values, fit, parameters)
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
@@ -356,6 +374,42 @@ def _split_and_refit(
     return labels, n_regions, fit
 
 
+def _faint_scene(gradient: Gradient, noise: NoiseLevel | None) -> bool:
+    """Whether the scene's edges stand near its noise, so that the coarse scale should help (needs the noise)."""
+    if noise is None:
+        return False
+    from hephaestos.vision.coarse import DEFAULT_COARSE_EDGE_SNR, edge_snr
+
+    return edge_snr(gradient, noise.gradient) < DEFAULT_COARSE_EDGE_SNR
+
+
+def _add_coarse(
+    grey: np.ndarray,
+    gradient: Gradient,
+    pixels: ActivePixels,
+    labels: np.ndarray,
+    values: tuple[np.ndarray, ...],
+    fit: LineFit,
+    parameters: dict[str, Any],
+) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...], LineFit]:
+    """Step 5c: the coarse scale's lines that no fine line covers, as regions after the fine ones."""
+    from hephaestos.vision.coarse import coarse_regions, merge_regions
+
+    if min(grey.shape) < 6:  # the half-size image would be below the detector's 3x3
+        return pixels, labels, values, fit
+    taken = pixels.image(labels > 0, dtype=bool)
+    added, added_labels, n_added, added_fit, added_values = coarse_regions(grey, taken, gradient, parameters)
+    if n_added == 0:
+        return pixels, labels, values, fit
+    pixels, labels, values = merge_regions(
+        (pixels, labels, values), (added, added_labels, added_values), len(fit.n_pixels)
+    )
+    joined = LineFit(**{
+        name: np.concatenate([getattr(fit, name), getattr(added_fit, name)]) for name in LineFit.__dataclass_fields__
+    })
+    return pixels, labels, values, joined
+
+
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     """The parameters as plain Python values; ValueError naming a bad one."""
     n_sectors = parameters["n_sectors"]
@@ -392,6 +446,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "end_extension": end_extension,
         "split_rms": split_rms,
         "nfa_spacing": nfa_spacing,
+        "coarse": None if parameters["coarse"] is None else bool(parameters["coarse"]),
     }
 
 

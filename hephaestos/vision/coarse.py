@@ -1,0 +1,233 @@
+"""A second, coarser scale for the detector: the edges that the fine scale breaks into noise.
+
+At the preprocessing's scale (a Gaussian of sigma 1.4) the ridge of a faint,
+blurred or noisy edge wanders in orientation by more than a sector, so its
+line-support regions break into pieces smaller than the smallest region, or
+into pieces with gaps between them, and the edge is lost in part or whole.
+Halving the image (a 5-tap Gaussian, then every second pixel) averages the
+gradient over four times the area: the noise's gradient falls faster with
+the smoothing than a blurred step's, the orientations agree along more of
+the edge and its region grows whole. The coarse scale alone finds less
+(neighbouring edges merge, short ones vanish), so it only adds to the fine
+one: each coarse region is carried back to the full image as the full-size
+gradient ridge pixels near its line that no fine region holds, and, when
+enough of them remain, fitted there like every other region. The detector
+then measures its attributes and significance on the full image with the
+others; only lines significant beyond the fine scale's bound join
+(:data:`DEFAULT_COARSE_LOG10_NFA`), because the coarse scale is a second
+round of tests.
+
+The pass costs about half the fine detection's time, so the detector runs it
+only on scenes whose strong edges stand near the noise (:func:`edge_snr`):
+faint, noisy or blurred ones (`hephaestos.vision.detector.detect_lines`).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+
+from hephaestos.vision.fit import LineFit, fit_region_pixels
+from hephaestos.vision.gradient import Gradient, gradient_at
+from hephaestos.vision.regions import ActivePixels
+from hephaestos.vision.significance import line_significance
+
+__all__ = [
+    "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr",
+    "merge_regions",
+]
+
+#: The coarse pass runs when the scene's strong edges (the 99th percentile of
+#: the gradient magnitude) stand less than this many times the gradient's
+#: noise above zero: faint, noisy or blurred scenes. Set on the tuning seeds,
+#: between the blurred scenes (at most 10.1) and the default ones (at least
+#: 11.2), so that scenes whose edges the fine scale finds pay nothing.
+DEFAULT_COARSE_EDGE_SNR = 10.5
+
+#: Half-width (px, full image) of the band about a coarse line from which its
+#: full-size region is taken: the coarse line is good to about a coarse
+#: pixel's half-width, and a fine ridge lies within a pixel of its edge.
+DEFAULT_COARSE_BAND = 1.5
+#: A coarse line joins only when its full-size significance is below this
+#: log10 NFA, an expected false alarm per thousand images rather than per
+#: image: the coarse scale is a second round of tests, and its smoothing
+#: correlates the orientations over more than the significance's spacing.
+DEFAULT_COARSE_LOG10_NFA = -3.0
+
+# The detector's parameters the coarse pass shares (its floor is its own).
+_COARSE_PARAMETERS = (
+    "n_sectors", "rotation", "min_region_pixels", "floor_factor", "two_schemes", "ridges", "bridge",
+    "bridge_factor", "weighted_fit", "end_extension", "split_rms",
+)
+# The full-size pixels each coarse pixel stands for: pyrDown centres coarse
+# pixel i on full pixel 2 i, so it reaches from 2 i - 1 to 2 i + 1.
+_SPREAD = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])
+
+
+def edge_snr(gradient: Gradient, gradient_noise: float) -> float:
+    """The 99th percentile of the gradient magnitude over the gradient's noise (every fourth pixel and row).
+
+    How far the scene's strong edges stand above the noise at the fine
+    scale: high when the fine scale is enough, low when the noise, a low
+    contrast or blur brings the edges near the noise.
+    """
+    sample = np.asarray(gradient.magnitude[::4, ::4], np.float32).ravel()
+    rank = int(0.99 * (sample.size - 1))
+    return float(np.partition(sample, rank)[rank]) / max(float(gradient_noise), 1e-12)
+
+
+def coarse_regions(
+    grey: np.ndarray,
+    taken: np.ndarray,
+    gradient: Gradient,
+    parameters: dict[str, Any],
+    *,
+    band: float | None = None,
+    max_log10_nfa: float | None = None,
+) -> tuple[ActivePixels, np.ndarray, int, LineFit, tuple[np.ndarray, ...]]:
+    """The full-size regions of the coarse scale's lines that the fine regions leave free, fitted.
+
+    Parameters
+    ----------
+    grey : (H, W) float32
+        The image the fine scale saw.
+    taken : (H, W) bool
+        The pixels of the fine regions (a pixel belongs to one region).
+    gradient : Gradient
+        The full image's gradient.
+    parameters : dict
+        The detector's checked parameters; the coarse pass uses the same,
+        with its own automatic floor.
+    band, max_log10_nfa
+        See :data:`DEFAULT_COARSE_BAND`, :data:`DEFAULT_COARSE_LOG10_NFA`.
+
+    Returns
+    -------
+    pixels, labels, n, fit, values
+        The new regions' pixels (raster order), their ids 1..n, the fit of
+        each region at full size, and ``gradient_at`` of the pixels.
+    """
+    from hephaestos.vision.detector import detect_lines  # the detector calls this module
+
+    band = DEFAULT_COARSE_BAND if band is None else band
+    max_log10_nfa = DEFAULT_COARSE_LOG10_NFA if max_log10_nfa is None else max_log10_nfa
+    options = {k: parameters[k] for k in _COARSE_PARAMETERS}
+    coarse = detect_lines(cv2.pyrDown(grey), attributes=False, coarse=False, **options)
+    endpoints = coarse.endpoints * 2.0
+    pixels, labels, n = _band_pixels(
+        coarse.labels, endpoints, taken, gradient, band, parameters["min_region_pixels"]
+    )
+    values = gradient_at(grey, pixels.x, pixels.y)
+    weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
+    fit = fit_region_pixels(
+        pixels, labels, n, gradient, weights=weights, extend=parameters["end_extension"], pixel_gradient=values[1:3]
+    )
+    across = np.tile([-band - 0.5, band + 0.5], (n, 1))
+    significance = line_significance(
+        gradient, fit.endpoints, across, n_sectors=parameters["n_sectors"], spacing=parameters["nfa_spacing"]
+    )
+    return _subset(pixels, labels, fit, values, significance["log10_nfa"] < max_log10_nfa)
+
+
+def _band_pixels(
+    coarse_labels: np.ndarray, endpoints: np.ndarray, taken: np.ndarray, gradient: Gradient, band: float,
+    min_pixels: int,
+) -> tuple[ActivePixels, np.ndarray, int]:
+    """Each coarse region's free full-size ridge pixels within ``band`` of its line; regions of too few dropped."""
+    height, width = taken.shape
+    rows, cols = np.nonzero(coarse_labels)
+    owner = np.repeat(coarse_labels[rows, cols], len(_SPREAD))
+    row = (2 * rows[:, None] + _SPREAD[:, 0]).ravel()
+    col = (2 * cols[:, None] + _SPREAD[:, 1]).ravel()
+    inside = (row >= 0) & (row < height) & (col >= 0) & (col < width)
+    owner, index = owner[inside], (row * width + col)[inside]
+    free = ~taken.ravel()[index]
+    owner, index = owner[free], index[free]
+    # One pixel, one region (the last coarse pixel to reach it), in raster order.
+    image = np.zeros(height * width, np.int32)
+    image[index] = owner
+    marked = np.zeros(height * width, bool)  # flatnonzero is several times faster on a boolean image
+    marked[index] = True
+    index = np.flatnonzero(marked)
+    owner = image[index]
+    row, col = np.divmod(index, width)
+    # Each line's frame once, then per pixel: the distance across it and the position along it.
+    delta = endpoints[:, 2:] - endpoints[:, :2]
+    length = np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-9)
+    unit = delta / length[:, None]
+    k = owner - 1
+    rel_x, rel_y = col - endpoints[k, 0], row - endpoints[k, 1]
+    across = np.abs(rel_x * unit[k, 1] - rel_y * unit[k, 0])
+    along = rel_x * unit[k, 0] + rel_y * unit[k, 1]
+    keep = (across <= band) & (along >= -1.0) & (along <= length[k] + 1.0)
+    keep[keep] = _on_ridge(gradient, index[keep], width)
+    counts = np.bincount(owner[keep], minlength=len(endpoints) + 1)
+    alive = counts >= min_pixels
+    alive[0] = False
+    renumber = np.zeros(len(alive), np.int64)
+    renumber[alive] = np.arange(1, int(alive.sum()) + 1)
+    keep &= alive[owner]
+    pixels = ActivePixels(
+        index=index[keep], x=col[keep].astype(np.float64), y=row[keep].astype(np.float64), shape=taken.shape
+    )
+    return pixels, renumber[owner[keep]], int(alive.sum())
+
+
+def _on_ridge(gradient: Gradient, index: np.ndarray, width: int) -> np.ndarray:
+    """(m,) bool: the pixels (flat ``index``) whose magnitude is not below either neighbour's across the edge.
+
+    The test of `hephaestos.vision._sectors.ridge_mask` (the gradient's
+    direction rounded to one of four axes; outside the image a pixel is its
+    own neighbour), made at the given pixels only.
+    """
+    magnitude = gradient.magnitude.ravel()
+    gx, gy = gradient.gx.ravel()[index], gradient.gy.ravel()[index]
+    # The nearest of the axes 0, 45, 90 and 135 degrees: tan(22.5 degrees) bounds each.
+    tan = np.float32(np.tan(np.pi / 8))
+    ax, ay = np.abs(gx), np.abs(gy)
+    axis = np.where(ay <= tan * ax, 0, np.where(ax <= tan * ay, 2, np.where((gx > 0) == (gy > 0), 1, 3)))
+    step_x, step_y = np.array([1, 1, 0, -1])[axis], np.array([0, 1, 1, 1])[axis]
+    row, col = np.divmod(index, width)
+    height = magnitude.size // width
+    ahead = np.clip(row + step_y, 0, height - 1) * width + np.clip(col + step_x, 0, width - 1)
+    behind = np.clip(row - step_y, 0, height - 1) * width + np.clip(col - step_x, 0, width - 1)
+    here = magnitude[index]
+    return (here >= magnitude[ahead]) & (here >= magnitude[behind])
+
+
+def _subset(
+    pixels: ActivePixels, labels: np.ndarray, fit: LineFit, values: tuple[np.ndarray, ...], keep: np.ndarray
+) -> tuple[ActivePixels, np.ndarray, int, LineFit, tuple[np.ndarray, ...]]:
+    """The regions of ``keep`` (by id - 1) alone, renumbered 1..n in their order."""
+    renumber = np.zeros(len(keep) + 1, np.int64)
+    renumber[1:][keep] = np.arange(1, int(keep.sum()) + 1)
+    new = renumber[labels]
+    on = new > 0
+    kept = ActivePixels(index=pixels.index[on], x=pixels.x[on], y=pixels.y[on], shape=pixels.shape)
+    fit = LineFit(**{name: getattr(fit, name)[keep] for name in LineFit.__dataclass_fields__})
+    return kept, new[on], int(keep.sum()), fit, tuple(v[on] for v in values)
+
+
+def merge_regions(
+    first: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
+    second: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
+    n_first: int,
+) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]]:
+    """Two labelled pixel lists as one in raster order; the second's ids follow the first's.
+
+    The first list's pixels of no region (label 0) are left out: a pixel of
+    the second may be one of them.
+    """
+    (p1, l1, v1), (p2, l2, v2) = first, second
+    own = l1 > 0
+    index = np.concatenate([p1.index[own], p2.index])
+    order = np.argsort(index, kind="stable")
+    pixels = ActivePixels(
+        index=index[order], x=np.concatenate([p1.x[own], p2.x])[order],
+        y=np.concatenate([p1.y[own], p2.y])[order], shape=p1.shape,
+    )
+    labels = np.concatenate([l1[own], l2 + n_first])[order]
+    values = tuple(np.concatenate([a[own], b])[order] for a, b in zip(v1, v2))
+    return pixels, labels, values
