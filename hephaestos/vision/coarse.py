@@ -56,6 +56,12 @@ DEFAULT_COARSE_BAND = 1.5
 #: correlates the orientations over more than the significance's spacing.
 DEFAULT_COARSE_LOG10_NFA = -3.0
 
+# A coarse line is an edge the fine scale found when more than _MAX_FOUND of
+# its length runs within _FOUND_REACH px (the scoring's tolerance) of the
+# pixels of significant fine lines (see `coarse_regions`' ``found``).
+_MAX_FOUND = 0.8
+_FOUND_REACH = 2
+
 # The detector's parameters the coarse pass shares (its floor is its own).
 _COARSE_PARAMETERS = (
     "n_sectors", "rotation", "min_region_pixels", "floor_factor", "two_schemes", "ridges", "bridge",
@@ -81,13 +87,14 @@ def edge_snr(gradient: Gradient, gradient_noise: float) -> float:
 def coarse_regions(
     grey: np.ndarray,
     taken: np.ndarray,
+    found: np.ndarray,
     gradient: Gradient,
     parameters: dict[str, Any],
     *,
     band: float | None = None,
     max_log10_nfa: float | None = None,
 ) -> tuple[ActivePixels, np.ndarray, int, LineFit, tuple[np.ndarray, ...]]:
-    """The full-size regions of the coarse scale's lines that the fine regions leave free, fitted.
+    """The full-size regions of the coarse scale's lines on the pixels the fine regions leave free.
 
     Parameters
     ----------
@@ -95,6 +102,11 @@ def coarse_regions(
         The image the fine scale saw.
     taken : (H, W) bool
         The pixels of the fine regions (a pixel belongs to one region).
+    found : (H, W) bool
+        The pixels of the fine regions whose lines are significant: a coarse
+        line that runs along them for more than :data:`_MAX_FOUND` of its
+        length is an edge the fine scale found, and is left out (two lines
+        of one edge would mislead what reads the drawing, such as a tracker).
     gradient : Gradient
         The full image's gradient.
     parameters : dict
@@ -106,8 +118,8 @@ def coarse_regions(
     Returns
     -------
     pixels, labels, n, fit, values
-        The new regions' pixels (raster order), their ids 1..n, the fit of
-        each region at full size, and ``gradient_at`` of the pixels.
+        The new regions' pixels (raster order), their ids 1..n, n, their
+        fit, and ``gradient_at`` of the pixels.
     """
     from hephaestos.vision.detector import detect_lines  # the detector calls this module
 
@@ -128,7 +140,25 @@ def coarse_regions(
     significance = line_significance(
         gradient, fit.endpoints, across, n_sectors=parameters["n_sectors"], spacing=parameters["nfa_spacing"]
     )
-    return _subset(pixels, labels, fit, values, significance["log10_nfa"] < max_log10_nfa)
+    keep = significance["log10_nfa"] < max_log10_nfa
+    keep[keep] = _share_along(fit.endpoints[keep], found) <= _MAX_FOUND
+    return _subset(pixels, labels, fit, values, keep)
+
+
+def _share_along(endpoints: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """(k,) the share of each line's length that runs within the scoring's 2 px of a pixel of ``mask``."""
+    if len(endpoints) == 0:
+        return np.zeros(0)
+    height, width = mask.shape
+    reach = 2 * _FOUND_REACH + 1
+    near = cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (reach, reach))) > 0
+    length = np.hypot(endpoints[:, 2] - endpoints[:, 0], endpoints[:, 3] - endpoints[:, 1])
+    count = np.maximum(np.ceil(length), 1).astype(np.int64)
+    owner = np.repeat(np.arange(len(endpoints)), count)
+    t = (np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 0.5) / count[owner]
+    col = np.clip(np.rint(endpoints[owner, 0] + t * (endpoints[owner, 2] - endpoints[owner, 0])), 0, width - 1)
+    row = np.clip(np.rint(endpoints[owner, 1] + t * (endpoints[owner, 3] - endpoints[owner, 1])), 0, height - 1)
+    return np.bincount(owner, near[row.astype(np.intp), col.astype(np.intp)], len(endpoints)) / count
 
 
 def _band_pixels(
@@ -213,9 +243,8 @@ def _subset(
 def merge_regions(
     first: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
     second: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
-    n_first: int,
 ) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]]:
-    """Two labelled pixel lists as one in raster order; the second's ids follow the first's.
+    """Two labelled pixel lists (labels already in the final ids) as one, in raster order.
 
     The first list's pixels of no region (label 0) are left out: a pixel of
     the second may be one of them.
@@ -228,6 +257,6 @@ def merge_regions(
         index=index[order], x=np.concatenate([p1.x[own], p2.x])[order],
         y=np.concatenate([p1.y[own], p2.y])[order], shape=p1.shape,
     )
-    labels = np.concatenate([l1[own], l2 + n_first])[order]
+    labels = np.concatenate([l1[own], l2])[order]
     values = tuple(np.concatenate([a[own], b])[order] for a, b in zip(v1, v2))
     return pixels, labels, values

@@ -46,7 +46,7 @@ from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_reg
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.noise import NoiseLevel
 from hephaestos.vision.regions import ActivePixels, region_pixels
-from hephaestos.vision.significance import DEFAULT_NFA_SPACING
+from hephaestos.vision.significance import DEFAULT_NFA_SPACING, line_significance
 
 __all__ = [
     "DEFAULT_BRIDGE_FACTOR",
@@ -392,18 +392,24 @@ def _add_coarse(
     fit: LineFit,
     parameters: dict[str, Any],
 ) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...], LineFit]:
-    """Step 5c: the coarse scale's lines that no fine line covers, as regions after the fine ones."""
+    """Step 5c: the coarse scale's new lines as regions after the fine ones, which keep their ids and fit."""
     from hephaestos.vision.coarse import coarse_regions, merge_regions
 
     if min(grey.shape) < 6:  # the half-size image would be below the detector's 3x3
         return pixels, labels, values, fit
     taken = pixels.image(labels > 0, dtype=bool)
-    added, added_labels, n_added, added_fit, added_values = coarse_regions(grey, taken, gradient, parameters)
+    # The fine lines significant by themselves, counted on a 2 px wide rectangle (rough, for this
+    # choice only; the attributes measure it on each region's extent): the edges the fine scale found.
+    significant = line_significance(
+        gradient, fit.endpoints, np.tile([-1.0, 1.0], (len(fit.n_pixels), 1)), n_sectors=parameters["n_sectors"],
+        spacing=parameters["nfa_spacing"],
+    )["log10_nfa"] < 0
+    found = pixels.image(np.r_[False, significant][labels], dtype=bool)
+    added, added_labels, n_added, added_fit, added_values = coarse_regions(grey, taken, found, gradient, parameters)
     if n_added == 0:
         return pixels, labels, values, fit
-    pixels, labels, values = merge_regions(
-        (pixels, labels, values), (added, added_labels, added_values), len(fit.n_pixels)
-    )
+    n_fine = len(fit.n_pixels)
+    pixels, labels, values = merge_regions((pixels, labels, values), (added, added_labels + n_fine, added_values))
     joined = LineFit(**{
         name: np.concatenate([getattr(fit, name), getattr(added_fit, name)]) for name in LineFit.__dataclass_fields__
     })

@@ -37,13 +37,13 @@ def test_coarse_pass_finds_a_faint_blurred_edge_the_fine_scale_breaks():
     assert score_segments(both.endpoints, TRUTH).recall > 0.9
 
 
-def test_added_lines_are_measured_on_the_full_image_and_significant():
+def test_added_lines_follow_the_fine_ones_and_are_measured_on_the_full_image():
     image = _faint_edge()
     fine = detect_image(image, coarse=False).detection
     both = detect_image(image).detection
     n_fine, n = len(fine), len(both)
     assert n > n_fine
-    # The fine lines come first, unchanged; the added ones follow.
+    # The fine lines come first, unchanged; the added ones follow, significant beyond the fine bound.
     np.testing.assert_array_equal(both.endpoints[:n_fine], fine.endpoints)
     added = slice(n_fine, n)
     assert np.all(np.asarray(both.attributes["log10_nfa"])[added] < DEFAULT_COARSE_LOG10_NFA)
@@ -53,6 +53,22 @@ def test_added_lines_are_measured_on_the_full_image_and_significant():
     for name in ("contrast", "steepness", "mos", "contrast_snr"):
         assert np.all(np.isfinite(np.asarray(both.attributes[name], float)[added])), name
     assert len(both.attributes["neighbours"]) == n
+
+
+def test_an_edge_the_fine_scale_found_gets_no_second_line():
+    from hephaestos.vision.coarse import coarse_regions
+
+    image = detect_image(_faint_edge(), coarse=False)
+    fine = image.detection
+    taken = fine.labels > 0
+    parameters = dict(fine.parameters)
+    on_edge = lambda fit: int((score_segments(TRUTH, fit.endpoints).detected_matched > 0).sum())
+    nothing_found = np.zeros_like(taken)
+    assert on_edge(coarse_regions(image.image, taken, nothing_found, fine.gradient, parameters)[3]) >= 1
+    # Significant fine lines along the edge: the coarse line would be the same edge again.
+    edge_found = np.zeros_like(taken)
+    edge_found[:, 94:98] = True
+    assert on_edge(coarse_regions(image.image, taken, edge_found, fine.gradient, parameters)[3]) == 0
 
 
 def test_clear_scene_and_unknown_noise_skip_the_coarse_pass():
@@ -88,7 +104,7 @@ def test_merge_regions_keeps_raster_order_and_drops_unlabelled_pixels():
     first = ActivePixels(index=np.array([0, 5, 9]), x=np.array([0.0, 1.0, 1.0]), y=np.array([0.0, 1.0, 2.0]), shape=shape)
     second = ActivePixels(index=np.array([5, 6]), x=np.array([1.0, 2.0]), y=np.array([1.0, 1.0]), shape=shape)
     values = lambda p: (p.index.astype(np.float32),)
-    pixels, labels, merged = merge_regions((first, np.array([1, 0, 2]), values(first)), (second, np.array([1, 1]), values(second)), 2)
+    pixels, labels, merged = merge_regions((first, np.array([1, 0, 2]), values(first)), (second, np.array([3, 3]), values(second)))
     np.testing.assert_array_equal(pixels.index, [0, 5, 6, 9])
     np.testing.assert_array_equal(labels, [1, 3, 3, 2])
     np.testing.assert_array_equal(merged[0], [0, 5, 6, 9])
