@@ -17,7 +17,7 @@ others; only lines significant beyond the fine scale's bound join
 (:data:`DEFAULT_COARSE_LOG10_NFA`), because the coarse scale is a second
 round of tests.
 
-The pass costs about half the fine detection's time, so the detector runs it
+The pass costs about as much as the fine detection, so the detector runs it
 only on scenes whose strong edges stand near the noise (:func:`edge_snr`):
 faint, noisy or blurred ones (`hephaestos.vision.detector.detect_lines`).
 """
@@ -42,8 +42,9 @@ __all__ = [
 #: The coarse pass runs when the scene's strong edges (the 99th percentile of
 #: the gradient magnitude) stand less than this many times the gradient's
 #: noise above zero: faint, noisy or blurred scenes. Set on the tuning seeds,
-#: between the blurred scenes (at most 10.1) and the default ones (at least
-#: 11.2), so that scenes whose edges the fine scale finds pay nothing.
+#: between the blurred family and the default one, so that scenes whose edges
+#: the fine scale finds pay nothing; the margin is thin (docs/benchmarks.md,
+#: "Scene families").
 DEFAULT_COARSE_EDGE_SNR = 10.5
 
 #: Half-width (px, full image) of the band about a coarse line from which its
