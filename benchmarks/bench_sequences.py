@@ -51,7 +51,13 @@ observations lie on, within 3 px and 3 degrees):
 Seeds: the survey's defaults were set while developing on seed 1 (``--seeds 1``);
 the table in docs/benchmarks.md is of the held-out seeds 10 and 11 (the default).
 
-Command: ``python benchmarks/bench_sequences.py [--seeds 10 11 12] [--trajectory sweep|arc|both]``
+With ``--generated N`` the random panels of
+``hephaestos.simulation.random_workpieces`` (seeds 300 to 300 + N - 1: two
+plates, a butt seam, 2-5 stiffeners, walls, brackets) join the bundled
+workpieces (``--only-generated``: instead of them).
+
+Command: ``python benchmarks/bench_sequences.py [--seeds 10 11 12] [--trajectory sweep|arc|both]
+[--generated N [--only-generated]]``
 """
 
 from __future__ import annotations
@@ -63,6 +69,7 @@ import numpy as np
 
 from hephaestos.domain_db import Pose, Trajectory, bundled_fixture
 from hephaestos.geometry.lines3d import reconstruct_line
+from hephaestos.simulation.random_workpieces import random_workpiece
 from hephaestos.simulation.sequences import render_sequence
 from hephaestos.surveys.sequence import detect_sequence, survey_sequence
 from hephaestos.vision.tracking import track_endpoint_boxes
@@ -262,10 +269,15 @@ def main() -> None:
     ap.add_argument("--workpieces", nargs="+")
     ap.add_argument("--cameras", nargs="+", default=["thesis-mx", "dtu-calibrated"])
     ap.add_argument("--trajectory", choices=["sweep", "arc", "both"], default="both")
+    ap.add_argument("--generated", type=int, default=0, metavar="N",
+                    help="Add N random panels (hephaestos.simulation.random_workpieces, seeds 300...).")
+    ap.add_argument("--only-generated", action="store_true", help="Leave the bundled workpieces out.")
     args = ap.parse_args()
     fx = bundled_fixture()
     cams = {c.name: c for c in fx.cameras}
-    wps = [w for w in fx.workpieces if not args.workpieces or w.code in args.workpieces]
+    wps = ([] if args.only_generated else list(fx.workpieces)) + [random_workpiece(300 + i)[0]
+                                                                  for i in range(args.generated)]
+    wps = [w for w in wps if not args.workpieces or w.code in args.workpieces]
     # Warm up the detector's compiled kernels so that the timing is of the work.
     warm = np.random.default_rng(0).integers(40, 200, (128, 128)).astype(np.uint8)
     warm[:, 64:] //= 2
