@@ -225,16 +225,18 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
     for k, seam in enumerate(workpiece.seams):
         path = np.asarray(seam.path, float)
         a, b = path[0], path[-1]  # a straight seam (the bundled ones are); a polyline is taken end to end
+        length = float(np.linalg.norm(b - a))
+        u = (b - a) / length
         near = {}
         for i, ln in enumerate(lines):
-            span = _observed_span(ln, a, b, max_angle_deg)
+            span = _observed_span(ln, a, u, length, max_angle_deg)
             if span is not None:
-                near[i] = _on_line(ln, span, a, b)
-                found.append((_deviation(near[i], a, b), k, (i,), near[i], ln.sigma))
+                near[i] = _on_line(ln, span, a, u)
+                found.append((_deviation(near[i], a, u), k, (i,), near[i], ln.sigma))
         if seam.type.value == "butt":
-            for i, j in _pairs_across(near, a, b):
-                ends = _middle(lines[i], lines[j], near[i], near[j], a, b)
-                found.append((_deviation(ends, a, b), k, (i, j), ends, float(np.hypot(lines[i].sigma,
+            for i, j in _pairs_across(near, a, u):
+                ends = _middle(lines[i], lines[j], near[i], near[j], a, u)
+                found.append((_deviation(ends, a, u), k, (i, j), ends, float(np.hypot(lines[i].sigma,
                                                                                       lines[j].sigma) / 2)))
     found = [f for f in found if f[0] <= max_mm]
     taken_seam, taken_line, best = set(), set(), {}
@@ -253,10 +255,10 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
     return out
 
 
-def _observed_span(ln: Line3D, a: np.ndarray, b: np.ndarray, max_angle_deg: float) -> tuple[float, float] | None:
-    """The part (from, to; mm along a-b) of the seam a-b that a measurable line near its direction was seen along."""
-    length = float(np.linalg.norm(b - a))
-    u = (b - a) / length
+def _observed_span(ln: Line3D, a: np.ndarray, u: np.ndarray, length: float,
+                   max_angle_deg: float) -> tuple[float, float] | None:
+    """The part (from, to; mm along ``u`` from ``a``) of a seam of ``length`` that a measurable line near its
+    direction was seen along."""
     if not ln.measurable or np.degrees(np.arccos(min(1.0, abs(float(ln.direction @ u))))) > max_angle_deg:
         return None
     lo, hi = sorted(((ln.endpoints - a) @ u).tolist())
@@ -265,32 +267,30 @@ def _observed_span(ln: Line3D, a: np.ndarray, b: np.ndarray, max_angle_deg: floa
     return max(lo, 0.0), min(hi, length)
 
 
-def _on_line(ln: Line3D, span: tuple[float, float], a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _on_line(ln: Line3D, span: tuple[float, float], a: np.ndarray, u: np.ndarray) -> np.ndarray:
     """(2, 3) the points of ``ln`` nearest the seam's points at ``span``."""
-    u = (b - a) / np.linalg.norm(b - a)
     return np.stack([ln.point + ((a + t * u - ln.point) @ ln.direction) * ln.direction for t in span])
-def _deviation(ends: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    u = (b - a) / np.linalg.norm(b - a)
+
+
+def _deviation(ends: np.ndarray, a: np.ndarray, u: np.ndarray) -> float:
     return max(_dist_to_line(e, a, u) for e in ends)
 
 
-def _pairs_across(near: dict[int, np.ndarray], a: np.ndarray, b: np.ndarray) -> list[tuple[int, int]]:
+def _pairs_across(near: dict[int, np.ndarray], a: np.ndarray, u: np.ndarray) -> list[tuple[int, int]]:
     """Pairs of the lines near a seam that lie on opposite sides of it (their offsets from it point apart)."""
-    u = (b - a) / np.linalg.norm(b - a)
     offset = {i: (w := ends.mean(axis=0) - a) - (w @ u) * u for i, ends in near.items()}
     keys = sorted(near)
     return [(i, j) for n, i in enumerate(keys) for j in keys[n + 1:] if offset[i] @ offset[j] < 0]
 
 
 def _middle(li: Line3D, lj: Line3D, ends_i: np.ndarray, ends_j: np.ndarray, a: np.ndarray,
-            b: np.ndarray) -> np.ndarray:
+            u: np.ndarray) -> np.ndarray:
     """(2, 3) the line midway between two lines, over the part of the seam both were seen along."""
-    u = (b - a) / np.linalg.norm(b - a)
     ti, tj = sorted(((ends_i - a) @ u).tolist()), sorted(((ends_j - a) @ u).tolist())
     span = (max(ti[0], tj[0]), min(ti[1], tj[1]))
     if span[0] >= span[1]:
         span = (min(ti[0], tj[0]), max(ti[1], tj[1]))  # seen along different parts: the middle over both
-    return (_on_line(li, span, a, b) + _on_line(lj, span, a, b)) / 2
+    return (_on_line(li, span, a, u) + _on_line(lj, span, a, u)) / 2
 
 
 def _dist_to_line(p: np.ndarray, a: np.ndarray, u: np.ndarray) -> float:

@@ -276,17 +276,9 @@ def _ambiguous(lined: list[_Track], f: int, P: np.ndarray, C: np.ndarray, depths
     return clash.any(axis=1)
 
 
-def _collinear_members(cur: np.ndarray, members: np.ndarray, max_angle: float, max_dist: float) -> np.ndarray:
-    """The candidates matched to one track that lie on one line with the longest of them.
-
-    Before its depth is known a track is predicted at many depths, and parallel lines a few pixels
-    apart (the two sides of a groove) can each fit one: they are one observation only if collinear.
-    """
-    if len(members) < 2:
-        return members
-    longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
-    on_line = np.isfinite(_match_costs(cur[longest][None, None], cur[members], max_angle, max_dist, np.inf)[0])
-    return members[on_line]
+def _collinear_with(seg: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float) -> np.ndarray:
+    """(M,) bool: the candidates on the line of ``seg`` (angle and endpoint distance within the limits)."""
+    return np.isfinite(_match_costs(seg[None, None], cand, max_angle, max_dist, np.inf)[0])
 
 
 def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndarray]:
@@ -378,9 +370,13 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
             ok = np.isfinite(cost[best, np.arange(len(cur))])
             taken[ok] = best[ok]
             for k in np.unique(taken[ok]):
-                members = _collinear_members(cur, np.flatnonzero(taken == k), max_angle_deg, max_distance_px)
-                taken[np.setdiff1d(np.flatnonzero(taken == k), members)] = -1
+                members = np.flatnonzero(taken == k)
                 longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
+                # Before its depth is known a track is predicted at many depths, and parallel lines a few
+                # pixels apart (the two sides of a groove) can each fit one: one observation only if collinear.
+                apart = ~_collinear_with(cur[longest], cur[members], max_angle_deg, max_distance_px)
+                taken[members[apart]] = -1
+                members = members[~apart]
                 active[k].add(f, int(longest), _fit(cur[members]), len(members), P)
         free = np.flatnonzero(taken < 0)
         for group in _groups(cur[free], max_angle_deg, max_distance_px):
