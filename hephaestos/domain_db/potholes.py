@@ -204,8 +204,8 @@ def ground_mask(camera: PinholeCamera, z: float = 0.0) -> np.ndarray:
     Above the plane's horizon (the sky, a treeline) nothing lies on the
     ground, nor does a shadow on it: the blob finder's light of the shadows
     reads only these pixels (``find_bright_blobs(ground=...)``). The rays are
-    those of the ideal camera (a row of the image's width per row, one
-    direction each: a ray's height is affine in the ideal pixel).
+    those of the ideal camera: a ray's height component is affine in the
+    ideal pixel, so three rays give it for every pixel.
     """
     h, w = camera.height, camera.width
     # d_z of the ray through ideal pixel (u, v) is affine in (u, v): three rays give it everywhere.

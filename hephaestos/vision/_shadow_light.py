@@ -15,7 +15,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-__all__ = ["edge_reach", "shadow_factor"]
+__all__ = ["DEAD_ZONE", "edge_reach", "shadow_factor"]
 
 _WORK_SIDE = 256  # px: the light is measured at about this size (the image's shorter side)
 _PRE_SMOOTH = 1.0  # working px: sensor noise and grain smoothed first
@@ -27,7 +27,7 @@ _REACHES = (0.08, 0.15, 0.25)  # the light is read this far to both sides (fract
 # the longest beyond half of any whole pothole's image, the shorter ones for a shadow that runs on not far) ...
 _DIRECTIONS = 32  # ... in this many directions
 _SAME = 0.85  # the two sides agree when the darker is at least this fraction of the lighter
-_DEAD = 0.05  # a level within 5 % of the lit ground's is the ground's own texture, not a shadow ...
+DEAD_ZONE = 0.05  # a level within 5 % of the lit ground's is the ground's own texture, not a shadow ...
 _SHARP = 0.02  # ... nor a darker region whose edge is softer than this (light per working px)
 _MIN_SHADOW = 0.002  # ... or smaller than this fraction of the image
 
@@ -94,7 +94,7 @@ def _across(light: np.ndarray, reaches) -> np.ndarray:
 
 def _sharp_shadows(g: np.ndarray, min_area: int) -> np.ndarray:
     """The dark regions of ``g`` whose edges are sharp (shadows), not soft (the texture's dips); a mask."""
-    dark = (g < 1.0 - 2.0 * _DEAD).astype(np.uint8)
+    dark = (g < 1.0 - 2.0 * DEAD_ZONE).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(dark, connectivity=8)
     edge = (dark > 0) & (cv2.erode(dark, np.ones((3, 3), np.uint8)) == 0)
     slope = np.hypot(cv2.Sobel(g, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(g, cv2.CV_32F, 0, 1, ksize=3)) / 8.0
@@ -158,5 +158,5 @@ def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.n
     reaches = [r * side for r in _REACHES]
     g = np.minimum(g, _across(g, reaches))
     near = cv2.dilate(shade.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=int(max(reaches))) > 0
-    factor = np.where(near, _knee(g, _DEAD), 1.0).astype(np.float32)
+    factor = np.where(near, _knee(g, DEAD_ZONE), 1.0).astype(np.float32)
     return cv2.resize(factor, (w, h), interpolation=cv2.INTER_LINEAR)

@@ -91,8 +91,7 @@ import cv2
 import numpy as np
 
 from hephaestos.vision._bright_threshold import BrightThreshold, bright_threshold
-from hephaestos.vision._shadow_light import _DEAD as _SHADOW_DEAD
-from hephaestos.vision._shadow_light import edge_reach
+from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach
 
 __all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs"]
 
@@ -241,7 +240,7 @@ def _bridge_shadow_edges(binary: np.ndarray, factor: np.ndarray) -> np.ndarray:
     box = np.ones((d, d), np.uint8)
     # The edge zone: where the factor changes within the reach by more than
     # the depth of the texture's own dips (``_shadow_light``'s knee).
-    zone = (cv2.dilate(factor, box) - cv2.erode(factor, box)) > 2.0 * _SHADOW_DEAD
+    zone = (cv2.dilate(factor, box) - cv2.erode(factor, box)) > 2.0 * DEAD_ZONE
     if not zone.any():
         return binary
     smooth = cv2.GaussianBlur(factor, (0, 0), 0.5 * reach)
