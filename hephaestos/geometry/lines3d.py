@@ -47,6 +47,8 @@ __all__ = ["Line3D", "observation_planes", "camera_centres", "intersect_planes",
            "projection_residuals"]
 
 _MIN_PLANES = 2
+# Runs of views the jackknife of a line's position leaves out in turn (`_jackknife_sigma`).
+_JACKKNIFE_GROUPS = 4
 
 
 @dataclass(frozen=True)
@@ -75,8 +77,10 @@ class Line3D:
         Standard deviation of the line's position across itself, in its worst
         direction (world units): the planes' residual, or the pixel noise
         carried to the line's distance when that is larger, divided by the
-        smaller singular value of the normals across the line. Infinite when
-        not measurable.
+        smaller singular value of the normals across the line; or, when
+        larger, the spread at its endpoints of the lines intersected without
+        each quarter of the views in turn (a jackknife, which sees errors
+        that neighbouring views share). Infinite when not measurable.
     plane_angle_deg : float
         Angle the inlier planes span about the line (degrees): for two planes
         the angle between them; about the baseline over the distance for a
@@ -307,19 +311,45 @@ def _describe(P, segments, planes, centres, inliers, direction, point, across, p
     mean_plane = _mean_plane(used)
     plane_angle = _plane_span(used, mean_plane, direction)
     motion_angle = _motion_angle(c, mean_plane)
-    measurable = bool(inliers.sum() >= _MIN_PLANES and motion_angle >= min_motion_angle_deg
-                      and np.isfinite(sigma) and sigma <= max_relative_sigma * max(distance, 1e-12))
-    if measurable:
-        t = _endpoint_params(P[inliers], segments[inliers], centres[inliers], point, direction)
-        t.sort()
+    endpoints = np.full((2, 3), np.nan)
+    t = np.sort(_endpoint_params(P[inliers], segments[inliers], c, point, direction)) if np.isfinite(sigma) else []
+    if len(t) >= 2:
         m = min(trim, (len(t) - 2) // 2)
-        lo, hi = t[m], t[-1 - m]
-        endpoints = np.stack([point + lo * direction, point + hi * direction])
-    else:
+        endpoints = np.stack([point + t[m] * direction, point + t[-1 - m] * direction])
+        sigma = max(sigma, _jackknife_sigma(used, endpoints))
+    measurable = bool(inliers.sum() >= _MIN_PLANES and motion_angle >= min_motion_angle_deg and len(t) >= 2
+                      and np.isfinite(sigma) and sigma <= max_relative_sigma * max(distance, 1e-12))
+    if not measurable:
         sigma = np.inf
         endpoints = np.full((2, 3), np.nan)
     return Line3D(point, direction, endpoints, measurable, inliers, residual_px, plane_residual, float(sigma),
                   plane_angle, motion_angle, mean_plane)
+
+
+def _jackknife_sigma(planes: np.ndarray, endpoints: np.ndarray) -> float:
+    """Standard deviation of the line's position at its endpoints from a delete-a-group jackknife of its views.
+
+    The planes, in frame order, are split into `_JACKKNIFE_GROUPS` runs; the line is
+    intersected again without each run in turn, and the spread of those lines
+    at the endpoints gives the jackknife variance ``(g - 1) / g * sum |d_i - mean|^2``.
+    Runs of neighbouring views rather than single ones, because the errors
+    this is for are shared by neighbouring views: an edge that blends with a
+    parallel edge a pixel or two away in part of the sequence tilts the line,
+    while the planes still fit it to within the pixel noise. The worse
+    endpoint counts, because a tilt shows there. Zero with fewer than three
+    planes (nothing to leave out).
+    """
+    g = min(_JACKKNIFE_GROUPS, len(planes))
+    if g < 3:
+        return 0.0
+    shifts = []
+    for run in np.array_split(np.arange(len(planes)), g):
+        direction, point, _, _ = intersect_planes(np.delete(planes, run, axis=0))
+        q = endpoints - point
+        shifts.append(q - np.outer(q @ direction, direction))
+    shifts = np.asarray(shifts)  # (g, 2, 3)
+    spread = ((shifts - shifts.mean(axis=0)) ** 2).sum(axis=(0, 2))
+    return float(np.sqrt((g - 1) / g * spread.max()))
 
 
 def _oriented(P: np.ndarray, segment: np.ndarray, point: np.ndarray, direction: np.ndarray) -> np.ndarray:

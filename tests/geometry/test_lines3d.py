@@ -90,3 +90,39 @@ def test_endpoints_are_trimmed_to_the_observed_extent():
     untrimmed = reconstruct_line(P, seg, robust=False, trim=0)
     assert np.allclose(trimmed.endpoints, ends, atol=1e-6)
     assert untrimmed.length > 300
+
+
+def _arc_cameras(n=20, half_deg=30.0, target=(300.0, 200.0, 0.0), azimuth_deg=200.0, distance=1000.0):
+    """Cameras on an arc about ``target``, each looking at it (as `Trajectory.arc` plans them)."""
+    target = np.asarray(target)
+    th, ph = np.radians(np.linspace(-half_deg, half_deg, n)), np.radians(azimuth_deg)
+    up = np.array([-np.sin(ph), np.cos(ph), 0.0])
+    out = []
+    for v in np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], 1):
+        C = target + distance * v
+        z = (target - C) / distance
+        x = np.cross(z, up)
+        x /= np.linalg.norm(x)
+        R = np.stack([x, np.cross(z, x), z])
+        out.append(_K @ np.hstack([R, (-R @ C)[:, None]]))
+    return np.stack(out)
+
+
+def test_sigma_covers_a_tilt_from_views_that_saw_a_neighbouring_parallel_edge():
+    # A plate's top edge; in the first 8 views of the arc the detector saw it blended with the
+    # bottom edge 10 mm below (a line about 7 mm down), within a pixel of the top edge's image,
+    # so every plane stays an inlier and the planes' residual is at the pixel noise. The line
+    # comes out tilted by about 9 mm at its ends; the jackknife over runs of views sees the tilt.
+    P = _arc_cameras()
+    top = np.array([[0.0, 0.0, 0.0], [600.0, 0.0, 0.0]])
+    seg = np.concatenate([_observe(P[:8], top + [0.0, 0.0, -7.0], noise=0.15, seed=2),
+                          _observe(P[8:], top, noise=0.15, seed=3)])
+    line = reconstruct_line(P, seg)
+    assert line.measurable and line.inliers.all() and line.residual_px < 0.6
+    q = line.endpoints - top[0]
+    err = np.sqrt(np.mean(q[:, 1] ** 2 + q[:, 2] ** 2))
+    assert err > 5.0  # the tilt is real; what is tested is that sigma owns up to it
+    assert err < 3.0 * line.sigma
+    # The same views without the blend: the jackknife adds little to a consistent line.
+    clean = reconstruct_line(P, _observe(P, top, noise=0.15, seed=3))
+    assert clean.sigma < line.sigma / 2
