@@ -19,7 +19,8 @@ Each frame draws at random (seeded), on grass, asphalt, sand or gravel:
   put on a lane line, which crosses them (where one is in view);
 * in half of the frames a shadow: three times in four a band (a pole's or a
   trunk's shadow, 0.3 to 2.5 ft wide, 40 ft long, in any direction), put
-  across a pothole when there is one (its end at least 3 ft beyond it); otherwise the straight edge of a
+  across a pothole when there is one (its pole's end at least 3 ft before the
+  pothole, its far end 0 to 37 ft beyond, so that some bands end inside it); otherwise the straight edge of a
   large shadow (the vehicle's) covering at most 40 % of the ground in view.
   The shadow lets through 35 % to 75 % of the light, with a penumbra of 10
   to 60 mm;
@@ -127,7 +128,8 @@ def _shadow(rng, cam: PinholeCamera, potholes, view: np.ndarray) -> Shadow | Non
         theta = rng.uniform(0, np.pi)
         direction = np.array([np.cos(theta), np.sin(theta)])
         # The pole may stand in view, but not within 3 ft of the point the
-        # band crosses: the band runs across the pothole, it does not end in it.
+        # band crosses; the far end falls 0-37 ft beyond it, so a band may end
+        # inside the pothole (a shadow's tip), the harder case.
         start = np.asarray(through) - rng.uniform(3 * FT, 40 * FT) * direction
         end = start + 40 * FT * direction
         return Shadow.band(tuple(start), tuple(end), rng.uniform(*RANGES["band_width_ft"]) * FT, light=light,
