@@ -1,11 +1,12 @@
 # yaml-language-server: $schema=../docs/rulebase.schema.json
 name: default
-version: "2.0"
+version: "2.1"
 description: >-
   The default line selection: how unlikely each line is to be noise (its a-contrario significance),
   its gradient relative to the image's measured noise, and the shape of its line-support region
   (fill, fit scatter, straightness, the uncertainty of the fitted position), with its length
-  relative to the scene, added as graded log-odds; then agreement with the strong lines around a
+  relative to the scene, and its steepness relative to the texture beside it, added as graded
+  log-odds; then agreement with the strong lines around a
   line (parallel or square to one, ending on one, continuing one or a chain of pieces), then
   filtering below 0.5, joining of broken lines and corner connection as in linesel-1992. No
   threshold is in grey levels: contrast and steepness count in units of the image's own noise.
@@ -21,6 +22,16 @@ parameters:
   SNR: {default: 3.5, doc: "Steepness in units of the gradient's noise (steepness_snr) at which it is neutral evidence."}
   SNR_CAP: {default: 4, doc: "steepness_snr above this adds no more: a real texture's edges are as steep as a part's, so steepness only speaks against a line."}
   W_SNR: {default: 0.6, doc: Log-odds per unit of steepness_snr.}
+  TEX_NOISE:
+    default: 0.8
+    doc: >-
+      texture_snr / steepness_snr below which a line stands out less from the texture beside it
+      than from the image's noise. Where the texture is the noise alone the two agree (edges in
+      white noise: 1.0-1.1); edges on the tuning scenes with the generator's rust of SD 4
+      (default, low-contrast, blur) have a median of 0.84, high-noise 0.96; a real texture's own
+      lines 0.3-0.5.
+  TEX_CAP: {default: 4.5, doc: "texture_snr (and TEX_NOISE * steepness_snr) above this adds no more: a line 4.5 times steeper than the texture beside it stands out, however busy that is."}
+  W_TEX: {default: 1, doc: "Log-odds against per unit of texture_snr below TEX_NOISE * steepness_snr."}
   FILL: {default: 0.7, doc: "Region pixels per px of line length at which the fill is neutral evidence."}
   FILL_CAP: {default: 1.2, doc: Fill above this adds no more.}
   W_FILL: {default: 0.9, doc: Log-odds per unit of fill.}
@@ -96,6 +107,19 @@ stages:
           - add_evidence: "-W_RMS * (min(fit_rms, RMS_CAP) - RMS) / 1 px"
           - add_evidence: "-W_MOS * (min(mos, MOS_CAP) - MOS) / 1 deg"
           - add_evidence: "-W_SIGB * (min(sigma_intercept, SIGB_CAP) - SIGB) / 1 px"
+      - id: texture
+        description: >-
+          Steepness relative to the texture beside the line (texture_snr: the gradient across the
+          line over the gradient along it in its neighbourhood), against what the image's noise
+          alone would leave (TEX_NOISE * steepness_snr). Noise and significance are measured over
+          the whole image; a real texture is not stationary, and its own edges are as steep and as
+          significant as a part's there, but no steeper than the texture around them. Evidence
+          only against a line (as steepness_snr's), so that a scene whose texture is its noise,
+          where the two measures agree, is judged as before. A rule of its own, so that lines
+          measured before this attribute keep their other evidence. TEX_CAP and W_TEX chosen on the
+          tuning seeds of every family (docs/benchmarks.md, "Texture beside a line").
+        when: texture_snr >= 0 and steepness_snr >= 0
+        then: [{add_evidence: "W_TEX * min(min(texture_snr, TEX_CAP) - min(TEX_NOISE * steepness_snr, TEX_CAP), 0)"}]
       - id: line-length
         description: >-
           Noise does not make long lines, and short lines are mostly noise (seed 000, 7.1 and 7.2);

@@ -7,7 +7,8 @@ the fitted line, the projections onto it) and one in `_profile` (the
 orientation profile along the line: the measurement of straightness,
 figure 6.14). The samples
 beside each line are laid out by `_side_groups` and `_side_points` and
-averaged by `_group_means` after ``cv2.remap`` has read them; `_neighbours`
+averaged by `_group_means` after ``cv2.remap`` has read them (and the
+gradient along the line beside it by `_group_along_medians`); `_neighbours`
 lists the regions that touch. Each kernel writes into arrays its caller
 allocates. The conventions (left normal, angles) are those of
 `hephaestos.vision.attributes`.
@@ -214,6 +215,24 @@ def _group_means(values, map_x, map_y, first, h, w, means):
             inside += value if ok else 0.0
             n_in += ok
         means[g] = inside / n_in if n_in > 0 else total / (end - start)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _group_along_medians(tensor, frames, first, medians):
+    """Per group g (a side of line g // 2): the median over its samples of ``(g . d)^2`` from the tensor rows.
+
+    ``tensor[k]`` holds the box means of gx^2, gx*gy and gy^2 at sample k;
+    d = (dx, dy) is the line's direction, so ``(g . d)^2`` averaged over the
+    box is ``dx^2 gxx + 2 dx dy gxy + dy^2 gyy``.
+    """
+    for g in range(medians.size):
+        r = g // 2
+        dx, dy = frames[r, 2], frames[r, 3]
+        start, end = first[g], first[g + 1]
+        along = np.empty(end - start)
+        for k in range(start, end):
+            along[k - start] = dx * dx * tensor[k, 0] + 2.0 * dx * dy * tensor[k, 1] + dy * dy * tensor[k, 2]
+        medians[g] = np.median(along)
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -490,3 +490,47 @@ def test_measure_region_pixels_equals_measure_attributes_and_leaves_out_region_0
                 assert [a.tolist() for a in got[name]] == [a.tolist() for a in expected[name]] == [[2], [1]]
             else:
                 np.testing.assert_array_equal(got[name], expected[name], err_msg=name)
+
+
+def vertical_edge_in_texture() -> tuple[np.ndarray, Gradient, np.ndarray, np.ndarray]:
+    """A vertical edge in columns 20-21 of a 40 x 40 image, with a texture along it beside it.
+
+    The edge's gradient is gx = 5 (across the line); the texture's is gy (along
+    the line): 1 left of the edge (columns 0-19), 3 right of it (columns 22-39),
+    0 on the edge. The line runs from (20.5, 5) to (20.5, 35).
+    """
+    grey = np.full((40, 40), 10.0, np.float32)
+    grey[:, 21:] = 15.0
+    gx = np.zeros((40, 40), np.float32)
+    gx[:, 20:22] = 5.0
+    gy = np.zeros((40, 40), np.float32)
+    gy[:, :20], gy[:, 22:] = 1.0, 3.0
+    magnitude = np.hypot(gx, gy).astype(np.float32)
+    orientation = (np.degrees(np.arctan2(-gy, -gx)) % 360).astype(np.float32)
+    labels = np.zeros((40, 40), np.int32)
+    labels[5:36, 20:22] = 1
+    return grey, Gradient(gx, gy, magnitude, orientation), labels, np.array([[20.5, 5.0, 20.5, 35.0]])
+
+
+def test_texture_snr_is_the_steepness_over_the_gradient_along_the_line_on_the_busier_side():
+    out = measure_attributes(*vertical_edge_in_texture())
+    # Steepness: |g . n| = |gx| = 5 on every region pixel. The sides are sampled 1 px beyond the
+    # outermost pixel centres (columns 20 and 21): at x = 19 and x = 22. Their 5 x 5 boxes average
+    # gy^2 over columns 17-21 (1, 1, 1, 0, 0: 0.6) and 20-24 (0, 0, 9, 9, 9: 5.4) on every row, so
+    # the medians along the line are 0.6 and 5.4; the busier side gives sqrt(5.4).
+    assert out["steepness"][0] == pytest.approx(5.0)
+    assert out["texture_snr"][0] == pytest.approx(5.0 / math.sqrt(5.4), rel=1e-5)
+
+
+def test_texture_snr_leaves_out_the_gradient_across_the_line():
+    grey, gradient, labels, endpoints = vertical_edge_in_texture()
+    # A gradient across the line beside it (gx, another edge parallel to this one) is no texture
+    # along it: the result does not change.
+    gx = gradient.gx.copy()
+    gx[:, 23:26] = 7.0
+    changed = Gradient(gx, gradient.gy, np.hypot(gx, gradient.gy).astype(np.float32), gradient.orientation)
+    assert measure_attributes(grey, changed, labels, endpoints)["texture_snr"][0] == pytest.approx(
+        5.0 / math.sqrt(5.4), rel=1e-5)
+    # Without any texture the denominator is its floor of 1e-3, not zero.
+    flat = Gradient(gradient.gx, np.zeros_like(gradient.gy), np.abs(gradient.gx), gradient.orientation)
+    assert measure_attributes(grey, flat, labels, endpoints)["texture_snr"][0] == pytest.approx(5.0 / 1e-3)
