@@ -95,7 +95,15 @@ stages:
           the fill of the line-support region (a real edge fills it along its whole length,
           seed 000, 6.5); the scatter of the region's pixels about the fitted line (seed 000, 6.6);
           the wandering of the gradient orientation along the line (seed 000, 6.7); the
-          uncertainty of the fitted position (seed 000, eq. 6.12). One rule, so that the engine
+          uncertainty of the fitted position (seed 000, eq. 6.12); last (version 2.1), the
+          steepness relative to the texture beside the line (texture_snr: the gradient across the
+          line over the gradient along it in its neighbourhood), against what the image's noise
+          alone would leave (TEX_NOISE * steepness_snr). Noise and significance are measured over
+          the whole image; a real texture is not stationary, and its own edges are as steep and as
+          significant as a part's there, but no steeper than the texture around them. Evidence
+          only against a line, so that a scene whose texture is its noise, where the two measures
+          agree, is judged as before; a line measured without texture_snr gets 0 (min ignores a
+          missing value, so the inner difference is at least 0). One rule, so that the engine
           matches each line once.
         when: >-
           nfa_samples >= 0 and steepness_snr >= 0 and n_pixels >= 0 and length > 0 and fit_rms >= 0
@@ -107,19 +115,7 @@ stages:
           - add_evidence: "-W_RMS * (min(fit_rms, RMS_CAP) - RMS) / 1 px"
           - add_evidence: "-W_MOS * (min(mos, MOS_CAP) - MOS) / 1 deg"
           - add_evidence: "-W_SIGB * (min(sigma_intercept, SIGB_CAP) - SIGB) / 1 px"
-      - id: texture
-        description: >-
-          Steepness relative to the texture beside the line (texture_snr: the gradient across the
-          line over the gradient along it in its neighbourhood), against what the image's noise
-          alone would leave (TEX_NOISE * steepness_snr). Noise and significance are measured over
-          the whole image; a real texture is not stationary, and its own edges are as steep and as
-          significant as a part's there, but no steeper than the texture around them. Evidence
-          only against a line (as steepness_snr's), so that a scene whose texture is its noise,
-          where the two measures agree, is judged as before. A rule of its own, so that lines
-          measured before this attribute keep their other evidence. TEX_CAP and W_TEX chosen on the
-          tuning seeds of every family (docs/benchmarks.md, "Texture beside a line").
-        when: texture_snr >= 0 and steepness_snr >= 0
-        then: [{add_evidence: "W_TEX * min(min(texture_snr, TEX_CAP) - min(TEX_NOISE * steepness_snr, TEX_CAP), 0)"}]
+          - add_evidence: "W_TEX * min(min(texture_snr, TEX_CAP) - min(TEX_NOISE * steepness_snr, TEX_CAP), 0)"
       - id: line-length
         description: >-
           Noise does not make long lines, and short lines are mostly noise (seed 000, 7.1 and 7.2);

@@ -223,16 +223,43 @@ def _group_along_medians(tensor, frames, first, medians):
 
     ``tensor[k]`` holds the box means of gx^2, gx*gy and gy^2 at sample k;
     d = (dx, dy) is the line's direction, so ``(g . d)^2`` averaged over the
-    box is ``dx^2 gxx + 2 dx dy gxy + dy^2 gyy``.
+    box is ``dx^2 gxx + 2 dx dy gxy + dy^2 gyy``. The median of m samples is
+    the (m // 2)-th smallest (the upper one of an even count), selected in
+    place in one scratch buffer: ``np.median`` would copy and allocate per
+    group, which cost as much as the rest of the attribute.
     """
+    along = np.empty(first[-1])
     for g in range(medians.size):
         r = g // 2
         dx, dy = frames[r, 2], frames[r, 3]
         start, end = first[g], first[g + 1]
-        along = np.empty(end - start)
         for k in range(start, end):
-            along[k - start] = dx * dx * tensor[k, 0] + 2.0 * dx * dy * tensor[k, 1] + dy * dy * tensor[k, 2]
-        medians[g] = np.median(along)
+            along[k] = dx * dx * tensor[k, 0] + 2.0 * dx * dy * tensor[k, 1] + dy * dy * tensor[k, 2]
+        medians[g] = _select(along, start, end - 1, start + (end - start) // 2)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _select(values, lo, hi, k):
+    """The k-th smallest of ``values[lo:hi + 1]`` (k an absolute index), reordering that slice (Hoare's quickselect)."""
+    while lo < hi:
+        pivot = values[(lo + hi) // 2]
+        i, j = lo, hi
+        while i <= j:
+            while values[i] < pivot:
+                i += 1
+            while values[j] > pivot:
+                j -= 1
+            if i <= j:
+                values[i], values[j] = values[j], values[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:
+            return values[k]
+    return values[k]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")

@@ -36,18 +36,18 @@ cases:
       - {at: [0, 200, 40, 200], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, texture_snr: 1, n_pixels: 80, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
     expect:
       lines:
-        - {id: 1, probability: 0.96541, status: kept, fired: [measured, texture, line-length]}
-        - {id: 2, probability: 0.45760, status: rejected, fired: [measured, texture, line-length, drop-unlikely]}
+        - {id: 1, probability: 0.96541, status: kept, fired: [measured, line-length]}
+        - {id: 2, probability: 0.45760, status: rejected, fired: [measured, line-length, drop-unlikely]}
     tolerance: 1.0e-4
   - name: a faint edge in plain noise loses nothing to the texture beside it
     note: >-
       texture_snr about steepness_snr (the texture is the noise): 2.6 is above 0.8 * 3 = 2.4, so
-      the texture rule adds 0 and the line keeps the evidence of its other measurements:
+      the texture's term adds 0 and the line keeps the evidence of its other measurements:
       3.75 - 0.6 (steepness_snr 3, not 6) + 1.26 (length) = 4.41 log-odds: 0.98799.
     lines:
       - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 3, texture_snr: 2.6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
     expect:
-      lines: [{id: 1, probability: 0.98799, status: kept, fired: [measured, texture, line-length]}]
+      lines: [{id: 1, probability: 0.98799, status: kept, fired: [measured, line-length]}]
     tolerance: 1.0e-4
   - name: a line that noise makes often is weak however long
     lines:
