@@ -11,8 +11,10 @@ the edge and its region grows whole. The coarse scale alone finds less
 (neighbouring edges merge, short ones vanish), so it only adds to the fine
 one: each coarse region is carried back to the full image as the full-size
 gradient ridge pixels near its line that no fine region holds, and, when
-enough of them remain, fitted there like every other region. The detector
-then measures its attributes and significance on the full image with the
+enough of them remain, fitted there; its line is the more significant of
+that fit (stretched to the coarse line's reach: the fine regions hold the
+rest of the edge's pixels) and the coarse line itself. The detector then
+measures its attributes and significance on the full image with the
 others; only lines significant beyond the fine scale's bound join
 (:data:`DEFAULT_COARSE_LOG10_NFA`), because the coarse scale is a second
 round of tests.
@@ -24,7 +26,8 @@ faint, noisy or blurred ones (`hephaestos.vision.detector.detect_lines`).
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -34,9 +37,12 @@ from hephaestos.vision.gradient import Gradient, gradient_at
 from hephaestos.vision.regions import ActivePixels
 from hephaestos.vision.significance import line_significance
 
+if TYPE_CHECKING:
+    from hephaestos.vision.detector import Detection
+
 __all__ = [
-    "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr",
-    "merge_regions",
+    "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_BRIDGE", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_FLOOR_FACTOR",
+    "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr", "merge_regions",
 ]
 
 #: The coarse pass runs when the scene's strong edges (the 99th percentile of
@@ -57,16 +63,26 @@ DEFAULT_COARSE_BAND = 1.5
 #: correlates the orientations over more than the significance's spacing.
 DEFAULT_COARSE_LOG10_NFA = -3.0
 
+#: The coarse scale's own gradient floor (times its median gradient magnitude)
+#: and bridge (coarse px), looser than the fine scale's 1.3 and 4: its lines
+#: are candidates that the full-size significance test decides on, so it can
+#: afford to grow them generously. A faint edge's coarse region still breaks
+#: at gaps of a few coarse pixels (6 = 12 full px) and at pixels near the
+#: noise; on the tuning seeds raw recall was flat for floors 1.0-1.2 and
+#: bridges 5-7 (docs/benchmarks.md, "The detector's coarse pass").
+DEFAULT_COARSE_FLOOR_FACTOR = 1.1
+DEFAULT_COARSE_BRIDGE = 6
+
 # A coarse line is an edge the fine scale found when more than _MAX_FOUND of
 # its length runs within _FOUND_REACH px (the scoring's tolerance) of the
 # pixels of significant fine lines (see `coarse_regions`' ``found``).
 _MAX_FOUND = 0.8
 _FOUND_REACH = 2
 
-# The detector's parameters the coarse pass shares (its floor is its own).
+# The detector's parameters the coarse pass shares (its floor and bridge are its own).
 _COARSE_PARAMETERS = (
-    "n_sectors", "rotation", "min_region_pixels", "floor_factor", "two_schemes", "ridges", "bridge",
-    "bridge_factor", "weighted_fit", "end_extension", "split_rms",
+    "n_sectors", "rotation", "min_region_pixels", "two_schemes", "ridges", "bridge_factor", "weighted_fit",
+    "end_extension", "split_rms",
 )
 # The full-size pixels each coarse pixel stands for: pyrDown centres coarse
 # pixel i on full pixel 2 i, so it reaches from 2 i - 1 to 2 i + 1.
@@ -127,9 +143,12 @@ def coarse_regions(
     band = DEFAULT_COARSE_BAND if band is None else band
     max_log10_nfa = DEFAULT_COARSE_LOG10_NFA if max_log10_nfa is None else max_log10_nfa
     options = {k: parameters[k] for k in _COARSE_PARAMETERS}
-    coarse = detect_lines(cv2.pyrDown(grey), attributes=False, coarse=False, **options)
+    coarse = detect_lines(
+        cv2.pyrDown(grey), attributes=False, coarse=False, floor_factor=DEFAULT_COARSE_FLOOR_FACTOR,
+        bridge=DEFAULT_COARSE_BRIDGE, **options,
+    )
     endpoints = coarse.endpoints * 2.0
-    pixels, labels, n = _band_pixels(
+    pixels, labels, n, source = _band_pixels(
         coarse.labels, endpoints, taken, gradient, band, parameters["min_region_pixels"]
     )
     values = gradient_at(grey, pixels.x, pixels.y)
@@ -138,12 +157,81 @@ def coarse_regions(
         pixels, labels, n, gradient, weights=weights, extend=parameters["end_extension"], pixel_gradient=values[1:3]
     )
     across = np.tile([-band - 0.5, band + 0.5], (n, 1))
-    significance = line_significance(
-        gradient, fit.endpoints, across, n_sectors=parameters["n_sectors"], spacing=parameters["nfa_spacing"]
+    options = {"n_sectors": parameters["n_sectors"], "spacing": parameters["nfa_spacing"]}
+    fit, significance = _better_line(
+        gradient, across, options, fit, _on_coarse_lines(fit, coarse, source, pixels, labels, weights),
     )
     keep = significance["log10_nfa"] < max_log10_nfa
     keep[keep] = _share_along(fit.endpoints[keep], found) <= _MAX_FOUND
     return _subset(pixels, labels, fit, values, keep)
+
+
+def _better_line(
+    gradient: Gradient, across: np.ndarray, options: dict[str, Any], fit: LineFit, coarse_fit: LineFit,
+) -> tuple[LineFit, dict[str, np.ndarray]]:
+    """Per region, the more significant of its two lines (a tie keeps the coarse line), and its significance.
+
+    The two candidates: the coarse line at full size (`_on_coarse_lines`),
+    and the line fitted to the region's full-size pixels, reaching as far as
+    the coarse line. The coarse region follows the whole edge, but its line
+    can tilt by a coarse pixel over its length, off the edge at one end; the
+    full-size pixels are only the free ridge pixels of the band, often a
+    tenth of the length in a few runs, and a line through them can tilt
+    too. The same a-contrario count over the same band decides which one
+    lies along more of the edge (tuning seeds, raw recall of low-contrast:
+    0.726 with the coarse line alone, 0.732 with the full-size fit
+    stretched alone, 0.731 with the choice, which also keeps the single
+    faint edges of `tests/vision/test_coarse.py` that either loses alone).
+    """
+    stretched = _stretched(fit, coarse_fit.endpoints)
+    first = line_significance(gradient, coarse_fit.endpoints, across, **options)
+    second = line_significance(gradient, stretched.endpoints, across, **options)
+    pick = second["log10_nfa"] < first["log10_nfa"]
+    chosen = LineFit(**{
+        name: np.where(
+            pick.reshape((-1,) + (1,) * (getattr(fit, name).ndim - 1)), getattr(stretched, name),
+            getattr(coarse_fit, name),
+        )
+        for name in LineFit.__dataclass_fields__
+    })
+    return chosen, {key: np.where(pick, second[key], first[key]) for key in first}
+
+
+def _stretched(fit: LineFit, endpoints: np.ndarray) -> LineFit:
+    """The lines of ``fit`` reaching from and to the projections of ``endpoints`` onto them."""
+    start = fit.endpoints[:, :2]
+    delta = fit.endpoints[:, 2:] - start
+    unit = delta / np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)[:, None]
+    t1 = ((endpoints[:, :2] - start) * unit).sum(1)
+    t2 = ((endpoints[:, 2:] - start) * unit).sum(1)
+    return dataclasses.replace(fit, endpoints=np.c_[start + t1[:, None] * unit, start + t2[:, None] * unit])
+
+
+def _on_coarse_lines(fit: LineFit, coarse: Detection, source: np.ndarray, pixels: ActivePixels, labels: np.ndarray,
+                     weights: np.ndarray | None) -> LineFit:
+    """The full-size regions' fit with each line replaced by its coarse line ``source`` (0-based), scaled by 2.
+
+    The uncertainties and pixel counts stay those of the full-size pixels,
+    and ``fit_rms`` is their (weighted) RMS distance from the coarse line, so
+    that the columns mean what they mean for the fine lines.
+    """
+    endpoints = coarse.endpoints[source] * 2.0
+    delta = endpoints[:, 2:] - endpoints[:, :2]
+    length = np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)
+    k = labels - 1
+    across = ((pixels.x - endpoints[k, 0]) * delta[k, 1] - (pixels.y - endpoints[k, 1]) * delta[k, 0]) / length[k]
+    w = np.ones(len(k)) if weights is None else weights
+    n = len(source)
+    rms = np.sqrt(np.bincount(k, w * across**2, n) / np.maximum(np.bincount(k, w, n), 1e-300))
+    # The form y = a x + b, or x = a y + b when ``steep``, follows the line's direction.
+    steep = np.abs(delta[:, 1]) > np.abs(delta[:, 0])
+    run = np.where(steep, delta[:, 1], delta[:, 0])
+    slope = np.where(steep, delta[:, 0], delta[:, 1]) / np.where(run == 0, 1.0, run)
+    intercept = np.where(steep, endpoints[:, 0] - slope * endpoints[:, 1], endpoints[:, 1] - slope * endpoints[:, 0])
+    return LineFit(
+        endpoints=endpoints, steep=steep, slope=slope, intercept=intercept, sigma_slope=fit.sigma_slope,
+        sigma_intercept=fit.sigma_intercept, fit_rms=rms, n_pixels=fit.n_pixels,
+    )
 
 
 def _share_along(endpoints: np.ndarray, mask: np.ndarray) -> np.ndarray:
@@ -165,8 +253,11 @@ def _share_along(endpoints: np.ndarray, mask: np.ndarray) -> np.ndarray:
 def _band_pixels(
     coarse_labels: np.ndarray, endpoints: np.ndarray, taken: np.ndarray, gradient: Gradient, band: float,
     min_pixels: int,
-) -> tuple[ActivePixels, np.ndarray, int]:
-    """Each coarse region's free full-size ridge pixels within ``band`` of its line; regions of too few dropped."""
+) -> tuple[ActivePixels, np.ndarray, int, np.ndarray]:
+    """Each coarse region's free full-size ridge pixels within ``band`` of its line; regions of too few dropped.
+
+    Returns the pixels, their region ids 1..n, n, and the coarse line (0-based) of each region.
+    """
     height, width = taken.shape
     rows, cols = np.nonzero(coarse_labels)
     owner = np.repeat(coarse_labels[rows, cols], len(_SPREAD))
@@ -203,7 +294,7 @@ def _band_pixels(
     pixels = ActivePixels(
         index=index[keep], x=col[keep].astype(np.float64), y=row[keep].astype(np.float64), shape=taken.shape
     )
-    return pixels, renumber[owner[keep]], int(alive.sum())
+    return pixels, renumber[owner[keep]], int(alive.sum()), np.flatnonzero(alive) - 1
 
 
 def _on_ridge(gradient: Gradient, index: np.ndarray, width: int) -> np.ndarray:

@@ -37,6 +37,65 @@ def test_coarse_pass_finds_a_faint_blurred_edge_the_fine_scale_breaks():
     assert score_segments(both.endpoints, TRUTH).recall > 0.9
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_coarse_pass_finds_the_faint_edge_whole_in_every_noise_draw(seed):
+    # Before the coarse scale grew its regions with its own looser floor and bridge and kept the
+    # coarse line's reach, two of these six draws lost a third of the edge (recall 0.60 and 0.67).
+    both = detect_image(_faint_edge(seed=seed)).detection
+    assert score_segments(both.endpoints, TRUTH).recall > 0.9
+
+
+def test_coarse_lines_at_full_size_keep_their_geometry_and_measure_their_pixels():
+    from hephaestos.vision.coarse import _on_coarse_lines
+    from hephaestos.vision.fit import fit_region_pixels
+
+    image = detect_image(_faint_edge(contrast=30.0, noise=1.0), coarse=False)
+    coarse = detect_lines(cv2.pyrDown(image.image), attributes=False, coarse=False)
+    source = np.array([int(np.argmax(np.hypot(*(coarse.endpoints[:, 2:] - coarse.endpoints[:, :2]).T)))])
+    # Three full-size pixels 0.5 px right of the coarse line's doubled, and one 1.5 px left.
+    line = coarse.endpoints[source[0]] * 2.0
+    along = (line[2:] - line[:2]) / np.hypot(*(line[2:] - line[:2]))
+    right = np.array([-along[1], along[0]])
+    points = line[:2] + np.outer([20.0, 60.0, 100.0, 140.0], along) + np.outer([0.5, 0.5, 0.5, -1.5], right)
+    index = np.rint(points[:, 1]).astype(np.int64) * 192 + np.rint(points[:, 0]).astype(np.int64)
+    pixels = ActivePixels(index=index, x=points[:, 0], y=points[:, 1], shape=(192, 192))
+    labels = np.ones(4, np.int64)
+    fit = fit_region_pixels(pixels, labels, 1, image.detection.gradient)
+    out = _on_coarse_lines(fit, coarse, source, pixels, labels, None)
+    np.testing.assert_allclose(out.endpoints[0], line)
+    x1, y1, x2, y2 = line
+    if out.steep[0]:  # x = a y + b through both endpoints
+        np.testing.assert_allclose([x1, x2], out.slope[0] * np.array([y1, y2]) + out.intercept[0])
+    else:
+        np.testing.assert_allclose([y1, y2], out.slope[0] * np.array([x1, x2]) + out.intercept[0])
+    assert out.fit_rms[0] == pytest.approx(math.sqrt((3 * 0.25 + 2.25) / 4))
+    assert out.n_pixels[0] == 4 and out.sigma_intercept[0] == fit.sigma_intercept[0]
+
+
+def test_better_line_takes_the_more_significant_of_the_two():
+    from hephaestos.vision.coarse import _better_line
+    from hephaestos.vision.fit import LineFit
+
+    gradient = detect_image(_faint_edge(contrast=30.0, noise=1.0), coarse=False).detection.gradient
+    on_edge = [95.5, -0.5, 95.5, 191.5]  # walking down, the darker (left) half of the image on its right
+    off_edge = [131.5, -0.5, 131.5, 191.5]  # flat image there: noise
+
+    def lines(*rows):
+        n = len(rows)
+        return LineFit(
+            endpoints=np.array(rows, float), steep=np.ones(n, bool), slope=np.zeros(n), intercept=np.array([r[0] for r in rows]),
+            sigma_slope=np.zeros(n), sigma_intercept=np.zeros(n), fit_rms=np.zeros(n), n_pixels=np.full(n, 9),
+        )
+
+    across = np.tile([-2.0, 2.0], (2, 1))
+    options = {"n_sectors": 8, "spacing": 2.0}
+    # Region 1: its full-size fit lies on the edge, its coarse line off it; region 2 the other way round.
+    chosen, significance = _better_line(gradient, across, options, lines(on_edge, off_edge), lines(off_edge, on_edge))
+    np.testing.assert_allclose(chosen.endpoints[:, 0], [95.5, 95.5])
+    np.testing.assert_allclose(chosen.endpoints[:, 2], [95.5, 95.5])
+    assert significance["log10_nfa"][0] == significance["log10_nfa"][1] < -10
+
+
 def test_added_lines_follow_the_fine_ones_and_are_measured_on_the_full_image():
     image = _faint_edge()
     fine = detect_image(image, coarse=False).detection
