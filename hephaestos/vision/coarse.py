@@ -13,11 +13,12 @@ one: each coarse region is carried back to the full image as the full-size
 gradient ridge pixels near its line that no fine region holds, and, when
 enough of them remain, fitted there; its line is the more significant of
 that fit (stretched to the coarse line's reach: the fine regions hold the
-rest of the edge's pixels) and the coarse line itself. The detector then
-measures its attributes and significance on the full image with the
-others; only lines significant beyond the fine scale's bound join
-(:data:`DEFAULT_COARSE_LOG10_NFA`), because the coarse scale is a second
-round of tests.
+rest of the edge's pixels) and the coarse line itself, cut where the
+full-size gradient beside it stops agreeing with it (it ran on beyond its
+edge). The detector then measures its attributes and significance on the
+full image with the others; only lines significant beyond the fine scale's
+bound join (:data:`DEFAULT_COARSE_LOG10_NFA`), because the coarse scale is
+a second round of tests.
 
 The pass costs about as much as the fine detection, so the detector runs it
 only on scenes whose strong edges stand near the noise (:func:`edge_snr`):
@@ -78,6 +79,15 @@ DEFAULT_COARSE_BRIDGE = 6
 # pixels of significant fine lines (see `coarse_regions`' ``found``).
 _MAX_FOUND = 0.8
 _FOUND_REACH = 2
+# A coarse line is cut where no sample of the full-size gradient beside it
+# agrees with it over more than _RUN_GAP px (`_aligned_runs`). On noise,
+# three samples disagree together with probability (7/8)^3 = 0.67, so a gap
+# of 16 is unlikely there (0.67^16 = 0.002 per position); such gaps mark
+# where the line has left its edge, into shading (whose gradient turns all
+# one way) or across another part. The longer lines of the looser coarse
+# growth ran on there: on the tuning seeds, high-noise rules F1 0.883 ->
+# 0.897 (mean of its scenes), raw recall of the faint families within 0.006.
+_RUN_GAP = 16.0
 
 # The detector's parameters the coarse pass shares (its floor and bridge are its own).
 _COARSE_PARAMETERS = (
@@ -158,9 +168,16 @@ def coarse_regions(
     )
     across = np.tile([-band - 0.5, band + 0.5], (n, 1))
     options = {"n_sectors": parameters["n_sectors"], "spacing": parameters["nfa_spacing"]}
-    fit, significance = _better_line(
+    fit, log10_nfa = _better_line(
         gradient, across, options, fit, _on_coarse_lines(fit, coarse, source, pixels, labels, weights),
     )
+    # Only lines significant as a whole are cut at their gaps (the cut is for lines that ran on
+    # beyond their edge; sampling every candidate along its length cost more than the rest).
+    pixels, labels, n, fit, values = _subset(pixels, labels, fit, values, log10_nfa < max_log10_nfa)
+    weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
+    labels, fit = _cut_at_gaps(fit, pixels, labels, weights, gradient, parameters, _RUN_GAP)
+    across = np.tile([-band - 0.5, band + 0.5], (len(fit.n_pixels), 1))
+    significance = line_significance(gradient, fit.endpoints, across, **options)
     keep = significance["log10_nfa"] < max_log10_nfa
     keep[keep] = _share_along(fit.endpoints[keep], found) <= _MAX_FOUND
     return _subset(pixels, labels, fit, values, keep)
@@ -168,8 +185,8 @@ def coarse_regions(
 
 def _better_line(
     gradient: Gradient, across: np.ndarray, options: dict[str, Any], fit: LineFit, coarse_fit: LineFit,
-) -> tuple[LineFit, dict[str, np.ndarray]]:
-    """Per region, the more significant of its two lines (a tie keeps the coarse line), and its significance.
+) -> tuple[LineFit, np.ndarray]:
+    """Per region, the more significant of its two lines (a tie keeps the coarse line), and its log10 NFA.
 
     The two candidates: the coarse line at full size (`_on_coarse_lines`),
     and the line fitted to the region's full-size pixels, reaching as far as
@@ -178,23 +195,113 @@ def _better_line(
     full-size pixels are only the free ridge pixels of the band, often a
     tenth of the length in a few runs, and a line through them can tilt
     too. The same a-contrario count over the same band decides which one
-    lies along more of the edge (tuning seeds, raw recall of low-contrast:
-    0.726 with the coarse line alone, 0.732 with the full-size fit
-    stretched alone, 0.731 with the choice, which also keeps the single
-    faint edges of `tests/vision/test_coarse.py` that either loses alone).
+    lies along more of the edge (tuning seeds, before the cut at gaps, raw
+    recall of low-contrast: 0.726 with the coarse line alone, 0.732 with the full-size fit
+    stretched alone, 0.731 with the choice, which also keeps single faint
+    edges like that of `tests/vision/test_coarse.py` that either loses
+    alone in some noise draws).
     """
     stretched = _stretched(fit, coarse_fit.endpoints)
     first = line_significance(gradient, coarse_fit.endpoints, across, **options)
     second = line_significance(gradient, stretched.endpoints, across, **options)
     pick = second["log10_nfa"] < first["log10_nfa"]
-    chosen = LineFit(**{
+    return LineFit(**{
         name: np.where(
             pick.reshape((-1,) + (1,) * (getattr(fit, name).ndim - 1)), getattr(stretched, name),
             getattr(coarse_fit, name),
         )
         for name in LineFit.__dataclass_fields__
-    })
-    return chosen, {key: np.where(pick, second[key], first[key]) for key in first}
+    }), np.minimum(first["log10_nfa"], second["log10_nfa"])
+
+
+def _aligned_runs(
+    endpoints: np.ndarray, gradient: Gradient, n_sectors: int, gap: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs along each line where the gradient agrees with it, cut at gaps longer than ``gap`` px.
+
+    Sampled every pixel along the line, at -1, 0 and 1 px across it (the
+    nearest pixel); a sample agrees when one of the three gradients points
+    within half a sector of the line's normal, the darker side on its right.
+    Returns (m,) the line (0-based) of each run and its first and last
+    sample's position along the line (px from endpoint 1), ordered by line
+    and position.
+    """
+    height, width = gradient.gx.shape
+    start = endpoints[:, :2]
+    delta = endpoints[:, 2:] - start
+    length = np.hypot(delta[:, 0], delta[:, 1])
+    unit = delta / np.maximum(length, 1e-12)[:, None]
+    right = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
+    count = np.maximum(np.ceil(length), 1).astype(np.int64)
+    owner = np.repeat(np.arange(len(endpoints)), count)
+    t = np.minimum(np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 0.5, length[owner])
+    cos_tolerance = np.cos(np.pi / n_sectors)
+    agrees = np.zeros(len(owner), bool)
+    for offset in (-1.0, 0.0, 1.0):
+        x = start[owner, 0] + t * unit[owner, 0] + offset * right[owner, 0]
+        y = start[owner, 1] + t * unit[owner, 1] + offset * right[owner, 1]
+        col = np.clip(np.rint(x), 0, width - 1).astype(np.intp)
+        row = np.clip(np.rint(y), 0, height - 1).astype(np.intp)
+        gx, gy = gradient.gx[row, col], gradient.gy[row, col]
+        # -(gx, gy) points to the darker side, which lies along the right-hand normal.
+        toward = -(gx * right[owner, 0] + gy * right[owner, 1])
+        agrees |= toward > cos_tolerance * np.hypot(gx, gy)
+    owner, t = owner[agrees], t[agrees]
+    if len(owner) == 0:
+        return owner, t, t
+    first = np.flatnonzero(np.r_[True, (owner[1:] != owner[:-1]) | (np.diff(t) > gap)])
+    last = np.r_[first[1:] - 1, len(owner) - 1]
+    return owner[first], t[first], t[last]
+
+
+def _cut_at_gaps(
+    fit: LineFit, pixels: ActivePixels, labels: np.ndarray, weights: np.ndarray | None, gradient: Gradient,
+    parameters: dict[str, Any], gap: float,
+) -> tuple[np.ndarray, LineFit]:
+    """Each line cut into its aligned runs (`_aligned_runs`), as the new labels of the pixels and the runs' fit.
+
+    A run reaches half a pixel and ``end_extension`` beyond its first and
+    last agreeing sample, like a fitted line beyond its pixels; its region
+    is its line's pixels within that reach (the others get label 0), and a
+    run of fewer than ``min_region_pixels`` pixels is dropped. A run keeps
+    its line's direction and uncertainties; ``n_pixels`` and ``fit_rms`` are
+    counted on its own pixels.
+    """
+    line, lo, hi = _aligned_runs(fit.endpoints, gradient, parameters["n_sectors"], gap)
+    extend = parameters["end_extension"]
+    lo, hi = lo - 0.5 - extend, hi + 0.5 + extend
+    start = fit.endpoints[:, :2]
+    delta = fit.endpoints[:, 2:] - start
+    unit = delta / np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)[:, None]
+    k = labels - 1
+    along = (pixels.x - start[k, 0]) * unit[k, 0] + (pixels.y - start[k, 1]) * unit[k, 1]
+    # A pixel's run: the last run of its line starting before it, if the pixel lies before its end.
+    span = float(np.max(hi - lo, initial=0.0)) + np.max(np.abs(along), initial=0.0) + 1.0
+    keys = line * span * 4 + lo
+    run = np.searchsorted(keys, k * span * 4 + along, side="right") - 1
+    if len(line):
+        at = np.maximum(run, 0)
+        valid = (run >= 0) & (line[at] == k) & (along <= hi[at])
+    else:
+        valid = np.zeros(len(k), bool)
+    counts = np.bincount(run[valid], minlength=len(line))
+    alive = counts >= parameters["min_region_pixels"]
+    renumber = np.zeros(len(line) + 1, np.int64)
+    renumber[1:][alive] = np.arange(1, int(alive.sum()) + 1)
+    new_labels = np.where(valid, renumber[run + 1], 0)
+    line, lo, hi = line[alive], lo[alive], hi[alive]
+    endpoints = np.concatenate([start[line] + lo[:, None] * unit[line], start[line] + hi[:, None] * unit[line]], axis=1)
+    columns = {name: getattr(fit, name)[line] for name in LineFit.__dataclass_fields__}
+    on = new_labels > 0
+    m = len(line)
+    j = new_labels[on] - 1
+    offset = (pixels.x[on] - endpoints[j, 0]) * unit[line][j, 1] - (pixels.y[on] - endpoints[j, 1]) * unit[line][j, 0]
+    w = np.ones(len(j)) if weights is None else weights[on]
+    columns.update(
+        endpoints=endpoints, n_pixels=counts[alive].astype(np.int64),
+        fit_rms=np.sqrt(np.bincount(j, w * offset**2, m) / np.maximum(np.bincount(j, w, m), 1e-300)),
+    )
+    return new_labels, LineFit(**columns)
 
 
 def _stretched(fit: LineFit, endpoints: np.ndarray) -> LineFit:

@@ -15,6 +15,7 @@ from hephaestos.vision.detector import detect_lines
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.regions import ActivePixels
+from hephaestos.vision.significance import line_significance
 
 TRUTH = np.array([[95.5, -0.5, 95.5, 191.5]])
 
@@ -90,10 +91,26 @@ def test_better_line_takes_the_more_significant_of_the_two():
     across = np.tile([-2.0, 2.0], (2, 1))
     options = {"n_sectors": 8, "spacing": 2.0}
     # Region 1: its full-size fit lies on the edge, its coarse line off it; region 2 the other way round.
-    chosen, significance = _better_line(gradient, across, options, lines(on_edge, off_edge), lines(off_edge, on_edge))
-    np.testing.assert_allclose(chosen.endpoints[:, 0], [95.5, 95.5])
-    np.testing.assert_allclose(chosen.endpoints[:, 2], [95.5, 95.5])
-    assert significance["log10_nfa"][0] == significance["log10_nfa"][1] < -10
+    chosen, log10_nfa = _better_line(gradient, across, options, lines(on_edge, off_edge), lines(off_edge, on_edge))
+    np.testing.assert_allclose(chosen.endpoints, [on_edge, on_edge])
+    np.testing.assert_allclose(log10_nfa, line_significance(gradient, chosen.endpoints, across, **options)["log10_nfa"])
+    assert np.all(log10_nfa < -10)
+
+
+def test_a_line_is_cut_where_it_leaves_its_edge_for_shading():
+    from hephaestos.vision.coarse import _RUN_GAP, _aligned_runs
+
+    rng = np.random.default_rng(4)
+    y = np.arange(192.0)[:, None]
+    image = np.full((192, 192), 100.0) + 0.5 * y  # shading: its gradient points along y, across the edge's normal
+    image[:96, 96:] += 20.0  # the edge: the upper half only
+    grey = cv2.GaussianBlur(image + rng.normal(0.0, 2.0, image.shape), (0, 0), 1.4).astype(np.float32)
+    gradient = compute_gradient(grey)
+    line, lo, hi = _aligned_runs(np.array([[95.5, -0.5, 95.5, 191.5]]), gradient, 8, _RUN_GAP)
+    # A run from the top to where the edge ends (96 px down the line), not on into the shading;
+    # at most stray samples beyond it (the image's last row), too short for a region.
+    assert lo[0] < 3 and 90 < hi[0] < 100
+    assert np.all(hi[1:] - lo[1:] < 3)
 
 
 def test_added_lines_follow_the_fine_ones_and_are_measured_on_the_full_image():
