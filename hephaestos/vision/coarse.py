@@ -167,17 +167,17 @@ def coarse_regions(
         pixels, labels, n, gradient, weights=weights, extend=parameters["end_extension"], pixel_gradient=values[1:3]
     )
     across = np.tile([-band - 0.5, band + 0.5], (n, 1))
-    options = {"n_sectors": parameters["n_sectors"], "spacing": parameters["nfa_spacing"]}
+    counting = {"n_sectors": parameters["n_sectors"], "spacing": parameters["nfa_spacing"]}
     fit, log10_nfa = _better_line(
-        gradient, across, options, fit, _on_coarse_lines(fit, coarse, source, pixels, labels, weights),
+        gradient, across, counting, fit, _on_coarse_lines(fit, coarse, source, pixels, labels, weights),
     )
-    # Only lines significant as a whole are cut at their gaps (the cut is for lines that ran on
-    # beyond their edge; sampling every candidate along its length cost more than the rest).
+    # Only lines significant as a whole are cut at their gaps: the cut is for lines that ran on
+    # beyond their edge, and sampling every candidate along its length would cost more time.
     pixels, labels, n, fit, values = _subset(pixels, labels, fit, values, log10_nfa < max_log10_nfa)
     weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
     labels, fit = _cut_at_gaps(fit, pixels, labels, weights, gradient, parameters, _RUN_GAP)
     across = np.tile([-band - 0.5, band + 0.5], (len(fit.n_pixels), 1))
-    significance = line_significance(gradient, fit.endpoints, across, **options)
+    significance = line_significance(gradient, fit.endpoints, across, **counting)
     keep = significance["log10_nfa"] < max_log10_nfa
     keep[keep] = _share_along(fit.endpoints[keep], found) <= _MAX_FOUND
     return _subset(pixels, labels, fit, values, keep)
