@@ -111,12 +111,6 @@ class LineAttributes(BaseModel):
         description="steepness / the drawing's gradient_noise: the gradient across the line in units of the "
         "noise of one gradient component.",
     )
-    texture_snr: float | None = Field(
-        None,
-        description="steepness / the RMS gradient component along the line's direction just beside it (5 px "
-        "boxes, median along the line, the busier side): the gradient across the line in units of the local "
-        "texture and noise. About steepness_snr in stationary noise; low for a texture's own lines.",
-    )
 
 
 

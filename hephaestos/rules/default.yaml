@@ -1,12 +1,11 @@
 # yaml-language-server: $schema=../docs/rulebase.schema.json
 name: default
-version: "2.1"
+version: "2.0"
 description: >-
   The default line selection: how unlikely each line is to be noise (its a-contrario significance),
   its gradient relative to the image's measured noise, and the shape of its line-support region
   (fill, fit scatter, straightness, the uncertainty of the fitted position), with its length
-  relative to the scene, and its steepness relative to the texture beside it, added as graded
-  log-odds; then agreement with the strong lines around a
+  relative to the scene, added as graded log-odds; then agreement with the strong lines around a
   line (parallel or square to one, ending on one, continuing one or a chain of pieces), then
   filtering below 0.5, joining of broken lines and corner connection as in linesel-1992. No
   threshold is in grey levels: contrast and steepness count in units of the image's own noise.
@@ -22,16 +21,6 @@ parameters:
   SNR: {default: 3.5, doc: "Steepness in units of the gradient's noise (steepness_snr) at which it is neutral evidence."}
   SNR_CAP: {default: 4, doc: "steepness_snr above this adds no more: a real texture's edges are as steep as a part's, so steepness only speaks against a line."}
   W_SNR: {default: 0.6, doc: Log-odds per unit of steepness_snr.}
-  TEX_NOISE:
-    default: 0.8
-    doc: >-
-      texture_snr / steepness_snr below which a line stands out less from the texture beside it
-      than from the image's noise. Where the texture is the noise alone the two agree (edges in
-      white noise: 1.0-1.1); edges on the tuning scenes with the generator's rust of SD 4
-      (default, low-contrast, blur) have a median of 0.84, high-noise 0.96; a real texture's own
-      lines 0.3-0.5.
-  TEX_CAP: {default: 4.5, doc: "texture_snr (and TEX_NOISE * steepness_snr) above this adds no more: a line 4.5 times steeper than the texture beside it stands out, however busy that is."}
-  W_TEX: {default: 1, doc: "Log-odds against per unit of texture_snr below TEX_NOISE * steepness_snr."}
   FILL: {default: 0.7, doc: "Region pixels per px of line length at which the fill is neutral evidence."}
   FILL_CAP: {default: 1.2, doc: Fill above this adds no more.}
   W_FILL: {default: 0.9, doc: Log-odds per unit of fill.}
@@ -95,15 +84,7 @@ stages:
           the fill of the line-support region (a real edge fills it along its whole length,
           seed 000, 6.5); the scatter of the region's pixels about the fitted line (seed 000, 6.6);
           the wandering of the gradient orientation along the line (seed 000, 6.7); the
-          uncertainty of the fitted position (seed 000, eq. 6.12); last (version 2.1), the
-          steepness relative to the texture beside the line (texture_snr: the gradient across the
-          line over the gradient along it in its neighbourhood), against what the image's noise
-          alone would leave (TEX_NOISE * steepness_snr). Noise and significance are measured over
-          the whole image; a real texture is not stationary, and its own edges are as steep and as
-          significant as a part's there, but no steeper than the texture around them. Evidence
-          only against a line, so that a scene whose texture is its noise, where the two measures
-          agree, is judged as before; a line measured without texture_snr gets 0 (min ignores a
-          missing value, so the inner difference is at least 0). One rule, so that the engine
+          uncertainty of the fitted position (seed 000, eq. 6.12). One rule, so that the engine
           matches each line once.
         when: >-
           nfa_samples >= 0 and steepness_snr >= 0 and n_pixels >= 0 and length > 0 and fit_rms >= 0
@@ -115,7 +96,6 @@ stages:
           - add_evidence: "-W_RMS * (min(fit_rms, RMS_CAP) - RMS) / 1 px"
           - add_evidence: "-W_MOS * (min(mos, MOS_CAP) - MOS) / 1 deg"
           - add_evidence: "-W_SIGB * (min(sigma_intercept, SIGB_CAP) - SIGB) / 1 px"
-          - add_evidence: "W_TEX * min(min(texture_snr, TEX_CAP) - min(TEX_NOISE * steepness_snr, TEX_CAP), 0)"
       - id: line-length
         description: >-
           Noise does not make long lines, and short lines are mostly noise (seed 000, 7.1 and 7.2);

@@ -7,8 +7,7 @@ the fitted line, the projections onto it) and one in `_profile` (the
 orientation profile along the line: the measurement of straightness,
 figure 6.14). The samples
 beside each line are laid out by `_side_groups` and `_side_points` and
-averaged by `_group_means` after ``cv2.remap`` has read them (and the
-gradient along the line beside it by `_group_along_medians`); `_neighbours`
+averaged by `_group_means` after ``cv2.remap`` has read them; `_neighbours`
 lists the regions that touch. Each kernel writes into arrays its caller
 allocates. The conventions (left normal, angles) are those of
 `hephaestos.vision.attributes`.
@@ -215,51 +214,6 @@ def _group_means(values, map_x, map_y, first, h, w, means):
             inside += value if ok else 0.0
             n_in += ok
         means[g] = inside / n_in if n_in > 0 else total / (end - start)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _group_along_medians(tensor, frames, first, medians):
-    """Per group g (a side of line g // 2): the median over its samples of ``(g . d)^2`` from the tensor rows.
-
-    ``tensor[k]`` holds the box means of gx^2, gx*gy and gy^2 at sample k;
-    d = (dx, dy) is the line's direction, so ``(g . d)^2`` averaged over the
-    box is ``dx^2 gxx + 2 dx dy gxy + dy^2 gyy``. The median of m samples is
-    the (m // 2)-th smallest (the upper one of an even count), selected in
-    place in one scratch buffer: ``np.median`` would copy and allocate per
-    group, which cost as much as the rest of the attribute.
-    """
-    along = np.empty(first[-1])
-    for g in range(medians.size):
-        r = g // 2
-        dx, dy = frames[r, 2], frames[r, 3]
-        start, end = first[g], first[g + 1]
-        for k in range(start, end):
-            along[k] = dx * dx * tensor[k, 0] + 2.0 * dx * dy * tensor[k, 1] + dy * dy * tensor[k, 2]
-        medians[g] = _select(along, start, end - 1, start + (end - start) // 2)
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _select(values, lo, hi, k):
-    """The k-th smallest of ``values[lo:hi + 1]`` (k an absolute index), reordering that slice (Hoare's quickselect)."""
-    while lo < hi:
-        pivot = values[(lo + hi) // 2]
-        i, j = lo, hi
-        while i <= j:
-            while values[i] < pivot:
-                i += 1
-            while values[j] > pivot:
-                j -= 1
-            if i <= j:
-                values[i], values[j] = values[j], values[i]
-                i += 1
-                j -= 1
-        if k <= j:
-            hi = j
-        elif k >= i:
-            lo = i
-        else:
-            return values[k]
-    return values[k]
 
 
 @njit(cache=True, nogil=True, error_model="numpy", inline="always")

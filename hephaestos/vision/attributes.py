@@ -40,7 +40,6 @@ import cv2
 import numpy as np
 
 from hephaestos.vision._attribute_kernels import (
-    _group_along_medians,
     _group_means,
     _neighbours,
     _profile,
@@ -70,17 +69,11 @@ ATTRIBUTE_NAMES = (
     "straight",
     "moments",
     "neighbours",
-    "texture_snr",
     *SIGNIFICANCE_NAMES,
 )
 
 # Samples per row of the maps handed to cv2.remap (its limit is 32767).
 _REMAP_ROW = 4096
-
-#: Side (px) of the box over which ``texture_snr`` averages the squared gradient beside a line:
-#: 5 px centred ``side_offset`` beyond the region reaches 3 px out, past the neighbouring texture
-#: blobs, yet stays local to the line (docs/benchmarks.md, "Texture beside a line").
-TEXTURE_BOX = 5
 
 
 def measure_attributes(
@@ -203,14 +196,6 @@ def measure_attributes(
         ``neighbours`` : list of n (m,) int64 arrays
             Sorted ids of the lines whose regions touch this one
             (8-connected).
-        ``texture_snr`` : (n,) float64
-            ``steepness`` over the local texture: the RMS gradient component
-            along the line's direction in boxes of `TEXTURE_BOX` px at the
-            points of ``grey_left`` and ``grey_right``, the median along the
-            line, on the side where it is larger (see `_texture_beside`).
-            Unlike ``steepness_snr`` it needs no noise level, and on a
-            non-stationary, structured texture it is low for the texture's
-            own lines, whose surroundings are as busy as they are steep.
         ``log10_nfa`` : (n,) float64; ``nfa_samples``, ``nfa_aligned`` : (n,) int64
             The line's significance
             (:func:`hephaestos.vision.significance.line_significance`) over
@@ -337,7 +322,7 @@ def measure_region_pixels(
     spread = np.zeros((2, n))  # summed squared grey deviations, summed |g . n|
     _region_columns(grey_at, gx, gy, magnitude, x, y, pixel_labels, np.ascontiguousarray(endpoints),
                     counts, sums, moments, orientation, frames, extent, spread)
-    left, right, maps = _side_means(grey, frames, extent, float(side_offset))
+    left, right = _side_means(grey, frames, extent, float(side_offset))
     profile = np.empty((4, n))  # mos, excess, region length, region width
     _profile(gx, gy, x, y, pixel_labels, frames, extent, sums, orientation, left, right,
              int(mos_pieces), float(mos_min_piece_length), float(mos_confidence), profile)
@@ -351,7 +336,6 @@ def measure_region_pixels(
     deviation, across = spread
     mos, excess, length, width = profile
     ends = starts[1:].tolist()
-    steepness = across / counts
     return {
         "grey_mean": grey_mean,
         "grey_variance": deviation / counts,
@@ -359,7 +343,7 @@ def measure_region_pixels(
         "grey_left": left,
         "grey_right": right,
         "contrast": np.abs(left - right),
-        "steepness": steepness,
+        "steepness": across / counts,
         "n_pixels": counts,
         "region_length": length,
         "region_width": width,
@@ -368,7 +352,6 @@ def measure_region_pixels(
         "moments": moments,
         # The one loop over lines: the result is a list of n arrays (views of one buffer).
         "neighbours": [others[a:b] for a, b in zip([0] + ends[:-1], ends)],
-        "texture_snr": steepness / _texture_beside(gradient, frames, maps),
         **significance,
     }
 
@@ -445,32 +428,4 @@ def _side_means(grey: np.ndarray, frames: np.ndarray, extent: np.ndarray, offset
     values = cv2.remap(grey, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
     means = np.empty(2 * n)
     _group_means(values.ravel(), map_x.ravel(), map_y.ravel(), first, grey.shape[0], grey.shape[1], means)
-    return means[0::2].copy(), means[1::2].copy(), (map_x, map_y, first)
-
-
-def _texture_beside(gradient: Gradient, frames: np.ndarray, maps: tuple[np.ndarray, ...]) -> np.ndarray:
-    """The gradient along each line beside it, on its busier side: the denominator of ``texture_snr``.
-
-    The structure tensor ``(gx^2, gx*gy, gy^2)`` is averaged over boxes of
-    `TEXTURE_BOX` px (one blur of a 3-channel image) and read at the
-    points `_side_means` laid out beside every line, where it gives
-    ``(g . d)^2``, the squared gradient component along the line's
-    direction d, averaged over the box. An edge along the line has no
-    gradient along it, so the line's own edge stays out of the measure even
-    where the box overlaps it; a texture's gradients point every way and
-    count. Per side, the median over the line's points (robust to the edge
-    that meets the line at a corner), the root of it, and of the two sides
-    the larger: a line must stand out from its busier side. In stationary
-    noise this is about the noise of one gradient component, so
-    ``texture_snr`` is then about ``steepness_snr``.
-    """
-    map_x, map_y, first = maps
-    gx = np.asarray(gradient.gx, np.float32)
-    gy = np.asarray(gradient.gy, np.float32)
-    tensor = cv2.blur(cv2.merge([gx * gx, gx * gy, gy * gy]), (TEXTURE_BOX, TEXTURE_BOX))
-    values = cv2.remap(tensor, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-    medians = np.empty(first.size - 1)
-    _group_along_medians(values.reshape(-1, 3), frames, first, medians)
-    # A box with no gradient at all (a synthetic flat image) would divide by zero: one
-    # thousandth of a grey level per px is far below any real noise.
-    return np.sqrt(np.maximum(np.maximum(medians[0::2], medians[1::2]), 1e-6))
+    return means[0::2].copy(), means[1::2].copy()

@@ -8,8 +8,8 @@ The steps (defaults in brackets):
 
 1. Gradient by 3x3 Sobel masks / 8 (`hephaestos.vision.gradient`).
 2. Gradient floor [1.3 x the image's median gradient magnitude, so it
-   follows the noise and ignores stretching; at most 3.5 gradient-noise
-   sigmas] and gradient-magnitude ridges (non-maximum suppression) [on].
+   follows the noise and ignores stretching] and gradient-magnitude ridges
+   (non-maximum suppression across the edge) [on].
 3. Sector images of two partition schemes offset by half a sector [8
    sectors, sector 1 centred on 0 degrees]; line-support regions are
    8-connected pixels of one sector, which may jump gaps of up to [4] px
@@ -52,7 +52,6 @@ __all__ = [
     "DEFAULT_BRIDGE_FACTOR",
     "DEFAULT_END_EXTENSION",
     "DEFAULT_FLOOR_FACTOR",
-    "DEFAULT_FLOOR_NOISE",
     "DEFAULT_SPLIT_RMS",
     "DETECTOR_NAME",
     "Detection",
@@ -84,11 +83,6 @@ _REGION_PARAMETERS = (
 #: (docs/benchmarks.md, "Figures behind choices in the code").
 DEFAULT_FLOOR_FACTOR = 1.3
 DEFAULT_BRIDGE_FACTOR = 1.15
-
-#: Default cap of the automatic floor in gradient-noise sigmas: noise exceeds 3.5 at 0.2 % of the pixels,
-#: but a real texture raises the median, and the floor, above faint part edges (grass 5.6; the generator's
-#: scenes 2.3-3.3 keep theirs). docs/benchmarks.md, "Texture beside a line".
-DEFAULT_FLOOR_NOISE = 3.5
 
 #: Default lengthening of each line at both ends (px); see `detect_lines`.
 DEFAULT_END_EXTENSION = 1.0
@@ -174,7 +168,6 @@ def detect_lines(
     min_region_pixels: int = 9,
     min_gradient: float | None = None,
     floor_factor: float = DEFAULT_FLOOR_FACTOR,
-    floor_noise: float | None = DEFAULT_FLOOR_NOISE,
     rotation: float = 0.0,
     two_schemes: bool = True,
     ridges: bool = True,
@@ -208,8 +201,6 @@ def detect_lines(
         image's noise and does not change when it is stretched.
     floor_factor : float
         Factor of the automatic floor (default 1.3).
-    floor_noise : float or None
-        With ``noise``, the automatic floor is at most this many ``noise.gradient`` (3.5; None or 0: no cap).
     rotation : float
         Centre of sector 1 of the first scheme, degrees; the second scheme is
         turned by half a sector.
@@ -298,7 +289,6 @@ def detect_lines(
         min_region_pixels=min_region_pixels,
         min_gradient=min_gradient,
         floor_factor=floor_factor,
-        floor_noise=floor_noise,
         rotation=rotation,
         two_schemes=two_schemes,
         ridges=ridges,
@@ -315,10 +305,7 @@ def detect_lines(
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
     if parameters["min_gradient"] is None:
-        floor = parameters["floor_factor"] * magnitude_median(gradient)
-        if noise is not None and parameters["floor_noise"]:
-            floor = min(floor, parameters["floor_noise"] * noise.gradient)
-        parameters["min_gradient"] = floor
+        parameters["min_gradient"] = parameters["floor_factor"] * magnitude_median(gradient)
     parameters["bridge_gradient"] = parameters["bridge_factor"] * parameters["min_gradient"]
     region_options = {key: parameters[key] for key in _REGION_PARAMETERS}
     pixels, pixel_labels, n_regions = region_pixels(gradient, **region_options)
@@ -444,7 +431,6 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     if min_gradient is not None:
         min_gradient = _non_negative(min_gradient, "min_gradient", "a number >= 0 (grey levels per pixel) or None")
     floor_factor = _non_negative(parameters["floor_factor"], "floor_factor", "a number >= 0")
-    floor_noise = parameters["floor_noise"] and _non_negative(parameters["floor_noise"], "floor_noise", "a number >= 0")
     bridge_factor = _non_negative(parameters["bridge_factor"], "bridge_factor", "a number >= 0")
     rotation = _finite(parameters["rotation"], "rotation", "a finite number of degrees")
     end_extension = _non_negative(parameters["end_extension"], "end_extension", "a number >= 0 (px)")
@@ -457,7 +443,6 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "rotation": rotation % 360.0,
         "min_gradient": min_gradient,
         "floor_factor": floor_factor,
-        "floor_noise": floor_noise,
         "min_region_pixels": int(min_pixels),
         "two_schemes": bool(parameters["two_schemes"]),
         "ridges": bool(parameters["ridges"]),

@@ -11,7 +11,7 @@ from hephaestos.models import LineAttributes
 
 
 def test_new_attributes_are_line_names_with_their_units():
-    for name in ("log10_nfa", "contrast_snr", "steepness_snr", "texture_snr"):
+    for name in ("log10_nfa", "contrast_snr", "steepness_snr"):
         spec = LINE_NAMES[name]
         assert (spec.type, spec.unit, spec.source) == ("number", DIMENSIONLESS, "attribute")
     for name in ("nfa_samples", "nfa_aligned"):

@@ -42,15 +42,3 @@ def test_bad_noise_headers_are_named_with_their_line(header, message):
 def test_a_second_noise_header_is_an_error():
     with pytest.raises(D2DError, match=r"x.d2d:2: second '# noise:' header \(the first is on line 1\)"):
         read_d2d("# noise: sigma=1\n# noise: sigma=2\n" + _BODY, source="x.d2d")
-
-
-def test_texture_snr_round_trips_through_d2d_and_json():
-    # The attribute a line is judged by against the texture beside it (issue 9) is part of the
-    # contract: written by name after steepness_snr and read back as the model's field.
-    line = Line(id=1, x1=0, y1=0, x2=3, y2=4, attributes=LineAttributes(steepness_snr=6.5, texture_snr=2.25))
-    drawing = LineDrawing(width=8, height=8, lines=[line])
-    text = write_d2d(drawing)
-    assert "steepness_snr=6.5 texture_snr=2.25" in text
-    back = read_d2d(text)
-    assert back.lines[0].attributes.texture_snr == 2.25 and "texture_snr" in LineAttributes.model_fields
-    assert LineDrawing.model_validate_json(drawing.model_dump_json()) == drawing

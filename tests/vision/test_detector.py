@@ -118,24 +118,6 @@ def test_floor_is_relative_to_the_image_unless_given():
     assert len(fixed) > len(auto)
 
 
-def test_floor_is_capped_in_noise_sigmas_where_a_texture_raises_the_median():
-    # A fine, strong texture (a 2 px checkerboard of +-10 grey levels) makes the median gradient, and
-    # 1.3 times it, far higher than 3.5 sigmas of a gradient noise of 0.5: the floor is 1.75, so that
-    # an edge fainter than the texture keeps its pixels. Without the noise or with the cap off, and
-    # for a noise so strong that 3.5 sigmas exceed the relative floor, the floor is 1.3 x the median.
-    y, x = np.mgrid[0:64, 0:64]
-    image = (100.0 + 10.0 * ((x // 2 + y // 2) % 2 * 2 - 1)).astype(np.float32)
-    relative = detect_lines(image, attributes=False).parameters["min_gradient"]
-    assert relative > 2.0
-    capped = detect_lines(image, attributes=False, noise=NoiseLevel(sigma=1.0, gradient=0.5))
-    assert capped.parameters["min_gradient"] == pytest.approx(1.75)
-    assert capped.parameters["floor_noise"] == 3.5
-    for options in ({"floor_noise": None}, {"noise": NoiseLevel(sigma=1.0, gradient=relative)}):
-        assert detect_lines(image, attributes=False, **options).parameters["min_gradient"] == relative
-    with pytest.raises(ValueError, match="floor_noise"):
-        detect_lines(image, floor_noise=-1.0)
-
-
 @pytest.mark.parametrize(
     ("options", "name"),
     [

@@ -133,22 +133,3 @@ def test_detect_lines_refuses_a_noise_level_of_another_type():
 
     with pytest.raises(ValueError, match="noise must be a NoiseLevel or None, got float"):
         detect_lines(np.zeros((16, 16), np.float32), noise=4.0)
-
-
-def test_texture_snr_is_about_steepness_snr_where_the_texture_is_the_noise():
-    # Two steps in white noise (sigma 4): the gradient along a line beside it is the noise of one
-    # gradient component, so texture_snr / steepness_snr is near 1 for the edges (measured 0.99-1.08)
-    # and for the image's lines as a whole. The default rule base holds a line against the texture
-    # beside it only below 0.8 of its steepness_snr (TEX_NOISE), so such scenes are judged as before.
-    rng = np.random.default_rng(3)
-    image = np.full((256, 256), 100.0)
-    image[:, 128:] += 20.0
-    image[64:192, 60:200] += 12.0
-    image = np.clip(image + rng.normal(0.0, 4.0, image.shape), 0, 255).astype(np.uint8)
-    detection = detect_image(image).detection
-    a = detection.attributes
-    ratio = a["texture_snr"] / a["steepness_snr"]
-    length = np.hypot(*(detection.endpoints[:, 2:] - detection.endpoints[:, :2]).T)
-    assert np.count_nonzero(length > 50) >= 4
-    assert np.all((ratio[length > 50] > 0.9) & (ratio[length > 50] < 1.2))
-    assert 0.9 < np.median(ratio) < 1.2

@@ -65,7 +65,6 @@ _FIELD_UNITS: dict[str, Unit] = {
     "log10_nfa": DIMENSIONLESS,
     "contrast_snr": DIMENSIONLESS,
     "steepness_snr": DIMENSIONLESS,
-    "texture_snr": DIMENSIONLESS,
     "width": PX,
     "height": PX,
     "longest_expected_line_px": PX,

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../../docs/ruletest.schema.json
-# The default line selection (rules/default.yaml, version 2.1). Lines without measured attributes
+# The default line selection (rules/default.yaml, version 2.0). Lines without measured attributes
 # are judged by length (W_LENGTH 0.084 per px from LENGTH 45 px, capped at LENGTH_CAP 60 px without
 # a scene) and context only; "a strong line" below carries the detector's measurements of a clear
 # edge: log10_nfa -30, steepness_snr 6, 2 region pixels per px, fit_rms 0.3, mos 3,
@@ -24,30 +24,6 @@ cases:
       - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
     expect:
       lines: [{id: 1, probability: 0.99337, status: kept, fired: [measured, line-length]}]
-    tolerance: 1.0e-4
-  - name: a line no steeper than the texture beside it is judged a texture's edge
-    note: >-
-      Two strong lines of 40 px, far apart, alike but for texture_snr: 3.75 - 0.084 * 5 = 3.33
-      log-odds each. The first stands out from its neighbourhood as from the noise (texture_snr 6,
-      above TEX_CAP: nothing against it): 0.9654. The second is no steeper than the texture beside
-      it (texture_snr 1): 1 * (1 - min(0.8 * 6, 4.5)) = -3.5, so -0.17 log-odds: 0.4576, filtered.
-    lines:
-      - {at: [0, 20, 40, 20], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, texture_snr: 6, n_pixels: 80, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-      - {at: [0, 200, 40, 200], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, texture_snr: 1, n_pixels: 80, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-    expect:
-      lines:
-        - {id: 1, probability: 0.96541, status: kept, fired: [measured, line-length]}
-        - {id: 2, probability: 0.45760, status: rejected, fired: [measured, line-length, drop-unlikely]}
-    tolerance: 1.0e-4
-  - name: a faint edge in plain noise loses nothing to the texture beside it
-    note: >-
-      texture_snr about steepness_snr (the texture is the noise): 2.6 is above 0.8 * 3 = 2.4, so
-      the texture's term adds 0 and the line keeps the evidence of its other measurements:
-      3.75 - 0.6 (steepness_snr 3, not 6) + 1.26 (length) = 4.41 log-odds: 0.98799.
-    lines:
-      - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 3, texture_snr: 2.6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-    expect:
-      lines: [{id: 1, probability: 0.98799, status: kept, fired: [measured, line-length]}]
     tolerance: 1.0e-4
   - name: a line that noise makes often is weak however long
     lines:
