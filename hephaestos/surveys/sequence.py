@@ -219,7 +219,9 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
     the seam's extent; pairs are taken nearest first. A butt seam is a thin
     dark gap between two plates, seen as two edges, one on either side: two
     candidates on opposite sides of it are measured together, as the line
-    midway between them (either alone is off by half the gap's width).
+    midway between them. Either alone is off by half the gap's width: a
+    butt seam measured from one line has that half-width (the model's
+    ``width_mm``, where given) in its sigma.
     """
     found = []  # (deviation, seam, lines, ends, sigma)
     for k, seam in enumerate(workpiece.seams):
@@ -227,12 +229,13 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
         a, b = path[0], path[-1]  # a straight seam (the bundled ones are); a polyline is taken end to end
         length = float(np.linalg.norm(b - a))
         u = (b - a) / length
+        one_side = (seam.width_mm or 0.0) / 2 if seam.type.value == "butt" else 0.0
         near = {}
         for i, ln in enumerate(lines):
             span = _observed_span(ln, a, u, length, max_angle_deg)
             if span is not None:
                 near[i] = _on_line(ln, span, a, u)
-                found.append((_deviation(near[i], a, u), k, (i,), near[i], ln.sigma))
+                found.append((_deviation(near[i], a, u), k, (i,), near[i], float(np.hypot(ln.sigma, one_side))))
         if seam.type.value == "butt":
             for i, j in _pairs_across(near, a, u):
                 ends = _middle(lines[i], lines[j], near[i], near[j], a, u)

@@ -92,6 +92,8 @@ def test_a_butt_seam_is_measured_midway_between_the_edges_of_its_gap():
     # One side alone is the seam off by half the gap; two lines on one side are not a gap.
     alone = next(s for s in match_seams(butt, sides[:1], np.array([7])) if s.seam == "B1")
     assert alone.deviation_mm == pytest.approx(2.4)
+    # ... and its sigma says so: half the model's 4 mm gap with the line's own 0.5 mm.
+    assert alone.sigma_mm == pytest.approx(np.hypot(0.5, 2.0))
     same_side = [_measured_line(397.6, 20.0, 280.0), _measured_line(396.0, 0.0, 300.0)]
     assert next(s for s in match_seams(butt, same_side, np.array([7, 9])) if s.seam == "B1").deviation_mm == \
         pytest.approx(2.4)
