@@ -229,14 +229,15 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
         a, b = path[0], path[-1]  # a straight seam (the bundled ones are); a polyline is taken end to end
         length = float(np.linalg.norm(b - a))
         u = (b - a) / length
-        one_side = (seam.width_mm or 0.0) / 2 if seam.type.value == "butt" else 0.0
+        butt = seam.type.value == "butt"
+        one_side = (seam.width_mm or 0.0) / 2 if butt else 0.0
         near = {}
         for i, ln in enumerate(lines):
             span = _observed_span(ln, a, u, length, max_angle_deg)
             if span is not None:
                 near[i] = _on_line(ln, span, a, u)
                 found.append((_deviation(near[i], a, u), k, (i,), near[i], float(np.hypot(ln.sigma, one_side))))
-        if seam.type.value == "butt":
+        if butt:
             for i, j in _pairs_across(near, a, u):
                 ends = _middle(lines[i], lines[j], near[i], near[j], a, u)
                 found.append((_deviation(ends, a, u), k, (i, j), ends, float(np.hypot(lines[i].sigma,

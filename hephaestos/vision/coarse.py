@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import cv2
 import numpy as np
 
+from hephaestos.geometry import segment_frames
 from hephaestos.vision.fit import LineFit, fit_region_pixels
 from hephaestos.vision.gradient import Gradient, gradient_at
 from hephaestos.vision.regions import ActivePixels
@@ -228,13 +229,9 @@ def _aligned_runs(
     """
     height, width = gradient.gx.shape
     start = endpoints[:, :2]
-    delta = endpoints[:, 2:] - start
-    length = np.hypot(delta[:, 0], delta[:, 1])
-    unit = delta / np.maximum(length, 1e-12)[:, None]
-    right = np.stack([-unit[:, 1], unit[:, 0]], axis=1)
-    count = np.maximum(np.ceil(length), 1).astype(np.int64)
-    owner = np.repeat(np.arange(len(endpoints)), count)
-    t = np.minimum(np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 0.5, length[owner])
+    length, unit, right = segment_frames(endpoints)
+    owner, t, _ = _samples_along(length)
+    t = np.minimum(t, length[owner])
     cos_tolerance = np.cos(np.pi / n_sectors)
     agrees = np.zeros(len(owner), bool)
     for offset in (-1.0, 0.0, 1.0):
@@ -271,8 +268,7 @@ def _cut_at_gaps(
     extend = parameters["end_extension"]
     lo, hi = lo - 0.5 - extend, hi + 0.5 + extend
     start = fit.endpoints[:, :2]
-    delta = fit.endpoints[:, 2:] - start
-    unit = delta / np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)[:, None]
+    unit = segment_frames(fit.endpoints)[1]
     k = labels - 1
     along = (pixels.x - start[k, 0]) * unit[k, 0] + (pixels.y - start[k, 1]) * unit[k, 1]
     # A pixel's run: the last run of its line starting before it, if the pixel lies before its end.
@@ -291,24 +287,21 @@ def _cut_at_gaps(
     new_labels = np.where(valid, renumber[run + 1], 0)
     line, lo, hi = line[alive], lo[alive], hi[alive]
     endpoints = np.concatenate([start[line] + lo[:, None] * unit[line], start[line] + hi[:, None] * unit[line]], axis=1)
-    columns = {name: getattr(fit, name)[line] for name in LineFit.__dataclass_fields__}
     on = new_labels > 0
     m = len(line)
     j = new_labels[on] - 1
     offset = (pixels.x[on] - endpoints[j, 0]) * unit[line][j, 1] - (pixels.y[on] - endpoints[j, 1]) * unit[line][j, 0]
     w = np.ones(len(j)) if weights is None else weights[on]
-    columns.update(
-        endpoints=endpoints, n_pixels=counts[alive].astype(np.int64),
+    return new_labels, dataclasses.replace(
+        fit.take(line), endpoints=endpoints, n_pixels=counts[alive].astype(np.int64),
         fit_rms=np.sqrt(np.bincount(j, w * offset**2, m) / np.maximum(np.bincount(j, w, m), 1e-300)),
     )
-    return new_labels, LineFit(**columns)
 
 
 def _stretched(fit: LineFit, endpoints: np.ndarray) -> LineFit:
     """The lines of ``fit`` reaching from and to the projections of ``endpoints`` onto them."""
     start = fit.endpoints[:, :2]
-    delta = fit.endpoints[:, 2:] - start
-    unit = delta / np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)[:, None]
+    unit = segment_frames(fit.endpoints)[1]
     t1 = ((endpoints[:, :2] - start) * unit).sum(1)
     t2 = ((endpoints[:, 2:] - start) * unit).sum(1)
     return dataclasses.replace(fit, endpoints=np.c_[start + t1[:, None] * unit, start + t2[:, None] * unit])
@@ -348,13 +341,19 @@ def _share_along(endpoints: np.ndarray, mask: np.ndarray) -> np.ndarray:
     height, width = mask.shape
     reach = 2 * _FOUND_REACH + 1
     near = cv2.dilate(mask.astype(np.uint8), cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (reach, reach))) > 0
-    length = np.hypot(endpoints[:, 2] - endpoints[:, 0], endpoints[:, 3] - endpoints[:, 1])
-    count = np.maximum(np.ceil(length), 1).astype(np.int64)
-    owner = np.repeat(np.arange(len(endpoints)), count)
-    t = (np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 0.5) / count[owner]
+    owner, position, count = _samples_along(segment_frames(endpoints)[0])
+    t = position / count[owner]
     col = np.clip(np.rint(endpoints[owner, 0] + t * (endpoints[owner, 2] - endpoints[owner, 0])), 0, width - 1)
     row = np.clip(np.rint(endpoints[owner, 1] + t * (endpoints[owner, 3] - endpoints[owner, 1])), 0, height - 1)
     return np.bincount(owner, near[row.astype(np.intp), col.astype(np.intp)], len(endpoints)) / count
+
+
+def _samples_along(length: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Samples a pixel apart along lines of ``length``: each sample's line, its position (px, the first at
+    0.5) and each line's number of samples (at least 1)."""
+    count = np.maximum(np.ceil(length), 1).astype(np.int64)
+    owner = np.repeat(np.arange(len(length)), count)
+    return owner, np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + 0.5, count
 
 
 def _band_pixels(
@@ -435,8 +434,7 @@ def _subset(
     new = renumber[labels]
     on = new > 0
     kept = ActivePixels(index=pixels.index[on], x=pixels.x[on], y=pixels.y[on], shape=pixels.shape)
-    fit = LineFit(**{name: getattr(fit, name)[keep] for name in LineFit.__dataclass_fields__})
-    return kept, new[on], int(keep.sum()), fit, tuple(v[on] for v in values)
+    return kept, new[on], int(keep.sum()), fit.take(keep), tuple(v[on] for v in values)
 
 
 def merge_regions(

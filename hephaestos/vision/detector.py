@@ -410,10 +410,7 @@ def _add_coarse(
         return pixels, labels, values, fit
     n_fine = len(fit.n_pixels)
     pixels, labels, values = merge_regions((pixels, labels, values), (added, added_labels + n_fine, added_values))
-    joined = LineFit(**{
-        name: np.concatenate([getattr(fit, name), getattr(added_fit, name)]) for name in LineFit.__dataclass_fields__
-    })
-    return pixels, labels, values, joined
+    return pixels, labels, values, fit.join(added_fit)
 
 
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:

@@ -54,6 +54,15 @@ class LineFit:
     fit_rms: np.ndarray
     n_pixels: np.ndarray
 
+    def take(self, rows: np.ndarray) -> "LineFit":
+        """The lines at ``rows`` (indices or a boolean mask over the lines), in that order."""
+        return LineFit(**{name: getattr(self, name)[rows] for name in self.__dataclass_fields__})
+
+    def join(self, other: "LineFit") -> "LineFit":
+        """These lines followed by ``other``'s."""
+        return LineFit(**{name: np.concatenate([getattr(self, name), getattr(other, name)])
+                          for name in self.__dataclass_fields__})
+
 
 def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit:
     """Fit a straight line through every region by least squares.
