@@ -33,7 +33,7 @@ from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.tracking import Tracks, track_endpoint_boxes, track_lines
 
 __all__ = ["MeasuredSeam", "SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "match_seams",
-           "seam_hypotheses", "save_seams3d_dxf", "lines3d_document"]
+           "gap_centres", "midway_segments", "seam_hypotheses", "save_seams3d_dxf", "lines3d_document"]
 
 
 @dataclass(frozen=True)
@@ -205,13 +205,18 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
         rows.append(t)
     seconds["reconstruct"] = time.perf_counter() - t0
     rows = np.asarray(rows, int)
-    seams = [] if workpiece is None else match_seams(workpiece, lines, rows, max_mm=seam_match_mm,
-                                                      max_angle_deg=seam_angle_deg)
+    seams = []
+    if workpiece is not None:
+        centres = gap_centres(workpiece, lines, rows, tracks, P, min_frames=min_frames, robust=robust,
+                              max_mm=seam_match_mm, max_angle_deg=seam_angle_deg)
+        seams = match_seams(workpiece, lines, rows, max_mm=seam_match_mm, max_angle_deg=seam_angle_deg,
+                            centres=centres)
     return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds)
 
 
 def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, max_mm: float = 8.0,
-                max_angle_deg: float = 5.0) -> list[MeasuredSeam]:
+                max_angle_deg: float = 5.0, centres: list[tuple[int, int, int, Line3D]] | None = None,
+                ) -> list[MeasuredSeam]:
     """Each seam of ``workpiece`` with the measurable line nearest it, each line given to one seam at most.
 
     A line is a candidate for a seam when it runs within ``max_angle_deg`` of
@@ -219,16 +224,21 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
     the seam's extent; pairs are taken nearest first. A butt seam is a thin
     dark gap between two plates, seen as two edges, one on either side: two
     candidates on opposite sides of it are measured together, as the line
-    midway between them. Either alone is off by half the gap's width: a
-    butt seam measured from one line has that half-width (the model's
-    ``width_mm``, where given) in its sigma.
+    midway between them, and so is each gap centre of ``centres`` (seam
+    index, its two lines, the centre's own line: :func:`gap_centres`).
+    Either edge alone is off by half the gap's width or more: a butt seam
+    measured from one line has that half-width (the model's ``width_mm``,
+    where given) in its sigma.
     """
     found = []  # (deviation, seam, lines, ends, sigma)
+    for k, i, j, centre in centres or []:
+        a, u, length = _seam_axis(workpiece.seams[k])
+        span = _observed_span(centre, a, u, length, max_angle_deg)
+        if span is not None:
+            ends = _on_line(centre, span, a, u)
+            found.append((_deviation(ends, a, u), k, (i, j), ends, float(centre.sigma)))
     for k, seam in enumerate(workpiece.seams):
-        path = np.asarray(seam.path, float)
-        a, b = path[0], path[-1]  # a straight seam (the bundled ones are); a polyline is taken end to end
-        length = float(np.linalg.norm(b - a))
-        u = (b - a) / length
+        a, u, length = _seam_axis(seam)
         butt = seam.type.value == "butt"
         one_side = (seam.width_mm or 0.0) / 2 if butt else 0.0
         near = {}
@@ -257,6 +267,89 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
         else:
             out.append(MeasuredSeam(seam.code, False, np.full((2, 3), np.nan), np.nan, np.inf, -1))
     return out
+
+
+def gap_centres(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, tracks: Tracks, P: np.ndarray, *,
+                min_frames: int = 4, robust: bool = True, max_mm: float = 8.0,
+                max_angle_deg: float = 5.0) -> list[tuple[int, int, int, Line3D]]:
+    """The centre lines of the butt seams' gaps, each reconstructed from the two tracks of the gap's edges.
+
+    A gap a pixel or two wide images as two edges whose detected positions
+    are pushed apart by the blur (each lies farther from the seam than the
+    half-gap), symmetrically, so their mean is the centre. In each frame
+    both edges were seen in, the image line midway between the two
+    observations is an observation of the centre line (the edges lie at one
+    depth, a few mm apart), and those are reconstructed as one track, with
+    the same uncertainty and limit as any line. The edges' own lines need
+    not be measurable: one may be too uncertain alone (seen in too few
+    frames) while the centre, from the frames they share, is not; they are
+    located for the pairing by their reconstruction without the limit.
+
+    Returns
+    -------
+    list of (seam index, line i, line j, Line3D)
+        For every pair of lines ``i``, ``j`` (indices into ``lines``) near a
+        butt seam on opposite sides of it, seen together in at least
+        ``min_frames`` frames.
+    """
+    butts = [k for k, s in enumerate(workpiece.seams) if s.type.value == "butt"]
+    if not butts:
+        return []
+    located = [ln if ln.measurable else _unlimited(ln, tracks, t, P, robust) for ln, t in zip(lines, rows)]
+    out = []
+    for k in butts:
+        a, u, length = _seam_axis(workpiece.seams[k])
+        near = {}
+        for i, ln in enumerate(located):
+            span = _observed_span(ln, a, u, length, max_angle_deg)
+            # Within reach of the seam given the line's own uncertainty (the centre must still be within max_mm).
+            if span is not None and _deviation(ends := _on_line(ln, span, a, u), a, u) <= max_mm + 2 * ln.sigma:
+                near[i] = ends
+        for i, j in _pairs_across(near, a, u):
+            shared = np.flatnonzero(tracks.observed[rows[i]] & tracks.observed[rows[j]])
+            if len(shared) >= min_frames:
+                centre = midway_segments(tracks.segments[rows[i], shared], tracks.segments[rows[j], shared])
+                out.append((k, i, j, reconstruct_line(P[shared], centre, robust=robust)))
+    return out
+
+
+def _unlimited(ln: Line3D, tracks: Tracks, t: int, P: np.ndarray, robust: bool) -> Line3D:
+    # A line reported not measured, again without the uncertainty limit: only to place it near a seam.
+    fr = tracks.frames(t)
+    return reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust, max_relative_sigma=np.inf)
+
+
+def midway_segments(sa: np.ndarray, sb: np.ndarray) -> np.ndarray:
+    """(k, 4) the image line midway between two nearly parallel segments, row by row, over both's extent.
+
+    The mean of the two lines' equations (unit normals, turned the same
+    way): the points at equal distance from both, in the first segment's
+    direction, between the extreme feet of the four endpoints on it.
+    """
+    sa, sb = np.asarray(sa, float).reshape(-1, 4), np.asarray(sb, float).reshape(-1, 4)
+    ua = sa[:, 2:] - sa[:, :2]
+    ua /= np.linalg.norm(ua, axis=1, keepdims=True)
+    ub = sb[:, 2:] - sb[:, :2]
+    ub /= np.linalg.norm(ub, axis=1, keepdims=True)
+    ub *= np.where(np.einsum("ij,ij->i", ua, ub) < 0, -1.0, 1.0)[:, None]
+    na, nb = np.stack([-ua[:, 1], ua[:, 0]], 1), np.stack([-ub[:, 1], ub[:, 0]], 1)
+    n = na + nb
+    c = (np.einsum("ij,ij->i", na, sa[:, :2]) + np.einsum("ij,ij->i", nb, sb[:, :2])) / np.linalg.norm(n, axis=1)
+    n /= np.linalg.norm(n, axis=1, keepdims=True)
+    u = np.stack([n[:, 1], -n[:, 0]], 1)
+    u *= np.where(np.einsum("ij,ij->i", u, ua) < 0, -1.0, 1.0)[:, None]
+    t = np.einsum("kpi,ki->kp", np.concatenate([sa, sb], axis=1).reshape(-1, 4, 2), u)
+    foot = c[:, None] * n
+    return np.concatenate([foot + t.min(axis=1)[:, None] * u, foot + t.max(axis=1)[:, None] * u], axis=1)
+
+
+def _seam_axis(seam) -> tuple[np.ndarray, np.ndarray, float]:
+    """A seam's first point, unit direction and length (a straight seam, as the bundled ones are; a polyline is
+    taken end to end)."""
+    path = np.asarray(seam.path, float)
+    a, b = path[0], path[-1]
+    length = float(np.linalg.norm(b - a))
+    return a, (b - a) / length, length
 
 
 def _observed_span(ln: Line3D, a: np.ndarray, u: np.ndarray, length: float,
