@@ -17,7 +17,8 @@ a column per image, the line of that image or none):
   line they give is projected. Candidates are matched by line geometry (angle,
   distance from the predicted line, overlap with its predicted extent), so a
   line split into pieces differently in two frames is still one track (all
-  its pieces are merged into one observation); a track is predicted over
+  its pieces are merged into one observation), and a track keeps the
+  polarity of its edge where lines of both fit it; a track is predicted over
   frames where it is missing (occlusion) for up to ``max_gap`` frames; lines
   not matched start new tracks (tracks that start late), and tracks whose
   line left the view end early. A track also ends where the image of
@@ -213,7 +214,8 @@ def _fit(pieces: np.ndarray) -> np.ndarray:
     c = (pts * w[:, None]).sum(axis=0) / w.sum()
     _, _, vt = np.linalg.svd((pts - c) * np.sqrt(w)[:, None], full_matrices=False)
     d = vt[0]
-    if d @ (pieces[0, 2:] - pieces[0, :2]) < 0:
+    ref = pieces[np.argmax(w[::2])]  # the longest piece's way round: its polarity, which the track keeps
+    if d @ (ref[2:] - ref[:2]) < 0:
         d = -d
     s = (pts - c) @ d
     return np.concatenate([c + s.min() * d, c + s.max() * d])
@@ -281,6 +283,16 @@ def _collinear_with(seg: np.ndarray, cand: np.ndarray, max_angle: float, max_dis
     return np.isfinite(_match_costs(seg[None, None], cand, max_angle, max_dist, np.inf)[0])
 
 
+def _longest(cur: np.ndarray, members: np.ndarray, way: np.ndarray | None) -> int:
+    """The longest of the candidates ``members``; given ``way`` (a track's last observation), the longest of those
+    running its way, if any do."""
+    d = cur[members, 2:] - cur[members, :2]
+    if way is not None:
+        same = d @ (way[2:] - way[:2]) > 0
+        members, d = (members[same], d[same]) if same.any() else (members, d)
+    return int(members[np.argmax(np.linalg.norm(d, axis=1))])
+
+
 def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndarray]:
     """Collinear groups of segments (angle and both-way endpoint distance within the limits)."""
     m = len(cand)
@@ -301,7 +313,7 @@ def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndar
 def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
                 depth_range: tuple[float, float] | None = None, max_angle_deg: float = 2.0,
                 max_distance_px: float = 2.0, overlap_margin_px: float = 10.0, max_gap: int = 4,
-                depth_samples: int = 15) -> Tracks:
+                depth_samples: int = 15, polarity: bool = True) -> Tracks:
     """Track lines through a sequence, predicting each from the camera's known motion.
 
     Parameters
@@ -325,6 +337,13 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
         ends; a track observed once waits one frame only.
     depth_samples : int, optional
         Depths tried, evenly in inverse depth, before a track's depth is known.
+    polarity : bool, optional
+        The segments run the way of their edge's polarity (the detector's:
+        the darker side on the right). Of several lines that fit a track,
+        the one kept is the longest of those running the track's way, if
+        any: before its depth is known a track fits both edges of a thin
+        dark gap a few pixels wide, which run opposite ways, and would
+        otherwise swap from one to the other. False: the longest of all.
 
     Returns
     -------
@@ -371,7 +390,7 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
             taken[ok] = best[ok]
             for k in np.unique(taken[ok]):
                 members = np.flatnonzero(taken == k)
-                longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
+                longest = _longest(cur, members, active[k].segs[-1] if polarity else None)
                 # Before its depth is known a track is predicted at many depths, and parallel lines a few
                 # pixels apart (the two sides of a groove) can each fit one: one observation only if collinear.
                 apart = ~_collinear_with(cur[longest], cur[members], max_angle_deg, max_distance_px)

@@ -3,7 +3,8 @@
 Through ``dtu-calibrated`` (320 x 240, 2.6 mm per pixel at 1 m) WP-BUTT's 4 mm
 gap is a dark band a pixel and a half wide, and the blur pushes its two detected
 edges apart, each about 5.5 mm from the seam. The survey measures the seam from
-the image line midway between them in the frames both were seen in.
+the image line midway between them in the frames both were seen in, and the
+tracker keeps each track on the edge of its own polarity.
 """
 
 from __future__ import annotations
@@ -27,6 +28,11 @@ def _sweep() -> Trajectory:
     return Trajectory(name="sweep", start=start, moves=[tuple(d)] * 19, precision_mm=0.1)
 
 
+def _arc() -> Trajectory:
+    return Trajectory.arc("arc", _CENTRE, distance=1000.0, baseline=1000.0, frames=20, direction=(1.0, 1.0, 0.0),
+                          precision_mm=0.1)
+
+
 def _b1_error_mm(traj: Trajectory, seed: int) -> float:
     seq = render_sequence(_WP, _CAM, traj, seed=seed, jitter_mm=None, supersample=4)
     b1 = next(s for s in survey_sequence(seq.images, _CAM, traj, workpiece=_WP).seams if s.seam == "B1")
@@ -38,6 +44,12 @@ def _b1_error_mm(traj: Trajectory, seed: int) -> float:
 def test_a_butt_seam_a_pixel_wide_is_measured_at_its_centre():
     # One edge alone lies 5-6 mm off (here the other is too uncertain alone); the centre within 2.5 mm.
     assert _b1_error_mm(_sweep(), 3) < 2.5
+
+
+def test_a_track_keeps_its_edge_of_the_gap_on_an_arc():
+    # The gap's edges 4 px apart run opposite ways (the darker side on the right). Before its depth is known a
+    # track fits both; taking the other one swapped both tracks from side to side, and B1 went unmeasured.
+    assert _b1_error_mm(_arc(), 3) < 2.5
 
 
 def test_midway_segments_is_the_line_between_two_over_both_extents():
