@@ -10,6 +10,7 @@ tracker keeps each track on the edge of its own polarity.
 from __future__ import annotations
 
 import numpy as np
+
 from hephaestos.domain_db import Pose, Trajectory, bundled_fixture
 from hephaestos.simulation.sequences import render_sequence
 from hephaestos.surveys.sequence import midway_segments, survey_sequence
