@@ -57,7 +57,7 @@ def _knee(g: np.ndarray, dead: float) -> np.ndarray:
     return np.where(g <= lo, g, np.minimum(1.0, lo + (g - lo) * (1.0 - lo) / (hi - lo))).astype(np.float32)
 
 
-def _across(light: np.ndarray, reaches) -> np.ndarray:
+def _across(light: np.ndarray, reaches, shadows: np.ndarray) -> np.ndarray:
     """The light a shadow's continuation gives each pixel: the least, over directions, of the two sides' light.
 
     For each direction and reach the light that far to either side of a
@@ -67,6 +67,12 @@ def _across(light: np.ndarray, reaches) -> np.ndarray:
     edge both sides lie in the shadow's own ground, so the white gets the
     shadow's light; a lit pixel has a lit side in every direction (a
     straight shadow's edge is crossed once).
+
+    Two sides agree when their light is about the same, or when both lie in
+    the same shadow (``shadows``: the label of each sharp shadow, 0 outside
+    them). A shadow's light read next to a white is not even: a shaded white
+    is no brighter than the lit ground and counts in the ground's mean, which
+    it lifts on the side it lies on, and a read in a penumbra is part lit.
     """
     h, w = light.shape
     ys, xs = np.mgrid[0:h, 0:w].astype(np.float32)
@@ -82,18 +88,32 @@ def _across(light: np.ndarray, reaches) -> np.ndarray:
         room = (np.minimum(tx_pos, ty_pos), np.minimum(tx_neg, ty_neg))
         # Each side's light is the darkest of its reads at the reaches: the
         # shadow beyond a white may lie near on one side and far on the other.
-        sides = []
-        for sign, limit in zip((1.0, -1.0), room):
-            reads = [cv2.remap(light, xs + t * c, ys + t * s, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
-                     for t in (sign * np.minimum(r, limit) for r in reaches)]
-            sides.append(np.minimum.reduce(reads))
-        lighter, darker = np.maximum(*sides), np.minimum(*sides)
-        best = np.minimum(best, np.where(darker >= _SAME * lighter, lighter, np.inf))
+        sides = [_darkest_read(light, shadows, xs, ys, c, s, [sign * np.minimum(r, limit) for r in reaches])
+                 for sign, limit in zip((1.0, -1.0), room)]
+        (a, la), (b, lb) = sides
+        lighter, darker = np.maximum(a, b), np.minimum(a, b)
+        agree = (darker >= _SAME * lighter) | ((la == lb) & (la > 0))
+        best = np.minimum(best, np.where(agree, lighter, np.inf))
     return best
 
 
+def _darkest_read(light, labels, xs, ys, c, s, offsets) -> tuple[np.ndarray, np.ndarray]:
+    """The darkest of the reads of ``light`` at ``offsets`` along ``(c, s)``, and the shadow label there."""
+    dark, where = None, None
+    for t in offsets:
+        read = cv2.remap(light, xs + t * c, ys + t * s, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        if dark is None:
+            dark, where = read, t
+        else:
+            where = np.where(read < dark, t, where)
+            dark = np.minimum(dark, read)
+    # One nearest read of the labels, at the darkest read only.
+    label = cv2.remap(labels, xs + where * c, ys + where * s, cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
+    return dark, label
+
+
 def _sharp_shadows(g: np.ndarray, min_area: int) -> np.ndarray:
-    """The dark regions of ``g`` whose edges are sharp (shadows), not soft (the texture's dips); a mask."""
+    """The dark regions of ``g`` whose edges are sharp (shadows), not soft (the texture's dips); labels, 0 elsewhere."""
     dark = (g < 1.0 - 2.0 * DEAD_ZONE).astype(np.uint8)
     n, labels, stats, _ = cv2.connectedComponentsWithStats(dark, connectivity=8)
     edge = (dark > 0) & (cv2.erode(dark, np.ones((3, 3), np.uint8)) == 0)
@@ -103,7 +123,8 @@ def _sharp_shadows(g: np.ndarray, min_area: int) -> np.ndarray:
         sharpness = np.bincount(lab, slope[edge], n) / np.bincount(lab, minlength=n)
     keep = (sharpness >= _SHARP) & (stats[:, cv2.CC_STAT_AREA] >= min_area)
     keep[0] = False
-    return keep[labels]
+    number = np.cumsum(keep).astype(np.uint16)  # the kept shadows numbered 1..K (a few dozen at most)
+    return np.where(keep[labels], number[labels], 0).astype(np.uint16)
 
 
 def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.ndarray | None = None) -> np.ndarray | None:
@@ -156,7 +177,7 @@ def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.n
     # alone has the mean follow it; a shadow's edge runs on straight
     # through it, and the shadow's light is carried in along that edge.
     reaches = [r * side for r in _REACHES]
-    g = np.minimum(g, _across(g, reaches))
-    near = cv2.dilate(shade.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=int(max(reaches))) > 0
+    g = np.minimum(g, _across(g, reaches, shade))
+    near = cv2.dilate((shade > 0).astype(np.uint8), np.ones((3, 3), np.uint8), iterations=int(max(reaches))) > 0
     factor = np.where(near, _knee(g, DEAD_ZONE), 1.0).astype(np.float32)
     return cv2.resize(factor, (w, h), interpolation=cv2.INTER_LINEAR)

@@ -42,7 +42,8 @@ with these choices:
   so by default (``light="shadows"``) the background is that surface times
   the light of the shadows, measured on a working image of about 256 px a
   side (:mod:`hephaestos.vision._shadow_light`: dark regions with sharp
-  edges, their light carried along their edges into the whites they cross).
+  edges, their light carried along their edges into the whites they cross,
+  where the ground on both sides of a white lies in the same shadow).
   Measured at that scale, a shadow's edge is spread over a few working px
   (``edge_reach``): a white it crosses reads as two pieces split by a dark
   seam along the edge. Within that reach of an edge, a dark pixel with

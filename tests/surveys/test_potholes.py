@@ -190,3 +190,31 @@ def test_ground_mask_is_the_view_below_the_horizon(setup):
     assert rows[0] == pytest.approx(far, abs=1.0)
     ground = cam.back_project_to_plane(np.array([[cam.width / 2, rows[0] + 1.0], [cam.width / 2, rows[0] - 2.0]]))
     assert np.isfinite(ground[0]).all() and not np.isfinite(ground[1]).all()
+
+
+def test_pothole_half_in_a_band_that_runs_along_it_is_found(bundled):
+    # A 1280 x 960 camera (f = 1100 px) in seed 001's pose; a pole's shadow (0.41 of the light) runs along
+    # the pothole, its edge inside it, and ends a little beyond it, with a lane line crossing the band
+    # beside it. Beside the white the band's light read from the ground is uneven (the shaded white and
+    # the shaded line count in the ground's mean, a read in the penumbra is part lit), so the two sides
+    # of the shaded white did not agree on the shadow's light, which reached it only in patches: the
+    # white came out trimmed to an upper strip and was rejected.
+    from hephaestos.domain_db.models import Camera
+    from hephaestos.simulation.ground import Shadow
+
+    pose = next(p for p in bundled.poses if p.name == "bearcat-4ft-12ft")
+    model = next(m for m in bundled.pothole_models if m.name == "pothole-2ft")
+    record = Camera(name="t-1280x960", width=1280, height=960,
+                    intrinsics=dict(fx=1100.0, fy=1100.0, cx=639.5, cy=479.5))
+    cam = PinholeCamera.from_records(record, pose)
+    band = Shadow(polygon=((11170.0, -2600.0), (430.0, 3180.0), (240.0, 2810.0), (10980.0, -2960.0)), light=0.41,
+                  penumbra_mm=24.0)
+    lanes = [((-1700.0, -1400.0), (170.0, 24440.0)), ((1340.0, -1625.0), (3210.0, 24215.0))]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(1280, 960), texture="asphalt",
+                                     potholes=[(1250.0, 2675.0, FT)], lane_lines=lanes, shadows=[band],
+                                     light=Light(gain=0.87, ramp=0.28, ramp_angle=9.8, offset=3.0), noise=5.9,
+                                     supersample=2, seed=31037)
+    assert truth.potholes[0].fully_in_view
+    result, _, _ = detect_potholes(img, cam, model)
+    assert result.is_present()
+    assert result.get_distance() == pytest.approx(np.hypot(1250.0, 2675.0) / FT, rel=0.02)
