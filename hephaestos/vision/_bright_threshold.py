@@ -99,12 +99,16 @@ def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarr
     # paint, which least squares would bend around; the quadratic refit
     # starts from the blocks it keeps.
     keep = _lmeds_plane_inliers(A[:, :3], med, keep)
-    coef, _ = _robust_fit(A, med, keep)
+    coef, inliers = _robust_fit(A, med, keep)
     x = (np.arange(w, dtype=np.float32) * sx - 1)[None, :]
     y = (np.arange(h, dtype=np.float32) * sy - 1)[:, None]
     c = coef.astype(np.float32)
     surface = c[0] + c[1] * x + c[2] * y + c[3] * x * x + c[4] * x * y + c[5] * y * y
-    return np.maximum(surface, 1.0)
+    # Where no inlier block holds it (a large shadow over a corner, the sky)
+    # the quadratic extrapolates and may dive toward 0 or soar: the light is
+    # held within what the fit gives on the blocks it kept.
+    fitted = A[inliers] @ coef
+    return np.maximum(np.clip(surface, fitted.min(), fitted.max()), 1.0)
 
 
 def _lmeds_plane_inliers(A: np.ndarray, values: np.ndarray, keep: np.ndarray) -> np.ndarray:

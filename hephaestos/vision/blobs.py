@@ -18,7 +18,9 @@ with these choices:
   triples), which follows the majority of the blocks, the ground, and
   ignores the sky above the horizon, a shaded band or white paint, around
   which least squares would bend; then a quadratic surface refitted to the
-  plane's inlier blocks (3 x MAD rejection). Once a threshold is chosen, the
+  plane's inlier blocks (3 x MAD rejection), held within the values it
+  takes on those blocks (where none holds it, as under a large shadow over
+  a corner, a quadratic extrapolates). Once a threshold is chosen, the
   fit is repeated with the bright pixels (dilated by 3 px) left out of the
   block medians, and the threshold chosen again. The ratio image is smoothed
   by a Gaussian (``smooth``, 1 px): noise and the finest grain are smaller

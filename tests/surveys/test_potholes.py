@@ -218,3 +218,29 @@ def test_pothole_half_in_a_band_that_runs_along_it_is_found(bundled):
     result, _, _ = detect_potholes(img, cam, model)
     assert result.is_present()
     assert result.get_distance() == pytest.approx(np.hypot(1250.0, 2675.0) / FT, rel=0.02)
+
+
+def test_pothole_beside_a_shadow_over_the_near_ground_is_found(bundled):
+    # An 800 x 600 camera (f = 700 px) in seed 001's pose; the vehicle's shadow (0.49 of the light) covers
+    # the near left third of the ground. Its blocks are outliers of the light's fit, and the quadratic,
+    # held by none there, dove toward 0 under the shadow: the shaded ground read as many times brighter
+    # than the lit one, the threshold rose with it, and the pothole in the light was lost.
+    from hephaestos.domain_db.models import Camera
+    from hephaestos.simulation.ground import Shadow
+
+    pose = next(p for p in bundled.poses if p.name == "bearcat-4ft-12ft")
+    model = next(m for m in bundled.pothole_models if m.name == "pothole-2ft")
+    record = Camera(name="t-800x600", width=800, height=600, intrinsics=dict(fx=700.0, fy=700.0, cx=399.5, cy=299.5))
+    cam = PinholeCamera.from_records(record, pose)
+    edge = Shadow(polygon=((37370.0, -40870.0), (-8730.0, -80760.0), (-88510.0, 11440.0), (-42410.0, 51330.0)),
+                  light=0.49, penumbra_mm=53.0)
+    lanes = [((-1090.0, -1720.0), (-5290.0, 23840.0)), ((1910.0, -1230.0), (-2280.0, 24340.0))]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="grass",
+                                     potholes=[(525.0, 2258.0, FT)], lane_lines=lanes, shadows=[edge],
+                                     light=Light(gain=0.96, ramp=0.02, ramp_angle=264.0, offset=2.8), noise=4.5,
+                                     supersample=3, seed=5003020)
+    assert truth.potholes[0].fully_in_view
+    result, _, blobs = detect_potholes(img, cam, model)
+    assert result.is_present()
+    assert result.get_distance() == pytest.approx(np.hypot(525.0, 2258.0) / FT, rel=0.02)
+    assert blobs.threshold.threshold < 3.0  # about midway to the white, not among the shaded ground's "whites"
