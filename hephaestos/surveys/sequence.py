@@ -113,6 +113,10 @@ def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_l
     """
     from hephaestos.vision.imageio import load_image
 
+    # The thin bars' added sides and moves are held off (docs/benchmarks.md, "Thin bars"): on the
+    # sequences' tuning seeds they raised WP-BUTT's seam error (it is measured from its gap's edges,
+    # the nearest candidates to the model first; not traced further).
+    detector_options.setdefault("bars", False)
     out = []
     for image, cam in zip(images, cameras):
         if cam.has_distortion:

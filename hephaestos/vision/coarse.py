@@ -34,7 +34,7 @@ import cv2
 import numpy as np
 
 from hephaestos.geometry import segment_frames
-from hephaestos.vision.fit import LineFit, fit_region_pixels
+from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
 from hephaestos.vision.gradient import Gradient, gradient_at
 from hephaestos.vision.regions import ActivePixels
 from hephaestos.vision.significance import line_significance
@@ -155,7 +155,7 @@ def coarse_regions(
     max_log10_nfa = DEFAULT_COARSE_LOG10_NFA if max_log10_nfa is None else max_log10_nfa
     options = {k: parameters[k] for k in _COARSE_PARAMETERS}
     coarse = detect_lines(
-        cv2.pyrDown(grey), attributes=False, coarse=False, floor_factor=DEFAULT_COARSE_FLOOR_FACTOR,
+        cv2.pyrDown(grey), attributes=False, coarse=False, bars=False, floor_factor=DEFAULT_COARSE_FLOOR_FACTOR,
         bridge=DEFAULT_COARSE_BRIDGE, **options,
     )
     endpoints = coarse.endpoints * 2.0
@@ -309,29 +309,9 @@ def _stretched(fit: LineFit, endpoints: np.ndarray) -> LineFit:
 
 def _on_coarse_lines(fit: LineFit, coarse: Detection, source: np.ndarray, pixels: ActivePixels, labels: np.ndarray,
                      weights: np.ndarray | None) -> LineFit:
-    """The full-size regions' fit with each line replaced by its coarse line ``source`` (0-based), scaled by 2.
-
-    The uncertainties and pixel counts stay those of the full-size pixels,
-    and ``fit_rms`` is their (weighted) RMS distance from the coarse line, so
-    that the columns mean what they mean for the fine lines.
-    """
-    endpoints = coarse.endpoints[source] * 2.0
-    delta = endpoints[:, 2:] - endpoints[:, :2]
-    length = np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)
-    k = labels - 1
-    across = ((pixels.x - endpoints[k, 0]) * delta[k, 1] - (pixels.y - endpoints[k, 1]) * delta[k, 0]) / length[k]
-    w = np.ones(len(k)) if weights is None else weights
-    n = len(source)
-    rms = np.sqrt(np.bincount(k, w * across**2, n) / np.maximum(np.bincount(k, w, n), 1e-300))
-    # The form y = a x + b, or x = a y + b when ``steep``, follows the line's direction.
-    steep = np.abs(delta[:, 1]) > np.abs(delta[:, 0])
-    run = np.where(steep, delta[:, 1], delta[:, 0])
-    slope = np.where(steep, delta[:, 0], delta[:, 1]) / np.where(run == 0, 1.0, run)
-    intercept = np.where(steep, endpoints[:, 0] - slope * endpoints[:, 1], endpoints[:, 1] - slope * endpoints[:, 0])
-    return LineFit(
-        endpoints=endpoints, steep=steep, slope=slope, intercept=intercept, sigma_slope=fit.sigma_slope,
-        sigma_intercept=fit.sigma_intercept, fit_rms=rms, n_pixels=fit.n_pixels,
-    )
+    """The full-size regions' fit with each line replaced by its coarse line ``source`` (0-based), scaled by 2
+    (`hephaestos.vision.fit.fit_on_lines`)."""
+    return fit_on_lines(fit, coarse.endpoints[source] * 2.0, pixels, labels, weights)
 
 
 def _share_along(endpoints: np.ndarray, mask: np.ndarray) -> np.ndarray:

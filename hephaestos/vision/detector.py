@@ -27,7 +27,9 @@ The steps (defaults in brackets):
 5c. On a faint scene (its strong edges near the noise; needs ``noise``) a
    coarse pass on the half-size image adds the edges the fine scale broke
    into noise, as full-size regions of their own
-   (`hephaestos.vision.coarse`).
+   (`hephaestos.vision.coarse`). There too, the other side of each thin
+   bar whose one side a line holds, both sides moved onto their edges
+   (`hephaestos.vision.bars`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
    noise level (`hephaestos.vision.noise`), its contrast and steepness
@@ -42,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, construct_from_columns
+from hephaestos.vision.bars import add_bar_sides
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.noise import NoiseLevel
@@ -180,6 +183,7 @@ def detect_lines(
     nfa_spacing: float = DEFAULT_NFA_SPACING,
     noise: NoiseLevel | None = None,
     coarse: bool | None = None,
+    bars: bool | None = None,
 ) -> Detection:
     """Find straight lines by line-support regions (seed 000, 6.5-6.6).
 
@@ -258,6 +262,11 @@ def detect_lines(
         near it (`hephaestos.vision.coarse.edge_snr` below
         `~hephaestos.vision.coarse.DEFAULT_COARSE_EDGE_SNR`), so that a clear
         scene pays nothing; the parameters record what was chosen.
+    bars : bool, optional
+        Look for the other side of every thin bar whose one side a line holds
+        (`hephaestos.vision.bars`; needs ``noise``). Default (None): where
+        the coarse pass runs, whose scenes lose one side most (elsewhere it
+        would cost about half as much again as the detection).
 
     Returns
     -------
@@ -299,6 +308,7 @@ def detect_lines(
         split_rms=split_rms,
         nfa_spacing=nfa_spacing,
         coarse=coarse,
+        bars=bars,
     )
     if noise is not None and not isinstance(noise, NoiseLevel):
         raise ValueError(f"noise must be a NoiseLevel or None, got {type(noise).__name__}")
@@ -326,6 +336,12 @@ def detect_lines(
         parameters["coarse"] = _faint_scene(gradient, noise)
     if parameters["coarse"]:
         pixels, pixel_labels, values, fit = _add_coarse(grey, gradient, pixels, pixel_labels, values, fit, parameters)
+    if parameters["bars"] is None:
+        parameters["bars"] = parameters["coarse"] and noise is not None
+    if parameters["bars"] and noise is not None:
+        pixels, pixel_labels, values, fit = add_bar_sides(
+            grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient
+        )
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
@@ -450,6 +466,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "split_rms": split_rms,
         "nfa_spacing": nfa_spacing,
         "coarse": None if parameters["coarse"] is None else bool(parameters["coarse"]),
+        "bars": None if parameters["bars"] is None else bool(parameters["bars"]),
     }
 
 

@@ -18,7 +18,7 @@ from numba import njit
 from hephaestos.vision.gradient import Gradient
 from hephaestos.vision.regions import ActivePixels
 
-__all__ = ["LineFit", "fit_lines", "fit_region_pixels", "split_two_band_regions"]
+__all__ = ["LineFit", "fit_lines", "fit_on_lines", "fit_region_pixels", "split_two_band_regions"]
 
 
 @dataclass(frozen=True)
@@ -62,6 +62,33 @@ class LineFit:
         """These lines followed by ``other``'s."""
         return LineFit(**{name: np.concatenate([getattr(self, name), getattr(other, name)])
                           for name in self.__dataclass_fields__})
+
+
+def fit_on_lines(fit: LineFit, endpoints: np.ndarray, pixels: ActivePixels, labels: np.ndarray,
+                 weights: np.ndarray | None) -> LineFit:
+    """``fit`` with each region's line replaced by the line of ``endpoints`` (its row, by id - 1).
+
+    For lines placed by another measurement (a coarser scale, the far side of
+    a bar): the uncertainties and pixel counts stay those of the region's
+    pixels, and ``fit_rms`` is their (weighted) RMS distance from the given
+    line, so that the columns mean what they mean for fitted lines.
+    """
+    delta = endpoints[:, 2:] - endpoints[:, :2]
+    length = np.maximum(np.hypot(delta[:, 0], delta[:, 1]), 1e-12)
+    k = labels - 1
+    across = ((pixels.x - endpoints[k, 0]) * delta[k, 1] - (pixels.y - endpoints[k, 1]) * delta[k, 0]) / length[k]
+    w = np.ones(len(k)) if weights is None else weights
+    n = len(endpoints)
+    rms = np.sqrt(np.bincount(k, w * across**2, n) / np.maximum(np.bincount(k, w, n), 1e-300))
+    # The form y = a x + b, or x = a y + b when ``steep``, follows the line's direction.
+    steep = np.abs(delta[:, 1]) > np.abs(delta[:, 0])
+    run = np.where(steep, delta[:, 1], delta[:, 0])
+    slope = np.where(steep, delta[:, 0], delta[:, 1]) / np.where(run == 0, 1.0, run)
+    intercept = np.where(steep, endpoints[:, 0] - slope * endpoints[:, 1], endpoints[:, 1] - slope * endpoints[:, 0])
+    return LineFit(
+        endpoints=endpoints, steep=steep, slope=slope, intercept=intercept, sigma_slope=fit.sigma_slope,
+        sigma_intercept=fit.sigma_intercept, fit_rms=rms, n_pixels=fit.n_pixels,
+    )
 
 
 def fit_lines(labels: np.ndarray, n_regions: int, gradient: Gradient) -> LineFit:

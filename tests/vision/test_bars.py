@@ -1,0 +1,99 @@
+"""Thin bars (hephaestos.vision.bars): the side a faint bar's region growth loses, and both sides on their edges."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from hephaestos.geometry.matching import score_segments
+from hephaestos.simulation.families import family_scene
+from hephaestos.vision.bars import _bar_peaks
+from hephaestos.vision.pipeline import detect_image
+
+# A vertical dark bar 2.5 px wide between x = 94.25 and 96.75 (pixel centres at whole numbers).
+LEFT, RIGHT = 94.25, 96.75
+SIDES = np.array([[LEFT, -0.5, LEFT, 191.5], [RIGHT, -0.5, RIGHT, 191.5]])
+
+
+def _bar(contrast: float, noise: float, blur: float, seed: int, steps: float = 0.0) -> np.ndarray:
+    """The bar (antialiased), and with ``steps`` > 0 six isolated vertical steps of that contrast beside it."""
+    rng = np.random.default_rng(seed)
+    left = np.arange(192.0) - 0.5  # each column's left pixel edge
+    cover = np.clip(np.minimum(left + 1.0, RIGHT) - np.maximum(left, LEFT), 0.0, 1.0)
+    row = 100.0 - contrast * cover
+    for lo, hi in ((20, 40), (60, 80), (130, 150)):
+        row[lo:hi] += steps
+    image = cv2.GaussianBlur(np.tile(row, (192, 1)), (0, 0), blur) + rng.normal(0.0, noise, (192, 192))
+    return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+def _weaker_side(image: np.ndarray, **options) -> float:
+    """The recall of the bar's less found side."""
+    found = detect_image(image, **options).detection
+    return float(score_segments(found.endpoints, SIDES).truth_matched.min() / 192.0)
+
+
+def test_the_side_a_faint_bar_loses_is_found_beside_the_other():
+    # Contrast 4 in noise 4 under a blur of 1.2: the region of one side often breaks into noise while the
+    # other side's holds. Before the bar test the weaker side was found on 0.65 of its length (mean of
+    # these 8 draws), with it on 0.80.
+    images = [_bar(4.0, 4.0, 1.2, seed) for seed in range(8)]
+    without = np.mean([_weaker_side(image, bars=False) for image in images])
+    with_bars = np.mean([_weaker_side(image) for image in images])
+    assert detect_image(images[0]).detection.parameters["bars"] is True  # a faint scene: the test runs
+    assert without < 0.68
+    assert with_bars > 0.75
+
+
+def _side_positions(image: np.ndarray, **options) -> np.ndarray:
+    """The x of the longest line near each side of the bar (left, right)."""
+    found = detect_image(image, **options).detection.endpoints
+    x = 0.5 * (found[:, 0] + found[:, 2])
+    length = np.hypot(*(found[:, 2:] - found[:, :2]).T)
+    vertical = np.abs(found[:, 2] - found[:, 0]) < 0.05 * length
+    out = []
+    for side in (LEFT, RIGHT):
+        near = np.flatnonzero(vertical & (np.abs(x - side) < 2.5) & (np.sign(x - 95.5) == np.sign(side - 95.5)))
+        out.append(x[near[np.argmax(length[near])]])
+    return np.array(out)
+
+
+def test_both_sides_of_a_bar_are_moved_back_onto_their_edges_by_the_measured_blur():
+    # Blurred, the bar's two gradient peaks lie outside its edges (here the lines are 1.25 px out); the
+    # blur is measured on the six isolated steps beside it. A bar narrower than the blur tells its width
+    # only weakly (its peaks stand near +-sigma whatever the width), so the sides come back to within
+    # about 0.3-0.5 px of their edges, its middle exactly.
+    image = _bar(20.0, 1.0, 1.5, 0, steps=20.0)
+    before = _side_positions(image, bars=False) - [LEFT, RIGHT]
+    after = _side_positions(image, bars=True) - [LEFT, RIGHT]
+    assert np.all(np.abs(before) > 1.0)
+    assert np.all(np.abs(after) < 0.5)
+    assert abs(after.sum()) < 0.1  # the middle
+
+
+def test_the_peak_table_inverts_a_blurred_bar():
+    # A bar of half-width 1.25 under sigma 1.8: its gradient peaks where the table says, read back as 1.25.
+    peaks, widths = _bar_peaks()
+    x = np.linspace(0.0, 10.0, 100001)
+    g = np.exp(-0.5 * ((x - 1.25) / 1.8) ** 2) - np.exp(-0.5 * ((x + 1.25) / 1.8) ** 2)
+    peak = x[np.argmax(g)]
+    assert peak > 1.25 + 0.5
+    assert abs(1.8 * np.interp(peak / 1.8, peaks, widths) - 1.25) < 0.02
+
+
+def test_clear_scenes_pay_nothing():
+    drawing = detect_image(family_scene("default", 1001).image).detection
+    assert drawing.parameters["bars"] is False
+
+
+def test_added_sides_own_their_pixels_and_are_measured_like_every_line():
+    image = _bar(4.0, 4.0, 1.2, 2)
+    without = detect_image(image, bars=False).detection
+    found = detect_image(image).detection
+    assert len(found) > len(without)
+    counts = np.bincount(found.labels.ravel(), minlength=len(found) + 1)[1:]
+    np.testing.assert_array_equal(counts, found.attributes["n_pixels"])
+    added = slice(len(without), len(found))
+    for name in ("contrast", "steepness", "log10_nfa", "contrast_snr", "fit_rms"):
+        assert np.all(np.isfinite(np.asarray(found.attributes[name], float)[added])), name
+
