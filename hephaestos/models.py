@@ -10,9 +10,10 @@ origin at the centre of the top-left pixel; angles are in degrees.
 from __future__ import annotations
 
 import gc
-import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections import deque
+from collections.abc import Iterable, Mapping, Sequence
+from itertools import repeat
 from typing import Annotated, Any, TypeVar
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -412,34 +413,47 @@ def construct_from_columns(model: type[Model], columns: Mapping[str, Sequence[An
     if short:
         raise ValueError(f"construct_from_columns: columns {', '.join(short)} do not hold {count} values")
     names = tuple(fields)
-    given = [name for name in names if name in columns]
+    given = frozenset(name for name in names if name in columns)
     values = [columns[name] if name in columns else _defaults(fields[name], count) for name in names]
     allow = model.model_config.get("extra") == "allow"
-    extra_names = [name for name in columns if name not in fields] if allow else []
-    extras = zip(*(columns[name] for name in extra_names)) if extra_names else itertools.repeat(())
-    rows = zip(*values) if names else itertools.repeat(())
-    new, assign = object.__new__, object.__setattr__
-    out = []
+    extra_names = tuple(name for name in columns if name not in fields) if allow else ()
     # Thousands of new containers would start the cyclic garbage collector
     # many times over, each time walking them all; none of them is garbage.
     collecting = gc.isenabled()
     gc.disable()
     try:
-        for _, row, extra in zip(range(count), rows, extras):
-            instance = new(model)
-            assign(instance, "__dict__", dict(zip(names, row)))
-            assign(instance, "__pydantic_fields_set__", set(given))
-            assign(instance, "__pydantic_extra__", dict(zip(extra_names, extra)) if allow else None)
-            assign(instance, "__pydantic_private__", None)
-            out.append(instance)
+        # Each step maps a C function over every instance: a Python loop
+        # would spend more in its bytecode than in making the objects.
+        out = list(map(object.__new__, repeat(model, count)))
+        _assign(out, "__dict__", _dicts(names, values, count))
+        _assign(out, "__pydantic_fields_set__", map(set, repeat(given, count)))
+        extras = _dicts(extra_names, [columns[name] for name in extra_names], count) if allow else repeat(None, count)
+        _assign(out, "__pydantic_extra__", extras)
+        _assign(out, "__pydantic_private__", repeat(None, count))
     finally:
         if collecting:
             gc.enable()
     return out
 
 
+def _assign(instances: list, name: str, values: Iterable[Any]) -> None:
+    """Set attribute ``name`` of each instance, bypassing the model's ``__setattr__``, to the next of ``values``."""
+    deque(map(object.__setattr__, instances, repeat(name), values), maxlen=0)
+
+
+def _dicts(names: tuple[str, ...], columns: Sequence[Iterable[Any]], count: int) -> list[dict[str, Any]]:
+    """``count`` new dicts, dict i mapping ``names`` in order to the i-th values of ``columns``."""
+    # Copies of a dict that already holds every key are allocated at their
+    # final size, and updating them replaces values in place: cheaper than
+    # growing each dict key by key.
+    dicts = list(map(dict.copy, repeat(dict.fromkeys(names), count)))
+    if names:
+        deque(map(dict.update, dicts, map(zip, repeat(names), zip(*columns))), maxlen=0)
+    return dicts
+
+
 def _defaults(field: Any, count: int) -> Sequence[Any]:
     """The default of a field for ``count`` instances: one object each where it is mutable or made by a factory."""
     if field.default_factory is None and isinstance(field.default, (type(None), bool, int, float, str, tuple)):
-        return itertools.repeat(field.default, count)  # type: ignore[return-value]
+        return repeat(field.default, count)  # type: ignore[return-value]
     return [field.get_default(call_default_factory=True, validated_data={}) for _ in range(count)]

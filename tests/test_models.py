@@ -42,3 +42,44 @@ def test_construct_from_columns_refuses_short_columns_and_models_it_cannot_build
 
     with pytest.raises(TypeError, match="aliases"):
         construct_from_columns(Aliased, {"value": [1.0]}, 1)
+
+
+def test_construct_from_columns_gives_every_instance_its_own_dict_fields_set_and_extras():
+    # The containers are made from one template each (a dict of the field
+    # names, a frozenset of the set fields): none may be shared.
+    columns = {"contrast": [1.0, 2.0, 3.0], "probability": [0.1, 0.2, 0.3]}
+    made = construct_from_columns(LineAttributes, columns, 3)
+    for name in ("__dict__", "__pydantic_fields_set__", "__pydantic_extra__"):
+        assert len({id(getattr(instance, name)) for instance in made}) == 3, name
+    made[0].contrast = 9.0
+    made[0].grey_mean = 4.0
+    made[0].probability = 0.5
+    made[0].__pydantic_extra__["label"] = "edge"
+    assert [a.contrast for a in made] == [9.0, 2.0, 3.0] and made[1].grey_mean is None
+    assert made[1].model_fields_set == made[2].model_fields_set == {"contrast"}
+    assert made[1].model_extra == {"probability": 0.2} and made[2].model_extra == {"probability": 0.3}
+    assert [a.model_dump_json() for a in made[1:]] == [a.model_dump_json() for a in
+                                                        (LineAttributes.model_construct(contrast=c, probability=p)
+                                                         for c, p in ((2.0, 0.2), (3.0, 0.3)))]
+    lines = construct_from_columns(Line, {"id": [1, 2], "x1": [0.0, 0.0], "y1": [0.0, 0.0], "x2": [1.0, 2.0],
+                                          "y2": [0.0, 0.0], "attributes": made[1:]}, 2)
+    assert [line.__pydantic_extra__ for line in lines] == [None, None]
+    lines[0].x1 = 0.5
+    lines[0].attributes.steepness = 1.0
+    assert lines[1].x1 == 0.0 and lines[1].attributes.steepness is None
+    assert lines[1].model_fields_set == {"id", "x1", "y1", "x2", "y2", "attributes"}
+
+
+def test_construct_from_columns_restores_the_garbage_collector_state():
+    import gc
+
+    enabled = gc.isenabled()
+    try:
+        gc.disable()
+        construct_from_columns(LineAttributes, {"contrast": [1.0]}, 1)
+        assert not gc.isenabled()
+        gc.enable()
+        construct_from_columns(LineAttributes, {"contrast": [1.0]}, 1)
+        assert gc.isenabled()
+    finally:
+        (gc.enable if enabled else gc.disable)()
