@@ -425,7 +425,10 @@ def test_serve_answers_many_drawings_from_several_threads(db_path):
         expected = [_comparable(engine.enhance(d)) for d in drawings]
 
         def post(d: LineDrawing) -> dict:
-            res = httpx.post(f"{base}/enhance", json={"drawing": d.model_dump(mode="json"), "rules": "linesel-1992"})
+            # This asks for the same answers from several threads, not for speed: a loaded machine may take
+            # longer than httpx's default 5 s for the first drawings, while the server's engines start.
+            res = httpx.post(f"{base}/enhance", json={"drawing": d.model_dump(mode="json"), "rules": "linesel-1992"},
+                             timeout=60)
             return _comparable(EnhancementResult.model_validate(res.json()))
 
         with ThreadPoolExecutor(max_workers=4) as pool:
