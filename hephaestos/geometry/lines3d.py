@@ -47,6 +47,8 @@ __all__ = ["Line3D", "observation_planes", "camera_centres", "intersect_planes",
            "projection_residuals"]
 
 _MIN_PLANES = 2
+# Inliers a line needs once its consensus has dropped an observation (`_describe`).
+_MIN_AFTER_OUTLIERS = 4
 # Runs of views the jackknife of a line's position leaves out in turn (`_jackknife_sigma`).
 _JACKKNIFE_GROUPS = 4
 
@@ -65,7 +67,8 @@ class Line3D:
         The line's extent from its trimmed extreme observations; NaN when it is not measurable.
     measurable : bool
         False when the planes are nearly one (see ``motion_angle_deg`` and
-        ``plane_angle_deg``) or too few remain: the depth is then unknown.
+        ``plane_angle_deg``) or too few remain (two, or four once an
+        outlier was dropped): the depth is then unknown.
     inliers : (k,) ndarray of bool
         The observations used; False for the outlier planes removed.
     residual_px : float
@@ -317,13 +320,25 @@ def _describe(P, segments, planes, centres, inliers, direction, point, across, p
         m = min(trim, (len(t) - 2) // 2)
         endpoints = np.stack([point + t[m] * direction, point + t[-1 - m] * direction])
         sigma = max(sigma, _jackknife_sigma(used, endpoints))
-    measurable = bool(inliers.sum() >= _MIN_PLANES and motion_angle >= min_motion_angle_deg and len(t) >= 2
+    measurable = bool(inliers.sum() >= _min_inliers(inliers) and motion_angle >= min_motion_angle_deg and len(t) >= 2
                       and np.isfinite(sigma) and sigma <= max_relative_sigma * max(distance, 1e-12))
     if not measurable:
         sigma = np.inf
         endpoints = np.full((2, 3), np.nan)
     return Line3D(point, direction, endpoints, measurable, inliers, residual_px, plane_residual, float(sigma),
                   plane_angle, motion_angle, mean_plane)
+
+
+def _min_inliers(inliers: np.ndarray) -> int:
+    """Inliers a measured line needs: two, or four when an observation was dropped as an outlier.
+
+    Three planes of a short track fit some line to within a fraction of the
+    pixel noise whatever they saw, so they cannot tell the observation dropped
+    from one kept: a track whose last view took a neighbouring edge that
+    images nearly on its own line kept that view and dropped a good one. With
+    four or more inliers the ones kept outvote the dropped one.
+    """
+    return _MIN_AFTER_OUTLIERS if not inliers.all() else _MIN_PLANES
 
 
 def _jackknife_sigma(planes: np.ndarray, endpoints: np.ndarray) -> float:

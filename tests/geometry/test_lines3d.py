@@ -126,3 +126,14 @@ def test_sigma_covers_a_tilt_from_views_that_saw_a_neighbouring_parallel_edge():
     # The same views without the blend: the jackknife adds little to a consistent line.
     clean = reconstruct_line(P, _observe(P, top, noise=0.15, seed=3))
     assert clean.sigma < line.sigma / 2
+
+
+def test_three_planes_left_after_an_outlier_do_not_measure_a_line():
+    # Of four views one is dropped: the three left cannot outvote it. With a fifth view they can.
+    ends = np.array([[0.0, -80.0, 0.0], [10.0, 80.0, 0.0]])
+    for n, expected in [(4, False), (5, True)]:
+        P = _cameras(n=n, step=(80.0, 0.0, 0.0))
+        seg = _observe(P, ends, noise=0.1)
+        seg[0] += np.array([6.0, 0.0, 9.0, 0.0])
+        line = reconstruct_line(P, seg)
+        assert (~line.inliers).sum() == 1 and line.measurable is expected
