@@ -38,11 +38,10 @@ import numpy as np
 from numba import njit
 
 from hephaestos.geometry import segment_frames
-from hephaestos.vision.coarse import _FOUND_REACH, _samples_along, _subset, merge_regions
+from hephaestos.vision.coarse import _FOUND_REACH, _samples_along, _subset, found_edges, merge_regions
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
 from hephaestos.vision.gradient import Gradient, gradient_at
 from hephaestos.vision.regions import ActivePixels
-from hephaestos.vision.significance import line_significance
 
 __all__ = ["DEFAULT_BAR_REACH", "DEFAULT_BAR_SNR", "add_bar_sides", "bar_sides"]
 
@@ -341,14 +340,8 @@ def add_bar_sides(
 
     The regions already there keep their ids.
     """
-    taken = pixels.image(labels > 0, dtype=bool)
-    # The lines significant by themselves, counted on a 2 px wide rectangle as the coarse pass counts them:
-    # where one of them runs, its side of a bar was found.
-    significant = line_significance(
-        gradient, fit.endpoints, np.tile([-1.0, 1.0], (len(fit.n_pixels), 1)), n_sectors=parameters["n_sectors"],
-        spacing=parameters["nfa_spacing"],
-    )["log10_nfa"] < 0
-    found = pixels.image(np.r_[False, significant][labels], dtype=bool)
+    # Where a line significant by itself runs, its side of a bar was found.
+    taken, found = found_edges(gradient, pixels, labels, fit, parameters)
     moved, (added, added_labels, n_added, added_fit, added_values) = bar_sides(
         gradient, grey, fit, taken, found, parameters, gradient_noise
     )

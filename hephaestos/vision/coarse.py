@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_BRIDGE", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_FLOOR_FACTOR",
-    "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr", "merge_regions",
+    "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr", "found_edges", "merge_regions",
 ]
 
 #: The coarse pass runs when the scene's strong edges (the 99th percentile of
@@ -415,6 +415,23 @@ def _subset(
     on = new > 0
     kept = ActivePixels(index=pixels.index[on], x=pixels.x[on], y=pixels.y[on], shape=pixels.shape)
     return kept, new[on], int(keep.sum()), fit.take(keep), tuple(v[on] for v in values)
+
+
+def found_edges(gradient: Gradient, pixels: ActivePixels, labels: np.ndarray, fit: LineFit,
+                parameters: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The image's pixels the regions hold (``taken``) and those of the lines significant by themselves (``found``).
+
+    The significance is counted on a 2 px wide rectangle (rough, for this
+    choice only; the attributes measure it on each region's extent): where
+    such a line runs, its edge was found, and a pass that adds lines leaves
+    that edge alone.
+    """
+    taken = pixels.image(labels > 0, dtype=bool)
+    significant = line_significance(
+        gradient, fit.endpoints, np.tile([-1.0, 1.0], (len(fit.n_pixels), 1)), n_sectors=parameters["n_sectors"],
+        spacing=parameters["nfa_spacing"],
+    )["log10_nfa"] < 0
+    return taken, pixels.image(np.r_[False, significant][labels], dtype=bool)
 
 
 def merge_regions(

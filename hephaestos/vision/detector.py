@@ -49,7 +49,7 @@ from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_reg
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.noise import NoiseLevel
 from hephaestos.vision.regions import ActivePixels, region_pixels
-from hephaestos.vision.significance import DEFAULT_NFA_SPACING, line_significance
+from hephaestos.vision.significance import DEFAULT_NFA_SPACING
 
 __all__ = [
     "DEFAULT_BRIDGE_FACTOR",
@@ -409,18 +409,11 @@ def _add_coarse(
     parameters: dict[str, Any],
 ) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...], LineFit]:
     """Step 5c: the coarse scale's new lines as regions after the fine ones, which keep their ids and fit."""
-    from hephaestos.vision.coarse import coarse_regions, merge_regions
+    from hephaestos.vision.coarse import coarse_regions, found_edges, merge_regions
 
     if min(grey.shape) < 6:  # the half-size image would be below the detector's 3x3
         return pixels, labels, values, fit
-    taken = pixels.image(labels > 0, dtype=bool)
-    # The fine lines significant by themselves, counted on a 2 px wide rectangle (rough, for this
-    # choice only; the attributes measure it on each region's extent): the edges the fine scale found.
-    significant = line_significance(
-        gradient, fit.endpoints, np.tile([-1.0, 1.0], (len(fit.n_pixels), 1)), n_sectors=parameters["n_sectors"],
-        spacing=parameters["nfa_spacing"],
-    )["log10_nfa"] < 0
-    found = pixels.image(np.r_[False, significant][labels], dtype=bool)
+    taken, found = found_edges(gradient, pixels, labels, fit, parameters)
     added, added_labels, n_added, added_fit, added_values = coarse_regions(grey, taken, found, gradient, parameters)
     if n_added == 0:
         return pixels, labels, values, fit
