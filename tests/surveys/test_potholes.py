@@ -192,6 +192,17 @@ def test_ground_mask_is_the_view_below_the_horizon(setup):
     assert np.isfinite(ground[0]).all() and not np.isfinite(ground[1]).all()
 
 
+def _camera_in_seed001_pose(bundled, width: int, height: int, f: float):
+    """A pinhole camera of that size and focal length (px) in seed 001's pose, and the 2 ft pothole model."""
+    from hephaestos.domain_db.models import Camera
+
+    pose = next(p for p in bundled.poses if p.name == "bearcat-4ft-12ft")
+    model = next(m for m in bundled.pothole_models if m.name == "pothole-2ft")
+    record = Camera(name=f"t-{width}x{height}", width=width, height=height,
+                    intrinsics=dict(fx=f, fy=f, cx=(width - 1) / 2, cy=(height - 1) / 2))
+    return PinholeCamera.from_records(record, pose), model
+
+
 def test_pothole_half_in_a_band_that_runs_along_it_is_found(bundled):
     # A 1280 x 960 camera (f = 1100 px) in seed 001's pose; a pole's shadow (0.41 of the light) runs along
     # the pothole, its edge inside it, and ends a little beyond it, with a lane line crossing the band
@@ -199,14 +210,9 @@ def test_pothole_half_in_a_band_that_runs_along_it_is_found(bundled):
     # the shaded line count in the ground's mean, a read in the penumbra is part lit), so the two sides
     # of the shaded white did not agree on the shadow's light, which reached it only in patches: the
     # white came out trimmed to an upper strip and was rejected.
-    from hephaestos.domain_db.models import Camera
     from hephaestos.simulation.ground import Shadow
 
-    pose = next(p for p in bundled.poses if p.name == "bearcat-4ft-12ft")
-    model = next(m for m in bundled.pothole_models if m.name == "pothole-2ft")
-    record = Camera(name="t-1280x960", width=1280, height=960,
-                    intrinsics=dict(fx=1100.0, fy=1100.0, cx=639.5, cy=479.5))
-    cam = PinholeCamera.from_records(record, pose)
+    cam, model = _camera_in_seed001_pose(bundled, 1280, 960, 1100.0)
     band = Shadow(polygon=((11170.0, -2600.0), (430.0, 3180.0), (240.0, 2810.0), (10980.0, -2960.0)), light=0.41,
                   penumbra_mm=24.0)
     lanes = [((-1700.0, -1400.0), (170.0, 24440.0)), ((1340.0, -1625.0), (3210.0, 24215.0))]
@@ -225,13 +231,9 @@ def test_pothole_beside_a_shadow_over_the_near_ground_is_found(bundled):
     # the near left third of the ground. Its blocks are outliers of the light's fit, and the quadratic,
     # held by none there, dove toward 0 under the shadow: the shaded ground read as many times brighter
     # than the lit one, the threshold rose with it, and the pothole in the light was lost.
-    from hephaestos.domain_db.models import Camera
     from hephaestos.simulation.ground import Shadow
 
-    pose = next(p for p in bundled.poses if p.name == "bearcat-4ft-12ft")
-    model = next(m for m in bundled.pothole_models if m.name == "pothole-2ft")
-    record = Camera(name="t-800x600", width=800, height=600, intrinsics=dict(fx=700.0, fy=700.0, cx=399.5, cy=299.5))
-    cam = PinholeCamera.from_records(record, pose)
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
     edge = Shadow(polygon=((37370.0, -40870.0), (-8730.0, -80760.0), (-88510.0, 11440.0), (-42410.0, 51330.0)),
                   light=0.49, penumbra_mm=53.0)
     lanes = [((-1090.0, -1720.0), (-5290.0, 23840.0)), ((1910.0, -1230.0), (-2280.0, 24340.0))]
