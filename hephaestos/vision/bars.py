@@ -38,7 +38,9 @@ import numpy as np
 from numba import njit
 
 from hephaestos.geometry import segment_frames
-from hephaestos.vision.coarse import _FOUND_REACH, _samples_along, _subset, found_edges, merge_regions
+from hephaestos.vision.coarse import (
+    _FOUND_REACH, _samples_along, _subset, found_edges, gradient_agrees, merge_regions, pixels_across,
+)
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
 from hephaestos.vision.gradient import Gradient, gradient_at
 from hephaestos.vision.regions import ActivePixels
@@ -110,17 +112,14 @@ def _found(
 
     Across the line at whole-pixel offsets (the nearest pixel), about each
     sample (``owner``'s line, ``t`` px along it); a pixel is of the line's
-    polarity when its gradient agrees with the line (`_agrees`): that side
+    polarity when its gradient agrees with the line (`gradient_agrees`): that side
     of the bar was found there.
     """
-    height, width = found.shape
     steps = np.arange(-_FOUND_REACH, _FOUND_REACH + 1, dtype=np.float64)
-    x = (lines[owner, 0] + t * unit[owner, 0])[:, None] + steps[None, :] * right[owner, 0][:, None]
-    y = (lines[owner, 1] + t * unit[owner, 1])[:, None] + steps[None, :] * right[owner, 1][:, None]
-    index = (np.clip(np.rint(y), 0, height - 1) * width + np.clip(np.rint(x), 0, width - 1)).astype(np.intp).ravel()
+    index = pixels_across(lines, unit, right, owner, t, steps, found.shape).ravel()
     near = found.ravel()[index]
     sample = np.repeat(np.arange(len(owner)), len(steps))
-    near[near] = _agrees(gradient, index[near], right[owner[sample[near]]], n_sectors)
+    near[near] = gradient_agrees(gradient, index[near], right[owner[sample[near]]], n_sectors)
     return np.bincount(sample[near], minlength=len(owner)) > 0
 
 
@@ -273,13 +272,9 @@ def _side_pixels(
     alone = ~_found(lines, owner, t, unit, right, found, gradient, parameters["n_sectors"])
     owner, t = owner[alone], t[alone]
     steps = np.array([-1.0, 0.0, 1.0])
-    x = (lines[owner, 0] + t * unit[owner, 0])[:, None] + steps[None, :] * right[owner, 0][:, None]
-    y = (lines[owner, 1] + t * unit[owner, 1])[:, None] + steps[None, :] * right[owner, 1][:, None]
-    col = np.clip(np.rint(x), 0, width - 1).astype(np.intp).ravel()
-    row = np.clip(np.rint(y), 0, height - 1).astype(np.intp).ravel()
+    index = pixels_across(lines, unit, right, owner, t, steps, taken.shape).ravel()
     line = np.repeat(owner, len(steps))
-    index = row * width + col
-    keep = ~taken.ravel()[index] & _agrees(gradient, index, right[line], parameters["n_sectors"])
+    keep = ~taken.ravel()[index] & gradient_agrees(gradient, index, right[line], parameters["n_sectors"])
     line, index = line[keep], index[keep]
     # One pixel, one line: the last sample written to a pixel owns it.
     writer = np.empty(height * width, np.intp)
@@ -289,13 +284,6 @@ def _side_pixels(
     row, col = np.divmod(index, width)
     along = (col - lines[line, 0]) * unit[line, 0] + (row - lines[line, 1]) * unit[line, 1]
     return _runs(lines, unit, line, index, along, taken.shape, parameters)
-
-
-def _agrees(gradient: Gradient, index: np.ndarray, right: np.ndarray, n_sectors: int) -> np.ndarray:
-    """(m,) bool: the gradient at the pixels points within half a sector of the darker side's opposite."""
-    gx, gy = gradient.gx.ravel()[index], gradient.gy.ravel()[index]
-    toward = -(gx * right[:, 0] + gy * right[:, 1])
-    return toward > np.cos(np.pi / n_sectors) * np.hypot(gx, gy)
 
 
 def _runs(

@@ -44,7 +44,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_BRIDGE", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_FLOOR_FACTOR",
-    "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr", "found_edges", "merge_regions",
+    "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr", "found_edges", "gradient_agrees", "merge_regions",
+    "pixels_across",
 ]
 
 #: The coarse pass runs when the scene's strong edges (the 99th percentile of
@@ -227,28 +228,40 @@ def _aligned_runs(
     sample's position along the line (px from endpoint 1), ordered by line
     and position.
     """
-    height, width = gradient.gx.shape
-    start = endpoints[:, :2]
     length, unit, right = segment_frames(endpoints)
     owner, t, _ = _samples_along(length)
     t = np.minimum(t, length[owner])
-    cos_tolerance = np.cos(np.pi / n_sectors)
-    agrees = np.zeros(len(owner), bool)
-    for offset in (-1.0, 0.0, 1.0):
-        x = start[owner, 0] + t * unit[owner, 0] + offset * right[owner, 0]
-        y = start[owner, 1] + t * unit[owner, 1] + offset * right[owner, 1]
-        col = np.clip(np.rint(x), 0, width - 1).astype(np.intp)
-        row = np.clip(np.rint(y), 0, height - 1).astype(np.intp)
-        gx, gy = gradient.gx[row, col], gradient.gy[row, col]
-        # -(gx, gy) points to the darker side, which lies along the right-hand normal.
-        toward = -(gx * right[owner, 0] + gy * right[owner, 1])
-        agrees |= toward > cos_tolerance * np.hypot(gx, gy)
+    steps = np.array([-1.0, 0.0, 1.0])
+    index = pixels_across(endpoints, unit, right, owner, t, steps, gradient.gx.shape)
+    agrees = gradient_agrees(gradient, index.ravel(), right[np.repeat(owner, len(steps))], n_sectors)
+    agrees = agrees.reshape(index.shape).any(axis=1)
     owner, t = owner[agrees], t[agrees]
     if len(owner) == 0:
         return owner, t, t
     first = np.flatnonzero(np.r_[True, (owner[1:] != owner[:-1]) | (np.diff(t) > gap)])
     last = np.r_[first[1:] - 1, len(owner) - 1]
     return owner[first], t[first], t[last]
+
+
+def pixels_across(lines: np.ndarray, unit: np.ndarray, right: np.ndarray, owner: np.ndarray, t: np.ndarray,
+                  steps: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """(m, k) the flat index of the nearest pixel to each sample (line ``owner``, ``t`` px from its first
+    endpoint) at each of ``steps`` px along the line's right-hand normal ``right``, clipped to the image."""
+    height, width = shape
+    x = (lines[owner, 0] + t * unit[owner, 0])[:, None] + steps[None, :] * right[owner, 0][:, None]
+    y = (lines[owner, 1] + t * unit[owner, 1])[:, None] + steps[None, :] * right[owner, 1][:, None]
+    col = np.clip(np.rint(x), 0, width - 1).astype(np.intp)
+    row = np.clip(np.rint(y), 0, height - 1).astype(np.intp)
+    return row * width + col
+
+
+def gradient_agrees(gradient: Gradient, index: np.ndarray, right: np.ndarray, n_sectors: int) -> np.ndarray:
+    """(m,) bool: the gradient at the pixels ``index`` (flat) points within half a sector of the normal ``right``
+    turned round: the darker side lies on the line's right."""
+    gx, gy = gradient.gx.ravel()[index], gradient.gy.ravel()[index]
+    # -(gx, gy) points to the darker side, which lies along the right-hand normal.
+    toward = -(gx * right[:, 0] + gy * right[:, 1])
+    return toward > np.cos(np.pi / n_sectors) * np.hypot(gx, gy)
 
 
 def _cut_at_gaps(
