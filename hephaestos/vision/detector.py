@@ -38,13 +38,14 @@ The steps (defaults in brackets):
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, construct_from_columns
 from hephaestos.vision.bars import add_bar_sides
+from hephaestos.vision.ends import extend_ends
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.noise import NoiseLevel
@@ -266,7 +267,9 @@ def detect_lines(
         Look for the other side of every thin bar whose one side a line holds
         (`hephaestos.vision.bars`; needs ``noise``). Default (None): where
         the coarse pass runs, whose scenes lose one side most (elsewhere it
-        would cost about half as much again as the detection).
+        would cost about half as much again as the detection). Where the
+        coarse pass runs, each line's ends are also carried out to where its
+        edge's gradient fades (`hephaestos.vision.ends`).
 
     Returns
     -------
@@ -342,6 +345,9 @@ def detect_lines(
         pixels, pixel_labels, values, fit = add_bar_sides(
             grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient
         )
+    if parameters["coarse"]:
+        # Step 5d: on faint scenes, each line's end out to where its edge's gradient fades (`extend_ends`).
+        fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints, least=parameters["min_gradient"]))
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
