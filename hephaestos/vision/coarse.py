@@ -44,7 +44,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_BRIDGE", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_FLOOR_FACTOR",
-    "DEFAULT_COARSE_LOG10_NFA", "coarse_regions", "edge_snr", "found_edges", "gradient_agrees", "merge_regions",
+    "DEFAULT_COARSE_LOG10_NFA", "add_coarse_regions", "coarse_regions", "edge_snr", "found_edges", "gradient_agrees", "merge_regions",
     "pixels_across",
 ]
 
@@ -467,3 +467,24 @@ def merge_regions(
     labels = np.concatenate([l1[own], l2])[order]
     values = tuple(np.concatenate([a[own], b])[order] for a, b in zip(v1, v2))
     return pixels, labels, values
+
+
+def add_coarse_regions(
+    grey: np.ndarray,
+    gradient: Gradient,
+    pixels: ActivePixels,
+    labels: np.ndarray,
+    values: tuple[np.ndarray, ...],
+    fit: LineFit,
+    parameters: dict[str, Any],
+) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...], LineFit]:
+    """The detector's step 5c: the coarse scale's new lines as regions after the fine ones, which keep their ids and fit."""
+    if min(grey.shape) < 6:  # the half-size image would be below the detector's 3x3
+        return pixels, labels, values, fit
+    taken, found = found_edges(gradient, pixels, labels, fit, parameters)
+    added, added_labels, n_added, added_fit, added_values = coarse_regions(grey, taken, found, gradient, parameters)
+    if n_added == 0:
+        return pixels, labels, values, fit
+    n_fine = len(fit.n_pixels)
+    pixels, labels, values = merge_regions((pixels, labels, values), (added, added_labels + n_fine, added_values))
+    return pixels, labels, values, fit.join(added_fit)

@@ -30,6 +30,8 @@ The steps (defaults in brackets):
    (`hephaestos.vision.coarse`). There too, the other side of each thin
    bar whose one side a line holds, both sides moved onto their edges
    (`hephaestos.vision.bars`).
+5d. There too, each line's ends are carried out to where its edge's gradient
+   fades (`hephaestos.vision.ends`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
    noise level (`hephaestos.vision.noise`), its contrast and steepness
@@ -45,6 +47,7 @@ import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, construct_from_columns
 from hephaestos.vision.bars import add_bar_sides
+from hephaestos.vision.coarse import add_coarse_regions
 from hephaestos.vision.ends import extend_ends
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
@@ -185,6 +188,7 @@ def detect_lines(
     noise: NoiseLevel | None = None,
     coarse: bool | None = None,
     bars: bool | None = None,
+    ends: bool | None = None,
 ) -> Detection:
     """Find straight lines by line-support regions (seed 000, 6.5-6.6).
 
@@ -267,9 +271,11 @@ def detect_lines(
         Look for the other side of every thin bar whose one side a line holds
         (`hephaestos.vision.bars`; needs ``noise``). Default (None): where
         the coarse pass runs, whose scenes lose one side most (elsewhere it
-        would cost about half as much again as the detection). Where the
-        coarse pass runs, each line's ends are also carried out to where its
-        edge's gradient fades (`hephaestos.vision.ends`).
+        would cost about half as much again as the detection).
+    ends : bool, optional
+        Carry each line's ends out to where its edge's gradient fades
+        (`hephaestos.vision.ends`). Default (None): where the coarse pass
+        runs (on clear scenes it also lengthens texture lines).
 
     Returns
     -------
@@ -312,6 +318,7 @@ def detect_lines(
         nfa_spacing=nfa_spacing,
         coarse=coarse,
         bars=bars,
+        ends=ends,
     )
     if noise is not None and not isinstance(noise, NoiseLevel):
         raise ValueError(f"noise must be a NoiseLevel or None, got {type(noise).__name__}")
@@ -338,15 +345,19 @@ def detect_lines(
     if parameters["coarse"] is None:
         parameters["coarse"] = _faint_scene(gradient, noise)
     if parameters["coarse"]:
-        pixels, pixel_labels, values, fit = _add_coarse(grey, gradient, pixels, pixel_labels, values, fit, parameters)
+        pixels, pixel_labels, values, fit = add_coarse_regions(
+            grey, gradient, pixels, pixel_labels, values, fit, parameters
+        )
     if parameters["bars"] is None:
         parameters["bars"] = parameters["coarse"] and noise is not None
     if parameters["bars"] and noise is not None:
         pixels, pixel_labels, values, fit = add_bar_sides(
             grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient
         )
-    if parameters["coarse"]:
-        # Step 5d: on faint scenes, each line's end out to where its edge's gradient fades (`extend_ends`).
+    if parameters["ends"] is None:
+        parameters["ends"] = parameters["coarse"]
+    if parameters["ends"]:
+        # Step 5d: each line's ends out to where its edge's gradient fades (`extend_ends`).
         fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints, least=parameters["min_gradient"]))
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
@@ -405,29 +416,6 @@ def _faint_scene(gradient: Gradient, noise: NoiseLevel | None) -> bool:
     return edge_snr(gradient, noise.gradient) < DEFAULT_COARSE_EDGE_SNR
 
 
-def _add_coarse(
-    grey: np.ndarray,
-    gradient: Gradient,
-    pixels: ActivePixels,
-    labels: np.ndarray,
-    values: tuple[np.ndarray, ...],
-    fit: LineFit,
-    parameters: dict[str, Any],
-) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...], LineFit]:
-    """Step 5c: the coarse scale's new lines as regions after the fine ones, which keep their ids and fit."""
-    from hephaestos.vision.coarse import coarse_regions, found_edges, merge_regions
-
-    if min(grey.shape) < 6:  # the half-size image would be below the detector's 3x3
-        return pixels, labels, values, fit
-    taken, found = found_edges(gradient, pixels, labels, fit, parameters)
-    added, added_labels, n_added, added_fit, added_values = coarse_regions(grey, taken, found, gradient, parameters)
-    if n_added == 0:
-        return pixels, labels, values, fit
-    n_fine = len(fit.n_pixels)
-    pixels, labels, values = merge_regions((pixels, labels, values), (added, added_labels + n_fine, added_values))
-    return pixels, labels, values, fit.join(added_fit)
-
-
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:
     """The parameters as plain Python values; ValueError naming a bad one."""
     n_sectors = parameters["n_sectors"]
@@ -464,8 +452,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "end_extension": end_extension,
         "split_rms": split_rms,
         "nfa_spacing": nfa_spacing,
-        "coarse": None if parameters["coarse"] is None else bool(parameters["coarse"]),
-        "bars": None if parameters["bars"] is None else bool(parameters["bars"]),
+        **{key: None if parameters[key] is None else bool(parameters[key]) for key in ("coarse", "bars", "ends")},
     }
 
 
