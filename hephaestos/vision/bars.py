@@ -47,10 +47,14 @@ from hephaestos.vision.regions import ActivePixels
 
 __all__ = ["DEFAULT_BAR_REACH", "DEFAULT_BAR_SNR", "add_bar_sides", "bar_sides"]
 
-#: The farthest (px) a bar's other side is looked for from a line. Beyond
-#: about three times the blur (the preprocessing's sigma 1.4 and a camera's
-#: 1-2 px) two edges are resolved and each is found by itself.
-DEFAULT_BAR_REACH = 6
+#: The reach (px) of the profile across a line in which a bar's other side is
+#: looked for (its peak at most a pixel less far). Beyond about three times
+#: the blur two edges are resolved and each is found by itself; a camera's
+#: 2 px and the preprocessing's 1.4 make 2.4 (the blur family), and under it a
+#: seam's or a stiffener side's peaks stand 5-7 px apart. Tuning seeds, blur
+#: raw recall 0.919, 0.937, 0.940, 0.940, 0.942 for 6-10 px, low-contrast
+#: 0.799, 0.816, 0.816, 0.814, 0.766 (beyond, resolved edges pair and move).
+DEFAULT_BAR_REACH = 8
 # Nearest offset (px) of the other side: closer, the line's own blurred edge.
 _NEAREST = 2
 # The other side's free pixels more than this far apart along it (px) cut it: the

@@ -15,11 +15,13 @@ LEFT, RIGHT = 94.25, 96.75
 SIDES = np.array([[LEFT, -0.5, LEFT, 191.5], [RIGHT, -0.5, RIGHT, 191.5]])
 
 
-def _bar(contrast: float, noise: float, blur: float, seed: int, steps: float = 0.0) -> np.ndarray:
+def _bar(
+    contrast: float, noise: float, blur: float, seed: int, steps: float = 0.0, sides: tuple = (LEFT, RIGHT)
+) -> np.ndarray:
     """The bar (antialiased), and with ``steps`` > 0 six isolated vertical steps of that contrast beside it."""
     rng = np.random.default_rng(seed)
     left = np.arange(192.0) - 0.5  # each column's left pixel edge
-    cover = np.clip(np.minimum(left + 1.0, RIGHT) - np.maximum(left, LEFT), 0.0, 1.0)
+    cover = np.clip(np.minimum(left + 1.0, sides[1]) - np.maximum(left, sides[0]), 0.0, 1.0)
     row = 100.0 - contrast * cover
     for lo, hi in ((20, 40), (60, 80), (130, 150)):
         row[lo:hi] += steps
@@ -43,6 +45,20 @@ def test_the_side_a_faint_bar_loses_is_found_beside_the_other():
     assert detect_image(images[0]).detection.parameters["bars"] is True  # a faint scene: the test runs
     assert without < 0.68
     assert with_bars > 0.75
+
+
+def test_the_other_side_of_a_wider_bar_under_a_stronger_blur_is_looked_for_as_far_as_its_peak():
+    # A bar 5 px wide at contrast 4 in noise 4 under a blur of 2 (and the preprocessing's 1.4): its sides'
+    # gradient peaks stand about 6.5 px apart, beyond the 5 px the test once looked (DEFAULT_BAR_REACH 6:
+    # the weaker side found on 0.89 of its length, mean of these 6 draws, one draw 0.50); now 0.99.
+    sides = (93.0, 98.0)
+    truth = np.array([[x, -0.5, x, 191.5] for x in sides])
+    weaker = []
+    for seed in range(6):
+        found = detect_image(_bar(4.0, 4.0, 2.0, seed, sides=sides)).detection
+        weaker.append(float(score_segments(found.endpoints, truth).truth_matched.min() / 192.0))
+    assert min(weaker) > 0.9
+    assert np.mean(weaker) > 0.97
 
 
 def _side_positions(image: np.ndarray, **options) -> np.ndarray:
