@@ -358,7 +358,7 @@ def detect_lines(
         parameters["ends"] = parameters["coarse"]
     if parameters["ends"]:
         # Step 5d: each line's ends out to where its edge's gradient fades (`extend_ends`).
-        fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints, least=parameters["min_gradient"]))
+        fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints))
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:

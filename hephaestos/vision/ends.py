@@ -14,10 +14,12 @@ line's normal. A blurred half-plane cut off by a straight corner has, at the
 corner point itself, half the gradient it has along the edge's middle, and
 beyond it the gradient falls off within the blur. So each end is moved
 outward a pixel at a time while that component there (the mean over -1, 0
-and +1 px across) stays at least half the line's own mean and at least the
-detector's gradient floor: the line's own strength sets the threshold, and
-the reach follows the image's blur and the edge's gaps without measuring
-either.
+and +1 px across) stays at least half the line's own mean: the line's own
+strength sets the threshold, and the reach follows the image's blur and the
+edge's gaps without measuring either. No other floor: the detector's
+gradient floor as a second bound (tuning seeds, low-contrast raw recall
+0.836 without it, 0.827 at 0.7 of it, 0.816 at all of it; rules F1 0.791,
+0.794, 0.780) holds back the faint edges the walk is for.
 """
 
 from __future__ import annotations
@@ -34,14 +36,15 @@ __all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "extend_ends"]
 DEFAULT_END_FRACTION = 0.5
 #: The farthest (px) an end moves, a bound only: the gradient stops it first.
 #: Past a corner it falls within a few blur sigmas; across a gap of the
-#: regions it carries on as far as the edge does (tuning seeds, blur raw
-#: recall 0.912, 0.917, 0.919 and 0.920 for 8, 16, 32 and 64 px).
+#: regions it carries on as far as the edge does (tuning seeds, with the
+#: gradient floor as a second bound: blur raw recall 0.912, 0.917, 0.919 and
+#: 0.920 for 8, 16, 32 and 64 px).
 DEFAULT_END_REACH = 32
 
 
 def extend_ends(
     gradient: Gradient, endpoints: np.ndarray, *, fraction: float = DEFAULT_END_FRACTION,
-    reach: int = DEFAULT_END_REACH, least: float = 0.0,
+    reach: int = DEFAULT_END_REACH,
 ) -> np.ndarray:
     """(n, 4) ``endpoints`` with each end moved outward along its line while its edge's gradient lasts.
 
@@ -49,14 +52,13 @@ def extend_ends(
     the gradient's component along its normal toward its brighter side (on
     its left: the darker side is on the line's right); an end moves out a
     pixel at a time while that component at the next position, averaged over
-    -1, 0 and +1 px across, is at least ``fraction`` of it and at least
-    ``least`` (the detector's gradient floor), by at most ``reach`` px and
-    not beyond the image. A line whose own mean is not positive stays.
+    -1, 0 and +1 px across, is at least ``fraction`` of it, by at most
+    ``reach`` px and not beyond the image. A line whose own mean is not positive stays.
     """
     if len(endpoints) == 0:
         return np.zeros((0, 4))
     return _extended(np.ascontiguousarray(endpoints, dtype=np.float64), gradient.gx, gradient.gy,
-                     float(fraction), int(reach), float(least))
+                     float(fraction), int(reach))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -73,7 +75,7 @@ def _normal_at(gx, gy, x, y, rx, ry):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _extended(endpoints, gx, gy, fraction, reach, least):
+def _extended(endpoints, gx, gy, fraction, reach):
     """Compiled: a walk per end, stopped by the first weak sample (a loop, not a gather of every step)."""
     height, width = gx.shape
     out = endpoints.copy()
@@ -92,7 +94,7 @@ def _extended(endpoints, gx, gy, fraction, reach, least):
         own /= count
         if own <= 0:
             continue
-        floor = max(fraction * own, least)
+        floor = fraction * own
         for end in range(2):
             sign = -1.0 if end == 0 else 1.0
             x, y = (x1, y1) if end == 0 else (x2, y2)
