@@ -117,6 +117,9 @@ def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_l
     # sequences' tuning seeds they raised WP-BUTT's seam error (it is measured from its gap's edges,
     # the nearest candidates to the model first; not traced further).
     detector_options.setdefault("bars", False)
+    # So are the lines' ends carried out (docs/benchmarks.md, "Line ends on faint scenes"): on the same
+    # seeds thesis-mx's sweep measured one seam fewer (5 / 24 instead of 6 / 24), not traced further.
+    detector_options.setdefault("ends", False)
     out = []
     for image, cam in zip(images, cameras):
         if cam.has_distortion:
