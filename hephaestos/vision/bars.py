@@ -50,10 +50,9 @@ __all__ = ["DEFAULT_BAR_REACH", "DEFAULT_BAR_SNR", "add_bar_sides", "bar_sides"]
 #: The reach (px) of the profile across a line in which a bar's other side is
 #: looked for (its peak at most a pixel less far). Beyond about three times
 #: the blur two edges are resolved and each is found by itself; a camera's
-#: 2 px and the preprocessing's 1.4 make 2.4 (the blur family), and under it a
-#: seam's or a stiffener side's peaks stand 5-7 px apart. Tuning seeds, blur
-#: raw recall 0.919, 0.937, 0.940, 0.940, 0.942 for 6-10 px, low-contrast
-#: 0.799, 0.816, 0.816, 0.814, 0.766 (beyond, resolved edges pair and move).
+#: 2 px and the preprocessing's 1.4 make 2.4, and under it a seam's or a
+#: stiffener side's peaks stand 5-7 px apart. Farther, resolved edges pair
+#: and are moved off (docs/benchmarks.md, "Line ends on faint scenes").
 DEFAULT_BAR_REACH = 8
 # Nearest offset (px) of the other side: closer, the line's own blurred edge.
 _NEAREST = 2

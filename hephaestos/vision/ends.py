@@ -17,9 +17,10 @@ outward a pixel at a time while that component there (the mean over -1, 0
 and +1 px across) stays at least half the line's own mean: the line's own
 strength sets the threshold, and the reach follows the image's blur and the
 edge's gaps without measuring either. No other floor: the detector's
-gradient floor as a second bound (tuning seeds, low-contrast raw recall
-0.836 without it, 0.827 at 0.7 of it, 0.816 at all of it; rules F1 0.791,
-0.794, 0.780) holds back the faint edges the walk is for.
+gradient floor as a second bound held back the faint edges the walk is for.
+
+On clear scenes the walk follows texture edges as well as a part's (they are
+real straight edges too), so the detector runs it where its coarse pass runs.
 """
 
 from __future__ import annotations
@@ -36,9 +37,7 @@ __all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "extend_ends"]
 DEFAULT_END_FRACTION = 0.5
 #: The farthest (px) an end moves, a bound only: the gradient stops it first.
 #: Past a corner it falls within a few blur sigmas; across a gap of the
-#: regions it carries on as far as the edge does (tuning seeds, with the
-#: gradient floor as a second bound: blur raw recall 0.912, 0.917, 0.919 and
-#: 0.920 for 8, 16, 32 and 64 px).
+#: regions it carries on as far as the edge does (docs/benchmarks.md).
 DEFAULT_END_REACH = 32
 
 
