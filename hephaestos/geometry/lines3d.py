@@ -39,6 +39,7 @@ A line at 1 m below a camera moving across it along x:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -203,7 +204,8 @@ def projection_residuals(P: np.ndarray, segments: np.ndarray, point: np.ndarray,
 
 def reconstruct_line(P: np.ndarray, segments: np.ndarray, *, pixel_sigma: float = 0.3,
                      min_motion_angle_deg: float = 10.0, max_relative_sigma: float = 0.005,
-                     outlier_px: float = 1.0, robust: bool = True, trim: int = 1, seed: int = 0) -> Line3D:
+                     outlier_px: float = 1.0, robust: bool = True, trim: int = 1, seed: int = 0,
+                     left_out: np.ndarray | None = None) -> Line3D:
     """The 3-D line of one track's observations (seed 002, 2.9-2.10), with outliers removed and its quality.
 
     Parameters
@@ -230,6 +232,11 @@ def reconstruct_line(P: np.ndarray, segments: np.ndarray, *, pixel_sigma: float 
         (0: the extremes themselves).
     seed : int, optional
         Seed of the pairs tried for the consensus.
+    left_out : (k,) array_like of bool, optional
+        Views whose observation is not to be trusted (a neighbouring edge may
+        have pulled it): the line is reconstructed from the others, as if
+        those were all, and these are never inliers. With fewer than two
+        others the line is not measurable.
 
     Returns
     -------
@@ -237,6 +244,10 @@ def reconstruct_line(P: np.ndarray, segments: np.ndarray, *, pixel_sigma: float 
     """
     P = np.asarray(P, float).reshape(-1, 3, 4)
     segments = np.asarray(segments, float).reshape(-1, 4)
+    if left_out is not None and np.any(left_out):
+        return _without(P, segments, ~np.asarray(left_out, bool), pixel_sigma=pixel_sigma,
+                        min_motion_angle_deg=min_motion_angle_deg, max_relative_sigma=max_relative_sigma,
+                        outlier_px=outlier_px, robust=robust, trim=trim, seed=seed)
     planes = observation_planes(P, segments)
     centres = camera_centres(P)
     k = len(planes)
@@ -258,6 +269,18 @@ def reconstruct_line(P: np.ndarray, segments: np.ndarray, *, pixel_sigma: float 
         direction, point, _, across = intersect_planes(planes)
     return _describe(P, segments, planes, centres, inliers, direction, point, across, pixel_sigma,
                      min_motion_angle_deg, max_relative_sigma, trim)
+
+
+def _without(P: np.ndarray, segments: np.ndarray, keep: np.ndarray, **options) -> Line3D:
+    """The line of the views ``keep`` alone, its inliers over all the views (the others never among them)."""
+    if keep.sum() >= _MIN_PLANES:
+        line = reconstruct_line(P[keep], segments[keep], **options)
+        inliers = np.zeros(len(keep), bool)
+        inliers[keep] = line.inliers
+        return dataclasses.replace(line, inliers=inliers)
+    line = reconstruct_line(P, segments, **options)
+    return dataclasses.replace(line, measurable=False, sigma=np.inf, endpoints=np.full((2, 3), np.nan),
+                               inliers=np.zeros(len(keep), bool))
 
 
 def _consensus(P, segments, planes, outlier_px, seed) -> np.ndarray:

@@ -29,8 +29,9 @@ from hephaestos.domain_db.models import Camera, Workpiece
 from hephaestos.domain_db.trajectory import Trajectory
 from hephaestos.geometry.lines3d import Line3D, reconstruct_line
 from hephaestos.models import Hypothesis
+from hephaestos.vision.bars import DEFAULT_BAR_REACH
 from hephaestos.vision.pipeline import detect_image
-from hephaestos.vision.tracking import Tracks, track_endpoint_boxes, track_lines
+from hephaestos.vision.tracking import Tracks, crowded_observations, track_endpoint_boxes, track_lines
 
 __all__ = ["MeasuredSeam", "SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "match_seams",
            "gap_centres", "midway_segments", "seam_hypotheses", "save_seams3d_dxf", "lines3d_document"]
@@ -202,10 +203,18 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
         tracks = track_endpoint_boxes(segments, box=box_px)
     seconds["track"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    # Observations a parallel edge of the same frame may have pulled, closer than the detector resolves two
+    # edges (the bars' reach): the lines are measured without them (the seed's plain intersection keeps all).
+    crowded = crowded_observations(tracks, segments, reach_px=DEFAULT_BAR_REACH) if robust else None
     lines, rows = [], []
     for t in np.flatnonzero(tracks.observed.sum(axis=1) >= min_frames):
         fr = tracks.frames(t)
-        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust))
+        left_out = None if crowded is None else crowded[t, fr]
+        if left_out is not None and (~left_out).sum() < min_frames:
+            # Too few views clear of a neighbour to make a track, and where that neighbour went undetected it
+            # may pull those too: not measured.
+            left_out = np.ones(len(fr), bool)
+        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust, left_out=left_out))
         rows.append(t)
     seconds["reconstruct"] = time.perf_counter() - t0
     rows = np.asarray(rows, int)

@@ -37,9 +37,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hephaestos.geometry import segment_frames
 from hephaestos.geometry.lines3d import camera_centres, intersect_planes, observation_planes
 
-__all__ = ["Tracks", "track_endpoint_boxes", "track_lines"]
+__all__ = ["Tracks", "crowded_observations", "track_endpoint_boxes", "track_lines"]
 
 _MIN_SPAN = np.radians(0.2)  # planes meeting at less than this give no usable 3-D prediction
 
@@ -403,3 +404,48 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
             longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
             tracks.append(_Track(f, int(longest), _fit(cur[members]), len(members)))
     return _build([t.row for t in tracks], len(frames))
+
+
+# ---------------------------------------------------------------- neighbours that pull an observation
+
+
+def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reach_px: float,
+                         own_px: float = 2.0, max_angle_deg: float = 2.0) -> np.ndarray:
+    """(T, F) bool: where another line of the frame runs parallel to a track's observation, within ``reach_px``.
+
+    Two parallel edges closer than the blur can resolve pull each other's
+    detected position (their gradient ridges overlap), and the pull grows as
+    they near: on a sweep a drift that grows with the frame reads as depth,
+    while every plane still fits the line. A line of the frame is such a
+    neighbour when it runs within ``max_angle_deg`` of the observation, beside
+    part of it, farther than ``own_px`` from its line (nearer, it is a piece
+    of the observation itself, the tracker's collinearity) and no farther
+    than ``reach_px`` at both ends of the part beside it. A track's
+    observations between two crowded ones are crowded too.
+    """
+    frames = _as_frames(segments)
+    out = np.zeros(tracks.index.shape, bool)
+    for f, cand in enumerate(frames):
+        rows = np.flatnonzero(tracks.observed[:, f])
+        if not len(rows) or not len(cand):
+            continue
+        obs = tracks.segments[rows, f]
+        length, unit, normal = segment_frames(obs)
+        a = (cand[None, :, :2] - obs[:, None, :2], cand[None, :, 2:] - obs[:, None, :2])  # (n, m, 2) each
+        along = np.stack([np.einsum("ni,nmi->nm", unit, e) for e in a], axis=-1)  # (n, m, 2)
+        across = np.stack([np.einsum("ni,nmi->nm", normal, e) for e in a], axis=-1)
+        # The part of the line beside the observation, and its distance from it at that part's two ends.
+        lo = np.maximum(along.min(axis=-1), 0.0)
+        hi = np.minimum(along.max(axis=-1), length[:, None])
+        rate = (across[..., 1] - across[..., 0]) / np.where(along[..., 1] != along[..., 0],
+                                                              along[..., 1] - along[..., 0], np.inf)
+        ends = across[..., :1] + rate[..., None] * (np.stack([lo, hi], axis=-1) - along[..., :1])
+        cu = segment_frames(cand)[1]
+        angle = np.degrees(np.arccos(np.clip(np.abs(unit @ cu.T), 0.0, 1.0)))
+        beside = (hi > lo) & (angle <= max_angle_deg)
+        near = (np.abs(ends).max(axis=-1) <= reach_px) & (np.abs(ends).min(axis=-1) > own_px)
+        out[rows, f] = (beside & near).any(axis=1)
+    # A neighbour seen in two frames is there in the frames between, detected or not (a faint edge comes and goes).
+    seen = np.cumsum(out, axis=1)
+    between = (seen > 0) & (seen < seen[:, -1:])
+    return (out | between) & tracks.observed

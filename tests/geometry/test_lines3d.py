@@ -137,3 +137,22 @@ def test_three_planes_left_after_an_outlier_do_not_measure_a_line():
         seg[0] += np.array([6.0, 0.0, 9.0, 0.0])
         line = reconstruct_line(P, seg)
         assert (~line.inliers).sum() == 1 and line.measurable is expected
+
+
+def test_views_left_out_are_not_used_and_too_few_left_measure_nothing():
+    # A line across a sweep whose last four observations drift toward a neighbouring edge (0.3-1.2 px, growing):
+    # on a sweep that reads as depth, and no plane is an outlier.
+    P = _cameras(n=12, step=(0.0, 20.0, 0.0))
+    ends = np.array([[-80.0, 0.0, 0.0], [80.0, 0.0, 0.0]])
+    seg = _observe(P, ends, noise=0.05, seed=4)
+    drift = np.r_[np.zeros(8), 0.3, 0.6, 0.9, 1.2]
+    seg[:, [1, 3]] += drift[:, None]
+    pulled = np.r_[np.zeros(8, bool), np.ones(4, bool)]
+    all_views = reconstruct_line(P, seg)
+    clear = reconstruct_line(P, seg, left_out=pulled)
+    assert all_views.inliers.all() and abs(all_views.point[2]) > 5.0
+    assert clear.measurable and not clear.inliers[pulled].any() and clear.inliers[~pulled].all()
+    assert abs(clear.point[2]) < 2.0
+    # With one view left there is no line to measure.
+    one = reconstruct_line(P, seg, left_out=np.arange(12) > 0)
+    assert not one.measurable and not one.inliers.any() and np.isinf(one.sigma)

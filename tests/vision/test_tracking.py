@@ -131,3 +131,26 @@ def test_the_other_side_of_a_groove_is_not_merged_into_a_track_whose_depth_is_no
     assert np.allclose(tracks.segments[t, 1:], [_image(p, long_side) for p in P[1:]])
     other = _track_of(tracks, _image(P[1], short_side), 1)
     assert other != t and tracks.frames(other).tolist() == list(range(1, 8))
+
+
+def _beside(seg, px):
+    """``seg`` moved ``px`` to its left (a parallel edge beside it)."""
+    d = seg[2:] - seg[:2]
+    n = np.array([-d[1], d[0]]) / np.hypot(*d)
+    return seg + np.tile(px * n, 2)
+
+
+def test_an_observation_with_a_parallel_edge_close_beside_it_is_crowded():
+    from hephaestos.vision.tracking import crowded_observations
+
+    P = _cameras()
+    frames = _frames(P)
+    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
+    t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
+    # A parallel edge 4 px beside edge 0 in frames 2 and 6 (undetected in between), 9 px away in frame 8, and a
+    # second detection of edge 0 itself half a pixel off in frame 1 (the same edge, not a neighbour).
+    for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)):
+        frames[f] = np.vstack([frames[f], _beside(_image(P[f], _EDGES[0]), px)])
+    crowded = crowded_observations(tracks, frames, reach_px=6.0)
+    assert np.flatnonzero(crowded[t]).tolist() == [2, 3, 4, 5, 6]
+    assert not crowded[np.arange(len(tracks)) != t].any()
