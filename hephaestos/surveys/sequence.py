@@ -86,6 +86,11 @@ class SequenceSurvey:
         The workpiece's seams, when one was given.
     seconds : dict of str to float
         Time spent detecting, tracking and reconstructing.
+    crowded : (T, F) ndarray of bool
+        The observations left out of the lines because a parallel edge of the
+        same frame runs close beside them
+        (:func:`~hephaestos.vision.tracking.crowded_observations`); none
+        without ``robust``.
     """
 
     lines: list[Line3D]
@@ -95,6 +100,7 @@ class SequenceSurvey:
     cameras: list[PinholeCamera] = field(repr=False)
     seams: list[MeasuredSeam]
     seconds: dict[str, float]
+    crowded: np.ndarray = field(repr=False)
 
 
 def sequence_cameras(camera: Camera, trajectory: Trajectory) -> list[PinholeCamera]:
@@ -205,16 +211,16 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
     t0 = time.perf_counter()
     # Observations a parallel edge of the same frame may have pulled, closer than the detector resolves two
     # edges (the bars' reach): the lines are measured without them (the seed's plain intersection keeps all).
-    crowded = crowded_observations(tracks, segments, reach_px=DEFAULT_BAR_REACH) if robust else None
+    crowded = (crowded_observations(tracks, segments, reach_px=DEFAULT_BAR_REACH) if robust
+               else np.zeros(tracks.index.shape, bool))
     lines, rows = [], []
     for t in np.flatnonzero(tracks.observed.sum(axis=1) >= min_frames):
         fr = tracks.frames(t)
-        left_out = None if crowded is None else crowded[t, fr]
-        if left_out is not None and (~left_out).sum() < min_frames:
+        if (~crowded[t, fr]).sum() < min_frames:
             # Too few views clear of a neighbour to make a track, and where that neighbour went undetected it
-            # may pull those too: not measured.
-            left_out = np.ones(len(fr), bool)
-        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust, left_out=left_out))
+            # may pull those too: all are left out, and the line is not measured.
+            crowded[t, fr] = robust
+        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust, left_out=crowded[t, fr]))
         rows.append(t)
     seconds["reconstruct"] = time.perf_counter() - t0
     rows = np.asarray(rows, int)
@@ -224,7 +230,7 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
                               max_mm=seam_match_mm, max_angle_deg=seam_angle_deg)
         seams = match_seams(workpiece, lines, rows, max_mm=seam_match_mm, max_angle_deg=seam_angle_deg,
                             centres=centres)
-    return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds)
+    return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds, crowded)
 
 
 def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, max_mm: float = 8.0,
@@ -463,7 +469,9 @@ def lines3d_document(result: SequenceSurvey) -> dict:
         "track": int(t), "frames": result.tracks.frames(t).tolist(), "measurable": ln.measurable,
         "endpoints_mm": pts(ln.endpoints), "point_mm": (pts(ln.point[None]) or [None])[0],
         "direction": [float(v) for v in ln.direction], "sigma_mm": num(ln.sigma),
-        "residual_px": num(ln.residual_px), "outlier_frames": result.tracks.frames(t)[~ln.inliers].tolist(),
+        "residual_px": num(ln.residual_px),
+        "outlier_frames": result.tracks.frames(t)[~ln.inliers & ~result.crowded[t, result.tracks.frames(t)]].tolist(),
+        "crowded_frames": result.tracks.frames(t)[result.crowded[t, result.tracks.frames(t)]].tolist(),
         "plane_angle_deg": num(ln.plane_angle_deg), "motion_angle_deg": num(ln.motion_angle_deg),
         "plane": [float(v) for v in ln.mean_plane],
     } for ln, t in zip(result.lines, result.line_tracks)]
