@@ -226,16 +226,21 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
     rows = np.asarray(rows, int)
     seams = []
     if workpiece is not None:
-        centres = gap_centres(workpiece, lines, rows, tracks, P, min_frames=min_frames, robust=robust,
+        # A butt seam's gap edges crowd each other, each pushed away from the other alike: taken together, as
+        # their mean, they are measured from all their views.
+        whole = [ln if not crowded[t].any() else reconstruct_line(P[fr := tracks.frames(t)], tracks.segments[t, fr],
+                                                                  robust=robust)
+                 for ln, t in zip(lines, rows)]
+        centres = gap_centres(workpiece, whole, rows, tracks, P, min_frames=min_frames, robust=robust,
                               max_mm=seam_match_mm, max_angle_deg=seam_angle_deg)
         seams = match_seams(workpiece, lines, rows, max_mm=seam_match_mm, max_angle_deg=seam_angle_deg,
-                            centres=centres)
+                            centres=centres, pair_lines=whole)
     return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds, crowded)
 
 
 def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, max_mm: float = 8.0,
                 max_angle_deg: float = 5.0, centres: list[tuple[int, int, int, Line3D]] | None = None,
-                ) -> list[MeasuredSeam]:
+                pair_lines: list[Line3D] | None = None) -> list[MeasuredSeam]:
     """Each seam of ``workpiece`` with the measurable line nearest it, each line given to one seam at most.
 
     A line is a candidate for a seam when it runs within ``max_angle_deg`` of
@@ -247,7 +252,9 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
     index, its two lines, the centre's own line: :func:`gap_centres`).
     Either edge alone is off by half the gap's width or more: a butt seam
     measured from one line has that half-width (the model's ``width_mm``,
-    where given) in its sigma.
+    where given) in its sigma. The pairs are of ``pair_lines`` when given
+    (one per line of ``lines``: the same tracks from all their views, the
+    views one edge's neighbour crowds among them).
     """
     found = []  # (deviation, seam, lines, ends, sigma)
     for k, i, j, centre in centres or []:
@@ -267,10 +274,13 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
                 near[i] = _on_line(ln, span, a, u)
                 found.append((_deviation(near[i], a, u), k, (i,), near[i], float(np.hypot(ln.sigma, one_side))))
         if butt:
+            both = lines if pair_lines is None else pair_lines
+            near = {i: _on_line(ln, span, a, u) for i, ln in enumerate(both)
+                    if (span := _observed_span(ln, a, u, length, max_angle_deg)) is not None}
             for i, j in _pairs_across(near, a, u):
-                ends = _middle(lines[i], lines[j], near[i], near[j], a, u)
-                found.append((_deviation(ends, a, u), k, (i, j), ends, float(np.hypot(lines[i].sigma,
-                                                                                      lines[j].sigma) / 2)))
+                ends = _middle(both[i], both[j], near[i], near[j], a, u)
+                found.append((_deviation(ends, a, u), k, (i, j), ends, float(np.hypot(both[i].sigma,
+                                                                                     both[j].sigma) / 2)))
     found = [f for f in found if f[0] <= max_mm]
     taken_seam, taken_line, best = set(), set(), {}
     for dev, k, members, ends, sigma in sorted(found, key=lambda x: x[0]):

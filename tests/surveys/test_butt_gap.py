@@ -57,3 +57,10 @@ def test_midway_segments_is_the_line_between_two_over_both_extents():
     a = np.array([[0.0, 0.0, 10.0, 0.0], [0.0, 0.0, 0.0, 10.0]])
     b = np.array([[12.0, 2.0, -3.0, 2.0], [4.0, 1.0, 4.0, -5.0]])  # the second runs the other way
     assert np.allclose(midway_segments(a, b), [[-3.0, 1.0, 12.0, 1.0], [2.0, -5.0, 2.0, 10.0]])
+
+
+def test_a_gap_whose_edges_crowd_each_other_is_measured_from_all_their_views():
+    # The gap's edges, 4 px apart, crowd each other (each alone is left unmeasured), but their pushes are equal
+    # and opposite: their mean from all their views measures B1 (0.7 mm off on the arc, seed 1; 2.9 mm from the
+    # frames both share alone).
+    assert _b1_error_mm(_arc(), 1) < 1.5
