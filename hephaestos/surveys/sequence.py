@@ -29,9 +29,14 @@ from hephaestos.domain_db.models import Camera, Workpiece
 from hephaestos.domain_db.trajectory import Trajectory
 from hephaestos.geometry.lines3d import Line3D, reconstruct_line
 from hephaestos.models import Hypothesis
-from hephaestos.vision.bars import DEFAULT_BAR_REACH
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.tracking import Tracks, crowded_observations, track_endpoint_boxes, track_lines
+
+#: How close (px) a parallel edge beside an observation pulls its detected position: about three times the
+#: blur (the preprocessing's sigma of 1.4 px and a camera's 1-1.5 px), beyond which two edges are resolved
+#: and each is found by itself (as `hephaestos.vision.bars` reasons for a bar's far side). A measured
+#: blur would set it per sequence; docs/benchmarks.md, "Views crowded by a parallel edge are left out".
+CROWD_REACH_PX = 6.0
 
 __all__ = ["MeasuredSeam", "SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "match_seams",
            "gap_centres", "midway_segments", "seam_hypotheses", "save_seams3d_dxf", "lines3d_document"]
@@ -210,8 +215,8 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
     seconds["track"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     # Observations a parallel edge of the same frame may have pulled, closer than the detector resolves two
-    # edges (the bars' reach): the lines are measured without them (the seed's plain intersection keeps all).
-    crowded = (crowded_observations(tracks, segments, reach_px=DEFAULT_BAR_REACH) if robust
+    # edges: the lines are measured without them (the seed's plain intersection keeps all).
+    crowded = (crowded_observations(tracks, segments, reach_px=CROWD_REACH_PX) if robust
                else np.zeros(tracks.index.shape, bool))
     lines, rows = [], []
     for t in np.flatnonzero(tracks.observed.sum(axis=1) >= min_frames):
