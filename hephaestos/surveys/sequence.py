@@ -30,7 +30,13 @@ from hephaestos.domain_db.trajectory import Trajectory
 from hephaestos.geometry.lines3d import Line3D, reconstruct_line
 from hephaestos.models import Hypothesis
 from hephaestos.vision.pipeline import detect_image
-from hephaestos.vision.tracking import Tracks, track_endpoint_boxes, track_lines
+from hephaestos.vision.tracking import Tracks, crowded_observations, track_endpoint_boxes, track_lines
+
+#: How close (px) a parallel edge beside an observation pulls its detected position: about three times the
+#: blur (the preprocessing's sigma of 1.4 px and a camera's 1-1.5 px), beyond which two edges are resolved
+#: and each is found by itself (as `hephaestos.vision.bars` reasons for a bar's far side). A measured
+#: blur would set it per sequence; docs/benchmarks.md, "Views crowded by a parallel edge are left out".
+CROWD_REACH_PX = 6.0
 
 __all__ = ["MeasuredSeam", "SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "match_seams",
            "gap_centres", "midway_segments", "seam_hypotheses", "save_seams3d_dxf", "lines3d_document"]
@@ -85,6 +91,11 @@ class SequenceSurvey:
         The workpiece's seams, when one was given.
     seconds : dict of str to float
         Time spent detecting, tracking and reconstructing.
+    crowded : (T, F) ndarray of bool
+        The observations left out of the lines because a parallel edge of the
+        same frame runs close beside them
+        (:func:`~hephaestos.vision.tracking.crowded_observations`); none
+        without ``robust``.
     """
 
     lines: list[Line3D]
@@ -94,6 +105,7 @@ class SequenceSurvey:
     cameras: list[PinholeCamera] = field(repr=False)
     seams: list[MeasuredSeam]
     seconds: dict[str, float]
+    crowded: np.ndarray = field(repr=False)
 
 
 def sequence_cameras(camera: Camera, trajectory: Trajectory) -> list[PinholeCamera]:
@@ -205,25 +217,38 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
         tracks = track_endpoint_boxes(segments, box=box_px)
     seconds["track"] = time.perf_counter() - t0
     t0 = time.perf_counter()
+    # Observations a parallel edge of the same frame may have pulled, closer than the detector resolves two
+    # edges: the lines are measured without them (the seed's plain intersection keeps all).
+    crowded = (crowded_observations(tracks, segments, reach_px=CROWD_REACH_PX) if robust
+               else np.zeros(tracks.index.shape, bool))
     lines, rows = [], []
     for t in np.flatnonzero(tracks.observed.sum(axis=1) >= min_frames):
         fr = tracks.frames(t)
-        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust))
+        if (~crowded[t, fr]).sum() < min_frames:
+            # Too few views clear of a neighbour to make a track, and where that neighbour went undetected it
+            # may pull those too: all are left out, and the line is not measured.
+            crowded[t, fr] = robust
+        lines.append(reconstruct_line(P[fr], tracks.segments[t, fr], robust=robust, left_out=crowded[t, fr]))
         rows.append(t)
     seconds["reconstruct"] = time.perf_counter() - t0
     rows = np.asarray(rows, int)
     seams = []
     if workpiece is not None:
-        centres = gap_centres(workpiece, lines, rows, tracks, P, min_frames=min_frames, robust=robust,
+        # A butt seam's gap edges crowd each other, each pushed away from the other alike: taken together, as
+        # their mean, they are measured from all their views.
+        whole = [ln if not crowded[t].any() else reconstruct_line(P[fr := tracks.frames(t)], tracks.segments[t, fr],
+                                                                  robust=robust)
+                 for ln, t in zip(lines, rows)]
+        centres = gap_centres(workpiece, whole, rows, tracks, P, min_frames=min_frames, robust=robust,
                               max_mm=seam_match_mm, max_angle_deg=seam_angle_deg)
         seams = match_seams(workpiece, lines, rows, max_mm=seam_match_mm, max_angle_deg=seam_angle_deg,
-                            centres=centres)
-    return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds)
+                            centres=centres, pair_lines=whole)
+    return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds, crowded)
 
 
 def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, max_mm: float = 8.0,
                 max_angle_deg: float = 5.0, centres: list[tuple[int, int, int, Line3D]] | None = None,
-                ) -> list[MeasuredSeam]:
+                pair_lines: list[Line3D] | None = None) -> list[MeasuredSeam]:
     """Each seam of ``workpiece`` with the measurable line nearest it, each line given to one seam at most.
 
     A line is a candidate for a seam when it runs within ``max_angle_deg`` of
@@ -235,7 +260,9 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
     index, its two lines, the centre's own line: :func:`gap_centres`).
     Either edge alone is off by half the gap's width or more: a butt seam
     measured from one line has that half-width (the model's ``width_mm``,
-    where given) in its sigma.
+    where given) in its sigma. The pairs are of ``pair_lines`` when given
+    (one per line of ``lines``: the same tracks from all their views, the
+    views one edge's neighbour crowds among them).
     """
     found = []  # (deviation, seam, lines, ends, sigma)
     for k, i, j, centre in centres or []:
@@ -255,10 +282,13 @@ def match_seams(workpiece: Workpiece, lines: list[Line3D], rows: np.ndarray, *, 
                 near[i] = _on_line(ln, span, a, u)
                 found.append((_deviation(near[i], a, u), k, (i,), near[i], float(np.hypot(ln.sigma, one_side))))
         if butt:
+            both = lines if pair_lines is None else pair_lines
+            near = {i: _on_line(ln, span, a, u) for i, ln in enumerate(both)
+                    if (span := _observed_span(ln, a, u, length, max_angle_deg)) is not None}
             for i, j in _pairs_across(near, a, u):
-                ends = _middle(lines[i], lines[j], near[i], near[j], a, u)
-                found.append((_deviation(ends, a, u), k, (i, j), ends, float(np.hypot(lines[i].sigma,
-                                                                                      lines[j].sigma) / 2)))
+                ends = _middle(both[i], both[j], near[i], near[j], a, u)
+                found.append((_deviation(ends, a, u), k, (i, j), ends, float(np.hypot(both[i].sigma,
+                                                                                     both[j].sigma) / 2)))
     found = [f for f in found if f[0] <= max_mm]
     taken_seam, taken_line, best = set(), set(), {}
     for dev, k, members, ends, sigma in sorted(found, key=lambda x: x[0]):
@@ -457,7 +487,9 @@ def lines3d_document(result: SequenceSurvey) -> dict:
         "track": int(t), "frames": result.tracks.frames(t).tolist(), "measurable": ln.measurable,
         "endpoints_mm": pts(ln.endpoints), "point_mm": (pts(ln.point[None]) or [None])[0],
         "direction": [float(v) for v in ln.direction], "sigma_mm": num(ln.sigma),
-        "residual_px": num(ln.residual_px), "outlier_frames": result.tracks.frames(t)[~ln.inliers].tolist(),
+        "residual_px": num(ln.residual_px),
+        "outlier_frames": result.tracks.frames(t)[~ln.inliers & ~result.crowded[t, result.tracks.frames(t)]].tolist(),
+        "crowded_frames": result.tracks.frames(t)[result.crowded[t, result.tracks.frames(t)]].tolist(),
         "plane_angle_deg": num(ln.plane_angle_deg), "motion_angle_deg": num(ln.motion_angle_deg),
         "plane": [float(v) for v in ln.mean_plane],
     } for ln, t in zip(result.lines, result.line_tracks)]
