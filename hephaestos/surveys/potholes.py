@@ -20,6 +20,7 @@ from hephaestos.domain_db import PinholeCamera
 from hephaestos.domain_db.potholes import MatchCriteria, ground_mask, match_potholes, pot_result
 from hephaestos.engine.items import BlobTable
 from hephaestos.models import LineDrawing, SceneContext
+from hephaestos.surveys._pothole_outline import complete_in_shadow
 from hephaestos.surveys.engines import engine_for
 from hephaestos.surveys.result import SurveyResult, pick_pose
 from hephaestos.vision.blobs import find_bright_blobs
@@ -68,8 +69,7 @@ class PotholeSurvey:
         not, its distance in feet and metres and its world position.
         """
 
-        blobs = find_bright_blobs(np.asarray(grey), **_with_ground(grey, self.camera, self.model, blob_options))
-        match = match_potholes(blobs, self.camera, self.model)
+        blobs, match = _blobs_and_match(np.asarray(grey), self.camera, self.model, None, blob_options)
         table = BlobTable.from_match(blobs, match, self.model)
         empty = LineDrawing(width=self.scene.width, height=self.scene.height)
         result = engine_for(rules, "potholes").enhance(empty, scene=self.scene, parameters=parameters, blobs=table)
@@ -102,9 +102,18 @@ def detect_potholes(grey: np.ndarray, camera: PinholeCamera, model, *,
     match : PotholeMatch
     blobs : Blobs
     """
-    blobs = find_bright_blobs(grey, **_with_ground(grey, camera, model, blob_options))
-    match = match_potholes(blobs, camera, model, criteria=criteria)
+    blobs, match = _blobs_and_match(grey, camera, model, criteria, blob_options)
     return pot_result(blobs, match), match, blobs
+
+
+def _blobs_and_match(grey, camera: PinholeCamera, model, criteria, options: Mapping[str, Any]):
+    """The frame's blobs, the pieces of shadowed whites found whole by their outline, matched with the model."""
+    blobs = find_bright_blobs(grey, **_with_ground(grey, camera, model, options))
+    match = match_potholes(blobs, camera, model, criteria=criteria)
+    whole = complete_in_shadow(blobs, match, camera, model)
+    if whole is not blobs:
+        blobs, match = whole, match_potholes(whole, camera, model, criteria=criteria)
+    return blobs, match
 
 
 def _with_ground(grey, camera: PinholeCamera, model, options: Mapping[str, Any]) -> dict[str, Any]:

@@ -96,7 +96,7 @@ import numpy as np
 from hephaestos.vision._bright_threshold import BrightThreshold, bright_threshold
 from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach
 
-__all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs"]
+__all__ = ["Blobs", "BrightThreshold", "bright_threshold", "find_bright_blobs", "relabel"]
 
 _PIXEL_VARIANCE = 1.0 / 12.0  # variance of a unit pixel's own area along each axis
 _SPLIT_STEP = 1.4  # ratio of successive disc sizes of the split opening
@@ -194,6 +194,11 @@ def _moments(labels: np.ndarray, n: int) -> tuple[np.ndarray, ...]:
 def _components(binary: np.ndarray, connectivity: int) -> dict[str, np.ndarray]:
     """Connected components of ``binary`` with their moment ellipses (index 0: the background)."""
     n, labels, stats, _ = cv2.connectedComponentsWithStats(binary, connectivity=connectivity, ltype=cv2.CV_32S)
+    return dict(n=n, labels=labels, stats=stats, **_ellipses(labels, n))
+
+
+def _ellipses(labels: np.ndarray, n: int) -> dict[str, np.ndarray]:
+    """Area, centroid and moment ellipse of labels 0..n-1 of a label image."""
     cnt, mx, my, cxx, cxy, cyy = _moments(labels, n)
     half_tr = 0.5 * (cxx + cyy)
     root = np.sqrt(np.maximum(0.25 * (cxx - cyy) ** 2 + cxy * cxy, 0.0))
@@ -201,7 +206,7 @@ def _components(binary: np.ndarray, connectivity: int) -> dict[str, np.ndarray]:
     semi_minor = 2.0 * np.sqrt(np.maximum(half_tr - root, _PIXEL_VARIANCE))
     with np.errstate(invalid="ignore", divide="ignore"):
         fill = cnt / (np.pi * semi_major * semi_minor)
-    return dict(n=n, labels=labels, stats=stats, area=cnt, mx=mx, my=my, semi_major=semi_major,
+    return dict(area=cnt, mx=mx, my=my, semi_major=semi_major,
                 semi_minor=semi_minor, angle=np.degrees(0.5 * np.arctan2(2.0 * cxy, cxx - cyy)) % 180.0,
                 elongation=semi_major / semi_minor, fill=fill)
 
@@ -403,3 +408,32 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
         n_elongated=int(long_.sum()),
         n_split=n_split,
     )
+
+
+def relabel(blobs: Blobs, labels: np.ndarray) -> Blobs:
+    """``blobs`` measured again over ``labels``, a label image in which a later step joined or redrew blobs.
+
+    Labels keep their values (a label that no longer occurs is dropped); a
+    blob is ``split`` when its label was; the threshold and the counts of
+    removed components are those of ``blobs``.
+    """
+    labels = np.asarray(labels, np.int32)
+    n = int(max(labels.max(initial=0), blobs.label.max(initial=0))) + 1
+    c = _ellipses(labels, n)
+    kept = np.flatnonzero(c["area"] > 0)
+    kept = kept[kept > 0]
+    ys, xs = np.nonzero(labels)
+    lab = labels[ys, xs]
+    lo_x, lo_y = np.full(n, labels.shape[1]), np.full(n, labels.shape[0])
+    hi_x, hi_y = np.full(n, -1), np.full(n, -1)
+    np.minimum.at(lo_x, lab, xs), np.minimum.at(lo_y, lab, ys), np.maximum.at(hi_x, lab, xs), np.maximum.at(hi_y, lab, ys)
+    bbox = np.column_stack([lo_x, lo_y, hi_x - lo_x + 1, hi_y - lo_y + 1])[kept].astype(np.int64)
+    h, w = labels.shape
+    border = (bbox[:, 0] == 0) | (bbox[:, 1] == 0) | (bbox[:, 0] + bbox[:, 2] == w) | (bbox[:, 1] + bbox[:, 3] == h)
+    was_split = np.zeros(n, bool)
+    was_split[blobs.label] = blobs.split
+    return Blobs(label=kept, area=c["area"][kept].astype(np.int64), centroid=np.column_stack([c["mx"][kept], c["my"][kept]]),
+                 semi_major=c["semi_major"][kept], semi_minor=c["semi_minor"][kept], angle=c["angle"][kept], bbox=bbox,
+                 fill_ratio=c["fill"][kept], elongation=c["elongation"][kept], touches_border=border,
+                 split=was_split[kept], labels=labels, threshold=blobs.threshold, n_small=blobs.n_small,
+                 n_elongated=blobs.n_elongated, n_split=blobs.n_split)

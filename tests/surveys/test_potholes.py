@@ -246,3 +246,45 @@ def test_pothole_beside_a_shadow_over_the_near_ground_is_found(bundled):
     assert result.is_present()
     assert result.get_distance() == pytest.approx(np.hypot(525.0, 2258.0) / FT, rel=0.02)
     assert blobs.threshold.threshold < 3.0  # about midway to the white, not among the shaded ground's "whites"
+
+
+def test_pothole_where_a_shadow_ends_inside_it_is_found_whole(setup):
+    # The bundled camera; a pole's shadow (0.59 of the light) ends inside a pothole 10 ft ahead. The
+    # shaded part of the white is next to lit ground along the band and no shadow's continuation reaches
+    # it, so it read as ground and the white as its lit crescent, too small for the model. The crescent's
+    # outline is an arc of the model's ellipse there, and round that whole ellipse, light and shade, the
+    # image inside is brighter than outside by the white's contrast: the pothole is found whole.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    band = Shadow(polygon=((-8243.0, -5289.0), (705.0, 2991.0), (310.0, 3418.0), (-8638.0, -4863.0)), light=0.59,
+                  penumbra_mm=20.5)
+    lanes = [((-1480.0, -1424.0), (340.0, 24420.0)), ((1560.0, -1638.0), (3380.0, 24206.0))]
+    img, truth = _frame(H, size=(256, 256), texture="sand", potholes=[(556.0, 2994.0, FT)], lane_lines=lanes,
+                        shadows=[band], light=Light(gain=0.93, ramp=0.02, ramp_angle=200.0, offset=-1.8), noise=5.5,
+                        blur=0.48, supersample=4, seed=31022)
+    assert truth.potholes[0].fully_in_view
+    result, match, blobs = detect_potholes(img, cam, model)
+    assert result.is_present()
+    assert result.get_distance() == pytest.approx(np.hypot(556.0, 2994.0) / FT, rel=0.02)
+    assert match.area_ratio[match.is_pothole][0] == pytest.approx(1.0, abs=0.1)
+    from hephaestos.domain_db.potholes import ground_mask
+
+    lit_only = match_potholes(find_bright_blobs(img, ground=ground_mask(cam)), cam, model)  # the crescent alone
+
+    assert not lit_only.is_pothole.any()
+
+
+def test_white_spots_beside_a_shadow_are_not_made_potholes(setup):
+    # A band over the ground beside small white spots and a lane line: the outline test fits the model's
+    # ellipse to no piece of them (too small an arc, or no white's contrast round the ellipse).
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    band = Shadow(polygon=((-3000.0, 2000.0), (3000.0, 3200.0), (3000.0, 3600.0), (-3000.0, 2400.0)), light=0.5,
+                  penumbra_mm=20.0)
+    img, _ = _frame(H, size=(256, 256), texture="grass", spots=[(-400.0, 2700.0, 90.0), (600.0, 2950.0, 100.0)],
+                    shadows=[band], light=Light(gain=1.0), noise=4.0, seed=77)
+    result, _, blobs = detect_potholes(img, cam, model)
+    assert blobs.threshold.shadow is not None
+    assert not result.is_present()
