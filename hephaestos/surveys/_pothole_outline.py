@@ -14,7 +14,7 @@ part of the model's image when
   expected shape (axes and angle from the camera) held, and the fitted size
   is within the model's tolerance;
 * along that whole ellipse, light or shade, the image just inside is
-  brighter than just outside by at least the blob threshold's contrast
+  brighter than just outside by a good part of the white's own contrast
   (most of the way round: where a shadow's edge crosses the outline the two
   sides lie in different light);
 * the part of the ellipse the piece does not cover lies in shadow.
@@ -57,7 +57,9 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         return blobs
     image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own
     change = _shadow_change(factor)
-    threshold = blobs.threshold.threshold / blobs.threshold.ground
+    threshold = _contrast_bar(blobs.threshold)
+    if not np.isfinite(threshold):
+        return blobs
     labels = blobs.labels.copy()
     done = np.zeros(len(blobs), bool)
     for i in np.flatnonzero(candidate)[np.argsort(-blobs.area[candidate])]:  # a few pieces per frame, largest first
@@ -73,6 +75,18 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         labels[np.isin(labels, blobs.label[inside])] = 0
         labels[_filled(ellipse, labels.shape)] = blobs.label[i]
     return relabel(blobs, labels) if done.any() else blobs
+
+
+def _contrast_bar(chosen) -> float:
+    """The contrast across a white's outline that counts: halfway from the ground's to the white's, in log.
+
+    The white's own contrast is ``w / m`` (its level over the ground's); a
+    read a few px either side of an outline on textured ground falls short
+    of it now and then, so the bar is its geometric mean with 1, and at
+    least three sigmas of the contrast of two reads of plain ground.
+    """
+    m, s = chosen.ground, chosen.spread
+    return max(float(np.sqrt(chosen.bright_mode / m)), 1.0 + 3.0 * np.sqrt(2.0) * s / m)
 
 
 def _shadow_change(factor: np.ndarray) -> np.ndarray:

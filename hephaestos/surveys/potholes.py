@@ -4,7 +4,9 @@ A :class:`PotholeSurvey` is a camera and pose and a pothole model: its
 :meth:`PotholeSurvey.run` finds the bright blobs of a frame
 (``hephaestos.vision.blobs``), matches each with the exact image of the model
 circle where it lies (``hephaestos.domain_db.potholes``, seed 001, 3.4.3) and
-lets ``rules/potholes.yaml`` decide; the answer is seed 001's PotResult.
+lets ``rules/potholes.yaml`` decide; the answer is seed 001's PotResult. A
+piece of a white beside a shadow that the model rejects is first tried as
+part of the model's ellipse by its own outline (``_pothole_outline``).
 """
 
 from __future__ import annotations
