@@ -1,13 +1,12 @@
 # yaml-language-server: $schema=../docs/rulebase.schema.json
 name: default
-version: "2.1"
+version: "2.0"
 description: >-
   The default line selection: how unlikely each line is to be noise (its a-contrario significance),
   its gradient relative to the image's measured noise, and the shape of its line-support region
   (fill, fit scatter, straightness, the uncertainty of the fitted position), with its length
   relative to the scene, added as graded log-odds; then agreement with the strong lines around a
-  line (parallel or square to one, nearby or, for a faint line, farther away; ending on one,
-  continuing one or a chain of pieces), then
+  line (parallel or square to one, ending on one, continuing one or a chain of pieces), then
   filtering below 0.5, joining of broken lines and corner connection as in linesel-1992. No
   threshold is in grey levels: contrast and steepness count in units of the image's own noise.
   Weights tuned on the tuning seeds and textures of hephaestos.simulation.families (every
@@ -55,8 +54,6 @@ parameters:
   PIECE: {default: 0.2, doc: "Probability after the evidence stage from which a collinear neighbour counts as another piece of the same edge."}
   W_PIECES: {default: 3, doc: Log-odds of a line continued by another piece of an edge.}
   SUPPORT: {default: 15, unit: px, doc: Distance within which a strong line supports a line parallel or square to it.}
-  FAR_SUPPORT: {default: "2 * SUPPORT", unit: px, doc: "Distance within which a strong line parallel or square to a line still supports it, less than one within SUPPORT does."}
-  W_FAR_SUPPORT: {default: 3, doc: "Log-odds of a faint line supported only by a strong line between SUPPORT and FAR_SUPPORT away."}
   SQUARE: {default: 4, unit: deg, doc: Tolerance of "parallel" (angle below) and "perpendicular" (angle above 90 - SQUARE).}
   CDISTANCE1: {default: 5, unit: px, doc: "Join: endpoint distance below this (gaps of broken lines)."}
   CDISTANCE2:
@@ -67,7 +64,7 @@ parameters:
       corner cost no truth edge up to 6 px on the tuning scenes (10 px: one).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
 relations:
-  radius: "max(SUPPORT, FAR_SUPPORT, CDISTANCE1, CDISTANCE2, CONTINUE)"
+  radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2, CONTINUE)"
 stages:
   - name: evidence
     description: >-
@@ -119,20 +116,6 @@ stages:
         description: Strong lines nearby, parallel or perpendicular to this one (the scene's dominant directions).
         when: probability < STRONG and any(distance < SUPPORT and other.probability >= STRONG and (angle < SQUARE or angle > 90 - SQUARE))
         then: [{add_evidence: W_SUPPORT}]
-      - id: square-to-strong-farther
-        description: >-
-          A strong line parallel or perpendicular to this one farther away (a faint part edge's
-          piece beside the next edge of the part): parts' edges stand in a few directions, noise
-          lines in any, so the chance of noise is still low, if less than beside one. Only for a
-          line less steep than the neutral SNR and at least of the neutral LENGTH: a faint line's
-          own measurements cannot tell it from noise, while a steep line judged noise was judged so
-          by its shape (a real texture's edges, grass blades, are as steep as a part's and stand
-          near parts' edges in every direction), and short faint lines are noise's crowd.
-        when: >-
-          probability < STRONG and steepness_snr < SNR and length >= LENGTH
-          and none(distance < SUPPORT and other.probability >= STRONG and (angle < SQUARE or angle > 90 - SQUARE))
-          and any(distance < FAR_SUPPORT and other.probability >= STRONG and (angle < SQUARE or angle > 90 - SQUARE))
-        then: [{add_evidence: W_FAR_SUPPORT}]
       - id: meets-strong
         description: >-
           A line that ends on a strong line square to it is an edge meeting that edge at a corner

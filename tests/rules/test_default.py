@@ -127,25 +127,3 @@ def test_mistake_two_counts_only_truth_no_kept_line_covers(bench, engines):
     assert j["redundant"] == [2]
     assert j["edges_lost"] == 0  # 10 of the second edge's 30 px: never half covered
     assert j["length_lost"] == pytest.approx(10.0, abs=1.0)
-
-
-def test_default_keeps_faint_edges_a_strong_line_farther_away_supports():
-    # square-to-strong-farther, end to end on a generated faint scene (tuning seed 1001 of the
-    # low-contrast family): the rule on, against the same rule base with its weight at 0, keeps
-    # more of the truth (measured: recall 0.772 against 0.716) at the same precision (0.860, 0.850).
-    from hephaestos.simulation.families import family_scene
-    from hephaestos.simulation.scoring import score_segments
-    from hephaestos.vision.pipeline import detect_image
-
-    scene = family_scene("low-contrast", 1001)
-    drawing = detect_image(scene.image).to_drawing()
-    scores = []
-    for weight in (None, 0):
-        engine = Engine.load(default_rules_path("default"),
-                             parameters=None if weight is None else {"W_FAR_SUPPORT": weight})
-        kept = [[ln.x1, ln.y1, ln.x2, ln.y2] for ln in engine.enhance(drawing).drawing.lines
-                if ln.attributes.probability >= 0.5]
-        scores.append(score_segments(kept, scene.truth_segments))
-    on, off = scores
-    assert on.recall >= off.recall + 0.03
-    assert on.precision >= off.precision - 0.01

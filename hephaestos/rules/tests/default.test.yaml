@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../../docs/ruletest.schema.json
-# The default line selection (rules/default.yaml, version 2.1). Lines without measured attributes
+# The default line selection (rules/default.yaml, version 2.0). Lines without measured attributes
 # are judged by length (W_LENGTH 0.084 per px from LENGTH 45 px, capped at LENGTH_CAP 60 px without
 # a scene) and context only; "a strong line" below carries the detector's measurements of a clear
 # edge: log10_nfa -30, steepness_snr 6, 2 region pixels per px, fit_rms 0.3, mos 3,
@@ -36,37 +36,6 @@ cases:
       - {at: [30, 110, 70, 110]}
     expect:
       lines: [{id: 2, status: kept, fired: [square-to-strong], not_fired: [meets-strong, continues-strong]}]
-  - name: a faint line farther from a strong one parallel to it is still supported
-    note: >-
-      Evidence -0.81 of its own (probability 0.31); the strong line 25 px away is beyond SUPPORT
-      (15 px) and within FAR_SUPPORT (30 px): +3.
-    lines:
-      - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-      - {at: [20, 125, 70, 125], log10_nfa: 5, nfa_samples: 50, steepness_snr: 3, n_pixels: 30, fit_rms: 0.6, mos: 10, sigma_intercept: 5}
-    expect:
-      lines: [{id: 2, status: kept, fired: [square-to-strong-farther], not_fired: [square-to-strong]}]
-  - name: a steep line judged noise gets no support from a strong line farther away
-    note: >-
-      The same line with steepness_snr 5, above SNR (evidence -0.21 of its own): a line as steep
-      as a part's edge and judged noise by its shape (a texture's edge) is not rescued from 25 px away.
-    lines:
-      - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-      - {at: [20, 125, 70, 125], log10_nfa: 5, nfa_samples: 50, steepness_snr: 5, n_pixels: 30, fit_rms: 0.6, mos: 10, sigma_intercept: 5}
-    expect:
-      lines: [{id: 2, status: rejected, fired: [drop-unlikely], not_fired: [square-to-strong-farther, square-to-strong]}]
-  - name: a short faint line gets no support from a strong line farther away
-    note: "The faint line of the first case, 40 px long: below LENGTH (45 px), noise's crowd."
-    lines:
-      - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-      - {at: [20, 125, 60, 125], log10_nfa: 5, nfa_samples: 40, steepness_snr: 3, n_pixels: 24, fit_rms: 0.6, mos: 10, sigma_intercept: 5}
-    expect:
-      lines: [{id: 2, status: rejected, fired: [drop-unlikely], not_fired: [square-to-strong-farther, square-to-strong]}]
-  - name: a strong line within SUPPORT supports once, not twice
-    lines:
-      - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
-      - {at: [20, 110, 70, 110], log10_nfa: 5, nfa_samples: 50, steepness_snr: 3, n_pixels: 30, fit_rms: 0.6, mos: 10, sigma_intercept: 5}
-    expect:
-      lines: [{id: 2, status: kept, fired: [square-to-strong], not_fired: [square-to-strong-farther]}]
   - name: a weak line ending on a strong one square to it meets it
     lines:
       - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
