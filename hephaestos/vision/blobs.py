@@ -376,7 +376,7 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
             c = _components(binary, connectivity)
     ids = np.arange(c["n"])
     labels, stats, cnt = c["labels"], c["stats"], c["area"]
-    semi_major, semi_minor, elongation = c["semi_major"], c["semi_minor"], c["elongation"]
+    semi_major, elongation = c["semi_major"], c["elongation"]
     was_split = np.bincount(labels[split_from], minlength=c["n"]) > 0
     small = (cnt < min_area) & (ids > 0)
     too_long = elongation > max_elongation
@@ -387,26 +387,30 @@ def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: fl
     kept = ids[keep]
     remap = np.zeros(c["n"], np.int32)
     remap[kept] = kept
+    return _blobs(c, kept, stats[kept, :4], was_split[kept], remap[labels], chosen,
+                  n_small=int(small.sum()), n_elongated=int(long_.sum()), n_split=n_split)
+
+
+def _blobs(c: dict[str, np.ndarray], kept: np.ndarray, bbox: np.ndarray, split: np.ndarray, labels: np.ndarray,
+           threshold: BrightThreshold, **counts: int) -> Blobs:
+    """The `Blobs` of labels ``kept``, their measures taken from ``c`` (as `_ellipses` gives them)."""
     h, w = labels.shape
-    x, y, bw, bh = (stats[kept, i] for i in range(4))
-    border = (x == 0) | (y == 0) | (x + bw == w) | (y + bh == h)
+    x, y, bw, bh = bbox.T
     return Blobs(
         label=kept,
-        area=cnt[kept].astype(np.int64),
+        area=c["area"][kept].astype(np.int64),
         centroid=np.column_stack([c["mx"][kept], c["my"][kept]]),
-        semi_major=semi_major[kept],
-        semi_minor=semi_minor[kept],
+        semi_major=c["semi_major"][kept],
+        semi_minor=c["semi_minor"][kept],
         angle=c["angle"][kept],
-        bbox=stats[kept, :4].astype(np.int64),
+        bbox=bbox.astype(np.int64),
         fill_ratio=c["fill"][kept],
-        elongation=elongation[kept],
-        touches_border=border,
-        split=was_split[kept],
-        labels=remap[labels],
-        threshold=chosen,
-        n_small=int(small.sum()),
-        n_elongated=int(long_.sum()),
-        n_split=n_split,
+        elongation=c["elongation"][kept],
+        touches_border=(x == 0) | (y == 0) | (x + bw == w) | (y + bh == h),
+        split=split,
+        labels=labels,
+        threshold=threshold,
+        **counts,
     )
 
 
@@ -427,13 +431,8 @@ def relabel(blobs: Blobs, labels: np.ndarray) -> Blobs:
     lo_x, lo_y = np.full(n, labels.shape[1]), np.full(n, labels.shape[0])
     hi_x, hi_y = np.full(n, -1), np.full(n, -1)
     np.minimum.at(lo_x, lab, xs), np.minimum.at(lo_y, lab, ys), np.maximum.at(hi_x, lab, xs), np.maximum.at(hi_y, lab, ys)
-    bbox = np.column_stack([lo_x, lo_y, hi_x - lo_x + 1, hi_y - lo_y + 1])[kept].astype(np.int64)
-    h, w = labels.shape
-    border = (bbox[:, 0] == 0) | (bbox[:, 1] == 0) | (bbox[:, 0] + bbox[:, 2] == w) | (bbox[:, 1] + bbox[:, 3] == h)
+    bbox = np.column_stack([lo_x, lo_y, hi_x - lo_x + 1, hi_y - lo_y + 1])[kept]
     was_split = np.zeros(n, bool)
     was_split[blobs.label] = blobs.split
-    return Blobs(label=kept, area=c["area"][kept].astype(np.int64), centroid=np.column_stack([c["mx"][kept], c["my"][kept]]),
-                 semi_major=c["semi_major"][kept], semi_minor=c["semi_minor"][kept], angle=c["angle"][kept], bbox=bbox,
-                 fill_ratio=c["fill"][kept], elongation=c["elongation"][kept], touches_border=border,
-                 split=was_split[kept], labels=labels, threshold=blobs.threshold, n_small=blobs.n_small,
-                 n_elongated=blobs.n_elongated, n_split=blobs.n_split)
+    return _blobs(c, kept, bbox, was_split[kept], labels, blobs.threshold,
+                  n_small=blobs.n_small, n_elongated=blobs.n_elongated, n_split=blobs.n_split)
