@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import gc
 import math
+import operator
 from collections import deque
+from collections.abc import Iterator
+from contextlib import contextmanager
 from collections.abc import Iterable, Mapping, Sequence
 from itertools import repeat
 from typing import Annotated, Any, TypeVar
@@ -33,6 +36,7 @@ __all__ = [
     "ImageEllipse",
     "Hypothesis",
     "construct_from_columns",
+    "collector_paused",
 ]
 
 Model = TypeVar("Model", bound=BaseModel)
@@ -417,38 +421,73 @@ def construct_from_columns(model: type[Model], columns: Mapping[str, Sequence[An
     values = [columns[name] if name in columns else _defaults(fields[name], count) for name in names]
     allow = model.model_config.get("extra") == "allow"
     extra_names = tuple(name for name in columns if name not in fields) if allow else ()
-    # Thousands of new containers would start the cyclic garbage collector
-    # many times over, each time walking them all; none of them is garbage.
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
+    with collector_paused():
         # Each step maps a C function over every instance: a Python loop
         # would spend more in its bytecode than in making the objects.
         out = list(map(object.__new__, repeat(model, count)))
-        _assign(out, "__dict__", _dicts(names, values, count))
-        _assign(out, "__pydantic_fields_set__", map(set, repeat(given, count)))
+        _assign(out, _SET_DICT, _dicts(names, values, count))
+        _assign(out, _SET_FIELDS_SET, map(set, repeat(given, count)))
         extras = _dicts(extra_names, [columns[name] for name in extra_names], count) if allow else repeat(None, count)
-        _assign(out, "__pydantic_extra__", extras)
-        _assign(out, "__pydantic_private__", repeat(None, count))
-    finally:
-        if collecting:
-            gc.enable()
+        _assign(out, _SET_EXTRA, extras)
+        _assign(out, _SET_PRIVATE, repeat(None, count))
     return out
 
 
-def _assign(instances: list, name: str, values: Iterable[Any]) -> None:
-    """Set attribute ``name`` of each instance, bypassing the model's ``__setattr__``, to the next of ``values``."""
-    deque(map(object.__setattr__, instances, repeat(name), values), maxlen=0)
+@contextmanager
+def collector_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector over a block that makes many containers that live on.
+
+    Thousands of new containers (the instances, dicts, sets and lists of a
+    drawing) would start the collector many times over, and each young
+    collection walks every container made since the last one only to find
+    that none is garbage; the next middle-generation collection walks them
+    again. So the collector is disabled in the block, and on leaving it,
+    when it was enabled and the program has frozen nothing itself
+    (``gc.get_freeze_count() == 0``), every object it tracks is filed
+    straight into the oldest generation by ``gc.freeze()`` and
+    ``gc.unfreeze()``: two splices of its lists, whatever their length,
+    instead of those walks. The objects are then walked only by full
+    collections, as they would be once promoted. The price: cyclic garbage
+    made before the block, still young, is found by the next full
+    collection instead of a young one. Nested blocks do this once, at the
+    end of the outermost; a program that uses ``gc.freeze`` itself keeps
+    its frozen objects and the ordinary collections.
+    """
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            if gc.get_freeze_count() == 0:
+                gc.freeze()
+                gc.unfreeze()
+            gc.enable()
+
+
+# The setters of pydantic's own slots (``__dict__`` and the three of BaseModel's
+# ``__slots__``): mapped over the instances they skip the look-up of the slot by
+# name that ``object.__setattr__`` makes for every instance.
+_SET_DICT = BaseModel.__dict__["__dict__"].__set__
+_SET_FIELDS_SET = BaseModel.__dict__["__pydantic_fields_set__"].__set__
+_SET_EXTRA = BaseModel.__dict__["__pydantic_extra__"].__set__
+_SET_PRIVATE = BaseModel.__dict__["__pydantic_private__"].__set__
+
+
+def _assign(instances: list, setter: Any, values: Iterable[Any]) -> None:
+    """Call ``setter(instance, value)`` (a slot's setter) for each instance and the next of ``values``."""
+    deque(map(setter, instances, values), maxlen=0)
 
 
 def _dicts(names: tuple[str, ...], columns: Sequence[Iterable[Any]], count: int) -> list[dict[str, Any]]:
     """``count`` new dicts, dict i mapping ``names`` in order to the i-th values of ``columns``."""
     # Copies of a dict that already holds every key are allocated at their
-    # final size, and updating them replaces values in place: cheaper than
-    # growing each dict key by key.
+    # final size; each column then replaces its key's value in place in every
+    # dict by one mapped C call (``operator.setitem``), which is cheaper than
+    # updating each dict from pairs of a row.
     dicts = list(map(dict.copy, repeat(dict.fromkeys(names), count)))
-    if names:
-        deque(map(dict.update, dicts, map(zip, repeat(names), zip(*columns))), maxlen=0)
+    for name, column in zip(names, columns):
+        deque(map(operator.setitem, dicts, repeat(name), column), maxlen=0)
     return dicts
 
 

@@ -83,3 +83,49 @@ def test_construct_from_columns_restores_the_garbage_collector_state():
         assert gc.isenabled()
     finally:
         (gc.enable if enabled else gc.disable)()
+
+
+def test_collector_paused_files_what_it_made_in_the_oldest_generation():
+    # Without the filing, the first young collection after the block walks every
+    # new container, and the next middle-generation one again.
+    import gc
+
+    from hephaestos.models import collector_paused
+
+    enabled = gc.isenabled()
+    try:
+        gc.enable()
+        gc.collect()
+        with collector_paused():
+            assert not gc.isenabled()
+            made = [[k] for k in range(2000)]
+        assert gc.isenabled() and gc.get_freeze_count() == 0
+        oldest = {id(o) for o in gc.get_objects(generation=2)}
+        assert all(id(item) in oldest for item in made)
+        # Disabled on entry: left disabled, and nothing is moved.
+        gc.disable()
+        with collector_paused():
+            more = [[k] for k in range(10)]
+        assert not gc.isenabled()
+        assert not any(id(item) in {id(o) for o in gc.get_objects(generation=2)} for item in more)
+    finally:
+        (gc.enable if enabled else gc.disable)()
+
+
+def test_collector_paused_leaves_a_program_that_freezes_objects_its_frozen_ones():
+    import gc
+
+    from hephaestos.models import collector_paused
+
+    enabled = gc.isenabled()
+    try:
+        gc.enable()
+        gc.freeze()
+        frozen = gc.get_freeze_count()
+        assert frozen > 0
+        with collector_paused():
+            [[k] for k in range(100)]
+        assert gc.get_freeze_count() == frozen and gc.isenabled()
+    finally:
+        gc.unfreeze()
+        (gc.enable if enabled else gc.disable)()

@@ -41,11 +41,12 @@ The steps (defaults in brackets):
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from itertools import repeat
 from typing import Any
 
 import numpy as np
 
-from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, construct_from_columns
+from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, collector_paused, construct_from_columns
 from hephaestos.vision.bars import add_bar_sides
 from hephaestos.vision.coarse import add_coarse_regions
 from hephaestos.vision.ends import extend_ends
@@ -155,12 +156,16 @@ class Detection:
         """
         height, width = self.labels.shape
         count = len(self)
-        columns = {name: _python_values(value) for name, value in self.attributes.items()}
-        attributes = construct_from_columns(LineAttributes, columns, count)
-        x1, y1, x2, y2 = self.endpoints.T.tolist() if count else ([], [], [], [])
-        lines = construct_from_columns(
-            Line, {"id": range(1, count + 1), "x1": x1, "y1": y1, "x2": x2, "y2": y2, "attributes": attributes}, count
-        )
+        # One pause of the collector over every container the drawing makes,
+        # the lists of the columns included (see `collector_paused`).
+        with collector_paused():
+            columns = {name: _python_values(value) for name, value in self.attributes.items()}
+            attributes = construct_from_columns(LineAttributes, columns, count)
+            x1, y1, x2, y2 = self.endpoints.T.tolist() if count else ([], [], [], [])
+            lines = construct_from_columns(
+                Line, {"id": range(1, count + 1), "x1": x1, "y1": y1, "x2": x2, "y2": y2, "attributes": attributes},
+                count,
+            )
         provenance = Provenance(
             detector=DETECTOR_NAME, parameters=dict(self.parameters), source=source, source_digest=source_digest
         )
@@ -482,4 +487,6 @@ def _python_values(column: Any) -> list:
     """A column as a list of plain Python values (lists for rows of 2-D arrays)."""
     if isinstance(column, np.ndarray):
         return column.tolist()
+    if all(map(isinstance, column, repeat(np.ndarray))):
+        return list(map(np.ndarray.tolist, column))  # one mapped C call per row, no bytecode
     return [value.tolist() if isinstance(value, np.ndarray) else value for value in column]

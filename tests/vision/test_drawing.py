@@ -65,3 +65,20 @@ def test_a_detection_without_a_noise_level_gives_a_drawing_without_one():
 def test_a_detection_without_lines_gives_an_empty_drawing():
     drawing = detect_lines(np.full((32, 32), 90.0, np.float32)).to_drawing()
     assert drawing.lines == [] and (drawing.width, drawing.height) == (32, 32)
+
+
+def test_the_drawing_is_filed_in_the_oldest_generation_of_the_collector(synthetic_scene):
+    # Its thousands of containers are not walked by young collections (models.collector_paused).
+    import gc
+
+    detected = detect_image(synthetic_scene(seed=3).image)
+    enabled = gc.isenabled()
+    try:
+        gc.enable()
+        gc.collect()
+        drawing = detected.to_drawing()
+        oldest = {id(o) for o in gc.get_objects(generation=2)}
+        for line in drawing.lines[:: max(len(drawing.lines) // 50, 1)]:
+            assert {id(line), id(line.attributes), id(line.attributes.neighbours), id(line.attributes.moments)} <= oldest
+    finally:
+        (gc.enable if enabled else gc.disable)()
