@@ -35,7 +35,7 @@ import numpy as np
 
 from hephaestos.geometry import segment_frames
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
-from hephaestos.vision.gradient import Gradient, gradient_at
+from hephaestos.vision.gradient import Gradient, gradient_at, magnitude_rank
 from hephaestos.vision.regions import ActivePixels
 from hephaestos.vision.significance import line_significance
 
@@ -108,9 +108,7 @@ def edge_snr(gradient: Gradient, gradient_noise: float) -> float:
     scale: high when the fine scale is enough, low when the noise, a low
     contrast or blur brings the edges near the noise.
     """
-    sample = np.asarray(gradient.magnitude[::4, ::4], np.float32).ravel()
-    rank = int(0.99 * (sample.size - 1))
-    return float(np.partition(sample, rank)[rank]) / max(float(gradient_noise), 1e-12)
+    return magnitude_rank(gradient, 0.99) / max(float(gradient_noise), 1e-12)
 
 
 def coarse_regions(

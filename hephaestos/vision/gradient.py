@@ -19,7 +19,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["Gradient", "as_grey", "compute_gradient", "gradient_at", "magnitude_median"]
+__all__ = ["Gradient", "as_grey", "compute_gradient", "gradient_at", "magnitude_median", "magnitude_rank"]
 
 # cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; scaling its smoothing half
 # [1 2 1] by 1/8 turns its response into a central difference in grey
@@ -126,6 +126,24 @@ def magnitude_median(gradient: Gradient) -> float:
     factor times this (seed 000, 6.5: the gradient-magnitude floor).
     """
     return float(_subsample_median(np.asarray(gradient.magnitude, np.float32), _MEDIAN_STEP))
+
+
+def magnitude_rank(gradient: Gradient, fraction: float) -> float:
+    """The gradient magnitude of rank ``int(fraction * (n - 1))`` (0-based) among every fourth pixel of every fourth row.
+
+    The same value as ``np.partition(sample, rank)[rank]`` of that sample of
+    ``n`` pixels, found by the radix selection of `magnitude_median` (about
+    twice as fast as the partition at 512x512). ``fraction`` is clipped to
+    [0, 1].
+
+    Examples
+    --------
+    >>> ramp = np.tile(np.arange(16, dtype=np.float32), (16, 1))
+    >>> magnitude_rank(compute_gradient(ramp), 1.0), magnitude_rank(compute_gradient(ramp), 0.0)
+    (1.0, 0.0)
+    """
+    magnitude = np.asarray(gradient.magnitude, np.float32)
+    return float(_subsample_rank(magnitude, _MEDIAN_STEP, min(max(float(fraction), 0.0), 1.0)))
 
 
 def gradient_at(grey: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -288,6 +306,19 @@ def _subsample_median(image, step):
     if below < half:
         lower = upper
     return (lower + upper) / np.float32(2.0)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _subsample_rank(image, step, fraction):
+    """The value of rank ``int(fraction * (n - 1))`` in ``image[::step, ::step]`` (n values, non-negative float32)."""
+    h, w = image.shape
+    values = np.empty(((h + step - 1) // step) * ((w + step - 1) // step), np.float32)
+    k = 0
+    for i in range(0, h, step):
+        for j in range(0, w, step):
+            values[k] = image[i, j]
+            k += 1
+    return _select(values.view(np.uint32), int(fraction * (values.size - 1)))
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

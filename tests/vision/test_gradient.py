@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from hephaestos.vision.gradient import Gradient, compute_gradient, gradient_at, magnitude_median
+from hephaestos.vision.gradient import Gradient, compute_gradient, gradient_at, magnitude_median, magnitude_rank
 
 
 def _textured(shape: tuple[int, int], seed: int = 0) -> np.ndarray:
@@ -54,6 +54,23 @@ def test_magnitude_median_equals_numpy_median_of_the_subsample(shape, kind):
         magnitude = (rng.random(shape, np.float32) * 10.0) ** 2
     g = Gradient(magnitude, magnitude, magnitude, magnitude)
     assert magnitude_median(g) == float(np.median(magnitude[::4, ::4]))
+
+
+@pytest.mark.parametrize("shape", [(4, 4), (9, 4), (17, 30), (512, 512)])
+@pytest.mark.parametrize("kind", ["continuous", "ties", "zeros"])
+def test_magnitude_rank_equals_numpy_partition_of_the_subsample(shape, kind):
+    rng = np.random.default_rng(shape[0] * 100 + shape[1])
+    if kind == "ties":
+        magnitude = rng.choice(np.array([0.0, 1.0, 2.5, 3.0], np.float32), size=shape)
+    elif kind == "zeros":
+        magnitude = np.zeros(shape, np.float32)
+    else:
+        magnitude = (rng.random(shape, np.float32) * 10.0) ** 2
+    g = Gradient(magnitude, magnitude, magnitude, magnitude)
+    sample = magnitude[::4, ::4].ravel()
+    for fraction in (0.0, 0.3, 0.5, 0.99, 1.0):
+        rank = int(fraction * (sample.size - 1))
+        assert magnitude_rank(g, fraction) == float(np.partition(sample, rank)[rank])
 
 
 def test_magnitude_median_of_an_image_with_nan_is_nan():
