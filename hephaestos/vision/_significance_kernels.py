@@ -54,13 +54,13 @@ def _rectangle_counts(orientation, magnitude, frames, across, spacing, tolerance
                 if column < 0 or row < 0 or column >= w or row >= h:
                     continue
                 samples += 1
-                turn = orientation[row, column] - normal  # both in [0, 360)
-                if turn > 180.0:
-                    turn -= 360.0
-                elif turn < -180.0:
-                    turn += 360.0
-                if abs(turn) <= tolerance and magnitude[row, column] > 0:
-                    aligned += 1
+                # The turn from the normal, both in [0, 360), is within the tolerance in
+                # (-180, 180] or one turn of the circle away (tolerance < 180): tested
+                # without branches, since whether a sample agrees is a coin toss to the
+                # branch predictor, and each miss would hold up the reads of the next samples.
+                turn = orientation[row, column] - normal
+                within = (abs(turn) <= tolerance) | (abs(turn - 360.0) <= tolerance) | (abs(turn + 360.0) <= tolerance)
+                aligned += within & (magnitude[row, column] > 0)
         counts[r, 0] = samples
         counts[r, 1] = aligned
 

@@ -335,7 +335,7 @@ def measure_region_pixels(
     grey_mean = sums[:, 0] / counts
     deviation, across = spread
     mos, excess, length, width = profile
-    ends = starts[1:].tolist()
+    bounds = starts.tolist()
     return {
         "grey_mean": grey_mean,
         "grey_variance": deviation / counts,
@@ -350,8 +350,8 @@ def measure_region_pixels(
         "mos": mos,
         "straight": excess <= max_mos,
         "moments": moments,
-        # The one loop over lines: the result is a list of n arrays (views of one buffer).
-        "neighbours": [others[a:b] for a, b in zip([0] + ends[:-1], ends)],
+        # A list of n arrays (views of one buffer), cut by mapped C calls rather than a loop.
+        "neighbours": list(map(others.__getitem__, map(slice, bounds[:-1], bounds[1:]))),
         **significance,
     }
 

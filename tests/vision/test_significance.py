@@ -83,6 +83,36 @@ def test_hand_counted_rectangle_of_ten_samples_eight_aligned():
         2.5 * math.log10(width * height) + _exact_log10_tail(10, 8, Fraction(1, 4)), rel=1e-12)
 
 
+def _aligned_by_branches(orientation: float, magnitude: float, normal: float, tolerance: float) -> bool:
+    """The agreement test as first written: the turn wrapped into [-180, 180] by branches."""
+    turn = orientation - normal
+    if turn > 180.0:
+        turn -= 360.0
+    elif turn < -180.0:
+        turn += 360.0
+    return abs(turn) <= tolerance and magnitude > 0
+
+
+@pytest.mark.parametrize("normal", [90.0, 0.0])
+def test_aligned_samples_agree_with_the_wrapped_turn_at_every_boundary(normal):
+    # A one-pixel rectangle on each pixel of a row of chosen orientations, so
+    # that each count is one pixel's agreement: a line walking toward +x has
+    # its darker side (the normal) at 90 degrees, one walking toward -y at 0,
+    # where the turn wraps around the circle.
+    tolerance = 22.5
+    turns = (0.0, 22.5, -22.5, 22.500002, -22.500002, 180.0, -180.0, 179.9, 202.5, -202.5, 337.5, -337.5, 359.99997)
+    orientation = np.array([(normal + d) % 360.0 for d in turns] + [0.0, 359.99997], np.float32)
+    n = orientation.size
+    for magnitude in (np.ones(n, np.float32), np.r_[np.zeros(3), np.ones(n - 5), np.zeros(2)].astype(np.float32)):
+        g = Gradient(np.zeros((1, n), np.float32), np.zeros((1, n), np.float32), magnitude[None, :],
+                     orientation[None, :])
+        for k in range(n):
+            line = [k - 0.5, 0.0, k + 0.5, 0.0] if normal == 90.0 else [k, 0.5, k, -0.5]
+            out = line_significance(g, np.array([line]), np.array([[-0.5, 0.5]]), spacing=1.0)
+            want = _aligned_by_branches(float(orientation[k]), float(magnitude[k]), normal, tolerance)
+            assert int(out["nfa_samples"][0]) == 1 and int(out["nfa_aligned"][0]) == int(want), (k, orientation[k])
+
+
 def test_samples_outside_the_image_are_not_counted_and_spacing_sets_the_grid():
     gradient = _axis_gradient(16, 9, np.full((9, 16), 90.0), np.ones((9, 16)))
     inside = line_significance(gradient, np.array([[-4.5, 4.0, 11.5, 4.0]]), np.array([[-1.5, 1.5]]), spacing=1.0)
