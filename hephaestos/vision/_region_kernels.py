@@ -203,7 +203,7 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
     # Per scheme s, at s (2 ring padded_width): the pixel's sector in that scheme | seed << 7.
     ring_size = 2 * ring * padded_width
     ring_codes = np.zeros(n_schemes * ring_size, np.uint8)
-    found_ranks = np.empty(offsets.shape[0], np.int32)
+    found_at = np.empty(offsets.shape[0], np.int64)
     # Backward neighbours (0, -1), (-1, -1), (-1, 0), (-1, 1) in the ring.
     back = np.array([-1, -padded_width - 1, -padded_width, -padded_width + 1], np.int64)
     # Parents of scheme s at s m .. s m + m - 1 (a rank plus s m).
@@ -242,9 +242,10 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
                 other = np.int64(ring_codes[_u(here + back[e])])
                 pattern = 3 * pattern + ((other & 63) == sector) * (1 + (other >> 7))
             case = ((s * (n_sectors + 1) + sector) * 2 + seed) * PATTERNS + pattern
-            # The ranks of the pixels this one joins, gathered first and joined below
-            # in one place: a helper function taking the parent array would cost
-            # numba two atomic reference counts per call.
+            # The ring positions of the pixels this one joins, gathered first and
+            # joined below in one place: a helper function taking the parent array
+            # would cost numba two atomic reference counts per call. Their ranks are
+            # read there, for the few offsets that join (about one in sixteen).
             n_found = 0
             for j in range(offset_starts[_u(case)], offset_starts[_u(case + 1)]):
                 packed = np.int64(offsets[_u(j)])
@@ -253,7 +254,7 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
                 # Without branches (whether a pixel joins is a coin toss to the predictor):
                 # always store, count only a join.
                 joins = ((other & 63) == sector) & ((packed >> (other >> 7)) & 1)
-                found_ranks[_u(n_found)] = ranks[_u(at)]
+                found_at[_u(n_found)] = at
                 n_found += joins
             if n_found == 0:
                 continue
@@ -264,7 +265,7 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
             while parent[_u(a)] != a:
                 a = parent[_u(a)]
             for j in range(n_found):
-                b = base + found_ranks[_u(j)]
+                b = base + ranks[_u(found_at[_u(j)])]
                 while parent[_u(b)] != b:
                     parent[_u(b)] = parent[_u(parent[_u(b)])]  # path halving
                     b = parent[_u(b)]
