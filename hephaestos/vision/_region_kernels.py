@@ -37,6 +37,12 @@ from numba import njit
 BACKWARD = ((0, -1), (-1, -1), (-1, 0), (-1, 1))
 PATTERNS = 3 ** len(BACKWARD)
 
+# An offset of `label`'s tables packs its ring offset times OFFSET_UNIT with its
+# seed mask (2 bits) times MASK_UNIT, so that the mask and a ring cell's byte
+# together index a table of whether they join.
+OFFSET_UNIT = 1024
+MASK_UNIT = 256
+
 # Row/column step to one of the two neighbours across an edge whose gradient
 # lies on axis 0..3 (0, 45, 90, 135 degrees; y down); the other is opposite.
 _AXIS_DY = np.array([0, 1, 1, 1], np.int64)
@@ -157,8 +163,8 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
         The offsets a pixel tries in each *case*: per scheme, sector, seed
         bit of the pixel and pattern of its backward neighbours (see
         `BACKWARD`; this order, flattened). Those of a case are at
-        ``offset_starts[case]`` up to the next case's: ``4 (dy (width + 2 (reach + 1)) + dx) +
-        mask`` (in the padded ring rows), the mask's bit 0 set where the
+        ``offset_starts[case]`` up to the next case's: ``OFFSET_UNIT (dy (width + 2 (reach + 1)) + dx) +
+        MASK_UNIT mask`` (in the padded ring rows), the mask's bit 0 set where the
         pixel (with the case's seed bit) joins a plain pixel there, bit 1
         where it joins a seed. All in one short array, so that the
         cases in use stay in the fastest cache.
@@ -210,6 +216,17 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
     parent = np.empty(n_schemes * m, np.int32)
     for k in range(n_schemes * m):
         parent[k] = k
+    # Whether a pixel of sector `sector` joins the ring cell of byte `other`
+    # (its sector | seed << 7) at an offset with seed mask `mask`: at
+    # sector * 4 MASK_UNIT + MASK_UNIT mask + other. One read in the loop below
+    # in place of testing the sector and the mask's bit there.
+    joins_table = np.zeros((n_sectors + 1) * 4 * MASK_UNIT, np.uint8)
+    for of_sector in range(1, n_sectors + 1):
+        for mask in range(4):
+            for other in range(256):
+                joins_table[(of_sector * 4 + mask) * MASK_UNIT + other] = ((other & 63) == of_sector) & (
+                    (mask >> (other >> 7)) & 1
+                )
     ahead = 0
     built = -1
     for k in range(m):
@@ -247,13 +264,14 @@ def label(rows, cols, codes, width, n_schemes, n_sectors, reach, offset_starts, 
             # would cost numba two atomic reference counts per call. Their ranks are
             # read there, for the few offsets that join (about one in sixteen).
             n_found = 0
+            table = sector * 4 * MASK_UNIT
             for j in range(offset_starts[_u(case)], offset_starts[_u(case + 1)]):
                 packed = np.int64(offsets[_u(j)])
-                at = pixel_at + (packed >> 2)
+                at = pixel_at + (packed >> 10)  # packed // OFFSET_UNIT
                 other = np.int64(ring_codes[_u(s * ring_size + at)])
                 # Without branches (whether a pixel joins is a coin toss to the predictor):
                 # always store, count only a join.
-                joins = ((other & 63) == sector) & ((packed >> (other >> 7)) & 1)
+                joins = np.int64(joins_table[_u(table + (packed & (3 * MASK_UNIT)) + other)])
                 found_at[_u(n_found)] = at
                 n_found += joins
             if n_found == 0:

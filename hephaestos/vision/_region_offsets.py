@@ -32,7 +32,9 @@ def _offset_table(n_sectors: int, rotations: tuple[float, ...], bridge: int, con
     """
     reach, starts, dy, dx, masks = _case_offsets(n_sectors, rotations, bridge, connectivity)
     ring_width = width + 2 * (reach + 1)
-    packed = (4 * (dy * ring_width + dx) + masks if len(masks) else np.zeros(1, np.int64)).astype(np.int32)
+    packed = kernels.OFFSET_UNIT * (dy * ring_width + dx) + kernels.MASK_UNIT * masks if len(masks) else np.zeros(1, np.int64)
+    # int32 for half the cache, unless an image some 200,000 px wide needs more.
+    packed = packed.astype(np.int32 if np.abs(packed).max(initial=0) < 2**31 else np.int64)
     line = np.radians([_line_direction(r, n_sectors, np.arange(0, n_sectors + 1)) for r in rotations])
     return reach, starts, packed, np.cos(line), np.sin(line)
 
