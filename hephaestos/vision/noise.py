@@ -161,18 +161,22 @@ def _absolute_responses(image, step, out):
     """
     h, w = image.shape
     k = 0
-    whole = True
+    broken = False
+    line = np.empty(w, np.float64)  # the responses as computed (float64), checked before the rounding to float32
     for r in range(1, h - 1, step):
         above, row, below = image[r - 1], image[r], image[r + 1]
-        for c in range(1, w - 1, step):
+        # Every interior pixel of the row in one straight loop the compiler turns
+        # into vector code, then every step-th of them: cheaper than a strided loop.
+        for c in range(1, w - 1):
             corners = above[c - 1] + above[c + 1] + below[c - 1] + below[c + 1]
             sides = above[c] + below[c] + row[c - 1] + row[c + 1]
-            value = abs(corners - 2.0 * sides + 4.0 * row[c])
-            if whole and (value != np.floor(value) or value >= 16777216.0):
-                whole = False
+            line[c] = abs(corners - 2.0 * sides + 4.0 * row[c])
+        for c in range(1, w - 1, step):
+            value = line[c]
+            broken |= (value != np.floor(value)) | (value >= 16777216.0)
             out[k] = value
             k += 1
-    return whole
+    return not broken
 
 
 @functools.lru_cache(maxsize=32)

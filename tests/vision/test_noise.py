@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from hephaestos.vision.gradient import compute_gradient
-from hephaestos.vision.noise import NoiseLevel, estimate_noise, gradient_noise_gain, measure_noise, sample_spacing
+from hephaestos.vision.noise import (
+    NoiseLevel,
+    _absolute_responses,
+    estimate_noise,
+    gradient_noise_gain,
+    measure_noise,
+    sample_spacing,
+)
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.preprocess import gaussian_filter, median_filter, preprocess
 
@@ -133,3 +140,22 @@ def test_detect_lines_refuses_a_noise_level_of_another_type():
 
     with pytest.raises(ValueError, match="noise must be a NoiseLevel or None, got float"):
         detect_lines(np.zeros((16, 16), np.float32), noise=4.0)
+
+
+@pytest.mark.parametrize("kind", ["8-bit", "fractional", "large"])
+@pytest.mark.parametrize("shape", [(3, 3), (4, 7), (65, 64), (512, 512)])
+def test_responses_are_the_immerkaer_kernel_at_every_second_interior_pixel(kind, shape):
+    rng = np.random.default_rng(shape[0] + shape[1])
+    image = rng.integers(0, 256, shape).astype(np.float32)
+    if kind == "fractional":
+        image += rng.random(shape, np.float32)
+    elif kind == "large":
+        image *= np.float32(70000.0)  # responses up to 2**24 and beyond: not whole numbers below it
+    # The sums of four in float32, as the kernel adds them, the rest in float64.
+    corners = (image[:-2, :-2] + image[:-2, 2:] + image[2:, :-2] + image[2:, 2:]).astype(np.float64)
+    sides = (image[:-2, 1:-1] + image[2:, 1:-1] + image[1:-1, :-2] + image[1:-1, 2:]).astype(np.float64)
+    want = np.abs(corners - 2.0 * sides + 4.0 * image[1:-1, 1:-1].astype(np.float64))[::2, ::2].ravel()
+    out = np.empty(want.size, np.float32)
+    whole = _absolute_responses(image, 2, out)
+    assert np.array_equal(out, want.astype(np.float32))
+    assert whole == bool(np.all((want == np.floor(want)) & (want < 2**24)))
