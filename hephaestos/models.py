@@ -441,27 +441,32 @@ def collector_paused() -> Iterator[None]:
     drawing) would start the collector many times over, and each young
     collection walks every container made since the last one only to find
     that none is garbage; the next middle-generation collection walks them
-    again. So the collector is disabled in the block, and on leaving it,
-    when it was enabled and the program has frozen nothing itself
-    (``gc.get_freeze_count() == 0``), every object it tracks is filed
-    straight into the oldest generation by ``gc.freeze()`` and
-    ``gc.unfreeze()``: two splices of its lists, whatever their length,
-    instead of those walks. The objects are then walked only by full
-    collections, as they would be once promoted. The price: cyclic garbage
-    made before the block, still young, is found by the next full
-    collection instead of a young one. Nested blocks do this once, at the
-    end of the outermost; a program that uses ``gc.freeze`` itself keeps
-    its frozen objects and the ordinary collections.
+    again. So, when the collector is enabled and the program has frozen
+    nothing itself (``gc.get_freeze_count() == 0``): on entering, the two
+    young generations are collected (``gc.collect(1)``, what the collector
+    would do with them, survivors promoted and counted as usual); the
+    collector is disabled in the block; and on leaving, what the block made,
+    now all that is young, is filed straight into the oldest generation by
+    ``gc.freeze()`` and ``gc.unfreeze()`` (two splices of the collector's
+    lists, whatever their length) instead of being walked by young
+    collections. It is then walked only by full collections, as it would be
+    once promoted. Cyclic garbage made in the block (by another thread, say)
+    waits for a full collection. Otherwise (collector disabled, frozen
+    objects) the block only pauses the collector. Nested blocks file once,
+    at the end of the outermost.
     """
     collecting = gc.isenabled()
+    filing = collecting and gc.get_freeze_count() == 0
+    if filing:
+        gc.collect(1)
     gc.disable()
     try:
         yield
     finally:
+        if filing:
+            gc.freeze()
+            gc.unfreeze()
         if collecting:
-            if gc.get_freeze_count() == 0:
-                gc.freeze()
-                gc.unfreeze()
             gc.enable()
 
 

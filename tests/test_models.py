@@ -112,6 +112,35 @@ def test_collector_paused_files_what_it_made_in_the_oldest_generation():
         (gc.enable if enabled else gc.disable)()
 
 
+def test_collector_paused_files_no_young_garbage_made_before_it_with_the_old_objects():
+    # Filing everything young into the oldest generation would leave cycles made
+    # before the block to full collections only, which the collector starts by
+    # counting what young collections promote: a loop of small cycles and
+    # drawings would never collect them.
+    import gc
+    import weakref
+
+    from hephaestos.models import collector_paused
+
+    class Cycle:
+        pass
+
+    enabled = gc.isenabled()
+    try:
+        gc.enable()
+        gc.collect()
+        cycle = Cycle()
+        cycle.self = cycle
+        alive = weakref.ref(cycle)
+        del cycle
+        with collector_paused():
+            made = [[k] for k in range(100)]
+        assert alive() is None
+        assert made[0] == [0]
+    finally:
+        (gc.enable if enabled else gc.disable)()
+
+
 def test_collector_paused_leaves_a_program_that_freezes_objects_its_frozen_ones():
     import gc
 
