@@ -437,23 +437,18 @@ def construct_from_columns(model: type[Model], columns: Mapping[str, Sequence[An
 def collector_paused() -> Iterator[None]:
     """Pause the cyclic garbage collector over a block that makes many containers that live on.
 
-    Thousands of new containers (the instances, dicts, sets and lists of a
-    drawing) would start the collector many times over, and each young
-    collection walks every container made since the last one only to find
-    that none is garbage; the next middle-generation collection walks them
+    Young collections would walk every new container of a drawing (instances,
+    dicts, sets, lists) only to find that none is garbage, and a middle one
     again. So, when the collector is enabled and the program has frozen
-    nothing itself (``gc.get_freeze_count() == 0``): on entering, the two
-    young generations are collected (``gc.collect(1)``, what the collector
-    would do with them, survivors promoted and counted as usual); the
-    collector is disabled in the block; and on leaving, what the block made,
-    now all that is young, is filed straight into the oldest generation by
-    ``gc.freeze()`` and ``gc.unfreeze()`` (two splices of the collector's
-    lists, whatever their length) instead of being walked by young
-    collections. It is then walked only by full collections, as it would be
-    once promoted. Cyclic garbage made in the block (by another thread, say)
-    waits for a full collection. Otherwise (collector disabled, frozen
-    objects) the block only pauses the collector. Nested blocks file once,
-    at the end of the outermost.
+    nothing itself (``gc.get_freeze_count() == 0``): on entering, the young
+    generations are collected (``gc.collect(1)``: survivors promoted and
+    counted as usual); the collector is off in the block; on leaving, what
+    the block made, now all that is young, is filed straight into the oldest
+    generation by ``gc.freeze()`` and ``gc.unfreeze()`` (two list splices),
+    to be walked only by full collections, as it would be once promoted.
+    Cyclic garbage made in the block (by another thread) waits for a full
+    collection. Otherwise the block only pauses the collector. Nested blocks
+    file once, at the end of the outermost.
     """
     collecting = gc.isenabled()
     filing = collecting and gc.get_freeze_count() == 0
@@ -470,9 +465,8 @@ def collector_paused() -> Iterator[None]:
             gc.enable()
 
 
-# The setters of pydantic's own slots (``__dict__`` and the three of BaseModel's
-# ``__slots__``): mapped over the instances they skip the look-up of the slot by
-# name that ``object.__setattr__`` makes for every instance.
+# The setters of pydantic's slots: mapped over the instances, they skip the look-up
+# of the slot by name that ``object.__setattr__`` makes for every instance.
 _SET_DICT = BaseModel.__dict__["__dict__"].__set__
 _SET_FIELDS_SET = BaseModel.__dict__["__pydantic_fields_set__"].__set__
 _SET_EXTRA = BaseModel.__dict__["__pydantic_extra__"].__set__
