@@ -76,6 +76,8 @@ class MatchCriteria(BaseModel):
     max_fill: float = Field(1.10, ge=1, description="Largest fill ratio.")
     reject_border: bool = Field(
         True, description="Reject blobs that touch the image edge where the expected ellipse is not wholly inside.")
+    min_expected_minor_px: float = Field(
+        3.0, ge=0, description="Smallest semi-minor axis (px) of the model's ellipse at which a blob is verified.")
 
 
 @dataclass(frozen=True)
@@ -249,7 +251,13 @@ def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,
         both axis ratios are within the size tolerance, the fill ratio is in
         range, the angle agrees (when the expected ellipse is elongated) and,
         by default, the blob does not touch the image border, unless the
-        expected ellipse lies wholly inside the image (then it is not cut).
+        expected ellipse lies wholly inside the image (then it is not cut),
+        and the model's ellipse there is at least ``min_expected_minor_px``
+        wide: far toward the horizon a 2 ft circle images as a sliver a few px
+        across, whose measured width is the blur's, the 3 px opening's and the
+        pixel grid's rather than the object's, so that the match cannot tell
+        it from a scrap of lane line or texture (a blob whose width is 2 px is
+        as much a pothole seen from far as the end of a lane line).
     """
     crit = criteria or MatchCriteria()
     tol = crit.size_tolerance if crit.size_tolerance is not None else model.size_tolerance
@@ -279,7 +287,8 @@ def match_potholes(blobs, camera: PinholeCamera, model: PotholeModel, *,
     fill = np.asarray(blobs.fill_ratio, float)
     border = np.asarray(blobs.touches_border, bool)
     with np.errstate(invalid="ignore"):
-        decided = (located & (np.abs(major_ratio - 1) <= tol) & (np.abs(minor_ratio - 1) <= tol)
+        decided = (located & (b_exp >= crit.min_expected_minor_px)
+                   & (np.abs(major_ratio - 1) <= tol) & (np.abs(minor_ratio - 1) <= tol)
                    & (fill >= crit.min_fill) & (fill <= crit.max_fill)
                    & ((aspect_exp >= crit.angle_below_aspect) | (angle_error <= crit.max_angle_error)))
     inside = _inside_image(e.centre, a_exp, b_exp, np.where(located, e.angle, 0.0), camera.width, camera.height)

@@ -12,6 +12,9 @@ parameters:
   MAX_FILL: {default: 1.10, doc: Largest fill ratio.}
   MAX_ANGLE_ERROR: {default: 20, unit: deg, doc: Largest angle between the blob's and the expected major axis.}
   ROUND_ASPECT: {default: 0.8, doc: Expected ellipses rounder than this (minor / major) have no direction to check.}
+  MIN_MINOR_PX: {default: 3.0, unit: px, doc: "Smallest semi-minor axis of the model's ellipse at which a blob
+      is checked: a thinner one's width is the blur's and the pixel grid's (far off, where a scrap of lane line
+      matches as well)."}
 stages:
   - name: candidates
     description: Every blob whose centre lies on the ground in front of the camera is a candidate pothole.
@@ -29,7 +32,8 @@ stages:
       - id: matches-model
         for: hypothesis
         when: >-
-          kind == "pothole" and abs(blob.major_ratio - 1) <= blob.size_tolerance
+          kind == "pothole" and blob.expected_minor_px >= MIN_MINOR_PX
+          and abs(blob.major_ratio - 1) <= blob.size_tolerance
           and abs(blob.minor_ratio - 1) <= blob.size_tolerance
           and MIN_FILL <= blob.fill_ratio <= MAX_FILL
           and (blob.expected_aspect >= ROUND_ASPECT or blob.angle_error <= MAX_ANGLE_ERROR)
@@ -56,6 +60,12 @@ stages:
         when: kind == "pothole" and blob.expected_aspect < ROUND_ASPECT and blob.angle_error > MAX_ANGLE_ERROR
         then:
           - reject: its major axis is not where the tilted camera puts the model's
+      - id: too-thin-to-verify
+        description: So far off that the model's image is a sliver a few px across.
+        for: hypothesis
+        when: kind == "pothole" and blob.expected_minor_px < MIN_MINOR_PX
+        then:
+          - reject: the model's image there is too thin to verify
       - id: cut-off
         for: hypothesis
         when: kind == "pothole" and blob.touches_border and not blob.expected_inside

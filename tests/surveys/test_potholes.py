@@ -141,6 +141,31 @@ def test_blob_above_the_horizon_is_not_located(setup):
     assert match.facts()[0]["world_x_mm"] is None
 
 
+def test_blob_where_the_model_is_a_sliver_is_not_verified(bundled):
+    """Far toward the horizon the model's image is a few px wide: a blob matching it there is no pothole.
+
+    Seed 5001's false pothole (800x600, frame 30): a scrap of lane line of semi-axes 13.5 x 1.8 px
+    matched the model's ellipse far beyond 12 ft.
+    """
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    ahead = np.array([[0.0, 60 * FT], [0.0, 10 * FT]])  # the model's semi-minor axis about 1.7 and 22 px
+    e = expected_ellipse(cam, ahead, 0.5 * model.diameter_mm).ellipse
+
+    class _Blobs:  # blobs exactly the model's image at each place
+        centroid = e.centre
+        semi_major, semi_minor, angle = e.semi_major, e.semi_minor, e.angle
+        area = np.round(np.pi * e.semi_major * e.semi_minor)
+        fill_ratio = np.ones(2)
+        touches_border = np.zeros(2, bool)
+
+    assert e.semi_minor[0] < 2.0 < 20.0 < e.semi_minor[1]
+    match = match_potholes(_Blobs(), cam, model)
+    assert match.located.all()
+    assert match.minor_ratio == pytest.approx(1.0, abs=0.05) and match.major_ratio == pytest.approx(1.0, abs=0.05)
+    assert match.is_pothole.tolist() == [False, True]
+    assert match_potholes(_Blobs(), cam, model, criteria=MatchCriteria(min_expected_minor_px=0.0)).is_pothole.all()
+
+
 def test_pot_result_json_uses_the_seed_field_name():
     r = PotResult(present=True, distance_ft=6.0, distance_m=1.8288, world_x_mm=0.0, world_y_mm=1828.8, n_potholes=1)
     data = json.loads(r.model_dump_json())
