@@ -293,13 +293,64 @@ def _split(binary: np.ndarray, labels: np.ndarray, suspect: np.ndarray, size: in
         sizes = np.maximum(sizes, relative * radius)
     # Quantised to steps of 1.4 from ``size``: a handful of openings, not one per blob.
     step = np.where(suspect, np.floor(np.log(sizes / size) / np.log(_SPLIT_STEP) + 1e-9), -1).astype(int)
-    opened = np.zeros(binary.shape, bool)
+    opened = _open_by_steps(labels, mask, step, size)
+    if relative > 0:
+        opened |= _reopen_thinner(mask & ~opened, opened, step[labels], size, relative)
+    return np.where(mask, opened, binary > 0).astype(np.uint8), mask & opened
+
+
+def _open_by_steps(labels: np.ndarray, mask: np.ndarray, step: np.ndarray, size: int) -> np.ndarray:
+    """``mask`` opened label by label by the disc of each label's ``step`` (-1: not opened, left out)."""
+    opened = np.zeros(mask.shape, bool)
     for k in np.unique(step[step >= 0]):  # one opening per disc size in use
         d = int(round(size * _SPLIT_STEP ** k)) | 1
         disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
         part = (step == k)[labels] & mask
         opened |= cv2.morphologyEx(part.astype(np.uint8), cv2.MORPH_OPEN, disc) > 0
-    return np.where(mask, opened, binary > 0).astype(np.uint8), mask & opened
+    return opened
+
+
+def _steps(mask: np.ndarray, labels: np.ndarray, n: int, size: int, relative: float) -> np.ndarray:
+    """Per label of ``labels`` (within ``mask``): the step of the disc ``relative`` times its inscribed radius."""
+    inside = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 3)
+    radius = np.zeros(n)
+    np.maximum.at(radius, labels[mask], inside[mask])
+    sizes = np.maximum(float(size), relative * radius)
+    return np.floor(np.log(sizes / size) / np.log(_SPLIT_STEP) + 1e-9).astype(int)
+
+
+def _reopen_thinner(residual: np.ndarray, first: np.ndarray, used: np.ndarray, size: int,
+                    relative: float) -> np.ndarray:
+    """What the split opening removed that a smaller disc, sized by its own part, keeps.
+
+    One component may join two whites of different sizes by a lane line (a
+    pothole near the camera, partly in view, and a far one on the same
+    line): opened by the disc of the thicker, the thinner is trimmed to its
+    middle or goes. Each part of what the opening removed is opened again by
+    the disc of its own inscribed radius when that is smaller (the line,
+    thinner than the part's disc, goes again); a piece so kept that touches
+    a piece of the first opening which needs a larger disc than it is left
+    out: it is a stub of the line at the thicker white.
+    """
+    n, parts = cv2.connectedComponents(residual.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return np.zeros(residual.shape, bool)
+    step = _steps(residual, parts, n, size, relative)
+    was = np.full(n, -1)
+    np.maximum.at(was, parts[residual], used[residual])
+    step = np.where((np.arange(n) > 0) & (step < was), step, -1)
+    if not (step >= 0).any():
+        return np.zeros(residual.shape, bool)
+    second = _open_by_steps(parts, residual, step, size)
+    m, pieces = cv2.connectedComponents(second.astype(np.uint8), connectivity=8)
+    n1, firsts = cv2.connectedComponents(first.astype(np.uint8), connectivity=8)
+    need = np.where(first, _steps(first, firsts, n1, size, relative)[firsts] + 1, 0).astype(np.uint8)
+    beside = cv2.dilate(need, np.ones((3, 3), np.uint8))  # the largest step needed by a first piece touching
+    own = np.zeros(m, int)
+    np.maximum.at(own, pieces[second], step[parts[second]])
+    touch = np.zeros(m, int)
+    np.maximum.at(touch, pieces[second], beside[second].astype(int) - 1)
+    return second & (touch <= own)[pieces]
 
 
 def find_bright_blobs(grey: np.ndarray, *, threshold: float | None = None, k: float = 5.0,

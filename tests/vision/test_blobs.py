@@ -84,6 +84,30 @@ def test_blob_touching_a_lane_line_is_split_from_it():
     np.testing.assert_allclose(blobs.centroid[0], [cx, cy], atol=2.0)
 
 
+def test_thin_blob_on_the_same_lane_line_as_a_thick_one_keeps_its_size():
+    """A lane line joining a near, thick white and a far, thin one: each is split off by a disc of its own size.
+
+    Seed 5009, bundled camera, frame 14: the split disc of the near pothole (partly in view) trimmed
+    the far one on the same line to 0.65 of its length, and it was rejected.
+    """
+    big, small = (80.0, 150.0, 40.0, 30.0), (230.0, 60.0, 24.0, 7.5)  # cx, cy, a, b
+
+    def draw(m):
+        for cx, cy, a, b in (big, small):
+            cv2.ellipse(m, (_fine(cx), _fine(cy)), (int(a * S), int(b * S)), 0, 0, 360, 255, -1)
+        cv2.line(m, (_fine(60), _fine(170)), (_fine(260), _fine(50)), 255, 3 * S)  # through both
+
+    img = _render((220, 300), draw)
+    blobs = find_bright_blobs(img)
+    assert blobs.split.all()
+    for cx, cy, a, b in (big, small):
+        i = int(np.argmin(np.hypot(*(blobs.centroid - [cx, cy]).T)))
+        np.testing.assert_allclose(blobs.centroid[i], [cx, cy], atol=2.0)
+        assert blobs.semi_major[i] == pytest.approx(a, rel=0.1)
+        assert blobs.semi_minor[i] == pytest.approx(b, rel=0.1)
+    assert len(blobs) == 2
+
+
 def test_ground_alone_makes_no_blob_on_textured_dim_and_bright_ground():
     rng = np.random.default_rng(3)
     for ground, texture in ((60.0, 8.0), (170.0, 10.0), (110.0, 14.0)):
