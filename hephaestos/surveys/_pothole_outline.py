@@ -31,13 +31,14 @@ from hephaestos.domain_db.conics import expected_ellipse, locate_circle
 from hephaestos.vision.blobs import Blobs, relabel
 from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach
 
-__all__ = ["complete_in_shadow"]
+__all__ = ["complete_in_shadow", "drop_shade_lifted", "trim_to_outline"]
 
 _ANGLES = 72  # samples round a hypothesised outline
 _AROUND = 0.75  # fraction of them that must show the white's contrast
 _MIN_COVER = 0.25  # the lit piece covers at least this much of the ellipse ...
 _MAX_OUTSIDE = 0.1  # ... and lies inside it but for this fraction of its own area
 _MIN_ARC = 12  # lit outline pixels needed to fit a centre
+_SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 
 
 def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
@@ -75,6 +76,125 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         labels[np.isin(labels, blobs.label[inside])] = 0
         labels[_filled(ellipse, labels.shape)] = blobs.label[i]
     return relabel(blobs, labels) if done.any() else blobs
+
+
+def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
+    """``blobs`` with each rejected blob too large for the model cut to the model's ellipse on its own outline.
+
+    A far pothole on a lane line makes one blob with a stub of the line where
+    the two join: thicker there than the line, the stub outlasts the split
+    opening (a disc about the pothole's semi-minor axis) and widens the blob
+    past the tolerance (seed 5014, bundled camera, frame 19: minor axis 1.32
+    of the model's). The pothole's own outline is most of the blob's: the
+    model's ellipse is fitted to it as in :func:`complete_in_shadow`
+    (the shape the camera's, the centre voted by the outline away from
+    shadows' edges) and kept when the blob covers it (but for the size
+    tolerance of its area), at most the tolerance of the blob lies outside
+    it, and the white's contrast shows most of the way round it; the blob is
+    then cut to the ellipse. Returns ``blobs`` itself when nothing changes.
+    """
+    if not len(blobs):
+        return blobs
+    tol = model.size_tolerance
+    with np.errstate(invalid="ignore"):
+        candidate = (match.located & ~match.is_pothole & (match.area_ratio >= 1.0 - tol)
+                     & (match.area_ratio <= (1.0 + tol) ** 2)
+                     & ((match.major_ratio > 1.0 + tol) | (match.minor_ratio > 1.0 + tol)))
+    if not candidate.any():
+        return blobs
+    factor = blobs.threshold.shadow
+    threshold = _contrast_bar(blobs.threshold)
+    if not np.isfinite(threshold):
+        return blobs
+    image = blobs.threshold.ratio if factor is None else blobs.threshold.ratio * factor
+    change = None if factor is None else _shadow_change(factor)
+    labels = blobs.labels.copy()
+    cut = False
+    for i in np.flatnonzero(candidate):  # a few blobs per frame
+        piece = labels == blobs.label[i]
+        lit = (np.ones(piece.shape, bool) if factor is None
+               else _away_from_edges(piece, change, factor, match.expected_major_px[i]))
+        ellipse = _fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])
+        if ellipse is None:
+            continue
+        filled = _filled(ellipse, piece.shape)
+        area, outside = filled.sum(), (piece & ~filled).sum()
+        if ((piece & filled).sum() < (1.0 - tol) * area or outside > tol * piece.sum()
+                or _around(ellipse, image, threshold) < _AROUND):
+            continue
+        labels[piece & ~filled] = 0
+        cut = True
+    return relabel(blobs, labels) if cut else blobs
+
+
+def drop_shade_lifted(blobs: Blobs, match) -> Blobs:
+    """``blobs`` without the accepted blobs that only the light of the shadows made bright: no white's outline.
+
+    Near a shadow the light of the shadows is carried along its edges into
+    whatever lies between two dark reads that agree, and on textured ground
+    (grass beside a pole's band) a light patch between dark ones is given a
+    shadow's light that it does not lie in: over that light it reads as
+    bright as a white (seed 5017, bundled camera, frame 24: a grass patch
+    1.2 times the lit ground, given 0.75, read 1.6). A white, in the light or
+    in a shadow, is brighter than the ground just outside its outline by its
+    own contrast in the image over the smooth light (the shadow's light is
+    the same either side); a texture patch is not. So an accepted blob whose
+    mean light of the shadows is below ``1 - DEAD_ZONE`` is kept only when
+    half that contrast (half the way to the bar of :func:`complete_in_shadow`)
+    shows along some of its own outline (a tenth: where a shadow's edge
+    crosses a white, or the light is wrong along its rim, much of it does
+    not; on seeds 5008-5010 a shadow-crossed pothole showed it on 0.38-0.73
+    of its outline, a texture patch on none). Returns ``blobs`` itself when
+    none goes.
+    """
+    factor = blobs.threshold.shadow
+    if factor is None or not match.is_pothole.any():
+        return blobs
+    labels = blobs.labels
+    n = int(labels.max(initial=0)) + 1
+    lab = labels.ravel()
+    light = np.bincount(lab, factor.ravel().astype(np.float64), n) / np.maximum(np.bincount(lab, minlength=n), 1)
+    suspect = np.flatnonzero(match.is_pothole & (light[blobs.label] < 1.0 - DEAD_ZONE))
+    if not len(suspect):
+        return blobs
+    threshold = _contrast_bar(blobs.threshold)
+    image = blobs.threshold.ratio * factor
+    bar = 1.0 + 0.5 * (threshold - 1.0)  # half the way to the bar: some of a white's outline clears it
+    gone = [i for i in suspect
+            if _edge_contrast(labels == blobs.label[i], image, max(2.0, 0.15 * blobs.semi_minor[i]), bar)
+            < _SOME_OUTLINE]
+    if not gone:
+        return blobs
+    return relabel(blobs, np.where(np.isin(labels, blobs.label[gone]), 0, labels))
+
+
+def _edge_contrast(piece: np.ndarray, image: np.ndarray, step: float, threshold: float) -> float:
+    """The fraction of the piece's outline pixels where the image ``step`` px inside is ``threshold`` times that outside.
+
+    Inside and outside are along the normal of the piece's outline (the
+    gradient of the piece's mask, lightly smoothed), in its bounding box.
+    """
+    ys, xs = np.nonzero(piece)
+    pad = int(np.ceil(step)) + 3
+    y0, x0 = max(ys.min() - pad, 0), max(xs.min() - pad, 0)
+    y1, x1 = min(ys.max() + pad + 1, piece.shape[0]), min(xs.max() + pad + 1, piece.shape[1])
+    box = piece[y0:y1, x0:x1].astype(np.uint8)
+    outline = (box > 0) & (cv2.erode(box, np.ones((3, 3), np.uint8)) == 0)
+    soft = cv2.GaussianBlur(box.astype(np.float32), (0, 0), 1.0)
+    gx, gy = cv2.Sobel(soft, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(soft, cv2.CV_32F, 0, 1, ksize=3)
+    v, u = np.nonzero(outline)
+    norm = np.maximum(np.hypot(gx[v, u], gy[v, u]), 1e-6)
+    nx, ny = -gx[v, u] / norm, -gy[v, u] / norm  # outward: the mask falls off across the outline
+    px, py = (u + x0).astype(np.float32), (v + y0).astype(np.float32)
+
+    def read(sign):
+        return cv2.remap(image, (px + sign * step * nx)[None].astype(np.float32),
+                         (py + sign * step * ny)[None].astype(np.float32), cv2.INTER_LINEAR,
+                         borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)[0]
+
+    with np.errstate(invalid="ignore", divide="ignore"):
+        contrast = read(-1.0) / read(1.0)
+    return float(np.mean(contrast >= threshold)) if len(contrast) else 0.0
 
 
 def _contrast_bar(chosen) -> float:
@@ -200,8 +320,8 @@ def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np
     return np.abs(np.sqrt(np.einsum("ni,ij,nj->n", d, Q, d)) - 1.0) * b <= 2.0
 
 
-def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float) -> bool:
-    """The white's contrast most of the way round the ellipse, the piece inside it, the rest of it in shadow."""
+def _around(ellipse, image: np.ndarray, threshold: float) -> float:
+    """The fraction of points round the ellipse where the image just inside is ``threshold`` times that outside."""
     (cx, cy), a, b, angle = ellipse
     t = np.radians(angle)
     e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
@@ -217,7 +337,12 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
 
     with np.errstate(invalid="ignore", divide="ignore"):
         contrast = read(ring - step * radial) / read(ring + step * radial)
-    if np.mean(contrast >= threshold) < _AROUND:
+    return float(np.mean(contrast >= threshold))
+
+
+def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float) -> bool:
+    """The white's contrast most of the way round the ellipse, the piece inside it, the rest of it in shadow."""
+    if _around(ellipse, image, threshold) < _AROUND:
         return False
     filled = _filled(ellipse, piece.shape)
     area = piece.sum()

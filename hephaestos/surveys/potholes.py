@@ -22,7 +22,7 @@ from hephaestos.domain_db import PinholeCamera
 from hephaestos.domain_db.potholes import MatchCriteria, ground_mask, match_potholes, pot_result
 from hephaestos.engine.items import BlobTable
 from hephaestos.models import LineDrawing, SceneContext
-from hephaestos.surveys._pothole_outline import complete_in_shadow
+from hephaestos.surveys._pothole_outline import complete_in_shadow, drop_shade_lifted, trim_to_outline
 from hephaestos.surveys.engines import engine_for
 from hephaestos.surveys.result import SurveyResult, pick_pose
 from hephaestos.vision.blobs import find_bright_blobs
@@ -109,12 +109,21 @@ def detect_potholes(grey: np.ndarray, camera: PinholeCamera, model, *,
 
 
 def _blobs_and_match(grey, camera: PinholeCamera, model, criteria, options: Mapping[str, Any]):
-    """The frame's blobs, the pieces of shadowed whites found whole by their outline, matched with the model."""
+    """The frame's blobs, the pieces of shadowed whites found whole by their outline, matched with the model.
+
+    Accepted blobs that only the light of the shadows made bright (no white's outline) are left out.
+    """
     blobs = find_bright_blobs(grey, **_with_ground(grey, camera, model, options))
     match = match_potholes(blobs, camera, model, criteria=criteria)
     whole = complete_in_shadow(blobs, match, camera, model)
     if whole is not blobs:
         blobs, match = whole, match_potholes(whole, camera, model, criteria=criteria)
+    trimmed = trim_to_outline(blobs, match, camera, model)
+    if trimmed is not blobs:
+        blobs, match = trimmed, match_potholes(trimmed, camera, model, criteria=criteria)
+    kept = drop_shade_lifted(blobs, match)
+    if kept is not blobs:
+        blobs, match = kept, match_potholes(kept, camera, model, criteria=criteria)
     return blobs, match
 
 

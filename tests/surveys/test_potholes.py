@@ -197,9 +197,13 @@ def test_pothole_across_a_lane_line_is_split_from_it_and_found(setup, texture):
     assert result.is_present()
     assert blobs.split[result.blob.index]
     assert result.get_distance() == pytest.approx(np.hypot(4.2, 10.0), rel=0.02)
-    # Without the split, pothole and line make one blob that does not match.
-    result, _, _ = detect_potholes(img, cam, model, split=0)
-    assert not result.is_present()
+    # Without the split, pothole and line make one blob that does not match ...
+    joined = find_bright_blobs(img, split=0)
+    assert not match_potholes(joined, cam, model).is_pothole.any()
+    # ... which the model's ellipse on its outline then cuts from the line.
+    result, _, blobs = detect_potholes(img, cam, model, split=0)
+    assert result.is_present() and not blobs.split[result.blob.index]
+    assert result.get_distance() == pytest.approx(np.hypot(4.2, 10.0), rel=0.02)
 
 
 def test_ground_mask_is_the_view_below_the_horizon(setup):
@@ -313,3 +317,47 @@ def test_white_spots_beside_a_shadow_are_not_made_potholes(setup):
     result, _, blobs = detect_potholes(img, cam, model)
     assert blobs.threshold.shadow is not None
     assert not result.is_present()
+
+
+def test_grass_patch_given_a_shadows_light_beside_a_band_is_no_pothole(setup):
+    # Seed 5017, bundled camera, frame 24: a pole's narrow band (0.59 of the light) far ahead on grass. The
+    # light of the shadows carried the band's light, between dark grass patches that agree, into a light
+    # patch 30 px from it (1.2 times the lit ground, given 0.75): it read as bright as a white and matched
+    # the model at 11 ft. Across its moment ellipse's outline the image shows no white's contrast.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    band = Shadow(polygon=((-4605.6, -41.9), (3192.7, 9329.9), (2863.9, 9603.5), (-4934.4, 231.7)), light=0.594,
+                  penumbra_mm=38.4)
+    lanes = [((-1506.8, -1770.3), (-5396.8, 23844.0)), ((1506.7, -1312.7), (-2383.4, 24301.6))]
+    img, truth = _frame(H, size=(256, 256), texture="grass", potholes=[(-1921.3, 3778.0, FT)], lane_lines=lanes,
+                        spots=[(-1224.5, 6818.3, 83.7)], shadows=[band],
+                        light=Light(gain=1.1545, ramp=0.2066, ramp_angle=192.46, offset=2.085), noise=4.62,
+                        blur=0.753, supersample=4, seed=5017024)
+    assert not truth.potholes[0].fully_in_view
+    result, match, blobs = detect_potholes(img, cam, model)
+    assert not result.is_present()
+    # The whites the frame does hold, the lane lines, stay bright: the threshold is the frame's.
+    assert blobs.threshold.shadow is not None
+
+
+def test_far_pothole_on_a_lane_line_is_cut_from_the_lines_stub(setup):
+    # Seed 5019, bundled camera, frame 0: a pothole 11 ft ahead on a lane line, grass. Where the line
+    # leaves the pothole the two make a stub thicker than the split disc (about the pothole's semi-minor
+    # axis), and the blob was 1.25 of the model's width. The model's ellipse fitted to the blob's outline
+    # holds the white's contrast round it; cut to it, the blob is the pothole.
+    cam, model, H = setup
+    lanes = [((-1412.8, -1363.7), (1708.6, 24355.6)), ((1613.0, -1730.9), (4734.4, 23988.3))]
+    pothole = (-876.0, 3231.6, FT)
+    img, truth = _frame(H, size=(256, 256), texture="grass", potholes=[pothole, (828.7, 2494.3, FT)],
+                        lane_lines=lanes, spots=[(1270.2, 5941.9, 26.0), (-1680.6, 1646.1, 30.4), (760.6, 8482.7, 58.5),
+                                                 (387.9, 2829.4, 36.2)],
+                        light=Light(gain=0.7614, ramp=0.0332, ramp_angle=304.32, offset=7.572), noise=2.01,
+                        blur=0.5725, supersample=4, seed=5019000)
+    assert truth.potholes[0].fully_in_view
+    _, match, blobs = detect_potholes(img, cam, model)
+    found = np.column_stack([match.world_x_mm, match.world_y_mm])[match.is_pothole]
+    d = np.hypot(*(found - pothole[:2]).T)
+    assert len(d) and d.min() < 0.05 * np.hypot(*pothole[:2])
+    i = np.flatnonzero(match.is_pothole)[np.argmin(d)]
+    assert match.minor_ratio[i] == pytest.approx(1.0, abs=0.15) and match.major_ratio[i] == pytest.approx(1.0, abs=0.15)
