@@ -20,6 +20,13 @@ part of the model's image when
 * the part of the ellipse the piece does not cover lies in shadow.
 
 The ellipse then replaces the piece and the pieces inside it, as one blob.
+
+The same outline serves two other checks: a blob too large for the model
+(a far pothole with a stub of the lane line it lies on) is cut to the
+model's ellipse fitted to its outline (:func:`trim_to_outline`), and an
+accepted blob that only the light of the shadows made bright, with no
+white's contrast along its outline (a grass patch beside a pole's band), is
+left out (:func:`drop_shade_lifted`).
 """
 
 from __future__ import annotations

@@ -6,7 +6,9 @@ A :class:`PotholeSurvey` is a camera and pose and a pothole model: its
 circle where it lies (``hephaestos.domain_db.potholes``, seed 001, 3.4.3) and
 lets ``rules/potholes.yaml`` decide; the answer is seed 001's PotResult. A
 piece of a white beside a shadow that the model rejects is first tried as
-part of the model's ellipse by its own outline (``_pothole_outline``).
+part of the model's ellipse by its own outline (``_pothole_outline``), a
+blob too large for it is cut to that ellipse, and a blob only the light of
+the shadows made bright is left out.
 """
 
 from __future__ import annotations
