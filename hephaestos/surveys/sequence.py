@@ -30,6 +30,7 @@ from hephaestos.domain_db.trajectory import Trajectory
 from hephaestos.geometry.lines3d import Line3D, reconstruct_line
 from hephaestos.models import Hypothesis
 from hephaestos.vision.pipeline import detect_image
+from hephaestos.vision.subpixel import refine_segments
 from hephaestos.vision.tracking import Tracks, crowded_observations, track_endpoint_boxes, track_lines
 
 #: How close (px) a parallel edge beside an observation pulls its detected position: about three times the
@@ -114,14 +115,14 @@ def sequence_cameras(camera: Camera, trajectory: Trajectory) -> list[PinholeCame
 
 
 def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_length_px: float = 15.0,
-                    max_log10_nfa: float = 0.0, **detector_options) -> list[np.ndarray]:
+                    max_log10_nfa: float = 0.0, refine: bool = True, **detector_options) -> list[np.ndarray]:
     """The significant lines of each frame, in ideal pixels.
 
     A frame through a distorting lens is undistorted before its lines are
     detected (its straight edges are straight again). Lines shorter than
     ``min_length_px`` or less significant than ``max_log10_nfa`` (the a
-    contrario count of false alarms, :mod:`hephaestos.vision.significance`)
-    are left out: texture lines do not make tracks.
+    contrario count of false alarms, :mod:`hephaestos.vision.significance`) are left out: texture lines do
+    not make tracks. ``refine``: each moved onto its edge's peak (:func:`~hephaestos.vision.subpixel.refine_segments`).
     """
     from hephaestos.vision.imageio import load_image
 
@@ -137,11 +138,10 @@ def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_l
         if cam.has_distortion:
             pixels = load_image(image) if isinstance(image, (str, os.PathLike)) else image
             image = cam.undistort_image(np.asarray(pixels, np.float32))
-        det = detect_image(image, **detector_options).detection
-        e = det.endpoints
-        length = np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1])
-        keep = (length >= min_length_px) & (np.asarray(det.attributes["log10_nfa"]) <= max_log10_nfa)
-        out.append(e[keep])
+        found = detect_image(image, **detector_options)
+        e, nfa = found.detection.endpoints, np.asarray(found.detection.attributes["log10_nfa"])
+        e = e[(np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]) >= min_length_px) & (nfa <= max_log10_nfa)]
+        out.append(refine_segments(found.image, e)[0] if refine else e)
     return out
 
 

@@ -83,7 +83,7 @@ def measure_along(
     image: np.ndarray,
     segments: np.ndarray,
     *,
-    search_px: float,
+    search_px: float | np.ndarray,
     step_px: float = 1.0,
     offset_step_px: float = 0.25,
     end_margin_px: float = 2.0,
@@ -92,6 +92,7 @@ def measure_along(
     inlier_px: float = _INLIER_PX,
     min_fraction: float = 0.3,
     polarity: float | None = None,
+    interpolation: int = cv2.INTER_CUBIC,
 ) -> GuidedMeasure:
     """Measure the edge nearest each expected segment within ``search_px`` across it.
 
@@ -101,8 +102,8 @@ def measure_along(
         Grey image (smoothed, as the detector sees it: ``ImageDetection.image``).
     segments : (M, 4) ndarray
         Expected segments ``[x1, y1, x2, y2]`` (px).
-    search_px : float
-        Half width of the band searched across each segment (px).
+    search_px : float or (M,) ndarray
+        Half width of the band searched across each segment (px), one for all or one per segment.
     step_px : float, optional
         Spacing of the sample columns along a segment (px).
     offset_step_px : float, optional
@@ -123,6 +124,8 @@ def measure_along(
     polarity : {None, 1, -1}, optional
         Look only for edges whose grey rises (1) or falls (-1) along the segment's normal;
         None (default): either, as above.
+    interpolation : int, optional
+        The ``cv2.remap`` interpolation the image is sampled with (see Notes).
 
     Returns
     -------
@@ -168,12 +171,13 @@ def measure_along(
         raise ValueError(f"measure_along: segments must be (M, 4), got shape {segments.shape}")
     if polarity not in (None, 1, -1):
         raise ValueError(f"measure_along: polarity must be None, 1 or -1, got {polarity!r}")
-    if not (search_px > 0 and step_px > 0 and offset_step_px > 0):
+    search = np.broadcast_to(np.asarray(search_px, float), (len(segments),))
+    if not (np.all(search > 0) and step_px > 0 and offset_step_px > 0):
         raise ValueError(f"measure_along: search_px {search_px}, step_px {step_px} and offset_step_px "
                          f"{offset_step_px} must be > 0")
-    return _measure_along(image.astype(np.float32, copy=False), segments, float(search_px), float(step_px),
+    return _measure_along(image.astype(np.float32, copy=False), segments, search, float(step_px),
                           float(offset_step_px), float(end_margin_px), float(along_px), float(floor_sigmas),
-                          float(inlier_px), float(min_fraction), polarity)
+                          float(inlier_px), float(min_fraction), polarity, interpolation)
 
 
 def _columns(segments: np.ndarray, step: float, margin: float):
@@ -190,19 +194,20 @@ def _columns(segments: np.ndarray, step: float, margin: float):
 
 
 def _measure_along(image, segments, search, step, ds, margin, along_px, floor_sigmas, inlier_px, min_fraction,
-                   polarity) -> GuidedMeasure:
+                   polarity, interpolation=cv2.INTER_CUBIC) -> GuidedMeasure:
     m = len(segments)
     if not m:
         nothing, none = np.zeros(0), np.zeros(0, np.int64)
         return GuidedMeasure(nothing, nothing, nothing, nothing, nothing, nothing, none, nothing, nothing,
                              np.zeros(0, bool), float("inf"))
     seg, t, u, n = _columns(segments, step, margin)
+    reach, search = search[seg], float(search.max())  # each column's own half width, and the grid's
     along = int(round(0.5 * (along_px / step - 1)))  # columns to either side averaged along the edge
     s = np.arange(-search - 2 * ds, search + 2 * ds + 1e-9, ds)  # two samples more each side for the derivative
     base = segments[seg, :2] + t[:, None] * u[seg]  # (C, 2) column centres
     xy = base[None, :, :] + s[:, None, None] * n[seg][None, :, :]  # (S, C, 2)
     if len(seg):
-        grid = cv2.remap(image, xy[..., 0].astype(np.float32), xy[..., 1].astype(np.float32), cv2.INTER_CUBIC,
+        grid = cv2.remap(image, xy[..., 0].astype(np.float32), xy[..., 1].astype(np.float32), interpolation,
                          borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)
     else:
         grid = np.zeros((len(s), 0), np.float32)
@@ -218,7 +223,7 @@ def _measure_along(image, segments, search, step, ds, margin, along_px, floor_si
     fits = []
     for sign in (1.0, -1.0) if polarity is None else (float(polarity),):
         # each polarity's nearest edge: the model does not say which side of an edge is brighter
-        col_s, col_v = _nearest_peaks(sign * deriv, s_d, floor, search)
+        col_s, col_v = _nearest_peaks(sign * deriv, s_d, floor, reach)
         fits.append(_fit(seg, t, col_s, col_v, np.full(m, sign), m, floor, inlier_px))
     return fits[0] if len(fits) == 1 else _choose(fits[0], fits[1], min_fraction)
 
@@ -268,13 +273,14 @@ def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int) -> float:
     return 1.4826 * float(np.median(np.abs(diff))) / np.sqrt(2.0)
 
 
-def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: float):
-    """Per column, the sub-sample offset and value of the local maximum above ``floor`` nearest s = 0."""
+def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: np.ndarray):
+    """Per column, the sub-sample offset and value of the local maximum above ``floor`` nearest s = 0, within
+    the column's ``search`` (C,)."""
     c = signed.shape[1]
     if signed.shape[0] < 3 or not c:
         return np.full(c, np.nan), np.full(c, np.nan)
     mid = signed[1:-1]
-    peak = (mid >= signed[:-2]) & (mid > signed[2:]) & (mid > floor) & (np.abs(s[1:-1])[:, None] <= search)
+    peak = (mid >= signed[:-2]) & (mid > signed[2:]) & (mid > floor) & (np.abs(s[1:-1])[:, None] <= search[None, :])
     dist = np.where(peak, np.abs(s[1:-1])[:, None], np.inf)
     row = dist.argmin(axis=0)  # index into mid
     ok = np.isfinite(dist[row, np.arange(c)])
@@ -288,36 +294,63 @@ def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: floa
 
 
 def _fit(seg, t, col_s, col_v, polarity, m, floor, inlier_px) -> GuidedMeasure:
-    """Robust line ``s = a + b t`` per segment through its columns' responses."""
-    nan = np.full(m, np.nan)
-    offset, slope, rms, strength = nan.copy(), np.zeros(m), nan.copy(), nan.copy()
-    fraction = np.zeros(m)
-    inlier = np.zeros(len(seg), bool)
+    """Robust line ``s = a + b t`` per segment through its columns' responses (all segments at once)."""
     counts = np.bincount(seg, minlength=m)
-    starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
-    for k in np.flatnonzero(counts):  # tens of segments: per-segment medians and fits
-        sl = slice(starts[k], starts[k] + counts[k])
-        ts, ss = t[sl], col_s[sl]
-        ok = np.isfinite(ss)
-        if ok.sum() < 3:
-            continue
-        a, b = float(np.median(ss[ok])), 0.0
-        mid = 0.5 * (ts[0] + ts[-1])
-        for _ in range(2):  # inliers of the current line, then the least-squares line through them
-            keep = ok & (np.abs(ss - (a + b * (ts - mid))) <= inlier_px)
-            if keep.sum() < 3:
-                break
-            b, a = np.polyfit(ts[keep] - mid, ss[keep], 1)
-        keep = ok & (np.abs(ss - (a + b * (ts - mid))) <= inlier_px)
-        if keep.sum() < 3:
-            continue
-        inlier[sl] = keep
-        resid = ss[keep] - (a + b * (ts[keep] - mid))
-        offset[k], slope[k] = a, b  # the columns are centred on the segment: a is at its middle
-        rms[k] = float(np.sqrt(np.mean(resid * resid)))
-        fraction[k] = keep.sum() / counts[k]
-        strength[k] = float(np.median(col_v[sl][keep]))
+    ok = np.isfinite(col_s)
+    ss = np.where(ok, col_s, 0.0)
+    first = np.minimum(np.concatenate([[0], np.cumsum(counts)[:-1]]), max(len(t) - 1, 0))
+    last = np.minimum(first + np.maximum(counts, 1) - 1, max(len(t) - 1, 0))
+    # the columns are centred on the segment: a is at its middle
+    tm = t - (0.5 * (t[first] + t[last]))[seg] if len(t) else t
+    a, b = _group_median(np.where(ok, col_s, np.nan), seg, m), np.zeros(m)
+    live = np.bincount(seg, weights=ok, minlength=m) >= 3
+    for _ in range(2):  # inliers of the current line, then the least-squares line through them
+        keep = ok & live[seg] & (np.abs(ss - (a[seg] + b[seg] * tm)) <= inlier_px)
+        n = np.bincount(seg, weights=keep, minlength=m)
+        live &= n >= 3
+        a_new, b_new = _line_sums(tm, ss, keep & live[seg], seg, m)
+        a, b = np.where(live, a_new, a), np.where(live, b_new, b)
+    keep = ok & (np.abs(ss - (a[seg] + b[seg] * tm)) <= inlier_px)
+    n = np.bincount(seg, weights=keep, minlength=m)
+    good = (np.bincount(seg, weights=ok, minlength=m) >= 3) & (n >= 3)
+    inlier = keep & good[seg]
+    resid = np.where(inlier, ss - (a[seg] + b[seg] * tm), 0.0)
+    nn = np.maximum(n, 1)
+    offset = np.where(good, a, np.nan)
+    slope = np.where(good, b, 0.0)
+    rms = np.where(good, np.sqrt(np.bincount(seg, weights=resid * resid, minlength=m) / nn), np.nan)
+    fraction = np.where(good, n / np.maximum(counts, 1), 0.0)
+    strength = np.where(good, _group_median(np.where(inlier, col_v, np.nan), seg, m), np.nan)
     return GuidedMeasure(offset, slope, rms, fraction, strength, polarity, seg, t, col_s, inlier, floor)
+
+
+def _group_median(values: np.ndarray, group: np.ndarray, m: int) -> np.ndarray:
+    """(m,) median of the finite ``values`` of each group (NaN where none), as ``np.median`` takes it."""
+    finite = np.isfinite(values)
+    v, g = values[finite], group[finite]
+    order = np.lexsort((v, g))
+    v, g = v[order], g[order]
+    n = np.bincount(g, minlength=m)
+    start = np.concatenate([[0], np.cumsum(n)[:-1]])
+    lo, hi = start + (n - 1) // 2, start + n // 2
+    has = n > 0
+    out = np.full(m, np.nan)
+    out[has] = 0.5 * (v[lo[has]] + v[hi[has]])
+    return out
+
+
+def _line_sums(t: np.ndarray, s: np.ndarray, keep: np.ndarray, group: np.ndarray, m: int):
+    """Least-squares ``s = a + b t`` per group over the ``keep`` samples: (a, b), each (m,)."""
+    w = keep.astype(float)
+    n = np.bincount(group, weights=w, minlength=m)
+    st = np.bincount(group, weights=w * t, minlength=m)
+    ss = np.bincount(group, weights=w * s, minlength=m)
+    stt = np.bincount(group, weights=w * t * t, minlength=m)
+    sts = np.bincount(group, weights=w * t * s, minlength=m)
+    den = n * stt - st * st
+    b = np.where(np.abs(den) > 1e-12, (n * sts - st * ss) / np.where(np.abs(den) > 1e-12, den, 1.0), 0.0)
+    a = np.where(n > 0, (ss - b * st) / np.maximum(n, 1), np.nan)
+    return a, b
 
 
 def guided_segments(
