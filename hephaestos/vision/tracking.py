@@ -410,7 +410,7 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
 
 
 def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reach_px: float,
-                         own_px: float = 2.0, max_angle_deg: float = 2.0) -> np.ndarray:
+                         own_px: float = 2.0, max_angle_deg: float = 2.0, merged: bool = True) -> np.ndarray:
     """(T, F) bool: where another line of the frame runs parallel to a track's observation, within ``reach_px``.
 
     Two parallel edges closer than the blur can resolve pull each other's
@@ -421,10 +421,15 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
     part of it, farther than ``own_px`` from its line (nearer, it is a piece
     of the observation itself, the tracker's collinearity) and no farther
     than ``reach_px`` at both ends of the part beside it. A track's
-    observations between two crowded ones are crowded too.
+    observations between two crowded ones are crowded too. With ``merged``,
+    so are those that follow on from a crowded run with no parallel line
+    beside them within twice the reach: a neighbour within reach in one view
+    does not leave twice that distance by the next, so it has merged with the
+    edge, closer than the detector resolves two lines, where it pulls most.
     """
     frames = _as_frames(segments)
     out = np.zeros(tracks.index.shape, bool)
+    alone = tracks.observed.copy()
     for f, cand in enumerate(frames):
         rows = np.flatnonzero(tracks.observed[:, f])
         if not len(rows) or not len(cand):
@@ -443,9 +448,18 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
         cu = segment_frames(cand)[1]
         angle = np.degrees(np.arccos(np.clip(np.abs(unit @ cu.T), 0.0, 1.0)))
         beside = (hi > lo) & (angle <= max_angle_deg)
-        near = (np.abs(ends).max(axis=-1) <= reach_px) & (np.abs(ends).min(axis=-1) > own_px)
-        out[rows, f] = (beside & near).any(axis=1)
+        apart = np.abs(ends).min(axis=-1) > own_px
+        out[rows, f] = (beside & apart & (np.abs(ends).max(axis=-1) <= reach_px)).any(axis=1)
+        alone[rows, f] = ~(beside & apart & (np.abs(ends).max(axis=-1) <= 2 * reach_px)).any(axis=1)
     # A neighbour seen in two frames is there in the frames between, detected or not (a faint edge comes and goes).
     seen = np.cumsum(out, axis=1)
-    between = (seen > 0) & (seen < seen[:, -1:])
-    return (out | between) & tracks.observed
+    out = (out | ((seen > 0) & (seen < seen[:, -1:]))) & tracks.observed
+    for t in np.flatnonzero(out.any(axis=1)) if merged else []:
+        fr = tracks.frames(t)
+        for order in (fr, fr[::-1]):  # on from the run's last view, and back from its first
+            run = np.flatnonzero(out[t, order])
+            for f in order[run[-1] + 1:]:
+                if not alone[t, f]:
+                    break
+                out[t, f] = True
+    return out
