@@ -410,7 +410,7 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
 
 
 def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reach_px: float,
-                         own_px: float = 2.0, max_angle_deg: float = 2.0, merged: bool = True) -> np.ndarray:
+                         own_px: float = 2.0, max_angle_deg: float = 2.0, merged: bool = False) -> np.ndarray:
     """(T, F) bool: where another line of the frame runs parallel to a track's observation, within ``reach_px``.
 
     Two parallel edges closer than the blur can resolve pull each other's
@@ -422,10 +422,11 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
     of the observation itself, the tracker's collinearity) and no farther
     than ``reach_px`` at both ends of the part beside it. A track's
     observations between two crowded ones are crowded too. With ``merged``,
-    so are those that follow on from a crowded run with no parallel line
-    beside them within twice the reach: a neighbour within reach in one view
-    does not leave twice that distance by the next, so it has merged with the
-    edge, closer than the detector resolves two lines, where it pulls most.
+    so is the view just before and just after a crowded run when no parallel
+    line lies beside it within twice the reach: a neighbour within reach in
+    one view does not leave twice that distance by the next, so it has merged
+    with the edge, closer than the detector resolves two lines, where it
+    pulls most.
     """
     frames = _as_frames(segments)
     out = np.zeros(tracks.index.shape, bool)
@@ -456,10 +457,8 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
     out = (out | ((seen > 0) & (seen < seen[:, -1:]))) & tracks.observed
     for t in np.flatnonzero(out.any(axis=1)) if merged else []:
         fr = tracks.frames(t)
-        for order in (fr, fr[::-1]):  # on from the run's last view, and back from its first
-            run = np.flatnonzero(out[t, order])
-            for f in order[run[-1] + 1:]:
-                if not alone[t, f]:
-                    break
-                out[t, f] = True
+        for order in (fr, fr[::-1]):  # the view after the run's last, and the one before its first
+            after = np.flatnonzero(out[t, order])[-1] + 1
+            if after < len(order) and alone[t, order[after]]:
+                out[t, order[after]] = True
     return out

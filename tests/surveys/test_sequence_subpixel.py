@@ -2,7 +2,8 @@
 
 The line-support-region detector fits each line to a region of pixels whose
 shape follows the pixel grid; ``detect_sequence`` moves every line onto the
-gradient peaks of its own edge (``hephaestos.vision.subpixel.refine_segments``).
+gradient peaks of its own edge with ``refine=True`` (``hephaestos.vision.subpixel.refine_segments``;
+off by default: docs/benchmarks.md).
 Measured here against the truth of rendered frames, through the cameras the
 frames were rendered with (the arm's jitter included), on the long lines that
 have no parallel neighbour near them.
@@ -55,7 +56,7 @@ def test_refined_lines_lie_nearer_their_edges_than_the_detectors():
     cameras = sequence_cameras(cam, traj)
     truth = [c.project(t.world.reshape(-1, 3), distort=False).reshape(-1, 4) for t, c in zip(seq.truth, seq.cameras)]
     plain = detect_sequence(seq.images, cameras, refine=False)
-    refined = detect_sequence(seq.images, cameras)
+    refined = detect_sequence(seq.images, cameras, refine=True)
     before = np.concatenate([_errors(s, t) for s, t in zip(plain, truth)])
     after = np.concatenate([_errors(s, t) for s, t in zip(refined, truth)])
     assert len(before) >= 15 and len(after) >= 15

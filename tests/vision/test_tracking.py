@@ -157,9 +157,9 @@ def test_an_observation_with_a_parallel_edge_close_beside_it_is_crowded():
 
 
 def test_views_on_from_a_crowded_run_with_no_neighbour_left_beside_them_are_crowded():
-    # The neighbour 4 px beside edge 0 in frames 2-6 is not resolved in frames 0-1 and 7 (it merged with the edge:
-    # it cannot have gone from 4 px to beyond 12 px in one view); in frame 8 it is 9 px away, resolved again, and
-    # so are the views after it.
+    # The neighbour 4 px beside edge 0 in frames 2-6 is not resolved in frames 1 and 7 (it merged with the edge:
+    # it cannot have gone from 4 px to beyond 12 px in one view); frame 0 is a view farther (it may have), and in
+    # frame 8 it is 9 px away, resolved again.
     from hephaestos.vision.tracking import crowded_observations
 
     P = _cameras()
@@ -168,6 +168,6 @@ def test_views_on_from_a_crowded_run_with_no_neighbour_left_beside_them_are_crow
     t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
     for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)):
         frames[f] = np.vstack([frames[f], _beside(_image(P[f], _EDGES[0]), px)])
-    crowded = crowded_observations(tracks, frames, reach_px=6.0)
-    assert np.flatnonzero(crowded[t]).tolist() == [0, 1, 2, 3, 4, 5, 6, 7]
+    crowded = crowded_observations(tracks, frames, reach_px=6.0, merged=True)
+    assert np.flatnonzero(crowded[t]).tolist() == [1, 2, 3, 4, 5, 6, 7]
     assert not crowded[np.arange(len(tracks)) != t].any()
