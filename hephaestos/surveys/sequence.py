@@ -483,18 +483,18 @@ def lines3d_document(result: SequenceSurvey) -> dict:
     def pts(a):
         return None if not np.isfinite(a).all() else [[float(v) for v in p] for p in a]
 
-    lines = [{
-        "track": int(t), "frames": result.tracks.frames(t).tolist(), "measurable": ln.measurable,
-        "endpoints_mm": pts(ln.endpoints), "point_mm": (pts(ln.point[None]) or [None])[0],
-        "direction": [float(v) for v in ln.direction], "sigma_mm": num(ln.sigma),
-        "residual_px": num(ln.residual_px),
-        "outlier_frames": result.tracks.frames(t)[~ln.inliers & ~result.crowded[t, result.tracks.frames(t)]].tolist(),
-        "crowded_frames": result.tracks.frames(t)[result.crowded[t, result.tracks.frames(t)]].tolist(),
-        "plane_angle_deg": num(ln.plane_angle_deg), "motion_angle_deg": num(ln.motion_angle_deg),
-        "plane": [float(v) for v in ln.mean_plane],
-    } for ln, t in zip(result.lines, result.line_tracks)]
+    def line_entry(ln: Line3D, t: int) -> dict:
+        frames = result.tracks.frames(t)
+        crowded = result.crowded[t, frames]
+        return {"track": int(t), "frames": frames.tolist(), "measurable": ln.measurable,
+                "endpoints_mm": pts(ln.endpoints), "point_mm": (pts(ln.point[None]) or [None])[0],
+                "direction": [float(v) for v in ln.direction], "sigma_mm": num(ln.sigma),
+                "residual_px": num(ln.residual_px), "outlier_frames": frames[~ln.inliers & ~crowded].tolist(),
+                "crowded_frames": frames[crowded].tolist(), "plane_angle_deg": num(ln.plane_angle_deg),
+                "motion_angle_deg": num(ln.motion_angle_deg), "plane": [float(v) for v in ln.mean_plane]}
+
+    lines = [line_entry(ln, t) for ln, t in zip(result.lines, result.line_tracks)]
     seams = [{"seam": m.seam, "measured": m.measured, "endpoints_mm": pts(m.endpoints),
-              "deviation_mm": num(m.deviation_mm), "sigma_mm": num(m.sigma_mm), "track": m.track}
-             for m in result.seams]
-    return {"lines": lines, "seams": seams, "frames": len(result.cameras),
-            "seconds": {k: round(v, 4) for k, v in result.seconds.items()}}
+              "deviation_mm": num(m.deviation_mm), "sigma_mm": num(m.sigma_mm), "track": m.track} for m in result.seams]
+    seconds = {k: round(v, 4) for k, v in result.seconds.items()}
+    return {"lines": lines, "seams": seams, "frames": len(result.cameras), "seconds": seconds}
