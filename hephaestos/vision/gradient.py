@@ -273,6 +273,19 @@ def _gradient_at_pixels(grey, x, y, out):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
+def _subsample(image, step):
+    """``image[::step, ::step]`` as a new contiguous float32 vector (row by row)."""
+    h, w = image.shape
+    values = np.empty(((h + step - 1) // step) * ((w + step - 1) // step), np.float32)
+    k = 0
+    for i in range(0, h, step):
+        for j in range(0, w, step):
+            values[k] = image[i, j]
+            k += 1
+    return values
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
 def _subsample_median(image, step):
     """``np.median(image[::step, ::step])`` of a non-negative float32 image, by radix selection.
 
@@ -282,13 +295,7 @@ def _subsample_median(image, step):
     digits match: linear time, no sort. A NaN anywhere gives NaN, as
     np.median does.
     """
-    h, w = image.shape
-    values = np.empty(((h + step - 1) // step) * ((w + step - 1) // step), np.float32)
-    k = 0
-    for i in range(0, h, step):
-        for j in range(0, w, step):
-            values[k] = image[i, j]
-            k += 1
+    values = _subsample(image, step)
     for v in values:
         if v != v:
             return np.float32(np.nan)
@@ -311,13 +318,7 @@ def _subsample_median(image, step):
 @njit(cache=True, nogil=True, error_model="numpy")
 def _subsample_rank(image, step, fraction):
     """The value of rank ``int(fraction * (n - 1))`` in ``image[::step, ::step]`` (n values, non-negative float32)."""
-    h, w = image.shape
-    values = np.empty(((h + step - 1) // step) * ((w + step - 1) // step), np.float32)
-    k = 0
-    for i in range(0, h, step):
-        for j in range(0, w, step):
-            values[k] = image[i, j]
-            k += 1
+    values = _subsample(image, step)
     return _select(values.view(np.uint32), int(fraction * (values.size - 1)))
 
 

@@ -140,18 +140,26 @@ def _beside(seg, px):
     return seg + np.tile(px * n, 2)
 
 
-def test_an_observation_with_a_parallel_edge_close_beside_it_is_crowded():
+def _edge_with_a_neighbour(merged: bool):
+    """Tracks of the sequence, edge 0's track, and the crowding with a parallel edge beside edge 0.
+
+    The parallel edge lies 4 px beside edge 0 in frames 2 and 6 (undetected in between) and 9 px away in
+    frame 8; frame 1 has a second detection of edge 0 itself half a pixel off (the same edge, not a
+    neighbour).
+    """
     from hephaestos.vision.tracking import crowded_observations
 
     P = _cameras()
     frames = _frames(P)
     tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
     t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
-    # A parallel edge 4 px beside edge 0 in frames 2 and 6 (undetected in between), 9 px away in frame 8, and a
-    # second detection of edge 0 itself half a pixel off in frame 1 (the same edge, not a neighbour).
     for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)):
         frames[f] = np.vstack([frames[f], _beside(_image(P[f], _EDGES[0]), px)])
-    crowded = crowded_observations(tracks, frames, reach_px=6.0, merged=False)
+    return tracks, t, crowded_observations(tracks, frames, reach_px=6.0, merged=merged)
+
+
+def test_an_observation_with_a_parallel_edge_close_beside_it_is_crowded():
+    tracks, t, crowded = _edge_with_a_neighbour(merged=False)
     assert np.flatnonzero(crowded[t]).tolist() == [2, 3, 4, 5, 6]
     assert not crowded[np.arange(len(tracks)) != t].any()
 
@@ -160,14 +168,6 @@ def test_views_on_from_a_crowded_run_with_no_neighbour_left_beside_them_are_crow
     # The neighbour 4 px beside edge 0 in frames 2-6 is not resolved in frames 1 and 7 (it merged with the edge:
     # it cannot have gone from 4 px to beyond 12 px in one view); frame 0 is a view farther (it may have), and in
     # frame 8 it is 9 px away, resolved again.
-    from hephaestos.vision.tracking import crowded_observations
-
-    P = _cameras()
-    frames = _frames(P)
-    tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
-    t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
-    for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)):
-        frames[f] = np.vstack([frames[f], _beside(_image(P[f], _EDGES[0]), px)])
-    crowded = crowded_observations(tracks, frames, reach_px=6.0, merged=True)
+    tracks, t, crowded = _edge_with_a_neighbour(merged=True)
     assert np.flatnonzero(crowded[t]).tolist() == [1, 2, 3, 4, 5, 6, 7]
     assert not crowded[np.arange(len(tracks)) != t].any()
