@@ -13,9 +13,8 @@ import gc
 import math
 import operator
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from contextlib import contextmanager
-from collections.abc import Iterable, Mapping, Sequence
 from itertools import repeat
 from typing import Annotated, Any, TypeVar
 

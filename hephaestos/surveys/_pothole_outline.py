@@ -76,7 +76,7 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         ellipse = _fitted_ellipse(piece, _away_from_edges(piece, change, factor, match.expected_major_px[i]),
                                   camera, model, blobs.centroid[i])
-        if ellipse is None or not _holds(ellipse, labels == blobs.label[i], image, factor, threshold):
+        if ellipse is None or not _holds(ellipse, piece, image, factor, threshold):
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside

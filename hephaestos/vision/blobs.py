@@ -285,14 +285,9 @@ def _split(binary: np.ndarray, labels: np.ndarray, suspect: np.ndarray, size: in
     ``size``. Discs come in steps of a factor 1.4, one opening per step in use.
     """
     mask = suspect[labels]
-    sizes = np.full(len(suspect), float(size))
-    if relative > 0:
-        inside = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 3)
-        radius = np.zeros(len(suspect))
-        np.maximum.at(radius, labels[mask], inside[mask])
-        sizes = np.maximum(sizes, relative * radius)
     # Quantised to steps of 1.4 from ``size``: a handful of openings, not one per blob.
-    step = np.where(suspect, np.floor(np.log(sizes / size) / np.log(_SPLIT_STEP) + 1e-9), -1).astype(int)
+    steps = _steps(mask, labels, len(suspect), size, relative) if relative > 0 else np.zeros(len(suspect), int)
+    step = np.where(suspect, steps, -1)
     opened = _open_by_steps(labels, mask, step, size)
     if relative > 0:
         opened |= _reopen_thinner(mask & ~opened, opened, step[labels], size, relative)
@@ -311,7 +306,10 @@ def _open_by_steps(labels: np.ndarray, mask: np.ndarray, step: np.ndarray, size:
 
 
 def _steps(mask: np.ndarray, labels: np.ndarray, n: int, size: int, relative: float) -> np.ndarray:
-    """Per label of ``labels`` (within ``mask``): the step of the disc ``relative`` times its inscribed radius."""
+    """Per label of ``labels`` (within ``mask``): the step of the disc ``relative`` times its inscribed radius.
+
+    The disc is at least ``size``; steps are the powers of 1.4 from ``size``.
+    """
     inside = cv2.distanceTransform(mask.astype(np.uint8), cv2.DIST_L2, 3)
     radius = np.zeros(n)
     np.maximum.at(radius, labels[mask], inside[mask])

@@ -23,7 +23,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from hephaestos.geometry import segment_frames
+from hephaestos.geometry import parallel_beside, segment_frames
 from hephaestos.vision.edge_search import measure_along
 
 __all__ = ["refine_segments", "neighbour_clearance"]
@@ -44,17 +44,7 @@ def neighbour_clearance(segments: np.ndarray, *, max_angle_deg: float = 2.0, rea
     m = len(s)
     if m < 2:
         return np.full(m, np.inf)
-    length, unit, normal = segment_frames(s)
-    rel = (s[None, :, :2] - s[:, None, :2], s[None, :, 2:] - s[:, None, :2])  # (m, m, 2) each
-    along = np.stack([np.einsum("ni,nmi->nm", unit, e) for e in rel], axis=-1)
-    across = np.stack([np.einsum("ni,nmi->nm", normal, e) for e in rel], axis=-1)
-    lo = np.maximum(along.min(axis=-1), 0.0)
-    hi = np.minimum(along.max(axis=-1), length[:, None])
-    da = along[..., 1] - along[..., 0]
-    rate = (across[..., 1] - across[..., 0]) / np.where(da != 0, da, np.inf)
-    ends = across[..., :1] + rate[..., None] * (np.stack([lo, hi], axis=-1) - along[..., :1])
-    angle = np.degrees(np.arccos(np.clip(np.abs(unit @ unit.T), 0.0, 1.0)))
-    beside = (hi > lo) & (angle <= max_angle_deg)
+    beside, ends = parallel_beside(s, s, max_angle_deg=max_angle_deg)
     np.fill_diagonal(beside, False)
     dist = np.where(beside, np.abs(ends).max(axis=-1), np.inf)
     dist = np.where(dist <= reach_px, dist, np.inf)

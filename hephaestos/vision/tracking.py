@@ -37,7 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hephaestos.geometry import segment_frames
+from hephaestos.geometry import parallel_beside
 from hephaestos.geometry.lines3d import camera_centres, intersect_planes, observation_planes
 
 __all__ = ["Tracks", "crowded_observations", "track_endpoint_boxes", "track_lines"]
@@ -436,22 +436,11 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
         if not len(rows) or not len(cand):
             continue
         obs = tracks.segments[rows, f]
-        length, unit, normal = segment_frames(obs)
-        a = (cand[None, :, :2] - obs[:, None, :2], cand[None, :, 2:] - obs[:, None, :2])  # (n, m, 2) each
-        along = np.stack([np.einsum("ni,nmi->nm", unit, e) for e in a], axis=-1)  # (n, m, 2)
-        across = np.stack([np.einsum("ni,nmi->nm", normal, e) for e in a], axis=-1)
-        # The part of the line beside the observation, and its distance from it at that part's two ends.
-        lo = np.maximum(along.min(axis=-1), 0.0)
-        hi = np.minimum(along.max(axis=-1), length[:, None])
-        rate = (across[..., 1] - across[..., 0]) / np.where(along[..., 1] != along[..., 0],
-                                                              along[..., 1] - along[..., 0], np.inf)
-        ends = across[..., :1] + rate[..., None] * (np.stack([lo, hi], axis=-1) - along[..., :1])
-        cu = segment_frames(cand)[1]
-        angle = np.degrees(np.arccos(np.clip(np.abs(unit @ cu.T), 0.0, 1.0)))
-        beside = (hi > lo) & (angle <= max_angle_deg)
-        apart = np.abs(ends).min(axis=-1) > own_px
-        out[rows, f] = (beside & apart & (np.abs(ends).max(axis=-1) <= reach_px)).any(axis=1)
-        alone[rows, f] = ~(beside & apart & (np.abs(ends).max(axis=-1) <= 2 * reach_px)).any(axis=1)
+        beside, ends = parallel_beside(obs, cand, max_angle_deg=max_angle_deg)
+        # Beside the observation, not a piece of it, and within the reach at both ends of the part beside it.
+        near, farthest = beside & (np.abs(ends).min(axis=-1) > own_px), np.abs(ends).max(axis=-1)
+        out[rows, f] = (near & (farthest <= reach_px)).any(axis=1)
+        alone[rows, f] = ~(near & (farthest <= 2 * reach_px)).any(axis=1)
     # A neighbour seen in two frames is there in the frames between, detected or not (a faint edge comes and goes).
     seen = np.cumsum(out, axis=1)
     out = (out | ((seen > 0) & (seen < seen[:, -1:]))) & tracks.observed
