@@ -5,7 +5,13 @@ from __future__ import annotations
 import pytest
 from pydantic import BaseModel, ConfigDict, Field
 
-from hephaestos.models import Line, LineAttributes, LineDrawing, construct_from_columns
+from hephaestos.models import (
+    Line,
+    LineAttributes,
+    LineDrawing,
+    collector_paused,
+    construct_from_columns,
+)
 
 
 def test_construct_from_columns_equals_model_construct_with_defaults_and_extras():
@@ -85,76 +91,66 @@ def test_construct_from_columns_restores_the_garbage_collector_state():
         (gc.enable if enabled else gc.disable)()
 
 
-def test_collector_paused_files_what_it_made_in_the_oldest_generation():
-    # Without the filing, the first young collection after the block walks every
-    # new container, and the next middle-generation one again.
+@pytest.fixture
+def collector_on():
+    """The collector enabled and collected for the test, its state restored after."""
     import gc
 
-    from hephaestos.models import collector_paused
-
     enabled = gc.isenabled()
-    try:
-        gc.enable()
-        gc.collect()
-        with collector_paused():
-            assert not gc.isenabled()
-            made = [[k] for k in range(2000)]
-        assert gc.isenabled() and gc.get_freeze_count() == 0
-        oldest = {id(o) for o in gc.get_objects(generation=2)}
-        assert all(id(item) in oldest for item in made)
-        # Disabled on entry: left disabled, and nothing is moved.
-        gc.disable()
-        with collector_paused():
-            more = [[k] for k in range(10)]
+    frozen = gc.get_freeze_count()
+    gc.enable()
+    gc.collect()
+    yield gc
+    if gc.get_freeze_count() != frozen:
+        gc.unfreeze()
+    (gc.enable if enabled else gc.disable)()
+
+
+def test_collector_paused_files_what_it_made_in_the_oldest_generation(collector_on):
+    # Without the filing, the first young collection after the block walks every
+    # new container, and the next middle-generation one again.
+    gc = collector_on
+    with collector_paused():
         assert not gc.isenabled()
-        assert not any(id(item) in {id(o) for o in gc.get_objects(generation=2)} for item in more)
-    finally:
-        (gc.enable if enabled else gc.disable)()
+        made = [[k] for k in range(2000)]
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    oldest = {id(o) for o in gc.get_objects(generation=2)}
+    assert all(id(item) in oldest for item in made)
+    # Disabled on entry: left disabled, and nothing is moved.
+    gc.disable()
+    with collector_paused():
+        more = [[k] for k in range(10)]
+    assert not gc.isenabled()
+    assert not any(id(item) in {id(o) for o in gc.get_objects(generation=2)} for item in more)
 
 
-def test_collector_paused_files_no_young_garbage_made_before_it_with_the_old_objects():
+def test_collector_paused_files_no_young_garbage_made_before_it_with_the_old_objects(
+    collector_on,
+):
     # Filing everything young into the oldest generation would leave cycles made
     # before the block to full collections only, which the collector starts by
     # counting what young collections promote: a loop of small cycles and
     # drawings would never collect them.
-    import gc
     import weakref
-
-    from hephaestos.models import collector_paused
 
     class Cycle:
         pass
 
-    enabled = gc.isenabled()
-    try:
-        gc.enable()
-        gc.collect()
-        cycle = Cycle()
-        cycle.self = cycle
-        alive = weakref.ref(cycle)
-        del cycle
-        with collector_paused():
-            made = [[k] for k in range(100)]
-        assert alive() is None
-        assert made[0] == [0]
-    finally:
-        (gc.enable if enabled else gc.disable)()
+    cycle = Cycle()
+    cycle.self = cycle
+    alive = weakref.ref(cycle)
+    del cycle
+    with collector_paused():
+        made = [[k] for k in range(100)]
+    assert alive() is None
+    assert made[0] == [0]
 
 
-def test_collector_paused_leaves_a_program_that_freezes_objects_its_frozen_ones():
-    import gc
-
-    from hephaestos.models import collector_paused
-
-    enabled = gc.isenabled()
-    try:
-        gc.enable()
-        gc.freeze()
-        frozen = gc.get_freeze_count()
-        assert frozen > 0
-        with collector_paused():
-            [[k] for k in range(100)]
-        assert gc.get_freeze_count() == frozen and gc.isenabled()
-    finally:
-        gc.unfreeze()
-        (gc.enable if enabled else gc.disable)()
+def test_collector_paused_leaves_a_program_that_freezes_objects_its_frozen_ones(collector_on):
+    gc = collector_on
+    gc.freeze()
+    frozen = gc.get_freeze_count()
+    assert frozen > 0
+    with collector_paused():
+        [[k] for k in range(100)]
+    assert gc.get_freeze_count() == frozen and gc.isenabled()
