@@ -126,13 +126,13 @@ def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_l
     """
     from hephaestos.vision.imageio import load_image
 
-    # The thin bars' added sides and moves are held off (docs/benchmarks.md, "Thin bars"): on the
-    # sequences' tuning seeds they raised WP-BUTT's seam error (it is measured from its gap's edges,
-    # the nearest candidates to the model first; not traced further).
-    detector_options.setdefault("bars", False)
-    # So are the lines' ends carried out (docs/benchmarks.md, "Line ends on faint scenes"): on the same
-    # seeds thesis-mx's sweep measured one seam fewer (5 / 24 instead of 6 / 24), not traced further.
-    detector_options.setdefault("ends", False)
+    # Held off (docs/benchmarks.md): the thin bars' added sides and moves ("Thin bars": on the sequences'
+    # tuning seeds they raised WP-BUTT's seam error, measured from its gap's edges, the nearest candidates
+    # to the model first), the lines' ends carried out ("Line ends on faint scenes": on the same seeds
+    # thesis-mx's sweep measured 5 / 24 seams instead of 6 / 24), neither traced further; and the pieces of
+    # one edge bridged ("Pieces of one edge bridged"), not measured on the sequences.
+    for option in ("bars", "ends", "bridges"):
+        detector_options.setdefault(option, False)
     out = []
     for image, cam in zip(images, cameras):
         if cam.has_distortion:

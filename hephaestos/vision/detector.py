@@ -32,6 +32,7 @@ The steps (defaults in brackets):
    (`hephaestos.vision.bars`).
 5d. There too, each line's ends are carried out to where its edge's gradient
    fades (`hephaestos.vision.ends`).
+5e. Given ``noise``: pieces of one edge joined across gaps (`hephaestos.vision.bridges`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
    noise level (`hephaestos.vision.noise`), its contrast and steepness
@@ -48,6 +49,7 @@ import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, collector_paused, construct_from_columns
 from hephaestos.vision.bars import add_bar_sides
+from hephaestos.vision.bridges import bridge_gaps
 from hephaestos.vision.coarse import add_coarse_regions
 from hephaestos.vision.ends import extend_ends
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
@@ -194,6 +196,7 @@ def detect_lines(
     coarse: bool | None = None,
     bars: bool | None = None,
     ends: bool | None = None,
+    bridges: bool | None = None,
 ) -> Detection:
     """Find straight lines by line-support regions (seed 000, 6.5-6.6).
 
@@ -281,6 +284,9 @@ def detect_lines(
         Carry each line's ends out to where its edge's gradient fades
         (`hephaestos.vision.ends`). Default (None): where the coarse pass
         runs (on clear scenes it also lengthens texture lines).
+    bridges : bool, optional
+        Join two pieces of one edge across their gap (`hephaestos.vision.bridges`;
+        needs ``noise``). Default (None): whenever ``noise`` is given.
 
     Returns
     -------
@@ -324,6 +330,7 @@ def detect_lines(
         coarse=coarse,
         bars=bars,
         ends=ends,
+        bridges=bridges,
     )
     if noise is not None and not isinstance(noise, NoiseLevel):
         raise ValueError(f"noise must be a NoiseLevel or None, got {type(noise).__name__}")
@@ -364,6 +371,11 @@ def detect_lines(
     if parameters["ends"]:
         # Step 5d: each line's ends out to where its edge's gradient fades (`extend_ends`).
         fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints))
+    if parameters["bridges"] is None:
+        parameters["bridges"] = noise is not None
+    if parameters["bridges"] and noise is not None:  # step 5e
+        fit = replace(fit, endpoints=bridge_gaps(gradient, fit.endpoints, noise.gradient, spacing=parameters["nfa_spacing"],
+                                                 n_sectors=parameters["n_sectors"]))
     labels = pixels.image(pixel_labels)
     columns: dict[str, Any] = {"n_pixels": fit.n_pixels}
     if attributes:
@@ -378,10 +390,8 @@ def detect_lines(
             columns["contrast_snr"] = measured["contrast"] / noise.sigma
             columns["steepness_snr"] = measured["steepness"] / noise.gradient
     columns.update({name: getattr(fit, name) for name in _FIT_COLUMNS})
-    return Detection(
-        endpoints=fit.endpoints, attributes=columns, labels=labels, gradient=gradient, parameters=parameters,
-        noise=noise,
-    )
+    return Detection(endpoints=fit.endpoints, attributes=columns, labels=labels, gradient=gradient,
+                     parameters=parameters, noise=noise)
 
 
 def _split_and_refit(
@@ -414,11 +424,9 @@ def _split_and_refit(
 
 def _faint_scene(gradient: Gradient, noise: NoiseLevel | None) -> bool:
     """Whether the scene's edges stand near its noise, so that the coarse scale should help (needs the noise)."""
-    if noise is None:
-        return False
     from hephaestos.vision.coarse import DEFAULT_COARSE_EDGE_SNR, edge_snr
 
-    return edge_snr(gradient, noise.gradient) < DEFAULT_COARSE_EDGE_SNR
+    return noise is not None and edge_snr(gradient, noise.gradient) < DEFAULT_COARSE_EDGE_SNR
 
 
 def _checked_parameters(**parameters: Any) -> dict[str, Any]:
@@ -457,7 +465,7 @@ def _checked_parameters(**parameters: Any) -> dict[str, Any]:
         "end_extension": end_extension,
         "split_rms": split_rms,
         "nfa_spacing": nfa_spacing,
-        **{key: None if parameters[key] is None else bool(parameters[key]) for key in ("coarse", "bars", "ends")},
+        **{key: None if parameters[key] is None else bool(parameters[key]) for key in ("coarse", "bars", "ends", "bridges")},
     }
 
 
@@ -477,8 +485,7 @@ def _finite(value: Any, name: str, what: str) -> float:
 
 def _non_negative(value: Any, name: str, what: str) -> float:
     """`_finite`, and ValueError naming ``name`` when the number is negative."""
-    number = _finite(value, name, what)
-    if number < 0:
+    if (number := _finite(value, name, what)) < 0:
         raise ValueError(f"{name} must be {what}, got {number!r}")
     return number
 

@@ -1,0 +1,195 @@
+"""Two pieces of one edge joined across the gap between them: the stretch a texture turns away.
+
+A line-support region holds the ridge pixels whose gradient direction lies in
+one sector. A texture's own gradient adds to an edge's: where the two are
+alike in size, the sum turns out of the edge's sector and the region ends,
+and the edge is found as pieces with gaps between them. Traced on the tuning
+scenes of the clutter family (rust of standard deviation 8 at scales of 6 and
+20 px, docs/benchmarks.md, "Pieces of one edge bridged"), most of the missed
+truth length lay between two pieces of one edge, or beyond the last one; in
+those gaps the strongest gradient beside the edge was turned more than the
+22.5 degrees of a sector from its normal for half the length, while its
+component along the normal still stood well above the noise.
+
+That component is what the bridge tests. Two lines are pieces of one edge
+when their directions, and the direction from the end of one to the start of
+the next, agree within :data:`DEFAULT_BRIDGE_ANGLE` (so the polarity too:
+a line's darker side is on its right), with the next one ahead by at most
+:data:`DEFAULT_BRIDGE_GAP`. The mean of the gradient's component toward the
+brighter side, along the gap (1 px apart, each the mean over -1, 0 and +1 px
+across, as the ends' walk reads it), is a z-score under the noise
+(samples the significance's spacing apart taken as independent, as the thin
+bars' test takes them); the bridge is made when it is significant a
+contrario: the number of tests (one per line: its nearest next piece) times
+the noise's chance of that z-score or more, below 1, so that on noise alone
+fewer than one bridge per image is expected. One of the two pieces must be significant by itself (the
+line significance's count on a 2 px wide rectangle, log10 NFA < 0, as the
+coarse pass counts found edges): pieces of texture are short and not, and
+two of them joined are the crowd of noise longer.
+
+Each piece is carried halfway across the gap along its own direction: the
+lines keep their regions, ids and fits, and the attributes measure them with
+their new ends.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from hephaestos.vision.ends import _normal_at
+from hephaestos.vision.gradient import Gradient
+from hephaestos.vision.significance import line_significance
+
+__all__ = ["DEFAULT_BRIDGE_ANGLE", "DEFAULT_BRIDGE_GAP", "bridge_gaps"]
+
+#: The farthest (px) the next piece of an edge may start ahead of a line's end:
+#: twice the ends' walk's reach, so that each piece carries at most that far.
+DEFAULT_BRIDGE_GAP = 64.0
+#: The two pieces' directions, and the gap's, agree within this (degrees): the
+#: matching tolerance of issue 2. Across, the next piece's start lies within
+#: 1.5 px of the line (the coarse pass's band), or within this angle seen from its end.
+DEFAULT_BRIDGE_ANGLE = 7.5
+_ACROSS = 1.5
+
+
+def bridge_gaps(
+    gradient: Gradient,
+    endpoints: np.ndarray,
+    gradient_noise: float,
+    *,
+    spacing: float = 2.0,
+    n_sectors: int = 8,
+    max_gap: float = DEFAULT_BRIDGE_GAP,
+    max_angle_deg: float = DEFAULT_BRIDGE_ANGLE,
+    tests: int | None = None,
+) -> np.ndarray:
+    """(n, 4) ``endpoints`` with each gap between two pieces of one edge closed, each piece carried halfway.
+
+    Parameters
+    ----------
+    gradient : Gradient
+        The gradient the lines were found in.
+    endpoints : (n, 4) ndarray
+        ``x1, y1, x2, y2`` per line, the darker side on the right walking from 1 to 2.
+    gradient_noise : float
+        Standard deviation of one gradient component that the image's noise causes
+        (`hephaestos.vision.noise.NoiseLevel.gradient`).
+    spacing : float
+        Spacing (px) at which the gradient's samples count as independent (the significance's).
+    n_sectors : int
+        The detector's sectors, for the pieces' own significance.
+    max_gap, max_angle_deg : float
+        See :data:`DEFAULT_BRIDGE_GAP` and :data:`DEFAULT_BRIDGE_ANGLE`.
+    tests : int, optional
+        The number of tests the count of false alarms is made for (default: one per line).
+
+    Returns
+    -------
+    (n, 4) ndarray of float64
+        A line's second end moves forward and its partner's first end back, each
+        by half the gap; every other end stays.
+    """
+    endpoints = np.ascontiguousarray(endpoints, dtype=np.float64).reshape(-1, 4)
+    out = endpoints.copy()
+    if len(endpoints) < 2:
+        return out
+    first, second, gap, z = bridge_candidates(gradient, endpoints, gradient_noise, spacing=spacing,
+                                              max_gap=max_gap, max_angle_deg=max_angle_deg)
+    if len(first) == 0:
+        return out
+    # A contrario: one test per line (its nearest next piece), times the noise's one-sided tail of z, below 1.
+    tail = 0.5 * np.array([math.erfc(v / math.sqrt(2.0)) for v in z])
+    keep = (len(endpoints) if tests is None else tests) * tail < 1.0
+    involved = np.unique(np.concatenate([first[keep], second[keep]]))
+    nfa = np.full(len(endpoints), np.inf)
+    if len(involved):
+        nfa[involved] = line_significance(
+            gradient, endpoints[involved], np.tile([-1.0, 1.0], (len(involved), 1)), n_sectors=n_sectors,
+            spacing=spacing,
+        )["log10_nfa"]
+    keep &= np.minimum(nfa[first], nfa[second]) < 0
+    first, second, gap = first[keep], second[keep], gap[keep]
+    d = endpoints[:, 2:] - endpoints[:, :2]
+    unit = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
+    out[first, 2:] += 0.5 * gap[:, None] * unit[first]
+    out[second, :2] -= 0.5 * gap[:, None] * unit[second]
+    return out
+
+
+def bridge_candidates(
+    gradient: Gradient, endpoints: np.ndarray, gradient_noise: float, *, spacing: float = 2.0,
+    max_gap: float = DEFAULT_BRIDGE_GAP, max_angle_deg: float = DEFAULT_BRIDGE_ANGLE,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each line's nearest next piece of its edge: ``first``, ``second`` (line rows), the gap (px) and its z-score.
+
+    The z-score is the gap's mean normal gradient (toward the brighter side)
+    times ``sqrt(gap / spacing)`` over ``gradient_noise``.
+    """
+    endpoints = np.ascontiguousarray(endpoints, dtype=np.float64).reshape(-1, 4)
+    d = endpoints[:, 2:] - endpoints[:, :2]
+    angle = np.arctan2(d[:, 1], d[:, 0])
+    order = np.argsort(angle, kind="stable")
+    # Every line's candidates: the lines within +-tol of its direction, a window of the sorted
+    # directions laid out three times (-2 pi, 0, +2 pi) so that no window wraps.
+    tol = math.radians(max_angle_deg)
+    ahead = np.concatenate([angle[order] - 2 * np.pi, angle[order], angle[order] + 2 * np.pi])
+    lo = np.searchsorted(ahead, angle - tol, side="left")
+    hi = np.searchsorted(ahead, angle + tol, side="right")
+    partner, gap, mean = _partners(endpoints, np.tile(order, 3), lo, hi, gradient.gx, gradient.gy, tol,
+                                   float(max_gap))
+    first = np.flatnonzero(partner >= 0)
+    z = mean[first] * np.sqrt(gap[first] / spacing) / gradient_noise
+    return first, partner[first], gap[first], z
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _partners(endpoints, lines, lo, hi, gx, gy, tol, max_gap):
+    """Compiled: per line the nearest line ahead on its edge (-1: none), the gap along it and the gap's mean gradient.
+
+    Line i's candidates are ``lines[lo[i]:hi[i]]`` (those of about its
+    direction), so the cost follows the lines, not their square.
+    """
+    n = endpoints.shape[0]
+    partner = np.full(n, -1, np.int64)
+    gaps = np.zeros(n)
+    means = np.zeros(n)
+    ux = np.zeros(n)
+    uy = np.zeros(n)
+    for i in range(n):
+        length = math.hypot(endpoints[i, 2] - endpoints[i, 0], endpoints[i, 3] - endpoints[i, 1])
+        if length > 0:
+            ux[i] = (endpoints[i, 2] - endpoints[i, 0]) / length
+            uy[i] = (endpoints[i, 3] - endpoints[i, 1]) / length
+    slope = math.tan(tol)
+    for i in range(n):
+        if ux[i] == 0 and uy[i] == 0:
+            continue
+        ex, ey = endpoints[i, 2], endpoints[i, 3]
+        best, best_gap = -1, max_gap
+        for b in range(lo[i], hi[i]):
+            j = lines[b]
+            sx, sy = endpoints[j, 0] - ex, endpoints[j, 1] - ey
+            gap = sx * ux[i] + sy * uy[i]
+            if gap <= 0.5 or gap > best_gap or j == i:
+                continue
+            allowed = max(_ACROSS, gap * slope)
+            if abs(sy * ux[i] - sx * uy[i]) > allowed or abs(sy * ux[j] - sx * uy[j]) > allowed:
+                continue
+            best, best_gap = j, gap
+        if best < 0:
+            continue
+        bx, by = endpoints[best, 0] - ex, endpoints[best, 1] - ey
+        span = math.hypot(bx, by)
+        bux, buy = bx / span, by / span
+        count = max(int(span), 1)
+        total = 0.0
+        for m in range(count):
+            t = (m + 0.5) * span / count
+            total += _normal_at(gx, gy, ex + t * bux, ey + t * buy, -buy, bux)
+        partner[i] = best
+        gaps[i] = best_gap
+        means[i] = total / count
+    return partner, gaps, means
