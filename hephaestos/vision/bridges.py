@@ -129,56 +129,66 @@ def bridge_candidates(
     times ``sqrt(gap / spacing)`` over ``gradient_noise``.
     """
     endpoints = np.ascontiguousarray(endpoints, dtype=np.float64).reshape(-1, 4)
-    d = endpoints[:, 2:] - endpoints[:, :2]
-    angle = np.arctan2(d[:, 1], d[:, 0])
-    order = np.argsort(angle, kind="stable")
-    # Every line's candidates: the lines within +-tol of its direction, a window of the sorted
-    # directions laid out three times (-2 pi, 0, +2 pi) so that no window wraps.
-    tol = math.radians(max_angle_deg)
-    ahead = np.concatenate([angle[order] - 2 * np.pi, angle[order], angle[order] + 2 * np.pi])
-    lo = np.searchsorted(ahead, angle - tol, side="left")
-    hi = np.searchsorted(ahead, angle + tol, side="right")
-    partner, gap, mean = _partners(endpoints, np.tile(order, 3), lo, hi, gradient.gx, gradient.gy, tol,
-                                   float(max_gap))
+    partner, gap, mean = _partners(endpoints, gradient.gx, gradient.gy, math.radians(max_angle_deg), float(max_gap))
     first = np.flatnonzero(partner >= 0)
     z = mean[first] * np.sqrt(gap[first] / spacing) / gradient_noise
     return first, partner[first], gap[first], z
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _partners(endpoints, lines, lo, hi, gx, gy, tol, max_gap):
+def _partners(endpoints, gx, gy, tol, max_gap):
     """Compiled: per line the nearest line ahead on its edge (-1: none), the gap along it and the gap's mean gradient.
 
-    Line i's candidates are ``lines[lo[i]:hi[i]]`` (those of about its
-    direction), so the cost follows the lines, not their square.
+    A line's candidates are the lines within +-tol of its direction: a window
+    of the directions sorted and laid out three times (-2 pi, 0, +2 pi, so
+    that no window wraps), their starts and directions copied in that order,
+    so the cost follows the lines, not their square.
     """
     n = endpoints.shape[0]
+    length = np.empty(n)
+    unit = np.zeros((n, 2))
+    angle = np.empty(n)
+    for i in range(n):
+        dx, dy = endpoints[i, 2] - endpoints[i, 0], endpoints[i, 3] - endpoints[i, 1]
+        length[i] = math.hypot(dx, dy)
+        if length[i] > 0:
+            unit[i, 0], unit[i, 1] = dx / length[i], dy / length[i]
+        angle[i] = math.atan2(dy, dx)
+    order = np.argsort(angle)
+    lines = np.empty(3 * n, np.int64)
+    ahead = np.empty(3 * n)
+    starts = np.empty((3 * n, 2))
+    units = np.empty((3 * n, 2))
+    for k in range(3):
+        for m in range(n):
+            j = order[m]
+            b = k * n + m
+            lines[b] = j
+            ahead[b] = angle[j] + (k - 1) * 2.0 * math.pi
+            starts[b, 0], starts[b, 1] = endpoints[j, 0], endpoints[j, 1]
+            units[b, 0], units[b, 1] = unit[j, 0], unit[j, 1]
+    lo = np.searchsorted(ahead, angle - tol)
+    hi = np.searchsorted(ahead, angle + tol, side="right")
     partner = np.full(n, -1, np.int64)
     gaps = np.zeros(n)
     means = np.zeros(n)
-    ux = np.zeros(n)
-    uy = np.zeros(n)
-    for i in range(n):
-        length = math.hypot(endpoints[i, 2] - endpoints[i, 0], endpoints[i, 3] - endpoints[i, 1])
-        if length > 0:
-            ux[i] = (endpoints[i, 2] - endpoints[i, 0]) / length
-            uy[i] = (endpoints[i, 3] - endpoints[i, 1]) / length
     slope = math.tan(tol)
     for i in range(n):
-        if ux[i] == 0 and uy[i] == 0:
+        if length[i] <= 0:
             continue
-        ex, ey = endpoints[i, 2], endpoints[i, 3]
+        ex, ey, ux, uy = endpoints[i, 2], endpoints[i, 3], unit[i, 0], unit[i, 1]
         best, best_gap = -1, max_gap
         for b in range(lo[i], hi[i]):
-            j = lines[b]
-            sx, sy = endpoints[j, 0] - ex, endpoints[j, 1] - ey
-            gap = sx * ux[i] + sy * uy[i]
-            if gap <= 0.5 or gap > best_gap or j == i:
+            sx, sy = starts[b, 0] - ex, starts[b, 1] - ey
+            gap = sx * ux + sy * uy
+            if gap <= 0.5 or gap > best_gap:
                 continue
             allowed = max(_ACROSS, gap * slope)
-            if abs(sy * ux[i] - sx * uy[i]) > allowed or abs(sy * ux[j] - sx * uy[j]) > allowed:
+            if abs(sy * ux - sx * uy) > allowed or abs(sy * units[b, 0] - sx * units[b, 1]) > allowed:
                 continue
-            best, best_gap = j, gap
+            j = lines[b]
+            if j != i and length[j] > 0:
+                best, best_gap = j, gap
         if best < 0:
             continue
         bx, by = endpoints[best, 0] - ex, endpoints[best, 1] - ey
