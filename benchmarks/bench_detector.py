@@ -42,6 +42,7 @@ import numpy as np
 
 from hephaestos.simulation.scoring import score_segments
 from hephaestos.vision.detector import detect_lines
+from hephaestos.vision.noise import measure_noise, sample_spacing
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.preprocess import preprocess
 from hephaestos.simulation.scenes import SceneSpec, make_scene
@@ -72,9 +73,13 @@ def _run_scene(spec: SceneSpec, lsd, repeat: int) -> dict:
     scene = make_scene(spec)
     truth = scene.truth_segments
     (grey, report), t_filter = _timed(lambda: preprocess(scene.image), repeat)
+    # The noise level as detect_image measures it (not timed: bench_drawing.py times it), so that the
+    # steps that need it (the bridges between pieces of one edge) run as they do for users.
+    detect = dict(noise=measure_noise(scene.image.astype(np.float32), report),
+                  nfa_spacing=sample_spacing(report.filter, report.sigma))
     ours_times, lsd_times = [], []
     for _ in range(repeat):  # interleaved: both see the same load
-        detection, t = _timed(lambda: detect_lines(grey), 1)
+        detection, t = _timed(lambda: detect_lines(grey, **detect), 1)
         ours_times.append(t)
         lsd_lines, t = _timed(lambda: _lsd_segments(lsd, scene.image), 1)
         lsd_times.append(t)
@@ -82,7 +87,7 @@ def _run_scene(spec: SceneSpec, lsd, repeat: int) -> dict:
         raise RuntimeError(f"seed {spec.seed}, rotation {spec.rotation}: timed halves differ from detect_image")
     filtered_u8 = np.clip(np.rint(grey), 0, 255).astype(np.uint8)
     ours = score_segments(detection.endpoints, truth)
-    uncut = score_segments(detect_lines(grey, split_rms=0.0, attributes=False).endpoints, truth)
+    uncut = score_segments(detect_lines(grey, split_rms=0.0, attributes=False, **detect).endpoints, truth)
     theirs = score_segments(lsd_lines, truth)
     theirs_filtered = score_segments(_lsd_segments(lsd, filtered_u8), truth)
     return dict(

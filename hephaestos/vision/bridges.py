@@ -96,21 +96,17 @@ def bridge_gaps(
     out = endpoints.copy()
     if len(endpoints) < 2:
         return out
-    first, second, gap, z = bridge_candidates(gradient, endpoints, gradient_noise, spacing=spacing,
-                                              max_gap=max_gap, max_angle_deg=max_angle_deg)
+    first, second, gap, _, tail = bridge_candidates(gradient, endpoints, gradient_noise, spacing=spacing,
+                                                    max_gap=max_gap, max_angle_deg=max_angle_deg)
+    # A contrario: one test per line (its nearest next piece), times the noise's one-sided tail of z, below 1.
+    keep = (len(endpoints) if tests is None else tests) * tail < 1.0
+    first, second, gap = first[keep], second[keep], gap[keep]
     if len(first) == 0:
         return out
-    # A contrario: one test per line (its nearest next piece), times the noise's one-sided tail of z, below 1.
-    tail = 0.5 * np.array([math.erfc(v / math.sqrt(2.0)) for v in z])
-    keep = (len(endpoints) if tests is None else tests) * tail < 1.0
-    involved = np.unique(np.concatenate([first[keep], second[keep]]))
-    nfa = np.full(len(endpoints), np.inf)
-    if len(involved):
-        nfa[involved] = line_significance(
-            gradient, endpoints[involved], np.tile([-1.0, 1.0], (len(involved), 1)), n_sectors=n_sectors,
-            spacing=spacing,
-        )["log10_nfa"]
-    keep &= np.minimum(nfa[first], nfa[second]) < 0
+    pieces = np.concatenate([first, second])
+    nfa = line_significance(gradient, endpoints[pieces], np.tile([-1.0, 1.0], (len(pieces), 1)),
+                            n_sectors=n_sectors, spacing=spacing)["log10_nfa"]
+    keep = np.minimum(nfa[: len(first)], nfa[len(first):]) < 0
     first, second, gap = first[keep], second[keep], gap[keep]
     d = endpoints[:, 2:] - endpoints[:, :2]
     unit = d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None]
@@ -122,22 +118,23 @@ def bridge_gaps(
 def bridge_candidates(
     gradient: Gradient, endpoints: np.ndarray, gradient_noise: float, *, spacing: float = 2.0,
     max_gap: float = DEFAULT_BRIDGE_GAP, max_angle_deg: float = DEFAULT_BRIDGE_ANGLE,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Each line's nearest next piece of its edge: ``first``, ``second`` (line rows), the gap (px) and its z-score.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each line's nearest next piece of its edge: ``first``, ``second`` (line rows), the gap (px), its z-score, its tail.
 
     The z-score is the gap's mean normal gradient (toward the brighter side)
-    times ``sqrt(gap / spacing)`` over ``gradient_noise``.
+    times ``sqrt(gap / spacing)`` over ``gradient_noise``; the tail is the
+    chance of at least that z-score under Gaussian noise.
     """
     endpoints = np.ascontiguousarray(endpoints, dtype=np.float64).reshape(-1, 4)
-    partner, gap, mean = _partners(endpoints, gradient.gx, gradient.gy, math.radians(max_angle_deg), float(max_gap))
+    partner, gap, z, tail = _partners(endpoints, gradient.gx, gradient.gy, math.radians(max_angle_deg),
+                                      float(max_gap), float(spacing), float(gradient_noise))
     first = np.flatnonzero(partner >= 0)
-    z = mean[first] * np.sqrt(gap[first] / spacing) / gradient_noise
-    return first, partner[first], gap[first], z
+    return first, partner[first], gap[first], z[first], tail[first]
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _partners(endpoints, gx, gy, tol, max_gap):
-    """Compiled: per line the nearest line ahead on its edge (-1: none), the gap along it and the gap's mean gradient.
+def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
+    """Compiled: per line the nearest line ahead on its edge (-1: none), the gap along it, the gap's z-score and tail.
 
     A line's candidates are the lines within +-tol of its direction: a window
     of the directions sorted and laid out three times (-2 pi, 0, +2 pi, so
@@ -171,7 +168,8 @@ def _partners(endpoints, gx, gy, tol, max_gap):
     hi = np.searchsorted(ahead, angle + tol, side="right")
     partner = np.full(n, -1, np.int64)
     gaps = np.zeros(n)
-    means = np.zeros(n)
+    zs = np.zeros(n)
+    tails = np.ones(n)
     slope = math.tan(tol)
     for i in range(n):
         if length[i] <= 0:
@@ -201,5 +199,6 @@ def _partners(endpoints, gx, gy, tol, max_gap):
             total += _normal_at(gx, gy, ex + t * bux, ey + t * buy, -buy, bux)
         partner[i] = best
         gaps[i] = best_gap
-        means[i] = total / count
-    return partner, gaps, means
+        zs[i] = total / count * math.sqrt(best_gap / spacing) / noise
+        tails[i] = 0.5 * math.erfc(zs[i] / math.sqrt(2.0))
+    return partner, gaps, zs, tails

@@ -63,22 +63,20 @@ def test_a_bridge_needs_a_significant_piece():
     # Both pieces 6 px long on a faint edge: the gap stands out, neither piece does by itself.
     short = np.stack([[EDGE_X, 54.0, EDGE_X, 60.0], [EDGE_X, 90.0, EDGE_X, 96.0]])
     gradient = _gradient(_step())
-    first, second, _, z = bridge_candidates(gradient, short, NOISE)
+    first, second, _, z, _ = bridge_candidates(gradient, short, NOISE)
     assert list(first) == [0] and list(second) == [1] and z[0] > 10
     np.testing.assert_array_equal(bridge_gaps(gradient, short, NOISE, tests=TESTS), short)
 
 
 def test_on_noise_fewer_than_one_candidate_per_image_passes_the_gap_test():
     # The a contrario count alone (no piece's significance asked): one test per line, times the tail, below 1.
-    from math import erfc, sqrt
-
     passed = []
     for seed in range(4):
         rng = np.random.default_rng(seed)
         image = np.clip(np.rint(128.0 + rng.normal(0.0, 4.0, (512, 512))), 0, 255).astype(np.uint8)
         found = detect_image(image, bridges=False).detection
-        first, _, _, z = bridge_candidates(found.gradient, found.endpoints, found.noise.gradient)
-        passed.append(sum(len(found) * 0.5 * erfc(v / sqrt(2.0)) < 1.0 for v in z))
+        *_, tail = bridge_candidates(found.gradient, found.endpoints, found.noise.gradient)
+        passed.append(int(np.sum(len(found) * tail < 1.0)))
     assert np.mean(passed) < 1.0
 
 
