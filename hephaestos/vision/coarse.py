@@ -28,6 +28,7 @@ faint, noisy or blurred ones (`hephaestos.vision.detector.detect_lines`).
 from __future__ import annotations
 
 import dataclasses
+import math
 from typing import TYPE_CHECKING, Any
 
 import cv2
@@ -48,13 +49,17 @@ __all__ = [
     "pixels_across",
 ]
 
-#: The coarse pass runs when the scene's strong edges (the 99th percentile of
-#: the gradient magnitude) stand less than this many times the gradient's
-#: noise above zero: faint, noisy or blurred scenes. Set on the tuning seeds,
-#: between the blurred family and the default one, so that scenes whose edges
-#: the fine scale finds pay nothing; the margin is thin (docs/benchmarks.md,
-#: "Scene families").
+#: The coarse pass runs when the scene's strong edges (`edge_snr`: the 99th
+#: percentile of the gradient magnitude at 512x512) stand less than this
+#: many times the gradient's noise above zero: faint, noisy or blurred
+#: scenes. Set on the tuning seeds, between the blurred family and the
+#: default one, so that scenes whose edges the fine scale finds pay nothing;
+#: the margin is thin (docs/benchmarks.md, "Scene families").
 DEFAULT_COARSE_EDGE_SNR = 10.5
+
+#: The image side (px) up to which the strong edges are the top 1 % of the
+#: pixels (`edge_snr`): the size the threshold was set at.
+_STRONG_EDGE_SIDE = 512.0
 
 #: Half-width (px, full image) of the band about a coarse line from which its
 #: full-size region is taken: the coarse line is good to about a coarse
@@ -102,13 +107,20 @@ _SPREAD = np.array([(dy, dx) for dy in (-1, 0, 1) for dx in (-1, 0, 1)])
 
 
 def edge_snr(gradient: Gradient, gradient_noise: float) -> float:
-    """The 99th percentile of the gradient magnitude over the gradient's noise (every fourth pixel and row).
+    """The gradient magnitude of the strong edges' rank over the gradient's noise (every fourth pixel and row).
 
     How far the scene's strong edges stand above the noise at the fine
     scale: high when the fine scale is enough, low when the noise, a low
-    contrast or blur brings the edges near the noise.
+    contrast or blur brings the edges near the noise. The rank is the 99th
+    percentile in images up to 512x512 pixels. In larger ones the top share
+    shrinks with the side (:data:`_STRONG_EDGE_SIDE`): a view's edges grow in
+    pixels with its side, the image with its square, so a fixed percentile of
+    a view seen at four times the resolution reads the texture between its
+    edges, and the scene seems faint.
     """
-    return magnitude_rank(gradient, 0.99) / max(float(gradient_noise), 1e-12)
+    side = math.sqrt(gradient.magnitude.size)
+    fraction = 1.0 - 0.01 * min(1.0, _STRONG_EDGE_SIDE / side)
+    return magnitude_rank(gradient, fraction) / max(float(gradient_noise), 1e-12)
 
 
 def coarse_regions(

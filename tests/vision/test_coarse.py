@@ -10,7 +10,7 @@ import pytest
 
 from hephaestos.geometry.matching import score_segments
 from hephaestos.vision._sectors import ridge_mask
-from hephaestos.vision.coarse import DEFAULT_COARSE_LOG10_NFA, _on_ridge, edge_snr, merge_regions
+from hephaestos.vision.coarse import DEFAULT_COARSE_EDGE_SNR, DEFAULT_COARSE_LOG10_NFA, _on_ridge, edge_snr, merge_regions
 from hephaestos.vision.detector import detect_lines
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
@@ -192,3 +192,18 @@ def test_coarse_pass_on_small_and_odd_images(shape):
     found = detect_lines(grey, coarse=True)
     counts = np.bincount(found.labels.ravel(), minlength=len(found) + 1)[1:]
     np.testing.assert_array_equal(counts, found.attributes["n_pixels"])
+
+
+def test_edge_snr_of_a_view_holds_at_four_times_its_resolution():
+    # The same layout at 512x512 and at 2048x2048 (edges as sharp, as noisy):
+    # a fixed percentile of the large image reads texture between the edges
+    # (7.97 against 11.77 for seed 0), and the clear scene got the coarse pass.
+    from hephaestos.simulation.scenes import SceneSpec, make_scene
+
+    def snr(size: int) -> float:
+        detection = detect_image(make_scene(SceneSpec(seed=0, width=size, height=size)).image, coarse=False).detection
+        return edge_snr(detection.gradient, detection.noise.gradient)
+
+    small, large = snr(512), snr(2048)
+    assert large == pytest.approx(small, rel=0.08)
+    assert large > DEFAULT_COARSE_EDGE_SNR
