@@ -17,7 +17,8 @@ part of the model's image when
   brighter than just outside by a good part of the white's own contrast
   (most of the way round: where a shadow's edge crosses the outline the two
   sides lie in different light);
-* the part of the ellipse the piece does not cover lies in shadow.
+* the part of the ellipse the piece does not cover lies in shadow, or is
+  itself brighter than the lit ground by the white's contrast bar.
 
 The ellipse then replaces the piece and the pieces inside it, as one blob.
 
@@ -76,7 +77,7 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         ellipse = _fitted_ellipse(piece, _away_from_edges(piece, change, factor, match.expected_major_px[i]),
                                   camera, model, blobs.centroid[i])
-        if ellipse is None or not _holds(ellipse, piece, image, factor, threshold):
+        if ellipse is None or not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside
@@ -347,8 +348,16 @@ def _around(ellipse, image: np.ndarray, threshold: float) -> float:
     return float(np.mean(contrast >= threshold))
 
 
-def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float) -> bool:
-    """The white's contrast most of the way round the ellipse, the piece inside it, the rest of it in shadow."""
+def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float,
+           ground: float) -> bool:
+    """The white's contrast most of the way round the ellipse, the piece inside it, the rest of it a shaded white.
+
+    The rest is a white the light left below the blob threshold: in shadow
+    by the light of the shadows, or, where that light missed the shadow (a
+    band along a white near the image's edge, whose far side has too little
+    ground to read), itself brighter than the lit ground by the white's
+    contrast bar.
+    """
     if _around(ellipse, image, threshold) < _AROUND:
         return False
     filled = _filled(ellipse, piece.shape)
@@ -356,7 +365,9 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     if (piece & ~filled).sum() > _MAX_OUTSIDE * area:
         return False
     rest = filled & ~piece
-    return bool(rest.any()) and float(np.mean(factor[rest])) < 1.0 - DEAD_ZONE
+    if not rest.any():
+        return False
+    return bool(float(np.mean(factor[rest])) < 1.0 - DEAD_ZONE or float(np.median(image[rest])) >= threshold * ground)
 
 
 def _filled(ellipse, shape) -> np.ndarray:

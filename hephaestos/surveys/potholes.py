@@ -117,15 +117,12 @@ def _blobs_and_match(grey, camera: PinholeCamera, model, criteria, options: Mapp
     """
     blobs = find_bright_blobs(grey, **_with_ground(grey, camera, model, options))
     match = match_potholes(blobs, camera, model, criteria=criteria)
-    whole = complete_in_shadow(blobs, match, camera, model)
-    if whole is not blobs:
-        blobs, match = whole, match_potholes(whole, camera, model, criteria=criteria)
-    trimmed = trim_to_outline(blobs, match, camera, model)
-    if trimmed is not blobs:
-        blobs, match = trimmed, match_potholes(trimmed, camera, model, criteria=criteria)
-    kept = drop_shade_lifted(blobs, match)
-    if kept is not blobs:
-        blobs, match = kept, match_potholes(kept, camera, model, criteria=criteria)
+    steps = (lambda b, m: complete_in_shadow(b, m, camera, model), lambda b, m: trim_to_outline(b, m, camera, model),
+             drop_shade_lifted)
+    for step in steps:  # each returns its input itself when it changes nothing; what it changed is matched again
+        changed = step(blobs, match)
+        if changed is not blobs:
+            blobs, match = changed, match_potholes(changed, camera, model, criteria=criteria)
     return blobs, match
 
 

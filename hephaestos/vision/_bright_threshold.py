@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from hephaestos.vision._ratio_histogram import ground_mode, otsu
-from hephaestos.vision._shadow_light import shadow_factor
+from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach, shadow_factor
 
 _BLOCKS = 8  # background blocks per image side
 _MIN_BLOCK = 8  # px
@@ -70,8 +70,8 @@ def _check_grey(grey: np.ndarray) -> np.ndarray:
     return g.astype(np.float32, copy=False)
 
 
-def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:
-    """Smooth illumination: block medians (of the pixels not excluded) fitted robustly by a quadratic surface."""
+def _block_medians(grey: np.ndarray, exclude: np.ndarray | None = None):
+    """Medians of about 8 x 8 blocks (of the pixels not excluded; NaN where under a quarter are left), and their centres."""
     h, w = grey.shape
     b = max(_MIN_BLOCK, min(h, w) // _BLOCKS)
     ny, nx = h // b, w // b
@@ -87,8 +87,15 @@ def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarr
         hi = np.take_along_axis(ordered, (count // 2)[..., None], axis=2)[..., 0]
         med = np.where(count >= b * b // 4, 0.5 * (lo + hi), np.nan).ravel()
     yc, xc = np.meshgrid((np.arange(ny) + 0.5) * b - 0.5, (np.arange(nx) + 0.5) * b - 0.5, indexing="ij")
+    return med, yc.ravel(), xc.ravel()
+
+
+def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:
+    """Smooth illumination: block medians (of the pixels not excluded) fitted robustly by a quadratic surface."""
+    h, w = grey.shape
+    med, yc, xc = _block_medians(grey, exclude)
     sx, sy = 2.0 / w, 2.0 / h  # coordinates scaled to about [-1, 1] for conditioning
-    X, Y = xc.ravel() * sx - 1, yc.ravel() * sy - 1
+    X, Y = xc * sx - 1, yc * sy - 1
     A = np.column_stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y])
     keep = np.isfinite(med)
     if keep.sum() < 6:
@@ -215,10 +222,45 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
 
 def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float,
                    ground: np.ndarray | None):
-    """Background and threshold with the light of the shadows measured (``_shadow_light``)."""
-    factor = shadow_factor((g / surface).astype(np.float32), chosen[0] > chosen[1], _lit_level, ground)
-    if factor is None:
+    """Background and threshold with the light of the shadows measured (``_shadow_light``).
+
+    The smooth surface was fitted to every block of ground, and a large
+    shadow (the vehicle's, over a third of the view) bends it: its blocks
+    near the edge pass the robust fit's cut and pull the surface toward the
+    shade, so that the shadow reads lighter than it is over it (seed 5002,
+    bundled camera, frame 6: 0.76 of the light where it lets through 0.41)
+    and the shaded part of a white is found only in part. Once the shadows
+    are found, the surface is fitted again to the lit ground alone (the
+    sharp shadows with a margin of their edge reach, the whites and the sky
+    left out), and the shadows' light is measured again over it when the
+    first surface misses the lit ground's blocks (the median of their
+    relative misfit) by more than the refit does plus the texture's own
+    dips (``DEAD_ZONE``): on textured ground with a narrow band the two fit
+    the lit blocks alike, and the refit, on fewer blocks, is only noisier.
+    """
+    white = chosen[0] > chosen[1]
+    found = shadow_factor((g / surface).astype(np.float32), white, _lit_level, ground)
+    if found is None:
         return surface, chosen, None
+    factor, shaded = found
+    margin = 2 * int(np.ceil(edge_reach(g.shape))) + 1
+    shade = cv2.dilate(shaded.astype(np.uint8), np.ones((margin, margin), np.uint8)) > 0
+    exclude = shade | (cv2.dilate(white.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
+    if ground is not None:
+        exclude |= ~np.asarray(ground, bool)
+    med, yc, xc = _block_medians(g, exclude)
+    ok = np.isfinite(med)
+    if ok.sum() >= 6:
+        lit = _background(g, exclude)
+        rows, cols = yc[ok].astype(int), xc[ok].astype(int)
+
+        def misfit(s):  # how far the lit ground's blocks typically lie from the surface, relative
+            return float(np.median(np.abs(np.log(np.maximum(med[ok], 1.0) / s[rows, cols]))))
+
+        if misfit(surface) - misfit(lit) > DEAD_ZONE:
+            refit = shadow_factor((g / lit).astype(np.float32), white, _lit_level, ground)
+            if refit is not None:
+                surface, factor = lit, refit[0]
     background = surface * factor
     return background, _threshold_ratio(g, background, k, min_contrast, smooth), factor
 

@@ -127,7 +127,8 @@ def _sharp_shadows(g: np.ndarray, min_area: int) -> np.ndarray:
     return np.where(keep[labels], number[labels], 0).astype(np.uint16)
 
 
-def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.ndarray | None = None) -> np.ndarray | None:
+def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level,
+                  ground: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """The light of the shadows in ``ratio`` relative to its lit ground: ``F`` (1 outside shadows), or None.
 
     Parameters
@@ -148,8 +149,12 @@ def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.n
 
     Returns
     -------
-    (M, N) ndarray of float32 or None
-        The factor; None when no shadow is in view.
+    factor : (M, N) ndarray of float32
+        The factor.
+    shaded : (M, N) ndarray of bool
+        The sharp shadows' own ground (dark regions with sharp edges, not
+        the whites their light is carried into).
+    None when no shadow is in view.
     """
     h, w = ratio.shape
     ws, hs = _work_size((h, w))
@@ -180,4 +185,5 @@ def shadow_factor(ratio: np.ndarray, lit_bright: np.ndarray, level, ground: np.n
     g = np.minimum(g, _across(g, reaches, shade))
     near = cv2.dilate((shade > 0).astype(np.uint8), np.ones((3, 3), np.uint8), iterations=int(max(reaches))) > 0
     factor = np.where(near, _knee(g, DEAD_ZONE), 1.0).astype(np.float32)
-    return cv2.resize(factor, (w, h), interpolation=cv2.INTER_LINEAR)
+    shaded = cv2.resize((shade > 0).astype(np.uint8), (w, h), interpolation=cv2.INTER_NEAREST) > 0
+    return cv2.resize(factor, (w, h), interpolation=cv2.INTER_LINEAR), shaded

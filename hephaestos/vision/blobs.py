@@ -46,6 +46,9 @@ with these choices:
   side (:mod:`hephaestos.vision._shadow_light`: dark regions with sharp
   edges, their light carried along their edges into the whites they cross,
   where the ground on both sides of a white lies in the same shadow).
+  A large shadow bends the smooth surface toward it; once the shadows are
+  found, the surface is fitted again to the lit ground alone (shadows and
+  whites left out) and the shadows' light measured again over it.
   Measured at that scale, a shadow's edge is spread over a few working px
   (``edge_reach``): a white it crosses reads as two pieces split by a dark
   seam along the edge. Within that reach of an edge, a dark pixel with

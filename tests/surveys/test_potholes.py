@@ -361,3 +361,60 @@ def test_far_pothole_on_a_lane_line_is_cut_from_the_lines_stub(setup):
     assert len(d) and d.min() < 0.05 * np.hypot(*pothole[:2])
     i = np.flatnonzero(match.is_pothole)[np.argmin(d)]
     assert match.minor_ratio[i] == pytest.approx(1.0, abs=0.15) and match.major_ratio[i] == pytest.approx(1.0, abs=0.15)
+
+
+def test_pothole_half_under_the_vehicles_shadow_is_measured_in_its_true_light(setup):
+    # Seed 5002, bundled camera, frame 6: the vehicle's shadow (0.41 of the light) covers the upper right
+    # of the view and half a pothole 6.7 ft ahead, on sand. The smooth light, fitted to every block, bent
+    # toward the shade: over it the shadow read 0.76 of the light, its part of the white was found only in
+    # part (0.63 of the model's area) and the centroid put the pothole 3.7 % too far. Fitted again to the
+    # lit ground alone, the shadow reads its own light and the white is whole.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    edge = Shadow(polygon=((-28225.6, 56990.0), (25769.7, 85285.5), (82360.6, -22705.1), (28365.3, -51000.5)),
+                  light=0.409, penumbra_mm=39.4)
+    lanes = [((-918.9, -1643.5), (-3966.2, 24084.7)), ((2108.0, -1285.0), (-939.3, 24443.2))]
+    pothole = (563.6, 1962.7, FT)
+    img, truth = _frame(H, size=(256, 256), texture="sand", potholes=[(-864.8, 1836.5, FT), pothole],
+                        lane_lines=lanes, spots=[(641.1, 7813.5, 43.5)], shadows=[edge],
+                        light=Light(gain=1.1439, ramp=0.1789, ramp_angle=162.18, offset=0.34), noise=5.75,
+                        blur=0.385, supersample=4, seed=5002006)
+    assert truth.potholes[1].fully_in_view
+    _, match, blobs = detect_potholes(img, cam, model)
+    in_shade = blobs.threshold.shadow[(blobs.threshold.shadow < 0.9) & (blobs.labels == 0)]
+    assert np.median(in_shade) == pytest.approx(0.41, abs=0.08)
+    found = np.column_stack([match.world_x_mm, match.world_y_mm])[match.is_pothole]
+    d = np.hypot(*(found - pothole[:2]).T)
+    assert len(d) and d.min() < 0.03 * np.hypot(*pothole[:2])
+    i = np.flatnonzero(match.is_pothole)[np.argmin(d)]
+    assert match.area_ratio[i] == pytest.approx(1.0, abs=0.12)
+    r_true = np.hypot(pothole[0] - cam.C[0], pothole[1] - cam.C[1])
+    r_found = np.hypot(match.world_x_mm[i] - cam.C[0], match.world_y_mm[i] - cam.C[1])
+    assert r_found == pytest.approx(r_true, rel=0.01)
+
+
+def test_pothole_under_a_band_the_shadow_light_misses_is_completed_by_its_own_white(bundled):
+    # Seed 5005, 800 x 600 camera (f = 700 px), frame 25: a pole's band (0.62 of the light) along a pothole
+    # 6.9 ft ahead near the image's right edge, on asphalt. Beyond the white the band has too little ground
+    # before the edge for its light to be carried in, so only the middle of the shaded white is found (0.53
+    # of the model's area). The model's ellipse fits the piece's outline and the contrast shows round it,
+    # but the light of the shadows says the rest is lit (0.98): it was not completed. The rest is itself
+    # brighter than the lit ground by the white's contrast bar: a white, dimmed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((3866.1, 746.5), (-7197.8, 5868.4), (-7372.1, 5492.0), (3691.8, 370.1)), light=0.618,
+                  penumbra_mm=55.8)
+    lanes = [((-1276.6, -1555.3), (-1902.5, 24345.1)), ((1770.5, -1481.7), (1144.6, 24418.8))]
+    pothole = (888.1, 1911.4, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="asphalt",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     spots=[(-406.7, 4693.6, 99.2), (-1057.4, 5258.6, 96.7)],
+                                     light=Light(gain=1.0838, ramp=0.1375, ramp_angle=75.8, offset=-5.57), noise=2.70,
+                                     blur=0.593, supersample=3, seed=5005025)
+    assert truth.potholes[0].fully_in_view
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.is_present()
+    assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
+    assert match.area_ratio[match.is_pothole][0] == pytest.approx(1.0, abs=0.1)
