@@ -215,11 +215,18 @@ def _measure_along(image, segments, search, step, ds, margin, along_px, floor_si
     deriv = (grid[2 * half:] - grid[:-2 * half]).astype(np.float64)  # (S - 2 half, C), grey per px
     s_d = s[half:len(s) - half]
     inside = np.isfinite(deriv)
+    # A column whose band, or a column it is averaged with, reaches where the image is not (the interpolation's
+    # support past its border: NaN) has no response: filled in, the missing samples would be a false step
+    # beside an edge that runs along the border.
+    needed = np.abs(s_d)[:, None] <= reach[None, :] + ds
+    full = _smooth_along(inside.astype(float), seg, along) > 1.0 - 1e-9  # samples averaged from image only
+    whole = (full | ~needed).all(axis=0)
     deriv = _smooth_along(np.where(inside, deriv, 0.0), seg, along)
     # the noise floor; and never below a twentieth of the strong responses (a noise-free image has no
     # noise, but cubic interpolation rings faintly beside a step)
-    strong = float(np.percentile(np.abs(deriv), 95)) if deriv.size else 0.0
-    floor = max(floor_sigmas * _noise_sigma(deriv, seg, 2 * along + 1), 0.05 * strong)
+    strong = float(np.percentile(np.abs(deriv[:, whole]), 95)) if whole.any() else 0.0
+    floor = max(floor_sigmas * _noise_sigma(deriv, seg, 2 * along + 1, full), 0.05 * strong)
+    deriv[:, ~whole] = 0.0
     fits = []
     for sign in (1.0, -1.0) if polarity is None else (float(polarity),):
         # each polarity's nearest edge: the model does not say which side of an edge is brighter
@@ -257,8 +264,10 @@ def _smooth_along(deriv: np.ndarray, seg: np.ndarray, half: int) -> np.ndarray:
     return (csum[:, hi + 1] - csum[:, lo]) / (hi - lo + 1)[None, :]
 
 
-def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int) -> float:
+def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int, valid: np.ndarray | None = None) -> float:
     """Robust sigma of the averaged derivative's change along the segments, ``lag`` columns apart.
+
+    ``valid`` (the shape of ``deriv``): the samples to use (both of a pair must be).
 
     A straight edge is the same in every column, so the change along a segment is
     noise and texture only (the edges themselves cancel); columns ``lag`` apart have
@@ -268,6 +277,8 @@ def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int) -> float:
         return float("inf")
     same = seg[lag:] == seg[:-lag]
     diff = (deriv[:, lag:] - deriv[:, :-lag])[:, same]
+    if valid is not None:
+        diff = diff[(valid[:, lag:] & valid[:, :-lag])[:, same]]
     if not diff.size:
         return float("inf")
     return 1.4826 * float(np.median(np.abs(diff))) / np.sqrt(2.0)

@@ -87,3 +87,17 @@ def test_measure_along_takes_a_search_width_per_segment():
     segs = np.array([[10.0, 21.5, 110.0, 21.5], [10.0, 21.5, 110.0, 21.5]])
     m = measure_along(img, segs, search_px=np.array([2.0, 1.0]))
     assert abs(m.offset[0] + 1.5) < 0.05 and np.isnan(m.offset[1])
+
+
+def test_an_edge_along_the_image_border_is_not_pulled_off_it():
+    # A step 3 px inside the last row: Lanczos sampling (8 px support) has no value there past the border. Taken as
+    # zeros the missing samples were a false step beside the edge, and the segment was moved 0.8 px off it; now
+    # those columns do not respond and it stays as detected, while the same edge 8 px inside is still refined.
+    for at, seg_y in ((56.0, 56.3), (51.0, 51.3)):
+        img = _image({at: 40.0}, noise=1.0)
+        seg = np.array([[110.0, seg_y, 10.0, seg_y]])  # the darker side on its right, as the detector runs it
+        refined, moved = refine_segments(img, seg)
+        assert np.abs(refined[0, [1, 3]] - at).max() <= 0.3 + 1e-9
+        assert moved[0] == (at < 55.0)
+        if moved[0]:
+            assert np.abs(refined[0, [1, 3]] - at).max() < 0.05
