@@ -115,7 +115,7 @@ def sequence_cameras(camera: Camera, trajectory: Trajectory) -> list[PinholeCame
 
 
 def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_length_px: float = 15.0,
-                    max_log10_nfa: float = 0.0, refine: bool = False, **detector_options) -> list[np.ndarray]:
+                    max_log10_nfa: float = 0.0, refine: bool = True, **detector_options) -> list[np.ndarray]:
     """The significant lines of each frame, in ideal pixels.
 
     A frame through a distorting lens is undistorted before its lines are

@@ -410,7 +410,7 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
 
 
 def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reach_px: float,
-                         own_px: float = 2.0, max_angle_deg: float = 2.0, merged: bool = False) -> np.ndarray:
+                         own_px: float = 2.0, max_angle_deg: float = 2.0, merged: bool = True) -> np.ndarray:
     """(T, F) bool: where another line of the frame runs parallel to a track's observation, within ``reach_px``.
 
     Two parallel edges closer than the blur can resolve pull each other's

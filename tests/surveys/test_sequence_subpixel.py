@@ -61,3 +61,5 @@ def test_refined_lines_lie_nearer_their_edges_than_the_detectors():
     after = np.concatenate([_errors(s, t) for s, t in zip(refined, truth)])
     assert len(before) >= 15 and len(after) >= 15
     assert np.median(after) < 0.7 * np.median(before)  # 0.13 px before, 0.06 px after
+    # The survey refines its lines by default (docs/benchmarks.md, "The refinement switched on").
+    assert all(np.array_equal(a, b) for a, b in zip(detect_sequence(seq.images, cameras), refined))

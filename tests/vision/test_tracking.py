@@ -140,7 +140,7 @@ def _beside(seg, px):
     return seg + np.tile(px * n, 2)
 
 
-def _edge_with_a_neighbour(merged: bool):
+def _edge_with_a_neighbour(merged: bool | None):
     """Tracks of the sequence, edge 0's track, and the crowding with a parallel edge beside edge 0.
 
     The parallel edge lies 4 px beside edge 0 in frames 2 and 6 (undetected in between) and 9 px away in
@@ -155,7 +155,8 @@ def _edge_with_a_neighbour(merged: bool):
     t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
     for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)):
         frames[f] = np.vstack([frames[f], _beside(_image(P[f], _EDGES[0]), px)])
-    return tracks, t, crowded_observations(tracks, frames, reach_px=6.0, merged=merged)
+    options = {} if merged is None else {"merged": merged}
+    return tracks, t, crowded_observations(tracks, frames, reach_px=6.0, **options)
 
 
 def test_an_observation_with_a_parallel_edge_close_beside_it_is_crowded():
@@ -171,3 +172,5 @@ def test_views_on_from_a_crowded_run_with_no_neighbour_left_beside_them_are_crow
     tracks, t, crowded = _edge_with_a_neighbour(merged=True)
     assert np.flatnonzero(crowded[t]).tolist() == [1, 2, 3, 4, 5, 6, 7]
     assert not crowded[np.arange(len(tracks)) != t].any()
+    # The default, since the survey's lines are refined onto their edges (docs/benchmarks.md).
+    assert np.array_equal(_edge_with_a_neighbour(merged=None)[2], crowded)
