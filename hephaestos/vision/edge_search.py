@@ -215,22 +215,20 @@ def _measure_along(image, segments, search, step, ds, margin, along_px, floor_si
     deriv = (grid[2 * half:] - grid[:-2 * half]).astype(np.float64)  # (S - 2 half, C), grey per px
     s_d = s[half:len(s) - half]
     inside = np.isfinite(deriv)
-    # A column whose band, or a column it is averaged with, reaches where the image is not (the interpolation's
-    # support past its border: NaN) has no response: filled in, the missing samples would be a false step
-    # beside an edge that runs along the border.
-    needed = np.abs(s_d)[:, None] <= reach[None, :] + ds
+    # A sample averaged from any sample where the image is not (the interpolation's support past its border:
+    # NaN) has no response, and no peak is taken beside one: filled in, the missing samples would be a false
+    # step beside an edge that runs along the border. The rest of its column still responds.
     full = _smooth_along(inside.astype(float), seg, along) > 1.0 - 1e-9  # samples averaged from image only
-    whole = (full | ~needed).all(axis=0)
     deriv = _smooth_along(np.where(inside, deriv, 0.0), seg, along)
     # the noise floor; and never below a twentieth of the strong responses (a noise-free image has no
     # noise, but cubic interpolation rings faintly beside a step)
-    strong = float(np.percentile(np.abs(deriv[:, whole]), 95)) if whole.any() else 0.0
+    strong = float(np.percentile(np.abs(deriv[full]), 95)) if full.any() else 0.0
     floor = max(floor_sigmas * _noise_sigma(deriv, seg, 2 * along + 1, full), 0.05 * strong)
-    deriv[:, ~whole] = 0.0
+    deriv[~full] = 0.0
     fits = []
     for sign in (1.0, -1.0) if polarity is None else (float(polarity),):
         # each polarity's nearest edge: the model does not say which side of an edge is brighter
-        col_s, col_v = _nearest_peaks(sign * deriv, s_d, floor, reach)
+        col_s, col_v = _nearest_peaks(sign * deriv, s_d, floor, reach, full)
         fits.append(_fit(seg, t, col_s, col_v, np.full(m, sign), m, floor, inlier_px))
     return fits[0] if len(fits) == 1 else _choose(fits[0], fits[1], min_fraction)
 
@@ -284,14 +282,18 @@ def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int, valid: np.ndarray
     return 1.4826 * float(np.median(np.abs(diff))) / np.sqrt(2.0)
 
 
-def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: np.ndarray):
+def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: np.ndarray,
+                   valid: np.ndarray | None = None):
     """Per column, the sub-sample offset and value of the local maximum above ``floor`` nearest s = 0, within
-    the column's ``search`` (C,)."""
+    the column's ``search`` (C,); with ``valid`` (the shape of ``signed``), only where it and both its
+    neighbours are valid (the parabola through them is the image's own)."""
     c = signed.shape[1]
     if signed.shape[0] < 3 or not c:
         return np.full(c, np.nan), np.full(c, np.nan)
     mid = signed[1:-1]
     peak = (mid >= signed[:-2]) & (mid > signed[2:]) & (mid > floor) & (np.abs(s[1:-1])[:, None] <= search[None, :])
+    if valid is not None:
+        peak &= valid[1:-1] & valid[:-2] & valid[2:]
     dist = np.where(peak, np.abs(s[1:-1])[:, None], np.inf)
     row = dist.argmin(axis=0)  # index into mid
     ok = np.isfinite(dist[row, np.arange(c)])

@@ -98,3 +98,15 @@ def test_measure_along_finds_a_rendered_seam_within_a_pixel(record):
         moved = truth + shift * np.concatenate([n, n])
         mm = measure_along(image, moved, search_px=8.0)
         assert abs(mm.offset[0] + shift) <= 1.0
+
+
+def test_a_band_reaching_past_the_border_still_finds_an_edge_inside_it():
+    # A vertical step 6 px inside the left border, searched 10 px either side: the band's outer samples have
+    # no value, but the edge's own do, so it is found along the whole segment (columns whose band left the
+    # image were dropped whole, and guided seams near the border were lost).
+    y, x = np.mgrid[0:80, 0:60].astype(float)
+    erf = np.vectorize(math.erf)
+    img = (100.0 + 30.0 * 0.5 * (1.0 + erf((x - 6.0) / np.sqrt(2.0)))).astype(np.float32)
+    m = measure_along(img, np.array([[6.0, 10.0, 6.0, 70.0]]), search_px=10.0)
+    assert m.fraction[0] > 0.9
+    assert abs(m.offset[0]) < 0.05
