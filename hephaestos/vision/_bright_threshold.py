@@ -90,10 +90,13 @@ def _block_medians(grey: np.ndarray, exclude: np.ndarray | None = None):
     return med, yc.ravel(), xc.ravel()
 
 
-def _background(grey: np.ndarray, exclude: np.ndarray | None = None) -> np.ndarray:
-    """Smooth illumination: block medians (of the pixels not excluded) fitted robustly by a quadratic surface."""
+def _background(grey: np.ndarray, exclude: np.ndarray | None = None, blocks=None) -> np.ndarray:
+    """Smooth illumination: block medians (of the pixels not excluded) fitted robustly by a quadratic surface.
+
+    ``blocks``: what ``_block_medians(grey, exclude)`` returns, when the caller has it already.
+    """
     h, w = grey.shape
-    med, yc, xc = _block_medians(grey, exclude)
+    med, yc, xc = _block_medians(grey, exclude) if blocks is None else blocks
     sx, sy = 2.0 / w, 2.0 / h  # coordinates scaled to about [-1, 1] for conditioning
     X, Y = xc * sx - 1, yc * sy - 1
     A = np.column_stack([np.ones_like(X), X, Y, X * X, X * Y, Y * Y])
@@ -248,10 +251,10 @@ def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_con
     exclude = shade | (cv2.dilate(white.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
     if ground is not None:
         exclude |= ~np.asarray(ground, bool)
-    med, yc, xc = _block_medians(g, exclude)
+    med, yc, xc = blocks = _block_medians(g, exclude)
     ok = np.isfinite(med)
     if ok.sum() >= 6:
-        lit = _background(g, exclude)
+        lit = _background(g, exclude, blocks)
         rows, cols = yc[ok].astype(int), xc[ok].astype(int)
 
         def misfit(s):  # how far the lit ground's blocks typically lie from the surface, relative

@@ -224,7 +224,6 @@ def _measure_along(image, segments, search, step, ds, margin, along_px, floor_si
     # noise, but cubic interpolation rings faintly beside a step)
     strong = float(np.percentile(np.abs(deriv[full]), 95)) if full.any() else 0.0
     floor = max(floor_sigmas * _noise_sigma(deriv, seg, 2 * along + 1, full), 0.05 * strong)
-    deriv[~full] = 0.0
     fits = []
     for sign in (1.0, -1.0) if polarity is None else (float(polarity),):
         # each polarity's nearest edge: the model does not say which side of an edge is brighter
@@ -262,7 +261,7 @@ def _smooth_along(deriv: np.ndarray, seg: np.ndarray, half: int) -> np.ndarray:
     return (csum[:, hi + 1] - csum[:, lo]) / (hi - lo + 1)[None, :]
 
 
-def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int, valid: np.ndarray | None = None) -> float:
+def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int, valid: np.ndarray) -> float:
     """Robust sigma of the averaged derivative's change along the segments, ``lag`` columns apart.
 
     ``valid`` (the shape of ``deriv``): the samples to use (both of a pair must be).
@@ -274,26 +273,22 @@ def _noise_sigma(deriv: np.ndarray, seg: np.ndarray, lag: int, valid: np.ndarray
     if deriv.shape[1] <= lag:
         return float("inf")
     same = seg[lag:] == seg[:-lag]
-    diff = (deriv[:, lag:] - deriv[:, :-lag])[:, same]
-    if valid is not None:
-        diff = diff[(valid[:, lag:] & valid[:, :-lag])[:, same]]
+    diff = (deriv[:, lag:] - deriv[:, :-lag])[:, same][(valid[:, lag:] & valid[:, :-lag])[:, same]]
     if not diff.size:
         return float("inf")
     return 1.4826 * float(np.median(np.abs(diff))) / np.sqrt(2.0)
 
 
-def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: np.ndarray,
-                   valid: np.ndarray | None = None):
+def _nearest_peaks(signed: np.ndarray, s: np.ndarray, floor: float, search: np.ndarray, valid: np.ndarray):
     """Per column, the sub-sample offset and value of the local maximum above ``floor`` nearest s = 0, within
-    the column's ``search`` (C,); with ``valid`` (the shape of ``signed``), only where it and both its
-    neighbours are valid (the parabola through them is the image's own)."""
+    the column's ``search`` (C,), only where ``valid`` (the shape of ``signed``) holds at it and both its
+    neighbours (the parabola through them is the image's own)."""
     c = signed.shape[1]
     if signed.shape[0] < 3 or not c:
         return np.full(c, np.nan), np.full(c, np.nan)
     mid = signed[1:-1]
     peak = (mid >= signed[:-2]) & (mid > signed[2:]) & (mid > floor) & (np.abs(s[1:-1])[:, None] <= search[None, :])
-    if valid is not None:
-        peak &= valid[1:-1] & valid[:-2] & valid[2:]
+    peak &= valid[1:-1] & valid[:-2] & valid[2:]
     dist = np.where(peak, np.abs(s[1:-1])[:, None], np.inf)
     row = dist.argmin(axis=0)  # index into mid
     ok = np.isfinite(dist[row, np.arange(c)])
