@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass
 
 import cv2
 import numpy as np
+from numba import njit
 
 __all__ = [
     "ImageRefused",
@@ -130,8 +131,41 @@ def grey_range(grey: np.ndarray, percentiles: tuple[float, float] = DEFAULT_PERC
     (1.0, 99.0)
     """
     array = _as_grey(grey, "grey_range")
-    low, high = np.percentile(array, percentiles)
+    counts, whole = _whole_counts(array.ravel())
+    if not whole:
+        low, high = np.percentile(array, percentiles)
+        return float(low), float(high)
+    return _counted_percentiles(counts, array.size, percentiles)
+
+
+def _counted_percentiles(counts: np.ndarray, n: int, percentiles: tuple[float, float]) -> tuple[float, float]:
+    """``np.percentile`` (linear method) of ``n`` whole numbers given as counts per value, the same floats.
+
+    Camera frames are whole grey levels: their order statistics come from a
+    cumulative histogram instead of a partition of every pixel (about ten
+    times faster at 512x512). The interpolation between the two neighbouring
+    order statistics is numpy's own, so the results are identical.
+    """
+    virtual = (n - 1) * np.true_divide(np.asarray(percentiles, np.float64), 100)
+    previous = np.floor(virtual)
+    ranks = np.concatenate([previous, np.minimum(previous + 1, n - 1)]).astype(np.int64)
+    values = np.searchsorted(np.cumsum(counts), ranks, side="right").astype(np.float32)
+    a, b = values[:2], values[2:]
+    gamma = virtual - previous
+    step = b - a
+    low, high = np.where(gamma < 0.5, a + step * gamma, b - step * (1 - gamma))
     return float(low), float(high)
+
+
+@njit(cache=True, nogil=True)
+def _whole_counts(values):
+    """Counts of each whole value 0..65535 in ``values`` (float32), and whether every value is one."""
+    counts = np.zeros(65536, np.int64)
+    for v in values:
+        if not (v >= 0.0 and v < 65536.0 and v == np.floor(v)):
+            return counts, False
+        counts[int(v)] += 1
+    return counts, True
 
 
 def stretch(

@@ -38,6 +38,22 @@ def test_stretch_linear_maps_a_narrow_range_onto_the_full_scale():
     assert out.min() > -10 and out.max() < 265
 
 
+@pytest.mark.parametrize("low, high", [(0, 256), (100, 104), (0, 65536), (7, 8)])
+def test_grey_range_of_whole_grey_levels_is_numpys_percentile(low, high):
+    # Whole grey levels take the histogram path; its floats must be np.percentile's exactly.
+    rng = np.random.default_rng(low)
+    for trial in range(60):
+        grey = rng.integers(low, high, rng.integers(1, 40, 2)).astype(np.float32)
+        percentiles = (1.0, 99.0) if trial % 3 == 0 else tuple(sorted(rng.uniform(0, 100, 2)))
+        expected = tuple(float(v) for v in np.percentile(grey, percentiles))
+        assert grey_range(grey, percentiles) == expected
+
+
+@pytest.mark.parametrize("grey", [np.array([[0.5, 3.0, 4.0]]), np.array([[-1.0, 2.0, 9.0]]), np.array([[1.0, 70000.0]])])
+def test_grey_range_of_other_values_falls_back_to_numpy(grey):
+    assert grey_range(grey, (10.0, 90.0)) == tuple(float(v) for v in np.percentile(grey.astype(np.float32), (10.0, 90.0)))
+
+
 def test_stretch_leaves_a_broad_image_alone():
     grey = _scene(10, 240)
     assert grey_range(grey)[1] - grey_range(grey)[0] > 128
