@@ -295,8 +295,9 @@ def detect_lines(
     Raises
     ------
     ValueError
-        For an image that is not 2-D and numeric, or a parameter out of range
-        (the message names the parameter).
+        For an image that is not 2-D and numeric, a parameter out of range
+        (the message names the parameter), or ``bars`` or ``bridges`` True
+        without ``noise``.
 
     References
     ----------
@@ -334,6 +335,9 @@ def detect_lines(
     )
     if noise is not None and not isinstance(noise, NoiseLevel):
         raise ValueError(f"noise must be a NoiseLevel or None, got {type(noise).__name__}")
+    for step in ("bars", "bridges"):
+        if parameters[step] and noise is None:
+            raise ValueError(f"{step}=True needs the image's noise level: pass noise (measure_noise) or leave {step} unset")
     grey = as_grey(grey)
     gradient = compute_gradient(grey)
     if parameters["min_gradient"] is None:
@@ -362,7 +366,7 @@ def detect_lines(
         )
     if parameters["bars"] is None:
         parameters["bars"] = parameters["coarse"] and noise is not None
-    if parameters["bars"] and noise is not None:
+    if parameters["bars"]:
         pixels, pixel_labels, values, fit = add_bar_sides(
             grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient
         )
@@ -373,7 +377,7 @@ def detect_lines(
         fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints))
     if parameters["bridges"] is None:
         parameters["bridges"] = noise is not None
-    if parameters["bridges"] and noise is not None:  # step 5e
+    if parameters["bridges"]:  # step 5e
         fit = replace(fit, endpoints=bridge_gaps(gradient, fit.endpoints, noise.gradient, spacing=parameters["nfa_spacing"],
                                                  n_sectors=parameters["n_sectors"]))
     labels = pixels.image(pixel_labels)

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import pytest
 
 from hephaestos.geometry.matching import score_segments
 from hephaestos.simulation.families import family_scene
 from hephaestos.vision.bridges import bridge_candidates, bridge_gaps
+from hephaestos.vision.detector import detect_lines
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
 
@@ -90,3 +92,10 @@ def test_on_a_cluttered_scene_the_bridges_find_more_of_the_edges():
     after = score_segments(with_bridges.endpoints, scene.truth_segments)
     assert after.recall > before.recall + 0.03
     assert after.precision > before.precision
+
+
+@pytest.mark.parametrize("step", ["bridges", "bars"])
+def test_asking_for_a_step_that_needs_the_noise_without_it_is_an_error(step):
+    # Before, the step was skipped silently and the parameters still said True.
+    with pytest.raises(ValueError, match=f"{step}=True needs the image's noise level"):
+        detect_lines(np.full((32, 32), 100.0, np.float32), **{step: True})
