@@ -54,10 +54,12 @@ the table in docs/benchmarks.md is of the held-out seeds 10 and 11 (the default)
 With ``--generated N`` the random panels of
 ``hephaestos.simulation.random_workpieces`` (seeds 300 to 300 + N - 1: two
 plates, a butt seam, 2-5 stiffeners, walls, brackets) join the bundled
-workpieces (``--only-generated``: instead of them).
+workpieces (``--only-generated``: instead of them). ``--first-panel K`` takes
+the panels of seeds K to K + N - 1 instead: panels to tune on, away from the
+held-out 300-303.
 
 Command: ``python benchmarks/bench_sequences.py [--seeds 10 11 12] [--trajectory sweep|arc|both]
-[--generated N [--only-generated]]``
+[--generated N [--only-generated] [--first-panel K]]``
 """
 
 from __future__ import annotations
@@ -271,11 +273,13 @@ def main() -> None:
     ap.add_argument("--trajectory", choices=["sweep", "arc", "both"], default="both")
     ap.add_argument("--generated", type=int, default=0, metavar="N",
                     help="Add N random panels (hephaestos.simulation.random_workpieces, seeds 300...).")
+    ap.add_argument("--first-panel", type=int, default=300, metavar="K",
+                    help="The panels' first seed (default 300, whose panels the held-out tables use).")
     ap.add_argument("--only-generated", action="store_true", help="Leave the bundled workpieces out.")
     args = ap.parse_args()
     fx = bundled_fixture()
     cams = {c.name: c for c in fx.cameras}
-    wps = ([] if args.only_generated else list(fx.workpieces)) + [random_workpiece(300 + i)[0]
+    wps = ([] if args.only_generated else list(fx.workpieces)) + [random_workpiece(args.first_panel + i)[0]
                                                                   for i in range(args.generated)]
     wps = [w for w in wps if not args.workpieces or w.code in args.workpieces]
     # Warm up the detector's compiled kernels so that the timing is of the work.
