@@ -136,10 +136,17 @@ def bridge_candidates(
 def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
     """Compiled: per line the nearest line ahead on its edge (-1: none), the gap along it, the gap's z-score and tail.
 
-    A line's candidates are the lines within +-tol of its direction: a window
-    of the directions sorted and laid out three times (-2 pi, 0, +2 pi, so
-    that no window wraps), their starts and directions copied in that order,
-    so the cost follows the lines, not their square.
+    A line's candidates are the lines within +-tol of its direction whose
+    start lies within reach of its end: the starts are binned in square cells
+    of that reach, each cell's lines in the order of their directions, so a
+    line looks at the few cells about its end and, in each, binary-searches
+    the window of directions. The cost follows the lines, not their square.
+
+    The directions' window is that of the directions sorted and laid out
+    three times (-2 pi, 0, +2 pi, so that no window wraps): copy ``k`` of
+    line ``j`` is a candidate when ``angle[j] + (k - 1) 2 pi`` lies within
+    ``angle[i] -+ tol``. Of the candidates at the least gap the last in that
+    layout's order (copy, then rank of direction) is taken.
     """
     n = endpoints.shape[0]
     length = np.empty(n)
@@ -152,41 +159,97 @@ def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
             unit[i, 0], unit[i, 1] = dx / length[i], dy / length[i]
         angle[i] = math.atan2(dy, dx)
     order = np.argsort(angle)
-    lines = np.empty(3 * n, np.int64)
-    ahead = np.empty(3 * n)
-    starts = np.empty((3 * n, 2))
-    units = np.empty((3 * n, 2))
-    for k in range(3):
-        for m in range(n):
-            j = order[m]
-            b = k * n + m
-            lines[b] = j
-            ahead[b] = angle[j] + (k - 1) * 2.0 * math.pi
-            starts[b, 0], starts[b, 1] = endpoints[j, 0], endpoints[j, 1]
-            units[b, 0], units[b, 1] = unit[j, 0], unit[j, 1]
-    lo = np.searchsorted(ahead, angle - tol)
-    hi = np.searchsorted(ahead, angle + tol, side="right")
+    rank = np.empty(n, np.int64)
+    for m in range(n):
+        rank[order[m]] = m
+    slope = math.tan(tol)
+    # A candidate's start lies within `reach` of the end: ahead by at most max_gap, across by at most `allowed`.
+    across = max(_ACROSS, max_gap * slope)
+    reach = math.hypot(max_gap, across) + 1.0
+    x0, y0, x1, y1 = 0.0, 0.0, 0.0, 0.0
+    if n > 0:
+        x0, x1 = endpoints[:, 0].min(), endpoints[:, 0].max()
+        y0, y1 = endpoints[:, 1].min(), endpoints[:, 1].max()
+    # One cell (every line a candidate by direction alone) where the ends or the reach are not finite.
+    cell = reach
+    finite = np.isfinite(endpoints).all() and math.isfinite(reach) and x1 - x0 < 1e15 and y1 - y0 < 1e15
+    if not finite:
+        cell = np.inf
+    else:
+        # At most about 4 n + 16 cells, however far apart the starts lie.
+        while (math.floor((x1 - x0) / cell) + 1.0) * (math.floor((y1 - y0) / cell) + 1.0) > 4.0 * n + 16.0:
+            cell *= 2.0
+    nx = int(math.floor((x1 - x0) / cell)) + 1 if finite else 1
+    ny = int(math.floor((y1 - y0) / cell)) + 1 if finite else 1
+    # Lines by cell of their start, in each cell in the order of their directions (a counting sort of `order`).
+    of_cell = np.zeros(n, np.int64)
+    if finite:
+        for i in range(n):
+            cx = min(int(math.floor((endpoints[i, 0] - x0) / cell)), nx - 1)
+            cy = min(int(math.floor((endpoints[i, 1] - y0) / cell)), ny - 1)
+            of_cell[i] = cy * nx + cx
+    cell_start = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        cell_start[of_cell[i] + 1] += 1
+    for c in range(nx * ny):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    binned = np.empty(n, np.int64)
+    binned_angle = np.empty(n)
+    for m in range(n):
+        j = order[m]
+        c = of_cell[j]
+        binned[fill[c]] = j
+        binned_angle[fill[c]] = angle[j]
+        fill[c] += 1
     partner = np.full(n, -1, np.int64)
     gaps = np.zeros(n)
     zs = np.zeros(n)
     tails = np.ones(n)
-    slope = math.tan(tol)
     for i in range(n):
         if length[i] <= 0:
             continue
         ex, ey, ux, uy = endpoints[i, 2], endpoints[i, 3], unit[i, 0], unit[i, 1]
-        best, best_gap = -1, max_gap
-        for b in range(lo[i], hi[i]):
-            sx, sy = starts[b, 0] - ex, starts[b, 1] - ey
-            gap = sx * ux + sy * uy
-            if gap <= 0.5 or gap > best_gap:
+        lowest, highest = angle[i] - tol, angle[i] + tol
+        best, best_gap, best_key = -1, max_gap, -1
+        cx0, cx1, cy0, cy1 = 0, 0, 0, 0
+        if finite:
+            # The cells under the box of the rectangle ahead (0 .. max_gap along, -+ across), 1 px wider.
+            ax, ay = abs(uy) * across, abs(ux) * across
+            left, right = ex + min(0.0, max_gap * ux) - ax - 1.0, ex + max(0.0, max_gap * ux) + ax + 1.0
+            top, bottom = ey + min(0.0, max_gap * uy) - ay - 1.0, ey + max(0.0, max_gap * uy) + ay + 1.0
+            cx0 = max(int(math.floor(max((left - x0) / cell, -1.0))), 0)
+            cx1 = min(int(math.floor(min((right - x0) / cell, nx))), nx - 1)
+            cy0 = max(int(math.floor(max((top - y0) / cell, -1.0))), 0)
+            cy1 = min(int(math.floor(min((bottom - y0) / cell, ny))), ny - 1)
+        for k in range(3):
+            shift = (k - 1) * 2.0 * math.pi
+            # The window with a margin (the directions lie in -pi .. pi); each candidate is then
+            # tested as the layout tests it.
+            below, above = lowest - shift - 1e-9, highest - shift + 1e-9
+            if above < -4.0 or below > 4.0:
                 continue
-            allowed = max(_ACROSS, gap * slope)
-            if abs(sy * ux - sx * uy) > allowed or abs(sy * units[b, 0] - sx * units[b, 1]) > allowed:
-                continue
-            j = lines[b]
-            if j != i and length[j] > 0:
-                best, best_gap = j, gap
+            for cy in range(cy0, cy1 + 1):
+                for cx in range(cx0, cx1 + 1):
+                    c = cy * nx + cx
+                    b, last = _window(binned_angle, cell_start[c], cell_start[c + 1], below, above)
+                    for b in range(b, last):
+                        j = binned[b]
+                        ahead = angle[j] + shift
+                        if ahead < lowest or ahead > highest:
+                            continue
+                        sx, sy = endpoints[j, 0] - ex, endpoints[j, 1] - ey
+                        gap = sx * ux + sy * uy
+                        if gap <= 0.5 or gap > best_gap:
+                            continue
+                        key = k * n + rank[j]
+                        if gap == best_gap and key < best_key:
+                            continue
+                        allowed = max(_ACROSS, gap * slope)
+                        if abs(sy * ux - sx * uy) > allowed or abs(sy * unit[j, 0] - sx * unit[j, 1]) > allowed:
+                            continue
+                        if j != i and length[j] > 0:
+                            best, best_gap, best_key = j, gap, key
         if best < 0:
             continue
         bx, by = endpoints[best, 0] - ex, endpoints[best, 1] - ey
@@ -202,3 +265,24 @@ def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
         zs[i] = total / count * math.sqrt(best_gap / spacing) / noise
         tails[i] = 0.5 * math.erfc(zs[i] / math.sqrt(2.0))
     return partner, gaps, zs, tails
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _window(values, begin, end, below, above):
+    """``begin + searchsorted(values[begin:end], below)`` and the same of ``above`` (side right), without a view."""
+    lo, hi = begin, end
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if values[mid] < below:
+            lo = mid + 1
+        else:
+            hi = mid
+    first = lo
+    hi = end
+    while lo < hi:
+        mid = (lo + hi) >> 1
+        if values[mid] <= above:
+            lo = mid + 1
+        else:
+            hi = mid
+    return first, lo

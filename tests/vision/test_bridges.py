@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import cv2
 import numpy as np
 
@@ -90,3 +92,88 @@ def test_on_a_cluttered_scene_the_bridges_find_more_of_the_edges():
     after = score_segments(with_bridges.endpoints, scene.truth_segments)
     assert after.recall > before.recall + 0.03
     assert after.precision > before.precision
+
+
+def _partners_by_brute_force(endpoints: np.ndarray, max_angle_deg: float = 7.5, max_gap: float = 64.0) -> np.ndarray:
+    """Each line's partner as the search over every pair defines it (-1: none).
+
+    The candidates of line i: copy k of line j (its direction + (k - 1) 2 pi, the directions'
+    layout three times over) within +-tol of i's direction; ahead of i's end by more than 0.5 px
+    and at most max_gap, across both lines within 1.5 px or the angle; the least gap wins, and
+    of equal gaps the last in the layout's order (copy, then rank of direction).
+    """
+    tol, slope = math.radians(max_angle_deg), math.tan(math.radians(max_angle_deg))
+    d = endpoints[:, 2:] - endpoints[:, :2]
+    length = np.hypot(d[:, 0], d[:, 1])
+    unit = np.where(length[:, None] > 0, d / np.where(length > 0, length, 1.0)[:, None], 0.0)
+    angle = np.arctan2(d[:, 1], d[:, 0])
+    rank = np.empty(len(angle), np.int64)
+    rank[np.argsort(angle, kind="stable")] = np.arange(len(angle))
+    partner = np.full(len(endpoints), -1)
+    for i in range(len(endpoints)):
+        if length[i] <= 0:
+            continue
+        best = (max_gap, -1, -1)  # gap, key, line
+        for j in range(len(endpoints)):
+            for k in range(3):
+                ahead = angle[j] + (k - 1) * 2.0 * math.pi
+                if j == i or length[j] <= 0 or not angle[i] - tol <= ahead <= angle[i] + tol:
+                    continue
+                s = endpoints[j, :2] - endpoints[i, 2:]
+                gap = s[0] * unit[i, 0] + s[1] * unit[i, 1]
+                allowed = max(1.5, gap * slope)
+                if gap <= 0.5 or gap > best[0] or abs(s[1] * unit[i, 0] - s[0] * unit[i, 1]) > allowed \
+                        or abs(s[1] * unit[j, 0] - s[0] * unit[j, 1]) > allowed:
+                    continue
+                key = k * len(endpoints) + rank[j]
+                if gap < best[0] or key > best[1]:
+                    best = (gap, key, j)
+        partner[i] = best[2]
+    return partner
+
+
+def _crafted_pieces() -> np.ndarray:
+    """Pieces whose partners lie at the grid search's cell boundaries, the gap's and angle's limits, and the wrap at pi."""
+    cell = math.hypot(64.0, 64.0 * math.tan(math.radians(7.5))) + 1.0  # the search's cell: the reach of a gap
+    x0, y0 = 20.0, 30.0  # the least start: the cells' origin
+    lines = [[x0, y0, x0 - 5.0, y0 - 5.0]]
+    for c in range(1, 5):
+        edge = x0 + c * cell  # a cell boundary in x, and in y
+        for dx in (-1e-9, 0.0, 1e-9, -0.3, 0.7):
+            # Horizontal, left to right: the next piece starts on the boundary (ends just before it).
+            lines.append([edge - 40.0 + dx, y0 + 10.0 * c, edge - 3.0 + dx, y0 + 10.0 * c])
+            lines.append([edge + dx, y0 + 10.0 * c + 0.2, edge + 30.0 + dx, y0 + 10.0 * c + 0.2])
+            # Vertical, upward, and leftward (directions -pi/2 and +-pi) across the y and x boundaries.
+            lines.append([x0 + 15.0 * c, edge + 35.0 + dx, x0 + 15.0 * c, edge + 60.0 * dx + 1.0])
+            lines.append([x0 + 15.0 * c + 1.0, edge - 20.0 + dx, x0 + 15.0 * c + 1.0, edge - 50.0])
+            lines.append([edge + 50.0, y0 + 200.0 + c, edge + 10.0 + dx, y0 + 200.0 + c + 1e-7])
+            lines.append([edge + 9.0 + dx, y0 + 200.0 + c - 1e-7, edge - 30.0, y0 + 200.0 + c])
+    # Diagonal chains with gaps of just under and over 64 px, and across offsets at the angle's limit.
+    for g, across in ((63.9, 0.0), (64.1, 0.0), (20.0, 1.49), (20.0, 1.51), (40.0, 40.0 * math.tan(math.radians(7.4)))):
+        u = np.array([math.cos(0.6), math.sin(0.6)])
+        n = np.array([-u[1], u[0]])
+        a = np.array([x0 + 300.0, y0 + 10.0 * g / 10]) + 3.0 * across * n
+        b = a + 50.0 * u
+        c = b + g * u + across * n
+        lines += [[*a, *b], [*c, *(c + 30.0 * u)]]
+    # Two pieces at one gap exactly, of different directions: the tie.
+    lines += [[400.0, 400.0, 430.0, 400.0], [450.0, 400.0, 480.0, 400.5], [450.0, 400.0, 480.0, 399.5]]
+    return np.array(lines)
+
+
+def test_the_grid_search_finds_the_partners_the_search_over_every_pair_finds():
+    flat = compute_gradient(np.zeros((600, 600), np.float32))
+    rng = np.random.default_rng(12)
+    crafted = _crafted_pieces()
+    chains = crafted[rng.permutation(len(crafted))]
+    scattered = rng.uniform(0.0, 600.0, (300, 4))
+    snapped = np.round(rng.uniform(0.0, 600.0, (300, 4)) / 8.0) * 8.0  # many exact directions, starts on a lattice
+    for endpoints in (crafted, chains, scattered, snapped, np.concatenate([crafted, scattered, snapped])):
+        for angle, gap in ((7.5, 64.0), (30.0, 20.0), (120.0, 64.0)):
+            first, second, *_ = bridge_candidates(flat, endpoints, 1.0, max_angle_deg=angle, max_gap=gap)
+            found = np.full(len(endpoints), -1)
+            found[first] = second
+            expected = _partners_by_brute_force(endpoints, angle, gap)
+            np.testing.assert_array_equal(found, expected)
+            if endpoints is crafted and angle == 7.5:
+                assert np.sum(expected >= 0) > 40  # the crafted pieces do find partners
