@@ -110,25 +110,20 @@ def _partners_by_brute_force(endpoints: np.ndarray, max_angle_deg: float = 7.5, 
     rank = np.empty(len(angle), np.int64)
     rank[np.argsort(angle, kind="stable")] = np.arange(len(angle))
     partner = np.full(len(endpoints), -1)
-    for i in range(len(endpoints)):
-        if length[i] <= 0:
-            continue
-        best = (max_gap, -1, -1)  # gap, key, line
-        for j in range(len(endpoints)):
-            for k in range(3):
-                ahead = angle[j] + (k - 1) * 2.0 * math.pi
-                if j == i or length[j] <= 0 or not angle[i] - tol <= ahead <= angle[i] + tol:
-                    continue
-                s = endpoints[j, :2] - endpoints[i, 2:]
-                gap = s[0] * unit[i, 0] + s[1] * unit[i, 1]
-                allowed = max(1.5, gap * slope)
-                if gap <= 0.5 or gap > best[0] or abs(s[1] * unit[i, 0] - s[0] * unit[i, 1]) > allowed \
-                        or abs(s[1] * unit[j, 0] - s[0] * unit[j, 1]) > allowed:
-                    continue
-                key = k * len(endpoints) + rank[j]
-                if gap < best[0] or key > best[1]:
-                    best = (gap, key, j)
-        partner[i] = best[2]
+    shifted = angle[None, :] + (np.arange(3)[:, None] - 1) * 2.0 * math.pi  # (copy k, line j)
+    key = np.arange(3)[:, None] * len(endpoints) + rank[None, :]
+    for i in np.flatnonzero(length > 0):
+        s = endpoints[:, :2] - endpoints[i, 2:]  # every line's start from i's end
+        gap = s[:, 0] * unit[i, 0] + s[:, 1] * unit[i, 1]
+        allowed = np.maximum(1.5, gap * slope)
+        ok = (gap > 0.5) & (gap <= max_gap) & (length > 0) & (np.arange(len(endpoints)) != i)
+        ok &= (np.abs(s[:, 1] * unit[i, 0] - s[:, 0] * unit[i, 1]) <= allowed)
+        ok &= (np.abs(s[:, 1] * unit[:, 0] - s[:, 0] * unit[:, 1]) <= allowed)
+        ok = ok[None, :] & (angle[i] - tol <= shifted) & (shifted <= angle[i] + tol)
+        if ok.any():
+            least = gap[ok.any(axis=0)].min()
+            tied = ok & (gap == least)[None, :]
+            partner[i] = np.argmax(np.where(tied, key, -1)) % len(endpoints)
     return partner
 
 
@@ -161,6 +156,33 @@ def _crafted_pieces() -> np.ndarray:
     return np.array(lines)
 
 
+def _pairs_at_the_box_edges() -> np.ndarray:
+    """Pairs whose second piece starts at a far edge of the rectangle ahead, one cell from the first's end.
+
+    The search looks in the cells under the box of the rectangle ahead of a line's end (0 .. 64 px
+    along, up to 8.4 px across, 1 px wider); here each edge of that box lies within a few px of a
+    cell boundary, with the partner on the far side of it.
+    """
+    cell = math.hypot(64.0, 64.0 * math.tan(math.radians(7.5))) + 1.0  # the search's cells (origin: the least start)
+    lines = [[0.0, 0.0, -3.0, -3.0]]  # its start at (0, 0): the cells' origin
+    for k in range(2, 9):  # every start at x, y >= 0
+        c, o = k * cell, 2.5 * k * cell  # a cell boundary; another line of cells, away from the others
+        down, right = np.array([0.0, 1.0]), np.array([1.0, 0.0])
+        for end, unit, start in (
+            ((c + 7.0, o), down, (c - 1.3, o + 63.5)),  # across to the left, 8.3 px at a gap of 63.5 px
+            ((c - 7.0, o + 150.0), down, (c + 1.3, o + 213.5)),  # across to the right
+            ((o, c + 7.0), right, (o + 63.5, c - 1.3)),  # across upward
+            ((o + 150.0, c - 7.0), right, (o + 213.5, c + 1.3)),  # across downward
+            ((c - 63.0, o + 300.0), right, (c + 0.9, o + 300.0)),  # ahead, a gap of 63.9 px
+            ((c + 63.0, o + 320.0), -right, (c - 0.9, o + 320.0)),
+            ((o + 340.0, c - 63.0), down, (o + 340.0, c + 0.9)),
+            ((o + 360.0, c + 63.0), -down, (o + 360.0, c - 0.9)),
+        ):
+            end, start = np.array(end), np.array(start)
+            lines += [[*(end - 20.0 * unit), *end], [*start, *(start + 10.0 * unit)]]
+    return np.array(lines)
+
+
 def test_the_grid_search_finds_the_partners_the_search_over_every_pair_finds():
     flat = compute_gradient(np.zeros((600, 600), np.float32))
     rng = np.random.default_rng(12)
@@ -168,12 +190,23 @@ def test_the_grid_search_finds_the_partners_the_search_over_every_pair_finds():
     chains = crafted[rng.permutation(len(crafted))]
     scattered = rng.uniform(0.0, 600.0, (300, 4))
     snapped = np.round(rng.uniform(0.0, 600.0, (300, 4)) / 8.0) * 8.0  # many exact directions, starts on a lattice
-    for endpoints in (crafted, chains, scattered, snapped, np.concatenate([crafted, scattered, snapped])):
+    # Pairs at the edges of the rectangle ahead: gaps up to 64 px, across up to the angle's allowance.
+    end, turn = rng.uniform(20.0, 580.0, (150, 2)), rng.uniform(-math.pi, math.pi, 150)
+    u = np.stack([np.cos(turn), np.sin(turn)], axis=1)
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    gap = rng.uniform(0.6, 64.0, 150)
+    across = rng.uniform(-0.999, 0.999, 150) * np.maximum(1.5, gap * math.tan(math.radians(7.5)))
+    start = end + gap[:, None] * u + across[:, None] * n
+    edges = np.concatenate([np.hstack([end - 20.0 * u, end]), np.hstack([start, start + 10.0 * u])])
+    boxed = _pairs_at_the_box_edges()
+    for endpoints in (crafted, chains, scattered, snapped, edges, boxed, np.concatenate([crafted, scattered, snapped])):
         for angle, gap in ((7.5, 64.0), (30.0, 20.0), (120.0, 64.0)):
             first, second, *_ = bridge_candidates(flat, endpoints, 1.0, max_angle_deg=angle, max_gap=gap)
             found = np.full(len(endpoints), -1)
             found[first] = second
             expected = _partners_by_brute_force(endpoints, angle, gap)
             np.testing.assert_array_equal(found, expected)
-            if endpoints is crafted and angle == 7.5:
+            if (endpoints is crafted or endpoints is edges) and angle == 7.5:
                 assert np.sum(expected >= 0) > 40  # the crafted pieces do find partners
+            if endpoints is boxed and angle == 7.5:
+                np.testing.assert_array_equal(expected[1::2], np.arange(2, len(boxed), 2))  # each pair's own
