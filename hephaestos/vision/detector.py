@@ -30,8 +30,8 @@ The steps (defaults in brackets):
    (`hephaestos.vision.coarse`). There too, the other side of each thin
    bar whose one side a line holds, both sides moved onto their edges
    (`hephaestos.vision.bars`).
-5d. There too, each line's ends are carried out to where its edge's gradient
-   fades (`hephaestos.vision.ends`).
+5d. There too, each line's ends carried out to where its edge's gradient
+   fades, or given ``noise`` as far as it goes on significantly (`hephaestos.vision.ends`).
 5e. Given ``noise``: pieces of one edge joined across gaps (`hephaestos.vision.bridges`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
@@ -369,8 +369,9 @@ def detect_lines(
     if parameters["ends"] is None:
         parameters["ends"] = parameters["coarse"]
     if parameters["ends"]:
-        # Step 5d: each line's ends out to where its edge's gradient fades (`extend_ends`).
-        fit = replace(fit, endpoints=extend_ends(gradient, fit.endpoints))
+        fit = replace(fit, endpoints=extend_ends(  # step 5d
+            gradient, fit.endpoints, gradient_noise=getattr(noise, "gradient", None), sigma_slope=fit.sigma_slope,
+            spacing=parameters["nfa_spacing"], n_sectors=parameters["n_sectors"]))
     if parameters["bridges"] is None:
         parameters["bridges"] = noise is not None
     if parameters["bridges"] and noise is not None:  # step 5e

@@ -21,16 +21,40 @@ gradient floor as a second bound held back the faint edges the walk is for.
 
 On clear scenes the walk follows texture edges as well as a part's (they are
 real straight edges too), so the detector runs it where its coarse pass runs.
+
+Given the image's noise, a second, longer walk follows: along a faint edge
+(contrast near the noise) single samples fall below half the line's mean
+every few pixels, and the first of them stopped the walk above, so that
+stretches of 40 px and more of an edge held no line at all. The long walk
+sums the normal gradient less that floor a pixel at a time and puts the end
+where the sum is largest (Page's change point: beyond the edge's end the sum
+only falls), stopping when it has fallen :data:`DEFAULT_LONG_GAP` px worth of
+the floor below its best. A step counts only where the line lies on its
+edge's crest (the normal gradient at the line no less than
+:data:`_CREST` px to either side), so that a line beside a blurred edge does
+not run along it. Three bounds keep it to the line's own edge:
+
+- its reach: no farther than where the line's own direction, good to its
+  fit's ``sigma_slope``, could stray 1 px (:data:`_DRIFT`) from it;
+- the stretch's mean normal gradient is significant under the noise, a
+  z-score as `hephaestos.vision.bridges` makes it (samples the
+  significance's spacing apart taken as independent), one test per end;
+- and its gradient directions agree with the line a contrario (the
+  significance's count on a 2 px wide rectangle), for one test per end: a
+  texture's or shading's gradient is strong but turned every way.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from numba import njit
 
 from hephaestos.vision.gradient import Gradient
+from hephaestos.vision.significance import line_significance, log10_binomial_tail
 
-__all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "extend_ends"]
+__all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "DEFAULT_LONG_GAP", "DEFAULT_LONG_REACH", "extend_ends"]
 
 #: An end moves out while the normal gradient stays at least this share of the
 #: line's own mean: at a blurred corner, the corner point has half of it.
@@ -39,11 +63,22 @@ DEFAULT_END_FRACTION = 0.5
 #: Past a corner it falls within a few blur sigmas; across a gap of the
 #: regions it carries on as far as the edge does (docs/benchmarks.md).
 DEFAULT_END_REACH = 32
+#: The long walk's bound (px; the drift bound and the gradient stop it first)
+#: and the fall of its sum, in px worth of the floor, at which it gives up:
+#: an edge may fade for that long and carry on (docs/benchmarks.md, "Faint
+#: edges followed past their weak samples").
+DEFAULT_LONG_REACH = 512
+DEFAULT_LONG_GAP = 32.0
+# How far (px) the line's direction may stray across over the long walk, and
+# the offsets (px) across at which the crest test compares the normal gradient.
+_DRIFT = 1.0
+_CREST = 2.0
 
 
 def extend_ends(
     gradient: Gradient, endpoints: np.ndarray, *, fraction: float = DEFAULT_END_FRACTION,
-    reach: int = DEFAULT_END_REACH,
+    reach: int = DEFAULT_END_REACH, gradient_noise: float | None = None, sigma_slope: np.ndarray | None = None,
+    spacing: float = 2.0, n_sectors: int = 8, long_reach: int = DEFAULT_LONG_REACH, gap: float = DEFAULT_LONG_GAP,
 ) -> np.ndarray:
     """(n, 4) ``endpoints`` with each end moved outward along its line while its edge's gradient lasts.
 
@@ -53,11 +88,59 @@ def extend_ends(
     pixel at a time while that component at the next position, averaged over
     -1, 0 and +1 px across, is at least ``fraction`` of it, by at most
     ``reach`` px and not beyond the image. A line whose own mean is not positive stays.
+
+    Given ``gradient_noise`` (`hephaestos.vision.noise.NoiseLevel.gradient`),
+    each end moves as far as the longer of that walk and the long walk of the
+    module notes (by at most ``long_reach`` px, giving up after ``gap`` px
+    worth of the floor), whose stretch must be significant; ``sigma_slope``
+    (the fit's, per line) bounds its reach, ``spacing`` and ``n_sectors`` are
+    the significance's.
     """
     if len(endpoints) == 0:
         return np.zeros((0, 4))
-    return _extended(np.ascontiguousarray(endpoints, dtype=np.float64), gradient.gx, gradient.gy,
-                     float(fraction), int(reach))
+    endpoints = np.ascontiguousarray(endpoints, dtype=np.float64)
+    length = np.hypot(endpoints[:, 2] - endpoints[:, 0], endpoints[:, 3] - endpoints[:, 1])
+    if gradient_noise is None:
+        reaches, noise, z_min = np.zeros(len(endpoints), np.int64), 1.0, math.inf
+    else:
+        reaches = np.full(len(endpoints), int(long_reach), np.int64)
+        if sigma_slope is not None:
+            sigma = np.asarray(sigma_slope, np.float64)
+            room = np.where(sigma > 0, _DRIFT / np.maximum(sigma, 1e-12) - 0.5 * length, np.where(sigma == 0, long_reach, 0))
+            reaches = np.clip(np.nan_to_num(room, nan=0.0), 0, long_reach).astype(np.int64)
+        noise, z_min = float(gradient_noise), _one_in(2 * len(endpoints))
+    moves = _extended(endpoints, gradient.gx, gradient.gy, float(fraction), int(reach), reaches, float(gap), noise,
+                      float(spacing), z_min)
+    short, long = moves[:, :, 0], moves[:, :, 1]
+    unit = (endpoints[:, 2:] - endpoints[:, :2]) / np.maximum(length, 1e-12)[:, None]
+    line, end = np.nonzero(long > short)
+    if len(line):
+        # The long stretches' gradient directions a contrario, one test per end, on 2 px wide rectangles
+        # oriented as their lines (from the end nearer endpoint 1).
+        first = end == 0
+        base = np.where(first[:, None], endpoints[line, :2], endpoints[line, 2:])
+        sign = np.where(first, -1.0, 1.0)[:, None] * unit[line]
+        near, far = base + short[line, end][:, None] * sign, base + long[line, end][:, None] * sign
+        counts = line_significance(gradient, np.where(first[:, None], np.c_[far, near], np.c_[near, far]),
+                                   np.tile([-1.0, 1.0], (len(line), 1)), n_sectors=n_sectors, spacing=spacing)
+        log10_nfa = math.log10(2 * len(endpoints)) + log10_binomial_tail(
+            counts["nfa_samples"], counts["nfa_aligned"], 1.0 / n_sectors)
+        refused = log10_nfa >= 0
+        long[line[refused], end[refused]] = 0
+    moved = np.maximum(short, long)
+    out = endpoints.copy()
+    out[:, :2] -= moved[:, :1] * unit
+    out[:, 2:] += moved[:, 1:] * unit
+    return out
+
+
+def _one_in(tests: int) -> float:
+    """The z-score whose one-sided Gaussian tail, times ``tests``, is 1."""
+    lo, hi = 0.0, 40.0
+    for _ in range(60):  # bisection: erfc falls monotonically
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if tests * 0.5 * math.erfc(mid / math.sqrt(2.0)) < 1.0 else (mid, hi)
+    return hi
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
@@ -74,10 +157,14 @@ def _normal_at(gx, gy, x, y, rx, ry):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _extended(endpoints, gx, gy, fraction, reach):
-    """Compiled: a walk per end, stopped by the first weak sample (a loop, not a gather of every step)."""
+def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min):
+    """Compiled: (n, 2, 2) per line and end (first, second) how far (px) the first walk and the long walk move it.
+
+    The first walk stops at the first weak sample (a loop, not a gather of
+    every step); the long one is `_long_walk`, 0 when its stretch's z-score is below ``z_min``.
+    """
     height, width = gx.shape
-    out = endpoints.copy()
+    moves = np.zeros((endpoints.shape[0], 2, 2))
     for i in range(endpoints.shape[0]):
         x1, y1, x2, y2 = endpoints[i, 0], endpoints[i, 1], endpoints[i, 2], endpoints[i, 3]
         length = np.hypot(x2 - x1, y2 - y1)
@@ -105,6 +192,47 @@ def _extended(endpoints, gx, gy, fraction, reach):
                 if _normal_at(gx, gy, px, py, rx, ry) < floor:
                     break
                 moved = step
-            out[i, 2 * end] = x + sign * moved * ux
-            out[i, 2 * end + 1] = y + sign * moved * uy
-    return out
+            moves[i, end, 0] = moved
+            if long_reach[i] > moved:
+                moves[i, end, 1] = _long_walk(gx, gy, x, y, sign * ux, sign * uy, rx, ry, floor, long_reach[i], gap,
+                                              noise, spacing, z_min)
+    return moves
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, z_min):
+    """Compiled: how far (px) the long walk moves the end at (x, y) along (ux, uy); 0 when not significant.
+
+    Each step adds its normal gradient (0 off the edge's crest) less
+    ``floor``; the end goes where the sum is largest. The stretch to there
+    counts when its mean normal gradient times ``sqrt(steps / spacing)``
+    over ``noise`` is at least ``z_min``.
+    """
+    height, width = gx.shape
+    total, best, best_step, best_sum = 0.0, 0.0, 0, 0.0
+    for step in range(1, reach + 1):
+        px, py = x + step * ux, y + step * uy
+        if px < -0.5 or py < -0.5 or px > width - 0.5 or py > height - 0.5:
+            break
+        value = _normal_at(gx, gy, px, py, rx, ry) if _on_crest(gx, gy, px, py, rx, ry) else 0.0
+        total += value - floor
+        if total > best:
+            best, best_step, best_sum = total, step, total + floor * step
+        elif best - total > gap * floor:
+            break
+    if best_step == 0 or best_sum / best_step * math.sqrt(best_step / spacing) / noise < z_min:
+        return 0
+    return best_step
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _on_crest(gx, gy, x, y, rx, ry):
+    """Compiled: the normal gradient at the pixel nearest (x, y) is no less than at :data:`_CREST` px to either side."""
+    height, width = gx.shape
+    values = np.empty(3)
+    for k in range(3):
+        d = (0.0, -_CREST, _CREST)[k]
+        col = min(max(int(np.floor(x + d * rx + 0.5)), 0), width - 1)
+        row = min(max(int(np.floor(y + d * ry + 0.5)), 0), height - 1)
+        values[k] = -(gx[row, col] * rx + gy[row, col] * ry)
+    return values[0] >= values[1] and values[0] >= values[2]

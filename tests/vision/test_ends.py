@@ -55,3 +55,57 @@ def test_a_line_of_the_other_polarity_or_no_edge_stays():
     for line in (reversed_edge, flat):
         np.testing.assert_array_equal(extend_ends(gradient, line), line)
     assert extend_ends(gradient, np.zeros((0, 4))).shape == (0, 4)
+
+
+def _faint_edge(x_lo: float, x_hi: float, seed: int, contrast: float = 4.0, noise: float = 4.0):
+    """A horizontal edge at y = 100.5 from x_lo to x_hi (brighter below), blurred 1.2, in noise, smoothed as the
+    default preprocessing smooths (sigma 1.4); its gradient and the gradient's noise measured off the edge."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:200, 0:256].astype(np.float64)
+    image = 100.0 + contrast * ((y > 100.5) & (x > x_lo) & (x < x_hi))
+    image = cv2.GaussianBlur(image, (0, 0), 1.2) + rng.normal(0.0, noise, image.shape)
+    gradient = compute_gradient(cv2.GaussianBlur(image.astype(np.float32), (7, 7), 1.4))
+    return gradient, float(np.std(gradient.gx[:60]))
+
+
+def test_a_faint_edge_is_followed_past_its_weak_samples_given_the_noise():
+    # Contrast 6 in noise 4 (the middle of the low-contrast family's 3-10): a 30 px piece in the middle of a
+    # 215 px edge. The first walk stops at the first sample below half the piece's mean (share of the edge
+    # covered, mean of these 8 draws: 0.36, none above 0.45); the long walk, given the noise, follows it on
+    # through its weak samples (0.79, none below 0.68).
+    edge = np.array([[20.5, 100.5, 235.5, 100.5]])
+    piece = np.array([[140.0, 100.5, 110.0, 100.5]])  # walking -x: the darker side, above, on the right
+    old, new = [], []
+    for seed in range(8):
+        gradient, noise = _faint_edge(20.5, 235.5, seed, contrast=6.0)
+        for out, options in ((old, {}), (new, {"gradient_noise": noise})):
+            out.append(score_segments(extend_ends(gradient, piece, **options), edge).recall)
+    assert np.mean(old) < 0.4 and max(old) < 0.5
+    assert np.mean(new) > 0.75 and min(new) > 0.6
+
+
+def test_the_long_walk_stops_at_the_edge_end_and_within_the_lines_direction():
+    # The edge runs from x = 90.5 to x = 170.5 only: the long walk, free to go 512 px, ends within 8 px
+    # of both of its ends and not past them (more than the first walk's half pixel beyond). A line whose direction is uncertain by 0.1 (its fit's sigma_slope) may stray 1 px within
+    # 10 px of its centre: no long walk, the first walk's ends.
+    for seed in range(4):
+        gradient, noise = _faint_edge(90.5, 170.5, seed, contrast=8.0)
+        piece = np.array([[140.0, 100.5, 120.0, 100.5]])
+        (x1, _, x2, _), = extend_ends(gradient, piece, gradient_noise=noise)
+        assert 162.5 <= x1 <= 171.0 and 90.0 <= x2 <= 98.5
+        np.testing.assert_array_equal(
+            extend_ends(gradient, piece, gradient_noise=noise, sigma_slope=np.array([0.1])), extend_ends(gradient, piece)
+        )
+
+
+def test_the_long_walk_leaves_noise_alone():
+    # No edge at all: lines laid on pure noise move no farther than the first walk moves them.
+    rng = np.random.default_rng(5)
+    grey = cv2.GaussianBlur(rng.normal(100.0, 4.0, (200, 256)).astype(np.float32), (7, 7), 1.4)
+    gradient = compute_gradient(grey)
+    noise = float(np.std(gradient.gx))
+    x = rng.uniform(40, 216, (200, 1))
+    y = rng.uniform(40, 160, (200, 1))
+    angle = rng.uniform(0, 2 * np.pi, (200, 1))
+    lines = np.hstack([x, y, x + 20 * np.cos(angle), y + 20 * np.sin(angle)])
+    np.testing.assert_array_equal(extend_ends(gradient, lines, gradient_noise=noise), extend_ends(gradient, lines))
