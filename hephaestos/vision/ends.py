@@ -40,8 +40,10 @@ not run along it. Three bounds keep it to the line's own edge:
   z-score as `hephaestos.vision.bridges` makes it (samples the
   significance's spacing apart taken as independent), one test per end;
 - and its gradient directions agree with the line a contrario (the
-  significance's count on a 2 px wide rectangle), for one test per end: a
-  texture's or shading's gradient is strong but turned every way.
+  significance's count on a 2 px wide rectangle), for one test per end and
+  per length the walk looked at (a sample spacing apart): a texture's or
+  shading's gradient is strong but turned every way, and a noise line is
+  not made significant by choosing its best continuation.
 """
 
 from __future__ import annotations
@@ -106,25 +108,27 @@ def extend_ends(
         reaches = np.full(len(endpoints), int(long_reach), np.int64)
         if sigma_slope is not None:
             sigma = np.asarray(sigma_slope, np.float64)
-            room = np.where(sigma > 0, _DRIFT / np.maximum(sigma, 1e-12) - 0.5 * length, np.where(sigma == 0, long_reach, 0))
+            # From the line's centre, t px out its direction strays t sigma: _DRIFT at _DRIFT / sigma.
+            room = np.where(sigma > 0, _DRIFT / np.maximum(sigma, 1e-12) - 0.5 * length,
+                            np.where(sigma == 0, long_reach, 0))
             reaches = np.clip(np.nan_to_num(room, nan=0.0), 0, long_reach).astype(np.int64)
         noise, z_min = float(gradient_noise), _one_in(2 * len(endpoints))
     moves = _extended(endpoints, gradient.gx, gradient.gy, float(fraction), int(reach), reaches, float(gap), noise,
                       float(spacing), z_min)
-    short, long = moves[:, :, 0], moves[:, :, 1]
+    short, long, scanned = moves[:, :, 0], moves[:, :, 1], moves[:, :, 2]
     unit = (endpoints[:, 2:] - endpoints[:, :2]) / np.maximum(length, 1e-12)[:, None]
     line, end = np.nonzero(long > short)
     if len(line):
-        # The long stretches' gradient directions a contrario, one test per end, on 2 px wide rectangles
-        # oriented as their lines (from the end nearer endpoint 1).
+        # The long stretches' gradient directions a contrario, on 2 px wide rectangles oriented as their lines
+        # (from the end nearer endpoint 1): one test per end and per length it looked at (a spacing apart).
         first = end == 0
         base = np.where(first[:, None], endpoints[line, :2], endpoints[line, 2:])
         sign = np.where(first, -1.0, 1.0)[:, None] * unit[line]
         near, far = base + short[line, end][:, None] * sign, base + long[line, end][:, None] * sign
         counts = line_significance(gradient, np.where(first[:, None], np.c_[far, near], np.c_[near, far]),
                                    np.tile([-1.0, 1.0], (len(line), 1)), n_sectors=n_sectors, spacing=spacing)
-        log10_nfa = math.log10(2 * len(endpoints)) + log10_binomial_tail(
-            counts["nfa_samples"], counts["nfa_aligned"], 1.0 / n_sectors)
+        tests = 2 * len(endpoints) * np.maximum(scanned[line, end] / spacing, 1.0)
+        log10_nfa = np.log10(tests) + log10_binomial_tail(counts["nfa_samples"], counts["nfa_aligned"], 1.0 / n_sectors)
         refused = log10_nfa >= 0
         long[line[refused], end[refused]] = 0
     moved = np.maximum(short, long)
@@ -158,13 +162,14 @@ def _normal_at(gx, gy, x, y, rx, ry):
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min):
-    """Compiled: (n, 2, 2) per line and end (first, second) how far (px) the first walk and the long walk move it.
+    """Compiled: (n, 2, 3) per line and end (first, second) how far (px) the first walk and the long walk move it,
+    and how far the long walk looked.
 
     The first walk stops at the first weak sample (a loop, not a gather of
     every step); the long one is `_long_walk`, 0 when its stretch's z-score is below ``z_min``.
     """
     height, width = gx.shape
-    moves = np.zeros((endpoints.shape[0], 2, 2))
+    moves = np.zeros((endpoints.shape[0], 2, 3))
     for i in range(endpoints.shape[0]):
         x1, y1, x2, y2 = endpoints[i, 0], endpoints[i, 1], endpoints[i, 2], endpoints[i, 3]
         length = np.hypot(x2 - x1, y2 - y1)
@@ -194,14 +199,15 @@ def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacin
                 moved = step
             moves[i, end, 0] = moved
             if long_reach[i] > moved:
-                moves[i, end, 1] = _long_walk(gx, gy, x, y, sign * ux, sign * uy, rx, ry, floor, long_reach[i], gap,
-                                              noise, spacing, z_min)
+                moves[i, end, 1], moves[i, end, 2] = _long_walk(
+                    gx, gy, x, y, sign * ux, sign * uy, rx, ry, floor, long_reach[i], gap, noise, spacing, z_min)
     return moves
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, z_min):
-    """Compiled: how far (px) the long walk moves the end at (x, y) along (ux, uy); 0 when not significant.
+    """Compiled: how far (px) the long walk moves the end at (x, y) along (ux, uy), 0 when not significant, and
+    how far it looked.
 
     Each step adds its normal gradient (0 off the edge's crest) less
     ``floor``; the end goes where the sum is largest. The stretch to there
@@ -209,11 +215,12 @@ def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, 
     over ``noise`` is at least ``z_min``.
     """
     height, width = gx.shape
-    total, best, best_step, best_sum = 0.0, 0.0, 0, 0.0
+    total, best, best_step, best_sum, looked = 0.0, 0.0, 0, 0.0, 0
     for step in range(1, reach + 1):
         px, py = x + step * ux, y + step * uy
         if px < -0.5 or py < -0.5 or px > width - 0.5 or py > height - 0.5:
             break
+        looked = step
         value = _normal_at(gx, gy, px, py, rx, ry) if _on_crest(gx, gy, px, py, rx, ry) else 0.0
         total += value - floor
         if total > best:
@@ -221,8 +228,8 @@ def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, 
         elif best - total > gap * floor:
             break
     if best_step == 0 or best_sum / best_step * math.sqrt(best_step / spacing) / noise < z_min:
-        return 0
-    return best_step
+        return 0, looked
+    return best_step, looked
 
 
 @njit(cache=True, nogil=True, error_model="numpy")

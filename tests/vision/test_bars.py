@@ -38,12 +38,12 @@ def _weaker_side(image: np.ndarray, **options) -> float:
 def test_the_side_a_faint_bar_loses_is_found_beside_the_other():
     # Contrast 4 in noise 4 under a blur of 1.2: the region of one side often breaks into noise while the
     # other side's holds. Before the bar test the weaker side was found on 0.65 of its length (mean of
-    # these 8 draws), with it on 0.80.
+    # these 8 draws), with it on 0.80 (0.69 and 0.86 once the ends' long walk followed faint edges on).
     images = [_bar(4.0, 4.0, 1.2, seed) for seed in range(8)]
     without = np.mean([_weaker_side(image, bars=False) for image in images])
     with_bars = np.mean([_weaker_side(image) for image in images])
     assert detect_image(images[0]).detection.parameters["bars"] is True  # a faint scene: the test runs
-    assert without < 0.68
+    assert without < 0.7
     assert with_bars > 0.75
 
 

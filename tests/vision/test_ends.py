@@ -86,16 +86,16 @@ def test_a_faint_edge_is_followed_past_its_weak_samples_given_the_noise():
 
 def test_the_long_walk_stops_at_the_edge_end_and_within_the_lines_direction():
     # The edge runs from x = 90.5 to x = 170.5 only: the long walk, free to go 512 px, ends within 8 px
-    # of both of its ends and not past them (more than the first walk's half pixel beyond). A line whose direction is uncertain by 0.1 (its fit's sigma_slope) may stray 1 px within
-    # 10 px of its centre: no long walk, the first walk's ends.
+    # of both of its ends and not past them (more than the first walk's half pixel beyond). A line whose
+    # direction is uncertain by 0.1 (its fit's sigma_slope) may stray 1 px within 10 px of its centre:
+    # no long walk, the first walk's ends.
     for seed in range(4):
         gradient, noise = _faint_edge(90.5, 170.5, seed, contrast=8.0)
         piece = np.array([[140.0, 100.5, 120.0, 100.5]])
         (x1, _, x2, _), = extend_ends(gradient, piece, gradient_noise=noise)
         assert 162.5 <= x1 <= 171.0 and 90.0 <= x2 <= 98.5
-        np.testing.assert_array_equal(
-            extend_ends(gradient, piece, gradient_noise=noise, sigma_slope=np.array([0.1])), extend_ends(gradient, piece)
-        )
+        uncertain = extend_ends(gradient, piece, gradient_noise=noise, sigma_slope=np.array([0.1]))
+        np.testing.assert_array_equal(uncertain, extend_ends(gradient, piece))
 
 
 def test_the_long_walk_leaves_noise_alone():
