@@ -399,16 +399,9 @@ def detect_lines(
                      parameters=parameters, noise=noise)
 
 
-def _split_and_refit(
-    pixels: ActivePixels,
-    labels: np.ndarray,
-    n_regions: int,
-    weights: np.ndarray | None,
-    values: tuple[np.ndarray, ...],
-    fit: LineFit,
-    gradient: Gradient,
-    parameters: dict[str, Any],
-) -> tuple[np.ndarray, int, LineFit]:
+def _split_and_refit(pixels: ActivePixels, labels: np.ndarray, n_regions: int, weights: np.ndarray | None,
+                     values: tuple[np.ndarray, ...], fit: LineFit, gradient: Gradient,
+                     parameters: dict[str, Any]) -> tuple[np.ndarray, int, LineFit]:
     """Step 5b: cut regions that hold two parallel edges and fit again; the new labels, their number, the fit.
 
     The pixels of dropped halves keep their place in the pixel list with
