@@ -421,7 +421,8 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
     part of it, farther than ``own_px`` from its line (nearer, it is a piece
     of the observation itself, the tracker's collinearity) and no farther
     than ``reach_px`` at both ends of the part beside it. A track's
-    observations between two crowded ones are crowded too. With ``merged``,
+    observations between two crowded ones are crowded too, unless a line runs
+    beside them resolved (beyond the reach, within twice it). With ``merged``,
     so is the view just before and just after a crowded run when no parallel
     line lies beside it within twice the reach: a neighbour within reach in
     one view does not leave twice that distance by the next, so it has merged
@@ -441,9 +442,11 @@ def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reac
         near, farthest = beside & (np.abs(ends).min(axis=-1) > own_px), np.abs(ends).max(axis=-1)
         out[rows, f] = (near & (farthest <= reach_px)).any(axis=1)
         alone[rows, f] = ~(near & (farthest <= 2 * reach_px)).any(axis=1)
-    # A neighbour seen in two frames is there in the frames between, detected or not (a faint edge comes and goes).
+    # A neighbour seen in two frames is there in the frames between, detected or not (a faint edge comes and goes),
+    # unless a frame between shows a line resolved beside the observation (within twice the reach, not within
+    # it): then the two were not one neighbour held close, and that frame is clear.
     seen = np.cumsum(out, axis=1)
-    out = (out | ((seen > 0) & (seen < seen[:, -1:]))) & tracks.observed
+    out = (out | ((seen > 0) & (seen < seen[:, -1:]) & alone)) & tracks.observed
     for t in np.flatnonzero(out.any(axis=1)) if merged else []:
         fr = tracks.frames(t)
         for order in (fr, fr[::-1]):  # the view after the run's last, and the one before its first

@@ -140,12 +140,12 @@ def _beside(seg, px):
     return seg + np.tile(px * n, 2)
 
 
-def _edge_with_a_neighbour(merged: bool | None):
+def _edge_with_a_neighbour(merged: bool | None, resolved_in: tuple[int, ...] = ()):
     """Tracks of the sequence, edge 0's track, and the crowding with a parallel edge beside edge 0.
 
     The parallel edge lies 4 px beside edge 0 in frames 2 and 6 (undetected in between) and 9 px away in
     frame 8; frame 1 has a second detection of edge 0 itself half a pixel off (the same edge, not a
-    neighbour).
+    neighbour). Frames ``resolved_in`` have a line 9 px beside edge 0 too.
     """
     from hephaestos.vision.tracking import crowded_observations
 
@@ -153,7 +153,7 @@ def _edge_with_a_neighbour(merged: bool | None):
     frames = _frames(P)
     tracks = track_lines(frames, P, depth_range=(800.0, 1100.0))
     t = _track_of(tracks, _image(P[0], _EDGES[0]), 0)
-    for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)):
+    for f, px in ((2, 4.0), (6, -4.0), (8, 9.0), (1, 0.5)) + tuple((f, 9.0) for f in resolved_in):
         frames[f] = np.vstack([frames[f], _beside(_image(P[f], _EDGES[0]), px)])
     options = {} if merged is None else {"merged": merged}
     return tracks, t, crowded_observations(tracks, frames, reach_px=6.0, **options)
@@ -163,6 +163,13 @@ def test_an_observation_with_a_parallel_edge_close_beside_it_is_crowded():
     tracks, t, crowded = _edge_with_a_neighbour(merged=False)
     assert np.flatnonzero(crowded[t]).tolist() == [2, 3, 4, 5, 6]
     assert not crowded[np.arange(len(tracks)) != t].any()
+
+
+def test_a_view_between_two_crowded_ones_with_a_line_resolved_beside_it_is_clear():
+    # Frame 4 shows a line 9 px beside edge 0, resolved: the neighbours of frames 2 and 6 were not one edge held
+    # within reach through it (panel 312's foot F4a lost eight clear views to one stray piece 2.4 px beside it).
+    tracks, t, crowded = _edge_with_a_neighbour(merged=False, resolved_in=(4,))
+    assert np.flatnonzero(crowded[t]).tolist() == [2, 3, 5, 6]
 
 
 def test_views_on_from_a_crowded_run_with_no_neighbour_left_beside_them_are_crowded():
