@@ -40,8 +40,9 @@ Columns of :class:`PotholeMatch` (index ``i`` is blob ``i`` of the Blobs):
                       centre: the error of taking one for the other
 ``fill_ratio``        blob area / (pi a b) of its own moments (1: an ellipse)
 ``touches_border``    the blob reaches the image edge
-``expected_inside``   the expected ellipse lies inside the image (to 0.5 px):
-                      a blob touching the edge is then not cut off
+``expected_inside``   the expected ellipse lies inside the image, or pokes out
+                      so little that the cut moves its centroid by at most
+                      half a pixel: a blob touching the edge is then not cut off
 ``is_pothole``        the default decision (:func:`match_potholes`)
 ====================  ==========================================================
 """
@@ -61,6 +62,7 @@ __all__ = ["MatchCriteria", "PotResult", "PotholeBlob", "PotholeMatch", "ground_
            "pot_result", "MM_PER_FT"]
 
 MM_PER_FT = 304.8
+_GRAIN_PX = 0.5  # half a pixel: the grain of a position read from the pixel grid
 
 
 class MatchCriteria(BaseModel):
@@ -189,15 +191,47 @@ def _wrap90(d: np.ndarray) -> np.ndarray:
     return np.minimum(d, 180.0 - d)
 
 
+def _cut_shift(poke, half) -> np.ndarray:
+    """How far cutting an ellipse ``poke`` px deep moves its area's centroid (px), its half extent ``half`` px.
+
+    Along the cut's normal the ellipse is a unit circle scaled by ``half``
+    (an affine map keeps area ratios and centroids): the cap cut off at
+    depth ``t = poke / half`` has half-angle ``acos(1 - t)``, area
+    ``theta - sin cos`` and first moment ``2/3 sin^3``, so the rest's
+    centroid moves by ``2/3 sin^3 / (pi - cap)`` half extents.
+    """
+    t = np.clip(np.asarray(poke, float) / np.maximum(half, 1e-9), 0.0, 2.0)
+    theta = np.arccos(1.0 - t)
+    cap = theta - np.sin(theta) * np.cos(theta)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(t >= 2.0, np.inf, half * (2.0 / 3.0) * np.sin(theta) ** 3 / (np.pi - cap))
+
+
 def _inside_image(centre, a, b, angle, width: int, height: int) -> np.ndarray:
-    """Whether ellipses lie inside the image ``[-0.5, width - 0.5]`` x ``[-0.5, height - 0.5]``, to 0.5 px."""
+    """Whether ellipses lie inside the image ``[-0.5, width - 0.5]`` x ``[-0.5, height - 0.5]``, within a pixel's grain.
+
+    An ellipse poking past an edge is cut there; what the cut takes away
+    moves the centroid of the rest inward (:func:`_cut_shift`). While that
+    shift is at most half a pixel, the grain of a position read from the
+    pixel grid, the blob's centre, on which its location rests, is as good
+    as a whole ellipse's, and the ellipse counts as inside: a pothole
+    grazing the edge whose located centre is a few mm off (seed 5006,
+    1280x960, frame 17: 2 px out) is no cut pothole. That is about 2 px for
+    an ellipse 15-60 px across the edge, 0.5 px for one of a few px.
+    """
     th = np.radians(angle)
     # Half extents of an ellipse's bounding box: sqrt(a^2 cos^2 + b^2 sin^2) and the like.
     half_w = np.sqrt((a * np.cos(th)) ** 2 + (b * np.sin(th)) ** 2)
     half_h = np.sqrt((a * np.sin(th)) ** 2 + (b * np.cos(th)) ** 2)
+    cx, cy = centre[:, 0], centre[:, 1]
     with np.errstate(invalid="ignore"):
-        return ((centre[:, 0] - half_w >= -1.0) & (centre[:, 0] + half_w <= width)
-                & (centre[:, 1] - half_h >= -1.0) & (centre[:, 1] + half_h <= height))
+        pokes = [np.maximum(-0.5 - (cx - half_w), 0.0), np.maximum(cx + half_w - (width - 0.5), 0.0),
+                 np.maximum(-0.5 - (cy - half_h), 0.0), np.maximum(cy + half_h - (height - 0.5), 0.0)]
+        sx = _cut_shift(pokes[0], half_w) + _cut_shift(pokes[1], half_w)
+        sy = _cut_shift(pokes[2], half_h) + _cut_shift(pokes[3], half_h)
+        grain = np.maximum(pokes[0], pokes[1]) <= 0.5  # the old half pixel, whatever the shift
+        grain_y = np.maximum(pokes[2], pokes[3]) <= 0.5
+        return (np.hypot(np.where(grain, 0.0, sx), np.where(grain_y, 0.0, sy)) <= _GRAIN_PX) & np.isfinite(cx + cy)
 
 
 def ground_mask(camera: PinholeCamera, z: float = 0.0) -> np.ndarray:

@@ -187,6 +187,39 @@ def test_pothole_grazing_the_edge_but_whole_is_reported(setup):
     assert result.get_distance() == pytest.approx(np.hypot(720.0, 6 * FT) / FT, rel=0.01)
 
 
+def test_expected_ellipse_poking_out_by_a_pixels_grain_is_not_cut(bundled):
+    """An expected ellipse 1-2 px past the edge: cut there, its centroid would move under half a pixel.
+
+    Seed 5006, 1280x960, frame 17: a lane pothole grazing the left edge, its blob 1.02 and 1.03 of
+    the model, located 12 mm off, so that the expected ellipse poked out by about 2 px: it was
+    rejected as cut off. A pothole cut by a fifth of its width still is.
+    """
+    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
+
+    class _Blobs:  # blobs of the model's size where they lie, touching column 0
+        def __init__(self, centroid, match=None):
+            n = len(centroid)
+            self.centroid = centroid
+            self.semi_major = np.full(n, 40.0) if match is None else match.expected_major_px
+            self.semi_minor = np.full(n, 15.0) if match is None else match.expected_minor_px
+            self.angle = np.zeros(n) if match is None else match.expected_angle
+            self.area = np.round(np.pi * self.semi_major * self.semi_minor)
+            self.fill_ratio = np.ones(n)
+            self.touches_border = np.ones(n, bool)
+
+    pokes = np.array([0.3, 1.5, 2.0, 8.0])
+    blobs = _Blobs(np.column_stack([40.0 - 0.5 - pokes, np.full(4, 300.0)]))
+    for _ in range(4):  # the model's ellipse where each blob lies, its leftmost point ``pokes`` px out
+        match = match_potholes(blobs, cam, model)
+        t = np.radians(match.expected_angle)
+        half_w = np.hypot(match.expected_major_px * np.cos(t), match.expected_minor_px * np.sin(t))
+        blobs = _Blobs(np.column_stack([half_w - 0.5 - pokes, np.full(4, 300.0)]), match)
+    match = match_potholes(blobs, cam, model)
+    assert match.located.all() and (20.0 < half_w).all() and (half_w < 80.0).all()
+    assert match.expected_inside.tolist() == [True, True, True, False]
+    assert match.is_pothole.tolist() == [True, True, True, False]
+
+
 @pytest.mark.parametrize("texture", ["grass", "sand"])
 def test_pothole_across_a_lane_line_is_split_from_it_and_found(setup, texture):
     cam, model, H = setup
