@@ -43,8 +43,7 @@ __all__ = ["complete_in_shadow", "drop_shade_lifted", "trim_to_outline"]
 
 _ANGLES = 72  # samples round a hypothesised outline
 _AROUND = 0.75  # fraction of them that must show the white's contrast
-_MIN_COVER = 0.25  # the lit piece covers at least this much of the ellipse ...
-_MAX_OUTSIDE = 0.1  # ... and lies inside it but for this fraction of its own area
+_MAX_OUTSIDE = 0.1  # the lit piece lies inside the ellipse but for this fraction of its own area
 _MIN_ARC = 12  # lit outline pixels needed to fit a centre
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 
@@ -60,8 +59,7 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         return blobs
     tol = model.size_tolerance
     with np.errstate(invalid="ignore"):
-        candidate = (match.located & ~match.is_pothole & (match.area_ratio < 1.0 - tol)
-                     & (match.area_ratio >= _MIN_COVER))
+        candidate = match.located & ~match.is_pothole & (match.area_ratio < 1.0 - tol)
     if not candidate.any():
         return blobs
     image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own
@@ -75,9 +73,10 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         if done[i]:
             continue
         piece = labels == blobs.label[i]
-        ellipse = _fitted_ellipse(piece, _away_from_edges(piece, change, factor, match.expected_major_px[i]),
-                                  camera, model, blobs.centroid[i])
-        if ellipse is None or not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
+        ellipse, error = _fitted_ellipse(piece, _away_from_edges(piece, change, factor, match.expected_major_px[i]),
+                                         camera, model, blobs.centroid[i])
+        # However small the piece, its arc must fix the centre well within the reads across the outline.
+        if ellipse is None or error > 0.5 * _step(ellipse[2]) or not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside
@@ -122,7 +121,7 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         lit = (np.ones(piece.shape, bool) if factor is None
                else _away_from_edges(piece, change, factor, match.expected_major_px[i]))
-        ellipse = _fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])
+        ellipse = _fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])[0]
         if ellipse is None:
             continue
         filled = _filled(ellipse, piece.shape)
@@ -237,27 +236,33 @@ def _away_from_edges(piece: np.ndarray, change: np.ndarray, factor: np.ndarray, 
 
 
 def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray):
-    """The model's ellipse through the piece's outline away from shadows' edges: (centre, a, b, angle) or None."""
+    """The model's ellipse through the piece's outline away from shadows' edges, and its centre's standard error.
+
+    Returns ``((centre, a, b, angle), error)``: ``error`` (px) is the
+    largest standard deviation of the fitted centre (:func:`_centre_of`);
+    ``(None, inf)`` when no ellipse fits.
+    """
+    none = (None, float("inf"))
     outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & lit
     outline[[0, -1], :] = False  # the image's edge is no outline
     outline[:, [0, -1]] = False
     ys, xs = np.nonzero(outline)
     if len(xs) < _MIN_ARC:
-        return None
+        return none
     points = np.column_stack([xs, ys]).astype(float)
     shape = _expected(start, camera, model)
     if shape is None:
-        return None
-    centre = _voted_centre(points, *shape)
+        return none
+    centre, error = _voted_centre(points, *shape), float("inf")
     for _ in range(2):  # the expected shape where the centre is, then again where the fit put it
         shape = _expected(centre, camera, model)
         if shape is None:
-            return None
-        centre = _centre_of(points, centre, *shape)
+            return none
+        centre, error = _centre_of(points, centre, *shape)
         if centre is None:
-            return None
+            return none
     shape = _expected(centre, camera, model)
-    return None if shape is None else (centre, *shape)
+    return none if shape is None else ((centre, *shape), error)
 
 
 def _voted_centre(points: np.ndarray, a: float, b: float, angle: float) -> np.ndarray:
@@ -293,13 +298,16 @@ def _expected(centre, camera, model):
 
 
 def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle: float):
-    """The centre of the ellipse (a, b, angle) through ``points``: Gauss-Newton from ``start``, or None.
+    """The centre of the ellipse (a, b, angle) through ``points``, Gauss-Newton from ``start``, and its error.
 
     The residual of a point is its radius in the ellipse's own scale less 1
     (times ``b``: about px). Only the points within 2 px of the ellipse at
     ``start`` count (the white's arcs, not a shadow's edge or a trimmed
-    end), then those within 2 px of the fit; it fails with fewer than
-    ``_MIN_ARC`` of them.
+    end), then those within 2 px of the fit; it fails, ``(None, inf)``,
+    with fewer than ``_MIN_ARC`` of them. The error is the largest standard
+    deviation of the centre, from the normal equations and the residuals'
+    own spread (at least a pixel grid's, 1/sqrt(12) px): a short arc fixes
+    the centre along its normal but hardly along its chord.
     """
     t = np.radians(angle)
     rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
@@ -308,7 +316,7 @@ def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle:
     keep = _near(points, c, Q, b)
     for rounds in range(2):
         if keep.sum() < _MIN_ARC:
-            return None
+            return None, float("inf")
         for _ in range(8):  # Gauss-Newton on two unknowns converges in a few steps
             d = points[keep] - c
             qd = d @ Q
@@ -319,7 +327,16 @@ def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle:
             if np.hypot(*step) < 1e-3:
                 break
         keep = _near(points, c, Q, b)
-    return c if keep.sum() >= _MIN_ARC else None
+    if keep.sum() < _MIN_ARC:
+        return None, float("inf")
+    d = points[keep] - c
+    qd = d @ Q
+    rho = np.sqrt(np.maximum(np.einsum("ni,ni->n", d, qd), 1e-12))
+    J = b * qd / rho[:, None]  # px of residual per px of centre
+    sigma2 = max(float(np.sum((b * (rho - 1.0)) ** 2)) / max(len(rho) - 2, 1), 1.0 / 12.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cov = sigma2 * np.linalg.pinv(J.T @ J)
+    return c, float(np.sqrt(max(np.linalg.eigvalsh(cov).max(), 0.0)))
 
 
 def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np.ndarray:
@@ -334,7 +351,7 @@ def _around(ellipse, image: np.ndarray, threshold: float) -> float:
     t = np.radians(angle)
     e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
     phi = np.linspace(0, 2 * np.pi, _ANGLES, endpoint=False)
-    step = max(2.0, 0.15 * b)  # px across the outline, beyond its blur and the fit's error
+    step = _step(b)
     ring = np.outer(a * np.cos(phi), e1) + np.outer(b * np.sin(phi), e2)  # (n, 2) offsets on the outline
     radial = ring / np.linalg.norm(ring, axis=1, keepdims=True)
 
@@ -346,6 +363,11 @@ def _around(ellipse, image: np.ndarray, threshold: float) -> float:
     with np.errstate(invalid="ignore", divide="ignore"):
         contrast = read(ring - step * radial) / read(ring + step * radial)
     return float(np.mean(contrast >= threshold))
+
+
+def _step(b: float) -> float:
+    """How far (px) either side of an outline of semi-minor axis ``b`` its contrast is read: beyond its blur."""
+    return max(2.0, 0.15 * b)
 
 
 def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float,

@@ -451,3 +451,26 @@ def test_pothole_under_a_band_the_shadow_light_misses_is_completed_by_its_own_wh
     assert result.is_present()
     assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
     assert match.area_ratio[match.is_pothole][0] == pytest.approx(1.0, abs=0.1)
+
+
+def test_lit_crescent_of_a_quarter_of_the_model_is_completed(bundled):
+    # Seed 5005, 800 x 600 camera (f = 700 px), frame 16, grass: a pole's band (0.57 of the light) ends
+    # across a pothole 10.8 ft ahead, and the lit crescent is 0.24 of the model's area, under the outline
+    # step's old floor of a quarter: no ellipse was tried. The floor is now the fit's own error: the
+    # crescent's arc fixes the centre well within the reads across the outline.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((-4191.78, -8296.73), (-715.50, 3389.17), (-1248.95, 3547.86), (-4725.23, -8138.04)),
+                  light=0.5676, penumbra_mm=41.31)
+    lanes = [((-1119.23, -1532.03), (-1304.20, 24375.31)), ((1928.69, -1510.27), (1743.72, 24397.07))]
+    pothole = (-937.05, 3142.40, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="grass",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     light=Light(gain=0.74645, ramp=0.07511, ramp_angle=127.644, offset=-5.408),
+                                     noise=4.688, blur=0.4314, lane_width_mm=76.2, supersample=3, seed=5005016)
+    assert truth.potholes[0].fully_in_view
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.is_present() and result.n_potholes == 1
+    assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
+
