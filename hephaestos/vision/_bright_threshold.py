@@ -207,14 +207,22 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
     g = _check_grey(grey)
     if threshold is not None:
         return BrightThreshold(g, float(threshold), float(np.median(g)), float("nan"), float("nan"), None)
-    background = _background(g) if flatten else None
+    # The sky is no ground: its blocks, as dark as a shadow and as flat,
+    # would side with a large shadow (the vehicle's, over the far half of the
+    # ground) and make it the majority the light is fitted to, so that the lit
+    # ground read as one big white (seed 5025, bundled camera, frame 18).
+    # Left out where the light of shadows is read (issue 4's smooth light is kept as it was).
+    sky = None
+    if flatten and light == "shadows" and ground is not None and not np.all(ground):
+        sky = ~np.asarray(ground, bool)
+    background = _background(g, sky) if flatten else None
     chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
     if flatten and np.isfinite(chosen[3]):
         # Second pass: fit the light to the ground alone, the white (and a
         # margin of blur around it) left out, and choose again.
         white = cv2.dilate((chosen[0] > chosen[1]).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
         if white.any():
-            background = _background(g, white)
+            background = _background(g, white if sky is None else white | sky)
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
     factor = None
     if flatten and light == "shadows":

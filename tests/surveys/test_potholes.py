@@ -474,3 +474,28 @@ def test_lit_crescent_of_a_quarter_of_the_model_is_completed(bundled):
     assert result.is_present() and result.n_potholes == 1
     assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
 
+
+def test_vehicle_shadow_over_the_far_ground_with_the_sky_is_no_majority(setup):
+    # Seed 5025, bundled camera, frame 18, sand: the vehicle's shadow (0.47 of the light) covers the far
+    # ground, two potholes 11.5 and 12.3 ft ahead in it. With the sky's blocks, as dark and flat as the
+    # shadow, the shade was the majority the smooth light was fitted to: the lit near ground read as one
+    # white blob (ground level 0.82), no shadow was found and neither pothole. The sky is now left out of
+    # the fit, as it is of the light of the shadows.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    shadow = Shadow(polygon=((-56854.67, -17107.80), (-77372.17, 40295.63), (37434.70, 81330.62), (57952.19, 23927.19)),
+                    light=0.4744, penumbra_mm=55.30)
+    lanes = [((-1504.51, -1644.36), (-3493.59, 24187.17)), ((1534.49, -1410.35), (-454.59, 24421.18))]
+    potholes = [(-967.64, 3616.56, FT), (44.72, 3500.94, FT)]
+    img, truth = render_ground_frame(H, size=(256, 256), texture="sand", potholes=potholes, lane_lines=lanes,
+                                     shadows=[shadow], light=Light(gain=1.02312, ramp=0.23313, ramp_angle=42.3315,
+                                                                   offset=3.5653),
+                                     noise=4.063, blur=0.757, lane_width_mm=76.2, supersample=4, seed=5025018)
+    assert all(p.fully_in_view for p in truth.potholes)
+    result, match, blobs = detect_potholes(img, cam, model)
+    assert blobs.threshold.shadow is not None and blobs.threshold.shadow.min() < 0.6
+    assert result.n_potholes == 2
+    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
+    for x, y, _ in potholes:
+        assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
