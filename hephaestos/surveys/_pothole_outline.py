@@ -45,6 +45,7 @@ _ANGLES = 72  # samples round a hypothesised outline
 _AROUND = 0.75  # fraction of them that must show the white's contrast
 _MAX_OUTSIDE = 0.1  # the lit piece lies inside the ellipse but for this fraction of its own area
 _MIN_ARC = 12  # lit outline pixels needed to fit a centre
+_MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's outline shows it along its stretch
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 
 
@@ -347,6 +348,11 @@ def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np
 
 def _around(ellipse, image: np.ndarray, threshold: float) -> float:
     """The fraction of points round the ellipse where the image just inside is ``threshold`` times that outside."""
+    return float(np.mean(_ring(ellipse, image, threshold)[0]))
+
+
+def _ring(ellipse, image: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per point round the ellipse: whether the image just inside is ``threshold`` times that outside; the inside reads' px."""
     (cx, cy), a, b, angle = ellipse
     t = np.radians(angle)
     e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
@@ -362,7 +368,7 @@ def _around(ellipse, image: np.ndarray, threshold: float) -> float:
 
     with np.errstate(invalid="ignore", divide="ignore"):
         contrast = read(ring - step * radial) / read(ring + step * radial)
-    return float(np.mean(contrast >= threshold))
+    return contrast >= threshold, np.array([cx, cy]) + ring - step * radial
 
 
 def _step(b: float) -> float:
@@ -380,7 +386,8 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     ground to read), itself brighter than the lit ground by the white's
     contrast bar.
     """
-    if _around(ellipse, image, threshold) < _AROUND:
+    shows, inside = _ring(ellipse, image, threshold)
+    if np.mean(shows) < _AROUND:
         return False
     filled = _filled(ellipse, piece.shape)
     area = piece.sum()
@@ -389,7 +396,16 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     rest = filled & ~piece
     if not rest.any():
         return False
-    return bool(float(np.mean(factor[rest])) < 1.0 - DEAD_ZONE or float(np.median(image[rest])) >= threshold * ground)
+    if float(np.mean(factor[rest])) < 1.0 - DEAD_ZONE or float(np.median(image[rest])) >= threshold * ground:
+        return True
+    # A shadow too faint or too short for its light to be carried in dims the rest and the ground beside
+    # it alike: the rest is a white when its own stretch of the outline shows the white's contrast.
+    h, w = rest.shape
+    u, v = np.rint(inside).astype(int).T
+    on = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    by_rest = np.zeros(len(shows), bool)
+    by_rest[on] = rest[v[on], u[on]]
+    return bool(by_rest.sum() >= _MIN_STRETCH * len(shows) and np.mean(shows[by_rest]) >= _AROUND)
 
 
 def _filled(ellipse, shape) -> np.ndarray:

@@ -499,3 +499,29 @@ def test_vehicle_shadow_over_the_far_ground_with_the_sky_is_no_majority(setup):
     found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
     for x, y, _ in potholes:
         assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
+
+
+def test_faint_band_ending_inside_a_pothole_is_completed(bundled):
+    # Seed 5028, 800 x 600 camera (f = 700 px), frame 38, sand: a faint band (0.75 of the light) ends inside
+    # a pothole 11.2 ft ahead. No shadow's light is carried into the shaded white (1.08 of the lit ground,
+    # under the contrast bar 1.2), so the lit piece (0.33 of the model) was fitted and the contrast showed
+    # round 0.94 of its ellipse, but the rest was read as lit ground and the ellipse was dropped. The rest
+    # is a white because its own stretch of the outline shows the white's contrast.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((-11763.19, 2310.13), (391.40, 3264.52), (362.67, 3630.34), (-11791.91, 2675.95)),
+                  light=0.7479, penumbra_mm=16.41)
+    lanes = [((-1950.68, -1385.57), (-63.18, 24453.59)), ((1089.22, -1607.63), (2976.72, 24231.53))]
+    potholes = [(1342.45, 2871.88, FT), (181.54, 3398.05, FT)]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="sand",
+                                     potholes=potholes, lane_lines=lanes, shadows=[band],
+                                     spots=[(422.64, 6869.87, 83.16), (-1697.36, 6680.74, 55.09)],
+                                     light=Light(gain=0.96434, ramp=0.07065, ramp_angle=203.709, offset=5.2207),
+                                     noise=5.0003, blur=0.3885, lane_width_mm=76.2, supersample=3, seed=5028038)
+    assert all(p.fully_in_view for p in truth.potholes)
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.n_potholes == 2
+    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
+    for x, y, _ in potholes:
+        assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
