@@ -207,28 +207,38 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
     g = _check_grey(grey)
     if threshold is not None:
         return BrightThreshold(g, float(threshold), float(np.median(g)), float("nan"), float("nan"), None)
-    # The sky is no ground: its blocks, as dark as a shadow and as flat,
-    # would side with a large shadow (the vehicle's, over the far half of the
-    # ground) and make it the majority the light is fitted to, so that the lit
-    # ground read as one big white (seed 5025, bundled camera, frame 18).
-    # Left out where the light of shadows is read (issue 4's smooth light is kept as it was).
-    sky = None
-    if flatten and light == "shadows" and ground is not None and not np.all(ground):
-        sky = ~np.asarray(ground, bool)
-    background = _background(g, sky) if flatten else None
+    background, chosen = _smooth_passes(g, None, k, min_contrast, smooth, flatten)
+    factor = None
+    if flatten and light == "shadows":
+        found = _shadow_passes(g, background, chosen, k, min_contrast, smooth, ground)
+        if found[2] is None and ground is not None and not np.all(ground):
+            # The sky is no ground: its blocks, as dark and flat as a shadow, side with a large shadow
+            # (the vehicle's, over the far ground) and make it the majority the light is fitted to, so
+            # that the lit near ground reads as one big white and no shadow is found (seed 5025, bundled
+            # camera, frame 18). Where none was, the light is fitted again without the sky, and kept
+            # when a shadow is found over it.
+            sky = ~np.asarray(ground, bool)
+            again = _shadow_passes(g, *_smooth_passes(g, sky, k, min_contrast, smooth, flatten), k, min_contrast,
+                                   smooth, ground)
+            if again[2] is not None:
+                found = again
+        background, chosen, factor = found
+    ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
+    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background, factor)
+
+
+def _smooth_passes(g: np.ndarray, exclude, k: float, min_contrast: float, smooth: float, flatten: bool):
+    """The smooth background (without ``exclude``), refitted without the whites it shows, and its threshold."""
+    background = _background(g, exclude) if flatten else None
     chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
     if flatten and np.isfinite(chosen[3]):
         # Second pass: fit the light to the ground alone, the white (and a
         # margin of blur around it) left out, and choose again.
         white = cv2.dilate((chosen[0] > chosen[1]).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
         if white.any():
-            background = _background(g, white if sky is None else white | sky)
+            background = _background(g, white if exclude is None else white | exclude)
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
-    factor = None
-    if flatten and light == "shadows":
-        background, chosen, factor = _shadow_passes(g, background, chosen, k, min_contrast, smooth, ground)
-    ratio, thr, m, spread, bright = chosen[0], chosen[1], chosen[2], chosen[4], chosen[3]
-    return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background, factor)
+    return background, chosen
 
 
 def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float,
