@@ -69,15 +69,24 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
     if not np.isfinite(threshold):
         return blobs
     labels = blobs.labels.copy()
+    boxes = _boxes(labels)
     done = np.zeros(len(blobs), bool)
-    for i in np.flatnonzero(candidate)[np.argsort(-blobs.area[candidate])]:  # a few pieces per frame, largest first
+    for i in np.flatnonzero(candidate)[np.argsort(-blobs.area[candidate])]:  # a few dozen pieces per frame
         if done[i]:
             continue
-        piece = labels == blobs.label[i]
-        ellipse, error = _fitted_ellipse(piece, _away_from_edges(piece, change, factor, match.expected_major_px[i]),
-                                         camera, model, blobs.centroid[i])
+        # The fit reads the piece's box, padded by the model's size (the reach of the edge test).
+        win = _window(boxes[blobs.label[i]], int(np.ceil(match.expected_major_px[i])) + 2, labels.shape)
+        near = labels[win] == blobs.label[i]
+        if not near.any():
+            continue
+        ellipse, error = _fitted_ellipse(near, _away_from_edges(near, change[win], factor[win],
+                                                                match.expected_major_px[i]),
+                                         camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start))
         # However small the piece, its arc must fix the centre well within the reads across the outline.
-        if ellipse is None or error > 0.5 * _step(ellipse[2]) or not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
+        if ellipse is None or error > 0.5 * _step(ellipse[2]):
+            continue
+        piece = labels == blobs.label[i]
+        if not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside
@@ -236,12 +245,35 @@ def _away_from_edges(piece: np.ndarray, change: np.ndarray, factor: np.ndarray, 
     return change <= max(2.0 * DEAD_ZONE, 0.5 * (1.0 - float(window.min())))
 
 
-def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray):
+def _boxes(labels: np.ndarray) -> np.ndarray:
+    """Per label, the bounding box of its pixels: rows (label, [y0, y1, x0, x1]), inclusive."""
+    ys, xs = np.nonzero(labels)
+    lab = labels[ys, xs]
+    n = int(labels.max(initial=0)) + 1
+    box = np.zeros((n, 4), np.int64)
+    box[:, 0] = box[:, 2] = np.iinfo(np.int64).max
+    np.minimum.at(box[:, 0], lab, ys)
+    np.maximum.at(box[:, 1], lab, ys)
+    np.minimum.at(box[:, 2], lab, xs)
+    np.maximum.at(box[:, 3], lab, xs)
+    return box
+
+
+def _window(box, pad: int, shape) -> tuple[slice, slice]:
+    """The box grown by ``pad`` px, within the image."""
+    y0, y1, x0, x1 = (int(v) for v in box)
+    return (slice(max(y0 - pad, 0), min(y1 + pad + 1, shape[0])), slice(max(x0 - pad, 0), min(x1 + pad + 1, shape[1])))
+
+
+def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0)):
     """The model's ellipse through the piece's outline away from shadows' edges, and its centre's standard error.
 
-    Returns ``((centre, a, b, angle), error)``: ``error`` (px) is the
-    largest standard deviation of the fitted centre (:func:`_centre_of`);
-    ``(None, inf)`` when no ellipse fits.
+    ``piece`` and ``lit`` may be a window of the image at ``offset`` (x, y;
+    the image's own edge rows and columns are no outline, and a window
+    padded past the piece has none there). Returns ``((centre, a, b,
+    angle), error)``: ``error`` (px) is the largest standard deviation of
+    the fitted centre (:func:`_centre_of`); ``(None, inf)`` when no ellipse
+    fits.
     """
     none = (None, float("inf"))
     outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & lit
@@ -250,7 +282,7 @@ def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np
     ys, xs = np.nonzero(outline)
     if len(xs) < _MIN_ARC:
         return none
-    points = np.column_stack([xs, ys]).astype(float)
+    points = np.column_stack([xs + offset[0], ys + offset[1]]).astype(float)
     shape = _expected(start, camera, model)
     if shape is None:
         return none
