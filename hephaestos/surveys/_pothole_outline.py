@@ -137,7 +137,7 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
         filled = _filled(ellipse, piece.shape)
         area, outside = filled.sum(), (piece & ~filled).sum()
         if ((piece & filled).sum() < (1.0 - tol) * area or outside > tol * piece.sum()
-                or _around_away(ellipse, image, threshold, lit) < _AROUND):
+                or _around(ellipse, image, threshold) < _AROUND):
             continue
         labels[piece & ~filled] = 0
         cut = True
@@ -381,23 +381,6 @@ def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np
 def _around(ellipse, image: np.ndarray, threshold: float) -> float:
     """The fraction of points round the ellipse where the image just inside is ``threshold`` times that outside."""
     return float(np.mean(_ring(ellipse, image, threshold)[0]))
-
-
-def _around_away(ellipse, image: np.ndarray, threshold: float, away: np.ndarray) -> float:
-    """As :func:`_around`, over the points whose inside read lies ``away`` from shadows' edges (0 if under half do).
-
-    Where a shadow's edge crosses the outline the two reads lie in different
-    light and tell nothing of the white (seed 5029, bundled camera, frame 9:
-    a band across a far pothole with a lane stub, the contrast shown round
-    0.57 of the whole ellipse, 0.77 of the 43 of 72 points away from the band's edges).
-    """
-    shows, inside = _ring(ellipse, image, threshold)
-    h, w = away.shape
-    u, v = np.rint(inside).astype(int).T
-    on = (u >= 0) & (u < w) & (v >= 0) & (v < h)
-    keep = np.zeros(len(shows), bool)
-    keep[on] = away[v[on], u[on]]
-    return float(np.mean(shows[keep])) if keep.sum() >= 0.5 * len(shows) else 0.0
 
 
 def _ring(ellipse, image: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:

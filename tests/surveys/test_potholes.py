@@ -525,27 +525,3 @@ def test_faint_band_ending_inside_a_pothole_is_completed(bundled):
     found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
     for x, y, _ in potholes:
         assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
-
-
-def test_lane_stub_under_a_band_cut_by_the_outline_away_from_the_band(setup):
-    # Seed 5029, bundled camera, frame 9, asphalt: a band (0.40 of the light) across a pothole 11.6 ft ahead
-    # that a lane line enters; the blob keeps the line's stub (minor axis 1.33 of the model's). The model's
-    # ellipse fits its outline within 1 px, but where the band's edges cross the outline the reads either
-    # side lie in different light, and the contrast showed round 0.57 of it: the blob was not cut. Counted
-    # over the points away from the band's edges it shows round 0.77.
-    from hephaestos.simulation.ground import Shadow
-
-    cam, model, H = setup
-    band = Shadow(polygon=((5395.31, -6194.25), (823.22, 5108.00), (119.45, 4823.31), (4691.54, -6478.94)),
-                  light=0.40138, penumbra_mm=52.35)
-    lanes = [((-1496.71, -1554.47), (-2018.63, 24348.28)), ((1550.68, -1493.06), (1028.75, 24409.68))]
-    potholes = [(1240.30, 3321.03, FT), (-1282.50, 3054.57, FT)]
-    img, truth = render_ground_frame(H, size=(256, 256), texture="asphalt", potholes=potholes, lane_lines=lanes,
-                                     spots=[(-1203.72, 8146.73, 50.69), (-151.96, 3169.58, 15.23)], shadows=[band],
-                                     light=Light(gain=1.16118, ramp=0.15085, ramp_angle=230.871, offset=8.6057),
-                                     noise=3.8026, blur=0.8264, lane_width_mm=76.2, supersample=4, seed=5029009)
-    assert all(p.fully_in_view for p in truth.potholes)
-    result, match, _ = detect_potholes(img, cam, model)
-    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
-    x, y, _ = potholes[0]
-    assert len(found) and np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
