@@ -43,9 +43,9 @@ __all__ = ["complete_in_shadow", "drop_shade_lifted", "trim_to_outline"]
 
 _ANGLES = 72  # samples round a hypothesised outline
 _AROUND = 0.75  # fraction of them that must show the white's contrast
-_MIN_COVER = 0.25  # the lit piece covers at least this much of the ellipse ...
-_MAX_OUTSIDE = 0.1  # ... and lies inside it but for this fraction of its own area
+_MAX_OUTSIDE = 0.1  # the lit piece lies inside the ellipse but for this fraction of its own area
 _MIN_ARC = 12  # lit outline pixels needed to fit a centre
+_MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's outline shows it along its stretch
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 
 
@@ -60,8 +60,7 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         return blobs
     tol = model.size_tolerance
     with np.errstate(invalid="ignore"):
-        candidate = (match.located & ~match.is_pothole & (match.area_ratio < 1.0 - tol)
-                     & (match.area_ratio >= _MIN_COVER))
+        candidate = match.located & ~match.is_pothole & (match.area_ratio < 1.0 - tol)
     if not candidate.any():
         return blobs
     image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own
@@ -70,14 +69,24 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
     if not np.isfinite(threshold):
         return blobs
     labels = blobs.labels.copy()
+    boxes = _boxes(labels)
     done = np.zeros(len(blobs), bool)
-    for i in np.flatnonzero(candidate)[np.argsort(-blobs.area[candidate])]:  # a few pieces per frame, largest first
+    for i in np.flatnonzero(candidate)[np.argsort(-blobs.area[candidate])]:  # a few dozen pieces per frame
         if done[i]:
             continue
+        # The fit reads the piece's box, padded by the model's size (the reach of the edge test).
+        win = _window(boxes[blobs.label[i]], int(np.ceil(match.expected_major_px[i])) + 2, labels.shape)
+        near = labels[win] == blobs.label[i]
+        if not near.any():
+            continue
+        ellipse, error = _fitted_ellipse(near, _away_from_edges(near, change[win], factor[win],
+                                                                match.expected_major_px[i]),
+                                         camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start))
+        # However small the piece, its arc must fix the centre well within the reads across the outline.
+        if ellipse is None or error > 0.5 * _step(ellipse[2]):
+            continue
         piece = labels == blobs.label[i]
-        ellipse = _fitted_ellipse(piece, _away_from_edges(piece, change, factor, match.expected_major_px[i]),
-                                  camera, model, blobs.centroid[i])
-        if ellipse is None or not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
+        if not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside
@@ -122,7 +131,7 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         lit = (np.ones(piece.shape, bool) if factor is None
                else _away_from_edges(piece, change, factor, match.expected_major_px[i]))
-        ellipse = _fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])
+        ellipse = _fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])[0]
         if ellipse is None:
             continue
         filled = _filled(ellipse, piece.shape)
@@ -236,28 +245,57 @@ def _away_from_edges(piece: np.ndarray, change: np.ndarray, factor: np.ndarray, 
     return change <= max(2.0 * DEAD_ZONE, 0.5 * (1.0 - float(window.min())))
 
 
-def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray):
-    """The model's ellipse through the piece's outline away from shadows' edges: (centre, a, b, angle) or None."""
+def _boxes(labels: np.ndarray) -> np.ndarray:
+    """Per label, the bounding box of its pixels: rows (label, [y0, y1, x0, x1]), inclusive."""
+    ys, xs = np.nonzero(labels)
+    lab = labels[ys, xs]
+    n = int(labels.max(initial=0)) + 1
+    box = np.zeros((n, 4), np.int64)
+    box[:, 0] = box[:, 2] = np.iinfo(np.int64).max
+    np.minimum.at(box[:, 0], lab, ys)
+    np.maximum.at(box[:, 1], lab, ys)
+    np.minimum.at(box[:, 2], lab, xs)
+    np.maximum.at(box[:, 3], lab, xs)
+    return box
+
+
+def _window(box, pad: int, shape) -> tuple[slice, slice]:
+    """The box grown by ``pad`` px, within the image."""
+    y0, y1, x0, x1 = (int(v) for v in box)
+    return (slice(max(y0 - pad, 0), min(y1 + pad + 1, shape[0])), slice(max(x0 - pad, 0), min(x1 + pad + 1, shape[1])))
+
+
+def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0)):
+    """The model's ellipse through the piece's outline away from shadows' edges, and its centre's standard error.
+
+    ``piece`` and ``lit`` may be a window of the image at ``offset`` (x, y;
+    the image's own edge rows and columns are no outline, and a window
+    padded past the piece has none there). Returns ``((centre, a, b,
+    angle), error)``: ``error`` (px) is the largest standard deviation of
+    the fitted centre (:func:`_centre_of`); ``(None, inf)`` when no ellipse
+    fits.
+    """
+    none = (None, float("inf"))
     outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & lit
     outline[[0, -1], :] = False  # the image's edge is no outline
     outline[:, [0, -1]] = False
     ys, xs = np.nonzero(outline)
     if len(xs) < _MIN_ARC:
-        return None
-    points = np.column_stack([xs, ys]).astype(float)
+        return none
+    points = np.column_stack([xs + offset[0], ys + offset[1]]).astype(float)
     shape = _expected(start, camera, model)
     if shape is None:
-        return None
-    centre = _voted_centre(points, *shape)
+        return none
+    centre, error = _voted_centre(points, *shape), float("inf")
     for _ in range(2):  # the expected shape where the centre is, then again where the fit put it
         shape = _expected(centre, camera, model)
         if shape is None:
-            return None
-        centre = _centre_of(points, centre, *shape)
+            return none
+        centre, error = _centre_of(points, centre, *shape)
         if centre is None:
-            return None
+            return none
     shape = _expected(centre, camera, model)
-    return None if shape is None else (centre, *shape)
+    return none if shape is None else ((centre, *shape), error)
 
 
 def _voted_centre(points: np.ndarray, a: float, b: float, angle: float) -> np.ndarray:
@@ -293,13 +331,16 @@ def _expected(centre, camera, model):
 
 
 def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle: float):
-    """The centre of the ellipse (a, b, angle) through ``points``: Gauss-Newton from ``start``, or None.
+    """The centre of the ellipse (a, b, angle) through ``points``, Gauss-Newton from ``start``, and its error.
 
     The residual of a point is its radius in the ellipse's own scale less 1
     (times ``b``: about px). Only the points within 2 px of the ellipse at
     ``start`` count (the white's arcs, not a shadow's edge or a trimmed
-    end), then those within 2 px of the fit; it fails with fewer than
-    ``_MIN_ARC`` of them.
+    end), then those within 2 px of the fit; it fails, ``(None, inf)``,
+    with fewer than ``_MIN_ARC`` of them. The error is the largest standard
+    deviation of the centre, from the normal equations and the residuals'
+    own spread (at least a pixel grid's, 1/sqrt(12) px): a short arc fixes
+    the centre along its normal but hardly along its chord.
     """
     t = np.radians(angle)
     rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
@@ -308,7 +349,7 @@ def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle:
     keep = _near(points, c, Q, b)
     for rounds in range(2):
         if keep.sum() < _MIN_ARC:
-            return None
+            return None, float("inf")
         for _ in range(8):  # Gauss-Newton on two unknowns converges in a few steps
             d = points[keep] - c
             qd = d @ Q
@@ -319,7 +360,16 @@ def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle:
             if np.hypot(*step) < 1e-3:
                 break
         keep = _near(points, c, Q, b)
-    return c if keep.sum() >= _MIN_ARC else None
+    if keep.sum() < _MIN_ARC:
+        return None, float("inf")
+    d = points[keep] - c
+    qd = d @ Q
+    rho = np.sqrt(np.maximum(np.einsum("ni,ni->n", d, qd), 1e-12))
+    J = b * qd / rho[:, None]  # px of residual per px of centre
+    sigma2 = max(float(np.sum((b * (rho - 1.0)) ** 2)) / max(len(rho) - 2, 1), 1.0 / 12.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cov = sigma2 * np.linalg.pinv(J.T @ J)
+    return c, float(np.sqrt(max(np.linalg.eigvalsh(cov).max(), 0.0)))
 
 
 def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np.ndarray:
@@ -330,11 +380,16 @@ def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np
 
 def _around(ellipse, image: np.ndarray, threshold: float) -> float:
     """The fraction of points round the ellipse where the image just inside is ``threshold`` times that outside."""
+    return float(np.mean(_ring(ellipse, image, threshold)[0]))
+
+
+def _ring(ellipse, image: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
+    """Per point round the ellipse: whether the image just inside is ``threshold`` times that outside; the inside reads' px."""
     (cx, cy), a, b, angle = ellipse
     t = np.radians(angle)
     e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
     phi = np.linspace(0, 2 * np.pi, _ANGLES, endpoint=False)
-    step = max(2.0, 0.15 * b)  # px across the outline, beyond its blur and the fit's error
+    step = _step(b)
     ring = np.outer(a * np.cos(phi), e1) + np.outer(b * np.sin(phi), e2)  # (n, 2) offsets on the outline
     radial = ring / np.linalg.norm(ring, axis=1, keepdims=True)
 
@@ -345,7 +400,12 @@ def _around(ellipse, image: np.ndarray, threshold: float) -> float:
 
     with np.errstate(invalid="ignore", divide="ignore"):
         contrast = read(ring - step * radial) / read(ring + step * radial)
-    return float(np.mean(contrast >= threshold))
+    return contrast >= threshold, np.array([cx, cy]) + ring - step * radial
+
+
+def _step(b: float) -> float:
+    """How far (px) either side of an outline of semi-minor axis ``b`` its contrast is read: beyond its blur."""
+    return max(2.0, 0.15 * b)
 
 
 def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float,
@@ -358,7 +418,8 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     ground to read), itself brighter than the lit ground by the white's
     contrast bar.
     """
-    if _around(ellipse, image, threshold) < _AROUND:
+    shows, inside = _ring(ellipse, image, threshold)
+    if np.mean(shows) < _AROUND:
         return False
     filled = _filled(ellipse, piece.shape)
     area = piece.sum()
@@ -367,7 +428,16 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     rest = filled & ~piece
     if not rest.any():
         return False
-    return bool(float(np.mean(factor[rest])) < 1.0 - DEAD_ZONE or float(np.median(image[rest])) >= threshold * ground)
+    if float(np.mean(factor[rest])) < 1.0 - DEAD_ZONE or float(np.median(image[rest])) >= threshold * ground:
+        return True
+    # A shadow too faint or too short for its light to be carried in dims the rest and the ground beside
+    # it alike: the rest is a white when its own stretch of the outline shows the white's contrast.
+    h, w = rest.shape
+    u, v = np.rint(inside).astype(int).T
+    on = (u >= 0) & (u < w) & (v >= 0) & (v < h)
+    by_rest = np.zeros(len(shows), bool)
+    by_rest[on] = rest[v[on], u[on]]
+    return bool(by_rest.sum() >= _MIN_STRETCH * len(shows) and np.mean(shows[by_rest]) >= _AROUND)
 
 
 def _filled(ellipse, shape) -> np.ndarray:

@@ -187,6 +187,39 @@ def test_pothole_grazing_the_edge_but_whole_is_reported(setup):
     assert result.get_distance() == pytest.approx(np.hypot(720.0, 6 * FT) / FT, rel=0.01)
 
 
+def test_expected_ellipse_poking_out_by_a_pixels_grain_is_not_cut(bundled):
+    """An expected ellipse 1-2 px past the edge: cut there, its centroid would move under half a pixel.
+
+    Seed 5006, 1280x960, frame 17: a lane pothole grazing the left edge, its blob 1.02 and 1.03 of
+    the model, located 12 mm off, so that the expected ellipse poked out by about 2 px: it was
+    rejected as cut off. A pothole cut by a fifth of its width still is.
+    """
+    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
+
+    class _Blobs:  # blobs of the model's size where they lie, touching column 0
+        def __init__(self, centroid, match=None):
+            n = len(centroid)
+            self.centroid = centroid
+            self.semi_major = np.full(n, 40.0) if match is None else match.expected_major_px
+            self.semi_minor = np.full(n, 15.0) if match is None else match.expected_minor_px
+            self.angle = np.zeros(n) if match is None else match.expected_angle
+            self.area = np.round(np.pi * self.semi_major * self.semi_minor)
+            self.fill_ratio = np.ones(n)
+            self.touches_border = np.ones(n, bool)
+
+    pokes = np.array([0.3, 1.5, 2.0, 8.0])
+    blobs = _Blobs(np.column_stack([40.0 - 0.5 - pokes, np.full(4, 300.0)]))
+    for _ in range(4):  # the model's ellipse where each blob lies, its leftmost point ``pokes`` px out
+        match = match_potholes(blobs, cam, model)
+        t = np.radians(match.expected_angle)
+        half_w = np.hypot(match.expected_major_px * np.cos(t), match.expected_minor_px * np.sin(t))
+        blobs = _Blobs(np.column_stack([half_w - 0.5 - pokes, np.full(4, 300.0)]), match)
+    match = match_potholes(blobs, cam, model)
+    assert match.located.all() and (20.0 < half_w).all() and (half_w < 80.0).all()
+    assert match.expected_inside.tolist() == [True, True, True, False]
+    assert match.is_pothole.tolist() == [True, True, True, False]
+
+
 @pytest.mark.parametrize("texture", ["grass", "sand"])
 def test_pothole_across_a_lane_line_is_split_from_it_and_found(setup, texture):
     cam, model, H = setup
@@ -418,3 +451,77 @@ def test_pothole_under_a_band_the_shadow_light_misses_is_completed_by_its_own_wh
     assert result.is_present()
     assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
     assert match.area_ratio[match.is_pothole][0] == pytest.approx(1.0, abs=0.1)
+
+
+def test_lit_crescent_of_a_quarter_of_the_model_is_completed(bundled):
+    # Seed 5005, 800 x 600 camera (f = 700 px), frame 16, grass: a pole's band (0.57 of the light) ends
+    # across a pothole 10.8 ft ahead, and the lit crescent is 0.24 of the model's area, under the outline
+    # step's old floor of a quarter: no ellipse was tried. The floor is now the fit's own error: the
+    # crescent's arc fixes the centre well within the reads across the outline.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((-4191.78, -8296.73), (-715.50, 3389.17), (-1248.95, 3547.86), (-4725.23, -8138.04)),
+                  light=0.5676, penumbra_mm=41.31)
+    lanes = [((-1119.23, -1532.03), (-1304.20, 24375.31)), ((1928.69, -1510.27), (1743.72, 24397.07))]
+    pothole = (-937.05, 3142.40, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="grass",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     light=Light(gain=0.74645, ramp=0.07511, ramp_angle=127.644, offset=-5.408),
+                                     noise=4.688, blur=0.4314, lane_width_mm=76.2, supersample=3, seed=5005016)
+    assert truth.potholes[0].fully_in_view
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.is_present() and result.n_potholes == 1
+    assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
+
+
+def test_vehicle_shadow_over_the_far_ground_with_the_sky_is_no_majority(setup):
+    # Seed 5025, bundled camera, frame 18, sand: the vehicle's shadow (0.47 of the light) covers the far
+    # ground, two potholes 11.5 and 12.3 ft ahead in it. With the sky's blocks, as dark and flat as the
+    # shadow, the shade was the majority the smooth light was fitted to: the lit near ground read as one
+    # white blob (ground level 0.82), no shadow was found and neither pothole. The sky is now left out of
+    # the fit, as it is of the light of the shadows.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    shadow = Shadow(polygon=((-56854.67, -17107.80), (-77372.17, 40295.63), (37434.70, 81330.62), (57952.19, 23927.19)),
+                    light=0.4744, penumbra_mm=55.30)
+    lanes = [((-1504.51, -1644.36), (-3493.59, 24187.17)), ((1534.49, -1410.35), (-454.59, 24421.18))]
+    potholes = [(-967.64, 3616.56, FT), (44.72, 3500.94, FT)]
+    img, truth = render_ground_frame(H, size=(256, 256), texture="sand", potholes=potholes, lane_lines=lanes,
+                                     shadows=[shadow], light=Light(gain=1.02312, ramp=0.23313, ramp_angle=42.3315,
+                                                                   offset=3.5653),
+                                     noise=4.063, blur=0.757, lane_width_mm=76.2, supersample=4, seed=5025018)
+    assert all(p.fully_in_view for p in truth.potholes)
+    result, match, blobs = detect_potholes(img, cam, model)
+    assert blobs.threshold.shadow is not None and blobs.threshold.shadow.min() < 0.6
+    assert result.n_potholes == 2
+    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
+    for x, y, _ in potholes:
+        assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
+
+
+def test_faint_band_ending_inside_a_pothole_is_completed(bundled):
+    # Seed 5028, 800 x 600 camera (f = 700 px), frame 38, sand: a faint band (0.75 of the light) ends inside
+    # a pothole 11.2 ft ahead. No shadow's light is carried into the shaded white (1.08 of the lit ground,
+    # under the contrast bar 1.2), so the lit piece (0.33 of the model) was fitted and the contrast showed
+    # round 0.94 of its ellipse, but the rest was read as lit ground and the ellipse was dropped. The rest
+    # is a white because its own stretch of the outline shows the white's contrast.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((-11763.19, 2310.13), (391.40, 3264.52), (362.67, 3630.34), (-11791.91, 2675.95)),
+                  light=0.7479, penumbra_mm=16.41)
+    lanes = [((-1950.68, -1385.57), (-63.18, 24453.59)), ((1089.22, -1607.63), (2976.72, 24231.53))]
+    potholes = [(1342.45, 2871.88, FT), (181.54, 3398.05, FT)]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="sand",
+                                     potholes=potholes, lane_lines=lanes, shadows=[band],
+                                     spots=[(422.64, 6869.87, 83.16), (-1697.36, 6680.74, 55.09)],
+                                     light=Light(gain=0.96434, ramp=0.07065, ramp_angle=203.709, offset=5.2207),
+                                     noise=5.0003, blur=0.3885, lane_width_mm=76.2, supersample=3, seed=5028038)
+    assert all(p.fully_in_view for p in truth.potholes)
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.n_potholes == 2
+    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
+    for x, y, _ in potholes:
+        assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
