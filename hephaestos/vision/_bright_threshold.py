@@ -234,11 +234,16 @@ def _smooth_passes(g: np.ndarray, exclude, k: float, min_contrast: float, smooth
     if flatten and np.isfinite(chosen[3]):
         # Second pass: fit the light to the ground alone, the white (and a
         # margin of blur around it) left out, and choose again.
-        white = cv2.dilate((chosen[0] > chosen[1]).astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
+        white = _with_blur_margin(chosen[0] > chosen[1])
         if white.any():
             background = _background(g, white if exclude is None else white | exclude)
             chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
     return background, chosen
+
+
+def _with_blur_margin(white: np.ndarray) -> np.ndarray:
+    """The whites with a margin of their blur (3 px), to leave out of a fit of the light."""
+    return cv2.dilate(white.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0
 
 
 def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_contrast: float, smooth: float,
@@ -266,7 +271,7 @@ def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_con
     factor, shaded = found
     margin = 2 * int(np.ceil(edge_reach(g.shape))) + 1
     shade = cv2.dilate(shaded.astype(np.uint8), np.ones((margin, margin), np.uint8)) > 0
-    exclude = shade | (cv2.dilate(white.astype(np.uint8), np.ones((7, 7), np.uint8)) > 0)
+    exclude = shade | _with_blur_margin(white)
     if ground is not None:
         exclude |= ~np.asarray(ground, bool)
     med, yc, xc = blocks = _block_medians(g, exclude)
