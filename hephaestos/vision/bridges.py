@@ -39,9 +39,8 @@ import math
 import numpy as np
 from numba import njit
 
-from hephaestos.vision.ends import _normal_at
-from hephaestos.vision.gradient import Gradient
-from hephaestos.vision.significance import line_significance
+from hephaestos.vision.gradient import Gradient, normal_gradient_at
+from hephaestos.vision.significance import line_significance, z_one_in
 
 __all__ = ["DEFAULT_BRIDGE_ANGLE", "DEFAULT_BRIDGE_GAP", "bridge_gaps"]
 
@@ -96,10 +95,10 @@ def bridge_gaps(
     out = endpoints.copy()
     if len(endpoints) < 2:
         return out
-    first, second, gap, _, tail = bridge_candidates(gradient, endpoints, gradient_noise, spacing=spacing,
-                                                    max_gap=max_gap, max_angle_deg=max_angle_deg)
+    first, second, gap, z = bridge_candidates(gradient, endpoints, gradient_noise, spacing=spacing,
+                                              max_gap=max_gap, max_angle_deg=max_angle_deg)
     # A contrario: one test per line (its nearest next piece), times the noise's one-sided tail of z, below 1.
-    keep = (len(endpoints) if tests is None else tests) * tail < 1.0
+    keep = z >= z_one_in(len(endpoints) if tests is None else tests)
     first, second, gap = first[keep], second[keep], gap[keep]
     if len(first) == 0:
         return out
@@ -118,29 +117,30 @@ def bridge_gaps(
 def bridge_candidates(
     gradient: Gradient, endpoints: np.ndarray, gradient_noise: float, *, spacing: float = 2.0,
     max_gap: float = DEFAULT_BRIDGE_GAP, max_angle_deg: float = DEFAULT_BRIDGE_ANGLE,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """Each line's nearest next piece of its edge: ``first``, ``second`` (line rows), the gap (px), its z-score, its tail.
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Each line's nearest next piece of its edge: ``first``, ``second`` (line rows), the gap (px) and its z-score.
 
     The z-score is the gap's mean normal gradient (toward the brighter side)
-    times ``sqrt(gap / spacing)`` over ``gradient_noise``; the tail is the
-    chance of at least that z-score under Gaussian noise.
+    times ``sqrt(gap / spacing)`` over ``gradient_noise``.
     """
     endpoints = np.ascontiguousarray(endpoints, dtype=np.float64).reshape(-1, 4)
-    partner, gap, z, tail = _partners(endpoints, gradient.gx, gradient.gy, math.radians(max_angle_deg),
-                                      float(max_gap), float(spacing), float(gradient_noise))
+    partner, gap = _partners(endpoints, math.radians(max_angle_deg), float(max_gap))
     first = np.flatnonzero(partner >= 0)
-    return first, partner[first], gap[first], z[first], tail[first]
+    z = _gap_z(endpoints, first, partner[first], gap[first], gradient.gx, gradient.gy, float(spacing),
+               float(gradient_noise))
+    return first, partner[first], gap[first], z
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
-    """Compiled: per line the nearest line ahead on its edge (-1: none), the gap along it, the gap's z-score and tail.
+def _partners(endpoints, tol, max_gap):
+    """Compiled: per line the nearest line ahead on its edge (-1: none) and the gap along it.
 
     A line's candidates are the lines within +-tol of its direction whose
     start lies within reach of its end: the starts are binned in square cells
-    of that reach, each cell's lines in the order of their directions, so a
-    line looks at the few cells about its end and, in each, binary-searches
-    the window of directions. The cost follows the lines, not their square.
+    of that reach (:func:`_start_grid`), each cell's lines in the order of
+    their directions, so a line looks at the few cells about its end and, in
+    each, binary-searches the window of directions. The cost follows the
+    lines, not their square.
 
     The directions' window is that of the directions sorted and laid out
     three times (-2 pi, 0, +2 pi, so that no window wraps): copy ``k`` of
@@ -165,47 +165,10 @@ def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
     slope = math.tan(tol)
     # A candidate's start lies within `reach` of the end: ahead by at most max_gap, across by at most `allowed`.
     across = max(_ACROSS, max_gap * slope)
-    reach = math.hypot(max_gap, across) + 1.0
-    x0, y0, x1, y1 = 0.0, 0.0, 0.0, 0.0
-    if n > 0:
-        x0, x1 = endpoints[:, 0].min(), endpoints[:, 0].max()
-        y0, y1 = endpoints[:, 1].min(), endpoints[:, 1].max()
-    # One cell (every line a candidate by direction alone) where the ends or the reach are not finite.
-    cell = reach
-    finite = np.isfinite(endpoints).all() and math.isfinite(reach) and x1 - x0 < 1e15 and y1 - y0 < 1e15
-    if not finite:
-        cell = np.inf
-    else:
-        # At most about 4 n + 16 cells, however far apart the starts lie.
-        while (math.floor((x1 - x0) / cell) + 1.0) * (math.floor((y1 - y0) / cell) + 1.0) > 4.0 * n + 16.0:
-            cell *= 2.0
-    nx = int(math.floor((x1 - x0) / cell)) + 1 if finite else 1
-    ny = int(math.floor((y1 - y0) / cell)) + 1 if finite else 1
-    # Lines by cell of their start, in each cell in the order of their directions (a counting sort of `order`).
-    of_cell = np.zeros(n, np.int64)
-    if finite:
-        for i in range(n):
-            cx = min(int(math.floor((endpoints[i, 0] - x0) / cell)), nx - 1)
-            cy = min(int(math.floor((endpoints[i, 1] - y0) / cell)), ny - 1)
-            of_cell[i] = cy * nx + cx
-    cell_start = np.zeros(nx * ny + 1, np.int64)
-    for i in range(n):
-        cell_start[of_cell[i] + 1] += 1
-    for c in range(nx * ny):
-        cell_start[c + 1] += cell_start[c]
-    fill = cell_start[:-1].copy()
-    binned = np.empty(n, np.int64)
-    binned_angle = np.empty(n)
-    for m in range(n):
-        j = order[m]
-        c = of_cell[j]
-        binned[fill[c]] = j
-        binned_angle[fill[c]] = angle[j]
-        fill[c] += 1
+    x0, y0, cell, nx, ny, finite, cell_start, binned, binned_angle = _start_grid(
+        endpoints, angle, order, math.hypot(max_gap, across) + 1.0)
     partner = np.full(n, -1, np.int64)
     gaps = np.zeros(n)
-    zs = np.zeros(n)
-    tails = np.ones(n)
     for i in range(n):
         if length[i] <= 0:
             continue
@@ -250,21 +213,83 @@ def _partners(endpoints, gx, gy, tol, max_gap, spacing, noise):
                             continue
                         if j != i and length[j] > 0:
                             best, best_gap, best_key = j, gap, key
-        if best < 0:
-            continue
-        bx, by = endpoints[best, 0] - ex, endpoints[best, 1] - ey
+        if best >= 0:
+            partner[i], gaps[i] = best, best_gap
+    return partner, gaps
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _start_grid(endpoints, angle, order, reach):
+    """Compiled: the lines binned by the cell of their start, in each cell in the order of their directions.
+
+    Cells are squares of side ``reach``, doubled until there are at most
+    about 4 n + 16 of them however far apart the starts lie; where the ends
+    or the reach are not finite there is one cell of infinite side (every
+    line a candidate by direction alone). Returns the grid's origin ``x0,
+    y0``, its ``cell`` side, ``nx, ny``, whether it is ``finite``, and the
+    bins: ``binned[cell_start[c]:cell_start[c + 1]]`` are the lines of cell
+    ``c = cy nx + cx``, with their directions in ``binned_angle``.
+    """
+    n = endpoints.shape[0]
+    x0, y0, x1, y1 = 0.0, 0.0, 0.0, 0.0
+    if n > 0:
+        x0, x1 = endpoints[:, 0].min(), endpoints[:, 0].max()
+        y0, y1 = endpoints[:, 1].min(), endpoints[:, 1].max()
+    cell = reach
+    finite = np.isfinite(endpoints).all() and math.isfinite(reach) and x1 - x0 < 1e15 and y1 - y0 < 1e15
+    if not finite:
+        cell = np.inf
+    else:
+        while (math.floor((x1 - x0) / cell) + 1.0) * (math.floor((y1 - y0) / cell) + 1.0) > 4.0 * n + 16.0:
+            cell *= 2.0
+    nx = int(math.floor((x1 - x0) / cell)) + 1 if finite else 1
+    ny = int(math.floor((y1 - y0) / cell)) + 1 if finite else 1
+    of_cell = np.zeros(n, np.int64)
+    if finite:
+        for i in range(n):
+            cx = min(int(math.floor((endpoints[i, 0] - x0) / cell)), nx - 1)
+            cy = min(int(math.floor((endpoints[i, 1] - y0) / cell)), ny - 1)
+            of_cell[i] = cy * nx + cx
+    # A counting sort of `order` by cell keeps each cell's lines in the order of their directions.
+    cell_start = np.zeros(nx * ny + 1, np.int64)
+    for i in range(n):
+        cell_start[of_cell[i] + 1] += 1
+    for c in range(nx * ny):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    binned = np.empty(n, np.int64)
+    binned_angle = np.empty(n)
+    for m in range(n):
+        j = order[m]
+        c = of_cell[j]
+        binned[fill[c]] = j
+        binned_angle[fill[c]] = angle[j]
+        fill[c] += 1
+    return x0, y0, cell, nx, ny, finite, cell_start, binned, binned_angle
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _gap_z(endpoints, first, second, gaps, gx, gy, spacing, noise):
+    """Compiled: per pair the z-score of the mean normal gradient from the end of ``first`` to the start of ``second``.
+
+    Sampled 1 px apart along the straight way between them (at least one
+    sample), each across that way's own direction; ``gaps`` (px along
+    ``first``) counts the independent samples.
+    """
+    zs = np.zeros(first.shape[0])
+    for p in range(first.shape[0]):
+        i, j = first[p], second[p]
+        ex, ey = endpoints[i, 2], endpoints[i, 3]
+        bx, by = endpoints[j, 0] - ex, endpoints[j, 1] - ey
         span = math.hypot(bx, by)
         bux, buy = bx / span, by / span
         count = max(int(span), 1)
         total = 0.0
         for m in range(count):
             t = (m + 0.5) * span / count
-            total += _normal_at(gx, gy, ex + t * bux, ey + t * buy, -buy, bux)
-        partner[i] = best
-        gaps[i] = best_gap
-        zs[i] = total / count * math.sqrt(best_gap / spacing) / noise
-        tails[i] = 0.5 * math.erfc(zs[i] / math.sqrt(2.0))
-    return partner, gaps, zs, tails
+            total += normal_gradient_at(gx, gy, ex + t * bux, ey + t * buy, -buy, bux)
+        zs[p] = total / count * math.sqrt(gaps[p] / spacing) / noise
+    return zs
 
 
 @njit(cache=True, nogil=True, inline="always")

@@ -53,8 +53,8 @@ import math
 import numpy as np
 from numba import njit
 
-from hephaestos.vision.gradient import Gradient
-from hephaestos.vision.significance import line_significance, log10_binomial_tail
+from hephaestos.vision.gradient import Gradient, normal_gradient_at
+from hephaestos.vision.significance import line_significance, log10_binomial_tail, z_one_in
 
 __all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "DEFAULT_LONG_GAP", "DEFAULT_LONG_REACH", "extend_ends"]
 
@@ -112,7 +112,7 @@ def extend_ends(
             room = np.where(sigma > 0, _DRIFT / np.maximum(sigma, 1e-12) - 0.5 * length,
                             np.where(sigma == 0, long_reach, 0))
             reaches = np.clip(np.nan_to_num(room, nan=0.0), 0, long_reach).astype(np.int64)
-        noise, z_min = float(gradient_noise), _one_in(2 * len(endpoints))
+        noise, z_min = float(gradient_noise), z_one_in(2 * len(endpoints))
     moves = _extended(endpoints, gradient.gx, gradient.gy, float(fraction), int(reach), reaches, float(gap), noise,
                       float(spacing), z_min)
     short, long, scanned = moves[:, :, 0], moves[:, :, 1], moves[:, :, 2]
@@ -138,28 +138,6 @@ def extend_ends(
     return out
 
 
-def _one_in(tests: int) -> float:
-    """The z-score whose one-sided Gaussian tail, times ``tests``, is 1."""
-    lo, hi = 0.0, 40.0
-    for _ in range(60):  # bisection: erfc falls monotonically
-        mid = 0.5 * (lo + hi)
-        lo, hi = (lo, mid) if tests * 0.5 * math.erfc(mid / math.sqrt(2.0)) < 1.0 else (mid, hi)
-    return hi
-
-
-@njit(cache=True, nogil=True, error_model="numpy")
-def _normal_at(gx, gy, x, y, rx, ry):
-    """The gradient's component along -(rx, ry), toward the brighter side, averaged at -1, 0 and +1 px across."""
-    height, width = gx.shape
-    total = 0.0
-    for k in range(-1, 2):
-        # The nearest pixel (coordinates are at least -0.5 inside; clamped at the border).
-        col = min(max(int(np.floor(x + k * rx + 0.5)), 0), width - 1)
-        row = min(max(int(np.floor(y + k * ry + 0.5)), 0), height - 1)
-        total -= gx[row, col] * rx + gy[row, col] * ry
-    return total / 3.0
-
-
 @njit(cache=True, nogil=True, error_model="numpy")
 def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min):
     """Compiled: (n, 2, 3) per line and end (first, second) how far (px) the first walk and the long walk move it,
@@ -181,7 +159,7 @@ def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacin
         own = 0.0
         for m in range(count):
             t = (m + 0.5) * length / count
-            own += _normal_at(gx, gy, x1 + t * ux, y1 + t * uy, rx, ry)
+            own += normal_gradient_at(gx, gy, x1 + t * ux, y1 + t * uy, rx, ry)
         own /= count
         if own <= 0:
             continue
@@ -194,7 +172,7 @@ def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacin
                 px, py = x + sign * step * ux, y + sign * step * uy
                 if px < -0.5 or py < -0.5 or px > width - 0.5 or py > height - 0.5:
                     break
-                if _normal_at(gx, gy, px, py, rx, ry) < floor:
+                if normal_gradient_at(gx, gy, px, py, rx, ry) < floor:
                     break
                 moved = step
             moves[i, end, 0] = moved
@@ -221,7 +199,7 @@ def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, 
         if px < -0.5 or py < -0.5 or px > width - 0.5 or py > height - 0.5:
             break
         looked = step
-        value = _normal_at(gx, gy, px, py, rx, ry) if _on_crest(gx, gy, px, py, rx, ry) else 0.0
+        value = normal_gradient_at(gx, gy, px, py, rx, ry) if _on_crest(gx, gy, px, py, rx, ry) else 0.0
         total += value - floor
         if total > best:
             best, best_step, best_sum = total, step, total + floor * step

@@ -19,7 +19,9 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-__all__ = ["Gradient", "as_grey", "compute_gradient", "gradient_at", "magnitude_median", "magnitude_rank"]
+__all__ = [
+    "Gradient", "as_grey", "compute_gradient", "gradient_at", "magnitude_median", "magnitude_rank", "normal_gradient_at",
+]
 
 # cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; scaling its smoothing half
 # [1 2 1] by 1/8 turns its response into a central difference in grey
@@ -171,6 +173,24 @@ def gradient_at(grey: np.ndarray, x: np.ndarray, y: np.ndarray) -> tuple[np.ndar
     out = np.empty((4, np.size(x)), np.float32)
     _gradient_at_pixels(grey, np.asarray(x, np.float64), np.asarray(y, np.float64), out)
     return tuple(out)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def normal_gradient_at(gx, gy, x, y, rx, ry):
+    """Compiled, for other kernels: the gradient's component along -(rx, ry), toward the brighter side, at (x, y).
+
+    The mean over the nearest pixels at -1, 0 and +1 px along (rx, ry), a
+    unit vector across the edge; coordinates at least -0.5 inside, clamped
+    at the border. The ends' walks and the bridges' gap test read an edge's
+    strength with it.
+    """
+    height, width = gx.shape
+    total = 0.0
+    for k in range(-1, 2):
+        col = min(max(int(np.floor(x + k * rx + 0.5)), 0), width - 1)
+        row = min(max(int(np.floor(y + k * ry + 0.5)), 0), height - 1)
+        total -= gx[row, col] * rx + gy[row, col] * ry
+    return total / 3.0
 
 
 def as_grey(grey: np.ndarray) -> np.ndarray:

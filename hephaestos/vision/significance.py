@@ -60,6 +60,7 @@ __all__ = [
     "line_significance",
     "log10_binomial_tail",
     "log10_tests",
+    "z_one_in",
 ]
 
 #: Default spacing (px) of the samples over a line's rectangle; see the module notes.
@@ -114,6 +115,27 @@ def log10_binomial_tail(n: np.ndarray, k: np.ndarray, p: float) -> np.ndarray:
     out = np.empty(n.shape)
     _log10_binomial_tails(np.ascontiguousarray(n).ravel(), np.ascontiguousarray(k).ravel(), float(p), out.reshape(-1))
     return out
+
+
+def z_one_in(tests: float) -> float:
+    """The least z-score whose one-sided Gaussian tail, times ``tests``, is below 1.
+
+    The a-contrario threshold for a mean of Gaussian noise: of ``tests``
+    such means, fewer than one is expected at or above it. The ends' long
+    walk and the bridges' gap test both ask it of their z-scores.
+
+    Examples
+    --------
+    >>> round(z_one_in(2), 6)  # the tail is 1/2 at z = 0
+    0.0
+    >>> round(z_one_in(1000), 3)
+    3.09
+    """
+    lo, hi = 0.0, 40.0
+    for _ in range(60):  # bisection: erfc falls monotonically
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if tests * 0.5 * math.erfc(mid / math.sqrt(2.0)) < 1.0 else (mid, hi)
+    return hi
 
 
 def line_significance(

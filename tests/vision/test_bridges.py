@@ -14,6 +14,7 @@ from hephaestos.vision.bridges import bridge_candidates, bridge_gaps
 from hephaestos.vision.detector import detect_lines
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
+from hephaestos.vision.significance import z_one_in
 
 EDGE_X = 79.5  # a vertical step between columns 79 and 80, darker on the left
 # Walking down (+y) the darker side (-x) is on the right: a line's orientation in the detector's convention.
@@ -67,20 +68,20 @@ def test_a_bridge_needs_a_significant_piece():
     # Both pieces 6 px long on a faint edge: the gap stands out, neither piece does by itself.
     short = np.stack([[EDGE_X, 54.0, EDGE_X, 60.0], [EDGE_X, 90.0, EDGE_X, 96.0]])
     gradient = _gradient(_step())
-    first, second, _, z, _ = bridge_candidates(gradient, short, NOISE)
+    first, second, _, z = bridge_candidates(gradient, short, NOISE)
     assert list(first) == [0] and list(second) == [1] and z[0] > 10
     np.testing.assert_array_equal(bridge_gaps(gradient, short, NOISE, tests=TESTS), short)
 
 
 def test_on_noise_fewer_than_one_candidate_per_image_passes_the_gap_test():
-    # The a contrario count alone (no piece's significance asked): one test per line, times the tail, below 1.
+    # The a contrario count alone (no piece's significance asked): one test per line, the z at least one in that.
     passed = []
     for seed in range(4):
         rng = np.random.default_rng(seed)
         image = np.clip(np.rint(128.0 + rng.normal(0.0, 4.0, (512, 512))), 0, 255).astype(np.uint8)
         found = detect_image(image, bridges=False).detection
-        *_, tail = bridge_candidates(found.gradient, found.endpoints, found.noise.gradient)
-        passed.append(int(np.sum(len(found) * tail < 1.0)))
+        *_, z = bridge_candidates(found.gradient, found.endpoints, found.noise.gradient)
+        passed.append(int(np.sum(z >= z_one_in(len(found)))))
     assert np.mean(passed) < 1.0
 
 

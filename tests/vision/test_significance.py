@@ -11,7 +11,7 @@ import pytest
 from hephaestos.vision.attributes import measure_attributes
 from hephaestos.vision.gradient import Gradient, compute_gradient
 from hephaestos.vision.pipeline import detect_image
-from hephaestos.vision.significance import line_significance, log10_binomial_tail, log10_tests
+from hephaestos.vision.significance import line_significance, log10_binomial_tail, log10_tests, z_one_in
 
 
 def _exact_log10_tail(n: int, k: int, p: Fraction) -> float:
@@ -52,6 +52,18 @@ def _axis_gradient(width: int, height: int, orientation: np.ndarray, magnitude: 
     gx, gy = -magnitude * np.cos(theta), -magnitude * np.sin(theta)  # orientation points along (-gx, -gy)
     as32 = lambda a: np.ascontiguousarray(a, np.float32)  # noqa: E731
     return Gradient(as32(gx), as32(gy), as32(magnitude), as32(orientation))
+
+
+@pytest.mark.parametrize("tests", [2, 37, 1000, 10**6, 10**12])
+def test_z_one_in_is_where_tests_times_the_gaussian_tail_crosses_one(tests):
+    z = z_one_in(tests)
+
+    def expected(at):
+        return tests * 0.5 * math.erfc(at / math.sqrt(2.0))
+
+    assert expected(z) < 1.0 <= expected(z - 1e-9)
+    # 1000 tests: the normal quantile 0.999 (3.090232...).
+    assert z_one_in(1000) == pytest.approx(3.0902323, abs=1e-7)
 
 
 def test_hand_counted_rectangle_of_ten_samples_eight_aligned():
