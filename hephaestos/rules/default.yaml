@@ -25,7 +25,7 @@ parameters:
   FILL_CAP: {default: 1.2, doc: Fill above this adds no more.}
   W_FILL: {default: 0.9, doc: Log-odds per unit of fill.}
   RMS: {default: 0.6, unit: px, doc: RMS distance of the region's pixels from the fitted line at which the fit is neutral evidence.}
-  RMS_CAP: {default: 2, unit: px, doc: Scatter above this subtracts no more.}
+  RMS_CAP: {default: 4, unit: px, doc: "Scatter above this subtracts no more: a texture's blob or crater rim scatters 2-5 px, a part's edge under 1.6."}
   W_RMS: {default: 2.8, doc: Log-odds against per px of scatter.}
   MOS: {default: 10, unit: deg, doc: Measurement of straightness at which it is neutral evidence.}
   MOS_CAP: {default: 25, unit: deg, doc: Wandering above this subtracts no more.}
@@ -42,6 +42,15 @@ parameters:
   LENGTH: {default: "0.75 * LENGTH_CAP", unit: px, doc: "Length at which length is neutral evidence (45 px without a scene)."}
   W_LENGTH: {default: 0.084, doc: Log-odds per px of length.}
   CROWD: {default: 4, doc: "Short lines within 5 px that make a line part of a cluster of noise (seed 000, 7.1: the number of lines within a certain distance)."}
+  TEXTURE_RADIUS: {default: 10, unit: px, doc: "Distance within which steep lines at oblique angles make a line's neighbourhood a texture."}
+  OBLIQUE: {default: 15, unit: deg, doc: "A neighbour is oblique when its angle lies between this and 90 - OBLIQUE: neither parallel nor square."}
+  TEXTURE_SPACING:
+    default: 25
+    unit: px
+    doc: >-
+      A line with more than one steep oblique neighbour per this much of its length lies in a
+      texture (two per 50 px).
+  W_TEXTURE: {default: 2, doc: Log-odds against a line in a texture.}
   W_CROWD: {default: 1, doc: Log-odds against a line in a cluster of short lines.}
   W_SUPPORT: {default: 3, doc: Log-odds of a line supported by a strong line parallel or square to it.}
   STRONG: {default: 0.9, doc: "Probability after the evidence stage from which a line is strong: it supports the lines around it."}
@@ -64,7 +73,7 @@ parameters:
       corner cost no truth edge up to 6 px on the tuning scenes (10 px: one).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
 relations:
-  radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2, CONTINUE)"
+  radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2, CONTINUE, TEXTURE_RADIUS)"
 stages:
   - name: evidence
     description: >-
@@ -102,6 +111,22 @@ stages:
           with a scene, "long" is relative to its longest expected edge.
         when: length >= 0
         then: [{add_evidence: "W_LENGTH * (min(length, LENGTH_CAP) - LENGTH) / 1 px"}]
+      - id: textured
+        description: >-
+          A real texture (grass, stones, craters, the grain of a surface) is a field of edges as
+          steep as a part's (steepness_snr above SNR_CAP, where steepness stops counting) turned
+          every way, and a crowd of spots' edges is one too; a part's edge stands alone, meets other
+          edges square or runs beside parallel ones. A line with more than one such steep
+          neighbour at an oblique angle per TEXTURE_SPACING of its length lies in the field, however
+          significant it is on its own: a texture's own straight stretches are as significant as a
+          part's edges. Not a line continued by a collinear piece: a part's edge through a texture
+          is found as pieces, and noise lines are seldom collinear with their neighbours.
+        when: >-
+          count(distance < TEXTURE_RADIUS and OBLIQUE < angle < 90 - OBLIQUE and other.steepness_snr > SNR_CAP)
+          * TEXTURE_SPACING > length
+          and none(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET and endpoint_distance < CONTINUE
+          and overlap < COLLINEAR_OFFSET)
+        then: [{add_evidence: -W_TEXTURE}]
       - id: crowded
         description: Noise and rust spots leave clusters of short lines; real edges stand alone or meet at corners.
         when: count(distance < 5 and other.length < MINLINELENGTH) >= CROWD

@@ -70,6 +70,55 @@ cases:
       - {at: [104, 97, 114, 97]}
     expect:
       lines: [{id: 1, fired: [crowded], status: rejected}]
+  - name: a line crossed by steep lines at oblique angles lies in a texture
+    note: >-
+      Three steep (steepness_snr 8) lines at 45 degrees cross a 50 px line: more than one per
+      TEXTURE_SPACING (25 px). 0.084 * (50 - 45) - 2 = -1.58 log-odds: probability 0.171.
+    lines:
+      - {at: [0, 100, 50, 100]}
+      - {at: [5, 94, 17, 106], steepness_snr: 8}
+      - {at: [20, 94, 32, 106], steepness_snr: 8}
+      - {at: [35, 94, 47, 106], steepness_snr: 8}
+    expect:
+      lines: [{id: 1, probability: 0.1708, status: rejected, fired: [textured], not_fired: [crowded]}]
+    tolerance: 1.0e-4
+  - name: steep lines square to a line are no texture
+    lines:
+      - {at: [0, 100, 50, 100]}
+      - {at: [11, 94, 11, 106], steepness_snr: 8}
+      - {at: [26, 94, 26, 106], steepness_snr: 8}
+      - {at: [41, 94, 41, 106], steepness_snr: 8}
+    expect:
+      lines: [{id: 1, probability: 0.6035, status: kept}]
+      not_fired: [textured]
+    tolerance: 1.0e-4
+  - name: oblique lines no steeper than noise makes are no texture
+    lines:
+      - {at: [0, 100, 50, 100]}
+      - {at: [5, 94, 17, 106], steepness_snr: 3}
+      - {at: [20, 94, 32, 106], steepness_snr: 3}
+      - {at: [35, 94, 47, 106], steepness_snr: 3}
+    expect:
+      lines: [{id: 1, status: kept}]
+      not_fired: [textured]
+  - name: steep oblique lines farther than TEXTURE_RADIUS leave a line alone
+    lines:
+      - {at: [0, 100, 50, 100]}
+      - {at: [5, 112, 17, 124], steepness_snr: 8}
+      - {at: [20, 112, 32, 124], steepness_snr: 8}
+      - {at: [35, 112, 47, 124], steepness_snr: 8}
+    expect:
+      lines: [{id: 1, status: kept}]
+      not_fired: [textured]
+  - name: a piece of an edge through a texture is not judged a texture's line
+    lines:
+      - {at: [0, 100, 50, 100]}
+      - {at: [5, 94, 17, 106], steepness_snr: 8}
+      - {at: [20, 94, 32, 106], steepness_snr: 8}
+      - {at: [35, 94, 47, 106], steepness_snr: 8}
+      - {at: [58, 100, 108, 100]}
+    expect:
+      lines: [{id: 1, status: kept, fired: [collinear-pieces], not_fired: [textured]}]
   - name: two strong pieces of a broken edge are joined
     lines:
       - {at: [0, 100, 100, 100], log10_nfa: -30, nfa_samples: 100, steepness_snr: 6, n_pixels: 200, fit_rms: 0.3, mos: 3, sigma_intercept: 0.5}
