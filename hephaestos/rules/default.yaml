@@ -1,11 +1,12 @@
 # yaml-language-server: $schema=../docs/rulebase.schema.json
 name: default
-version: "2.0"
+version: "2.2"
 description: >-
   The default line selection: how unlikely each line is to be noise (its a-contrario significance),
   its gradient relative to the image's measured noise, and the shape of its line-support region
   (fill, fit scatter, straightness, the uncertainty of the fitted position), with its length
-  relative to the scene, added as graded log-odds; then agreement with the strong lines around a
+  relative to the scene, and the steep lines at oblique angles around it (a texture), added as
+  graded log-odds; then agreement with the strong lines around a
   line (parallel or square to one, ending on one, continuing one or a chain of pieces), then
   filtering below 0.5, joining of broken lines and corner connection as in linesel-1992. No
   threshold is in grey levels: contrast and steepness count in units of the image's own noise.
