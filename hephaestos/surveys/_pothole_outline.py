@@ -21,6 +21,11 @@ part of the model's image when
   itself brighter than the lit ground by the white's contrast bar.
 
 The ellipse then replaces the piece and the pieces inside it, as one blob.
+A piece may also be about the model's size but holed: a band across a
+white's middle leaves its lit rims joined round the dark core into a ring,
+which the fill check rejects; it is tried the same way (it may spill out
+of the ellipse by a lane line's stub as much as :func:`trim_to_outline`
+cuts off).
 
 The same outline serves two other checks: a blob too large for the model
 (a far pothole with a stub of the lane line it lies on) is cut to the
@@ -36,6 +41,7 @@ import cv2
 import numpy as np
 
 from hephaestos.domain_db.conics import expected_ellipse, locate_circle
+from hephaestos.domain_db.potholes import MatchCriteria
 from hephaestos.vision.blobs import Blobs, relabel
 from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach
 
@@ -47,6 +53,7 @@ _MAX_OUTSIDE = 0.1  # the lit piece lies inside the ellipse but for this fractio
 _MIN_ARC = 12  # lit outline pixels needed to fit a centre
 _MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's outline shows it along its stretch
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
+_MIN_FILL = MatchCriteria().min_fill  # below it a blob about the model's size is holed or ragged
 
 
 def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
@@ -60,7 +67,11 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         return blobs
     tol = model.size_tolerance
     with np.errstate(invalid="ignore"):
-        candidate = match.located & ~match.is_pothole & (match.area_ratio < 1.0 - tol)
+        # Too small, or about the size but holed or ragged: a shadow across a white's middle leaves its
+        # lit rims round a dark core, a ring the fill check rejects.
+        candidate = match.located & ~match.is_pothole & ((match.area_ratio < 1.0 - tol)
+                                                         | ((match.fill_ratio < _MIN_FILL)
+                                                            & (match.area_ratio <= 1.0 + tol)))
     if not candidate.any():
         return blobs
     image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own
@@ -86,7 +97,10 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         if ellipse is None or error > 0.5 * _step(ellipse[2]):
             continue
         piece = labels == blobs.label[i]
-        if not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground):
+        # A holed piece of about the model's size may spill out of it by a stub of a lane line, as much as
+        # trim_to_outline cuts off a blob too large; a smaller piece lies inside but for a sliver.
+        spill = _MAX_OUTSIDE if match.area_ratio[i] < 1.0 - tol else tol
+        if not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground, spill):
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside
@@ -409,7 +423,7 @@ def _step(b: float) -> float:
 
 
 def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float,
-           ground: float) -> bool:
+           ground: float, spill: float = _MAX_OUTSIDE) -> bool:
     """The white's contrast most of the way round the ellipse, the piece inside it, the rest of it a shaded white.
 
     The rest is a white the light left below the blob threshold: in shadow
@@ -423,7 +437,7 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
         return False
     filled = _filled(ellipse, piece.shape)
     area = piece.sum()
-    if (piece & ~filled).sum() > _MAX_OUTSIDE * area:
+    if (piece & ~filled).sum() > spill * area:
         return False
     rest = filled & ~piece
     if not rest.any():

@@ -525,3 +525,29 @@ def test_faint_band_ending_inside_a_pothole_is_completed(bundled):
     found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
     for x, y, _ in potholes:
         assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
+
+
+def test_pothole_holed_by_a_band_across_its_middle_is_completed(bundled):
+    # Seed 5034, 640 x 480 camera (f = 600 px), frame 17, grass: a pole's band (0.41 of the light) crosses
+    # a pothole 10.5 ft ahead along its major axis, with a lane line. The lit rims above and below the band
+    # join round its ends into one ring about the model's size (0.80 of its area, fill 0.75): not small
+    # enough to be tried as a lit piece, too holed for the fill check. The model's ellipse fits its outline,
+    # the contrast shows round it and the hole lies in the shadow: it is completed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
+    band = Shadow(polygon=((-10514.60, -2478.11), (96.85, 3525.40), (-167.54, 3992.71), (-10778.99, -2010.79)),
+                  light=0.41121, penumbra_mm=32.594)
+    lanes = [((-1917.02, -1275.85), (1595.92, 24392.88)), ((1102.83, -1689.14), (4615.77, 23979.60))]
+    pothole = (-1125.07, 2985.66, FT)
+    spots = [(761.35, 5897.41, 82.63), (532.91, 7952.56, 54.07), (-1324.42, 5127.50, 61.69), (-1282.40, 7513.20, 43.77),
+             (144.63, 1730.59, 40.37), (302.62, 8382.05, 50.33)]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(640, 480), texture="grass",
+                                     potholes=[pothole], lane_lines=lanes, spots=spots, shadows=[band],
+                                     light=Light(gain=1.14250, ramp=0.21545, ramp_angle=304.1729, offset=5.7583),
+                                     noise=4.2000, blur=0.7559, lane_width_mm=76.2, supersample=3, seed=5034068)
+    assert truth.potholes[0].fully_in_view
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.is_present() and result.n_potholes == 1
+    assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
+    assert match.fill_ratio[match.is_pothole][0] >= 0.9
