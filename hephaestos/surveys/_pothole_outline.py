@@ -54,6 +54,7 @@ _MIN_ARC = 12  # lit outline pixels needed to fit a centre
 _MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's outline shows it along its stretch
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 _MIN_FILL = MatchCriteria().min_fill  # below it a blob about the model's size is holed or ragged
+_BLUR_MARGIN = 0.5  # px the contrast reads stand beyond the fit's step: half the ratio image's smoothing sigma
 
 
 def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
@@ -403,7 +404,9 @@ def _ring(ellipse, image: np.ndarray, threshold: float) -> tuple[np.ndarray, np.
     t = np.radians(angle)
     e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
     phi = np.linspace(0, 2 * np.pi, _ANGLES, endpoint=False)
-    step = _step(b)
+    # Half a pixel beyond the fit's own tolerance (_step): the ratio image carries its 1 px smoothing on
+    # top of the camera's blur, and reads 2 px either side of a small white's outline fell within it.
+    step = _step(b) + _BLUR_MARGIN
     ring = np.outer(a * np.cos(phi), e1) + np.outer(b * np.sin(phi), e2)  # (n, 2) offsets on the outline
     radial = ring / np.linalg.norm(ring, axis=1, keepdims=True)
 

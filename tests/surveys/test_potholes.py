@@ -551,3 +551,27 @@ def test_pothole_holed_by_a_band_across_its_middle_is_completed(bundled):
     assert result.is_present() and result.n_potholes == 1
     assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.02)
     assert match.fill_ratio[match.is_pothole][0] >= 0.9
+
+
+def test_pothole_cut_by_a_band_shows_its_contrast_beyond_the_blur(setup):
+    # Seed 5046, bundled camera, frame 24, grass: a pole's band (0.67 of the light) cuts a pothole 7.9 ft
+    # ahead into two lit pieces (0.19 and 0.36 of the model). The larger is fitted, but 2 px either side
+    # of the outline both reads lay within the edge's blur (the camera's defocus, 0.83 px here, and the
+    # ratio image's own 1 px smoothing), so the white's contrast fell short of the bar round too much of
+    # the ellipse. Read half a pixel further out, it shows round most of it and the pothole is completed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    band = Shadow(polygon=((-4897.31, -7486.67), (1286.73, 3020.59), (1062.46, 3152.59), (-5121.58, -7354.68)),
+                  light=0.67181, penumbra_mm=11.961)
+    lanes = [((-1456.31, -1492.11), (-882.54, 24409.53)), ((1590.94, -1559.62), (2164.72, 24342.03))]
+    potholes = [(701.48, 1246.36, FT), (761.50, 2293.22, FT)]
+    img, truth = render_ground_frame(H, size=(256, 256), texture="grass", potholes=potholes, lane_lines=lanes,
+                                     shadows=[band], light=Light(gain=0.71498, ramp=0.25993, ramp_angle=337.9941,
+                                                                 offset=-1.1136),
+                                     noise=3.1400, blur=0.8255, lane_width_mm=76.2, supersample=4, seed=5046096)
+    assert truth.potholes[1].fully_in_view
+    _, match, _ = detect_potholes(img, cam, model)
+    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
+    x, y, _ = potholes[1]
+    assert len(found) and np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
