@@ -254,6 +254,13 @@ def test_ground_mask_is_the_view_below_the_horizon(setup):
     assert np.isfinite(ground[0]).all() and not np.isfinite(ground[1]).all()
 
 
+def _assert_found_near(match, potholes) -> None:
+    """Each truth pothole ``(x, y, diameter)`` has a pothole found within 2 % of its distance."""
+    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
+    for x, y, _ in potholes:
+        assert len(found) and np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y), (x, y)
+
+
 def _camera_in_seed001_pose(bundled, width: int, height: int, f: float):
     """A pinhole camera of that size and focal length (px) in seed 001's pose, and the 2 ft pothole model."""
     from hephaestos.domain_db.models import Camera
@@ -496,9 +503,7 @@ def test_vehicle_shadow_over_the_far_ground_with_the_sky_is_no_majority(setup):
     result, match, blobs = detect_potholes(img, cam, model)
     assert blobs.threshold.shadow is not None and blobs.threshold.shadow.min() < 0.6
     assert result.n_potholes == 2
-    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
-    for x, y, _ in potholes:
-        assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
+    _assert_found_near(match, potholes)
 
 
 def test_faint_band_ending_inside_a_pothole_is_completed(bundled):
@@ -522,9 +527,7 @@ def test_faint_band_ending_inside_a_pothole_is_completed(bundled):
     assert all(p.fully_in_view for p in truth.potholes)
     result, match, _ = detect_potholes(img, cam, model)
     assert result.n_potholes == 2
-    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
-    for x, y, _ in potholes:
-        assert np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
+    _assert_found_near(match, potholes)
 
 
 def test_pothole_holed_by_a_band_across_its_middle_is_completed(bundled):
@@ -572,6 +575,4 @@ def test_pothole_cut_by_a_band_shows_its_contrast_beyond_the_blur(setup):
                                      noise=3.1400, blur=0.8255, lane_width_mm=76.2, supersample=4, seed=5046096)
     assert truth.potholes[1].fully_in_view
     _, match, _ = detect_potholes(img, cam, model)
-    found = np.column_stack([match.world_x_mm[match.is_pothole], match.world_y_mm[match.is_pothole]])
-    x, y, _ = potholes[1]
-    assert len(found) and np.hypot(*(found - [x, y]).T).min() < 0.02 * np.hypot(x, y)
+    _assert_found_near(match, potholes[1:])
