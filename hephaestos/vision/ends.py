@@ -53,7 +53,7 @@ import math
 import numpy as np
 from numba import njit
 
-from hephaestos.vision.gradient import Gradient, normal_gradient_at
+from hephaestos.vision.gradient import Gradient, normal_gradient_at, normal_gradient_px
 from hephaestos.vision.significance import line_significance, log10_binomial_tail, z_one_in
 
 __all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "DEFAULT_LONG_GAP", "DEFAULT_LONG_REACH", "extend_ends"]
@@ -213,11 +213,6 @@ def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, 
 @njit(cache=True, nogil=True, error_model="numpy")
 def _on_crest(gx, gy, x, y, rx, ry):
     """Compiled: the normal gradient at the pixel nearest (x, y) is no less than at :data:`_CREST` px to either side."""
-    height, width = gx.shape
-    values = np.empty(3)
-    for k in range(3):
-        d = (0.0, -_CREST, _CREST)[k]
-        col = min(max(int(np.floor(x + d * rx + 0.5)), 0), width - 1)
-        row = min(max(int(np.floor(y + d * ry + 0.5)), 0), height - 1)
-        values[k] = -(gx[row, col] * rx + gy[row, col] * ry)
-    return values[0] >= values[1] and values[0] >= values[2]
+    here = normal_gradient_px(gx, gy, x, y, rx, ry)
+    return (here >= normal_gradient_px(gx, gy, x - _CREST * rx, y - _CREST * ry, rx, ry)
+            and here >= normal_gradient_px(gx, gy, x + _CREST * rx, y + _CREST * ry, rx, ry))

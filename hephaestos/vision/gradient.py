@@ -21,6 +21,7 @@ from numba.extending import intrinsic
 
 __all__ = [
     "Gradient", "as_grey", "compute_gradient", "gradient_at", "magnitude_median", "magnitude_rank", "normal_gradient_at",
+    "normal_gradient_px",
 ]
 
 # cv2.Sobel's 3x3 kernel is [1 2 1]^T x [-1 0 1]; scaling its smoothing half
@@ -184,13 +185,22 @@ def normal_gradient_at(gx, gy, x, y, rx, ry):
     at the border. The ends' walks and the bridges' gap test read an edge's
     strength with it.
     """
-    height, width = gx.shape
     total = 0.0
     for k in range(-1, 2):
-        col = min(max(int(np.floor(x + k * rx + 0.5)), 0), width - 1)
-        row = min(max(int(np.floor(y + k * ry + 0.5)), 0), height - 1)
-        total -= gx[row, col] * rx + gy[row, col] * ry
+        total += normal_gradient_px(gx, gy, x + k * rx, y + k * ry, rx, ry)
     return total / 3.0
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def normal_gradient_px(gx, gy, x, y, rx, ry):
+    """Compiled, for other kernels: the gradient's component along -(rx, ry) at the pixel nearest (x, y).
+
+    Coordinates at least -0.5 inside; clamped at the border.
+    """
+    height, width = gx.shape
+    col = min(max(int(np.floor(x + 0.5)), 0), width - 1)
+    row = min(max(int(np.floor(y + 0.5)), 0), height - 1)
+    return -(gx[row, col] * rx + gy[row, col] * ry)
 
 
 def as_grey(grey: np.ndarray) -> np.ndarray:
