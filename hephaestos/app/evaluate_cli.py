@@ -57,9 +57,16 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs, ray_address) -> N
     labels = ["A: " + str(rules)] + (["B: " + str(against)] if against else [])
     start = time.perf_counter()
     label = _count_label(len(items), jobs, ray_address)
+    encoded: dict[int, str] = {}  # each finished item's JSON, made while the workers run the others
+
+    def finished(item: dict) -> None:
+        if json_out:
+            encoded[id(item)] = json.dumps(item)
+        bar.update(1)
+
     with click.progressbar(length=len(items), label=label, file=sys.stderr) as bar:
         try:
-            results = evaluate_corpus(items, paths, jobs=jobs, progress=lambda _: bar.update(1), ray_address=ray_address)
+            results = evaluate_corpus(items, paths, jobs=jobs, progress=finished, ray_address=ray_address)
         except ValueError as exc:
             raise click.ClickException(str(exc)) from None
     seconds = time.perf_counter() - start
@@ -72,7 +79,8 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs, ray_address) -> N
     if json_out:
         from hephaestos.atomic import write_atomic
 
-        write_atomic(json_out, json.dumps(evaluation) + "\n")
+        head = json.dumps({k: v for k, v in evaluation.items() if k != "items"})
+        write_atomic(json_out, head[:-1] + ', "items": [' + ", ".join(encoded[id(r)] for r in results) + "]}\n")
         click.echo(f"{json_out}: the evaluation as JSON")
     if html_out:
         write_report(evaluation, html_out)

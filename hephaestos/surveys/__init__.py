@@ -12,13 +12,29 @@
 Every rule base is loaded and compiled once per process (:func:`engine_for`).
 """
 
-from hephaestos.surveys.calibration import CalibrationRefused, calibrate_camera
-from hephaestos.surveys.engines import engine_for
-from hephaestos.surveys.files import enhance_file, save_survey_overlay, survey_file
-from hephaestos.surveys.potholes import PotholeSurvey, detect_potholes
-from hephaestos.surveys.result import SurveyResult, pick_pose
-from hephaestos.surveys.seams import SEAM_DETECTOR_OPTIONS, SeamSurvey, survey_seams
-from hephaestos.surveys.sequence import MeasuredSeam, SequenceSurvey, survey_sequence
+import importlib
+
+# Each name from the submodule that defines it, imported on first use (PEP 562): a command that
+# needs one survey (``evaluate`` needs none of these) does not pay for the imports of the others,
+# such as ezdxf's for the domain database's DXF import.
+_SUBMODULE_OF = {
+    "CalibrationRefused": "calibration",
+    "calibrate_camera": "calibration",
+    "engine_for": "engines",
+    "enhance_file": "files",
+    "save_survey_overlay": "files",
+    "survey_file": "files",
+    "PotholeSurvey": "potholes",
+    "detect_potholes": "potholes",
+    "SurveyResult": "result",
+    "pick_pose": "result",
+    "SEAM_DETECTOR_OPTIONS": "seams",
+    "SeamSurvey": "seams",
+    "survey_seams": "seams",
+    "MeasuredSeam": "sequence",
+    "SequenceSurvey": "sequence",
+    "survey_sequence": "sequence",
+}
 
 __all__ = [
     "CalibrationRefused",
@@ -38,3 +54,15 @@ __all__ = [
     "survey_seams",
     "survey_sequence",
 ]
+
+
+def __getattr__(name: str):
+    if name not in _SUBMODULE_OF:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_SUBMODULE_OF[name]}"), name)
+    globals()[name] = value  # the next lookup is a plain global
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -34,10 +34,14 @@ from typing import Any
 
 import numpy as np
 
+from hephaestos.engine.api import Engine
+from hephaestos.formats.drawing import load_drawing
 from hephaestos.geometry.matching import score_segments
 from hephaestos.geometry.pairs import segment_distance
+from hephaestos.models import SceneContext
 from hephaestos.probability import PROBABILITY_CLASSES, probability_class
 from hephaestos.surveys.corpus import CorpusItem, naming
+from hephaestos.vision.pipeline import detect_image  # imported before the workers fork: once, not per worker
 
 __all__ = ["KEEP", "ATTRIBUTES", "TRUE_FRACTION", "evaluate_item", "evaluate_corpus", "connect_ray", "summarise",
            "diff_items", "judge_run", "line_segments", "cached_engine"]
@@ -46,6 +50,11 @@ __all__ = ["KEEP", "ATTRIBUTES", "TRUE_FRACTION", "evaluate_item", "evaluate_cor
 KEEP = 0.5
 #: Attributes whose distributions for true and false lines the report shows.
 ATTRIBUTES = ("length", "contrast", "steepness", "log10_nfa", "steepness_snr", "contrast_snr", "fit_rms", "mos")
+# The segments and attributes an item carries are rounded: a thousandth of a pixel and four decimals
+# are below any difference a reader or a what-if threshold makes, and the 17-digit floats were half the
+# evaluation's JSON and most of the time spent writing it.
+SEGMENT_DECIMALS = 3
+ATTRIBUTE_DECIMALS = 4
 TRUE_FRACTION = 0.5  # a detected line is true when the truth matches this fraction of its length
 _ENGINES: dict[str, Any] = {}
 
@@ -131,8 +140,6 @@ def judge_run(result, detected_segments: np.ndarray, true_line: np.ndarray, trut
 def cached_engine(path: str):
     """The engine of the rule base file ``path``, loaded once per process."""
     if path not in _ENGINES:
-        from hephaestos.engine.api import Engine
-
         _ENGINES[path] = Engine.load(path)
     return _ENGINES[path]
 
@@ -157,13 +164,8 @@ def evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
 
 
 def _evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
-    from hephaestos.formats.drawing import load_drawing
-    from hephaestos.models import SceneContext
-
     start = time.perf_counter()
     if item.is_image:
-        from hephaestos.vision.pipeline import detect_image
-
         drawing = detect_image(str(item.source)).to_drawing()
     else:
         drawing = load_drawing(item.source)
@@ -178,14 +180,19 @@ def _evaluate_item(item: CorpusItem, rule_paths: Sequence[str]) -> dict:
     for path in rule_paths:
         result = cached_engine(path).enhance(drawing, scene=scene)
         runs.append(judge_run(result, detected, true_line, truth, raw.matched_truth_length, firings=len(rule_paths) > 1))
-    attributes = {name: [_value(ln, name) for ln in drawing.lines] for name in ATTRIBUTES}
+    attributes = {name: _rounded([_value(ln, name) for ln in drawing.lines], ATTRIBUTE_DECIMALS) for name in ATTRIBUTES}
     return {
         "name": item.name, "source": str(item.source), "truth": str(item.truth),
         "detected_lines": len(detected), "truth_lines": len(truth), "raw_recall": raw.recall, "raw_precision": raw.precision,
-        "true_line": true_line.tolist(), "line_ids": [ln.id for ln in drawing.lines], "segments": detected.tolist(),
+        "true_line": true_line.tolist(), "line_ids": [ln.id for ln in drawing.lines],
+        "segments": np.round(detected, SEGMENT_DECIMALS).tolist(),
         "truth_segments": truth.tolist(), "attributes": attributes, "runs": runs,
         "seconds": time.perf_counter() - start, "detect_seconds": detected_at - start,
     }
+
+
+def _rounded(values: list[float | None], decimals: int) -> list[float | None]:
+    return [None if v is None else round(v, decimals) for v in values]
 
 
 def _value(line, name: str) -> float | None:

@@ -114,6 +114,21 @@ def test_evaluate_command_writes_json_and_a_self_contained_report(corpus, lossy_
     assert "src=\"http" not in page and "href=" not in page and "<script" not in page
 
 
+def test_the_json_of_two_workers_holds_every_item_in_corpus_order_as_evaluated(corpus, tmp_path):
+    # The items are encoded as the workers finish them, in any order; the file lists them in the corpus's.
+    out = CliRunner().invoke(main, ["evaluate", str(corpus), "--rules", "default", "--json", str(tmp_path / "e.json"),
+                                    "--jobs", "2"])
+    assert out.exit_code == 0, out.output
+    written = json.loads((tmp_path / "e.json").read_text())["items"]
+    alone = json.loads(json.dumps(evaluate_corpus(read_corpus(corpus), [default_rules_path("default")], jobs=1)))
+    timings = ("seconds", "detect_seconds")
+    assert [{k: v for k, v in it.items() if k not in timings} for it in written] == \
+        [{k: v for k, v in it.items() if k not in timings} for it in alone]
+    segments = [v for it in written for s in it["segments"] for v in s]
+    assert segments and all(round(v, 3) == v for v in segments)  # a thousandth of a pixel, not 17 digits
+    assert any(round(v, 2) != v for v in segments)
+
+
 def test_an_edge_lost_without_a_changed_line_along_it_names_the_rules_of_the_lines_along_it():
     from hephaestos.surveys.evaluation import diff_items
 
