@@ -31,7 +31,7 @@ _SUBMODULE_OF = {
     "SEAM_DETECTOR_OPTIONS": "seams",
     "SeamSurvey": "seams",
     "survey_seams": "seams",
-    "MeasuredSeam": "sequence",
+    "MeasuredSeam": "seams3d",
     "SequenceSurvey": "sequence",
     "survey_sequence": "sequence",
 }

@@ -13,7 +13,8 @@ import numpy as np
 
 from hephaestos.domain_db import Pose, Trajectory, bundled_fixture
 from hephaestos.simulation.sequences import render_sequence
-from hephaestos.surveys.sequence import midway_segments, survey_sequence
+from hephaestos.surveys.seams3d import midway_segments
+from hephaestos.surveys.sequence import survey_sequence
 
 _F = bundled_fixture()
 _WP = next(w for w in _F.workpieces if w.code == "WP-BUTT")

@@ -8,7 +8,8 @@ import pytest
 from hephaestos.domain_db import Pose, Trajectory, bundled_fixture
 from hephaestos.simulation.sequences import render_sequence
 from hephaestos.geometry.lines3d import Line3D
-from hephaestos.surveys.sequence import match_seams, survey_sequence
+from hephaestos.surveys.seams3d import match_seams
+from hephaestos.surveys.sequence import survey_sequence
 
 _F = bundled_fixture()
 _WP = next(w for w in _F.workpieces if w.code == "WP-STIFF")
