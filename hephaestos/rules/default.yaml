@@ -1,6 +1,6 @@
 # yaml-language-server: $schema=../docs/rulebase.schema.json
 name: default
-version: "2.2"
+version: "2.3"
 description: >-
   The default line selection: how unlikely each line is to be noise (its a-contrario significance),
   its gradient relative to the image's measured noise, and the shape of its line-support region
@@ -73,6 +73,12 @@ parameters:
       Connect: endpoint distance below this. Extending lines of similar length to their
       corner cost no truth edge up to 6 px on the tuning scenes (10 px: one).
   JOINOFFSET: {default: 2, unit: px, doc: "Join: the other line's midpoint within this of the line (figure 7.4)."}
+conditions:
+  collinear_piece:
+    when: >-
+      angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET and endpoint_distance < CONTINUE
+      and overlap < COLLINEAR_OFFSET
+    doc: The other line is another piece of this line's edge, in line with it and end to end.
 relations:
   radius: "max(SUPPORT, CDISTANCE1, CDISTANCE2, CONTINUE, TEXTURE_RADIUS)"
 stages:
@@ -125,8 +131,7 @@ stages:
         when: >-
           count(distance < TEXTURE_RADIUS and OBLIQUE < angle < 90 - OBLIQUE and other.steepness_snr > SNR_CAP)
           * TEXTURE_SPACING > length
-          and none(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET and endpoint_distance < CONTINUE
-          and overlap < COLLINEAR_OFFSET)
+          and none(collinear_piece)
         then: [{add_evidence: -W_TEXTURE}]
       - id: crowded
         description: Noise and rust spots leave clusters of short lines; real edges stand alone or meet at corners.
@@ -153,16 +158,14 @@ stages:
           A short piece collinear with a strong line and just past its end is the rest of that
           edge, broken where its contrast fell (seed 000, 7.2's joining presumes such pieces).
         when: >-
-          probability < STRONG and any(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET
-          and endpoint_distance < CONTINUE and overlap < COLLINEAR_OFFSET and other.probability >= STRONG)
+          probability < STRONG and any(collinear_piece and other.probability >= STRONG)
         then: [{add_evidence: W_CONTINUE}]
       - id: collinear-pieces
         description: >-
           Two weak pieces in line, end to end, are more likely one faint edge broken by noise than
           two noise lines: noise lines are seldom collinear with their neighbours.
         when: >-
-          probability < STRONG and any(angle < COLLINEAR and parallel_offset < COLLINEAR_OFFSET
-          and endpoint_distance < CONTINUE and overlap < COLLINEAR_OFFSET and other.probability >= PIECE)
+          probability < STRONG and any(collinear_piece and other.probability >= PIECE)
         then: [{add_evidence: W_PIECES}]
   - name: filtering
     description: Lines below a probability of 0.5 are filtered out.

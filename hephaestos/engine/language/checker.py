@@ -31,9 +31,8 @@ from hephaestos.engine.language.ast import (
     ARITHMETIC_OPS, FUNCTIONS, PAIR_ACTIONS, QUANTIFIERS, Action, Binary, Bool, Call, Compare, Expr,
     HypothesisArgument, Location, Name, Number, Parameter, Rule, RuleBase, String, Unary, walk,
 )
+from hephaestos.engine.language.conditions import reserved_names
 from hephaestos.engine.language.errors import Diagnostic, RuleBaseError, did_you_mean
-from hephaestos.engine.language.expressions import KEYWORDS
-from hephaestos.engine.language.names import LINE_NAMES, LINE_PREFIXES, RELATION_NAMES
 from hephaestos.engine.language.scopes import BOOL, STRING, NameInfo, NameResolver, ScopeKind, Type
 from hephaestos.engine.language.targets import ITEM_TARGETS, TARGETS
 from hephaestos.engine.language.units import DIMENSIONLESS, PX, Unit, unit_name, unit_of
@@ -133,10 +132,7 @@ class _Checker(NameResolver):
 
     # ------------------------------------------------------------ parameters
     def check_parameters(self) -> list[str]:
-        reserved = set(LINE_NAMES) | set(RELATION_NAMES) | set(LINE_PREFIXES) | {"scene"} | set(KEYWORDS)
-        reserved |= set(FUNCTIONS) | set(QUANTIFIERS)
-        for target in TARGETS.values():
-            reserved |= set(target.names) | set(target.prefixes)
+        reserved = reserved_names()
         for p in self.rb.parameters:
             if p.name in reserved:
                 self.error(p.loc, "E503", f"parameter name '{p.name}' is taken by a built-in name: choose another", len(p.name))

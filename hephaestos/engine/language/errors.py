@@ -49,6 +49,9 @@ CODES: dict[str, str] = {
     "E501": "duplicate stage name",
     "E502": "parameter cycle",
     "E503": "parameter name taken by a line, relation or scene name",
+    "E504": "condition cycle",
+    "E505": "condition name taken by a built-in name or a parameter",
+    "E506": "condition used by no rule",
     "E600": "bad parameter override",
     "E700": "expression cannot be evaluated",
 }

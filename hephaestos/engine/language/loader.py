@@ -37,11 +37,13 @@ from hephaestos.engine.language.ast import (
     Unary,
     walk,
 )
+from hephaestos.engine.language.conditions import Condition, ConditionExpander
 from hephaestos.engine.language.errors import Diagnostic
 from hephaestos.engine.language.expressions import ExpressionSyntaxError, parse_expression
 from hephaestos.engine.language.spec import (
     AddEvidenceSpec,
     AssertHypothesisSpec,
+    ConditionSpec,
     ConfirmSpec,
     ParameterSpec,
     RejectSpec,
@@ -86,6 +88,7 @@ class _Builder:
         self.source = source
         self.diags: list[Diagnostic] = []
         self.order = 0
+        self.expander: ConditionExpander | None = None  # set by conditions(): the expressions after it use them
 
     def expr(
         self, node: CommentedMap, key: str, unit: str | None = None, rule_id: str | None = None, condition: bool = False
@@ -108,7 +111,8 @@ class _Builder:
                 number = 0.0
             return Number(number, unit, loc=self.source.at(pos))
         try:
-            return parse_expression(str(value), self.source.locator(pos, str(value)))
+            parsed = parse_expression(str(value), self.source.locator(pos, str(value)))
+            return self.expander.expand(parsed, rule_id) if self.expander else parsed
         except ExpressionSyntaxError as err:
             self.diags.append(Diagnostic.at(err.loc, err.code, err.message, rule_id=rule_id, length=err.length))
             stand_in = Bool(True, loc=self.source.at(pos)) if condition else Number(0.0, unit, loc=self.source.at(pos))
@@ -130,6 +134,21 @@ class _Builder:
                 continue
             out.append(Parameter(str(name), self.expr(node, "default", spec.unit), spec.unit, spec.doc, loc=loc))
         return tuple(out)
+
+    def conditions(self, parameters: set[str]) -> None:
+        """Parse the named conditions; from here on, the expressions built use them (:mod:`.conditions`)."""
+        raw = self.doc.get("conditions")
+        found = []
+        for name, node in (raw.items() if isinstance(raw, CommentedMap) else ()):
+            if not isinstance(node, CommentedMap) or not isinstance(node.get("when"), str):
+                continue  # reported by the whole-document validation
+            try:
+                ConditionSpec.model_validate({k: v for k, v in _plain(node).items() if k in ConditionSpec.model_fields})
+            except ValidationError:
+                continue
+            when = self.expr(node, "when", condition=True)
+            found.append(Condition(str(name), when, self.source.at(raw.lc.key(name))))
+        self.expander = ConditionExpander(found, parameters, self.diags.append)
 
     def relations_radius(self, key: str) -> Expr | None:
         """The expression of ``relations.<key>`` (``radius`` or ``expected_radius``, px), if given and valid."""
@@ -323,11 +342,13 @@ def parse_rule_base(
     name = doc.get("name") if isinstance(doc.get("name"), str) else ""
     version = doc.get("version") if isinstance(doc.get("version"), str) else ""
     description = doc.get("description") if isinstance(doc.get("description"), str) else ""
+    parameters = builder.parameters()
+    builder.conditions({p.name for p in parameters})
     tree = RuleBase(
         name,
         version,
         description,
-        builder.parameters(),
+        parameters,
         builder.relations_radius("radius"),
         builder.stages(),
         file,
@@ -335,6 +356,7 @@ def parse_rule_base(
         loc=Location(file, 1, 1),
         declared_kind=doc.get("kind") if doc.get("kind") in RULE_BASE_KINDS else None,
     )
+    builder.expander.report_unused()
     return tree, diags + builder.diags
 
 

@@ -19,6 +19,8 @@ __all__ = [
     "IDENTIFIER",
     "ParameterSpec",
     "RelationsSpec",
+    "ConditionSpec",
+    "ConditionSpec",
     "SetProbabilitySpec",
     "AddEvidenceSpec",
     "RejectSpec",
@@ -79,6 +81,16 @@ class RelationsSpec(_Spec):
     )
 
     _no_bool = field_validator("radius", "expected_radius", mode="before")(_reject_bool)
+
+
+class ConditionSpec(_Spec):
+    """A named condition, written once and used by its name in rules' conditions (docs/rules.md)."""
+
+    when: str = Field(
+        ..., min_length=1,
+        description="The condition, read where the name is used, e.g. 'angle < COLLINEAR and endpoint_distance < CONTINUE'.",
+    )
+    doc: str = Field(..., description="One line saying what the condition means.")
 
 
 class SetProbabilitySpec(_Spec):
@@ -199,4 +211,7 @@ class RuleBaseSpec(_Spec):
         default_factory=dict, description="Named parameters used in expressions."
     )
     relations: RelationsSpec | None = Field(None, description="Candidate pairs of lines (needed by pair rules and quantifiers).")
+    conditions: dict[ParameterName, ConditionSpec] = Field(
+        default_factory=dict, description="Named conditions: a part of a condition written once, used by its name in rules."
+    )
     stages: list[StageSpec] = Field(..., min_length=1, description="Stages, run in file order.")

@@ -1,5 +1,5 @@
 # yaml-language-server: $schema=../../../docs/ruletest.schema.json
-# The default line selection (rules/default.yaml, version 2.2). Lines without measured attributes
+# The default line selection (rules/default.yaml, version 2.3). Lines without measured attributes
 # are judged by length (W_LENGTH 0.084 per px from LENGTH 45 px, capped at LENGTH_CAP 60 px without
 # a scene) and context only; "a strong line" below carries the detector's measurements of a clear
 # edge: log10_nfa -30, steepness_snr 6, 2 region pixels per px, fit_rms 0.3, mos 3,

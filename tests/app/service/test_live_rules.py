@@ -134,7 +134,7 @@ def test_the_versions_survive_a_restart(tmp_path):
     assert _enhance(again).json()["rule_base_version"] == "b"
     assert _enhance(again, "default-try").headers[VERSION_HEADER] == "default-try=1"
     assert again.post("/rules/default/restore", headers=AUTH).json()["version"] == 1
-    assert _enhance(TestClient(app())).json()["rule_base_version"] == "2.2"
+    assert _enhance(TestClient(app())).json()["rule_base_version"] == "2.3"
 
 
 def test_a_service_that_only_reads_creates_no_store(tmp_path):
@@ -147,7 +147,7 @@ def test_a_request_in_flight_finishes_on_the_version_it_started_with(tmp_path):
     catalogue = RuleCatalogue(RULES_DIR, store=tmp_path / "store")
     lease = catalogue.lease("default")
     catalogue.replace("default", _text("b", 30))
-    assert lease.engine.enhance(DRAWING).rule_base_version == "2.2"
+    assert lease.engine.enhance(DRAWING).rule_base_version == "2.3"
     assert catalogue.lease("default").engine.enhance(DRAWING).parameters["MINLINELENGTH"] == 30
     catalogue.restore("default")
     assert catalogue.lease("default").engine is lease.engine  # a version is compiled once per process
@@ -237,7 +237,7 @@ def test_a_store_that_cannot_be_written_activates_nothing(tmp_path):
                                    rules_store=tmp_path / "file" / "store", token=TOKEN))
     res = _put(client, "default", _text("b"))
     assert res.status_code == 503 and res.json()["error"] == "S111" and str(tmp_path) not in res.text
-    assert _enhance(client).json()["rule_base_version"] == "2.2"
+    assert _enhance(client).json()["rule_base_version"] == "2.3"
 
 
 def test_the_store_keeps_texts_whole_with_a_state_naming_them(tmp_path):
