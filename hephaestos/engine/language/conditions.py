@@ -33,13 +33,22 @@ from hephaestos.engine.language.ast import (
     Location,
     Name,
     Unary,
+    names,
 )
 from hephaestos.engine.language.errors import Diagnostic
-from hephaestos.engine.language.expressions import KEYWORDS
+from hephaestos.engine.language.expressions import KEYWORDS, MAX_DEPTH
 from hephaestos.engine.language.names import LINE_NAMES, LINE_PREFIXES, RELATION_NAMES
 from hephaestos.engine.language.targets import TARGETS
 
-__all__ = ["Condition", "ConditionExpander", "reserved_names"]
+__all__ = ["Condition", "ConditionExpander", "reserved_names", "MAX_EXPANDED_NODES"]
+
+#: Most nodes in one expression once its conditions are put in: conditions that use one another
+#: several times each would otherwise multiply (ten levels of two uses: a thousand copies).
+MAX_EXPANDED_NODES = 4096
+
+
+class _TooLarge(Exception):
+    """The expression being expanded passed :data:`MAX_DEPTH` levels or :data:`MAX_EXPANDED_NODES`."""
 
 
 def reserved_names() -> frozenset[str]:
@@ -81,27 +90,42 @@ class ConditionExpander:
                 self.conditions[c.name] = c
         self.used: set[str] = set()
         self._cycles: set[frozenset[str]] = set()
+        self._nodes = 0  # made by the current expand()
 
     def expand(self, expr: Expr, rule_id: str | None = None) -> Expr:
         """``expr`` with every bare condition name replaced by a fresh copy of that condition's tree."""
-        return self._expand(expr, (), rule_id) if self.conditions else expr
+        if not self.conditions:
+            return expr
+        self._nodes = 0
+        try:
+            return self._expand(expr, (), rule_id, 0)
+        except _TooLarge:
+            message = (f"expression too large once its conditions are put in: more than {MAX_DEPTH} levels of "
+                       f"operators or {MAX_EXPANDED_NODES} parts; use fewer conditions inside one another")
+            self.report(Diagnostic.at(expr.loc, "E201", message, rule_id=rule_id))
+            return Bool(True, loc=expr.loc)
 
-    def _expand(self, e: Expr, inside: tuple[str, ...], rule_id: str | None) -> Expr:
+    def _expand(self, e: Expr, inside: tuple[str, ...], rule_id: str | None, depth: int) -> Expr:
+        self._nodes += 1
+        if depth > MAX_DEPTH or self._nodes > MAX_EXPANDED_NODES:
+            raise _TooLarge
         if isinstance(e, Name) and len(e.parts) == 1 and e.parts[0] in self.conditions:
-            return self._use(e, inside, rule_id)
+            return self._use(e, inside, rule_id, depth)
+        deeper = depth + 1
         if isinstance(e, Unary):
-            return replace(e, operand=self._expand(e.operand, inside, rule_id))
+            return replace(e, operand=self._expand(e.operand, inside, rule_id, deeper))
         if isinstance(e, Binary):
-            return replace(e, left=self._expand(e.left, inside, rule_id), right=self._expand(e.right, inside, rule_id))
+            return replace(e, left=self._expand(e.left, inside, rule_id, deeper),
+                           right=self._expand(e.right, inside, rule_id, deeper))
         if isinstance(e, Compare):
-            return replace(e, operands=tuple(self._expand(x, inside, rule_id) for x in e.operands))
+            return replace(e, operands=tuple(self._expand(x, inside, rule_id, deeper) for x in e.operands))
         if isinstance(e, Call):
-            return replace(e, args=tuple(self._expand(x, inside, rule_id) for x in e.args))
+            return replace(e, args=tuple(self._expand(x, inside, rule_id, deeper) for x in e.args))
         return replace(e)  # a fresh leaf: the checker records what each Name node means by its identity
 
-    def _use(self, name: Name, inside: tuple[str, ...], rule_id: str | None) -> Expr:
+    def _use(self, name: Name, inside: tuple[str, ...], rule_id: str | None, depth: int) -> Expr:
         word = name.parts[0]
-        self.used.add(word)
+        self._mark_used(word)
         if word in inside:
             cycle = inside[inside.index(word):] + (word,)
             if frozenset(cycle) not in self._cycles:
@@ -110,7 +134,17 @@ class ConditionExpander:
                 self.report(Diagnostic.at(first.loc, "E504", "condition cycle: " + " -> ".join(cycle),
                                           rule_id=rule_id, length=len(first.name)))
             return Bool(True, loc=name.loc)
-        return self._expand(self.conditions[word].when, inside + (word,), rule_id)
+        return self._expand(self.conditions[word].when, inside + (word,), rule_id, depth)
+
+    def _mark_used(self, word: str) -> None:
+        # The condition and every one it names, also those an expansion cut short never reached.
+        todo = [word]
+        while todo:
+            name = todo.pop()
+            if name not in self.used:
+                self.used.add(name)
+                todo += [n.parts[0] for n in names(self.conditions[name].when)
+                         if len(n.parts) == 1 and n.parts[0] in self.conditions]
 
     def report_unused(self) -> None:
         for c in self.conditions.values():
