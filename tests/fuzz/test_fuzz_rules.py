@@ -14,9 +14,13 @@ from tests.fuzz.conftest import COUNTS, budget
 from tests.fuzz.strategies import YAML_TOKENS, near, soup
 from tests.paths import ROOT
 
-_CASES = sorted((ROOT / "tests" / "engine" / "language" / "cases").glob("*.yaml"))
-# The small conformance cases (fast to read) and one bundled rule base.
-SEEDS = [YAML(typ="safe").load(p.read_text(encoding="utf-8"))["rules"] for p in _CASES[:12]]
+_CASES = ROOT / "tests" / "engine" / "language" / "cases"
+# Small conformance cases (fast to read), named so that a new case does not change the seeds, and one
+# bundled rule base.
+_SEED_CASES = ("bad-override", "condition-errors", "duplicate-rule-id", "duplicate-yaml-key", "expression-syntax",
+               "expression-too-deep", "flow-mapping-comma", "folded-expression", "hypothesis-errors",
+               "hypothesis-rules", "join-in-line-rule", "linesel-example", "list-attribute", "named-conditions")
+SEEDS = [YAML(typ="safe").load((_CASES / f"{name}.yaml").read_text(encoding="utf-8"))["rules"] for name in _SEED_CASES]
 SEEDS.append((ROOT / "hephaestos" / "rules" / "linesel-1992.yaml").read_text(encoding="utf-8"))
 
 EXPRESSION_TOKENS = [
