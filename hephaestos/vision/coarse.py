@@ -167,7 +167,7 @@ def coarse_regions(
     options = {k: parameters[k] for k in _COARSE_PARAMETERS}
     coarse = detect_lines(
         cv2.pyrDown(grey), attributes=False, coarse=False, bars=False, floor_factor=DEFAULT_COARSE_FLOOR_FACTOR,
-        bridge=DEFAULT_COARSE_BRIDGE, **options,
+        bridge=DEFAULT_COARSE_BRIDGE, ends=False, **options,  # the half-size lines as they were: no ends walk
     )
     endpoints = coarse.endpoints * 2.0
     pixels, labels, n, source = _band_pixels(

@@ -30,8 +30,8 @@ The steps (defaults in brackets):
    (`hephaestos.vision.coarse`). There too, the other side of each thin
    bar whose one side a line holds, both sides moved onto their edges
    (`hephaestos.vision.bars`).
-5d. There too, each line's ends carried out to where its edge's gradient
-   fades, or given ``noise`` as far as it goes on significantly (`hephaestos.vision.ends`).
+5d. Each line's ends carried out to where its edge's gradient fades; on a
+   faint scene, given ``noise``, as far as it goes on significantly (`hephaestos.vision.ends`).
 5e. Given ``noise``: pieces of one edge joined across gaps (`hephaestos.vision.bridges`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
@@ -282,8 +282,9 @@ def detect_lines(
         would cost about half as much again as the detection).
     ends : bool, optional
         Carry each line's ends out to where its edge's gradient fades
-        (`hephaestos.vision.ends`). Default (None): where the coarse pass
-        runs (on clear scenes it also lengthens texture lines).
+        (`hephaestos.vision.ends`). Default (None): on every scene; the long
+        walk (given ``noise``) only where the coarse pass runs (on clear
+        scenes it would also carry texture lines on, at more cost).
     bridges : bool, optional
         Join two pieces of one edge across their gap (`hephaestos.vision.bridges`;
         needs ``noise``). Default (None): whenever ``noise`` is given.
@@ -371,10 +372,11 @@ def detect_lines(
             grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient
         )
     if parameters["ends"] is None:
-        parameters["ends"] = parameters["coarse"]
+        parameters["ends"] = True
     if parameters["ends"]:
+        long_walk = getattr(noise, "gradient", None) if parameters["coarse"] else None  # faint scenes only
         fit = replace(fit, endpoints=extend_ends(  # step 5d
-            gradient, fit.endpoints, gradient_noise=getattr(noise, "gradient", None), sigma_slope=fit.sigma_slope,
+            gradient, fit.endpoints, gradient_noise=long_walk, sigma_slope=fit.sigma_slope,
             spacing=parameters["nfa_spacing"], n_sectors=parameters["n_sectors"]))
     if parameters["bridges"] is None:
         parameters["bridges"] = noise is not None

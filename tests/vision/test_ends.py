@@ -36,6 +36,18 @@ def test_a_blurred_square_is_found_out_to_its_corners():
     assert np.mean(recalls) > 0.98
 
 
+def test_on_a_clear_scene_the_ends_walk_without_the_long_walk():
+    # Contrast 40 in noise 2 under a blur of 2: a clear scene (no coarse pass), whose regions still stop
+    # short of the corners. The first walk carries the ends out there too: recall 0.929-0.961 without
+    # the ends on these 4 draws, 0.982-0.993 with them.
+    for seed in range(4):
+        image = _square(40.0, 2.0, 2.0, seed)
+        found = detect_image(image).detection
+        assert found.parameters["coarse"] is False and found.parameters["ends"] is True
+        none = detect_image(image, ends=False).detection
+        assert score_segments(found.endpoints, EDGES).recall > score_segments(none.endpoints, EDGES).recall + 0.02
+
+
 def test_an_end_stops_at_the_corner_of_a_noiseless_blurred_edge():
     # The top edge of the square (bright below it: walking -x, the darker side, above, is on the right),
     # given as its middle third only: both ends move out to about the corners, where the gradient along
