@@ -87,9 +87,10 @@ def test_on_noise_fewer_than_one_candidate_per_image_passes_the_gap_test():
 
 def test_on_a_cluttered_scene_the_bridges_find_more_of_the_edges():
     # Rust of standard deviation 8 turns faint edges out of their sectors over stretches of 10-80 px.
+    # The ends' walk off in both: it carries some of the same ends out (with it the gain here is 0.021).
     scene = family_scene("clutter", 1004)
-    without = detect_image(scene.image, bridges=False).detection
-    with_bridges = detect_image(scene.image).detection
+    without = detect_image(scene.image, bridges=False, ends=False).detection
+    with_bridges = detect_image(scene.image, ends=False).detection
     assert with_bridges.parameters["bridges"] is True and without.parameters["bridges"] is False
     before = score_segments(without.endpoints, scene.truth_segments)
     after = score_segments(with_bridges.endpoints, scene.truth_segments)

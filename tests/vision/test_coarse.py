@@ -115,7 +115,7 @@ def test_a_line_is_cut_where_it_leaves_its_edge_for_shading():
 
 def test_added_lines_follow_the_fine_ones_and_are_measured_on_the_full_image():
     image = _faint_edge()
-    fine = detect_image(image, coarse=False).detection
+    fine = detect_image(image, coarse=False, ends=False).detection
     both = detect_image(image, bars=False, ends=False).detection  # the coarse pass alone (bars, ends: their tests)
     n_fine, n = len(fine), len(both)
     assert n > n_fine

@@ -62,8 +62,8 @@ def test_fit_after_cutting_equals_a_fit_of_all_final_regions():
     # be what fitting every final region gives, to the bit.
     scene = make_scene(SceneSpec(seed=3, rotation=45.0, width=256, height=256))
     image, _ = preprocess(scene.image)
-    found = detect_lines(image, attributes=False)
-    assert len(found) > len(detect_lines(image, attributes=False, split_rms=0.0))  # something was cut
+    found = detect_lines(image, attributes=False, ends=False)  # the fit's own ends
+    assert len(found) > len(detect_lines(image, attributes=False, split_rms=0.0, ends=False))  # something was cut
     pixels = ActivePixels.of(found.labels)
     labels = np.take(found.labels, pixels.index).astype(np.intp)
     weights = np.square(np.take(found.gradient.magnitude, pixels.index), dtype=np.float64)
