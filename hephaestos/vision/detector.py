@@ -30,8 +30,8 @@ The steps (defaults in brackets):
    (`hephaestos.vision.coarse`). There too, the other side of each thin
    bar whose one side a line holds, both sides moved onto their edges
    (`hephaestos.vision.bars`).
-5d. Each line's ends carried out to where its edge's gradient fades; on a
-   faint scene, given ``noise``, as far as it goes on significantly (`hephaestos.vision.ends`).
+5d. Each line's ends carried out to where its edge's gradient fades (on a clear scene, of lines of 16 px
+   or more); on a faint scene, given ``noise``, as far as it goes on significantly (`hephaestos.vision.ends`).
 5e. Given ``noise``: pieces of one edge joined across gaps (`hephaestos.vision.bridges`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
@@ -51,7 +51,7 @@ from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, col
 from hephaestos.vision.bars import add_bar_sides
 from hephaestos.vision.bridges import bridge_gaps
 from hephaestos.vision.coarse import add_coarse_regions
-from hephaestos.vision.ends import extend_ends
+from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.noise import NoiseLevel
@@ -374,10 +374,11 @@ def detect_lines(
     if parameters["ends"] is None:
         parameters["ends"] = True
     if parameters["ends"]:
-        long_walk = getattr(noise, "gradient", None) if parameters["coarse"] else None  # faint scenes only
+        faint = bool(parameters["coarse"])  # the long walk too; on clear scenes the first at less cost (ends.py)
         fit = replace(fit, endpoints=extend_ends(  # step 5d
-            gradient, fit.endpoints, gradient_noise=long_walk, sigma_slope=fit.sigma_slope,
-            spacing=parameters["nfa_spacing"], n_sectors=parameters["n_sectors"]))
+            gradient, fit.endpoints, gradient_noise=getattr(noise, "gradient", None) if faint else None,
+            sigma_slope=fit.sigma_slope, spacing=parameters["nfa_spacing"], n_sectors=parameters["n_sectors"],
+            strength_samples=None if faint else CLEAR_STRENGTH_SAMPLES, min_length=0.0 if faint else CLEAR_MIN_LENGTH))
     if parameters["bridges"] is None:
         parameters["bridges"] = noise is not None
     if parameters["bridges"]:  # step 5e

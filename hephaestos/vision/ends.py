@@ -20,7 +20,14 @@ edge's gaps without measuring either. No other floor: the detector's
 gradient floor as a second bound held back the faint edges the walk is for.
 
 On clear scenes the walk follows texture edges as well as a part's (they are
-real straight edges too), so the detector runs it where its coarse pass runs.
+real straight edges too), and there the detector asks for it at less cost
+(docs/benchmarks.md, "The ends' first walk at 5 %"): the line's own mean
+from :data:`CLEAR_STRENGTH_SAMPLES` samples spread along it (the edge
+stands well above the noise, so a few samples set half its strength as
+well as one a pixel; the mean over every pixel was most of the walk's
+reads), and only the ends of lines at least :data:`CLEAR_MIN_LENGTH` long
+(half the reach: the shorter lines, about two fifths of a scene's, held a
+tenth of the recall the walk gained, and its reads are per line and end).
 
 Given the image's noise, a second, longer walk follows: along a faint edge
 (contrast near the noise) single samples fall below half the line's mean
@@ -56,7 +63,10 @@ from numba import njit
 from hephaestos.vision.gradient import Gradient, normal_gradient_at, normal_gradient_px
 from hephaestos.vision.significance import line_significance, log10_binomial_tail, z_one_in
 
-__all__ = ["DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "DEFAULT_LONG_GAP", "DEFAULT_LONG_REACH", "extend_ends"]
+__all__ = [
+    "CLEAR_MIN_LENGTH", "CLEAR_STRENGTH_SAMPLES", "DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "DEFAULT_LONG_GAP",
+    "DEFAULT_LONG_REACH", "extend_ends",
+]
 
 #: An end moves out while the normal gradient stays at least this share of the
 #: line's own mean: at a blurred corner, the corner point has half of it.
@@ -71,6 +81,10 @@ DEFAULT_END_REACH = 32
 #: edges followed past their weak samples").
 DEFAULT_LONG_REACH = 512
 DEFAULT_LONG_GAP = 32.0
+#: On clear scenes (the detector's step 5d there): the samples of a line's own
+#: mean, and the least length (px) of a line whose ends walk (module notes).
+CLEAR_STRENGTH_SAMPLES = 4
+CLEAR_MIN_LENGTH = DEFAULT_END_REACH / 2
 # How far (px) the line's direction may stray across over the long walk, and
 # the offsets (px) across at which the crest test compares the normal gradient.
 _DRIFT = 1.0
@@ -81,6 +95,7 @@ def extend_ends(
     gradient: Gradient, endpoints: np.ndarray, *, fraction: float = DEFAULT_END_FRACTION,
     reach: int = DEFAULT_END_REACH, gradient_noise: float | None = None, sigma_slope: np.ndarray | None = None,
     spacing: float = 2.0, n_sectors: int = 8, long_reach: int = DEFAULT_LONG_REACH, gap: float = DEFAULT_LONG_GAP,
+    strength_samples: int | None = None, min_length: float = 0.0,
 ) -> np.ndarray:
     """(n, 4) ``endpoints`` with each end moved outward along its line while its edge's gradient lasts.
 
@@ -97,6 +112,10 @@ def extend_ends(
     worth of the floor), whose stretch must be significant; ``sigma_slope``
     (the fit's, per line) bounds its reach, ``spacing`` and ``n_sectors`` are
     the significance's.
+
+    ``strength_samples`` (default: one a pixel) takes the line's own mean
+    from at most that many samples evenly spread along it; the first walk
+    leaves the ends of lines shorter than ``min_length`` (px) where they are.
     """
     if len(endpoints) == 0:
         return np.zeros((0, 4))
@@ -113,12 +132,14 @@ def extend_ends(
                             np.where(sigma == 0, long_reach, 0))
             reaches = np.clip(np.nan_to_num(room, nan=0.0), 0, long_reach).astype(np.int64)
         noise, z_min = float(gradient_noise), z_one_in(2 * len(endpoints))
-    moves = _extended(endpoints, gradient.gx, gradient.gy, float(fraction), int(reach), reaches, float(gap), noise,
-                      float(spacing), z_min)
+    first_reach = np.where(length >= min_length, int(reach), 0).astype(np.int64)
+    samples = np.iinfo(np.int64).max if strength_samples is None else max(int(strength_samples), 1)
+    moves = _extended(endpoints, gradient.gx, gradient.gy, float(fraction), first_reach, reaches, float(gap), noise,
+                      float(spacing), z_min, samples)
     short, long, scanned = moves[:, :, 0], moves[:, :, 1], moves[:, :, 2]
-    unit = (endpoints[:, 2:] - endpoints[:, :2]) / np.maximum(length, 1e-12)[:, None]
     line, end = np.nonzero(long > short)
     if len(line):
+        unit = (endpoints[:, 2:] - endpoints[:, :2]) / np.maximum(length, 1e-12)[:, None]
         # The long stretches' gradient directions a contrario, on 2 px wide rectangles oriented as their lines
         # (from the end nearer endpoint 1): one test per end and per length it looked at (a spacing apart).
         first = end == 0
@@ -131,31 +152,49 @@ def extend_ends(
         log10_nfa = np.log10(tests) + log10_binomial_tail(counts["nfa_samples"], counts["nfa_aligned"], 1.0 / n_sectors)
         refused = log10_nfa >= 0
         long[line[refused], end[refused]] = 0
-    moved = np.maximum(short, long)
+    return _moved_out(endpoints, np.maximum(short, long))
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _moved_out(endpoints, moved):
+    """Compiled: ``endpoints`` with end 1 of line i moved ``moved[i, 0]`` px back along it, end 2 ``moved[i, 1]`` on.
+
+    One pass: the same sums as numpy's on (n, 2) slices, which cost more in
+    their calls than in their arithmetic on a drawing's thousand lines.
+    """
     out = endpoints.copy()
-    out[:, :2] -= moved[:, :1] * unit
-    out[:, 2:] += moved[:, 1:] * unit
+    for i in range(endpoints.shape[0]):
+        dx, dy = endpoints[i, 2] - endpoints[i, 0], endpoints[i, 3] - endpoints[i, 1]
+        length = max(np.hypot(dx, dy), 1e-12)
+        ux, uy = dx / length, dy / length
+        out[i, 0] -= moved[i, 0] * ux
+        out[i, 1] -= moved[i, 0] * uy
+        out[i, 2] += moved[i, 1] * ux
+        out[i, 3] += moved[i, 1] * uy
     return out
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min):
+def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min, samples):
     """Compiled: (n, 2, 3) per line and end (first, second) how far (px) the first walk and the long walk move it,
     and how far the long walk looked.
 
-    The first walk stops at the first weak sample (a loop, not a gather of
-    every step); the long one is `_long_walk`, 0 when its stretch's z-score is below ``z_min``.
+    The first walk (by at most ``reach[i]`` px) stops at the first weak
+    sample (a loop, not a gather of every step); the long one is
+    `_long_walk`, 0 when its stretch's z-score is below ``z_min``. The
+    line's own mean takes one sample a pixel, at most ``samples``; a line
+    that neither walk may move is not read at all.
     """
     height, width = gx.shape
     moves = np.zeros((endpoints.shape[0], 2, 3))
     for i in range(endpoints.shape[0]):
         x1, y1, x2, y2 = endpoints[i, 0], endpoints[i, 1], endpoints[i, 2], endpoints[i, 3]
         length = np.hypot(x2 - x1, y2 - y1)
-        if length <= 0:
+        if length <= 0 or (reach[i] == 0 and long_reach[i] == 0):
             continue
         ux, uy = (x2 - x1) / length, (y2 - y1) / length
         rx, ry = -uy, ux  # the right-hand normal (y down): toward the darker side
-        count = max(int(length), 1)
+        count = max(min(int(length), samples), 1)
         own = 0.0
         for m in range(count):
             t = (m + 0.5) * length / count
@@ -168,7 +207,7 @@ def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacin
             sign = -1.0 if end == 0 else 1.0
             x, y = (x1, y1) if end == 0 else (x2, y2)
             moved = 0
-            for step in range(1, reach + 1):
+            for step in range(1, reach[i] + 1):
                 px, py = x + sign * step * ux, y + sign * step * uy
                 if px < -0.5 or py < -0.5 or px > width - 0.5 or py > height - 0.5:
                     break

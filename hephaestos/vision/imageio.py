@@ -330,6 +330,10 @@ def average_frames(
     return read_frames(frames, names=names, max_pixels=max_pixels).grey
 
 
+# Sample types whose every value float32 holds exactly (so a single frame is its own mean, cast once).
+_EXACT_IN_FLOAT32 = frozenset(map(np.dtype, (np.bool_, np.uint8, np.int8, np.uint16, np.int16, np.float16, np.float32)))
+
+
 def read_frames(
     frames: Sequence[np.ndarray | str | os.PathLike[str]], *, names: Sequence[str] | None = None,
     max_pixels: int | None = None,
@@ -349,6 +353,10 @@ def read_frames(
             grey = np.asarray(frame)
         if grey.ndim != 2:
             raise ImageError(f"{name}: a frame must be a 2-D grey image, got shape {grey.shape}")
+        if len(frames) == 1 and grey.dtype in _EXACT_IN_FLOAT32:
+            # The mean of one frame whose samples float32 holds exactly: the float64 sum and the division by 1
+            # would give the same bits, at the cost of three passes over the image (docs/benchmarks.md).
+            return LoadedImage(grey.astype(np.float32), note)
         if total is None:
             # float64 accumulator: many 16-bit frames would lose precision in float32.
             total = grey.astype(np.float64)

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 
 from hephaestos.geometry.matching import score_segments
-from hephaestos.vision.ends import extend_ends
+from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
 
@@ -46,6 +46,32 @@ def test_on_a_clear_scene_the_ends_walk_without_the_long_walk():
         assert found.parameters["coarse"] is False and found.parameters["ends"] is True
         none = detect_image(image, ends=False).detection
         assert score_segments(found.endpoints, EDGES).recall > score_segments(none.endpoints, EDGES).recall + 0.02
+
+
+def test_on_a_clear_scene_only_the_lines_of_the_least_length_walk():
+    # The clear-scene walk leaves the ends of lines shorter than CLEAR_MIN_LENGTH as fitted; some of the
+    # longer ones move out (the square's edges, which the regions stop short of).
+    image = _square(40.0, 2.0, 2.0, 0)
+    found = detect_image(image).detection
+    fitted = detect_image(image, ends=False).detection.endpoints
+    assert found.parameters["coarse"] is False and len(found.endpoints) == len(fitted)
+    length = np.hypot(fitted[:, 2] - fitted[:, 0], fitted[:, 3] - fitted[:, 1])
+    short = length < CLEAR_MIN_LENGTH
+    assert short.any() and (~short).any()
+    np.testing.assert_array_equal(found.endpoints[short], fitted[short])
+    assert (np.abs(found.endpoints[~short] - fitted[~short]).max(axis=1) > 1.0).any()
+
+
+def test_a_few_strength_samples_move_an_end_as_one_a_pixel_does():
+    # The middle third of the top edge, noiseless and then in noise 2: its own mean from 4 samples sets
+    # the same stop as from one a pixel to within a pixel; a line below min_length stays.
+    for noise in (0.0, 2.0):
+        gradient = compute_gradient(_square(40.0, noise, 2.0, 1).astype(np.float32))
+        piece = np.array([[HI - 25.0, LO, LO + 25.0, LO]])
+        every = extend_ends(gradient, piece)
+        few = extend_ends(gradient, piece, strength_samples=CLEAR_STRENGTH_SAMPLES)
+        assert np.abs(every - piece).max() > 15 and np.abs(few - every).max() <= 1.0
+        np.testing.assert_array_equal(extend_ends(gradient, piece, min_length=21.0), piece)  # 20 px long
 
 
 def test_an_end_stops_at_the_corner_of_a_noiseless_blurred_edge():

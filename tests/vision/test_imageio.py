@@ -118,6 +118,18 @@ def test_average_frames_reduces_noise_by_sqrt_n():
     assert np.std(average_frames(frames)) == pytest.approx(2.0, rel=0.1)
 
 
+def test_one_frame_is_its_own_mean_to_the_bit_and_a_copy():
+    # One frame of a type float32 holds exactly skips the float64 sum; the bits are those of that sum over 1.
+    rng = np.random.default_rng(5)
+    for dtype in (np.uint8, np.int8, np.uint16, np.int16, np.float16, np.float32, np.float64, np.int32, np.bool_):
+        info = np.iinfo(dtype) if np.issubdtype(dtype, np.integer) else None
+        frame = (rng.integers(info.min, info.max, (5, 7), endpoint=True) if info else rng.normal(0, 1e3, (5, 7))).astype(dtype)
+        mean = average_frames([frame])
+        assert mean.dtype == np.float32
+        np.testing.assert_array_equal(mean.view(np.uint32), (frame.astype(np.float64) / 1).astype(np.float32).view(np.uint32))
+        assert not np.shares_memory(mean, frame)
+
+
 def test_average_frames_size_mismatch_names_the_frame(tmp_path):
     with pytest.raises(ImageError, match=r"frame 3: frame size 5x4 differs from the first frame's 6x4"):
         average_frames([np.zeros((4, 6)), np.zeros((4, 6)), np.zeros((4, 5))])
