@@ -40,8 +40,8 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from hephaestos.domain_db.conics import expected_ellipse, locate_circle
 from hephaestos.domain_db.potholes import MatchCriteria
+from hephaestos.surveys._outline_fit import fitted_ellipse
 from hephaestos.vision.blobs import Blobs, relabel
 from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach
 
@@ -50,7 +50,6 @@ __all__ = ["complete_in_shadow", "drop_shade_lifted", "trim_to_outline"]
 _ANGLES = 72  # samples round a hypothesised outline
 _AROUND = 0.75  # fraction of them that must show the white's contrast
 _MAX_OUTSIDE = 0.1  # the lit piece lies inside the ellipse but for this fraction of its own area
-_MIN_ARC = 12  # lit outline pixels needed to fit a centre
 _MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's outline shows it along its stretch
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 _MIN_FILL = MatchCriteria().min_fill  # below it a blob about the model's size is holed or ragged
@@ -91,23 +90,42 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         near = labels[win] == blobs.label[i]
         if not near.any():
             continue
-        ellipse, error = _fitted_ellipse(near, _away_from_edges(near, change[win], factor[win],
-                                                                match.expected_major_px[i]),
-                                         camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start))
-        # However small the piece, its arc must fix the centre well within the reads across the outline.
-        if ellipse is None or error > 0.5 * _step(ellipse[2]):
-            continue
         piece = labels == blobs.label[i]
         # A holed piece of about the model's size may spill out of it by a stub of a lane line, as much as
         # trim_to_outline cuts off a blob too large; a smaller piece lies inside but for a sliver.
         spill = _MAX_OUTSIDE if match.area_ratio[i] < 1.0 - tol else tol
-        if not _holds(ellipse, piece, image, factor, threshold, blobs.threshold.ground, spill):
+        lit = _away_from_edges(near, change[win], factor[win], match.expected_major_px[i])
+        fits = _centre_fits(near, lit, camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start))
+        ellipse = next((e for e in fits if _holds(e, piece, image, factor, threshold, blobs.threshold.ground, spill)),
+                       None)
+        if ellipse is None:
             continue
         inside = _inside(ellipse, blobs.centroid)
         done |= inside
         labels[np.isin(labels, blobs.label[inside])] = 0
         labels[_filled(ellipse, labels.shape)] = blobs.label[i]
     return relabel(blobs, labels) if done.any() else blobs
+
+
+def _centre_fits(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset):
+    """The model's ellipse on the piece's outline away from shadows' edges, then on its whole outline (lazily).
+
+    However small the piece, its arc must fix the centre well within the
+    reads across the outline (half their step), or the fit is not given. A
+    band along a white and about as wide as it puts most of the white's
+    outline within a shadow's edge reach: what is left away from the edges
+    is the band's ends and a lane line's stub, and the fit goes astray (seed
+    5044, frame 13, 640x480: 44 of 233 outline pixels, 19 of them on the
+    white's ellipse; 800x600: 83 px off along the major axis, yet its error
+    within the bar). The white's outline in the shade is its own all the
+    same (its contrast is the same there), so the whole outline is fitted
+    next, when the first fit fails or fails the checks after it (the
+    contrast round the ellipse, the rest in shadow), which do not change.
+    """
+    for part in (lit, np.ones_like(lit)) if (piece & ~lit).any() else (lit,):
+        ellipse, error = fitted_ellipse(piece, part, camera, model, start, offset=offset)
+        if ellipse is not None and error <= 0.5 * _step(ellipse[2]):
+            yield ellipse
 
 
 def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
@@ -146,7 +164,7 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         lit = (np.ones(piece.shape, bool) if factor is None
                else _away_from_edges(piece, change, factor, match.expected_major_px[i]))
-        ellipse = _fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])[0]
+        ellipse = fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])[0]
         if ellipse is None:
             continue
         filled = _filled(ellipse, piece.shape)
@@ -278,119 +296,6 @@ def _window(box, pad: int, shape) -> tuple[slice, slice]:
     """The box grown by ``pad`` px, within the image."""
     y0, y1, x0, x1 = (int(v) for v in box)
     return (slice(max(y0 - pad, 0), min(y1 + pad + 1, shape[0])), slice(max(x0 - pad, 0), min(x1 + pad + 1, shape[1])))
-
-
-def _fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0)):
-    """The model's ellipse through the piece's outline away from shadows' edges, and its centre's standard error.
-
-    ``piece`` and ``lit`` may be a window of the image at ``offset`` (x, y;
-    the image's own edge rows and columns are no outline, and a window
-    padded past the piece has none there). Returns ``((centre, a, b,
-    angle), error)``: ``error`` (px) is the largest standard deviation of
-    the fitted centre (:func:`_centre_of`); ``(None, inf)`` when no ellipse
-    fits.
-    """
-    none = (None, float("inf"))
-    outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & lit
-    outline[[0, -1], :] = False  # the image's edge is no outline
-    outline[:, [0, -1]] = False
-    ys, xs = np.nonzero(outline)
-    if len(xs) < _MIN_ARC:
-        return none
-    points = np.column_stack([xs + offset[0], ys + offset[1]]).astype(float)
-    shape = _expected(start, camera, model)
-    if shape is None:
-        return none
-    centre, error = _voted_centre(points, *shape), float("inf")
-    for _ in range(2):  # the expected shape where the centre is, then again where the fit put it
-        shape = _expected(centre, camera, model)
-        if shape is None:
-            return none
-        centre, error = _centre_of(points, centre, *shape)
-        if centre is None:
-            return none
-    shape = _expected(centre, camera, model)
-    return none if shape is None else ((centre, *shape), error)
-
-
-def _voted_centre(points: np.ndarray, a: float, b: float, angle: float) -> np.ndarray:
-    """The centre most outline points agree on: each votes for every centre that puts it on the ellipse (Hough).
-
-    The piece's outline is partly the white's and partly a shadow's edge or
-    a trimmed end; only the white's arcs vote for one centre.
-    """
-    t = np.radians(angle)
-    phi = np.linspace(0, 2 * np.pi, max(int(np.ceil(2 * np.pi * a)), 16), endpoint=False)  # about 1 px apart
-    ring = np.column_stack([a * np.cos(phi) * np.cos(t) - b * np.sin(phi) * np.sin(t),
-                            a * np.cos(phi) * np.sin(t) + b * np.sin(phi) * np.cos(t)])
-    votes = (points[:, None, :] - ring[None, :, :]).reshape(-1, 2)
-    lo = np.floor(votes.min(axis=0)).astype(int)
-    cells = np.rint(votes - lo).astype(int)
-    size = cells.max(axis=0) + 1
-    acc = np.bincount(cells[:, 1] * size[0] + cells[:, 0], minlength=size[0] * size[1]).reshape(size[1], size[0])
-    acc = cv2.GaussianBlur(acc.astype(np.float32), (0, 0), 1.0)
-    y, x = np.unravel_index(int(np.argmax(acc)), acc.shape)
-    return np.array([x, y], float) + lo
-
-
-def _expected(centre, camera, model):
-    """Semi-axes and angle of the model's image ellipse centred on ``centre`` (px), or None off the ground."""
-    r, z = 0.5 * model.diameter_mm, model.plane_z_mm
-    world = locate_circle(camera, np.asarray(centre, float)[None], r, z=z)
-    if not np.isfinite(world).all():
-        return None
-    e = expected_ellipse(camera, world, r, z=z)
-    if not e.in_front[0]:
-        return None
-    return float(e.ellipse.semi_major[0]), float(e.ellipse.semi_minor[0]), float(e.ellipse.angle[0])
-
-
-def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle: float):
-    """The centre of the ellipse (a, b, angle) through ``points``, Gauss-Newton from ``start``, and its error.
-
-    The residual of a point is its radius in the ellipse's own scale less 1
-    (times ``b``: about px). Only the points within 2 px of the ellipse at
-    ``start`` count (the white's arcs, not a shadow's edge or a trimmed
-    end), then those within 2 px of the fit; it fails, ``(None, inf)``,
-    with fewer than ``_MIN_ARC`` of them. The error is the largest standard
-    deviation of the centre, from the normal equations and the residuals'
-    own spread (at least a pixel grid's, 1/sqrt(12) px): a short arc fixes
-    the centre along its normal but hardly along its chord.
-    """
-    t = np.radians(angle)
-    rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
-    Q = rot @ np.diag([1.0 / a**2, 1.0 / b**2]) @ rot.T
-    c = np.asarray(start, float)
-    keep = _near(points, c, Q, b)
-    for rounds in range(2):
-        if keep.sum() < _MIN_ARC:
-            return None, float("inf")
-        for _ in range(8):  # Gauss-Newton on two unknowns converges in a few steps
-            d = points[keep] - c
-            qd = d @ Q
-            rho = np.sqrt(np.maximum(np.einsum("ni,ni->n", d, qd), 1e-12))
-            J = -qd / rho[:, None]
-            step = np.linalg.lstsq(J, -(rho - 1.0), rcond=None)[0]
-            c = c + step
-            if np.hypot(*step) < 1e-3:
-                break
-        keep = _near(points, c, Q, b)
-    if keep.sum() < _MIN_ARC:
-        return None, float("inf")
-    d = points[keep] - c
-    qd = d @ Q
-    rho = np.sqrt(np.maximum(np.einsum("ni,ni->n", d, qd), 1e-12))
-    J = b * qd / rho[:, None]  # px of residual per px of centre
-    sigma2 = max(float(np.sum((b * (rho - 1.0)) ** 2)) / max(len(rho) - 2, 1), 1.0 / 12.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        cov = sigma2 * np.linalg.pinv(J.T @ J)
-    return c, float(np.sqrt(max(np.linalg.eigvalsh(cov).max(), 0.0)))
-
-
-def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np.ndarray:
-    """The points within 2 px of the ellipse ``(x - centre)' Q (x - centre) = 1`` of semi-minor axis ``b``."""
-    d = points - centre
-    return np.abs(np.sqrt(np.einsum("ni,ij,nj->n", d, Q, d)) - 1.0) * b <= 2.0
 
 
 def _around(ellipse, image: np.ndarray, threshold: float) -> float:

@@ -576,3 +576,27 @@ def test_pothole_cut_by_a_band_shows_its_contrast_beyond_the_blur(setup):
     assert truth.potholes[1].fully_in_view
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[1:])
+
+
+@pytest.mark.parametrize("size, f, x_mm, band_x", [((640, 480), 600.0, 1121.32, 0.0), ((800, 600), 700.0, 1200.82, 79.51)])
+def test_pothole_under_a_band_along_it_is_fitted_on_its_whole_outline(bundled, size, f, x_mm, band_x):
+    # Seed 5044, frame 13, asphalt, 640 x 480 and 800 x 600 cameras: a pole's band (0.47 of the light), 0.7
+    # of the pothole's width, runs along its major axis 10.7 ft ahead and ends just short of it; a lane line
+    # crosses it. Most of the white's outline lies within a shadow's edge reach, and the fit on what is
+    # left (the band's ends, the lane line's stub) went astray (83 px off on 800 x 600, yet within its own
+    # error bar). The white's outline in the shade is its own: the whole outline is fitted next, the
+    # contrast shows round the ellipse and the pothole is completed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, *size, f)
+    band = Shadow(polygon=((12157.20 + band_x, -572.81), (642.18 + band_x, 3433.33), (504.05 + band_x, 3036.31),
+                           (12019.07 + band_x, -969.83)), light=0.47241, penumbra_mm=31.838)
+    lanes = [((-1579.55, -1714.40), (-4520.77, 24026.10)), ((1448.74, -1368.38), (-1492.48, 24372.13))]
+    pothole = (x_mm, 3064.03, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=size, texture="asphalt",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     light=Light(gain=0.92299, ramp=0.22049, ramp_angle=165.2087, offset=-7.2280),
+                                     noise=4.3655, blur=0.4327, lane_width_mm=76.2, supersample=3, seed=5044013)
+    assert truth.potholes[0].fully_in_view
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, [pothole])
