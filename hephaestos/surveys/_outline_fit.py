@@ -45,6 +45,15 @@ def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.
     if shape is None:
         return none
     centre, error = _voted_centre(points, *shape), float("inf")
+    # Near the camera the model's image grows fast toward the bottom of the view: a piece's centroid, half a
+    # white away from its centre, gives axes several px short (seed 5041, frame 26, 640x480, 6 ft: b 42.7
+    # px for 49.9), the vote falls as far off and too few outline points lie within the fit's 2 px of it.
+    # Where the shape at the voted centre differs by more than half that band, the vote is taken again.
+    again = _expected(centre, camera, model)
+    if again is None:
+        return none
+    if max(abs(again[0] - shape[0]), abs(again[1] - shape[1])) > 1.0:
+        centre = _voted_centre(points, *again)
     for _ in range(2):  # the expected shape where the centre is, then again where the fit put it
         shape = _expected(centre, camera, model)
         if shape is None:

@@ -600,3 +600,26 @@ def test_pothole_under_a_band_along_it_is_fitted_on_its_whole_outline(bundled, s
     assert truth.potholes[0].fully_in_view
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, [pothole])
+
+
+def test_near_pothole_cut_by_a_band_is_voted_with_the_shape_at_its_centre(bundled):
+    # Seed 5041, frame 26, sand, 640 x 480 camera: a pole's band (0.38 of the light) cuts a pothole 6.1 ft
+    # ahead into two lit pieces (0.42 and 0.24 of the model). So near, the model's image grows fast down
+    # the view: at the upper piece's centroid its semi-minor axis is 42.7 px, at the white's centre 49.9,
+    # and the centre voted with the first shape fell 7 px off, too far for the fit's 2 px band. Voted
+    # again with the shape where the first vote fell, the fit holds and the pothole is completed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
+    band = Shadow(polygon=((8678.15, -317.86), (-3107.13, 2804.97), (-3197.66, 2463.31), (8587.62, -659.51)),
+                  light=0.38000, penumbra_mm=50.586)
+    lanes = [((-1852.47, -1622.40), (-3198.08, 24250.63)), ((1191.41, -1464.10), (-154.20, 24408.94))]
+    pothole = (471.50, 1805.89, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(640, 480), texture="sand",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     spots=[(1059.96, 6897.95, 87.09), (-1376.15, 4687.96, 85.50)],
+                                     light=Light(gain=1.13530, ramp=0.12899, ramp_angle=27.8114, offset=7.3763),
+                                     noise=2.2901, blur=0.8905, lane_width_mm=76.2, supersample=3, seed=5041026)
+    assert truth.potholes[0].fully_in_view
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, [pothole])
