@@ -47,20 +47,18 @@ def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.
     centre, error = _voted_centre(points, *shape), float("inf")
     # Near the camera the model's image grows fast toward the bottom of the view: a piece's centroid, half a
     # white away from its centre, gives axes several px short (seed 5041, frame 26, 640x480, 6 ft: b 42.7
-    # px for 49.9), the vote falls as far off and too few outline points lie within the fit's 2 px of it.
-    # Where the shape at the voted centre differs by more than half that band, the vote is taken again.
-    again = _expected(centre, camera, model)
-    if again is None:
-        return none
-    if max(abs(again[0] - shape[0]), abs(again[1] - shape[1])) > 1.0:
-        centre = _voted_centre(points, *again)
+    # px for 49.9) and the vote falls as far off. The first fit then starts from points within that much
+    # more than its 2 px of the ellipse (a second vote would cost as much as the first).
+    band = 2.0
     for _ in range(2):  # the expected shape where the centre is, then again where the fit put it
-        shape = _expected(centre, camera, model)
-        if shape is None:
+        again = _expected(centre, camera, model)
+        if again is None:
             return none
-        centre, error = _centre_of(points, centre, *shape)
+        band, shape = band + max(abs(again[0] - shape[0]), abs(again[1] - shape[1])), again
+        centre, error = _centre_of(points, centre, *shape, band=band)
         if centre is None:
             return none
+        band = 2.0
     shape = _expected(centre, camera, model)
     return none if shape is None else ((centre, *shape), error)
 
@@ -97,7 +95,7 @@ def _expected(centre, camera, model):
     return float(e.ellipse.semi_major[0]), float(e.ellipse.semi_minor[0]), float(e.ellipse.angle[0])
 
 
-def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle: float):
+def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle: float, band: float = 2.0):
     """The centre of the ellipse (a, b, angle) through ``points``, Gauss-Newton from ``start``, and its error.
 
     The residual of a point is its radius in the ellipse's own scale less 1
@@ -113,7 +111,7 @@ def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle:
     rot = np.array([[np.cos(t), -np.sin(t)], [np.sin(t), np.cos(t)]])
     Q = rot @ np.diag([1.0 / a**2, 1.0 / b**2]) @ rot.T
     c = np.asarray(start, float)
-    keep = _near(points, c, Q, b)
+    keep = _near(points, c, Q, b, band)
     for rounds in range(2):
         if keep.sum() < MIN_ARC:
             return None, float("inf")
@@ -139,7 +137,7 @@ def _centre_of(points: np.ndarray, start: np.ndarray, a: float, b: float, angle:
     return c, float(np.sqrt(max(np.linalg.eigvalsh(cov).max(), 0.0)))
 
 
-def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float) -> np.ndarray:
-    """The points within 2 px of the ellipse ``(x - centre)' Q (x - centre) = 1`` of semi-minor axis ``b``."""
+def _near(points: np.ndarray, centre: np.ndarray, Q: np.ndarray, b: float, band: float = 2.0) -> np.ndarray:
+    """The points within ``band`` px of the ellipse ``(x - centre)' Q (x - centre) = 1`` of semi-minor axis ``b``."""
     d = points - centre
-    return np.abs(np.sqrt(np.einsum("ni,ij,nj->n", d, Q, d)) - 1.0) * b <= 2.0
+    return np.abs(np.sqrt(np.einsum("ni,ij,nj->n", d, Q, d)) - 1.0) * b <= band

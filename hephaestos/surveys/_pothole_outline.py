@@ -119,10 +119,15 @@ def _centre_fits(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.nd
     white's ellipse; 800x600: 83 px off along the major axis, yet its error
     within the bar). The white's outline in the shade is its own all the
     same (its contrast is the same there), so the whole outline is fitted
-    next, when the first fit fails or fails the checks after it (the
-    contrast round the ellipse, the rest in shadow), which do not change.
+    next, when the edges hide most of it and the first fit fails or fails
+    the checks after it (the contrast round the ellipse, the rest in
+    shadow), which do not change.
     """
-    for part in (lit, np.ones_like(lit)) if (piece & ~lit).any() else (lit,):
+    outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    # Only where the edges hide most of the outline: elsewhere the lit arcs are the white's, and a second
+    # fit would only cost time (a few dozen pieces per frame on grass).
+    hidden = (outline & ~lit).sum() > (outline & lit).sum()
+    for part in (lit, np.ones_like(lit)) if hidden else (lit,):
         ellipse, error = fitted_ellipse(piece, part, camera, model, start, offset=offset)
         if ellipse is not None and error <= 0.5 * _step(ellipse[2]):
             yield ellipse
