@@ -602,12 +602,12 @@ def test_pothole_under_a_band_along_it_is_fitted_on_its_whole_outline(bundled, s
     _assert_found_near(match, [pothole])
 
 
-def test_near_pothole_cut_by_a_band_is_voted_with_the_shape_at_its_centre(bundled):
+def test_near_pothole_cut_by_a_band_is_fitted_though_its_vote_is_off(bundled):
     # Seed 5041, frame 26, sand, 640 x 480 camera: a pole's band (0.38 of the light) cuts a pothole 6.1 ft
     # ahead into two lit pieces (0.42 and 0.24 of the model). So near, the model's image grows fast down
     # the view: at the upper piece's centroid its semi-minor axis is 42.7 px, at the white's centre 49.9,
-    # and the centre voted with the first shape fell 7 px off, too far for the fit's 2 px band. Voted
-    # again with the shape where the first vote fell, the fit holds and the pothole is completed.
+    # and the centre voted with the first shape fell 7 px off, too far for the fit's 2 px band. The first
+    # fit now starts from a band widened by that change of shape; it holds and the pothole is completed.
     from hephaestos.simulation.ground import Shadow
 
     cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
