@@ -23,7 +23,8 @@ __all__ = ["fitted_ellipse"]
 MIN_ARC = 12  # outline pixels needed to fit a centre
 
 
-def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0)):
+def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0),
+                   widen: bool = True):
     """The model's ellipse through the piece's outline away from shadows' edges, and its centre's standard error.
 
     ``piece`` and ``lit`` may be a window of the image at ``offset`` (x, y;
@@ -31,7 +32,9 @@ def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.
     padded past the piece has none there). Returns ``((centre, a, b,
     angle), error)``: ``error`` (px) is the largest standard deviation of
     the fitted centre (:func:`_centre_of`); ``(None, inf)`` when no ellipse
-    fits.
+    fits. With ``widen`` (default) the first fit's band grows by the
+    change of the expected shape from ``start`` to the voted centre, when
+    over a pixel.
     """
     none = (None, float("inf"))
     outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & lit
@@ -54,7 +57,8 @@ def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.
         again = _expected(centre, camera, model)
         if again is None:
             return none
-        band, shape = band + max(abs(again[0] - shape[0]), abs(again[1] - shape[1])), again
+        change = max(abs(again[0] - shape[0]), abs(again[1] - shape[1]))
+        band, shape = band + (change if widen and change > 1.0 else 0.0), again  # within half the band: as it was
         centre, error = _centre_of(points, centre, *shape, band=band)
         if centre is None:
             return none

@@ -53,6 +53,7 @@ _MAX_OUTSIDE = 0.1  # the lit piece lies inside the ellipse but for this fractio
 _MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's outline shows it along its stretch
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 _MIN_FILL = MatchCriteria().min_fill  # below it a blob about the model's size is holed or ragged
+_MIN_PART = 0.25  # a piece whose whole outline is fitted is at least this much of the model's area
 _BLUR_MARGIN = 0.5  # px the contrast reads stand beyond the fit's step: half the ratio image's smoothing sigma
 
 
@@ -95,7 +96,8 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         # trim_to_outline cuts off a blob too large; a smaller piece lies inside but for a sliver.
         spill = _MAX_OUTSIDE if match.area_ratio[i] < 1.0 - tol else tol
         lit = _away_from_edges(near, change[win], factor[win], match.expected_major_px[i])
-        fits = _centre_fits(near, lit, camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start))
+        fits = _centre_fits(near, lit, camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start),
+                            whole=match.area_ratio[i] >= _MIN_PART)
         ellipse = next((e for e in fits if _holds(e, piece, image, factor, threshold, blobs.threshold.ground, spill)),
                        None)
         if ellipse is None:
@@ -107,7 +109,7 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
     return relabel(blobs, labels) if done.any() else blobs
 
 
-def _centre_fits(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset):
+def _centre_fits(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset, whole: bool = True):
     """The model's ellipse on the piece's outline away from shadows' edges, then on its whole outline (lazily).
 
     However small the piece, its arc must fix the centre well within the
@@ -124,11 +126,13 @@ def _centre_fits(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.nd
     shadow), which do not change.
     """
     outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
-    # Only where the edges hide most of the outline: elsewhere the lit arcs are the white's, and a second
-    # fit would only cost time (a few dozen pieces per frame on grass).
-    hidden = (outline & ~lit).sum() > (outline & lit).sum()
+    # The vote's band widened (see fitted_ellipse), and the whole outline fitted, only for a piece that may
+    # be much of a white (``whole``); the latter only where the edges hide most of its outline:
+    # elsewhere the lit arcs are the white's, and the false shade's edges hide most of the outline of
+    # grass's small pieces, hundreds per large frame, which a second fit would only cost time on.
+    hidden = whole and (outline & ~lit).sum() > (outline & lit).sum()
     for part in (lit, np.ones_like(lit)) if hidden else (lit,):
-        ellipse, error = fitted_ellipse(piece, part, camera, model, start, offset=offset)
+        ellipse, error = fitted_ellipse(piece, part, camera, model, start, offset=offset, widen=whole)
         if ellipse is not None and error <= 0.5 * _step(ellipse[2]):
             yield ellipse
 
