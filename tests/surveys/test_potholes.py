@@ -576,3 +576,50 @@ def test_pothole_cut_by_a_band_shows_its_contrast_beyond_the_blur(setup):
     assert truth.potholes[1].fully_in_view
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[1:])
+
+
+@pytest.mark.parametrize("size, f, x_mm, band_x", [((640, 480), 600.0, 1121.32, 0.0), ((800, 600), 700.0, 1200.82, 79.51)])
+def test_pothole_under_a_band_along_it_is_fitted_on_its_whole_outline(bundled, size, f, x_mm, band_x):
+    # Seed 5044, frame 13, asphalt, 640 x 480 and 800 x 600 cameras: a pole's band (0.47 of the light), 0.7
+    # of the pothole's width, runs along its major axis 10.7 ft ahead and ends just short of it; a lane line
+    # crosses it. Most of the white's outline lies within a shadow's edge reach, and the fit on what is
+    # left (the band's ends, the lane line's stub) went astray (83 px off on 800 x 600, yet within its own
+    # error bar). The white's outline in the shade is its own: the whole outline is fitted next, the
+    # contrast shows round the ellipse and the pothole is completed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, *size, f)
+    band = Shadow(polygon=((12157.20 + band_x, -572.81), (642.18 + band_x, 3433.33), (504.05 + band_x, 3036.31),
+                           (12019.07 + band_x, -969.83)), light=0.47241, penumbra_mm=31.838)
+    lanes = [((-1579.55, -1714.40), (-4520.77, 24026.10)), ((1448.74, -1368.38), (-1492.48, 24372.13))]
+    pothole = (x_mm, 3064.03, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=size, texture="asphalt",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     light=Light(gain=0.92299, ramp=0.22049, ramp_angle=165.2087, offset=-7.2280),
+                                     noise=4.3655, blur=0.4327, lane_width_mm=76.2, supersample=3, seed=5044013)
+    assert truth.potholes[0].fully_in_view
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, [pothole])
+
+
+def test_near_pothole_cut_by_a_band_is_fitted_though_its_vote_is_off(bundled):
+    # Seed 5041, frame 26, sand, 640 x 480 camera: a pole's band (0.38 of the light) cuts a pothole 6.1 ft
+    # ahead into two lit pieces (0.42 and 0.24 of the model). So near, the model's image grows fast down
+    # the view: at the upper piece's centroid its semi-minor axis is 42.7 px, at the white's centre 49.9,
+    # and the centre voted with the first shape fell 7 px off, too far for the fit's 2 px band. The first
+    # fit now starts from a band widened by that change of shape; it holds and the pothole is completed.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
+    band = Shadow(polygon=((8678.15, -317.86), (-3107.13, 2804.97), (-3197.66, 2463.31), (8587.62, -659.51)),
+                  light=0.38000, penumbra_mm=50.586)
+    lanes = [((-1852.47, -1622.40), (-3198.08, 24250.63)), ((1191.41, -1464.10), (-154.20, 24408.94))]
+    pothole = (471.50, 1805.89, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(640, 480), texture="sand",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     spots=[(1059.96, 6897.95, 87.09), (-1376.15, 4687.96, 85.50)],
+                                     light=Light(gain=1.13530, ramp=0.12899, ramp_angle=27.8114, offset=7.3763),
+                                     noise=2.2901, blur=0.8905, lane_width_mm=76.2, supersample=3, seed=5041026)
+    assert truth.potholes[0].fully_in_view
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, [pothole])
