@@ -49,6 +49,7 @@ import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, collector_paused, construct_from_columns
 from hephaestos.vision.bars import add_bar_sides
+from hephaestos.vision._detector_parameters import checked_parameters
 from hephaestos.vision.bridges import bridge_gaps
 from hephaestos.vision.coarse import add_coarse_regions
 from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends
@@ -315,7 +316,7 @@ def detect_lines(
     >>> [round(float(v), 1) for v in found.endpoints[longest]]
     [31.5, -0.5, 31.5, 63.5]
     """
-    parameters = _checked_parameters(
+    parameters = checked_parameters(
         n_sectors=n_sectors,
         min_region_pixels=min_region_pixels,
         min_gradient=min_gradient,
@@ -428,67 +429,6 @@ def _faint_scene(gradient: Gradient, noise: NoiseLevel | None) -> bool:
     from hephaestos.vision.coarse import DEFAULT_COARSE_EDGE_SNR, edge_snr
 
     return noise is not None and edge_snr(gradient, noise.gradient) < DEFAULT_COARSE_EDGE_SNR
-
-
-def _checked_parameters(**parameters: Any) -> dict[str, Any]:
-    """The parameters as plain Python values; ValueError naming a bad one."""
-    n_sectors = parameters["n_sectors"]
-    if not _is_int(n_sectors) or not 2 <= n_sectors <= 63:
-        raise ValueError(f"n_sectors must be an integer from 2 to 63, got {n_sectors!r}")
-    min_pixels = parameters["min_region_pixels"]
-    if not _is_int(min_pixels) or min_pixels < 1:
-        raise ValueError(f"min_region_pixels must be an integer of at least 1, got {min_pixels!r}")
-    bridge = parameters["bridge"]
-    if not _is_int(bridge) or not 0 <= bridge <= 32:
-        raise ValueError(f"bridge must be an integer from 0 to 32 (px), got {bridge!r}")
-    min_gradient = parameters["min_gradient"]
-    if min_gradient is not None:
-        min_gradient = _non_negative(min_gradient, "min_gradient", "a number >= 0 (grey levels per pixel) or None")
-    floor_factor = _non_negative(parameters["floor_factor"], "floor_factor", "a number >= 0")
-    bridge_factor = _non_negative(parameters["bridge_factor"], "bridge_factor", "a number >= 0")
-    rotation = _finite(parameters["rotation"], "rotation", "a finite number of degrees")
-    end_extension = _non_negative(parameters["end_extension"], "end_extension", "a number >= 0 (px)")
-    split_rms = _non_negative(parameters["split_rms"], "split_rms", "a number >= 0 (px; 0 = never split)")
-    nfa_spacing = _finite(parameters["nfa_spacing"], "nfa_spacing", "a number > 0 (px)")
-    if not nfa_spacing > 0:
-        raise ValueError(f"nfa_spacing must be a number > 0 (px), got {nfa_spacing!r}")
-    return {
-        "n_sectors": int(n_sectors),
-        "rotation": rotation % 360.0,
-        "min_gradient": min_gradient,
-        "floor_factor": floor_factor,
-        "min_region_pixels": int(min_pixels),
-        "two_schemes": bool(parameters["two_schemes"]),
-        "ridges": bool(parameters["ridges"]),
-        "bridge": int(bridge),
-        "bridge_factor": bridge_factor,
-        "weighted_fit": bool(parameters["weighted_fit"]),
-        "end_extension": end_extension,
-        "split_rms": split_rms,
-        "nfa_spacing": nfa_spacing,
-        **{key: None if parameters[key] is None else bool(parameters[key]) for key in ("coarse", "bars", "ends", "bridges")},
-    }
-
-
-def _is_int(value: Any) -> bool:
-    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
-
-
-def _finite(value: Any, name: str, what: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be {what}, got {value!r}") from None
-    if not np.isfinite(number):
-        raise ValueError(f"{name} must be {what}, got {value!r}")
-    return number
-
-
-def _non_negative(value: Any, name: str, what: str) -> float:
-    """`_finite`, and ValueError naming ``name`` when the number is negative."""
-    if (number := _finite(value, name, what)) < 0:
-        raise ValueError(f"{name} must be {what}, got {number!r}")
-    return number
 
 
 def _python_values(column: Any) -> list:
