@@ -79,6 +79,7 @@ def evaluate(corpus, rules, against, json_out, html_out, jobs, ray_address) -> N
     if json_out:
         from hephaestos.atomic import write_atomic
 
+        # The object without its items, its closing brace replaced by the items already encoded, in corpus order.
         head = json.dumps({k: v for k, v in evaluation.items() if k != "items"})
         write_atomic(json_out, head[:-1] + ', "items": [' + ", ".join(encoded[id(r)] for r in results) + "]}\n")
         click.echo(f"{json_out}: the evaluation as JSON")
