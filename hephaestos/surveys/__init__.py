@@ -36,24 +36,7 @@ _SUBMODULE_OF = {
     "survey_sequence": "sequence",
 }
 
-__all__ = [
-    "CalibrationRefused",
-    "MeasuredSeam",
-    "SEAM_DETECTOR_OPTIONS",
-    "PotholeSurvey",
-    "SeamSurvey",
-    "SequenceSurvey",
-    "SurveyResult",
-    "calibrate_camera",
-    "detect_potholes",
-    "engine_for",
-    "enhance_file",
-    "pick_pose",
-    "save_survey_overlay",
-    "survey_file",
-    "survey_seams",
-    "survey_sequence",
-]
+__all__ = sorted(_SUBMODULE_OF)
 
 
 def __getattr__(name: str):

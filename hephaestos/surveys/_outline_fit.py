@@ -18,16 +18,21 @@ import numpy as np
 
 from hephaestos.domain_db.conics import expected_ellipse, locate_circle
 
-__all__ = ["fitted_ellipse"]
+__all__ = ["fitted_ellipse", "outline_of"]
 
 MIN_ARC = 12  # outline pixels needed to fit a centre
 
 
-def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0),
-                   widen: bool = True):
-    """The model's ellipse through the piece's outline away from shadows' edges, and its centre's standard error.
+def outline_of(piece: np.ndarray) -> np.ndarray:
+    """The pixels of the (bool) mask ``piece`` that have a 3x3 neighbour outside it: its own boundary."""
+    return piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
 
-    ``piece`` and ``lit`` may be a window of the image at ``offset`` (x, y;
+
+def fitted_ellipse(outline: np.ndarray, lit: np.ndarray, camera, model, start: np.ndarray, offset=(0, 0),
+                   widen: bool = True):
+    """The model's ellipse through a piece's outline away from shadows' edges, and its centre's standard error.
+
+    ``outline`` is the piece's (:func:`outline_of`). It and ``lit`` may be a window of the image at ``offset`` (x, y;
     the image's own edge rows and columns are no outline, and a window
     padded past the piece has none there). Returns ``((centre, a, b,
     angle), error)``: ``error`` (px) is the largest standard deviation of
@@ -37,7 +42,7 @@ def fitted_ellipse(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.
     over a pixel.
     """
     none = (None, float("inf"))
-    outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0) & lit
+    outline = outline & lit
     outline[[0, -1], :] = False  # the image's edge is no outline
     outline[:, [0, -1]] = False
     ys, xs = np.nonzero(outline)

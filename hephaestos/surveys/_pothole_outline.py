@@ -41,7 +41,7 @@ import cv2
 import numpy as np
 
 from hephaestos.domain_db.potholes import MatchCriteria
-from hephaestos.surveys._outline_fit import fitted_ellipse
+from hephaestos.surveys._outline_fit import fitted_ellipse, outline_of
 from hephaestos.vision.blobs import Blobs, relabel
 from hephaestos.vision._shadow_light import DEAD_ZONE, edge_reach
 
@@ -125,14 +125,14 @@ def _centre_fits(piece: np.ndarray, lit: np.ndarray, camera, model, start: np.nd
     the checks after it (the contrast round the ellipse, the rest in
     shadow), which do not change.
     """
-    outline = piece & ~(cv2.erode(piece.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0)
+    outline = outline_of(piece)
     # The vote's band widened (see fitted_ellipse), and the whole outline fitted, only for a piece that may
     # be much of a white (``whole``); the latter only where the edges hide most of its outline:
     # elsewhere the lit arcs are the white's, and the false shade's edges hide most of the outline of
     # grass's small pieces, hundreds per large frame, which a second fit would only cost time on.
     hidden = whole and (outline & ~lit).sum() > (outline & lit).sum()
     for part in (lit, np.ones_like(lit)) if hidden else (lit,):
-        ellipse, error = fitted_ellipse(piece, part, camera, model, start, offset=offset, widen=whole)
+        ellipse, error = fitted_ellipse(outline, part, camera, model, start, offset=offset, widen=whole)
         if ellipse is not None and error <= 0.5 * _step(ellipse[2]):
             yield ellipse
 
@@ -173,7 +173,7 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         lit = (np.ones(piece.shape, bool) if factor is None
                else _away_from_edges(piece, change, factor, match.expected_major_px[i]))
-        ellipse = fitted_ellipse(piece, lit, camera, model, blobs.centroid[i])[0]
+        ellipse = fitted_ellipse(outline_of(piece), lit, camera, model, blobs.centroid[i])[0]
         if ellipse is None:
             continue
         filled = _filled(ellipse, piece.shape)
@@ -238,7 +238,7 @@ def _edge_contrast(piece: np.ndarray, image: np.ndarray, step: float, threshold:
     y0, x0 = max(ys.min() - pad, 0), max(xs.min() - pad, 0)
     y1, x1 = min(ys.max() + pad + 1, piece.shape[0]), min(xs.max() + pad + 1, piece.shape[1])
     box = piece[y0:y1, x0:x1].astype(np.uint8)
-    outline = (box > 0) & (cv2.erode(box, np.ones((3, 3), np.uint8)) == 0)
+    outline = outline_of(box > 0)
     soft = cv2.GaussianBlur(box.astype(np.float32), (0, 0), 1.0)
     gx, gy = cv2.Sobel(soft, cv2.CV_32F, 1, 0, ksize=3), cv2.Sobel(soft, cv2.CV_32F, 0, 1, ksize=3)
     v, u = np.nonzero(outline)

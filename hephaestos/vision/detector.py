@@ -48,8 +48,8 @@ from typing import Any
 import numpy as np
 
 from hephaestos.models import Line, LineAttributes, LineDrawing, Provenance, collector_paused, construct_from_columns
-from hephaestos.vision.bars import add_bar_sides
 from hephaestos.vision._detector_parameters import checked_parameters
+from hephaestos.vision.bars import add_bar_sides
 from hephaestos.vision.bridges import bridge_gaps
 from hephaestos.vision.coarse import add_coarse_regions
 from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends

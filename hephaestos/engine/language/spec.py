@@ -20,7 +20,6 @@ __all__ = [
     "ParameterSpec",
     "RelationsSpec",
     "ConditionSpec",
-    "ConditionSpec",
     "SetProbabilitySpec",
     "AddEvidenceSpec",
     "RejectSpec",
