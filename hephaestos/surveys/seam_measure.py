@@ -142,7 +142,9 @@ def _measure(h: Hypothesis, lines: list[Line], camera, M: np.ndarray, plane) -> 
     while keep.any():
         t, w, g, _, _ = plane_line_coordinates(points[keep], jac[keep], normals[keep], plane.path, plane.normal)
         px_off = w / np.abs(g)  # each endpoint's distance from the model seam, in image px
-        sides = np.where(px_off.mean(axis=1) > SIDE_EPS_PX, 1, np.where(px_off.mean(axis=1) < -SIDE_EPS_PX, -1, 0))
+        # a line lies on a side when both its ends do: one that crosses the model seam (a neighbour's edge at
+        # an angle, or the seam itself slightly turned) is no bead edge
+        sides = np.where(px_off.min(axis=1) > SIDE_EPS_PX, 1, np.where(px_off.max(axis=1) < -SIDE_EPS_PX, -1, 0))
         fit = fit_plane_line(points[keep], jac[keep], normals[keep], covs[keep], plane.path, plane.normal, sides)
         resid = (w - (fit.offset_at(t))) / np.abs(g)  # px across the seam
         two_sided = (sides > 0).any() and (sides < 0).any()  # a bead's two edges: they differ by its width

@@ -92,3 +92,19 @@ def test_the_seam_plane_is_the_base_part_face_the_camera_sees(record):
     np.testing.assert_allclose(wall.path, [[10, 295, 0], [10, 295, 150]])
     with pytest.raises(KeyError, match="no seam 'X9'"):
         seam_plane(bracket, "X9", [0, 0, 1000])
+
+
+def test_lines_crossing_the_model_seam_at_an_angle_are_no_bead_edges(record, rendered_workpiece):
+    # From 1 m straight down, WP-BRACKET's wall foot FW1 has one long line along it and two short ones of the
+    # bracket's edges that cross the model seam at a few degrees, one mostly on each side. Taken for a bead's
+    # two edges, they alone made the seam (5.5 degrees turned, 3 mm off); crossing, they disagree and go.
+    wp, camera, light = record("workpieces", "WP-BRACKET"), record("cameras", "thesis-mx"), record("lighting", "diffuse")
+    c = np.concatenate([np.asarray(s.path, float) for s in wp.seams]).mean(axis=0)
+    pose = Pose(name="top-1000-r0", position=(c[0], c[1], 1000.0), look_at=(c[0], c[1], 0.0), up=(0.0, 1.0, 0.0))
+    scene = rendered_workpiece(wp, camera, pose, lighting=light, seed=7)
+    result = SeamSurvey.from_records(wp, camera, pose, light).run(scene.image)
+    m = next(m for m in result.measured_seams if m.seam == "FW1")
+    assert len(m.left_out) >= 2 and abs(m.angle_deg) < 0.5
+    truth = next(t for t in scene.truth_seams if t.seam == "FW1").world
+    error = _line_distance(np.reshape(m.endpoints_mm, (2, 3)), truth)
+    assert (error <= 3 * np.array(m.sigma_endpoints_total_mm)).all(), (error, m.sigma_endpoints_total_mm)
