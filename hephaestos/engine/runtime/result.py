@@ -15,7 +15,10 @@ from pydantic import BaseModel
 from hephaestos.engine.language import ast
 from hephaestos.engine.language.names import LINE_NAMES
 from hephaestos.engine.runtime.lines import ATTRIBUTE_COLUMNS, KEPT, MERGED, STATUS_NAMES, Lines
-from hephaestos.models import EnhancementResult, FiredRule, Line, LineAttributes, LineDecision, LineDrawing, OutputLineSource
+from hephaestos.models import (
+    EnhancementResult, FiredRule, Line, LineAttributes, LineDecision, LineDrawing, OutputLineSource, collector_paused,
+    construct_from_columns,
+)
 
 __all__ = ["result", "merge_value", "merged_attributes"]
 
@@ -74,6 +77,21 @@ def _record(cls, values: dict, extra: dict | None = None, fields_set: set | None
     return obj
 
 
+_FIRED_FIELDS = ("stage", "pass_number", "rule", "action", "other", "value", "overridden", "detail")
+
+
+def _fired_rules(log, n_rows: int) -> list[list[FiredRule]]:
+    """Each row's FiredRule records, in the order of ``log`` (rows of ``(row, *_FIRED_FIELDS)``)."""
+    fired: list[list[FiredRule]] = [[] for _ in range(n_rows)]
+    if not log:
+        return fired
+    rows, *columns = zip(*log)
+    records = construct_from_columns(FiredRule, dict(zip(_FIRED_FIELDS, columns)), len(rows))
+    for row, record in zip(rows, records):
+        fired[row].append(record)
+    return fired
+
+
 def _with_probability(attrs: LineAttributes, p: float) -> LineAttributes:
     """``attrs.model_copy(update={"probability": p})``: an extra field of the attributes (they allow
     extras), set the way pydantic's shallow copy sets it, without its generic steps."""
@@ -86,50 +104,45 @@ def _with_probability(attrs: LineAttributes, p: float) -> LineAttributes:
 
 def result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, reports) -> EnhancementResult:
     """The EnhancementResult of a run: the kept lines, and the decision about every line with its rules."""
+    with collector_paused():  # thousands of records that all live on (see collector_paused)
+        return _result(rb, values, drawing, t, log, reports)
+
+
+def _result(rb: ast.RuleBase, values, drawing: LineDrawing, t: Lines, log, reports) -> EnhancementResult:
     probability = t.probability()
-    # Python lists: this loop is over lines, and numpy scalars cost more than list items here.
+    # Python lists: the loops below are over lines, and numpy scalars cost more than list items here.
     ids, status, merged, p = t.ids.tolist(), t.status.tolist(), t.merged_into.tolist(), probability.tolist()
+    fired = _fired_rules(log, len(t))
     row_of_id = {i: r for r, i in enumerate(ids)}
-    fired: list[list[FiredRule]] = [[] for _ in range(len(t))]
-    for row, stage, number, rule, action, other, value, overridden, detail in log:
-        fired[row].append(
-            _record(FiredRule, {
-                "stage": stage, "pass_number": number, "rule": rule, "action": action, "other": other,
-                "value": value, "overridden": overridden, "detail": detail,
-            })
-        )
-    decisions = []
+    output_id = []
     for row in range(len(t)):
         final = row
         while status[final] == MERGED:  # follow chains of joins to the line that carries it now
             final = row_of_id[merged[final]]
-        decisions.append(
-            _record(LineDecision, {
-                "id": ids[row],
-                "origin": t.origin[row],
-                "probability": p[row],
-                "status": STATUS_NAMES[status[row]],
-                "merged_into": merged[row] if merged[row] >= 0 else None,
-                "output_id": ids[final] if status[final] == KEPT else None,
-                "sources": list(t.sources[row]) if t.origin[row] != "input" else [],
-                "fired": fired[row],
-            })
-        )
+        output_id.append(ids[final] if status[final] == KEPT else None)
+    inputs = [origin == "input" for origin in t.origin]
+    decisions = construct_from_columns(LineDecision, {
+        "id": ids, "origin": t.origin, "probability": p, "status": [STATUS_NAMES[s] for s in status],
+        "merged_into": [m if m >= 0 else None for m in merged], "output_id": output_id,
+        "sources": [[] if given else list(sources) for given, sources in zip(inputs, t.sources)], "fired": fired,
+    }, len(t))
     kept = np.flatnonzero(t.status == KEPT)
-    lines = []
-    for row, (x1, y1, x2, y2) in zip(kept.tolist(), t.seg[kept].tolist()):
-        attrs = _with_probability(t.attributes[row], p[row])
-        lines.append(_record(Line, {"id": ids[row], "x1": x1, "y1": y1, "x2": x2, "y2": y2, "attributes": attrs}))
+    kept_rows = kept.tolist()
+    x1, y1, x2, y2 = t.seg[kept].T.tolist() if kept_rows else ([], [], [], [])
+    lines = construct_from_columns(Line, {
+        "id": [ids[r] for r in kept_rows], "x1": x1, "y1": y1, "x2": x2, "y2": y2,
+        "attributes": [_with_probability(t.attributes[r], p[r]) for r in kept_rows],
+    }, len(kept_rows))
     # Every field given: a field left to its default_factory costs model_construct an
     # inspect.signature of the factory, a millisecond or two per result.
     enhanced = LineDrawing.model_construct(
         width=drawing.width, height=drawing.height, lines=lines, provenance=drawing.provenance,
         noise_sigma=drawing.noise_sigma, gradient_noise=drawing.gradient_noise,
     )
-    outputs = [
-        _record(OutputLineSource, {"id": ids[r], "probability": p[r], "sources": list(t.sources[r])})
-        for r in kept.tolist()
-    ]
+    outputs = construct_from_columns(OutputLineSource, {
+        "id": [ids[r] for r in kept_rows], "probability": [p[r] for r in kept_rows],
+        "sources": [list(t.sources[r]) for r in kept_rows],
+    }, len(kept_rows))
     return EnhancementResult.model_construct(
         rule_base=rb.name,
         rule_base_version=rb.version,
