@@ -95,7 +95,7 @@ def run(quick: bool, seed: int = 7):
                     sigma = max(m.sigma_endpoints_mm)
                     total = max(m.sigma_endpoints_total_mm)
                     rows.append((wp.code + ("*" if scale else ""), pose.name, m.seam, len(m.lines), m.uncertainty,
-                                 err, nominal, ws, sigma, err / sigma, float(err <= 3 * total)))
+                                 err, nominal, ws, sigma, err / sigma, float(err <= 3 * total), float(m.crowded)))
     return rows, seconds
 
 
@@ -108,12 +108,14 @@ def main() -> None:
     print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 cores); {len(seconds)} surveys, "
           f"median survey {np.median(seconds):.2f} s")
     print(f"{'workpiece':12s} {'pose':16s} {'seam':5s} {'n':>2s} {'unc':4s} {'measured':>9s} {'nominal':>8s} "
-          f"{'world_seg':>9s} {'sigma':>7s} {'z':>6s}")
+          f"{'world_seg':>9s} {'sigma':>7s} {'z':>6s} crowded")
     for r in rows:
         print(f"{r[0]:12s} {r[1]:16s} {r[2]:5s} {r[3]:2d} {r[4]:4s} {r[5]:9.3f} {r[6]:8.3f} {r[7]:9.3f} {r[8]:7.3f} "
-              f"{r[9]:6.1f}{'' if r[10] else '  > 3 sigma_total'}")
+              f"{r[9]:6.1f} {'yes' if r[11] else 'no ':7s}{'' if r[10] else '  > 3 sigma_total'}")
     a = np.array([r[5:] for r in rows], float)
-    for label, sel in (("all", np.ones(len(rows), bool)), ("off-model (*)", np.array(["*" in r[0] for r in rows]))):
+    crowded = a[:, 6] > 0
+    for label, sel in (("all", np.ones(len(rows), bool)), ("off-model (*)", np.array(["*" in r[0] for r in rows])),
+                       ("crowded (a model edge beside within 6 px)", crowded), ("not crowded", ~crowded)):
         if not sel.any():
             continue
         med = np.nanmedian(a[sel], axis=0)

@@ -14,7 +14,10 @@ and their standard deviations.
 What the uncertainty covers: the scatter of the fitted line's pixels about it.
 Not covered: a bias of the edge's position in the image (blur, the detector), the
 pose and calibration of the camera, and the ends of the seam along its path (an
-image line ends where its support ends, not where the seam does).
+image line ends where its support ends, not where the seam does). One such bias is
+flagged: where the model puts another edge parallel beside the seam, closer than
+the detector resolves two edges (``crowded``), the two pull each other's detected
+positions, or the rules took the neighbour's line for the seam's.
 """
 
 from __future__ import annotations
@@ -25,6 +28,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, Field
 
+from hephaestos.geometry.frames import parallel_beside
 from hephaestos.geometry.plane_measure import (
     fit_centroid,
     fit_plane_line,
@@ -33,6 +37,7 @@ from hephaestos.geometry.plane_measure import (
     plane_points_and_jacobians,
 )
 from hephaestos.models import Hypothesis, Line, LineDrawing
+from hephaestos.surveys.sequence import CROWD_REACH_PX
 
 __all__ = ["SeamMeasurement", "measure_seams", "line_covariance", "EDGE_FLOOR_PX"]
 
@@ -40,6 +45,7 @@ EDGE_FLOOR_PX = 0.5
 """Bias of an edge's detected position that its fit's scatter does not show (px): the detected lines of
 rendered workpieces lie up to about 0.4 px off the true edges (benchmarks/bench_single_image.py), many
 times their fitted sigma. It makes the ``*_total_mm`` uncertainties and decides which lines disagree."""
+NEIGHBOUR_ANGLE_DEG = 3.0  # a model edge this parallel to the seam's, beside it, is its neighbour
 SIDE_EPS_PX = 0.25  # a line this far from the model seam lies on one side of it (the rules' side epsilon)
 TRIM_PX = 3 * EDGE_FLOOR_PX  # supporting lines whose endpoints the joint fit misses by more disagree
 
@@ -79,13 +85,21 @@ class SeamMeasurement(BaseModel):
     uncertainty: Literal["fit", "rms"] = Field(
         ..., description="fit: from the lines' sigma_slope and sigma_intercept; rms: some line had none (a guided "
         "line), and its fit_rms and pixel count stood in (sigma = rms / sqrt(n) at the centroid).")
+    neighbour_px: float | None = Field(
+        None, description="Image distance (px) of the nearest other model edge that runs beside the seam, within "
+        "NEIGHBOUR_ANGLE_DEG of it (a stiffener's top edge beside its foot, a wall's edge); None when none does or "
+        "no expected drawing was given.")
+    crowded: bool = Field(
+        False, description="neighbour_px is within CROWD_REACH_PX (6 px, three times the blur): the two edges pull "
+        "each other's detected positions, or the neighbour's line was taken for the seam's, by more than the sigmas "
+        "say (docs/benchmarks.md, 'Seams measured from one image').")
     method: Literal["jacobian"] = Field(
         "jacobian", description="How the pixel uncertainty reached the plane: first order, through the Jacobian of the "
         "ray-plane intersection.")
 
 
 def measure_seams(hypotheses: Iterable[Hypothesis], drawings: Iterable[LineDrawing | None], camera, workpiece,
-                  ) -> list[SeamMeasurement]:
+                  expected=None) -> list[SeamMeasurement]:
     """The confirmed seam hypotheses measured on their faces' planes from their supporting lines.
 
     Parameters
@@ -99,6 +113,9 @@ def measure_seams(hypotheses: Iterable[Hypothesis], drawings: Iterable[LineDrawi
         as it is: the lens's local scale is within a few percent of 1).
     workpiece : Workpiece
         The model: the seams' paths and the faces of their parts.
+    expected : ExpectedLines, optional
+        The model's visible edges in the image (``segments``, ``seam``), whose
+        neighbours of each seam give ``neighbour_px`` and ``crowded``.
 
     Returns
     -------
@@ -122,8 +139,22 @@ def measure_seams(hypotheses: Iterable[Hypothesis], drawings: Iterable[LineDrawi
             continue
         m = _measure(h, lines, camera, M, plane)
         if m is not None:
+            neighbour = None if expected is None else _neighbour_px(expected, h.seam)
+            m.neighbour_px, m.crowded = neighbour, neighbour is not None and neighbour <= CROWD_REACH_PX
             out.append(m)
     return out
+
+
+def _neighbour_px(expected, seam: str) -> float | None:
+    """Image distance (px) of the nearest other model edge running parallel beside the pieces of ``seam``."""
+    own = np.array([s == seam for s in expected.seam], bool)
+    if not own.any() or own.all():
+        return None
+    beside, ends = parallel_beside(expected.segments[own], expected.segments[~own], max_angle_deg=NEIGHBOUR_ANGLE_DEG)
+    far = np.abs(ends).max(axis=-1)
+    # Nearer than half a pixel, a piece is the seam's own edge in another part's outline.
+    distance = far[beside & (far > 0.5)]
+    return float(distance.min()) if distance.size else None
 
 
 def _measure(h: Hypothesis, lines: list[Line], camera, M: np.ndarray, plane) -> SeamMeasurement | None:

@@ -230,7 +230,7 @@ class SeamSurvey:
             self._verify(survey, engine, np.asarray(image), expected, values, parameters, drawing)
         if self.workpiece is not None and expected.camera is not None:
             survey.measured_seams = measure_seams(survey.hypotheses, [drawing, survey.guided], expected.camera,
-                                                  self.workpiece)
+                                                  self.workpiece, expected)
         return survey
 
     def _guided_values(self, engine, parameters: Mapping[str, Any] | None) -> dict[str, float] | None:

@@ -11,6 +11,7 @@ from hephaestos.domain_db import Pose
 from hephaestos.domain_db.seam_planes import seam_plane
 from hephaestos.surveys import SeamSurvey
 from hephaestos.surveys.seam_measure import EDGE_FLOOR_PX
+from hephaestos.surveys.sequence import CROWD_REACH_PX
 
 
 def _line_distance(points, line) -> np.ndarray:
@@ -57,6 +58,8 @@ def test_a_seam_off_the_model_is_measured_within_its_uncertainty_of_the_truth(th
     assert abs(m.offset_mm - true_offset) <= 3 * m.sigma_offset_total_mm
     assert m.offset_mm * true_offset > 0 and abs(m.angle_deg) < 0.5
     assert m.method == "jacobian" and m.lines and m.sigma_offset_mm > 0
+    # no model edge runs beside F1 closer than the detector resolves two edges
+    assert not m.crowded and (m.neighbour_px is None or m.neighbour_px > CROWD_REACH_PX)
 
 
 def test_the_measurement_comes_with_the_json_and_leaves_the_hypotheses_as_they_were(thick_stiffener):
@@ -105,6 +108,8 @@ def test_lines_crossing_the_model_seam_at_an_angle_are_no_bead_edges(record, ren
     result = SeamSurvey.from_records(wp, camera, pose, light).run(scene.image)
     m = next(m for m in result.measured_seams if m.seam == "FW1")
     assert len(m.left_out) >= 2 and abs(m.angle_deg) < 0.5
+    # an edge of the bracket runs beside the wall's foot within the reach (5 px): the measurement says so
+    assert m.crowded and 0.5 < m.neighbour_px <= CROWD_REACH_PX
     truth = next(t for t in scene.truth_seams if t.seam == "FW1").world
     error = _line_distance(np.reshape(m.endpoints_mm, (2, 3)), truth)
     assert (error <= 3 * np.array(m.sigma_endpoints_total_mm)).all(), (error, m.sigma_endpoints_total_mm)
