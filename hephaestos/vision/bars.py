@@ -26,11 +26,26 @@ isolated strong edges (the integral of a line's profile over its peak), and
 two antiparallel steps 2 h apart under that blur have their gradient peaks a
 known distance apart, which is inverted for h. The blur is measured, not
 assumed, so the correction follows the camera's focus and the preprocessing.
+
+On a clear scene (no coarse pass) a rust of the clutter family's strength
+breaks the weaker side's regions as low contrast does: traced on its tuning
+scenes (docs/benchmarks.md, "Bars and long walks on clear scenes"), 4 % of
+the truth's length was missed beside the found other side of a bar of the
+other polarity, the largest share of what was missed. There the detector asks
+for the clear scene's test, at less cost: only the lines of at least
+`~hephaestos.vision.ends.CLEAR_MIN_LENGTH` are tested (the shorter ones held
+little of the gain), each profile from
+`~hephaestos.vision.ends.CLEAR_STRENGTH_SAMPLES` samples spread along it (the
+edge stands well above the noise), the z-scores from samples the
+significance's spacing apart, a side is found where any region of its
+polarity runs, and nothing moves: the blur measured on a rusty scene's steps
+is the texture's, and the moves took more recall than the sides gave.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from functools import lru_cache
 from typing import Any
 
@@ -41,6 +56,7 @@ from hephaestos.geometry import segment_frames
 from hephaestos.vision.coarse import (
     _FOUND_REACH, _samples_along, _subset, found_edges, gradient_agrees, merge_regions, pixels_across,
 )
+from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
 from hephaestos.vision.gradient import Gradient, gradient_at
 from hephaestos.vision.regions import ActivePixels
@@ -71,6 +87,7 @@ DEFAULT_BAR_SNR = 6.0
 # Spacing (px) of the samples along a line for its profile across: the preprocessing's
 # smoothing makes neighbouring pixels' gradients nearly the same, and this is the cost of the test.
 _STRIDE = 2
+_ALL_SAMPLES = np.iinfo(np.int64).max
 # The steps the blur is measured on: a mean gradient of at least _STEP_SNR times the
 # gradient's noise, less than _STEP_END of it at the profile's ends (no other edge
 # within reach), and at least _MIN_STEPS of them in the image.
@@ -81,29 +98,38 @@ _MIN_STEPS = 5
 
 def bar_sides(
     gradient: Gradient, grey: np.ndarray, fit: LineFit, taken: np.ndarray, found: np.ndarray,
-    parameters: dict[str, Any], gradient_noise: float,
+    parameters: dict[str, Any], gradient_noise: float, *, clear: bool = False,
 ) -> tuple[np.ndarray, tuple[ActivePixels, np.ndarray, int, LineFit, tuple[np.ndarray, ...]]]:
     """The lines of ``fit`` with the bars' sides moved onto their edges, and the bars' other sides as new regions.
 
     Returns the (n, 4) endpoints of ``fit``'s lines, moved where they are a
     bar's side, and the new regions: their pixels (raster order), ids 1..n,
     n, fit and ``gradient_at`` of the pixels, as `coarse_regions` gives them.
+    ``clear``: the clear scene's test (module notes): only the lines of at
+    least `CLEAR_MIN_LENGTH` are tested, each profile from at most
+    `CLEAR_STRENGTH_SAMPLES` samples, and nothing moves.
     """
-    offset, owner, profile = _other_side(gradient, fit.endpoints, DEFAULT_BAR_REACH)
+    tested = np.flatnonzero(segment_frames(fit.endpoints)[0] >= CLEAR_MIN_LENGTH) if clear else slice(None)
+    offset, owner, profile = _other_side(gradient, fit.endpoints[tested], DEFAULT_BAR_REACH,
+                                         CLEAR_STRENGTH_SAMPLES if clear else _ALL_SAMPLES)
+    if clear:
+        owner = tested[owner]
     # The whole side first: where its runs stand out, so does it (the found stretches are strong too).
     side = _moved(fit.endpoints[owner], offset)
-    bar = _snr_along(gradient, side, parameters["nfa_spacing"]) >= DEFAULT_BAR_SNR * gradient_noise
+    stride = parameters["nfa_spacing"] if clear else 1.0  # the clear scene's z-scores from independent samples only
+    bar = _snr_along(gradient, side, parameters["nfa_spacing"], stride) >= DEFAULT_BAR_SNR * gradient_noise
     offset, owner = offset[bar], owner[bar]
-    move, offset = _on_edges(profile, owner, offset, gradient_noise)
     moved = fit.endpoints.copy()
-    moved[owner] += np.tile(move[:, None] * segment_frames(fit.endpoints[owner])[2], 2)
+    if not clear:
+        move, offset = _on_edges(profile, owner, offset, gradient_noise)
+        moved[owner] += np.tile(move[:, None] * segment_frames(fit.endpoints[owner])[2], 2)
     lines = _moved(fit.endpoints[owner], offset)
-    pixels, labels, n, runs = _side_pixels(lines, taken, found, gradient, parameters)
+    pixels, labels, n, runs = (_clear_side_pixels if clear else _side_pixels)(lines, taken, found, gradient, parameters)
     values = gradient_at(grey, pixels.x, pixels.y)
     weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
     fitted = fit_region_pixels(pixels, labels, n, gradient, weights=weights, pixel_gradient=values[1:3])
     placed = fit_on_lines(fitted, runs, pixels, labels, weights)
-    strong = _snr_along(gradient, runs, parameters["nfa_spacing"]) >= DEFAULT_BAR_SNR * gradient_noise
+    strong = _snr_along(gradient, runs, parameters["nfa_spacing"], stride) >= DEFAULT_BAR_SNR * gradient_noise
     return moved, _subset(pixels, labels, placed, values, strong)
 
 
@@ -179,21 +205,24 @@ def _bar_peaks() -> tuple[np.ndarray, np.ndarray]:
     return x[0, np.argmax(g, axis=1)], h[:, 0]
 
 
-def _snr_along(gradient: Gradient, endpoints: np.ndarray, spacing: float) -> np.ndarray:
-    """(n,) the mean gradient along each line's normal toward its brighter side, times sqrt(length / spacing).
+def _snr_along(gradient: Gradient, endpoints: np.ndarray, spacing: float, stride: float = 1.0) -> np.ndarray:
+    """(n,) the mean gradient along each line's normal toward its brighter side (samples ``stride`` px apart),
+    times sqrt(length / spacing).
 
     Divided by the gradient's noise, this is the mean's z-score under the
     noise alone: samples ``spacing`` px apart are about independent after the
     preprocessing's smoothing (`hephaestos.vision.significance`).
     """
     length = segment_frames(endpoints)[0]
-    return -_profiles(endpoints, gradient.gx, gradient.gy, np.zeros(1), 1)[:, 0] * np.sqrt(length / spacing)
+    mean = _profiles(endpoints, gradient.gx, gradient.gy, np.zeros(1), stride, _ALL_SAMPLES)[:, 0]
+    return -mean * np.sqrt(length / spacing)
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _profiles(endpoints, gx, gy, offsets, stride):
+def _profiles(endpoints, gx, gy, offsets, stride, samples):
     """(n, k) per line the mean over its samples (``stride`` px apart, the first 0.5 px from endpoint 1; the
-    nearest pixel) of the gradient's component along its right-hand normal, at each of ``offsets`` (px) to its right.
+    nearest pixel) of the gradient's component along its right-hand normal, at each of ``offsets`` (px) to its right;
+    a line of more samples than ``samples`` takes that many, spread evenly along it.
 
     Compiled: the gathers of every sample at every offset were most of the
     cost of the bar test when written with numpy arrays.
@@ -209,8 +238,11 @@ def _profiles(endpoints, gx, gy, offsets, stride):
         ux, uy = dx / length, dy / length
         rx, ry = -uy, ux
         count = max(int(np.ceil(length / stride)), 1)
+        spread = count > samples  # at most ``samples``, evenly spread
+        if spread:
+            count = samples
         for m in range(count):
-            t = min(m * stride + 0.5, length)
+            t = (m + 0.5) * length / count if spread else min(m * stride + 0.5, length)
             cx, cy = endpoints[i, 0] + t * ux, endpoints[i, 1] + t * uy
             for j in range(k):
                 # The nearest pixel (coordinates are at least -0.5, so truncation rounds).
@@ -222,7 +254,8 @@ def _profiles(endpoints, gx, gy, offsets, stride):
     return out
 
 
-def _other_side(gradient: Gradient, endpoints: np.ndarray, reach: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _other_side(gradient: Gradient, endpoints: np.ndarray, reach: int,
+                samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Per line with a bar's other side within ``reach``: its offset (px, + on the right) and the line (0-based).
 
     The mean over the line's samples (``_STRIDE`` px apart, the nearest pixel) of the
@@ -232,10 +265,11 @@ def _other_side(gradient: Gradient, endpoints: np.ndarray, reach: int) -> tuple[
     antiparallel edge a positive one. The other side is the offset of the
     positive maximum at least ``_NEAREST`` px away, a maximum inside the
     profile, refined by a parabola through it and its neighbours. Also
-    returns the profiles, (n, 2 reach + 1).
+    returns the profiles, (n, 2 reach + 1). A line of more than ``samples``
+    samples takes that many, spread evenly along it.
     """
     offsets = np.arange(-reach, reach + 1, dtype=np.float64)
-    profile = _profiles(endpoints, gradient.gx, gradient.gy, offsets, _STRIDE)
+    profile = _profiles(endpoints, gradient.gx, gradient.gy, offsets, _STRIDE, samples)
     own = -profile[:, reach]
     far = np.abs(offsets) >= _NEAREST
     far[[0, -1]] = False  # a maximum at the profile's end may lie beyond it
@@ -289,6 +323,65 @@ def _side_pixels(
     return _runs(lines, unit, line, index, along, taken.shape, parameters)
 
 
+def _clear_side_pixels(
+    lines: np.ndarray, taken: np.ndarray, found: np.ndarray, gradient: Gradient, parameters: dict[str, Any],
+) -> tuple[ActivePixels, np.ndarray, int, np.ndarray]:
+    """`_side_pixels` in one compiled pass over the samples, as the clear scene's test takes them."""
+    index, line, along = _free_agreeing(lines, taken, found, gradient.gx, gradient.gy,
+                                        math.cos(math.pi / parameters["n_sectors"]))
+    # One pixel, one line: the last sample to reach a pixel owns it.
+    _, last = np.unique(index[::-1], return_index=True)
+    own = np.sort(len(index) - 1 - last)
+    return _runs(lines, segment_frames(lines)[1], line[own], index[own], along[own], taken.shape, parameters)
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _free_agreeing(lines, taken, found, gx, gy, cos_half):
+    """Compiled: `_side_pixels`' pixels of each line, 1 px apart along it, before one pixel is given one line.
+
+    At each sample where no pixel of ``found`` of the line's polarity lies
+    within `_FOUND_REACH` px across, the pixels at -1, 0 and +1 px across that
+    are not ``taken`` and whose gradient agrees with the line (within half a
+    sector of its normal, ``cos_half``, the darker side on its right): their
+    flat index, line and position along it.
+    """
+    height, width = taken.shape
+    total = 0
+    for i in range(lines.shape[0]):
+        total += 3 * (int(math.ceil(math.hypot(lines[i, 2] - lines[i, 0], lines[i, 3] - lines[i, 1]))) + 1)
+    index, owner, along = np.empty(total, np.int64), np.empty(total, np.int64), np.empty(total)
+    count = 0
+    for i in range(lines.shape[0]):
+        x1, y1 = lines[i, 0], lines[i, 1]
+        length = math.hypot(lines[i, 2] - x1, lines[i, 3] - y1)
+        if length <= 0:
+            continue
+        ux, uy = (lines[i, 2] - x1) / length, (lines[i, 3] - y1) / length
+        rx, ry = -uy, ux
+        for m in range(max(int(math.ceil(length)), 1)):
+            t = min(m + 0.5, length)
+            cx, cy = x1 + t * ux, y1 + t * uy
+            alone = True
+            for step in range(-_FOUND_REACH, _FOUND_REACH + 1):
+                col = min(max(int(math.floor(cx + step * rx + 0.5)), 0), width - 1)
+                row = min(max(int(math.floor(cy + step * ry + 0.5)), 0), height - 1)
+                g1, g2 = gx[row, col], gy[row, col]
+                if found[row, col] and -(g1 * rx + g2 * ry) > cos_half * math.hypot(g1, g2):
+                    alone = False
+                    break
+            if not alone:
+                continue
+            for step in range(-1, 2):
+                col = min(max(int(math.floor(cx + step * rx + 0.5)), 0), width - 1)
+                row = min(max(int(math.floor(cy + step * ry + 0.5)), 0), height - 1)
+                g1, g2 = gx[row, col], gy[row, col]
+                if not taken[row, col] and -(g1 * rx + g2 * ry) > cos_half * math.hypot(g1, g2):
+                    index[count], owner[count] = row * width + col, i
+                    along[count] = (col - x1) * ux + (row - y1) * uy
+                    count += 1
+    return index[:count], owner[:count], along[:count]
+
+
 def _runs(
     lines: np.ndarray, unit: np.ndarray, line: np.ndarray, index: np.ndarray, along: np.ndarray,
     shape: tuple[int, int], parameters: dict[str, Any],
@@ -325,25 +418,39 @@ def _runs(
 
 def add_bar_sides(
     grey: np.ndarray, gradient: Gradient, pixels: ActivePixels, labels: np.ndarray, values: tuple[np.ndarray, ...],
-    fit: LineFit, parameters: dict[str, Any], gradient_noise: float,
+    fit: LineFit, parameters: dict[str, Any], gradient_noise: float, *, clear: bool = False,
 ) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...], LineFit]:
     """The detector's regions with the bars' sides moved and their other sides added after them (`bar_sides`).
 
-    The regions already there keep their ids.
+    The regions already there keep their ids. ``clear``: the clear scene's
+    test, which moves nothing, and where a side was found is where any region
+    of its polarity runs (module notes).
     """
-    # Where a line significant by itself runs, its side of a bar was found.
-    taken, found = found_edges(gradient, pixels, labels, fit, parameters)
+    if clear:
+        taken = found = pixels.image(labels > 0, dtype=bool)
+    else:  # where a line significant by itself runs, its side of a bar was found
+        taken, found = found_edges(gradient, pixels, labels, fit, parameters)
     moved, (added, added_labels, n_added, added_fit, added_values) = bar_sides(
-        gradient, grey, fit, taken, found, parameters, gradient_noise
+        gradient, grey, fit, taken, found, parameters, gradient_noise, clear=clear
     )
-    # The moved lines keep their region's scatter about the fitted line (the move is the blur's, not
-    # the pixels'), so that fit_rms means what it means for every line.
-    on = labels > 0
-    own = ActivePixels(index=pixels.index[on], x=pixels.x[on], y=pixels.y[on], shape=pixels.shape)
-    weights = np.square(values[3][on], dtype=np.float64) if parameters["weighted_fit"] else None
-    fit = dataclasses.replace(fit_on_lines(fit, moved, own, labels[on], weights), fit_rms=fit.fit_rms)
+    if not clear:
+        fit = _placed_on(fit, moved, pixels, labels, values, parameters)
     if n_added == 0:
         return pixels, labels, values, fit
     n = len(fit.n_pixels)
     pixels, labels, values = merge_regions((pixels, labels, values), (added, added_labels + n, added_values))
     return pixels, labels, values, fit.join(added_fit)
+
+
+def _placed_on(fit: LineFit, moved: np.ndarray, pixels: ActivePixels, labels: np.ndarray,
+               values: tuple[np.ndarray, ...], parameters: dict[str, Any]) -> LineFit:
+    """``fit`` with its lines at ``moved``.
+
+    The moved lines keep their region's scatter about the fitted line (the
+    move is the blur's, not the pixels'), so that fit_rms means what it
+    means for every line.
+    """
+    on = labels > 0
+    own = ActivePixels(index=pixels.index[on], x=pixels.x[on], y=pixels.y[on], shape=pixels.shape)
+    weights = np.square(values[3][on], dtype=np.float64) if parameters["weighted_fit"] else None
+    return dataclasses.replace(fit_on_lines(fit, moved, own, labels[on], weights), fit_rms=fit.fit_rms)

@@ -27,11 +27,12 @@ The steps (defaults in brackets):
 5c. On a faint scene (its strong edges near the noise; needs ``noise``) a
    coarse pass on the half-size image adds the edges the fine scale broke
    into noise, as full-size regions of their own
-   (`hephaestos.vision.coarse`). There too, the other side of each thin
-   bar whose one side a line holds, both sides moved onto their edges
-   (`hephaestos.vision.bars`).
-5d. Each line's ends carried out to where its edge's gradient fades (on a clear scene, of lines of 16 px
-   or more); on a faint scene, given ``noise``, as far as it goes on significantly (`hephaestos.vision.ends`).
+   (`hephaestos.vision.coarse`). Given ``noise``, the other side of each
+   thin bar whose one side a line holds (`hephaestos.vision.bars`): on a
+   faint scene both sides moved onto their edges, on a clear one for the
+   lines of 16 px or more, at less cost, and not moved.
+5d. Each line's ends carried out to where its edge's gradient fades and, given ``noise``, as far as it goes
+   on significantly (`hephaestos.vision.ends`); on a clear scene for the lines of 16 px or more, at less cost.
 5e. Given ``noise``: pieces of one edge joined across gaps (`hephaestos.vision.bridges`).
 6. The attributes of 6.7 (`hephaestos.vision.attributes`), the significance
    of each line (`hephaestos.vision.significance`) and, given the image's
@@ -52,7 +53,9 @@ from hephaestos.vision._detector_parameters import checked_parameters
 from hephaestos.vision.bars import add_bar_sides
 from hephaestos.vision.bridges import bridge_gaps
 from hephaestos.vision.coarse import add_coarse_regions
-from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends
+from hephaestos.vision.ends import (
+    CLEAR_LONG_GAP, CLEAR_LONG_STRIDE, CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, DEFAULT_LONG_GAP, extend_ends,
+)
 from hephaestos.vision.fit import LineFit, fit_region_pixels, split_two_band_regions
 from hephaestos.vision.gradient import Gradient, as_grey, compute_gradient, gradient_at, magnitude_median
 from hephaestos.vision.noise import NoiseLevel
@@ -278,14 +281,16 @@ def detect_lines(
         scene pays nothing; the parameters record what was chosen.
     bars : bool, optional
         Look for the other side of every thin bar whose one side a line holds
-        (`hephaestos.vision.bars`; needs ``noise``). Default (None): where
-        the coarse pass runs, whose scenes lose one side most (elsewhere it
-        would cost about half as much again as the detection).
+        (`hephaestos.vision.bars`; needs ``noise``), both sides moved onto
+        their edges. Default (None): whenever ``noise`` is given; where the
+        coarse pass does not run, the clear scene's test (fewer lines tested,
+        at less cost, no move: `hephaestos.vision.bars`).
     ends : bool, optional
         Carry each line's ends out to where its edge's gradient fades
-        (`hephaestos.vision.ends`). Default (None): on every scene; the long
-        walk (given ``noise``) only where the coarse pass runs (on clear
-        scenes it would also carry texture lines on, at more cost).
+        (`hephaestos.vision.ends`). Default (None): on every scene, with the
+        long walk given ``noise``; where the coarse pass does not run, for
+        the lines of `~hephaestos.vision.ends.CLEAR_MIN_LENGTH` or more, with
+        the clear scene's stride and gap.
     bridges : bool, optional
         Join two pieces of one edge across their gap (`hephaestos.vision.bridges`;
         needs ``noise``). Default (None): whenever ``noise`` is given.
@@ -367,19 +372,21 @@ def detect_lines(
             grey, gradient, pixels, pixel_labels, values, fit, parameters
         )
     if parameters["bars"] is None:
-        parameters["bars"] = parameters["coarse"] and noise is not None
-    if parameters["bars"]:
+        parameters["bars"] = noise is not None
+    if parameters["bars"]:  # on a clear scene the clear scene's test (bars.py), unless asked for
         pixels, pixel_labels, values, fit = add_bar_sides(
-            grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient
+            grey, gradient, pixels, pixel_labels, values, fit, parameters, noise.gradient,
+            clear=not (parameters["coarse"] or bars),
         )
     if parameters["ends"] is None:
         parameters["ends"] = True
     if parameters["ends"]:
-        faint = bool(parameters["coarse"])  # the long walk too; on clear scenes the first at less cost (ends.py)
+        faint = bool(parameters["coarse"])  # on clear scenes both walks at less cost (ends.py)
         fit = replace(fit, endpoints=extend_ends(  # step 5d
-            gradient, fit.endpoints, gradient_noise=getattr(noise, "gradient", None) if faint else None,
+            gradient, fit.endpoints, gradient_noise=getattr(noise, "gradient", None),
             sigma_slope=fit.sigma_slope, spacing=parameters["nfa_spacing"], n_sectors=parameters["n_sectors"],
-            strength_samples=None if faint else CLEAR_STRENGTH_SAMPLES, min_length=0.0 if faint else CLEAR_MIN_LENGTH))
+            strength_samples=None if faint else CLEAR_STRENGTH_SAMPLES, min_length=0.0 if faint else CLEAR_MIN_LENGTH,
+            long_stride=1 if faint else CLEAR_LONG_STRIDE, gap=DEFAULT_LONG_GAP if faint else CLEAR_LONG_GAP))
     if parameters["bridges"] is None:
         parameters["bridges"] = noise is not None
     if parameters["bridges"]:  # step 5e

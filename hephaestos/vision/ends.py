@@ -51,6 +51,14 @@ not run along it. Three bounds keep it to the line's own edge:
   per length the walk looked at (a sample spacing apart): a texture's or
   shading's gradient is strong but turned every way, and a noise line is
   not made significant by choosing its best continuation.
+
+On clear scenes the long walk runs too (since session 15), for the lines of
+:data:`CLEAR_MIN_LENGTH` or more, reading the gradient every
+:data:`CLEAR_LONG_STRIDE` px and giving up after :data:`CLEAR_LONG_GAP` px
+worth of the floor: under the clutter family's rust, as along a faint edge,
+single samples fall below half the line's mean every few pixels, and the
+first walk stopped at them (docs/benchmarks.md, "Bars and long walks on
+clear scenes").
 """
 
 from __future__ import annotations
@@ -64,8 +72,8 @@ from hephaestos.vision.gradient import Gradient, normal_gradient_at, normal_grad
 from hephaestos.vision.significance import line_significance, log10_binomial_tail, z_one_in
 
 __all__ = [
-    "CLEAR_MIN_LENGTH", "CLEAR_STRENGTH_SAMPLES", "DEFAULT_END_FRACTION", "DEFAULT_END_REACH", "DEFAULT_LONG_GAP",
-    "DEFAULT_LONG_REACH", "extend_ends",
+    "CLEAR_LONG_GAP", "CLEAR_LONG_STRIDE", "CLEAR_MIN_LENGTH", "CLEAR_STRENGTH_SAMPLES", "DEFAULT_END_FRACTION",
+    "DEFAULT_END_REACH", "DEFAULT_LONG_GAP", "DEFAULT_LONG_REACH", "extend_ends",
 ]
 
 #: An end moves out while the normal gradient stays at least this share of the
@@ -85,6 +93,12 @@ DEFAULT_LONG_GAP = 32.0
 #: mean, and the least length (px) of a line whose ends walk (module notes).
 CLEAR_STRENGTH_SAMPLES = 4
 CLEAR_MIN_LENGTH = DEFAULT_END_REACH / 2
+#: On clear scenes the long walk reads the gradient every this many pixels and
+#: gives up after this many px worth of the floor (module notes): the edge
+#: stands well above the noise, so that readings twice the significance's
+#: spacing apart follow it, and a shorter fade says it has ended.
+CLEAR_LONG_STRIDE = 4
+CLEAR_LONG_GAP = 16.0
 # How far (px) the line's direction may stray across over the long walk, and
 # the offsets (px) across at which the crest test compares the normal gradient.
 _DRIFT = 1.0
@@ -95,7 +109,7 @@ def extend_ends(
     gradient: Gradient, endpoints: np.ndarray, *, fraction: float = DEFAULT_END_FRACTION,
     reach: int = DEFAULT_END_REACH, gradient_noise: float | None = None, sigma_slope: np.ndarray | None = None,
     spacing: float = 2.0, n_sectors: int = 8, long_reach: int = DEFAULT_LONG_REACH, gap: float = DEFAULT_LONG_GAP,
-    strength_samples: int | None = None, min_length: float = 0.0,
+    strength_samples: int | None = None, min_length: float = 0.0, long_stride: int = 1,
 ) -> np.ndarray:
     """(n, 4) ``endpoints`` with each end moved outward along its line while its edge's gradient lasts.
 
@@ -114,8 +128,10 @@ def extend_ends(
     the significance's.
 
     ``strength_samples`` (default: one a pixel) takes the line's own mean
-    from at most that many samples evenly spread along it; the first walk
-    leaves the ends of lines shorter than ``min_length`` (px) where they are.
+    from at most that many samples evenly spread along it; neither walk moves
+    the ends of lines shorter than ``min_length`` (px). ``long_stride`` (px,
+    default 1) is the long walk's step: it reads the gradient every that many
+    pixels and counts each reading for that many.
     """
     if len(endpoints) == 0:
         return np.zeros((0, 4))
@@ -132,10 +148,12 @@ def extend_ends(
                             np.where(sigma == 0, long_reach, 0))
             reaches = np.clip(np.nan_to_num(room, nan=0.0), 0, long_reach).astype(np.int64)
         noise, z_min = float(gradient_noise), z_one_in(2 * len(endpoints))
-    first_reach = np.where(length >= min_length, int(reach), 0).astype(np.int64)
+    walks = length >= min_length
+    first_reach = np.where(walks, int(reach), 0).astype(np.int64)
+    reaches = np.where(walks, reaches, 0)
     samples = np.iinfo(np.int64).max if strength_samples is None else max(int(strength_samples), 1)
     moves = _extended(endpoints, gradient.gx, gradient.gy, float(fraction), first_reach, reaches, float(gap), noise,
-                      float(spacing), z_min, samples)
+                      float(spacing), z_min, samples, max(int(long_stride), 1))
     short, long, scanned = moves[:, :, 0], moves[:, :, 1], moves[:, :, 2]
     line, end = np.nonzero(long > short)
     if len(line):
@@ -175,7 +193,7 @@ def _moved_out(endpoints, moved):
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min, samples):
+def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacing, z_min, samples, stride):
     """Compiled: (n, 2, 3) per line and end (first, second) how far (px) the first walk and the long walk move it,
     and how far the long walk looked.
 
@@ -217,12 +235,13 @@ def _extended(endpoints, gx, gy, fraction, reach, long_reach, gap, noise, spacin
             moves[i, end, 0] = moved
             if long_reach[i] > moved:
                 moves[i, end, 1], moves[i, end, 2] = _long_walk(
-                    gx, gy, x, y, sign * ux, sign * uy, rx, ry, floor, long_reach[i], gap, noise, spacing, z_min)
+                    gx, gy, x, y, sign * ux, sign * uy, rx, ry, floor, long_reach[i], gap, noise, spacing, z_min,
+                    stride)
     return moves
 
 
 @njit(cache=True, nogil=True, error_model="numpy")
-def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, z_min):
+def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, z_min, stride):
     """Compiled: how far (px) the long walk moves the end at (x, y) along (ux, uy), 0 when not significant, and
     how far it looked.
 
@@ -233,13 +252,13 @@ def _long_walk(gx, gy, x, y, ux, uy, rx, ry, floor, reach, gap, noise, spacing, 
     """
     height, width = gx.shape
     total, best, best_step, best_sum, looked = 0.0, 0.0, 0, 0.0, 0
-    for step in range(1, reach + 1):
+    for step in range(stride, reach + 1, stride):
         px, py = x + step * ux, y + step * uy
         if px < -0.5 or py < -0.5 or px > width - 0.5 or py > height - 0.5:
             break
         looked = step
         value = normal_gradient_at(gx, gy, px, py, rx, ry) if _on_crest(gx, gy, px, py, rx, ry) else 0.0
-        total += value - floor
+        total += (value - floor) * stride
         if total > best:
             best, best_step, best_sum = total, step, total + floor * step
         elif best - total > gap * floor:

@@ -6,7 +6,6 @@ import cv2
 import numpy as np
 
 from hephaestos.geometry.matching import score_segments
-from hephaestos.simulation.families import family_scene
 from hephaestos.vision.bars import _bar_peaks
 from hephaestos.vision.pipeline import detect_image
 
@@ -97,9 +96,44 @@ def test_the_peak_table_inverts_a_blurred_bar():
     assert abs(1.8 * np.interp(peak / 1.8, peaks, widths) - 1.25) < 0.02
 
 
-def test_clear_scenes_pay_nothing():
-    drawing = detect_image(family_scene("default", 1001).image).detection
-    assert drawing.parameters["bars"] is False
+def _rusty_bar(seed: int, contrast: float = 14.0, rust: float = 8.0) -> np.ndarray:
+    """A bright bar 4 px wide (x = 94-98) under a rust of standard deviation ``rust`` at a scale of 3 px, with
+    two isolated steps of 30 grey levels beside it that make the scene a clear one; blur 1.2, noise 2."""
+    rng = np.random.default_rng(seed)
+    left = np.arange(192.0) - 0.5
+    row = 100.0 + contrast * np.clip(np.minimum(left + 1.0, 98.0) - np.maximum(left, 94.0), 0.0, 1.0)
+    row[20:40] += 30.0
+    row[140:160] += 30.0
+    texture = cv2.GaussianBlur(rng.normal(0.0, 1.0, (192, 192)), (0, 0), 3.0)
+    image = cv2.GaussianBlur(np.tile(row, (192, 1)) + rust * texture / texture.std(), (0, 0), 1.2)
+    return np.clip(np.rint(image + rng.normal(0.0, 2.0, image.shape)), 0, 255).astype(np.uint8)
+
+
+def test_on_a_clear_scene_the_side_a_rusty_bar_loses_is_found_too():
+    # Contrast 14 under a rust of 8 (the clutter family's): a clear scene (no coarse pass), where the rust
+    # breaks one side's regions. The clear scene's test (lines of CLEAR_MIN_LENGTH or more, their profile
+    # from a few samples, no move) finds it beside the other: the weaker side on 0.59 of its length without
+    # the test (mean of these 8 draws), 0.66 with it (0.52 before the ends' long walk ran on clear scenes).
+    truth = np.array([[x, -0.5, x, 191.5] for x in (94.0, 98.0)])
+    without, with_bars = [], []
+    for seed in range(8):
+        image = _rusty_bar(seed)
+        found = detect_image(image).detection
+        assert found.parameters["coarse"] is False and found.parameters["bars"] is True
+        for out, options in ((without, {"bars": False}), (with_bars, {})):
+            lines = detect_image(image, **options).detection.endpoints
+            out.append(float(score_segments(lines, truth).truth_matched.min() / 192.0))
+    assert np.mean(without) < 0.62
+    assert np.mean(with_bars) > np.mean(without) + 0.05
+
+
+def test_on_a_clear_scene_nothing_moves():
+    # The clear bar of the test above (contrast 20 in noise 1, with its isolated steps): the clear scene's
+    # test adds no move, so the sides stay where the regions put them; asked for (bars=True), they move.
+    image = _bar(20.0, 1.0, 1.5, 0, steps=20.0)
+    assert detect_image(image).detection.parameters["coarse"] is False
+    np.testing.assert_array_equal(_side_positions(image), _side_positions(image, bars=False))
+    assert np.all(np.abs(_side_positions(image, bars=True) - _side_positions(image)) > 0.5)
 
 
 def test_added_sides_own_their_pixels_and_are_measured_like_every_line():

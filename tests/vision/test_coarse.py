@@ -31,7 +31,9 @@ def _faint_edge(contrast: float = 6.0, noise: float = 6.0, blur: float = 2.0, se
 
 def test_coarse_pass_finds_a_faint_blurred_edge_the_fine_scale_breaks():
     image = _faint_edge()
-    fine = detect_image(image, coarse=False).detection
+    # The fine scale alone: held off the coarse pass, the clear scene's walks and bar test would take it on
+    # (0.88; their own tests).
+    fine = detect_image(image, coarse=False, ends=False, bars=False).detection
     both = detect_image(image).detection
     assert both.parameters["coarse"] is True  # chosen from the scene: its edges stand near the noise
     assert score_segments(fine.endpoints, TRUTH).recall < 0.7

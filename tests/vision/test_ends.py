@@ -6,7 +6,9 @@ import cv2
 import numpy as np
 
 from hephaestos.geometry.matching import score_segments
-from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends
+from hephaestos.vision.ends import (
+    CLEAR_LONG_GAP, CLEAR_LONG_STRIDE, CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES, extend_ends,
+)
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
 
@@ -36,9 +38,9 @@ def test_a_blurred_square_is_found_out_to_its_corners():
     assert np.mean(recalls) > 0.98
 
 
-def test_on_a_clear_scene_the_ends_walk_without_the_long_walk():
+def test_on_a_clear_scene_the_ends_walk():
     # Contrast 40 in noise 2 under a blur of 2: a clear scene (no coarse pass), whose regions still stop
-    # short of the corners. The first walk carries the ends out there too: recall 0.929-0.961 without
+    # short of the corners. The walks carry the ends out there too: recall 0.929-0.961 without
     # the ends on these 4 draws, 0.982-0.993 with them.
     for seed in range(4):
         image = _square(40.0, 2.0, 2.0, seed)
@@ -147,3 +149,37 @@ def test_the_long_walk_leaves_noise_alone():
     angle = rng.uniform(0, 2 * np.pi, (200, 1))
     lines = np.hstack([x, y, x + 20 * np.cos(angle), y + 20 * np.sin(angle)])
     np.testing.assert_array_equal(extend_ends(gradient, lines, gradient_noise=noise), extend_ends(gradient, lines))
+
+
+def _rusty_edge(seed: int, contrast: float = 16.0, rust: float = 8.0, noise: float = 2.0):
+    """A horizontal edge at y = 100.5 from x = 20.5 to 235.5 (brighter below) under a rust of standard deviation
+    ``rust`` at a scale of 3 px, blurred 1.2, in noise, smoothed as the default preprocessing smooths; its
+    gradient and the gradient's noise, measured on the noise alone (the rust is no white noise)."""
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0:200, 0:256].astype(np.float64)
+    texture = cv2.GaussianBlur(rng.normal(0.0, 1.0, x.shape), (0, 0), 3.0)
+    image = 100.0 + contrast * ((y > 100.5) & (x > 20.5) & (x < 235.5)) + rust * texture / texture.std()
+    image = cv2.GaussianBlur(image, (0, 0), 1.2) + rng.normal(0.0, noise, x.shape)
+    gradient = compute_gradient(cv2.GaussianBlur(image.astype(np.float32), (7, 7), 1.4))
+    alone = cv2.GaussianBlur(rng.normal(100.0, noise, x.shape).astype(np.float32), (7, 7), 1.4)
+    return gradient, float(np.std(compute_gradient(alone).gx))
+
+
+def test_on_a_clear_scene_the_long_walk_follows_an_edge_through_its_rust():
+    # Contrast 16 under a rust of 8 (the clutter family's) in noise 2: the rust turns and weakens the
+    # edge's gradient every few pixels, and the first walk from a 30 px piece stops at the first weak
+    # sample (share of the edge covered, mean of these 8 draws: 0.33, none above 0.45). With the noise,
+    # the clear scene's long walk (a reading every CLEAR_LONG_STRIDE px) follows it on (0.80, none below
+    # 0.48; the detector walks so on clear scenes since session 15).
+    edge = np.array([[20.5, 100.5, 235.5, 100.5]])
+    piece = np.array([[140.0, 100.5, 110.0, 100.5]])  # walking -x: the darker side, above, on the right
+    clear = {"strength_samples": CLEAR_STRENGTH_SAMPLES, "min_length": CLEAR_MIN_LENGTH}
+    old, new = [], []
+    for seed in range(8):
+        gradient, noise = _rusty_edge(seed)
+        old.append(score_segments(extend_ends(gradient, piece, **clear), edge).recall)
+        walked = extend_ends(gradient, piece, gradient_noise=noise, long_stride=CLEAR_LONG_STRIDE, gap=CLEAR_LONG_GAP,
+                             **clear)
+        new.append(score_segments(walked, edge).recall)
+    assert np.mean(old) < 0.4 and max(old) < 0.5
+    assert np.mean(new) > 0.7 and min(new) > 0.4
