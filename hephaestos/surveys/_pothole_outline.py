@@ -54,6 +54,7 @@ _MIN_STRETCH = 0.125  # a rest bordering at least this much of the ellipse's out
 _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of its outline, shaded or not
 _MIN_FILL = MatchCriteria().min_fill  # below it a blob about the model's size is holed or ragged
 _MIN_PART = 0.25  # a piece whose whole outline is fitted is at least this much of the model's area
+_JUDGED = 0.5  # the contrast is judged at least at this fraction of the points round an ellipse
 _BLUR_MARGIN = 0.5  # px the contrast reads stand beyond the fit's step: half the ratio image's smoothing sigma
 
 
@@ -95,11 +96,12 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         # A holed piece of about the model's size may spill out of it by a stub of a lane line, as much as
         # trim_to_outline cuts off a blob too large; a smaller piece lies inside but for a sliver.
         spill = _MAX_OUTSIDE if match.area_ratio[i] < 1.0 - tol else tol
-        lit = _away_from_edges(near, change[win], factor[win], match.expected_major_px[i])
+        depth = _edge_depth(near, factor[win], match.expected_major_px[i])
+        lit = change[win] <= depth
         fits = _centre_fits(near, lit, camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start),
                             whole=match.area_ratio[i] >= _MIN_PART)
-        ellipse = next((e for e in fits if _holds(e, piece, image, factor, threshold, blobs.threshold.ground, spill)),
-                       None)
+        ellipse = next((e for e in fits if _holds(e, piece, image, factor, threshold, blobs.threshold.ground, spill,
+                                                  (change, depth))), None)
         if ellipse is None:
             continue
         inside = _inside(ellipse, blobs.centroid)
@@ -171,15 +173,15 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
     cut = False
     for i in np.flatnonzero(candidate):  # a few blobs per frame
         piece = labels == blobs.label[i]
-        lit = (np.ones(piece.shape, bool) if factor is None
-               else _away_from_edges(piece, change, factor, match.expected_major_px[i]))
+        depth = np.inf if factor is None else _edge_depth(piece, factor, match.expected_major_px[i])
+        lit = np.ones(piece.shape, bool) if factor is None else change <= depth
         ellipse = fitted_ellipse(outline_of(piece), lit, camera, model, blobs.centroid[i])[0]
         if ellipse is None:
             continue
         filled = _filled(ellipse, piece.shape)
         area, outside = filled.sum(), (piece & ~filled).sum()
         if ((piece & filled).sum() < (1.0 - tol) * area or outside > tol * piece.sum()
-                or _around(ellipse, image, threshold) < _AROUND):
+                or _around(ellipse, image, threshold, None if factor is None else (change, depth)) < _AROUND):
             continue
         labels[piece & ~filled] = 0
         cut = True
@@ -274,8 +276,8 @@ def _shadow_change(factor: np.ndarray) -> np.ndarray:
     return cv2.dilate(factor, box) - cv2.erode(factor, box)
 
 
-def _away_from_edges(piece: np.ndarray, change: np.ndarray, factor: np.ndarray, reach: float) -> np.ndarray:
-    """Where the light is not at a shadow's edge near ``piece``: it changes by less than half the shadow's depth.
+def _edge_depth(piece: np.ndarray, factor: np.ndarray, reach: float) -> float:
+    """The change of light within a shadow's edge reach that marks an edge near ``piece``: half the shadow's depth.
 
     Half the depth of the darkest shadow within ``reach`` of the piece: the
     false shade of a textured ground (its dips read as faint shadows) changes
@@ -284,7 +286,7 @@ def _away_from_edges(piece: np.ndarray, change: np.ndarray, factor: np.ndarray, 
     ys, xs = np.nonzero(piece)
     r = int(np.ceil(reach))
     window = factor[max(ys.min() - r, 0):ys.max() + r + 1, max(xs.min() - r, 0):xs.max() + r + 1]
-    return change <= max(2.0 * DEAD_ZONE, 0.5 * (1.0 - float(window.min())))
+    return max(2.0 * DEAD_ZONE, 0.5 * (1.0 - float(window.min())))
 
 
 def _boxes(labels: np.ndarray) -> np.ndarray:
@@ -307,13 +309,39 @@ def _window(box, pad: int, shape) -> tuple[slice, slice]:
     return (slice(max(y0 - pad, 0), min(y1 + pad + 1, shape[0])), slice(max(x0 - pad, 0), min(x1 + pad + 1, shape[1])))
 
 
-def _around(ellipse, image: np.ndarray, threshold: float) -> float:
-    """The fraction of points round the ellipse where the image just inside is ``threshold`` times that outside."""
-    return float(np.mean(_ring(ellipse, image, threshold)[0]))
+def _around(ellipse, image: np.ndarray, threshold: float, edges=None) -> float:
+    """The fraction of the judged points round the ellipse where the image just inside is ``threshold`` times that outside."""
+    shows, judged, _ = _ring(ellipse, image, threshold, edges)
+    return _share(shows, judged)
 
 
-def _ring(ellipse, image: np.ndarray, threshold: float) -> tuple[np.ndarray, np.ndarray]:
-    """Per point round the ellipse: whether the image just inside is ``threshold`` times that outside; the inside reads' px."""
+def _share(shows: np.ndarray, judged: np.ndarray) -> float:
+    """The fraction of the counted points that ``show`` the contrast; 0 when under half the points count.
+
+    A point counts when it is ``judged`` or shows the contrast all the same:
+    a read at a shadow's edge that shows the white's contrast is one of the
+    white's (the light of the shadows is wrong inside a shaded white, and
+    so is where it puts the edge: seed 5005, 800x600, frame 16), one that
+    does not says nothing of it.
+    """
+    counted = judged | shows
+    n = int(counted.sum())
+    return float(shows.sum()) / n if n and n >= _JUDGED * len(judged) else 0.0
+
+
+def _ring(ellipse, image: np.ndarray, threshold: float, edges=None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per point round the ellipse: whether the contrast shows, whether the point is judged; the inside reads' px.
+
+    The image just inside is ``threshold`` times that outside where it
+    shows. A point is judged when both its reads lie in the image and, with
+    ``edges`` = ``(change, depth)`` (the light's change within a shadow's edge
+    reach, :func:`_shadow_change`, and the change that marks an edge there,
+    :func:`_edge_depth`), the outline there is no shadow's edge: across one
+    the two reads lie in different light, and where the edge runs along the
+    outline (a band's side just outside a white) it says nothing of the
+    white (seed 5051, 640x480, frame 18: 15 of 72 points). A white near the
+    image's side has its outside reads beyond it there (the same frame: 5).
+    """
     (cx, cy), a, b, angle = ellipse
     t = np.radians(angle)
     e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
@@ -324,14 +352,20 @@ def _ring(ellipse, image: np.ndarray, threshold: float) -> tuple[np.ndarray, np.
     ring = np.outer(a * np.cos(phi), e1) + np.outer(b * np.sin(phi), e2)  # (n, 2) offsets on the outline
     radial = ring / np.linalg.norm(ring, axis=1, keepdims=True)
 
-    def read(offsets):
+    def read(source, offsets):
         xy = np.array([cx, cy]) + offsets
-        return cv2.remap(image, xy[:, 0].astype(np.float32)[None], xy[:, 1].astype(np.float32)[None],
+        return cv2.remap(source, xy[:, 0].astype(np.float32)[None], xy[:, 1].astype(np.float32)[None],
                          cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=np.nan)[0]
 
+    inner, outer = read(image, ring - step * radial), read(image, ring + step * radial)
+    judged = np.isfinite(inner) & np.isfinite(outer)
+    if edges is not None:
+        change, depth = edges
+        with np.errstate(invalid="ignore"):
+            judged &= read(change, ring) <= depth
     with np.errstate(invalid="ignore", divide="ignore"):
-        contrast = read(ring - step * radial) / read(ring + step * radial)
-    return contrast >= threshold, np.array([cx, cy]) + ring - step * radial
+        shows = inner / outer >= threshold
+    return shows, judged, np.array([cx, cy]) + ring - step * radial
 
 
 def _step(b: float) -> float:
@@ -340,7 +374,7 @@ def _step(b: float) -> float:
 
 
 def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, threshold: float,
-           ground: float, spill: float = _MAX_OUTSIDE) -> bool:
+           ground: float, spill: float = _MAX_OUTSIDE, edges=None) -> bool:
     """The white's contrast most of the way round the ellipse, the piece inside it, the rest of it a shaded white.
 
     The rest is a white the light left below the blob threshold: in shadow
@@ -349,8 +383,8 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     ground to read), itself brighter than the lit ground by the white's
     contrast bar.
     """
-    shows, inside = _ring(ellipse, image, threshold)
-    if np.mean(shows) < _AROUND:
+    shows, judged, inside = _ring(ellipse, image, threshold, edges)
+    if _share(shows, judged) < _AROUND:
         return False
     filled = _filled(ellipse, piece.shape)
     area = piece.sum()
@@ -368,7 +402,7 @@ def _holds(ellipse, piece: np.ndarray, image: np.ndarray, factor: np.ndarray, th
     on = (u >= 0) & (u < w) & (v >= 0) & (v < h)
     by_rest = np.zeros(len(shows), bool)
     by_rest[on] = rest[v[on], u[on]]
-    return bool(by_rest.sum() >= _MIN_STRETCH * len(shows) and np.mean(shows[by_rest]) >= _AROUND)
+    return bool(by_rest.sum() >= _MIN_STRETCH * len(shows) and _share(shows[by_rest], judged[by_rest]) >= _AROUND)
 
 
 def _filled(ellipse, shape) -> np.ndarray:

@@ -623,3 +623,28 @@ def test_near_pothole_cut_by_a_band_is_fitted_though_its_vote_is_off(bundled):
     assert truth.potholes[0].fully_in_view
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, [pothole])
+
+
+def test_pothole_under_a_band_along_its_side_near_the_image_edge_is_completed(bundled):
+    # Seed 5051, frame 18, sand, 640 x 480 camera: a pole's band (0.37 of the light) ends inside a
+    # pothole 11.3 ft ahead near the right edge of the view; only a lit tip is left (0.20 of the model).
+    # The outline fit is right (0.6 px off), but the contrast showed round only 0.67 of it: the band's
+    # side runs just outside the white's upper outline, so there the inside read is shaded and the outside
+    # one lit (15 of 72 points), and 5 outside reads fall beyond the image's edge. Neither says anything
+    # of the white: those points no longer count against it.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
+    band = Shadow(polygon=((-7416.35, -4836.41), (1761.39, 3189.42), (1301.0, 3715.88), (-7876.74, -4309.95)),
+                  light=0.3729, penumbra_mm=29.39)
+    lanes = [((-1493.11, -1357.39), (1562.27, 24369.82)), ((1533.62, -1716.84), (4589.00, 24010.36))]
+    potholes = [(-1230.08, 2109.99, FT), (1433.58, 3118.62, FT)]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(640, 480), texture="sand",
+                                     potholes=potholes, lane_lines=lanes, shadows=[band],
+                                     spots=[(155.24, 3176.38, 17.89), (-1630.52, 6474.67, 19.48),
+                                            (-1243.59, 6405.33, 39.28)],
+                                     light=Light(gain=0.73546, ramp=0.13398, ramp_angle=310.5437, offset=1.4245),
+                                     noise=2.3732, blur=0.3945, lane_width_mm=76.2, supersample=3, seed=5051018)
+    assert [p.fully_in_view for p in truth.potholes] == [False, True]
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, potholes[1:])
