@@ -83,9 +83,10 @@ def _voted_centre(points: np.ndarray, a: float, b: float, angle: float) -> np.nd
     ring = np.column_stack([a * np.cos(phi) * np.cos(t) - b * np.sin(phi) * np.sin(t),
                             a * np.cos(phi) * np.sin(t) + b * np.sin(phi) * np.cos(t)])
     votes = (points[:, None, :] - ring[None, :, :]).reshape(-1, 2)
-    lo = np.floor(votes.min(axis=0)).astype(int)
+    # The votes' extent from the points' and the ring's (the same differences, without a pass over the votes).
+    lo = np.floor(points.min(axis=0) - ring.max(axis=0)).astype(int)
     cells = np.rint(votes - lo).astype(int)
-    size = cells.max(axis=0) + 1
+    size = np.rint(points.max(axis=0) - ring.min(axis=0) - lo).astype(int) + 1
     acc = np.bincount(cells[:, 1] * size[0] + cells[:, 0], minlength=size[0] * size[1]).reshape(size[1], size[0])
     acc = cv2.GaussianBlur(acc.astype(np.float32), (0, 0), 1.0)
     y, x = np.unravel_index(int(np.argmax(acc)), acc.shape)

@@ -92,16 +92,16 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         near = labels[win] == blobs.label[i]
         if not near.any():
             continue
-        piece = labels == blobs.label[i]
         # A holed piece of about the model's size may spill out of it by a stub of a lane line, as much as
         # trim_to_outline cuts off a blob too large; a smaller piece lies inside but for a sliver.
         spill = _MAX_OUTSIDE if match.area_ratio[i] < 1.0 - tol else tol
-        depth = _edge_depth(near, factor[win], match.expected_major_px[i])
+        depth = _edge_depth(boxes[blobs.label[i]], factor, match.expected_major_px[i])
         lit = change[win] <= depth
         fits = _centre_fits(near, lit, camera, model, blobs.centroid[i], offset=(win[1].start, win[0].start),
                             whole=match.area_ratio[i] >= _MIN_PART)
-        ellipse = next((e for e in fits if _holds(e, piece, image, factor, threshold, blobs.threshold.ground, spill,
-                                                  (change, depth))), None)
+        # The piece over the whole image only for a fit to check: most pieces of a large frame get none.
+        ellipse = next((e for e in fits if _holds(e, labels == blobs.label[i], image, factor, threshold,
+                                                  blobs.threshold.ground, spill, (change, depth))), None)
         if ellipse is None:
             continue
         inside = _inside(ellipse, blobs.centroid)
@@ -170,10 +170,11 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
     image = blobs.threshold.ratio if factor is None else blobs.threshold.ratio * factor
     change = None if factor is None else _shadow_change(factor)
     labels = blobs.labels.copy()
+    boxes = _boxes(labels)
     cut = False
     for i in np.flatnonzero(candidate):  # a few blobs per frame
         piece = labels == blobs.label[i]
-        depth = np.inf if factor is None else _edge_depth(piece, factor, match.expected_major_px[i])
+        depth = np.inf if factor is None else _edge_depth(boxes[blobs.label[i]], factor, match.expected_major_px[i])
         lit = np.ones(piece.shape, bool) if factor is None else change <= depth
         ellipse = fitted_ellipse(outline_of(piece), lit, camera, model, blobs.centroid[i])[0]
         if ellipse is None:
@@ -276,16 +277,17 @@ def _shadow_change(factor: np.ndarray) -> np.ndarray:
     return cv2.dilate(factor, box) - cv2.erode(factor, box)
 
 
-def _edge_depth(piece: np.ndarray, factor: np.ndarray, reach: float) -> float:
-    """The change of light within a shadow's edge reach that marks an edge near ``piece``: half the shadow's depth.
+def _edge_depth(box, factor: np.ndarray, reach: float) -> float:
+    """The change of light within a shadow's edge reach that marks an edge near a piece: half the shadow's depth.
 
-    Half the depth of the darkest shadow within ``reach`` of the piece: the
-    false shade of a textured ground (its dips read as faint shadows) changes
-    the light by less than a real shadow's edge does.
+    Half the depth of the darkest shadow within ``reach`` of the piece's
+    ``box`` (``[y0, y1, x0, x1]``, inclusive): the false shade of a textured
+    ground (its dips read as faint shadows) changes the light by less than
+    a real shadow's edge does.
     """
-    ys, xs = np.nonzero(piece)
+    y0, y1, x0, x1 = (int(v) for v in box)
     r = int(np.ceil(reach))
-    window = factor[max(ys.min() - r, 0):ys.max() + r + 1, max(xs.min() - r, 0):xs.max() + r + 1]
+    window = factor[max(y0 - r, 0):y1 + r + 1, max(x0 - r, 0):x1 + r + 1]
     return max(2.0 * DEAD_ZONE, 0.5 * (1.0 - float(window.min())))
 
 
