@@ -331,8 +331,16 @@ def _reopen_thinner(residual: np.ndarray, first: np.ndarray, used: np.ndarray, s
     the disc of its own inscribed radius when that is smaller (the line,
     thinner than the part's disc, goes again); a piece so kept that touches
     a piece of the first opening which needs a larger disc than it is left
-    out: it is a stub of the line at the thicker white.
+    out: it is a stub of the line at the thicker white. A piece the opening
+    kept that is itself thinner than its disc (the far white's middle) is
+    opened again with what was removed round it: its own ends are no stubs.
     """
+    n1, firsts = cv2.connectedComponents(first.astype(np.uint8), connectivity=8)
+    first_step = _steps(first, firsts, n1, size, relative)
+    was_first = np.full(n1, -1)
+    np.maximum.at(was_first, firsts[first], used[first])
+    moved = ((np.arange(n1) > 0) & (first_step < was_first))[firsts] & first
+    residual, first = residual | moved, first & ~moved
     n, parts = cv2.connectedComponents(residual.astype(np.uint8), connectivity=8)
     if n <= 1:
         return np.zeros(residual.shape, bool)
@@ -344,8 +352,7 @@ def _reopen_thinner(residual: np.ndarray, first: np.ndarray, used: np.ndarray, s
         return np.zeros(residual.shape, bool)
     second = _open_by_steps(parts, residual, step, size)
     m, pieces = cv2.connectedComponents(second.astype(np.uint8), connectivity=8)
-    n1, firsts = cv2.connectedComponents(first.astype(np.uint8), connectivity=8)
-    need = np.where(first, _steps(first, firsts, n1, size, relative)[firsts] + 1, 0).astype(np.uint8)
+    need = np.where(first, first_step[firsts] + 1, 0).astype(np.uint8)
     beside = cv2.dilate(need, np.ones((3, 3), np.uint8))  # the largest step needed by a first piece touching
     own = np.zeros(m, int)
     np.maximum.at(own, pieces[second], step[parts[second]])

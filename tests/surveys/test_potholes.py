@@ -648,3 +648,28 @@ def test_pothole_under_a_band_along_its_side_near_the_image_edge_is_completed(bu
     assert [p.fully_in_view for p in truth.potholes] == [False, True]
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[1:])
+
+
+def test_far_pothole_on_a_near_ones_lane_line_keeps_its_ends(bundled):
+    # Seed 5053, frame 37, asphalt, 800 x 600 camera: a lane line joins a near pothole partly in view
+    # (8.2 ft) and a far one fully in view (11.8 ft) into one blob, split by the near one's disc (38 px).
+    # The far one's middle outlasted that disc, but its ends, opened again by their own smaller discs,
+    # touched it and were left out as stubs of the line: a disc of 0.45 of the model's area was left.
+    # A kept piece thinner than its disc is now opened again with what was removed round it.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    shadow = Shadow(polygon=((38615.65, -45484.94), (-8242.56, -84477.63), (-86227.94, 9238.78),
+                             (-39369.74, 48231.47)), light=0.4021, penumbra_mm=33.0)
+    lanes = [((-1594.52, -1667.72), (-3828.75, 24143.76)), ((1442.12, -1404.87), (-792.11, 24406.61))]
+    potholes = [(1295.00, 2127.41, FT), (900.88, 3471.56, FT)]
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="asphalt",
+                                     potholes=potholes, lane_lines=lanes, shadows=[shadow],
+                                     spots=[(-1438.09, 1781.54, 15.51), (1490.12, 3522.27, 77.76),
+                                            (-107.27, 8446.49, 80.12), (1181.15, 4805.27, 44.07),
+                                            (-1197.24, 4577.00, 72.72)],
+                                     light=Light(gain=1.03893, ramp=0.23217, ramp_angle=342.6383, offset=6.9050),
+                                     noise=3.5368, blur=0.3845, lane_width_mm=76.2, supersample=3, seed=5053037)
+    assert [p.fully_in_view for p in truth.potholes] == [False, True]
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, potholes[1:])
