@@ -58,14 +58,21 @@ _JUDGED = 0.5  # the contrast is judged at least at this fraction of the points 
 _BLUR_MARGIN = 0.5  # px the contrast reads stand beyond the fit's step: half the ratio image's smoothing sigma
 
 
-def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
+def complete_in_shadow(blobs: Blobs, match, camera, model, *, unfound: bool = False) -> Blobs:
     """``blobs`` with each rejected piece of a shadowed white that passes the outline test redrawn as the whole ellipse.
 
     ``match`` is ``match_potholes(blobs, camera, model)``; returns ``blobs``
     itself when nothing changes (no shadow in view, or no piece passes).
+    With ``unfound`` (the light of the shadows was looked for), a frame in
+    which it found no shadow is tried too, its large pieces only (at least
+    a quarter of the model's area): a faint shadow on dark ground (asphalt,
+    0.61 of the light: seed 5053, frame 29, 800x600 and 1280x960) is not
+    found, yet dims a white of high contrast below the blob threshold
+    (the midpoint of ground and white), and only the lit piece is left. With
+    no light of the shadows the rest must be a white by its own contrast.
     """
     factor = blobs.threshold.shadow
-    if factor is None or not len(blobs):
+    if not len(blobs) or (factor is None and not unfound):
         return blobs
     tol = model.size_tolerance
     with np.errstate(invalid="ignore"):
@@ -74,6 +81,12 @@ def complete_in_shadow(blobs: Blobs, match, camera, model) -> Blobs:
         candidate = match.located & ~match.is_pothole & ((match.area_ratio < 1.0 - tol)
                                                          | ((match.fill_ratio < _MIN_FILL)
                                                             & (match.area_ratio <= 1.0 + tol)))
+        if factor is None:
+            candidate &= match.area_ratio >= _MIN_PART
+    if not candidate.any():
+        return blobs
+    if factor is None:
+        factor = np.ones_like(blobs.threshold.ratio)
     if not candidate.any():
         return blobs
     image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own

@@ -117,7 +117,9 @@ def _blobs_and_match(grey, camera: PinholeCamera, model, criteria, options: Mapp
     """
     blobs = find_bright_blobs(grey, **_with_ground(grey, camera, model, options))
     match = match_potholes(blobs, camera, model, criteria=criteria)
-    steps = (lambda b, m: complete_in_shadow(b, m, camera, model), lambda b, m: trim_to_outline(b, m, camera, model),
+    looked = options.get("light", "shadows") == "shadows" and options.get("threshold") is None
+    steps = (lambda b, m: complete_in_shadow(b, m, camera, model, unfound=looked),
+             lambda b, m: trim_to_outline(b, m, camera, model),
              drop_shade_lifted)
     for step in steps:  # each returns its input itself when it changes nothing; what it changed is matched again
         changed = step(blobs, match)

@@ -673,3 +673,30 @@ def test_far_pothole_on_a_near_ones_lane_line_keeps_its_ends(bundled):
     assert [p.fully_in_view for p in truth.potholes] == [False, True]
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[1:])
+
+
+def test_pothole_under_a_faint_band_that_is_not_found_is_completed(bundled):
+    # Seed 5053, frame 29, asphalt, 800 x 600 camera: a pole's band lets 0.61 of the light through across
+    # the lower half of a pothole 7.9 ft ahead. On dark asphalt the white's contrast is high (about 2.9
+    # times the ground), the blob threshold halfway, and the shaded half (0.61 of the white) falls below
+    # it; the band itself is too faint against the asphalt for the light of the shadows to find it, so
+    # the outline step never ran: the lit half (0.53 of the model) was rejected. A frame with no shadow
+    # found now has its large pieces tried too, the rest a white by its own contrast.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((10407.79, -4362.87), (404.03, 2606.31), (246.14, 2379.68), (10249.91, -4589.5)),
+                  light=0.61, penumbra_mm=38.56)
+    lanes = [((-1743.53, -1601.18), (-2868.04, 24282.40)), ((1301.59, -1468.89), (177.09, 24414.69))]
+    pothole = (1022.32, 2167.80, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="asphalt",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     spots=[(-1341.15, 2939.53, 37.36), (115.33, 8805.30, 94.81),
+                                            (-933.35, 1237.74, 45.61), (1664.37, 1703.33, 96.76),
+                                            (325.79, 2538.95, 23.03)],
+                                     light=Light(gain=0.88995, ramp=0.01179, ramp_angle=8.5873, offset=1.8372),
+                                     noise=2.6808, blur=0.5973, lane_width_mm=76.2, supersample=3, seed=5053029)
+    assert truth.potholes[0].fully_in_view
+    result, match, blobs = detect_potholes(img, cam, model)
+    assert blobs.threshold.shadow is None  # the band is not found: the case the step now covers
+    _assert_found_near(match, [pothole])
