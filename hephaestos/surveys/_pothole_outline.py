@@ -85,12 +85,12 @@ def complete_in_shadow(blobs: Blobs, match, camera, model, *, unfound: bool = Fa
             candidate &= match.area_ratio >= _MIN_PART
     if not candidate.any():
         return blobs
-    if factor is None:
-        factor = np.ones_like(blobs.threshold.ratio)
-    if not candidate.any():
-        return blobs
-    image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own
-    change = _shadow_change(factor)
+    if factor is None:  # no shadow's light, nor its edges
+        image, factor = blobs.threshold.ratio, np.ones_like(blobs.threshold.ratio)
+        change = np.zeros_like(factor)
+    else:
+        image = blobs.threshold.ratio * factor  # the image over the smooth light alone: contrasts of the image's own
+        change = _shadow_change(factor)
     threshold = _contrast_bar(blobs.threshold)
     if not np.isfinite(threshold):
         return blobs
