@@ -59,7 +59,7 @@ _BLUR_MARGIN = 0.5  # px the contrast reads stand beyond the fit's step: half th
 
 
 def complete_in_shadow(blobs: Blobs, match, camera, model, *, unfound: bool = False) -> Blobs:
-    """``blobs`` with each rejected piece of a shadowed white that passes the outline test redrawn as the whole ellipse.
+    """``blobs`` with each piece of a shadowed white too small for the model that passes the outline test redrawn whole.
 
     ``match`` is ``match_potholes(blobs, camera, model)``; returns ``blobs``
     itself when nothing changes (no shadow in view, or no piece passes).
@@ -76,11 +76,13 @@ def complete_in_shadow(blobs: Blobs, match, camera, model, *, unfound: bool = Fa
         return blobs
     tol = model.size_tolerance
     with np.errstate(invalid="ignore"):
-        # Too small, or about the size but holed or ragged: a shadow across a white's middle leaves its
-        # lit rims round a dark core, a ring the fill check rejects.
-        candidate = match.located & ~match.is_pothole & ((match.area_ratio < 1.0 - tol)
-                                                         | ((match.fill_ratio < _MIN_FILL)
-                                                            & (match.area_ratio <= 1.0 + tol)))
+        # Too small, rejected or not (a lit piece whose axes pass the match alone is accepted with its
+        # centre off: seed 5050, 800x600, frame 8, 0.63 of the area, 3.2 % off), or about the size but
+        # holed or ragged: a shadow across a white's middle leaves its lit rims round a dark core, a ring
+        # the fill check rejects.
+        candidate = match.located & ((match.area_ratio < 1.0 - tol)
+                                     | (~match.is_pothole & (match.fill_ratio < _MIN_FILL)
+                                        & (match.area_ratio <= 1.0 + tol)))
         if factor is None:
             candidate &= match.area_ratio >= _MIN_PART
     if not candidate.any():

@@ -700,3 +700,26 @@ def test_pothole_under_a_faint_band_that_is_not_found_is_completed(bundled):
     result, match, blobs = detect_potholes(img, cam, model)
     assert blobs.threshold.shadow is None  # the band is not found: the case the step now covers
     _assert_found_near(match, [pothole])
+
+
+def test_lit_piece_accepted_by_its_axes_is_completed_to_the_whole_white(bundled):
+    # Seed 5050, frame 8, grass, 800 x 600 camera: a pole's band (0.60 of the light) across a pothole 9.2 ft
+    # ahead leaves a lit piece of 0.63 of the model's area whose axes (0.89, 0.82 of the model's) and fill
+    # (0.87) pass the match: accepted, its centre 17 px off and its distance 3.2 % off. The outline step
+    # took only rejected pieces; a piece under the area's tolerance is now tried whether accepted or not.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
+    band = Shadow(polygon=((4076.61, 235.06), (-4746.64, 8649.03), (-4978.11, 8406.31), (3845.14, -7.67)),
+                  light=0.6025, penumbra_mm=27.26)
+    lanes = [((-1319.51, -1754.49), (-5412.54, 23828.15)), ((1690.22, -1272.96), (-2402.82, 24309.68))]
+    pothole = (1232.66, 2514.58, FT)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="grass",
+                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                     spots=[(426.45, 2821.81, 42.53)],
+                                     light=Light(gain=0.95994, ramp=0.18975, ramp_angle=273.5259, offset=-0.4243),
+                                     noise=4.6483, blur=0.3387, lane_width_mm=76.2, supersample=3, seed=5050008)
+    assert truth.potholes[0].fully_in_view
+    result, match, _ = detect_potholes(img, cam, model)
+    assert result.n_potholes == 1
+    assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.01)
