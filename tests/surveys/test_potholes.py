@@ -272,6 +272,15 @@ def _camera_in_seed001_pose(bundled, width: int, height: int, f: float):
     return PinholeCamera.from_records(record, pose), model
 
 
+def _traced_frame(bundled, width: int, height: int, f: float, **frame):
+    """The camera and model of `_camera_in_seed001_pose`, and a frame rendered through it (``render_ground_frame``'s
+    keywords, a traced benchmark frame's values): (camera, model, image, truth)."""
+    cam, model = _camera_in_seed001_pose(bundled, width, height, f)
+    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(width, height),
+                                     lane_width_mm=76.2, supersample=3, **frame)
+    return cam, model, img, truth
+
+
 def test_pothole_half_in_a_band_that_runs_along_it_is_found(bundled):
     # A 1280 x 960 camera (f = 1100 px) in seed 001's pose; a pole's shadow (0.41 of the light) runs along
     # the pothole, its edge inside it, and ends a little beyond it, with a lane line crossing the band
@@ -634,17 +643,16 @@ def test_pothole_under_a_band_along_its_side_near_the_image_edge_is_completed(bu
     # of the white: those points no longer count against it.
     from hephaestos.simulation.ground import Shadow
 
-    cam, model = _camera_in_seed001_pose(bundled, 640, 480, 600.0)
     band = Shadow(polygon=((-7416.35, -4836.41), (1761.39, 3189.42), (1301.0, 3715.88), (-7876.74, -4309.95)),
                   light=0.3729, penumbra_mm=29.39)
     lanes = [((-1493.11, -1357.39), (1562.27, 24369.82)), ((1533.62, -1716.84), (4589.00, 24010.36))]
     potholes = [(-1230.08, 2109.99, FT), (1433.58, 3118.62, FT)]
-    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(640, 480), texture="sand",
-                                     potholes=potholes, lane_lines=lanes, shadows=[band],
-                                     spots=[(155.24, 3176.38, 17.89), (-1630.52, 6474.67, 19.48),
-                                            (-1243.59, 6405.33, 39.28)],
-                                     light=Light(gain=0.73546, ramp=0.13398, ramp_angle=310.5437, offset=1.4245),
-                                     noise=2.3732, blur=0.3945, lane_width_mm=76.2, supersample=3, seed=5051018)
+    cam, model, img, truth = _traced_frame(bundled, 640, 480, 600.0, texture="sand",
+                                           potholes=potholes, lane_lines=lanes, shadows=[band],
+                                           spots=[(155.24, 3176.38, 17.89), (-1630.52, 6474.67, 19.48),
+                                                  (-1243.59, 6405.33, 39.28)],
+                                           light=Light(gain=0.73546, ramp=0.13398, ramp_angle=310.5437, offset=1.4245),
+                                           noise=2.3732, blur=0.3945, seed=5051018)
     assert [p.fully_in_view for p in truth.potholes] == [False, True]
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[1:])
@@ -658,18 +666,17 @@ def test_far_pothole_on_a_near_ones_lane_line_keeps_its_ends(bundled):
     # A kept piece thinner than its disc is now opened again with what was removed round it.
     from hephaestos.simulation.ground import Shadow
 
-    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
     shadow = Shadow(polygon=((38615.65, -45484.94), (-8242.56, -84477.63), (-86227.94, 9238.78),
                              (-39369.74, 48231.47)), light=0.4021, penumbra_mm=33.0)
     lanes = [((-1594.52, -1667.72), (-3828.75, 24143.76)), ((1442.12, -1404.87), (-792.11, 24406.61))]
     potholes = [(1295.00, 2127.41, FT), (900.88, 3471.56, FT)]
-    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="asphalt",
-                                     potholes=potholes, lane_lines=lanes, shadows=[shadow],
-                                     spots=[(-1438.09, 1781.54, 15.51), (1490.12, 3522.27, 77.76),
-                                            (-107.27, 8446.49, 80.12), (1181.15, 4805.27, 44.07),
-                                            (-1197.24, 4577.00, 72.72)],
-                                     light=Light(gain=1.03893, ramp=0.23217, ramp_angle=342.6383, offset=6.9050),
-                                     noise=3.5368, blur=0.3845, lane_width_mm=76.2, supersample=3, seed=5053037)
+    cam, model, img, truth = _traced_frame(bundled, 800, 600, 700.0, texture="asphalt",
+                                           potholes=potholes, lane_lines=lanes, shadows=[shadow],
+                                           spots=[(-1438.09, 1781.54, 15.51), (1490.12, 3522.27, 77.76),
+                                                  (-107.27, 8446.49, 80.12), (1181.15, 4805.27, 44.07),
+                                                  (-1197.24, 4577.00, 72.72)],
+                                           light=Light(gain=1.03893, ramp=0.23217, ramp_angle=342.6383, offset=6.9050),
+                                           noise=3.5368, blur=0.3845, seed=5053037)
     assert [p.fully_in_view for p in truth.potholes] == [False, True]
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[1:])
@@ -684,18 +691,17 @@ def test_pothole_under_a_faint_band_that_is_not_found_is_completed(bundled):
     # found now has its large pieces tried too, the rest a white by its own contrast.
     from hephaestos.simulation.ground import Shadow
 
-    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
     band = Shadow(polygon=((10407.79, -4362.87), (404.03, 2606.31), (246.14, 2379.68), (10249.91, -4589.5)),
                   light=0.61, penumbra_mm=38.56)
     lanes = [((-1743.53, -1601.18), (-2868.04, 24282.40)), ((1301.59, -1468.89), (177.09, 24414.69))]
     pothole = (1022.32, 2167.80, FT)
-    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="asphalt",
-                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
-                                     spots=[(-1341.15, 2939.53, 37.36), (115.33, 8805.30, 94.81),
-                                            (-933.35, 1237.74, 45.61), (1664.37, 1703.33, 96.76),
-                                            (325.79, 2538.95, 23.03)],
-                                     light=Light(gain=0.88995, ramp=0.01179, ramp_angle=8.5873, offset=1.8372),
-                                     noise=2.6808, blur=0.5973, lane_width_mm=76.2, supersample=3, seed=5053029)
+    cam, model, img, truth = _traced_frame(bundled, 800, 600, 700.0, texture="asphalt",
+                                           potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                           spots=[(-1341.15, 2939.53, 37.36), (115.33, 8805.30, 94.81),
+                                                  (-933.35, 1237.74, 45.61), (1664.37, 1703.33, 96.76),
+                                                  (325.79, 2538.95, 23.03)],
+                                           light=Light(gain=0.88995, ramp=0.01179, ramp_angle=8.5873, offset=1.8372),
+                                           noise=2.6808, blur=0.5973, seed=5053029)
     assert truth.potholes[0].fully_in_view
     result, match, blobs = detect_potholes(img, cam, model)
     assert blobs.threshold.shadow is None  # the band is not found: the case the step now covers
@@ -709,16 +715,15 @@ def test_lit_piece_accepted_by_its_axes_is_completed_to_the_whole_white(bundled)
     # took only rejected pieces; a piece under the area's tolerance is now tried whether accepted or not.
     from hephaestos.simulation.ground import Shadow
 
-    cam, model = _camera_in_seed001_pose(bundled, 800, 600, 700.0)
     band = Shadow(polygon=((4076.61, 235.06), (-4746.64, 8649.03), (-4978.11, 8406.31), (3845.14, -7.67)),
                   light=0.6025, penumbra_mm=27.26)
     lanes = [((-1319.51, -1754.49), (-5412.54, 23828.15)), ((1690.22, -1272.96), (-2402.82, 24309.68))]
     pothole = (1232.66, 2514.58, FT)
-    img, truth = render_ground_frame(ground_homography(cam, model.plane_z_mm), size=(800, 600), texture="grass",
-                                     potholes=[pothole], lane_lines=lanes, shadows=[band],
-                                     spots=[(426.45, 2821.81, 42.53)],
-                                     light=Light(gain=0.95994, ramp=0.18975, ramp_angle=273.5259, offset=-0.4243),
-                                     noise=4.6483, blur=0.3387, lane_width_mm=76.2, supersample=3, seed=5050008)
+    cam, model, img, truth = _traced_frame(bundled, 800, 600, 700.0, texture="grass",
+                                           potholes=[pothole], lane_lines=lanes, shadows=[band],
+                                           spots=[(426.45, 2821.81, 42.53)],
+                                           light=Light(gain=0.95994, ramp=0.18975, ramp_angle=273.5259, offset=-0.4243),
+                                           noise=4.6483, blur=0.3387, seed=5050008)
     assert truth.potholes[0].fully_in_view
     result, match, _ = detect_potholes(img, cam, model)
     assert result.n_potholes == 1
