@@ -14,7 +14,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["parallel_beside", "segment_frames"]
+__all__ = ["CROWD_REACH_PX", "parallel_beside", "segment_frames"]
+
+#: How close (px) a parallel edge beside a line pulls the line's detected position: about three times the
+#: blur (the preprocessing's sigma of 1.4 px and a camera's 1-1.5 px), beyond which two edges are resolved
+#: and each is found by itself (as `hephaestos.vision.bars` reasons for a bar's far side). The sequence
+#: survey leaves such views out, the single-image measurement flags such seams. A measured blur would set
+#: it per image; docs/benchmarks.md, "Views crowded by a parallel edge are left out".
+CROWD_REACH_PX = 6.0
 
 
 def segment_frames(segments: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -28,7 +28,7 @@ from typing import Literal
 import numpy as np
 from pydantic import BaseModel, Field
 
-from hephaestos.geometry.frames import parallel_beside
+from hephaestos.geometry.frames import CROWD_REACH_PX, parallel_beside
 from hephaestos.geometry.plane_measure import (
     fit_centroid,
     fit_plane_line,
@@ -37,7 +37,6 @@ from hephaestos.geometry.plane_measure import (
     plane_points_and_jacobians,
 )
 from hephaestos.models import Hypothesis, Line, LineDrawing
-from hephaestos.surveys.sequence import CROWD_REACH_PX
 
 __all__ = ["SeamMeasurement", "measure_seams", "line_covariance", "EDGE_FLOOR_PX"]
 

@@ -27,18 +27,13 @@ from hephaestos.domain_db.camera import PinholeCamera
 from hephaestos.domain_db.expected import workpiece_mesh
 from hephaestos.domain_db.models import Camera, Workpiece
 from hephaestos.domain_db.trajectory import Trajectory
+from hephaestos.geometry.frames import CROWD_REACH_PX
 from hephaestos.geometry.lines3d import Line3D, reconstruct_line
 from hephaestos.models import Hypothesis
 from hephaestos.surveys.seams3d import MeasuredSeam, gap_centres, match_seams
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.subpixel import refine_segments
 from hephaestos.vision.tracking import Tracks, crowded_observations, track_endpoint_boxes, track_lines
-
-#: How close (px) a parallel edge beside an observation pulls its detected position: about three times the
-#: blur (the preprocessing's sigma of 1.4 px and a camera's 1-1.5 px), beyond which two edges are resolved
-#: and each is found by itself (as `hephaestos.vision.bars` reasons for a bar's far side). A measured
-#: blur would set it per sequence; docs/benchmarks.md, "Views crowded by a parallel edge are left out".
-CROWD_REACH_PX = 6.0
 
 __all__ = ["SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "seam_hypotheses",
            "save_seams3d_dxf", "lines3d_document"]

@@ -11,7 +11,7 @@ from hephaestos.domain_db import Pose
 from hephaestos.domain_db.seam_planes import seam_plane
 from hephaestos.surveys import SeamSurvey
 from hephaestos.surveys.seam_measure import EDGE_FLOOR_PX
-from hephaestos.surveys.sequence import CROWD_REACH_PX
+from hephaestos.geometry.frames import CROWD_REACH_PX
 
 
 def _line_distance(points, line) -> np.ndarray:
