@@ -345,7 +345,7 @@ def _free_agreeing(lines, taken, found, gx, gy, cos_half):
     sector of its normal, ``cos_half``, the darker side on its right): their
     flat index, line and position along it.
     """
-    height, width = taken.shape
+    width = taken.shape[1]
     total = 0
     for i in range(lines.shape[0]):
         total += 3 * (int(math.ceil(math.hypot(lines[i, 2] - lines[i, 0], lines[i, 3] - lines[i, 1]))) + 1)
@@ -363,23 +363,30 @@ def _free_agreeing(lines, taken, found, gx, gy, cos_half):
             cx, cy = x1 + t * ux, y1 + t * uy
             alone = True
             for step in range(-_FOUND_REACH, _FOUND_REACH + 1):
-                col = min(max(int(math.floor(cx + step * rx + 0.5)), 0), width - 1)
-                row = min(max(int(math.floor(cy + step * ry + 0.5)), 0), height - 1)
-                g1, g2 = gx[row, col], gy[row, col]
-                if found[row, col] and -(g1 * rx + g2 * ry) > cos_half * math.hypot(g1, g2):
+                row, col, agrees = _across(gx, gy, cx, cy, step, rx, ry, cos_half)
+                if found[row, col] and agrees:
                     alone = False
                     break
             if not alone:
                 continue
             for step in range(-1, 2):
-                col = min(max(int(math.floor(cx + step * rx + 0.5)), 0), width - 1)
-                row = min(max(int(math.floor(cy + step * ry + 0.5)), 0), height - 1)
-                g1, g2 = gx[row, col], gy[row, col]
-                if not taken[row, col] and -(g1 * rx + g2 * ry) > cos_half * math.hypot(g1, g2):
+                row, col, agrees = _across(gx, gy, cx, cy, step, rx, ry, cos_half)
+                if not taken[row, col] and agrees:
                     index[count], owner[count] = row * width + col, i
                     along[count] = (col - x1) * ux + (row - y1) * uy
                     count += 1
     return index[:count], owner[:count], along[:count]
+
+
+@njit(cache=True, nogil=True, error_model="numpy")
+def _across(gx, gy, cx, cy, step, rx, ry, cos_half):
+    """Compiled: the pixel nearest ``step`` px across from (cx, cy) along (rx, ry), clamped to the image, and
+    whether its gradient agrees with the line there (within ``cos_half`` of its normal, the darker side right)."""
+    height, width = gx.shape
+    col = min(max(int(math.floor(cx + step * rx + 0.5)), 0), width - 1)
+    row = min(max(int(math.floor(cy + step * ry + 0.5)), 0), height - 1)
+    g1, g2 = gx[row, col], gy[row, col]
+    return row, col, -(g1 * rx + g2 * ry) > cos_half * math.hypot(g1, g2)
 
 
 def _runs(
