@@ -7,6 +7,8 @@ usage error, as click does). Heavy imports happen inside the commands.
 
 from __future__ import annotations
 
+import re
+
 import click
 
 from hephaestos.app.calibrate_cli import calibrate
@@ -140,11 +142,19 @@ def detect(images, out, overlay, stretch, filter_, sigma, no_check, **detector_o
             write_drawing(survey.to_drawing(), out)
             if overlay is not None:
                 save_overlay(overlay, survey.image, survey.detection.endpoints)
-    except (ImageError, ImageRefused, ValueError, OSError) as exc:
+    except (ImageError, ImageRefused, OSError) as exc:
         raise click.ClickException(str(exc)) from None
+    except ValueError as exc:  # a bad parameter's error names it: say which option set it
+        option = _DETECT_OPTIONS.get(m.group(1)) if (m := re.search(r"\b(\w+) must be", str(exc))) else None
+        raise (click.BadParameter(str(exc), param_hint=option) if option else click.ClickException(str(exc))) from None
     done = survey.report.stretched or "no stretch"
     samples = f"; {survey.samples}" if survey.samples else ""
     click.echo(f"{out}: {len(survey.detection)} lines from {survey.frames} frame(s) ({done}, filter {filter_}{samples})")
+
+
+# The detector's and the filter's parameters, as their ValueErrors name them, by the option that sets them.
+_DETECT_OPTIONS = {"sigma": "--sigma", "n_sectors": "--sectors", "min_region_pixels": "--min-pixels",
+                   "min_gradient": "--min-gradient"}
 
 
 def _size(text: str) -> tuple[int, int]:

@@ -61,6 +61,15 @@ def test_outputs_are_written_together(tmp_path, scene):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x-lines.png", "x.json", "x.png"]  # no temporary left
 
 
+@pytest.mark.parametrize("option, value", [("--sigma", "0"), ("--sectors", "1"), ("--min-pixels", "0"),
+                                           ("--min-gradient", "-1")])
+def test_a_bad_detector_value_names_its_option_and_writes_nothing(tmp_path, scene, option, value):
+    out = tmp_path / "x.json"
+    r = run("detect", scene, "--out", out, option, value)
+    assert r.exit_code == 2 and f"Invalid value for {option}:" in r.output and f"got {value}" in r.output
+    assert not out.exists()
+
+
 def test_a_rule_base_of_the_wrong_kind_is_refused(tmp_path, drawing):
     out = tmp_path / "o.json"
     r = run("enhance", drawing, "--out", out, "--rules", "potholes")
