@@ -33,7 +33,8 @@ from hephaestos.models import Hypothesis
 from hephaestos.surveys.seams3d import MeasuredSeam, gap_centres, match_seams
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.subpixel import refine_segments
-from hephaestos.vision.tracking import Tracks, crowded_observations, track_endpoint_boxes, track_lines
+from hephaestos.vision.crowding import crowded_observations
+from hephaestos.vision.tracking import Tracks, track_endpoint_boxes, track_lines
 
 __all__ = ["SequenceSurvey", "sequence_cameras", "detect_sequence", "survey_sequence", "seam_hypotheses",
            "save_seams3d_dxf", "lines3d_document"]
@@ -61,7 +62,7 @@ class SequenceSurvey:
     crowded : (T, F) ndarray of bool
         The observations left out of the lines because a parallel edge of the
         same frame runs close beside them
-        (:func:`~hephaestos.vision.tracking.crowded_observations`); none
+        (:func:`~hephaestos.vision.crowding.crowded_observations`); none
         without ``robust``.
     """
 
@@ -109,6 +110,14 @@ def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_l
         e = e[(np.hypot(e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]) >= min_length_px) & (nfa <= max_log10_nfa)]
         out.append(refine_segments(found.image, e)[0] if refine else e)
     return out
+
+
+def _height_range(workpiece: Workpiece | None) -> tuple[float, float] | None:
+    # The model's lowest and highest vertex: its horizontal faces lie between.
+    if workpiece is None:
+        return None
+    z = workpiece_mesh(workpiece).edges[..., 2]
+    return float(z.min()), float(z.max())
 
 
 def _depth_range(cameras: list[PinholeCamera], workpiece: Workpiece | None) -> tuple[float, float]:
@@ -178,7 +187,8 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
     P = np.stack([c.P for c in cameras])
     t0 = time.perf_counter()
     if tracker == "motion":
-        tracks = track_lines(segments, P, depth_range=_depth_range(cameras, workpiece))
+        tracks = track_lines(segments, P, depth_range=_depth_range(cameras, workpiece),
+                             height_range=_height_range(workpiece))
     else:
         tracks = track_endpoint_boxes(segments, box=box_px)
     seconds["track"] = time.perf_counter() - t0

@@ -12,8 +12,8 @@ a column per image, the line of that image or none):
   from the known camera motion (the camera matrices of the frames, given as
   arrays so that this layer needs no database): before a track's depth is
   known, its line is carried to the frame for depths across ``depth_range``
-  (the epipolar constraint of seed 002, 3.1: a point of the line stays on its
-  epipolar line); once two or more of its planes meet at an angle, the 3-D
+  and onto horizontal planes across ``height_range`` (the epipolar constraint
+  of seed 002, 3.1: a point of the line stays on its epipolar line); once two or more of its planes meet at an angle, the 3-D
   line they give is projected. Candidates are matched by line geometry (angle,
   distance from the predicted line, overlap with its predicted extent), so a
   line split into pieces differently in two frames is still one track (all
@@ -37,10 +37,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hephaestos.geometry import parallel_beside
 from hephaestos.geometry.lines3d import camera_centres, intersect_planes, observation_planes
 
-__all__ = ["Tracks", "crowded_observations", "track_endpoint_boxes", "track_lines"]
+__all__ = ["Tracks", "track_endpoint_boxes", "track_lines"]
 
 _MIN_SPAN = np.radians(0.2)  # planes meeting at less than this give no usable 3-D prediction
 
@@ -176,15 +175,51 @@ class _Track:
                 self.line = (point, direction)
 
 
+def _depth_samples(P: np.ndarray, C: np.ndarray, depth_range: tuple[float, float], least: int,
+                   spacing_px: float) -> np.ndarray:
+    """Depths evenly in inverse depth over ``depth_range``, at least ``least``, as close as :func:`_sample_count`."""
+    near, far = depth_range
+    ends = C[:, None] + np.array([near, far])[None, :, None] * P[:, None, 2, :3]  # normalised: the unit axis
+    return 1.0 / np.linspace(1.0 / near, 1.0 / far, _sample_count(P, ends, least, spacing_px))
+
+
+def _height_samples(P: np.ndarray, C: np.ndarray, height_range: tuple[float, float], least: int,
+                    spacing_px: float) -> np.ndarray:
+    """World heights (z) evenly over ``height_range``, at least ``least``, as close as :func:`_sample_count`."""
+    axis = P[:, 2, :3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s = (np.array(height_range)[None, :] - C[:, 2:]) / axis[:, 2:]  # (F, 2) along the axis to each height
+    ends = C[:, None] + s[..., None] * axis[:, None]
+    return np.linspace(height_range[0], height_range[1], _sample_count(P, ends, least, spacing_px))
+
+
+def _sample_count(P: np.ndarray, ends: np.ndarray, least: int, spacing_px: float) -> int:
+    """At least ``least`` samples, and so many that the two extreme points ``ends[g]`` (F, 2, 3) of each frame's
+    range, carried to the next frame or the one after (a track seen once waits one frame), are at most
+    ``spacing_px`` apart in the image from one sample to the next."""
+    spans = [0.0]
+    for step in (1, 2):
+        g = np.arange(len(P) - step)
+        if not len(g):
+            continue
+        h = np.einsum("gij,gkj->gki", P[g + step, :, :3], ends[g]) + P[g + step, None, :, 3]
+        ahead = (h[..., 2] > 0).all(axis=1) & np.isfinite(h).all(axis=(1, 2))
+        px = h[ahead, :, :2] / h[ahead, :, 2:]
+        spans += np.linalg.norm(px[:, 0] - px[:, 1], axis=1).tolist()
+    return max(least, int(np.ceil(max(spans) / spacing_px)) + 1)
+
+
 def _predict_all(active: list[_Track], f: int, P: np.ndarray | None, C: np.ndarray | None,
-                 depths: np.ndarray | None) -> np.ndarray:
+                 depths: np.ndarray | None, heights: np.ndarray | None = None) -> np.ndarray:
     """(T, V, 4) predicted segments of the active tracks in frame ``f``.
 
     A track with a 3-D line is predicted by projecting it (its last
     observation's endpoints carried onto the line); one without, by carrying
-    its last observation to every depth of ``depths`` (V variants; the one
-    prediction repeated for the tracks with a line). Without camera matrices a
-    track is predicted where it was last seen.
+    its last observation to every depth of ``depths`` (both endpoints at one
+    depth: a line square to the view) and onto every horizontal plane at
+    ``heights`` (a line on a horizontal face, which a tilted camera sees
+    receding), V variants; the one prediction repeated for the tracks with a
+    line. Without camera matrices a track is predicted where it was last seen.
     """
     last = np.array([t.segs[-1] for t in active])
     if P is None:
@@ -194,6 +229,11 @@ def _predict_all(active: list[_Track], f: int, P: np.ndarray | None, C: np.ndarr
                    np.stack([last[:, 2], last[:, 3], np.ones(len(last))], 1)], axis=2)  # (T, 3, 2)
     rays = np.swapaxes(np.linalg.solve(P[g, :, :3], px), 1, 2)  # (T, 2, 3), depth 1 along each
     X = C[g][:, None, None] + depths[None, :, None, None] * rays[:, None]  # (T, V, 2, 3)
+    if heights is not None and len(heights):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s = (heights[None, :, None] - C[g][:, None, None, 2]) / rays[:, None, :, 2]  # (T, H, 2)
+        s = np.where(s > 0, s, np.nan)  # a plane behind the camera: no variant
+        X = np.concatenate([X, C[g][:, None, None] + s[..., None] * rays[:, None]], axis=1)
     for k, t in enumerate(active):
         if t.line is not None:
             point, direction = t.line
@@ -314,7 +354,8 @@ def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndar
 def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
                 depth_range: tuple[float, float] | None = None, max_angle_deg: float = 2.0,
                 max_distance_px: float = 2.0, overlap_margin_px: float = 10.0, max_gap: int = 4,
-                depth_samples: int = 15, polarity: bool = True) -> Tracks:
+                depth_samples: int = 15, height_range: tuple[float, float] | None = None,
+                polarity: bool = True) -> Tracks:
     """Track lines through a sequence, predicting each from the camera's known motion.
 
     Parameters
@@ -337,7 +378,15 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
         Frames a track is predicted over without an observation before it
         ends; a track observed once waits one frame only.
     depth_samples : int, optional
-        Depths tried, evenly in inverse depth, before a track's depth is known.
+        Depths tried, evenly in inverse depth, before a track's depth is known: at least these, and more
+        where the motion between frames carries a point from one depth to the next by more than half of
+        ``max_distance_px`` in the image (a wide step: between them the line's image would fit neither).
+    height_range : (float, float), optional
+        Lowest and highest world height (z) of horizontal faces the lines may lie on (a workpiece's plates
+        and tops); before a track's depth is known it is also carried onto horizontal planes across it, as
+        closely as the depths. A line at one depth is square to the view, which a tilted camera's lines
+        on a horizontal face are not: their ends recede, and carried at one depth, the line misses its
+        next image by more than ``max_distance_px``.
     polarity : bool, optional
         The segments run the way of their edge's polarity (the detector's:
         the darker side on the right). Of several lines that fit a track,
@@ -356,7 +405,7 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
     appearing after the first image), 3.1 (the epipolar test).
     """
     frames = _as_frames(segments)
-    C = depths = None
+    C = depths = heights = None
     if P is not None:
         P = _normalised(np.asarray(P, float).reshape(-1, 3, 4))
         if len(P) != len(frames):
@@ -365,7 +414,9 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
             raise ValueError(f"track_lines: give depth_range=(near, far) > 0 with the camera matrices, got "
                              f"{depth_range}")
         C = camera_centres(P)
-        depths = 1.0 / np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], max(depth_samples, 1))
+        depths = _depth_samples(P, C, depth_range, max(depth_samples, 1), max_distance_px / 2)
+        if height_range is not None:
+            heights = _height_samples(P, C, height_range, 2, max_distance_px / 2)
     tracks: list[_Track] = []
     for f, cur in enumerate(frames):
         # A line seen once and not again in the next frame is most likely noise: only tracks seen twice wait
@@ -381,7 +432,7 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
         active = [t for t in active if not t.closed]
         taken = np.full(len(cur), -1)
         if active and len(cur):
-            pred = _predict_all(active, f, P, C, depths)
+            pred = _predict_all(active, f, P, C, depths, heights)
             cost = _match_costs(pred, cur, max_angle_deg, max_distance_px, overlap_margin_px)
             # A track whose 3-D line is known predicts one place, one without it a range of depths: a line
             # that fits both goes to the first (a fit costs at most 2).
@@ -404,53 +455,3 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
             longest = members[np.argmax(np.linalg.norm(cur[members, 2:] - cur[members, :2], axis=1))]
             tracks.append(_Track(f, int(longest), _fit(cur[members]), len(members)))
     return _build([t.row for t in tracks], len(frames))
-
-
-# ---------------------------------------------------------------- neighbours that pull an observation
-
-
-def crowded_observations(tracks: Tracks, segments: Sequence[np.ndarray], *, reach_px: float,
-                         own_px: float = 2.0, max_angle_deg: float = 2.0, merged: bool = True) -> np.ndarray:
-    """(T, F) bool: where another line of the frame runs parallel to a track's observation, within ``reach_px``.
-
-    Two parallel edges closer than the blur can resolve pull each other's
-    detected position (their gradient ridges overlap), and the pull grows as
-    they near: on a sweep a drift that grows with the frame reads as depth,
-    while every plane still fits the line. A line of the frame is such a
-    neighbour when it runs within ``max_angle_deg`` of the observation, beside
-    part of it, farther than ``own_px`` from its line (nearer, it is a piece
-    of the observation itself, the tracker's collinearity) and no farther
-    than ``reach_px`` at both ends of the part beside it. A track's
-    observations between two crowded ones are crowded too, unless a line runs
-    beside them resolved (beyond the reach, within twice it). With ``merged``,
-    so is the view just before and just after a crowded run when no parallel
-    line lies beside it within twice the reach: a neighbour within reach in
-    one view does not leave twice that distance by the next, so it has merged
-    with the edge, closer than the detector resolves two lines, where it
-    pulls most.
-    """
-    frames = _as_frames(segments)
-    out = np.zeros(tracks.index.shape, bool)
-    alone = tracks.observed.copy()
-    for f, cand in enumerate(frames):
-        rows = np.flatnonzero(tracks.observed[:, f])
-        if not len(rows) or not len(cand):
-            continue
-        obs = tracks.segments[rows, f]
-        beside, ends = parallel_beside(obs, cand, max_angle_deg=max_angle_deg)
-        # Beside the observation, not a piece of it, and within the reach at both ends of the part beside it.
-        near, farthest = beside & (np.abs(ends).min(axis=-1) > own_px), np.abs(ends).max(axis=-1)
-        out[rows, f] = (near & (farthest <= reach_px)).any(axis=1)
-        alone[rows, f] = ~(near & (farthest <= 2 * reach_px)).any(axis=1)
-    # A neighbour seen in two frames is there in the frames between, detected or not (a faint edge comes and goes),
-    # unless a frame between shows a line resolved beside the observation (within twice the reach, not within
-    # it): then the two were not one neighbour held close, and that frame is clear.
-    seen = np.cumsum(out, axis=1)
-    out = (out | ((seen > 0) & (seen < seen[:, -1:]) & alone)) & tracks.observed
-    for t in np.flatnonzero(out.any(axis=1)) if merged else []:
-        fr = tracks.frames(t)
-        for order in (fr, fr[::-1]):  # the view after the run's last, and the one before its first
-            after = np.flatnonzero(out[t, order])[-1] + 1
-            if after < len(order) and alone[t, order[after]]:
-                out[t, order[after]] = True
-    return out

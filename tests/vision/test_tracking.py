@@ -94,6 +94,28 @@ def test_prediction_follows_a_fast_motion_the_boxes_lose():
     assert len(boxes) > 2 * len(_EDGES)
 
 
+def _look_at_origin(C):
+    z = -C / np.linalg.norm(C)
+    x = np.cross(z, [0.0, 1.0, 0.0])
+    x /= np.linalg.norm(x)
+    R = np.stack([x, np.cross(z, x), z])
+    return _K @ np.hstack([R, (-R @ C)[:, None]])
+
+
+def test_lines_on_horizontal_faces_are_tracked_through_an_arc_of_tilted_views():
+    # An arc about the origin, diagonally, tilting 25 degrees either way: the ends of lines on the plate
+    # (and on a top 80 mm up) recede, so carried at one depth their images miss the next frame's.
+    d = np.array([1.0, 1.0, 0.0]) / np.sqrt(2)
+    P = np.stack([_look_at_origin(1000.0 * (np.sin(t) * d + np.array([0.0, 0.0, np.cos(t)])))
+                  for t in np.radians(np.linspace(-25.0, 25.0, 10))])
+    lines = [np.array([[-150.0, 20.0, 0.0], [150.0, 20.0, 0.0]]), np.array([[-30.0, -150.0, 0.0], [-30.0, 150.0, 0.0]]),
+             np.array([[-150.0, 60.0, 80.0], [150.0, 60.0, 80.0]])]
+    frames = [np.array([_image(p, ends) for ends in lines]) for p in P]
+    tracks = track_lines(frames, P, depth_range=(800.0, 1200.0), height_range=(0.0, 80.0))
+    assert len(tracks) == len(lines) and tracks.observed.all()
+    assert len(track_lines(frames, P, depth_range=(800.0, 1200.0))) > len(lines)  # at one depth: broken up
+
+
 def test_track_lines_refuses_matrices_without_a_depth_range():
     P = _cameras(3)
     with pytest.raises(ValueError, match="depth_range"):
@@ -147,7 +169,7 @@ def _edge_with_a_neighbour(merged: bool | None, resolved_in: tuple[int, ...] = (
     frame 8; frame 1 has a second detection of edge 0 itself half a pixel off (the same edge, not a
     neighbour). Frames ``resolved_in`` have a line 9 px beside edge 0 too.
     """
-    from hephaestos.vision.tracking import crowded_observations
+    from hephaestos.vision.crowding import crowded_observations
 
     P = _cameras()
     frames = _frames(P)
