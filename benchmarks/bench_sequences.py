@@ -19,10 +19,16 @@ and last frames equal to the distance (``Trajectory.arc``: a ratio of baseline
 to distance of 1, the middle of seed 002's rule; the camera tilts up to 30
 degrees from the vertical, diagonally as the sweep moves).
 
-Three methods on the same renders:
+Four methods on the same renders:
 
 - ``ours``: ``hephaestos.surveys.sequence.survey_sequence`` (tracking predicted
-  from the motion, robust plane intersection, degeneracy flag);
+  from the motion, robust plane intersection, degeneracy flag; a seam but a
+  butt seam measured on its face where that is surer,
+  ``hephaestos.surveys.seams_on_faces``: its depth is then the model's face,
+  which the rendered part matches exactly, so its error is the error across the
+  seam in the face; the table counts those seams in brackets);
+- ``planes only``: the same tracks, every seam from the planes' intersection
+  alone (``on_faces=False``): the measure in depth;
 - ``seed``: the seed's endpoint-box tracker (2.7) with the seed's unfiltered
   plane intersection (every plane, no flag: ``robust=False``, no motion or
   uncertainty limit). Its box is 1.5 times the image motion between frames
@@ -223,19 +229,27 @@ def run_case(wp, cam, seed, trajectory):
     P = np.stack([c.P for c in ours.cameras])
     out = {"seconds": seconds, "visible": visible}
     lines_scored, _ = score(seq, ours.lines, ours.line_tracks, ours.tracks, truth, HEIGHT)
-    out["ours"] = lines_scored, survey_seam_errors(wp, ours.seams, HEIGHT)
+    out["ours"] = lines_scored, survey_seam_errors(wp, ours.seams, HEIGHT), _on_faces(ours.seams, visible)
+    # The same tracks, the seams from the planes' intersection alone (no seam measured on its face).
+    planes = survey_sequence([], cam, traj, workpiece=wp, segments=ours.segments, on_faces=False)
+    out["planes only"] = lines_scored, survey_seam_errors(wp, planes.seams, HEIGHT), 0
     # The seed: endpoint boxes on the same detected lines, every plane, no flag.
     box = 1.5 * _seed_motion_px(P, wp, cam, trajectory)
     boxes = track_endpoint_boxes(ours.segments, box=box)
     rows = np.flatnonzero(boxes.observed.sum(axis=1) >= MIN_FRAMES)
     seed_lines = [reconstruct_line(P[boxes.frames(t)], boxes.segments[t, boxes.frames(t)], robust=False,
                                    min_motion_angle_deg=0.0, max_relative_sigma=np.inf) for t in rows]
-    out["seed"] = score(seq, seed_lines, rows, boxes, truth, HEIGHT)
+    out["seed"] = (*score(seq, seed_lines, rows, boxes, truth, HEIGHT), 0)
     # cv2.triangulatePoints on our tracks' endpoints, reported as measured lines.
     tri = cv2_lines(P, ours.tracks, ours.line_tracks)
     tri_lines = [_Segment(x) for x in tri]
-    out["cv2"] = score(seq, tri_lines, ours.line_tracks, ours.tracks, truth, HEIGHT)
+    out["cv2"] = (*score(seq, tri_lines, ours.line_tracks, ours.tracks, truth, HEIGHT), 0)
     return out
+
+
+def _on_faces(seams, visible) -> int:
+    """How many of the visible seams were measured on their face (their depth the model's)."""
+    return sum(m.measured and bool(m.face) and m.seam in visible for m in seams)
 
 
 def _seed_motion_px(P, wp, cam, trajectory) -> float:
@@ -298,10 +312,11 @@ def _camera_rows(cname, cases) -> list[tuple]:
     """One table row per method: the cases of one camera summed."""
     rows = []
     seconds = float(np.median([case["seconds"] for case in cases]))
-    for m in ("ours", "seed", "cv2"):
-        a = {"seam": [], "visible": 0, "near": 0, "flag": 0, "bad": 0, "measured": 0, "false": 0}
+    for m in ("ours", "planes only", "seed", "cv2"):
+        a = {"seam": [], "visible": 0, "near": 0, "flag": 0, "bad": 0, "measured": 0, "false": 0, "faces": 0}
         for case in cases:
-            res, seam_err = case[m]
+            res, seam_err, faces = case[m]
+            a["faces"] += faces
             a["visible"] += len(case["visible"])
             a["seam"] += [seam_err[s] for s in case["visible"] if s in seam_err]
             a["near"] += res["near_motion"]
@@ -312,18 +327,18 @@ def _camera_rows(cname, cases) -> list[tuple]:
         e = np.asarray(a["seam"])
         med = float(np.median(e)) if len(e) else np.nan
         p95 = float(np.percentile(e, 95)) if len(e) else np.nan
-        rows.append((cname, m, len(e), a["visible"], med, p95, a["flag"], a["near"], a["bad"], a["measured"],
-                     a["false"], seconds))
+        rows.append((cname, m, len(e), a["faces"], a["visible"], med, p95, a["flag"], a["near"], a["bad"],
+                     a["measured"], a["false"], seconds))
     return rows
 
 
 def _print_table(rows) -> None:
-    print("| camera | method | seams measured / visible | median error (% of D) | 95th pct (% of D) | "
+    print("| camera | method | seams measured / visible (on a face) | median error (% of D) | 95th pct (% of D) | "
           "near-motion lines flagged | measured lines > 1 % | false lines measured | time 20 frames (s) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
-    for c, m, n, v, med, p95, fl, near, bad, meas, false, t in rows:
-        print(f"| {c} | {m} | {n} / {v} | {med:.3f} | {p95:.3f} | {fl} / {near} | {bad} / {meas} | {false} | "
-              f"{t:.2f} |")
+    for c, m, n, faces, v, med, p95, fl, near, bad, meas, false, t in rows:
+        print(f"| {c} | {m} | {n} / {v} ({faces}) | {med:.3f} | {p95:.3f} | {fl} / {near} | {bad} / {meas} | "
+              f"{false} | {t:.2f} |")
 
 
 def _ideal(cam):

@@ -65,7 +65,9 @@ def reconstruct(ctx, images, camera, trajectory, out, dxf, workpiece, tracker, d
     measured = sum(line["measurable"] for line in doc["lines"])
     summary = f"{out}: {len(doc['lines'])} lines, {measured} measured in depth"
     if wp is not None:
-        summary += f"; seams measured {sum(s['measured'] for s in doc['seams'])} of {len(doc['seams'])}"
+        on_face = sum(bool(s["face"]) for s in doc["seams"] if s["measured"])
+        summary += (f"; seams measured {sum(s['measured'] for s in doc['seams'])} of {len(doc['seams'])}"
+                    f" ({on_face} on their face)")
     try:
         with write_together():  # the JSON and the DXF, both or neither
             write_atomic(out, json.dumps(doc, indent=1) + "\n")

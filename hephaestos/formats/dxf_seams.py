@@ -19,13 +19,16 @@ sequence). The layout, so that a CAD program shows it and a program reads it:
   id (1071), the confidence (1040, only where known), and the strings
   (1000) ``class=seam|measured``, ``type=<seam type>``, ``seam=<code>``,
   ``parts=<code,code>``, ``workpiece=<code>``, ``sigma_mm=<mm>`` (the
-  standard deviation of the line's position; empty when not known) and
-  ``degenerate=0|1`` (1: its depth is not determined by the views).
+  standard deviation of the line's position; empty when not known),
+  ``degenerate=0|1`` (1: its depth is not determined by the views) and
+  ``depth=views|face`` (where its depth comes from: the views of a sequence,
+  or the model's face the seam lies on, onto which its image lines were
+  back-projected; empty when not stated).
 - The header property ``HEPHAESTOS_CONTENT`` is ``seams3d``: what the file is,
   so that ``hephaestos db import`` (which reads workpiece drawings) can say so.
 
 :func:`load_seams_dxf` reads the lines back (also files written before
-``class``, ``type``, ``sigma_mm`` and ``degenerate`` were added).
+``class``, ``type``, ``sigma_mm``, ``degenerate`` and ``depth`` were added).
 """
 
 from __future__ import annotations
@@ -75,6 +78,9 @@ class DxfSeam:
         Standard deviation of the line's position (mm); NaN when not known.
     degenerate : bool
         True when the views do not determine the line's depth.
+    depth : str
+        Where its depth comes from: ``views`` (a sequence's planes), ``face`` (the model's face it lies on);
+        empty when not stated.
     line_class : str
         ``seam``, or a key of :data:`LINE_LAYERS`.
     """
@@ -90,6 +96,7 @@ class DxfSeam:
     sigma_mm: float = math.nan
     degenerate: bool = False
     line_class: str = "seam"
+    depth: str = ""
 
     @property
     def layer(self) -> str:
@@ -102,9 +109,11 @@ class DxfSeam:
 def _from_hypothesis(h: Hypothesis) -> DxfSeam:
     x1, y1, z1, x2, y2, z2 = (float(v) for v in h.world_segment_mm)
     sigma = h.measures.get("sigma_mm")
+    # a hypothesis' world segment is back-projected onto the seam's face unless a sequence's views measured it
+    on_face = h.measures.get("on_face", 1.0)
     return DxfSeam(id=h.id, kind=h.kind, seam=h.seam, parts=list(h.parts), workpiece=h.workpiece,
                    confidence=float(h.confidence), start=(x1, y1, z1), end=(x2, y2, z2),
-                   sigma_mm=math.nan if sigma is None else float(sigma))
+                   sigma_mm=math.nan if sigma is None else float(sigma), depth="face" if on_face else "views")
 
 
 def save_seams_dxf(path: str | os.PathLike[str], hypotheses: list[Hypothesis], lines: Iterable[DxfSeam] = (),
@@ -172,7 +181,8 @@ def _xdata(item: DxfSeam) -> list[tuple[int, object]]:
     sigma = repr(float(item.sigma_mm)) if math.isfinite(item.sigma_mm) else ""
     return tags + [(1000, f"{key}={value}") for key, value in (
         ("class", item.line_class), ("type", item.kind), ("seam", item.seam or ""), ("parts", ",".join(item.parts)),
-        ("workpiece", item.workpiece or ""), ("sigma_mm", sigma), ("degenerate", int(item.degenerate)))]
+        ("workpiece", item.workpiece or ""), ("sigma_mm", sigma), ("degenerate", int(item.degenerate)),
+        ("depth", item.depth))]
 
 
 def load_seams_dxf(path: str | os.PathLike[str], *, other_lines: bool = False) -> list[DxfSeam]:
@@ -215,6 +225,7 @@ def _seam_of(name: str, entity) -> DxfSeam:
         parts=[p for p in strings["parts"].split(",") if p], workpiece=strings["workpiece"] or None,
         confidence=float(reals[0]) if reals else math.nan, start=tuple(entity.dxf.start), end=tuple(entity.dxf.end),
         sigma_mm=sigma, degenerate=strings.get("degenerate", "0") == "1", line_class=line_class,
+        depth=strings.get("depth", ""),
     )
 
 

@@ -41,6 +41,12 @@ class MeasuredSeam:
         Standard deviation of the matched line's position (mm).
     track : int
         Row of the matched track in :attr:`hephaestos.surveys.sequence.SequenceSurvey.tracks`; -1 when none.
+    face : str
+        The part on whose face the seam was measured (:mod:`hephaestos.surveys.seams_on_faces`: its depth the
+        model's); empty when measured by the planes' intersection alone.
+    height_mm, sigma_height_mm : float
+        Measured on a face: the line's height above the face that the frames' parallax gives, and its standard
+        deviation; NaN otherwise.
     """
 
     seam: str
@@ -49,6 +55,9 @@ class MeasuredSeam:
     deviation_mm: float
     sigma_mm: float
     track: int
+    face: str = ""
+    height_mm: float = np.nan
+    sigma_height_mm: float = np.nan
 
 
 

@@ -31,6 +31,7 @@ from hephaestos.geometry.frames import CROWD_REACH_PX
 from hephaestos.geometry.lines3d import Line3D, reconstruct_line
 from hephaestos.models import Hypothesis
 from hephaestos.surveys.seams3d import MeasuredSeam, gap_centres, match_seams
+from hephaestos.surveys.seams_on_faces import measure_on_faces, prefer_on_face
 from hephaestos.vision.pipeline import detect_image
 from hephaestos.vision.subpixel import refine_segments
 from hephaestos.vision.crowding import crowded_observations
@@ -137,7 +138,7 @@ def _depth_range(cameras: list[PinholeCamera], workpiece: Workpiece | None) -> t
 def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *, workpiece: Workpiece | None = None,
                     tracker: str = "motion", robust: bool = True, min_frames: int = 4, box_px: float = 5.0,
                     seam_match_mm: float = 8.0, seam_angle_deg: float = 5.0, detection: dict | None = None,
-                    segments: list[np.ndarray] | None = None) -> SequenceSurvey:
+                    segments: list[np.ndarray] | None = None, on_faces: bool = True) -> SequenceSurvey:
     """Measure lines, and the workpiece's seams, in 3-D from an image sequence along a trajectory.
 
     Parameters
@@ -162,6 +163,9 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
         Options of :func:`detect_sequence`.
     segments : list of (M_f, 4) arrays, optional
         The lines of each frame already detected (ideal pixels); then ``images`` is not read.
+    on_faces : bool, optional
+        Also measure each seam (but a butt seam) on its face (:mod:`hephaestos.surveys.seams_on_faces`), and
+        take that where it is surer (False: from the planes' intersection alone).
 
     Returns
     -------
@@ -219,6 +223,10 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
                               max_mm=seam_match_mm, max_angle_deg=seam_angle_deg)
         seams = match_seams(workpiece, lines, rows, max_mm=seam_match_mm, max_angle_deg=seam_angle_deg,
                             centres=centres, pair_lines=whole)
+        if on_faces:
+            faces = measure_on_faces(workpiece, tracks.segments, tracks.observed & ~crowded, P,
+                                     min_frames=min_frames, max_mm=seam_match_mm, max_angle_deg=seam_angle_deg)
+            seams = prefer_on_face(seams, faces)
     return SequenceSurvey(lines, rows, tracks, segments, cameras, seams, seconds, crowded)
 
 
@@ -239,7 +247,9 @@ def seam_hypotheses(result: SequenceSurvey, workpiece: Workpiece) -> list[Hypoth
             id=len(out) + 1, kind=rec.type.value, refers_to="seam", workpiece=workpiece.code, seam=m.seam,
             seam_type=rec.type.value, parts=list(rec.parts), confidence=conf, status="confirmed",
             world_segment_mm=[float(v) for v in m.endpoints.reshape(-1)],
-            measures={"deviation_mm": m.deviation_mm, "sigma_mm": m.sigma_mm, "track": float(m.track)},
+            measures={"deviation_mm": m.deviation_mm, "sigma_mm": m.sigma_mm, "track": float(m.track),
+                      "on_face": float(bool(m.face)), **({"height_mm": m.height_mm,
+                                                         "sigma_height_mm": m.sigma_height_mm} if m.face else {})},
         ))
     return out
 
@@ -258,7 +268,7 @@ def save_seams3d_dxf(path: str | os.PathLike[str], result: SequenceSurvey, workp
     seam_tracks = {m.track for m in result.seams if m.measured}
     others = [DxfSeam(id=int(t), kind="", seam=None, parts=[], workpiece=workpiece.code, confidence=np.nan,
                       start=tuple(float(v) for v in ln.endpoints[0]), end=tuple(float(v) for v in ln.endpoints[1]),
-                      sigma_mm=float(ln.sigma), line_class="measured")
+                      sigma_mm=float(ln.sigma), line_class="measured", depth="views")
               for ln, t in zip(result.lines, result.line_tracks) if ln.measurable and int(t) not in seam_tracks]
     not_measurable = sum(not ln.measurable for ln in result.lines)
     return save_seams_dxf(path, seam_hypotheses(result, workpiece), others, not_measurable=not_measurable)
@@ -285,6 +295,8 @@ def lines3d_document(result: SequenceSurvey) -> dict:
 
     lines = [line_entry(ln, t) for ln, t in zip(result.lines, result.line_tracks)]
     seams = [{"seam": m.seam, "measured": m.measured, "endpoints_mm": pts(m.endpoints),
-              "deviation_mm": num(m.deviation_mm), "sigma_mm": num(m.sigma_mm), "track": m.track} for m in result.seams]
+              "deviation_mm": num(m.deviation_mm), "sigma_mm": num(m.sigma_mm), "track": m.track,
+              "face": m.face or None, "height_mm": num(m.height_mm), "sigma_height_mm": num(m.sigma_height_mm)}
+             for m in result.seams]
     seconds = {k: round(v, 4) for k, v in result.seconds.items()}
     return {"lines": lines, "seams": seams, "frames": len(result.cameras), "seconds": seconds}

@@ -80,10 +80,12 @@ def test_the_layout_a_cad_program_and_the_robot_program_generator_read(tmp_path)
     assert by_layer.keys() == {"SEAM-FILLET", "LINES-MEASURED"}
     assert [(c, v) for c, v in by_layer["SEAM-FILLET"].get_xdata(APPID)] == [
         (1071, 1), (1040, 0.25), (1000, "class=seam"), (1000, "type=fillet"), (1000, "seam=F1"),
-        (1000, "parts=S1,G1"), (1000, "workpiece=WP-X"), (1000, "sigma_mm=0.7"), (1000, "degenerate=0")]
+        (1000, "parts=S1,G1"), (1000, "workpiece=WP-X"), (1000, "sigma_mm=0.7"), (1000, "degenerate=0"),
+        (1000, "depth=face")]
     assert not any(c == 1040 for c, _ in by_layer["LINES-MEASURED"].get_xdata(APPID))  # confidence not known
     [read_seam] = load_seams_dxf(path)
-    assert (read_seam.sigma_mm, read_seam.degenerate, read_seam.line_class) == (0.7, False, "seam")
+    assert (read_seam.sigma_mm, read_seam.degenerate, read_seam.line_class, read_seam.depth) == (
+        0.7, False, "seam", "face")
     read_seam, read_edge = load_seams_dxf(path, other_lines=True)
     assert (read_edge.id, read_edge.layer, read_edge.sigma_mm, read_edge.start, read_edge.end) == (
         22, "LINES-MEASURED", 1.5, edge.start, edge.end)
@@ -98,7 +100,7 @@ def test_a_seams_dxf_of_the_first_layout_still_reads(tmp_path):
     doc.saveas(tmp_path / "old.dxf")
     [seam] = load_seams_dxf(tmp_path / "old.dxf")
     assert (seam.id, seam.kind, seam.seam, seam.parts, seam.confidence) == (4, "butt", "B1", ["P1", "P2"], 0.5)
-    assert math.isnan(seam.sigma_mm) and not seam.degenerate
+    assert math.isnan(seam.sigma_mm) and not seam.degenerate and seam.depth == ""
 
 
 def test_bad_lines_are_refused_and_nothing_is_written(tmp_path):

@@ -67,16 +67,19 @@ def test_a_seam_off_the_model_is_measured_with_its_deviation():
 
 def test_an_arc_about_the_seam_measures_it_more_surely_than_a_sweep():
     # Seed 002 (3.6): a baseline of 1/3 to 3 distances; an arc that keeps looking at the seam reaches 1.
+    # The planes' intersection alone: on its face (tests/surveys/test_seams_on_faces.py) the seam is measured
+    # to the edge floor from either.
     arc = Trajectory.arc("a", (300.0, 100.0, 0.0), distance=1000.0, baseline=1000.0, frames=6,
                          direction=(0.0, 1.0, 0.0), precision_mm=0.1)
     seq = render_sequence(_WP, _CAM, arc, seed=3, jitter_mm=None, supersample=2)
-    f1 = next(s for s in survey_sequence(seq.images, _CAM, arc, workpiece=_WP, min_frames=4).seams if s.seam == "F1")
+    f1 = next(s for s in survey_sequence(seq.images, _CAM, arc, workpiece=_WP, min_frames=4, on_faces=False).seams
+              if s.seam == "F1")
     assert f1.measured and f1.deviation_mm < 1.0
     assert np.abs(f1.endpoints[:, 2]).max() < 2.0 and np.abs(f1.endpoints[:, 1] - 295.0).max() < 1.5
     sweep = _sweep((300.0, 100.0), (0.0, 38.0))
     seq = render_sequence(_WP, _CAM, sweep, seed=3, jitter_mm=None, supersample=2)
-    swept = next(s for s in survey_sequence(seq.images, _CAM, sweep, workpiece=_WP, min_frames=4).seams
-                 if s.seam == "F1")
+    swept = next(s for s in survey_sequence(seq.images, _CAM, sweep, workpiece=_WP, min_frames=4,
+                                            on_faces=False).seams if s.seam == "F1")
     assert f1.sigma_mm < swept.sigma_mm / 2
 
 
