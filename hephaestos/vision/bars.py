@@ -118,12 +118,12 @@ def bar_sides(
     side = _moved(fit.endpoints[owner], offset)
     stride = parameters["nfa_spacing"] if clear else 1.0  # the clear scene's z-scores from independent samples only
     bar = _snr_along(gradient, side, parameters["nfa_spacing"], stride) >= DEFAULT_BAR_SNR * gradient_noise
-    offset, owner = offset[bar], owner[bar]
+    offset, owner, lines = offset[bar], owner[bar], side[bar]
     moved = fit.endpoints.copy()
     if not clear:
         move, offset = _on_edges(profile, owner, offset, gradient_noise)
         moved[owner] += np.tile(move[:, None] * segment_frames(fit.endpoints[owner])[2], 2)
-    lines = _moved(fit.endpoints[owner], offset)
+        lines = _moved(fit.endpoints[owner], offset)
     pixels, labels, n, runs = (_clear_side_pixels if clear else _side_pixels)(lines, taken, found, gradient, parameters)
     values = gradient_at(grey, pixels.x, pixels.y)
     weights = np.square(values[3], dtype=np.float64) if parameters["weighted_fit"] else None
@@ -400,20 +400,20 @@ def _runs(
     span = 2.0 * float(np.abs(along).max()) + 1.0
     order = np.argsort(line * span + along)
     line, index, along = line[order], index[order], along[order]
-    start = np.r_[True, (line[1:] != line[:-1]) | (np.diff(along) > _GAP)]
+    start = np.concatenate(([True], (line[1:] != line[:-1]) | (np.diff(along) > _GAP)))
     run = np.cumsum(start) - 1
     counts = np.bincount(run, minlength=int(start.sum()))
     alive = counts >= parameters["min_region_pixels"]
-    renumber = np.r_[0, np.cumsum(alive)] * np.r_[0, alive]
+    renumber = np.concatenate(([0], np.cumsum(alive))) * np.concatenate(([0], alive))
     labels = renumber[run + 1]
     on = labels > 0
     n = int(alive.sum())
     first = np.flatnonzero(start)[alive]
-    last = np.r_[np.flatnonzero(start)[1:] - 1, len(line) - 1][alive]
+    last = np.concatenate((np.flatnonzero(start)[1:] - 1, [len(line) - 1]))[alive]
     reach = 0.5 + parameters["end_extension"]
     k = line[first]
     lo, hi = along[first] - reach, along[last] + reach
-    runs = np.c_[lines[k, :2] + lo[:, None] * unit[k], lines[k, :2] + hi[:, None] * unit[k]]
+    runs = np.concatenate((lines[k, :2] + lo[:, None] * unit[k], lines[k, :2] + hi[:, None] * unit[k]), axis=1)
     # Raster order, as the fit and the merge with the other regions expect.
     index, labels = index[on], labels[on]
     order = np.argsort(index, kind="stable")

@@ -461,22 +461,22 @@ def merge_regions(
     first: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
     second: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
 ) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]]:
-    """Two labelled pixel lists (labels already in the final ids) as one, in raster order.
+    """Two labelled pixel lists, each in raster order (labels already in the final ids), as one, in raster order.
 
     The first list's pixels of no region (label 0) are left out: a pixel of
     the second may be one of them.
     """
     (p1, l1, v1), (p2, l2, v2) = first, second
     own = l1 > 0
-    index = np.concatenate([p1.index[own], p2.index])
-    order = np.argsort(index, kind="stable")
-    pixels = ActivePixels(
-        index=index[order], x=np.concatenate([p1.x[own], p2.x])[order],
-        y=np.concatenate([p1.y[own], p2.y])[order], shape=p1.shape,
-    )
-    labels = np.concatenate([l1[own], l2])[order]
-    values = tuple(np.concatenate([a[own], b])[order] for a, b in zip(v1, v2))
-    return pixels, labels, values
+    # A merge, in a stable sort's order at less cost: the second's pixels after the first's up to their index.
+    at = np.searchsorted(p1.index[own], p2.index, side="right") + np.arange(len(p2.index))
+    of_first = np.ones(int(own.sum()) + len(at), bool)
+    of_first[at] = False
+    firsts, seconds = (p1.index, p1.x, p1.y, l1, *v1), (p2.index, p2.x, p2.y, l2, *v2)
+    index, x, y, labels, *values = (np.empty(len(of_first), np.result_type(a, b)) for a, b in zip(firsts, seconds))
+    for merged, a, b in zip((index, x, y, labels, *values), firsts, seconds):
+        merged[of_first], merged[at] = a[own], b
+    return ActivePixels(index=index, x=x, y=y, shape=p1.shape), labels, tuple(values)
 
 
 def add_coarse_regions(
