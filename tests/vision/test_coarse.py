@@ -188,6 +188,31 @@ def test_merge_regions_keeps_raster_order_and_drops_unlabelled_pixels():
     np.testing.assert_array_equal(merged[0], [0, 5, 6, 9])
 
 
+def test_merge_regions_gives_the_order_of_a_stable_sort_of_both_lists():
+    # Two raster-ordered lists with shared indices (the first's unlabelled pixels among them): the merge
+    # must give what a stable sort of the labelled first pixels followed by the second gives.
+    rng = np.random.default_rng(3)
+    shape = (32, 32)
+    lists = [np.sort(rng.choice(shape[0] * shape[1], size, replace=False)) for size in (300, 80)]
+    lists[1][:10] = lists[0][:10]  # the same pixels in both, labelled or not in the first
+    lists[1].sort()
+    first, second = (ActivePixels(index=i, x=(i % 32).astype(float), y=(i // 32).astype(float), shape=shape)
+                     for i in lists)
+    first_labels = rng.integers(0, 4, 300).astype(np.int32)
+    second_labels = rng.integers(5, 9, 80)
+    values = lambda p: (rng.normal(size=len(p.index)).astype(np.float32), rng.normal(size=len(p.index)).astype(np.float32))
+    v1, v2 = values(first), values(second)
+    pixels, labels, merged = merge_regions((first, first_labels, v1), (second, second_labels, v2))
+    own = first_labels > 0
+    order = np.argsort(np.concatenate([first.index[own], second.index]), kind="stable")
+    for got, a, b in [(pixels.index, first.index, second.index), (pixels.x, first.x, second.x),
+                      (pixels.y, first.y, second.y), (labels, first_labels, second_labels),
+                      *zip(merged, v1, v2)]:
+        expected = np.concatenate([a[own], b])[order]
+        assert got.dtype == expected.dtype
+        np.testing.assert_array_equal(got, expected)
+
+
 @pytest.mark.parametrize("shape", [(3, 3), (5, 9), (6, 6), (7, 3), (65, 33)])
 def test_coarse_pass_on_small_and_odd_images(shape):
     grey = np.random.default_rng(0).normal(100.0, 10.0, shape).astype(np.float32)
