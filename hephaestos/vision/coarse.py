@@ -36,6 +36,7 @@ import numpy as np
 
 from hephaestos.geometry import segment_frames
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
+from hephaestos.vision._pixel_lists import merge_regions
 from hephaestos.vision.gradient import Gradient, gradient_at, magnitude_rank
 from hephaestos.vision.regions import ActivePixels
 from hephaestos.vision.significance import line_significance
@@ -455,28 +456,6 @@ def found_edges(gradient: Gradient, pixels: ActivePixels, labels: np.ndarray, fi
         spacing=parameters["nfa_spacing"],
     )["log10_nfa"] < 0
     return taken, pixels.image(np.r_[False, significant][labels], dtype=bool)
-
-
-def merge_regions(
-    first: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
-    second: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
-) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]]:
-    """Two labelled pixel lists, each in raster order (labels already in the final ids), as one, in raster order.
-
-    The first list's pixels of no region (label 0) are left out: a pixel of
-    the second may be one of them.
-    """
-    (p1, l1, v1), (p2, l2, v2) = first, second
-    own = l1 > 0
-    # A merge, in a stable sort's order at less cost: the second's pixels after the first's up to their index.
-    at = np.searchsorted(p1.index[own], p2.index, side="right") + np.arange(len(p2.index))
-    of_first = np.ones(int(own.sum()) + len(at), bool)
-    of_first[at] = False
-    firsts, seconds = (p1.index, p1.x, p1.y, l1, *v1), (p2.index, p2.x, p2.y, l2, *v2)
-    index, x, y, labels, *values = (np.empty(len(of_first), np.result_type(a, b)) for a, b in zip(firsts, seconds))
-    for merged, a, b in zip((index, x, y, labels, *values), firsts, seconds):
-        merged[of_first], merged[at] = a[own], b
-    return ActivePixels(index=index, x=x, y=y, shape=p1.shape), labels, tuple(values)
 
 
 def add_coarse_regions(

@@ -188,18 +188,20 @@ def test_merge_regions_keeps_raster_order_and_drops_unlabelled_pixels():
     np.testing.assert_array_equal(merged[0], [0, 5, 6, 9])
 
 
-def test_merge_regions_gives_the_order_of_a_stable_sort_of_both_lists():
+@pytest.mark.parametrize("sizes", [(300, 80), (300, 0), (0, 80), (40, 300)])
+def test_merge_regions_gives_the_order_of_a_stable_sort_of_both_lists(sizes):
     # Two raster-ordered lists with shared indices (the first's unlabelled pixels among them): the merge
     # must give what a stable sort of the labelled first pixels followed by the second gives.
     rng = np.random.default_rng(3)
     shape = (32, 32)
-    lists = [np.sort(rng.choice(shape[0] * shape[1], size, replace=False)) for size in (300, 80)]
-    lists[1][:10] = lists[0][:10]  # the same pixels in both, labelled or not in the first
+    lists = [np.sort(rng.choice(shape[0] * shape[1], size, replace=False)) for size in sizes]
+    shared = min(sizes + (10,))
+    lists[1][:shared] = lists[0][:shared]  # the same pixels in both, labelled or not in the first
     lists[1].sort()
     first, second = (ActivePixels(index=i, x=(i % 32).astype(float), y=(i // 32).astype(float), shape=shape)
                      for i in lists)
-    first_labels = rng.integers(0, 4, 300).astype(np.int32)
-    second_labels = rng.integers(5, 9, 80)
+    first_labels = rng.integers(0, 4, sizes[0]).astype(np.int32)
+    second_labels = rng.integers(5, 9, sizes[1])
     values = lambda p: (rng.normal(size=len(p.index)).astype(np.float32), rng.normal(size=len(p.index)).astype(np.float32))
     v1, v2 = values(first), values(second)
     pixels, labels, merged = merge_regions((first, first_labels, v1), (second, second_labels, v2))
