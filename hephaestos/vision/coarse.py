@@ -36,6 +36,7 @@ import numpy as np
 
 from hephaestos.geometry import segment_frames
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels
+from hephaestos.vision._pixel_lists import merge_regions
 from hephaestos.vision.gradient import Gradient, gradient_at, magnitude_rank
 from hephaestos.vision.regions import ActivePixels
 from hephaestos.vision.significance import line_significance
@@ -455,28 +456,6 @@ def found_edges(gradient: Gradient, pixels: ActivePixels, labels: np.ndarray, fi
         spacing=parameters["nfa_spacing"],
     )["log10_nfa"] < 0
     return taken, pixels.image(np.r_[False, significant][labels], dtype=bool)
-
-
-def merge_regions(
-    first: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
-    second: tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]],
-) -> tuple[ActivePixels, np.ndarray, tuple[np.ndarray, ...]]:
-    """Two labelled pixel lists (labels already in the final ids) as one, in raster order.
-
-    The first list's pixels of no region (label 0) are left out: a pixel of
-    the second may be one of them.
-    """
-    (p1, l1, v1), (p2, l2, v2) = first, second
-    own = l1 > 0
-    index = np.concatenate([p1.index[own], p2.index])
-    order = np.argsort(index, kind="stable")
-    pixels = ActivePixels(
-        index=index[order], x=np.concatenate([p1.x[own], p2.x])[order],
-        y=np.concatenate([p1.y[own], p2.y])[order], shape=p1.shape,
-    )
-    labels = np.concatenate([l1[own], l2])[order]
-    values = tuple(np.concatenate([a[own], b])[order] for a, b in zip(v1, v2))
-    return pixels, labels, values
 
 
 def add_coarse_regions(
