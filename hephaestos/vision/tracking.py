@@ -246,6 +246,36 @@ def _predict_all(active: list[_Track], f: int, P: np.ndarray | None, C: np.ndarr
     return (h[..., :2] / h[..., 2:3]).reshape(len(active), -1, 4)
 
 
+def _track_costs(active: list[_Track], f: int, cur: np.ndarray, P: np.ndarray | None, C: np.ndarray | None,
+                 depths: np.ndarray | None, heights: np.ndarray | None, max_angle: float, max_dist: float,
+                 margin: float) -> np.ndarray:
+    """(T, M) cost of each of the frame's lines ``cur`` for each active track (:func:`_match_costs`).
+
+    A track whose 3-D line is known predicts one place, one without it a range of depths and heights (its
+    variants, predicted for those tracks alone): a line that fits both goes to the first (a fit costs at
+    most 2).
+    """
+    lined = np.array([t.line is not None for t in active])
+    cost = np.full((len(active), len(cur)), np.inf)
+    if lined.any():
+        group = [t for t, s in zip(active, lined) if s]
+        cost[lined] = _match_costs(_predict_all(group, f, P, C, None if depths is None else depths[:1]), cur,
+                                   max_angle, max_dist, margin)
+    if (~lined).any():
+        rows = np.flatnonzero(~lined)
+        pred = _predict_all([active[r] for r in rows], f, P, C, depths, heights)  # (U, V, 4)
+        # A fit lies within max_dist of a variant's line and overlaps its extent within the margin, so inside
+        # the box of all its variants grown by both: only the pairs whose boxes meet are costed.
+        reach = max_dist + margin
+        ends = pred.reshape(len(rows), -1, 2)
+        low, high = np.fmin.reduce(ends, axis=1) - reach, np.fmax.reduce(ends, axis=1) + reach  # NaN: none
+        c_low, c_high = np.minimum(cur[:, :2], cur[:, 2:]), np.maximum(cur[:, :2], cur[:, 2:])
+        meet = ((c_high[None] >= low[:, None]) & (c_low[None] <= high[:, None])).all(axis=-1)
+        i, m = np.nonzero(meet)
+        cost[rows[i], m] = _pair_costs(pred[i], cur[m], max_angle, max_dist, margin) + 2.0
+    return cost
+
+
 def _fit(pieces: np.ndarray) -> np.ndarray:
     """One segment through the endpoints of collinear pieces (length-weighted principal direction)."""
     if len(pieces) == 1:
@@ -265,27 +295,35 @@ def _fit(pieces: np.ndarray) -> np.ndarray:
 def _match_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
                  margin: float) -> np.ndarray:
     """(T, M) cost of each candidate against each track's predictions (min over variants); inf when none fits."""
-    a0, a1 = pred[..., :2], pred[..., 2:]  # (T, V, 2)
-    d = a1 - a0
+    return _variant_costs(pred[:, None], cand[None, :, None], max_angle, max_dist, margin).min(axis=-1)
+
+
+def _pair_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
+                margin: float) -> np.ndarray:
+    """(N,) cost of candidate ``cand[k]`` (N, 4) against the predictions ``pred[k]`` (N, V, 4), min over variants."""
+    return _variant_costs(pred, cand[:, None], max_angle, max_dist, margin).min(axis=-1)
+
+
+def _variant_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
+                   margin: float) -> np.ndarray:
+    """The cost of candidates ``cand`` (..., 4) against predicted segments ``pred`` (..., 4), broadcast: the
+    distance and angle from the predicted line, each over its limit, where both are within them and the
+    candidate overlaps the predicted extent (within ``margin``); inf elsewhere."""
+    a0 = pred[..., :2]
+    d = pred[..., 2:] - a0
     length = np.linalg.norm(d, axis=-1)
     u = d / np.maximum(length, 1e-9)[..., None]
     n = np.stack([-u[..., 1], u[..., 0]], axis=-1)
-    c0, c1 = cand[:, :2], cand[:, 2:]
+    c0, c1 = cand[..., :2], cand[..., 2:]
     cd = c1 - c0
-    clen = np.linalg.norm(cd, axis=1)
-    cu = cd / np.maximum(clen, 1e-9)[:, None]
-    cos = np.abs(np.einsum("tvi,mi->tvm", u, cu))
-    angle = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
-    e0 = np.einsum("tvi,tvmi->tvm", n, c0[None, None] - a0[:, :, None])
-    e1 = np.einsum("tvi,tvmi->tvm", n, c1[None, None] - a0[:, :, None])
-    dist = np.maximum(np.abs(e0), np.abs(e1))
-    s0 = np.einsum("tvi,tvmi->tvm", u, c0[None, None] - a0[:, :, None])
-    s1 = np.einsum("tvi,tvmi->tvm", u, c1[None, None] - a0[:, :, None])
-    lo, hi = np.minimum(s0, s1), np.maximum(s0, s1)
-    overlap = (hi >= -margin) & (lo <= length[..., None] + margin)
+    cu = cd / np.maximum(np.linalg.norm(cd, axis=-1), 1e-9)[..., None]
+    angle = np.degrees(np.arccos(np.clip(np.abs((u * cu).sum(axis=-1)), 0.0, 1.0)))
+    w0, w1 = c0 - a0, c1 - a0
+    dist = np.maximum(np.abs((n * w0).sum(axis=-1)), np.abs((n * w1).sum(axis=-1)))
+    s0, s1 = (u * w0).sum(axis=-1), (u * w1).sum(axis=-1)
+    overlap = (np.maximum(s0, s1) >= -margin) & (np.minimum(s0, s1) <= length + margin)
     ok = (angle <= max_angle) & (dist <= max_dist) & overlap
-    cost = np.where(ok, dist / max_dist + angle / max_angle, np.inf)
-    return cost.min(axis=1)
+    return np.where(ok, dist / max_dist + angle / max_angle, np.inf)
 
 
 def _line_distance(P: np.ndarray, lines: list[tuple[np.ndarray, np.ndarray]], segs: np.ndarray) -> np.ndarray:
@@ -309,7 +347,7 @@ def _ambiguous(lined: list[_Track], f: int, P: np.ndarray, C: np.ndarray, depths
     are of distinct lines when either's first observation lies off the other's image (beyond the tolerance); a
     line found again by a second track after the first lost it is not distinct from itself.
     """
-    pred = _predict_all(lined, f, P, C, depths)[:, 0]
+    pred = _predict_all(lined, f, P, C, depths[:1])[:, 0]
     cost = _match_costs(pred[:, None], pred, max_angle, max_dist, margin)
     near = np.isfinite(cost) & np.isfinite(cost.T)
     first = np.array([t.frames[0] for t in lined])
@@ -432,11 +470,8 @@ def track_lines(segments: Sequence[np.ndarray], P: np.ndarray | None = None, *,
         active = [t for t in active if not t.closed]
         taken = np.full(len(cur), -1)
         if active and len(cur):
-            pred = _predict_all(active, f, P, C, depths, heights)
-            cost = _match_costs(pred, cur, max_angle_deg, max_distance_px, overlap_margin_px)
-            # A track whose 3-D line is known predicts one place, one without it a range of depths: a line
-            # that fits both goes to the first (a fit costs at most 2).
-            cost[[t.line is None for t in active]] += 2.0
+            cost = _track_costs(active, f, cur, P, C, depths, heights, max_angle_deg, max_distance_px,
+                                overlap_margin_px)
             best = np.argmin(cost, axis=0)
             ok = np.isfinite(cost[best, np.arange(len(cur))])
             taken[ok] = best[ok]
