@@ -55,6 +55,8 @@ _SOME_OUTLINE = 0.1  # a white shows its contrast along at least this much of it
 _MIN_FILL = MatchCriteria().min_fill  # below it a blob about the model's size is holed or ragged
 _MIN_PART = 0.25  # a piece whose whole outline is fitted is at least this much of the model's area
 _JUDGED = 0.5  # the contrast is judged at least at this fraction of the points round an ellipse
+_MAX_TRIMMED = 2.0  # a blob is cut to the model's ellipse when the ellipse may be at least half of it
+_THIN = 0.75  # outside a white's ellipse, a part of inscribed radius under this of its b is a line's stub
 _BLUR_MARGIN = 0.5  # px the contrast reads stand beyond the fit's step: half the ratio image's smoothing sigma
 
 
@@ -164,17 +166,21 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
     of the model's). The pothole's own outline is most of the blob's: the
     model's ellipse is fitted to it as in :func:`complete_in_shadow`
     (the shape the camera's, the centre voted by the outline away from
-    shadows' edges) and kept when the blob covers it (but for the size
-    tolerance of its area), at most the tolerance of the blob lies outside
-    it, and the white's contrast shows most of the way round it; the blob is
-    then cut to the ellipse. Returns ``blobs`` itself when nothing changes.
+    shadows' edges; then its whole outline, where a band hides most of it)
+    and kept when the blob covers it (but for the size tolerance of its
+    area), at most the tolerance of the blob lies outside it but for parts
+    thinner than the white (:func:`_cuts_to`), and the white's contrast shows
+    most of the way round it; the blob is then cut to the ellipse. The blob
+    may be up to twice the model's area: a false shade beside a white lifts
+    a grass patch joined to it (seed 5068, frame 22, grass, bundled camera:
+    1.74 of the model's area). Returns ``blobs`` itself when nothing changes.
     """
     if not len(blobs):
         return blobs
     tol = model.size_tolerance
     with np.errstate(invalid="ignore"):
         candidate = (match.located & ~match.is_pothole & (match.area_ratio >= 1.0 - tol)
-                     & (match.area_ratio <= (1.0 + tol) ** 2)
+                     & (match.area_ratio <= _MAX_TRIMMED)
                      & ((match.major_ratio > 1.0 + tol) | (match.minor_ratio > 1.0 + tol)))
     if not candidate.any():
         return blobs
@@ -191,17 +197,38 @@ def trim_to_outline(blobs: Blobs, match, camera, model) -> Blobs:
         piece = labels == blobs.label[i]
         depth = np.inf if factor is None else _edge_depth(boxes[blobs.label[i]], factor, match.expected_major_px[i])
         lit = np.ones(piece.shape, bool) if factor is None else change <= depth
-        ellipse = fitted_ellipse(outline_of(piece), lit, camera, model, blobs.centroid[i])[0]
-        if ellipse is None:
-            continue
-        filled = _filled(ellipse, piece.shape)
-        area, outside = filled.sum(), (piece & ~filled).sum()
-        if ((piece & filled).sum() < (1.0 - tol) * area or outside > tol * piece.sum()
-                or _around(ellipse, image, threshold, None if factor is None else (change, depth)) < _AROUND):
-            continue
-        labels[piece & ~filled] = 0
-        cut = True
+        outline = outline_of(piece)
+        # A band along the white hides most of its outline within its edges: the arcs left lit are the
+        # stub's, and the fit goes astray; the whole outline is fitted next (as in _centre_fits).
+        for part in (lit,) if factor is None else (lit, np.ones_like(lit)):
+            ellipse = fitted_ellipse(outline, part, camera, model, blobs.centroid[i])[0]
+            if ellipse is not None and _cuts_to(ellipse, piece, tol) and _around(
+                    ellipse, image, threshold, None if factor is None else (change, depth)) >= _AROUND:
+                labels[piece & ~_filled(ellipse, piece.shape)] = 0
+                cut = True
+                break
     return relabel(blobs, labels) if cut else blobs
+
+
+def _cuts_to(ellipse, piece: np.ndarray, tol: float) -> bool:
+    """The piece covers the ellipse (but for ``tol``) and what lies outside it is a line's stub or a sliver.
+
+    Outside the ellipse at most ``tol`` of the piece, not counting the parts
+    thinner than the white (inscribed radius under :data:`_THIN` of its
+    semi-minor axis): a lane line near the camera is wider than the split
+    disc sized by a far white on it, and its stub to the image's bottom
+    outlasts the opening (seed 5066, frame 6, gravel, bundled camera: a stub
+    of 0.46 of the blob, 4.6 px in inscribed radius, the white's b 8.0 px).
+    """
+    filled = _filled(ellipse, piece.shape)
+    if (piece & filled).sum() < (1.0 - tol) * filled.sum():
+        return False
+    outside = (piece & ~filled).astype(np.uint8)
+    n, parts = cv2.connectedComponents(outside, connectivity=8)
+    radius = np.zeros(n)
+    np.maximum.at(radius, parts[outside > 0], cv2.distanceTransform(outside, cv2.DIST_L2, 3)[outside > 0])
+    thick = (radius >= _THIN * ellipse[2])[parts] & (outside > 0)
+    return bool(thick.sum() <= tol * piece.sum())
 
 
 def drop_shade_lifted(blobs: Blobs, match) -> Blobs:

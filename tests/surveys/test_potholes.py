@@ -728,3 +728,52 @@ def test_lit_piece_accepted_by_its_axes_is_completed_to_the_whole_white(bundled)
     result, match, _ = detect_potholes(img, cam, model)
     assert result.n_potholes == 1
     assert result.get_distance() == pytest.approx(np.hypot(*pothole[:2]) / FT, rel=0.01)
+
+
+def test_far_pothole_on_a_wide_near_lane_line_is_cut_from_its_stub(setup):
+    # Seed 5066, frame 6, gravel, bundled camera: a pothole 11.1 ft ahead lies in a pole's band (0.49 of the
+    # light) with a lane line across its end. Near the camera the line is wider (4.6 px in inscribed radius
+    # below the band) than the split disc the white's own size gives (7 px), so the line's stub down to the
+    # image's bottom stays joined to it: a blob of 1.23 of the model's area, 0.46 of it the stub, beyond
+    # trim_to_outline's tolerance; and the band hides most of the white's outline, so the fit on the lit
+    # arcs (the stub's) went astray. The whole outline is now fitted too, and a stub thinner than the
+    # white is no part of the tolerance.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    band = Shadow(polygon=((10681.85, 773.42), (-1032.60, 4152.24), (-1230.05, 3467.70), (10484.41, 88.87)),
+                  light=0.4894, penumbra_mm=32.88)
+    lanes = [((-1732.65, -1662.88), (-3734.88, 24167.64)), ((1306.24, -1427.32), (-696.00, 24403.20))]
+    pothole = (1273.56, 3141.98, FT)
+    img, truth = render_ground_frame(H, size=(256, 256), texture="gravel", potholes=[pothole], lane_lines=lanes,
+                                     shadows=[band], spots=[(-774.36, 1612.26, 85.88), (-581.08, 1306.48, 82.56),
+                                                            (426.07, 2144.97, 54.27), (389.43, 4174.71, 54.41),
+                                                            (1715.80, 1906.11, 61.31), (-990.84, 2696.92, 62.25)],
+                                     light=Light(gain=0.88273, ramp=0.19535, ramp_angle=29.8887, offset=-3.5146),
+                                     noise=3.2227, blur=0.6060, lane_width_mm=76.2, supersample=4, seed=5066027)
+    assert truth.potholes[0].fully_in_view
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, [pothole])
+
+
+def test_pothole_joined_to_a_grass_patch_lifted_by_a_false_shade_is_cut_to_its_outline(setup):
+    # Seed 5068, frame 22, grass, bundled camera: a pothole 11.7 ft ahead in the light just before the edge
+    # of the vehicle's shadow (0.48 of the light) over the far ground. The light of the shadows is carried
+    # wrongly into the lit grass beside the white (0.80), which reads as bright as it and joins it: a blob
+    # of 1.74 of the model's area, its major axis 1.66 of the model's, past what trim_to_outline took
+    # (1.56). The model's ellipse fits the white's outline (contrast all round), and cuts the patch away.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    shadow = Shadow(polygon=((-52525.61, 34107.54), (-22358.02, 87079.59), (83586.08, 26744.40),
+                             (53418.48, -26227.64)), light=0.4818, penumbra_mm=33.41)
+    lanes = [((-1325.96, -1556.49), (-1951.88, 24343.95)), ((1721.16, -1482.85), (1095.24, 24417.59))]
+    potholes = [(130.64, 3566.07, FT), (-292.23, 1492.98, FT)]
+    img, truth = render_ground_frame(H, size=(256, 256), texture="grass", potholes=potholes, lane_lines=lanes,
+                                     shadows=[shadow], spots=[(1715.95, 3136.39, 35.62), (-1478.94, 5635.16, 50.11),
+                                                              (-632.59, 5587.15, 63.69), (878.57, 5233.71, 26.93)],
+                                     light=Light(gain=0.87527, ramp=0.02496, ramp_angle=165.9415, offset=8.2696),
+                                     noise=2.4194, blur=0.3136, lane_width_mm=76.2, supersample=4, seed=5068088)
+    assert [p.fully_in_view for p in truth.potholes] == [True, False]
+    _, match, _ = detect_potholes(img, cam, model)
+    _assert_found_near(match, potholes[:1])
