@@ -207,7 +207,8 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
     g = _check_grey(grey)
     if threshold is not None:
         return BrightThreshold(g, float(threshold), float(np.median(g)), float("nan"), float("nan"), None)
-    background, chosen = _smooth_passes(g, None, k, min_contrast, smooth, flatten)
+    seen = None if ground is None or np.all(ground) else np.asarray(ground, bool)
+    background, chosen = _smooth_passes(g, None, k, min_contrast, smooth, flatten, seen)
     factor = None
     if flatten and light == "shadows":
         found = _shadow_passes(g, background, chosen, k, min_contrast, smooth, ground)
@@ -218,7 +219,7 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
             # camera, frame 18). Where none was, the light is fitted again without the sky, and kept
             # when a shadow is found over it.
             sky = ~np.asarray(ground, bool)
-            again = _shadow_passes(g, *_smooth_passes(g, sky, k, min_contrast, smooth, flatten), k, min_contrast,
+            again = _shadow_passes(g, *_smooth_passes(g, sky, k, min_contrast, smooth, flatten, seen), k, min_contrast,
                                    smooth, ground)
             if again[2] is not None:
                 found = again
@@ -227,17 +228,18 @@ def bright_threshold(grey: np.ndarray, *, k: float = 5.0, min_contrast: float = 
     return BrightThreshold(ratio, float(thr), float(m), float(spread), float(bright), background, factor)
 
 
-def _smooth_passes(g: np.ndarray, exclude, k: float, min_contrast: float, smooth: float, flatten: bool):
+def _smooth_passes(g: np.ndarray, exclude, k: float, min_contrast: float, smooth: float, flatten: bool,
+                   ground: np.ndarray | None = None):
     """The smooth background (without ``exclude``), refitted without the whites it shows, and its threshold."""
     background = _background(g, exclude) if flatten else None
-    chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+    chosen = _threshold_ratio(g, background, k, min_contrast, smooth, ground)
     if flatten and np.isfinite(chosen[3]):
         # Second pass: fit the light to the ground alone, the white (and a
         # margin of blur around it) left out, and choose again.
         white = _with_blur_margin(chosen[0] > chosen[1])
         if white.any():
             background = _background(g, white if exclude is None else white | exclude)
-            chosen = _threshold_ratio(g, background, k, min_contrast, smooth)
+            chosen = _threshold_ratio(g, background, k, min_contrast, smooth, ground)
     return background, chosen
 
 
@@ -288,7 +290,8 @@ def _shadow_passes(g: np.ndarray, surface: np.ndarray, chosen, k: float, min_con
             if refit is not None:
                 surface, factor = lit, refit[0]
     background = surface * factor
-    return background, _threshold_ratio(g, background, k, min_contrast, smooth), factor
+    seen = None if ground is None or np.all(ground) else np.asarray(ground, bool)
+    return background, _threshold_ratio(g, background, k, min_contrast, smooth, seen), factor
 
 
 def _lit_level(ratio: np.ndarray) -> np.ndarray:
@@ -296,15 +299,22 @@ def _lit_level(ratio: np.ndarray) -> np.ndarray:
     return _background(ratio * _LEVEL_UNITS) / _LEVEL_UNITS
 
 
-def _threshold_ratio(g: np.ndarray, background: np.ndarray | None, k: float, min_contrast: float, smooth: float):
-    """The ratio image and (threshold, ground, bright mode, spread) of one pass (see `bright_threshold`)."""
+def _threshold_ratio(g: np.ndarray, background: np.ndarray | None, k: float, min_contrast: float, smooth: float,
+                     ground: np.ndarray | None = None):
+    """The ratio image and (threshold, ground, bright mode, spread) of one pass (see `bright_threshold`).
+
+    With ``ground`` (the pixels that see it), the ground's level is read there only: the sky, flat, makes a
+    taller and narrower peak than the ground, and when the light's fit puts it within the ground's window
+    (0.78: seed 5069, frame 19, grass, bundled camera) it was taken for the ground, the threshold fell into
+    the grass's texture and a patch of it passed for a pothole.
+    """
     ratio = g / (background if background is not None else max(float(np.median(g)), 1.0))
     ratio = ratio.astype(np.float32, copy=False)
     if smooth > 0:
         # Sensor noise and the finest grain are smaller than any blob worth
         # finding; smoothing them narrows the ground mode, lowering the floor.
         ratio = cv2.GaussianBlur(ratio, (0, 0), smooth, borderType=cv2.BORDER_REFLECT)
-    m, spread = ground_mode(ratio)
+    m, spread = ground_mode(ratio if ground is None else ratio[ground])
     floor = float(max(m + k * spread, m * (1.0 + min_contrast)))
     tail = ratio[ratio > floor]
     bright = float("nan")

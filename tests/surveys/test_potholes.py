@@ -777,3 +777,25 @@ def test_pothole_joined_to_a_grass_patch_lifted_by_a_false_shade_is_cut_to_its_o
     assert [p.fully_in_view for p in truth.potholes] == [True, False]
     _, match, _ = detect_potholes(img, cam, model)
     _assert_found_near(match, potholes[:1])
+
+
+def test_grass_under_a_sky_read_as_its_ground_level_makes_no_pothole(setup):
+    # Seed 5069, frame 19, grass, bundled camera, no pothole: the vehicle's shadow (0.55 of the light) over
+    # the near left corner. Over the fitted light the sky, flat, made a tall narrow peak at 0.78, within the
+    # ground's window of the histogram, and was taken for the ground's level (the ground's own peak is at
+    # 1.02): the threshold fell into the grass's texture (1.07) and a patch of it passed for a pothole.
+    # The ground's level is now read on the pixels below the horizon only.
+    from hephaestos.simulation.ground import Shadow
+
+    cam, model, H = setup
+    shadow = Shadow(polygon=((58626.20, -15126.46), (42276.72, -73853.08), (-75176.52, -41154.12),
+                             (-58827.04, 17572.50)), light=0.5532, penumbra_mm=30.54)
+    lanes = [((-1143.29, -1601.36), (-2820.17, 24252.32)), ((1898.32, -1404.08), (221.43, 24449.60))]
+    img, _ = render_ground_frame(H, size=(256, 256), texture="grass", potholes=[], lane_lines=lanes, shadows=[shadow],
+                                 spots=[(-660.20, 3030.15, 90.02), (-1201.26, 6106.69, 94.38), (1068.68, 8745.60, 83.44),
+                                        (-1708.06, 7225.46, 71.84), (-1664.97, 1836.05, 53.50)],
+                                 light=Light(gain=0.89989, ramp=0.13975, ramp_angle=64.6150, offset=5.5854),
+                                 noise=3.4842, blur=0.5621, lane_width_mm=76.2, supersample=4, seed=5069076)
+    result, _, blobs = detect_potholes(img, cam, model)
+    assert blobs.threshold.ground > 0.9  # the ground's level, not the sky's
+    assert result.n_potholes == 0
