@@ -271,6 +271,7 @@ def _track_costs(active: list[_Track], f: int, cur: np.ndarray, P: np.ndarray | 
         low, high = np.fmin.reduce(ends, axis=1) - reach, np.fmax.reduce(ends, axis=1) + reach  # NaN: none
         c_low, c_high = np.minimum(cur[:, :2], cur[:, 2:]), np.maximum(cur[:, :2], cur[:, 2:])
         meet = ((c_high[None] >= low[:, None]) & (c_low[None] <= high[:, None])).all(axis=-1)
+        meet &= _within_turn(pred, cur, max_angle)
         i, m = np.nonzero(meet)
         cost[rows[i], m] = _pair_costs(pred[i], cur[m], max_angle, max_dist, margin) + 2.0
     return cost
@@ -290,6 +291,24 @@ def _fit(pieces: np.ndarray) -> np.ndarray:
         d = -d
     s = (pts - c) @ d
     return np.concatenate([c + s.min() * d, c + s.max() * d])
+
+
+def _within_turn(pred: np.ndarray, cand: np.ndarray, max_angle: float) -> np.ndarray:
+    """(U, M) whether each candidate's direction lies within ``max_angle`` (and a hair) of the range of
+    directions of a track's variants ``pred`` (U, V, 4): outside it, no variant fits."""
+    def direction(seg):  # degrees, (-90, 90]
+        return np.degrees(np.arctan2(seg[..., 3] - seg[..., 1], seg[..., 2] - seg[..., 0]))
+
+    def turn(a):  # a difference of line directions, into (-90, 90]
+        return 90.0 - np.mod(90.0 - a, 180.0)
+
+    theta = direction(pred)  # (U, V)
+    ref = np.fmax.reduce(theta, axis=1)  # any variant's (NaN: none)
+    rel = turn(theta - ref[:, None])
+    low, high = np.fmin.reduce(rel, axis=1), np.fmax.reduce(rel, axis=1)
+    c = turn(direction(cand)[None, :] - ref[:, None])  # (U, M)
+    reach = max_angle + 1e-6
+    return (c >= low[:, None] - reach) & (c <= high[:, None] + reach)
 
 
 def _match_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,

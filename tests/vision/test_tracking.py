@@ -116,6 +116,18 @@ def test_lines_on_horizontal_faces_are_tracked_through_an_arc_of_tilted_views():
     assert len(track_lines(frames, P, depth_range=(800.0, 1200.0))) > len(lines)  # at one depth: broken up
 
 
+def test_the_direction_gate_wraps_round_the_vertical():
+    from hephaestos.vision.tracking import _within_turn
+
+    def seg(deg):
+        t = np.radians(deg)
+        return [100.0, 100.0, 100.0 + 50 * np.cos(t), 100.0 + 50 * np.sin(t)]
+
+    variants = np.array([[seg(89.5), seg(90.5), seg(np.nan)]])  # either side of the vertical, and none
+    cand = np.array([seg(-88.6), seg(92.4), seg(-87.0), seg(0.0)])  # 92.4 is -87.6; -87 is 2.5 off
+    assert _within_turn(variants, cand, 2.0).tolist() == [[True, True, False, False]]
+
+
 def test_track_lines_refuses_matrices_without_a_depth_range():
     P = _cameras(3)
     with pytest.raises(ValueError, match="depth_range"):
