@@ -13,8 +13,9 @@ a column per image, the line of that image or none):
   arrays so that this layer needs no database): before a track's depth is
   known, its line is carried to the frame for depths across ``depth_range``
   and onto horizontal planes across ``height_range`` (the epipolar constraint
-  of seed 002, 3.1: a point of the line stays on its epipolar line); once two or more of its planes meet at an angle, the 3-D
-  line they give is projected. Candidates are matched by line geometry (angle,
+  of seed 002, 3.1: a point of the line stays on its epipolar line); once
+  two or more of its planes meet at an angle, the 3-D line they give is
+  projected. Candidates are matched by line geometry (angle,
   distance from the predicted line, overlap with its predicted extent), so a
   line split into pieces differently in two frames is still one track (all
   its pieces are merged into one observation), and a track keeps the
@@ -38,6 +39,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hephaestos.geometry.lines3d import camera_centres, intersect_planes, observation_planes
+from hephaestos.vision._line_match import match_costs, pair_costs, within_turn
 
 __all__ = ["Tracks", "track_endpoint_boxes", "track_lines"]
 
@@ -249,7 +251,7 @@ def _predict_all(active: list[_Track], f: int, P: np.ndarray | None, C: np.ndarr
 def _track_costs(active: list[_Track], f: int, cur: np.ndarray, P: np.ndarray | None, C: np.ndarray | None,
                  depths: np.ndarray | None, heights: np.ndarray | None, max_angle: float, max_dist: float,
                  margin: float) -> np.ndarray:
-    """(T, M) cost of each of the frame's lines ``cur`` for each active track (:func:`_match_costs`).
+    """(T, M) cost of each of the frame's lines ``cur`` for each active track (``match_costs``).
 
     A track whose 3-D line is known predicts one place, one without it a range of depths and heights (its
     variants, predicted for those tracks alone): a line that fits both goes to the first (a fit costs at
@@ -259,7 +261,7 @@ def _track_costs(active: list[_Track], f: int, cur: np.ndarray, P: np.ndarray | 
     cost = np.full((len(active), len(cur)), np.inf)
     if lined.any():
         group = [t for t, s in zip(active, lined) if s]
-        cost[lined] = _match_costs(_predict_all(group, f, P, C, None if depths is None else depths[:1]), cur,
+        cost[lined] = match_costs(_predict_all(group, f, P, C, None if depths is None else depths[:1]), cur,
                                    max_angle, max_dist, margin)
     if (~lined).any():
         rows = np.flatnonzero(~lined)
@@ -271,9 +273,9 @@ def _track_costs(active: list[_Track], f: int, cur: np.ndarray, P: np.ndarray | 
         low, high = np.fmin.reduce(ends, axis=1) - reach, np.fmax.reduce(ends, axis=1) + reach  # NaN: none
         c_low, c_high = np.minimum(cur[:, :2], cur[:, 2:]), np.maximum(cur[:, :2], cur[:, 2:])
         meet = ((c_high[None] >= low[:, None]) & (c_low[None] <= high[:, None])).all(axis=-1)
-        meet &= _within_turn(pred, cur, max_angle)
+        meet &= within_turn(pred, cur, max_angle)
         i, m = np.nonzero(meet)
-        cost[rows[i], m] = _pair_costs(pred[i], cur[m], max_angle, max_dist, margin) + 2.0
+        cost[rows[i], m] = pair_costs(pred[i], cur[m], max_angle, max_dist, margin) + 2.0
     return cost
 
 
@@ -291,58 +293,6 @@ def _fit(pieces: np.ndarray) -> np.ndarray:
         d = -d
     s = (pts - c) @ d
     return np.concatenate([c + s.min() * d, c + s.max() * d])
-
-
-def _within_turn(pred: np.ndarray, cand: np.ndarray, max_angle: float) -> np.ndarray:
-    """(U, M) whether each candidate's direction lies within ``max_angle`` (and a hair) of the range of
-    directions of a track's variants ``pred`` (U, V, 4): outside it, no variant fits."""
-    def direction(seg):  # degrees, (-90, 90]
-        return np.degrees(np.arctan2(seg[..., 3] - seg[..., 1], seg[..., 2] - seg[..., 0]))
-
-    def turn(a):  # a difference of line directions, into (-90, 90]
-        return 90.0 - np.mod(90.0 - a, 180.0)
-
-    theta = direction(pred)  # (U, V)
-    ref = np.fmax.reduce(theta, axis=1)  # any variant's (NaN: none)
-    rel = turn(theta - ref[:, None])
-    low, high = np.fmin.reduce(rel, axis=1), np.fmax.reduce(rel, axis=1)
-    c = turn(direction(cand)[None, :] - ref[:, None])  # (U, M)
-    reach = max_angle + 1e-6
-    return (c >= low[:, None] - reach) & (c <= high[:, None] + reach)
-
-
-def _match_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
-                 margin: float) -> np.ndarray:
-    """(T, M) cost of each candidate against each track's predictions (min over variants); inf when none fits."""
-    return _variant_costs(pred[:, None], cand[None, :, None], max_angle, max_dist, margin).min(axis=-1)
-
-
-def _pair_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
-                margin: float) -> np.ndarray:
-    """(N,) cost of candidate ``cand[k]`` (N, 4) against the predictions ``pred[k]`` (N, V, 4), min over variants."""
-    return _variant_costs(pred, cand[:, None], max_angle, max_dist, margin).min(axis=-1)
-
-
-def _variant_costs(pred: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float,
-                   margin: float) -> np.ndarray:
-    """The cost of candidates ``cand`` (..., 4) against predicted segments ``pred`` (..., 4), broadcast: the
-    distance and angle from the predicted line, each over its limit, where both are within them and the
-    candidate overlaps the predicted extent (within ``margin``); inf elsewhere."""
-    a0 = pred[..., :2]
-    d = pred[..., 2:] - a0
-    length = np.linalg.norm(d, axis=-1)
-    u = d / np.maximum(length, 1e-9)[..., None]
-    n = np.stack([-u[..., 1], u[..., 0]], axis=-1)
-    c0, c1 = cand[..., :2], cand[..., 2:]
-    cd = c1 - c0
-    cu = cd / np.maximum(np.linalg.norm(cd, axis=-1), 1e-9)[..., None]
-    angle = np.degrees(np.arccos(np.clip(np.abs((u * cu).sum(axis=-1)), 0.0, 1.0)))
-    w0, w1 = c0 - a0, c1 - a0
-    dist = np.maximum(np.abs((n * w0).sum(axis=-1)), np.abs((n * w1).sum(axis=-1)))
-    s0, s1 = (u * w0).sum(axis=-1), (u * w1).sum(axis=-1)
-    overlap = (np.maximum(s0, s1) >= -margin) & (np.minimum(s0, s1) <= length + margin)
-    ok = (angle <= max_angle) & (dist <= max_dist) & overlap
-    return np.where(ok, dist / max_dist + angle / max_angle, np.inf)
 
 
 def _line_distance(P: np.ndarray, lines: list[tuple[np.ndarray, np.ndarray]], segs: np.ndarray) -> np.ndarray:
@@ -367,7 +317,7 @@ def _ambiguous(lined: list[_Track], f: int, P: np.ndarray, C: np.ndarray, depths
     line found again by a second track after the first lost it is not distinct from itself.
     """
     pred = _predict_all(lined, f, P, C, depths[:1])[:, 0]
-    cost = _match_costs(pred[:, None], pred, max_angle, max_dist, margin)
+    cost = match_costs(pred[:, None], pred, max_angle, max_dist, margin)
     near = np.isfinite(cost) & np.isfinite(cost.T)
     first = np.array([t.frames[0] for t in lined])
     off = _line_distance(P[first], [t.line for t in lined], np.array([t.segs[0] for t in lined])) > max_dist
@@ -378,7 +328,7 @@ def _ambiguous(lined: list[_Track], f: int, P: np.ndarray, C: np.ndarray, depths
 
 def _collinear_with(seg: np.ndarray, cand: np.ndarray, max_angle: float, max_dist: float) -> np.ndarray:
     """(M,) bool: the candidates on the line of ``seg`` (angle and endpoint distance within the limits)."""
-    return np.isfinite(_match_costs(seg[None, None], cand, max_angle, max_dist, np.inf)[0])
+    return np.isfinite(match_costs(seg[None, None], cand, max_angle, max_dist, np.inf)[0])
 
 
 def _longest(cur: np.ndarray, members: np.ndarray, way: np.ndarray | None) -> int:
@@ -396,7 +346,7 @@ def _groups(cand: np.ndarray, max_angle: float, max_dist: float) -> list[np.ndar
     m = len(cand)
     if m == 0:
         return []
-    cost = _match_costs(cand[:, None, :], cand, max_angle, max_dist, np.inf)
+    cost = match_costs(cand[:, None, :], cand, max_angle, max_dist, np.inf)
     link = np.isfinite(cost) & np.isfinite(cost.T)
     label = np.arange(m)
     for _ in range(m):  # label propagation to the smallest index of each connected group

@@ -117,7 +117,7 @@ def test_lines_on_horizontal_faces_are_tracked_through_an_arc_of_tilted_views():
 
 
 def test_the_direction_gate_wraps_round_the_vertical():
-    from hephaestos.vision.tracking import _within_turn
+    from hephaestos.vision._line_match import within_turn
 
     def seg(deg):
         t = np.radians(deg)
@@ -125,7 +125,7 @@ def test_the_direction_gate_wraps_round_the_vertical():
 
     variants = np.array([[seg(89.5), seg(90.5), seg(np.nan)]])  # either side of the vertical, and none
     cand = np.array([seg(-88.6), seg(92.4), seg(-87.0), seg(0.0)])  # 92.4 is -87.6; -87 is 2.5 off
-    assert _within_turn(variants, cand, 2.0).tolist() == [[True, True, False, False]]
+    assert within_turn(variants, cand, 2.0).tolist() == [[True, True, False, False]]
 
 
 def test_track_lines_refuses_matrices_without_a_depth_range():
