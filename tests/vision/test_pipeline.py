@@ -133,4 +133,5 @@ def test_detect_command_bad_files_exit_1_naming_them(tmp_path, frames):
     result = CliRunner().invoke(
         main, ["detect", str(frames[0]), "--out", str(tmp_path / "x.d2d"), "--sectors", "1"]
     )
-    assert result.exit_code == 1 and "n_sectors" in result.output
+    # a bad option value is a usage error naming the option (tests/app/test_cli_outputs.py)
+    assert result.exit_code == 2 and "Invalid value for --sectors" in result.output and "n_sectors" in result.output
