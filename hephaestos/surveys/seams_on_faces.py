@@ -37,6 +37,7 @@ import numpy as np
 
 from hephaestos.domain_db.models import Workpiece
 from hephaestos.domain_db.seam_planes import seam_plane
+from hephaestos.geometry.lines3d import camera_centres
 from hephaestos.geometry.plane_measure import plane_points_and_jacobians
 from hephaestos.surveys.seam_measure import EDGE_FLOOR_PX
 from hephaestos.surveys.seams3d import MeasuredSeam
@@ -114,7 +115,7 @@ def measure_on_faces(workpiece: Workpiece, segments: np.ndarray, usable: np.ndar
     if not len(tracks):
         return []
     M = np.linalg.inv(P[:, :, :3])
-    centres = -np.einsum("fij,fj->fi", M, P[:, :, 3])
+    centres = camera_centres(P)
     out = []
     for k, record in enumerate(workpiece.seams):
         if record.type.value == "butt":

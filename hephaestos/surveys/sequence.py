@@ -113,19 +113,17 @@ def detect_sequence(images: Sequence, cameras: Sequence[PinholeCamera], *, min_l
     return out
 
 
-def _height_range(workpiece: Workpiece | None) -> tuple[float, float] | None:
+def _height_range(vertices: np.ndarray | None) -> tuple[float, float] | None:
     # The model's lowest and highest vertex: its horizontal faces lie between.
-    if workpiece is None:
+    if vertices is None:
         return None
-    z = workpiece_mesh(workpiece).edges[..., 2]
-    return float(z.min()), float(z.max())
+    return float(vertices[:, 2].min()), float(vertices[:, 2].max())
 
 
-def _depth_range(cameras: list[PinholeCamera], workpiece: Workpiece | None) -> tuple[float, float]:
+def _depth_range(cameras: list[PinholeCamera], vertices: np.ndarray | None) -> tuple[float, float]:
     # From the model's vertices when there is one; else around where the optical axis meets the groundplate.
-    if workpiece is not None:
-        pts = workpiece_mesh(workpiece).edges.reshape(-1, 3)
-        z = np.concatenate([c.world_to_camera(pts)[:, 2] for c in cameras])
+    if vertices is not None:
+        z = np.concatenate([c.world_to_camera(vertices)[:, 2] for c in cameras])
         z = z[z > 0]
         if len(z):
             return float(z.min() * 0.8), float(z.max() * 1.2)
@@ -191,8 +189,9 @@ def survey_sequence(images: Sequence, camera: Camera, trajectory: Trajectory, *,
     P = np.stack([c.P for c in cameras])
     t0 = time.perf_counter()
     if tracker == "motion":
-        tracks = track_lines(segments, P, depth_range=_depth_range(cameras, workpiece),
-                             height_range=_height_range(workpiece))
+        vertices = workpiece_mesh(workpiece).edges.reshape(-1, 3) if workpiece is not None else None
+        tracks = track_lines(segments, P, depth_range=_depth_range(cameras, vertices),
+                             height_range=_height_range(vertices))
     else:
         tracks = track_endpoint_boxes(segments, box=box_px)
     seconds["track"] = time.perf_counter() - t0
