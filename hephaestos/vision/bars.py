@@ -53,8 +53,9 @@ import numpy as np
 from numba import njit
 
 from hephaestos.geometry import segment_frames
+from hephaestos.vision._pixel_lists import merge_regions
 from hephaestos.vision.coarse import (
-    _FOUND_REACH, _samples_along, _subset, found_edges, gradient_agrees, merge_regions, pixels_across,
+    _FOUND_REACH, _samples_along, _subset, found_edges, gradient_agrees, pixels_across,
 )
 from hephaestos.vision.ends import CLEAR_MIN_LENGTH, CLEAR_STRENGTH_SAMPLES
 from hephaestos.vision.fit import LineFit, fit_on_lines, fit_region_pixels

@@ -46,7 +46,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DEFAULT_COARSE_BAND", "DEFAULT_COARSE_BRIDGE", "DEFAULT_COARSE_EDGE_SNR", "DEFAULT_COARSE_FLOOR_FACTOR",
-    "DEFAULT_COARSE_LOG10_NFA", "add_coarse_regions", "coarse_regions", "edge_snr", "found_edges", "gradient_agrees", "merge_regions",
+    "DEFAULT_COARSE_LOG10_NFA", "add_coarse_regions", "coarse_regions", "edge_snr", "found_edges", "gradient_agrees",
     "pixels_across",
 ]
 

@@ -10,7 +10,8 @@ import pytest
 
 from hephaestos.geometry.matching import score_segments
 from hephaestos.vision._sectors import ridge_mask
-from hephaestos.vision.coarse import DEFAULT_COARSE_EDGE_SNR, DEFAULT_COARSE_LOG10_NFA, _on_ridge, edge_snr, merge_regions
+from hephaestos.vision._pixel_lists import merge_regions
+from hephaestos.vision.coarse import DEFAULT_COARSE_EDGE_SNR, DEFAULT_COARSE_LOG10_NFA, _on_ridge, edge_snr
 from hephaestos.vision.detector import detect_lines
 from hephaestos.vision.gradient import compute_gradient
 from hephaestos.vision.pipeline import detect_image
